@@ -1,0 +1,89 @@
+cmake_minimum_required(VERSION 3.25)
+# C is needed by HDF5 and PCL's MPI probe.
+project(amflow VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(AMFLOW_BUILD_TESTS "Build the tests" ON)
+option(AMFLOW_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(AMFLOW_WERROR "Treat warnings as errors (CI)" OFF)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+include(GNUInstallDirs)
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+
+# Everything lands in one tree so the engine finds the plugins it was built with.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
+set(AMFLOW_PLUGIN_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/amflow/plugins")
+set(AMFLOW_PLUGIN_OUTPUT_DIR "${CMAKE_BINARY_DIR}/lib/amflow/plugins")
+set(AMFLOW_DATA_INSTALL_DIR "${CMAKE_INSTALL_DATADIR}/amflow")
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(AMFLOW_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+if(AMFLOW_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  enable_testing()
+endif()
+if(AMFLOW_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+
+include(AmflowPlugin)
+
+add_subdirectory(sdk)
+add_subdirectory(framework)
+
+# Plugins: each can be switched off with -DAMFLOW_PLUGIN_<name>=OFF.
+set(AMFLOW_PLUGINS basic common_arm)
+foreach(p IN LISTS AMFLOW_PLUGINS)
+  option(AMFLOW_PLUGIN_${p} "Build plugin ${p}" ON)
+  if(AMFLOW_PLUGIN_${p})
+    add_subdirectory(plugins/${p})
+  endif()
+endforeach()
+
+if(AMFLOW_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(AMFLOW_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+
+# Install: the SDK headers, the engine, the plugins, the pipelines, and a CMake
+# package so that out-of-tree plugins can do find_package(amflow).
+include(CMakePackageConfigHelpers)
+install(DIRECTORY sdk/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS amflow_sdk EXPORT amflowTargets)
+install(EXPORT amflowTargets NAMESPACE amflow:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/amflow)
+configure_package_config_file(cmake/amflowConfig.cmake.in
+  ${CMAKE_BINARY_DIR}/amflowConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/amflow
+  PATH_VARS AMFLOW_PLUGIN_INSTALL_DIR)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/amflowConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/amflowConfig.cmake ${CMAKE_BINARY_DIR}/amflowConfigVersion.cmake
+  cmake/AmflowPlugin.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/amflow)
+install(DIRECTORY pipelines/ DESTINATION ${AMFLOW_DATA_INSTALL_DIR}/pipelines)
