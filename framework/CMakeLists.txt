@@ -1,1 +1,25 @@
-# engine: filled in below
+# The engine: pipelines, plugin loading, executors, run records.
+find_package(nlohmann_json REQUIRED)
+
+add_library(amflow_framework STATIC
+  src/diagnostics.cpp
+  src/yaml_tree.cpp
+  src/pipeline.cpp
+  src/graph.cpp
+  src/plugin_registry.cpp
+  src/engine.cpp
+  src/recorder.cpp
+  src/run_dir.cpp)
+add_library(amflow::framework ALIAS amflow_framework)
+target_include_directories(amflow_framework PUBLIC include)
+target_link_libraries(amflow_framework
+  PUBLIC amflow::sdk yaml-cpp Threads::Threads
+  PRIVATE Boost::headers SQLite::SQLite3 nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+target_compile_definitions(amflow_framework PRIVATE
+  BOOST_DLL_USE_STD_FS
+  AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}"
+  AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(amflow cli/main.cpp)
+target_link_libraries(amflow PRIVATE amflow_framework CLI11::CLI11 nlohmann_json::nlohmann_json)
+install(TARGETS amflow RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -68,6 +68,12 @@ struct FieldVisitor {
 template <class T>
 concept HasGuardFinite = requires { T::kGuardFinite; };
 
+template <class T>
+constexpr bool guard_finite() {
+  if constexpr (HasGuardFinite<T>) return T::kGuardFinite;
+  else return false;
+}
+
 /// Finds the first non-finite field of a message, without allocating.
 struct FiniteCheck final : FieldSink {
   std::string_view bad_field;
@@ -100,7 +106,7 @@ struct MessageType {
 template <class T>
 const MessageType& message_type() {
   static const MessageType info{
-      T::kTypeName, sizeof(T), detail::HasGuardFinite<T> ? bool(T::kGuardFinite) : false,
+      T::kTypeName, sizeof(T), detail::guard_finite<T>(),
       [](const void* m, FieldSink& s) {
         detail::FieldVisitor v{s};
         static_cast<const T*>(m)->visit(v);

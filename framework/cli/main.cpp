@@ -1,0 +1,322 @@
+// The `amflow` command: run, check, graph, plugins.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "amflow/framework/engine.hpp"
+#include "amflow/framework/graph.hpp"
+#include "amflow/framework/pipeline.hpp"
+#include "amflow/framework/plugin_registry.hpp"
+#include "amflow/framework/recorder.hpp"
+#include "amflow/framework/run_dir.hpp"
+#include "amflow/version.hpp"
+
+namespace fs = std::filesystem;
+using namespace amflow;
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitRunFailed = 1;
+constexpr int kExitInvalid = 2;
+
+std::atomic<bool> g_interrupted{false};
+
+// Prints a diagnostic like a compiler does: the location, the message, and
+// the offending source line with a caret under the column.
+void print_diagnostic(const Diagnostic& d) {
+  std::fprintf(stderr, "%s\n", d.str().c_str());
+  if (!d.loc.file || d.loc.line <= 0) return;
+  std::ifstream in(*d.loc.file);
+  std::string line;
+  for (int i = 0; i < d.loc.line && std::getline(in, line); ++i) {
+  }
+  if (!in) return;
+  std::fprintf(stderr, "  %5d | %s\n", d.loc.line, line.c_str());
+  if (d.loc.column > 0) std::fprintf(stderr, "        | %*s^\n", d.loc.column - 1, "");
+}
+
+int report_config_error(const ConfigurationError& e) {
+  for (const auto& d : e.diagnostics()) print_diagnostic(d);
+  std::fprintf(stderr, "%zu error%s; nothing was run.\n", e.diagnostics().size(),
+               e.diagnostics().size() == 1 ? "" : "s");
+  return kExitInvalid;
+}
+
+struct Common {
+  std::string pipeline;
+  std::vector<std::string> sets;
+  std::string variant;
+  std::int64_t seed = -1;
+  void add(CLI::App* app) {
+    app->add_option("pipeline", pipeline, "Pipeline YAML file")->required();
+    app->add_option("--set", sets, "Override a key: KEY.PATH=VALUE (repeatable), e.g. nodes.controller.params.horizon=30");
+    app->add_option("--variant", variant, "Apply a variant from the pipeline's 'variants:'");
+    app->add_option("--seed", seed, "Run seed (overrides clock.seed)")->check(CLI::NonNegativeNumber);
+  }
+  LoadOptions options() const {
+    LoadOptions o;
+    o.sets = sets;
+    o.variant = variant;
+    if (seed >= 0) o.seed = static_cast<std::uint64_t>(seed);
+    return o;
+  }
+};
+
+struct Loaded {
+  PipelineConfig cfg;
+  std::unique_ptr<PluginRegistry> registry;
+  ResolvedGraph graph;
+};
+
+std::unique_ptr<Loaded> load(const Common& c) {
+  auto l = std::make_unique<Loaded>();
+  l->cfg = load_pipeline(c.pipeline, c.options());
+  l->registry = std::make_unique<PluginRegistry>(PluginRegistry::default_search_path(l->cfg.file.parent_path()));
+  l->graph = resolve_graph(l->cfg, *l->registry);
+  return l;
+}
+
+std::string human_seconds(double s) {
+  char b[32];
+  if (s < 1e-3) std::snprintf(b, sizeof b, "%.1f us", s * 1e6);
+  else if (s < 1) std::snprintf(b, sizeof b, "%.2f ms", s * 1e3);
+  else std::snprintf(b, sizeof b, "%.2f s", s);
+  return b;
+}
+
+int cmd_check(const Common& c) {
+  auto l = load(c);
+  const auto& g = l->graph;
+  std::printf("ok: pipeline '%s' (%s): %zu nodes, %zu edges, mode %s, %.3g s, seed %llu\n", l->cfg.name.c_str(),
+              l->cfg.file.c_str(), g.nodes.size(), g.edges.size(), to_string(l->cfg.clock.mode), l->cfg.clock.duration,
+              static_cast<unsigned long long>(l->cfg.clock.seed));
+  std::printf("  plugins:");
+  for (const auto& p : l->registry->plugins()) std::printf(" %s %s", p->name.c_str(), p->version.c_str());
+  std::printf("\n  execution order:");
+  for (int i : g.order) std::printf(" %s", g.nodes[i].config->name.c_str());
+  std::printf("\n");
+  if (!l->cfg.variants.empty()) {
+    std::printf("  variants:");
+    for (const auto& v : l->cfg.variants) std::printf(" %s", v.name.c_str());
+    std::printf("\n");
+  }
+  // Constructing and configuring every node is part of checking: it catches
+  // what only the node can know (a missing model file, an infeasible bound).
+  EngineOptions eo;
+  Engine engine(g, std::move(eo));
+  std::printf("  all %zu nodes constructed and configured\n", g.nodes.size());
+  return kExitOk;
+}
+
+int cmd_graph(const Common& c, const std::string& out) {
+  auto l = load(c);
+  const std::string dot = to_dot(l->graph);
+  if (out.empty() || out == "-") {
+    std::fputs(dot.c_str(), stdout);
+  } else {
+    std::ofstream f(out);
+    f << dot;
+    std::fprintf(stderr, "wrote %s (render with: dot -Tpng %s -o graph.png)\n", out.c_str(), out.c_str());
+  }
+  return kExitOk;
+}
+
+int cmd_run(const Common& c, const std::string& out_root, bool quiet, bool verbose) {
+  auto l = load(c);
+  RunDirectory dir(out_root, l->cfg);
+  Recorder recorder;
+  const bool tty = isatty(STDERR_FILENO) && !quiet;
+  EngineOptions eo;
+  eo.recorder = &recorder;
+  eo.log.write = [&dir](const std::string& line) { dir.log_line(line); };
+  eo.log.terminal_level = verbose ? LogLevel::kInfo : LogLevel::kWarn;
+  eo.interrupted = [] { return g_interrupted.load(); };
+  const auto wall0 = std::chrono::steady_clock::now();
+  if (tty) {
+    eo.progress = [wall0](Time now, Time end) {
+      const double frac = end.ns > 0 ? static_cast<double>(now.ns) / static_cast<double>(end.ns) : 1.0;
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+      const int width = 30, fill = static_cast<int>(frac * width + 0.5);
+      std::fprintf(stderr, "\r  sim %7.2f / %.2f s [%s%s] %3.0f%%  %6.1fx real time ", now.seconds(), end.seconds(),
+                   std::string(static_cast<std::size_t>(fill), '#').c_str(),
+                   std::string(static_cast<std::size_t>(width - fill), '.').c_str(), frac * 100.0,
+                   wall > 0 ? now.seconds() / wall : 0.0);
+      std::fflush(stderr);
+    };
+  }
+  dir.write_pipeline(l->graph);
+  std::signal(SIGINT, [](int) { g_interrupted = true; });
+  Engine engine(l->graph, std::move(eo));
+  RunResult r = engine.run();
+  if (tty) std::fprintf(stderr, "\n");
+  dir.write_results(l->graph, r, recorder);
+  for (const auto& m : r.metric_conflicts) std::fprintf(stderr, "warning: %s (first one kept)\n", m.c_str());
+
+  if (!quiet) {
+    std::printf("run '%s'%s seed %llu %s: %.2f s of %s time in %.2f s wall (%.1fx real time)\n", l->cfg.name.c_str(),
+                l->cfg.variant.empty() ? "" : (" variant '" + l->cfg.variant + "'").c_str(),
+                static_cast<unsigned long long>(l->cfg.clock.seed), to_string(r.status), r.sim_time.seconds(),
+                to_string(l->cfg.clock.mode), r.wall_seconds, r.wall_seconds > 0 ? r.sim_time.seconds() / r.wall_seconds : 0.0);
+    if (!r.message.empty()) std::printf("  %s\n", r.message.c_str());
+    std::printf("  %-16s %-20s %9s %7s %9s %10s%s\n", "node", "type", "steps", "faults", "overruns", "max step",
+                l->cfg.clock.mode == ClockMode::kRealtime ? "  deadline misses" : "");
+    for (const auto& n : r.nodes) {
+      std::printf("  %-16s %-20s %9llu %7llu %9llu %10s", n.name.c_str(), n.type.c_str(),
+                  static_cast<unsigned long long>(n.steps), static_cast<unsigned long long>(n.faults),
+                  static_cast<unsigned long long>(n.overruns), human_seconds(n.max_step_seconds).c_str());
+      if (l->cfg.clock.mode == ClockMode::kRealtime) std::printf("  %15llu", static_cast<unsigned long long>(n.deadline_misses));
+      std::printf("%s\n", n.disabled ? "  (disabled after fault)" : "");
+    }
+    std::printf("  metrics:\n");
+    for (const auto& [k, v] : r.metrics)
+      if (k.rfind("engine.", 0) != 0) std::printf("    %-28s %.6g\n", k.c_str(), v);
+    std::printf("  run folder: %s\n", dir.path().c_str());
+  }
+  return r.status == RunStatus::kCompleted ? kExitOk : kExitRunFailed;
+}
+
+nlohmann::json param_json(const ParamSpec& p) {
+  nlohmann::json j;
+  j["name"] = p.name;
+  j["type"] = to_string(p.type);
+  j["doc"] = p.doc;
+  if (!p.unit.empty()) j["unit"] = p.unit;
+  if (p.default_value) j["default"] = param_to_string(*p.default_value);
+  else j["required"] = true;
+  if (std::isfinite(p.min)) j["min"] = p.min;
+  if (std::isfinite(p.max)) j["max"] = p.max;
+  if (!p.choices.empty()) j["choices"] = p.choices;
+  if (p.list_size >= 0) j["size"] = p.list_size;
+  return j;
+}
+
+int cmd_plugins(bool json, const std::vector<std::string>& extra) {
+  auto dirs = PluginRegistry::default_search_path({});
+  dirs.insert(dirs.begin(), extra.begin(), extra.end());
+  PluginRegistry reg(dirs);
+  const auto errors = reg.load_all();
+  if (json) {
+    nlohmann::json j;
+    j["search_path"] = nlohmann::json::array();
+    for (const auto& d : reg.search_dirs()) j["search_path"].push_back(d.string());
+    j["plugins"] = nlohmann::json::array();
+    for (const auto& p : reg.plugins()) {
+      nlohmann::json pj;
+      pj["name"] = p->name;
+      pj["version"] = p->version;
+      pj["path"] = p->path.string();
+      pj["node_types"] = nlohmann::json::array();
+      for (const auto& t : p->node_types) {
+        const auto* e = reg.find_type(t);
+        nlohmann::json tj;
+        tj["name"] = t;
+        tj["doc"] = e->spec.doc();
+        if (e->spec.default_rate() > 0) tj["default_rate"] = e->spec.default_rate();
+        tj["inputs"] = nlohmann::json::array();
+        for (const auto& in : e->spec.inputs())
+          tj["inputs"].push_back({{"name", in.name}, {"type", std::string(in.type->name)}, {"doc", in.doc},
+                                  {"required", in.options.required}, {"feedthrough", in.options.feedthrough},
+                                  {"queue", in.options.queue}});
+        tj["outputs"] = nlohmann::json::array();
+        for (const auto& out : e->spec.outputs())
+          tj["outputs"].push_back({{"name", out.name}, {"type", std::string(out.type->name)}, {"doc", out.doc}});
+        tj["params"] = nlohmann::json::array();
+        for (const auto& pr : e->spec.params()) tj["params"].push_back(param_json(pr));
+        pj["node_types"].push_back(tj);
+      }
+      j["plugins"].push_back(pj);
+    }
+    j["errors"] = errors;
+    std::cout << j.dump(2) << "\n";
+    return kExitOk;
+  }
+  std::printf("search path:\n");
+  for (const auto& d : reg.search_dirs()) std::printf("  %s%s\n", d.c_str(), fs::exists(d) ? "" : "  (missing)");
+  for (const auto& p : reg.plugins()) {
+    std::printf("\nplugin %s %s  (%s)\n", p->name.c_str(), p->version.c_str(), p->path.c_str());
+    for (const auto& t : p->node_types) {
+      const auto* e = reg.find_type(t);
+      std::printf("  node type %s", t.c_str());
+      if (e->spec.default_rate() > 0) std::printf("  (default rate %g Hz)", e->spec.default_rate());
+      std::printf("\n    %s\n", e->spec.doc().c_str());
+      for (const auto& in : e->spec.inputs())
+        std::printf("    in  %-18s %-28s %s%s%s\n", in.name.c_str(), std::string(in.type->name).c_str(), in.doc.c_str(),
+                    in.options.required ? "" : " [optional]", in.options.feedthrough ? "" : " [no feedthrough]");
+      for (const auto& out : e->spec.outputs())
+        std::printf("    out %-18s %-28s %s\n", out.name.c_str(), std::string(out.type->name).c_str(), out.doc.c_str());
+      for (const auto& pr : e->spec.params()) {
+        std::string extra_text;
+        auto num = [](double v) {
+          char b[32];
+          std::snprintf(b, sizeof b, "%g", v);
+          return std::string(b);
+        };
+        if (std::isfinite(pr.min) || std::isfinite(pr.max))
+          extra_text += " range [" + num(pr.min) + ", " + num(pr.max) + "]";
+        if (!pr.choices.empty()) extra_text += " one of {" + join(pr.choices) + "}";
+        std::printf("    param %-16s %-14s = %-12s %s%s%s\n", pr.name.c_str(), to_string(pr.type),
+                    pr.default_value ? param_to_string(*pr.default_value).c_str() : "(required)", pr.doc.c_str(),
+                    pr.unit.empty() ? "" : (" [" + pr.unit + "]").c_str(), extra_text.c_str());
+      }
+    }
+  }
+  for (const auto& e : errors) std::fprintf(stderr, "\nerror: %s\n", e.c_str());
+  return errors.empty() ? kExitOk : kExitInvalid;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"amflow " AMFLOW_SDK_VERSION ": dataflow engine for aerial manipulation.\n"
+               "Exit status: 0 success, 1 the run failed (a node faulted), 2 invalid input."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "amflow " AMFLOW_SDK_VERSION " (SDK ABI " AMFLOW_STRINGIFY(AMFLOW_SDK_ABI_VERSION) ")");
+
+  Common run_c, check_c, graph_c;
+  std::string out_root = "runs", graph_out;
+  bool quiet = false, verbose = false, json = false;
+  std::vector<std::string> plugin_dirs;
+
+  auto* run = app.add_subcommand("run", "Run a pipeline and write its run folder");
+  run_c.add(run);
+  run->add_option("--out", out_root, "Root folder of run folders")->capture_default_str();
+  run->add_flag("-q,--quiet", quiet, "No progress and no summary");
+  run->add_flag("-v,--verbose", verbose, "Show nodes' info log lines on the terminal");
+  auto* check = app.add_subcommand("check", "Validate a pipeline: plugins, types, ports, rates, loops, parameters");
+  check_c.add(check);
+  auto* graph = app.add_subcommand("graph", "Print the resolved graph in Graphviz DOT");
+  graph_c.add(graph);
+  graph->add_option("-o,--output", graph_out, "Write to a file instead of stdout");
+  auto* plugins = app.add_subcommand("plugins", "List plugins, node types, ports and parameters");
+  plugins->add_flag("--json", json, "Machine-readable output");
+  plugins->add_option("--path", plugin_dirs, "Extra folder to search first (repeatable)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : kExitInvalid;
+  }
+  try {
+    if (*run) return cmd_run(run_c, out_root, quiet, verbose);
+    if (*check) return cmd_check(check_c);
+    if (*graph) return cmd_graph(graph_c, graph_out);
+    if (*plugins) return cmd_plugins(json, plugin_dirs);
+  } catch (const ConfigurationError& e) {
+    return report_config_error(e);
+  } catch (const PluginError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return kExitInvalid;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return kExitRunFailed;
+  }
+  return kExitInvalid;
+}

@@ -1,0 +1,84 @@
+#pragma once
+/// @file
+/// The engine: instantiates a resolved graph, wires its ports and runs it
+/// with the deterministic sim-time executor or the realtime executor.
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "amflow/framework/graph.hpp"
+
+namespace amflow {
+
+class Recorder;
+
+/// How a run ended.
+enum class RunStatus { kCompleted, kFaulted, kInterrupted };
+const char* to_string(RunStatus s);
+
+/// Per-node statistics of a run.
+struct NodeStats {
+  std::string name;
+  std::string type;
+  std::uint64_t steps = 0;
+  std::uint64_t faults = 0;
+  std::uint64_t overruns = 0;        ///< async activations skipped while busy
+  std::uint64_t deadline_misses = 0; ///< realtime: step ended after its next activation
+  double exec_seconds = 0.0;         ///< wall time spent in step (realtime and sim)
+  double max_step_seconds = 0.0;
+  bool disabled = false;
+};
+
+struct RunResult {
+  RunStatus status = RunStatus::kCompleted;
+  std::string message;              ///< why it stopped, if not completed
+  Time sim_time;                    ///< time reached
+  double wall_seconds = 0.0;
+  std::vector<NodeStats> nodes;
+  /// Metrics set by nodes plus the engine's own ("engine.*"), sorted by key.
+  std::map<std::string, double> metrics;
+  std::vector<std::string> metric_conflicts;  ///< keys written by two nodes
+};
+
+/// Where log lines go.
+struct LogSink {
+  std::function<void(const std::string& line)> write;  ///< full line, no newline
+  LogLevel terminal_level = LogLevel::kWarn;
+};
+
+/// Options of one run.
+struct EngineOptions {
+  LogSink log;
+  /// Called every ~0.5% of the run (and at the end) with the sim time reached.
+  std::function<void(Time now, Time duration)> progress;
+  Recorder* recorder = nullptr;
+  /// Polled between ticks; true stops the run (Ctrl-C).
+  std::function<bool()> interrupted;
+};
+
+/// A graph instantiated and ready to run. Construction constructs and
+/// configures every node (errors are ConfigurationError located at the node).
+class Engine {
+ public:
+  Engine(const ResolvedGraph& graph, EngineOptions opts);
+  ~Engine();
+  Engine(const Engine&) = delete;
+  Engine& operator=(const Engine&) = delete;
+
+  /// Starts every node, runs to the pipeline's duration (or a fault), stops
+  /// every node. Call once.
+  RunResult run();
+
+  /// Engine internals, for benchmarks: step one tick of the sim executor.
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace amflow

@@ -1,0 +1,82 @@
+#pragma once
+/// @file
+/// Finds, loads and checks plugins; indexes their node types.
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "amflow/plugin.hpp"
+
+namespace amflow {
+
+/// A plugin could not be found, loaded or accepted. The message quotes the
+/// dynamic loader's own text and lists what was searched.
+class PluginError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct LoadedPlugin;
+
+/// One node type offered by a loaded plugin.
+struct NodeTypeEntry {
+  std::string name;
+  NodeSpec spec;
+  const NodeTypeInfo* info = nullptr;
+  std::shared_ptr<LoadedPlugin> plugin;  ///< keeps the library loaded
+};
+
+/// A loaded, accepted plugin. Destroying the last reference unloads it, so
+/// every node instance holds one.
+struct LoadedPlugin {
+  std::string name;
+  std::string version;
+  std::filesystem::path path;
+  const PluginManifest* manifest = nullptr;
+  std::vector<std::string> node_types;
+  std::shared_ptr<void> library;  ///< the boost::dll::shared_library
+};
+
+/// The plugins of one engine instance.
+class PluginRegistry {
+ public:
+  /// `search_dirs` in order of preference.
+  explicit PluginRegistry(std::vector<std::filesystem::path> search_dirs);
+
+  /// The default search path: `pipeline_dir` (if not empty), then each entry
+  /// of AMFLOW_PLUGIN_PATH, then the build tree this engine was built in,
+  /// then the install prefix (relative to the executable).
+  static std::vector<std::filesystem::path> default_search_path(
+      const std::filesystem::path& pipeline_dir);
+
+  /// Loads a plugin by name (file amflow_<name>.so in the search path) or by
+  /// path (contains '/' or ends in .so; relative to `base_dir`). Loading the
+  /// same file twice returns the same plugin.
+  /// @throws PluginError
+  std::shared_ptr<LoadedPlugin> load(const std::string& name_or_path,
+                                     const std::filesystem::path& base_dir = {});
+  /// Loads every amflow_*.so found in the search path; returns the errors of
+  /// those that failed (for `amflow plugins`).
+  std::vector<std::string> load_all();
+
+  /// A node type by name, or null.
+  const NodeTypeEntry* find_type(const std::string& type) const;
+  std::vector<std::string> type_names() const;
+  const std::map<std::string, NodeTypeEntry>& types() const { return types_; }
+  const std::vector<std::shared_ptr<LoadedPlugin>>& plugins() const { return plugins_; }
+  const std::vector<std::filesystem::path>& search_dirs() const { return dirs_; }
+  /// Names of the plugin files present in the search path.
+  std::vector<std::string> available() const;
+
+ private:
+  std::shared_ptr<LoadedPlugin> load_file(const std::filesystem::path& file);
+  std::vector<std::filesystem::path> dirs_;
+  std::vector<std::shared_ptr<LoadedPlugin>> plugins_;
+  std::map<std::string, NodeTypeEntry> types_;
+};
+
+}  // namespace amflow

@@ -1,0 +1,45 @@
+#pragma once
+/// @file
+/// The run directory: runs/<name>/<timestamp>-seed<N>[-<variant>]/ with the
+/// resolved pipeline.yaml, metrics.json, run.db (SQLite) and log.txt.
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "amflow/framework/engine.hpp"
+#include "amflow/framework/graph.hpp"
+#include "amflow/framework/recorder.hpp"
+
+namespace amflow {
+
+class RunDirectory {
+ public:
+  /// Creates a fresh folder under `out_root` for this pipeline and seed.
+  RunDirectory(const std::filesystem::path& out_root, const PipelineConfig& cfg);
+  const std::filesystem::path& path() const { return path_; }
+
+  /// Appends a line to log.txt.
+  void log_line(const std::string& line);
+  /// Writes pipeline.yaml (the resolved document).
+  void write_pipeline(const ResolvedGraph& g);
+  /// Writes metrics.json (sorted keys, shortest round-trip numbers: same
+  /// run → same bytes) and run.db.
+  void write_results(const ResolvedGraph& g, const RunResult& r, const Recorder& rec);
+
+ private:
+  std::filesystem::path path_;
+  std::ofstream log_;
+  std::string started_;
+};
+
+/// metrics.json text for a result (exposed for tests and compare).
+std::string metrics_json(const RunResult& r);
+
+/// Writes run.db. @throws std::runtime_error naming SQLite's message.
+void write_run_database(const std::filesystem::path& file, const ResolvedGraph& g, const RunResult& r,
+                        const Recorder& rec, const std::map<std::string, std::string>& info);
+
+}  // namespace amflow

@@ -1,0 +1,227 @@
+#include "amflow/framework/plugin_registry.hpp"
+
+#include <boost/dll/runtime_symbol_info.hpp>
+#include <boost/dll/shared_library.hpp>
+#include <cstdlib>
+#include <cstring>
+#include <set>
+
+#include "amflow/framework/diagnostics.hpp"
+
+namespace fs = std::filesystem;
+
+namespace amflow {
+
+namespace {
+
+constexpr const char* kManifestSymbol = "amflow_plugin_manifest";
+
+// Boost.DLL appends a misleading errno text to the loader's message; the
+// useful part is what dlerror() said.
+std::string dlerror_text(const std::exception& e) {
+  const std::string w = e.what();
+  const std::string tag = "dlerror system message: ";
+  const auto b = w.find(tag);
+  if (b == std::string::npos) return w;
+  const auto start = b + tag.size();
+  const auto end = w.rfind(')');
+  return w.substr(start, end == std::string::npos || end < start ? std::string::npos : end - start);
+}
+
+bool is_plugin_file(const fs::path& p) {
+  const std::string f = p.filename().string();
+  return f.rfind("amflow_", 0) == 0 && p.extension() == ".so";
+}
+
+}  // namespace
+
+PluginRegistry::PluginRegistry(std::vector<fs::path> search_dirs) : dirs_(std::move(search_dirs)) {}
+
+std::vector<fs::path> PluginRegistry::default_search_path(const fs::path& pipeline_dir) {
+  std::vector<fs::path> dirs;
+  if (!pipeline_dir.empty()) dirs.push_back(pipeline_dir);
+  if (const char* env = std::getenv("AMFLOW_PLUGIN_PATH")) {
+    std::string s = env;
+    std::size_t pos = 0;
+    while (pos <= s.size()) {
+      const auto next = s.find(':', pos);
+      const std::string part = s.substr(pos, next == std::string::npos ? std::string::npos : next - pos);
+      if (!part.empty()) dirs.emplace_back(part);
+      if (next == std::string::npos) break;
+      pos = next + 1;
+    }
+  }
+#ifdef AMFLOW_BUILD_PLUGIN_DIR
+  dirs.emplace_back(AMFLOW_BUILD_PLUGIN_DIR);
+#endif
+  std::error_code ec;
+  const fs::path exe = boost::dll::program_location(ec);
+  if (!ec) dirs.push_back(exe.parent_path().parent_path() / "lib" / "amflow" / "plugins");
+  // De-duplicate, keeping the first occurrence.
+  std::vector<fs::path> unique;
+  std::set<std::string> seen;
+  for (auto& d : dirs) {
+    const std::string key = fs::weakly_canonical(d, ec).string();
+    if (seen.insert(key.empty() ? d.string() : key).second) unique.push_back(d);
+  }
+  return unique;
+}
+
+std::vector<std::string> PluginRegistry::available() const {
+  std::set<std::string> names;
+  for (const auto& d : dirs_) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(d, ec)) {
+      if (is_plugin_file(e.path())) {
+        std::string n = e.path().stem().string().substr(7);
+        names.insert(n);
+      }
+    }
+  }
+  return {names.begin(), names.end()};
+}
+
+std::shared_ptr<LoadedPlugin> PluginRegistry::load(const std::string& name_or_path,
+                                                   const fs::path& base_dir) {
+  const bool is_path = name_or_path.find('/') != std::string::npos ||
+                       fs::path(name_or_path).extension() == ".so";
+  if (is_path) {
+    fs::path p = name_or_path;
+    if (p.is_relative() && !base_dir.empty()) p = base_dir / p;
+    if (!fs::exists(p)) throw PluginError("plugin file '" + p.string() + "' does not exist");
+    return load_file(p);
+  }
+  std::vector<std::string> tried;
+  for (const auto& d : dirs_) {
+    const fs::path f = d / ("amflow_" + name_or_path + ".so");
+    tried.push_back(f.string());
+    if (fs::exists(f)) return load_file(f);
+  }
+  const auto avail = available();
+  std::string msg = "plugin '" + name_or_path + "' not found" + did_you_mean(name_or_path, avail) +
+                    "\n  searched: " + join(tried, "\n            ");
+  msg += "\n  available plugins: " + (avail.empty() ? std::string("(none)") : join(avail));
+  msg += "\n  (set AMFLOW_PLUGIN_PATH to add folders)";
+  throw PluginError(msg);
+}
+
+std::vector<std::string> PluginRegistry::load_all() {
+  std::vector<std::string> errors;
+  std::set<std::string> done;
+  for (const auto& d : dirs_) {
+    std::error_code ec;
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(d, ec))
+      if (is_plugin_file(e.path())) files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      if (!done.insert(f.filename().string()).second) continue;  // earlier folder wins
+      try {
+        load_file(f);
+      } catch (const PluginError& e) {
+        errors.push_back(e.what());
+      }
+    }
+  }
+  return errors;
+}
+
+std::shared_ptr<LoadedPlugin> PluginRegistry::load_file(const fs::path& file) {
+  std::error_code ec;
+  const fs::path canon = fs::weakly_canonical(file, ec);
+  for (const auto& p : plugins_)
+    if (p->path == canon) return p;
+
+  auto lib = std::make_shared<boost::dll::shared_library>();
+  try {
+    lib->load(canon, boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);
+  } catch (const std::exception& e) {
+    throw PluginError("cannot load plugin '" + canon.string() + "': " + dlerror_text(e));
+  }
+  if (!lib->has(kManifestSymbol)) {
+    throw PluginError("'" + canon.string() + "' is not an amflow plugin: it does not export the symbol '" +
+                      kManifestSymbol + "' (define it with AMFLOW_PLUGIN(...) in one source file)");
+  }
+  const auto& m = lib->get<const PluginManifest>(kManifestSymbol);
+  const std::string where = "plugin '" + canon.string() + "'";
+  if (m.magic != kManifestMagic)
+    throw PluginError(where + ": corrupt manifest (bad magic number)");
+  if (m.abi_version != AMFLOW_SDK_ABI_VERSION) {
+    throw PluginError(where + " was built against amflow SDK ABI version " +
+                      std::to_string(m.abi_version) + ", but this amflow uses ABI version " +
+                      std::to_string(AMFLOW_SDK_ABI_VERSION) + ": rebuild the plugin against this SDK");
+  }
+  if (std::strcmp(m.compiler, AMFLOW_COMPILER_ID) != 0 || std::strcmp(m.stdlib, AMFLOW_STDLIB_ID) != 0) {
+    throw PluginError(where + " was built with " + m.compiler + " / " + m.stdlib +
+                      ", but this amflow was built with " AMFLOW_COMPILER_ID " / " AMFLOW_STDLIB_ID
+                      ": C++ objects cannot cross that boundary; rebuild the plugin with the same toolchain");
+  }
+
+  auto plugin = std::make_shared<LoadedPlugin>();
+  plugin->name = m.plugin_name;
+  plugin->version = m.plugin_version;
+  plugin->path = canon;
+  plugin->manifest = &m;
+  plugin->library = lib;
+
+  for (const auto& p : plugins_) {
+    if (p->name == plugin->name)
+      throw PluginError(where + " is named '" + plugin->name + "', like the already loaded '" +
+                        p->path.string() + "'");
+  }
+
+  std::map<std::string, NodeTypeEntry> mine;
+  for (std::uint32_t i = 0; i < m.num_node_types; ++i) {
+    const NodeTypeInfo& info = m.node_types[i];
+    if (!info.name || !info.describe || !info.create)
+      throw PluginError(where + ": node type #" + std::to_string(i) + " is incomplete");
+    const std::string tname = info.name;
+    if (mine.count(tname))
+      throw PluginError(where + " declares node type '" + tname + "' twice");
+    if (const auto it = types_.find(tname); it != types_.end())
+      throw PluginError(where + " declares node type '" + tname + "', already provided by plugin '" +
+                        it->second.plugin->name + "' (" + it->second.plugin->path.string() + ")");
+    NodeTypeEntry e;
+    e.name = tname;
+    e.info = &info;
+    e.plugin = plugin;
+    try {
+      info.describe(e.spec);
+    } catch (const std::exception& ex) {
+      throw PluginError(where + ": describe() of node type '" + tname + "' threw: " + ex.what());
+    } catch (...) {
+      throw PluginError(where + ": describe() of node type '" + tname + "' threw a non-standard exception");
+    }
+    std::set<std::string> ports;
+    for (const auto& in : e.spec.inputs())
+      if (!ports.insert("in:" + in.name).second)
+        throw PluginError(where + ": node type '" + tname + "' declares input '" + in.name + "' twice");
+    for (const auto& out : e.spec.outputs())
+      if (!ports.insert("out:" + out.name).second)
+        throw PluginError(where + ": node type '" + tname + "' declares output '" + out.name + "' twice");
+    std::set<std::string> params;
+    for (const auto& p : e.spec.params())
+      if (!params.insert(p.name).second)
+        throw PluginError(where + ": node type '" + tname + "' declares parameter '" + p.name + "' twice");
+    mine.emplace(tname, std::move(e));
+  }
+  for (auto& [n, e] : mine) {
+    plugin->node_types.push_back(n);
+    types_.emplace(n, std::move(e));
+  }
+  plugins_.push_back(plugin);
+  return plugin;
+}
+
+const NodeTypeEntry* PluginRegistry::find_type(const std::string& type) const {
+  const auto it = types_.find(type);
+  return it == types_.end() ? nullptr : &it->second;
+}
+
+std::vector<std::string> PluginRegistry::type_names() const {
+  std::vector<std::string> n;
+  for (const auto& [k, v] : types_) n.push_back(k);
+  return n;
+}
+
+}  // namespace amflow

@@ -1,0 +1,81 @@
+#include "amflow/framework/recorder.hpp"
+
+#include <cmath>
+#include <map>
+
+namespace amflow {
+
+namespace {
+
+struct NameSink final : FieldSink {
+  std::vector<std::string> names;
+  std::map<std::string, int> seen;
+  std::string current;
+  int current_count = 0;
+  void value(std::string_view name, FieldShape shape, std::size_t index, std::size_t,
+             double) override {
+    std::string base(name);
+    if (index == 0) {
+      // Repeated field names (e.g. the waypoints of a plan) get #1, #2, ...
+      const int k = seen[base]++;
+      current = k == 0 ? base : base + "#" + std::to_string(k);
+    }
+    static const char* kXyz[] = {"x", "y", "z"};
+    static const char* kWxyz[] = {"w", "x", "y", "z"};
+    switch (shape) {
+      case FieldShape::kScalar: names.push_back(current); break;
+      case FieldShape::kVector3: names.push_back(current + "." + kXyz[index]); break;
+      case FieldShape::kQuaternion: names.push_back(current + "." + kWxyz[index]); break;
+      case FieldShape::kArray: names.push_back(current + "[" + std::to_string(index) + "]"); break;
+    }
+    (void)current_count;
+  }
+};
+
+struct ValueSink final : FieldSink {
+  std::vector<double>* out;
+  std::size_t start, count, n = 0;
+  void value(std::string_view, FieldShape, std::size_t, std::size_t, double v) override {
+    if (n < count) (*out)[start + n] = v;
+    ++n;
+  }
+};
+
+}  // namespace
+
+std::vector<std::string> field_columns(const MessageType& type, const void* msg) {
+  NameSink s;
+  type.visit(msg, s);
+  return s.names;
+}
+
+class Recorder::Tap final : public InputBase {
+ public:
+  Tap(Series& s, const MessageType& type)
+      : InputBase("record:" + s.topic, type, InputOptions{false, false, 0}), s_(s) {}
+  void deliver(const std::shared_ptr<const void>& msg) override {
+    if (s_.t.empty() && s_.columns.empty()) s_.columns = field_columns(type(), msg.get());
+    const std::size_t start = s_.values.size();
+    s_.values.resize(start + s_.columns.size(), std::nan(""));
+    ValueSink v;
+    v.out = &s_.values;
+    v.start = start;
+    v.count = s_.columns.size();
+    type().visit(msg.get(), v);
+    s_.t.push_back(type().stamp(msg.get()).seconds());
+  }
+
+ private:
+  Series& s_;
+};
+
+InputBase& Recorder::add(const std::string& topic, const MessageType& type) {
+  auto s = std::make_unique<Series>();
+  s->topic = topic;
+  s->type = std::string(type.name);
+  series_.push_back(std::move(s));
+  taps_.push_back(std::make_unique<Tap>(*series_.back(), type));
+  return *taps_.back();
+}
+
+}  // namespace amflow
