@@ -1,1 +1,39 @@
+# Engine tests, test plugins (healthy and deliberately broken) and the
+# pipeline fixtures.
+set(AMFLOW_TEST_PLUGIN_DIR "${CMAKE_BINARY_DIR}/tests/plugins")
+foreach(p testkit broken_no_manifest broken_wrong_abi broken_wrong_compiler broken_ctor_throws
+          broken_step_throws broken_duplicate_type broken_missing_symbol clashing_type)
+  add_library(amflow_${p} MODULE plugins/${p}.cpp)
+  target_link_libraries(amflow_${p} PRIVATE amflow::sdk)
+  set_target_properties(amflow_${p} PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON LIBRARY_OUTPUT_DIRECTORY "${AMFLOW_TEST_PLUGIN_DIR}")
+  list(APPEND AMFLOW_TEST_PLUGINS amflow_${p})
+endforeach()
 
+set(test_defs
+  AMFLOW_TEST_PLUGIN_DIR="${AMFLOW_TEST_PLUGIN_DIR}"
+  AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}"
+  AMFLOW_TEST_PIPELINE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/pipelines"
+  AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  AMFLOW_EXE="$<TARGET_FILE:amflow>")
+
+add_executable(test_engine
+  test_pipeline_fixtures.cpp
+  test_pipeline_loader.cpp
+  test_plugin_loader.cpp
+  test_engine.cpp
+  test_sdk.cpp
+  test_cli.cpp)
+target_link_libraries(test_engine PRIVATE amflow_framework GTest::gtest_main SQLite::SQLite3)
+target_compile_definitions(test_engine PRIVATE ${test_defs})
+add_dependencies(test_engine ${AMFLOW_TEST_PLUGINS} amflow amflow_basic)
+gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 60)
+
+# The out-of-tree plugin example, built against a temporary install of amflow.
+add_test(NAME example_thirdparty_plugin
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBUILD_DIR=${CMAKE_BINARY_DIR}
+    -DWORK_DIR=${CMAKE_BINARY_DIR}/example-thirdparty
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_thirdparty_example.cmake)
+set_tests_properties(example_thirdparty_plugin PROPERTIES TIMEOUT 600)

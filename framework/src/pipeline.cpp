@@ -123,14 +123,14 @@ YNode load_with_includes(const fs::path& file, std::vector<fs::path>& stack, con
 // ---------------------------------------------------------------- vars
 
 std::regex& var_regex() {
-  static std::regex re(R"(\$\{([A-Za-z_][A-Za-z0-9_]*)\})");
+  static std::regex re(R"(\$\(([A-Za-z_][A-Za-z0-9_]*)\))");  // see protect_variables()
   return re;
 }
 
 void substitute(YNode& n, const YNode& vars, const std::string& path) {
   if (n.is_scalar()) {
     const std::string& t = n.text();
-    if (t.find("${") == std::string::npos) return;
+    if (t.find("$(") == std::string::npos) return;
     std::smatch m;
     // A scalar that is exactly one variable takes the variable's value (and
     // so its type: a number stays a number).

@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 namespace amflow {
@@ -133,9 +134,18 @@ YNode convert(const YAML::Node& n, const std::shared_ptr<const std::string>& fil
   return {};
 }
 
+// `${name}` is not valid inside YAML flow collections ('{' and '}' are
+// indicators), yet `{ rate: ${ctrl_rate} }` is what users write. Before
+// parsing, each reference becomes `$(name)`, of the same length so that
+// every column stays right; substitution looks for that form.
+std::string protect_variables(const std::string& text) {
+  static const std::regex re(R"(\$\{([A-Za-z_][A-Za-z0-9_]*)\})");
+  return std::regex_replace(text, re, "$$($1)");
+}
+
 YNode parse(const std::string& text, const std::shared_ptr<const std::string>& file) {
   try {
-    const YAML::Node root = YAML::Load(text);
+    const YAML::Node root = YAML::Load(protect_variables(text));
     YNode r = convert(root, file);
     if (!r.loc().known()) r.set_loc(Loc{file, 1, 1});
     return r;

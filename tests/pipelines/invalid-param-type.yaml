@@ -1,0 +1,8 @@
+# expect-error: invalid-param-type.yaml:6:46 nodes.pid.params.kp: expected a number, got 'high'
+amflow: 1
+plugins: [basic]
+clock: { duration: 1.0 }
+nodes:
+  pid: { type: pid, rate: 100, params: { kp: high } }
+  ref: { type: signal_generator }
+edges: [ref.signal -> pid.reference, ref.signal -> pid.measurement]

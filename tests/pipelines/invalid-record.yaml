@@ -1,0 +1,8 @@
+# expect-error: invalid-record.yaml:8:10 record: node 'src' has no output 'outt'; did you mean 'out'\?; outputs: out
+amflow: 1
+plugins: [testkit]
+clock: { duration: 1.0 }
+nodes:
+  src: { type: counter, rate: 10 }
+edges: []
+record: [src.outt]

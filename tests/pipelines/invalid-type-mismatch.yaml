@@ -1,0 +1,9 @@
+# expect-error: invalid-type-mismatch.yaml:9:5 type mismatch: output 'imu.imu' sends amflow.msgs.Imu but input 'dst.in' expects amflow.msgs.Scalar
+amflow: 1
+plugins: [testkit]
+clock: { duration: 1.0 }
+nodes:
+  imu: { type: imu_source, rate: 200 }
+  dst: { type: sink, rate: 10 }
+edges:
+  - imu.imu -> dst.in

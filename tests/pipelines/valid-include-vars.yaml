@@ -1,0 +1,8 @@
+# Includes a base file, overrides one of its nodes and uses variables.
+amflow: 1
+name: include_vars
+include: [common/base.yaml]
+vars: { fast: 50, start_at: 7 }
+nodes:
+  src: { type: counter, rate: ${fast}, params: { start: ${start_at} } }
+  label: { type: signal_generator, rate: 5, params: { waveform: "${shape}" } }

@@ -1,0 +1,93 @@
+// The amflow command as a user runs it: exit statuses and what it prints.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <regex>
+#include <string>
+
+#include "test_support.hpp"
+
+namespace {
+
+struct Result {
+  int status;
+  std::string output;  // stdout and stderr
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = "AMFLOW_PLUGIN_PATH=" AMFLOW_TEST_PLUGIN_DIR " " AMFLOW_EXE " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+const std::string kFixtures = AMFLOW_TEST_PIPELINE_DIR;
+const std::string kExample = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/examples/pid_mass.yaml";
+
+}  // namespace
+
+TEST(Cli, InvalidPipelineExitsWith2AndShowsTheLine) {
+  const auto r = run("check " + kFixtures + "/invalid-unknown-node-type.yaml");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_TRUE(std::regex_search(r.output, std::regex("invalid-unknown-node-type.yaml:6:16: error: nodes.src.type: "
+                                                     "unknown node type 'countr'; did you mean 'counter'")))
+      << r.output;
+  EXPECT_NE(r.output.find("src: { type: countr, rate: 10 }"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("nothing was run"), std::string::npos);
+}
+
+TEST(Cli, RunWritesTheRunFolderAndPrintsASummary) {
+  const auto out = amflow::test::temp_dir("runs");
+  const auto r = run("run " + kExample + " --out " + out.string() + " --set clock.duration=2");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(std::regex_search(r.output, std::regex("run 'pid_mass' seed 1 completed: 2.00 s of sim time"))) << r.output;
+  EXPECT_NE(r.output.find("rms_error"), std::string::npos);
+  int folders = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(out))
+    if (e.path().filename() == "metrics.json") ++folders;
+  EXPECT_EQ(folders, 1);
+}
+
+TEST(Cli, FaultingRunExitsWith1NamingTheNode) {
+  const auto out = amflow::test::temp_dir("runs");
+  const auto file = amflow::test::write_file(out / "flaky.yaml", "amflow: 1\nplugins: [broken_step_throws]\n"
+                                                                 "nodes:\n  motor: { type: flaky }\n");
+  const auto r = run("run " + file.string() + " --out " + out.string());
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("node 'motor' (flaky) failed at t = 0.5"), std::string::npos) << r.output;
+}
+
+TEST(Cli, BadSetPathExitsWith2) {
+  const auto r = run("check " + kExample + " --set nodes.pdi.params.kp=3");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("no key 'pdi' under 'nodes'; did you mean 'pid'?"), std::string::npos) << r.output;
+}
+
+TEST(Cli, PluginsJsonListsTypesPortsAndParams) {
+  const auto r = run("plugins --json");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.output.find("\"name\": \"signal_generator\""), std::string::npos);
+  EXPECT_NE(r.output.find("\"type\": \"amflow.msgs.Scalar\""), std::string::npos);
+  EXPECT_NE(r.output.find("\"default\": \"sine\""), std::string::npos);
+  EXPECT_NE(r.output.find("broken_wrong_abi"), std::string::npos);  // listed under errors
+}
+
+TEST(Cli, GraphPrintsDot) {
+  const auto r = run("graph " + kExample);
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.output.find("digraph \"pid_mass\""), std::string::npos);
+  EXPECT_NE(r.output.find("\"pid\":o_command -> \"plant\":i_force"), std::string::npos) << r.output;
+}
+
+TEST(Cli, EverySubcommandHasHelp) {
+  for (const char* sub : {"run", "check", "graph", "plugins"}) {
+    const auto r = run(std::string(sub) + " --help");
+    EXPECT_EQ(r.status, 0) << sub;
+    EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub;
+  }
+  EXPECT_EQ(run("frobnicate").status, 2);
+}

@@ -1,0 +1,305 @@
+// The executors: multi-rate schedule, execution order, determinism, faults,
+// the non-finite guard, modelled latency, realtime pacing and recording.
+#include <sqlite3.h>
+
+#include <cmath>
+#include <regex>
+
+#include "amflow/framework/run_dir.hpp"
+#include "test_support.hpp"
+
+using namespace amflow;
+
+namespace {
+const char* kHeader = "amflow: 1\nplugins: [testkit, basic]\n";
+std::string pipeline(const std::string& clock, const std::string& body) {
+  return std::string(kHeader) + "clock: " + clock + "\n" + body;
+}
+}  // namespace
+
+TEST(SimExecutor, MultiRateScheduleRunsEachNodeAtItsRate) {
+  // 30 Hz has no integer period in ns: activations at floor(k 1e9 / 30) must
+  // still give exactly 30 per second.
+  auto l = test::load_text(pipeline("{ duration: 2.0 }", R"(nodes:
+  a: { type: counter, rate: 1000 }
+  b: { type: counter, rate: 30 }
+  c: { type: counter, rate: 7 }
+  sa: { type: sink, rate: 1000 }
+  sb: { type: sink, trigger: in }
+edges: [a.out -> sa.in, b.out -> sb.in]
+)"));
+  const RunResult r = l->run();
+  ASSERT_EQ(r.status, RunStatus::kCompleted);
+  EXPECT_EQ(r.nodes[0].steps, 2000u);
+  EXPECT_EQ(r.nodes[1].steps, 60u);
+  EXPECT_EQ(r.nodes[2].steps, 14u);
+  EXPECT_EQ(r.metrics.at("sb.count"), 60.0);
+  EXPECT_NEAR(r.metrics.at("sb.last_stamp"), std::floor(59 * 1e9 / 30) * 1e-9, 1e-12);
+}
+
+TEST(SimExecutor, FeedthroughChainDeliversWithinTheSameTick) {
+  // Declared in reverse order on purpose: the engine must order them.
+  auto l = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
+  dst: { type: sink, rate: 10 }
+  r2: { type: relay, rate: 10 }
+  r1: { type: relay, rate: 10 }
+  src: { type: counter, rate: 10 }
+edges: [src.out -> r1.in, r1.out -> r2.in, r2.out -> dst.in]
+)"));
+  const RunResult r = l->run();
+  EXPECT_EQ(r.metrics.at("dst.count"), 10.0);
+  EXPECT_EQ(r.metrics.at("dst.max_delay"), 0.0);  // same tick: no delay at all
+  EXPECT_EQ(r.metrics.at("dst.last"), 9.0);
+  const auto& order = l->graph.order;
+  EXPECT_EQ(l->graph.nodes[order.front()].config->name, "src");
+  EXPECT_EQ(l->graph.nodes[order.back()].config->name, "dst");
+}
+
+TEST(SimExecutor, NonFeedthroughInputSeesThePreviousTick) {
+  auto l = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
+  src: { type: counter, rate: 10 }
+  d: { type: delay, rate: 10 }
+  dst: { type: sink, rate: 10 }
+edges: [src.out -> d.in, d.out -> dst.in]
+)"));
+  const RunResult r = l->run();
+  // delay publishes (previous input + 1): 0, then 0+1, 1+1, ... 8+1 at the 10th step.
+  EXPECT_EQ(r.metrics.at("dst.last"), 9.0);
+}
+
+TEST(SimExecutor, ModelledLatencyDelaysOutputsExactlyAndSkipsBusyActivations) {
+  auto l = test::load_text(pipeline("{ duration: 2.0 }", R"(nodes:
+  policy: { type: counter, rate: 10, latency: 0.05 }
+  slow: { type: counter, rate: 10, latency: 0.25 }
+  dst: { type: sink, trigger: in }
+  dst2: { type: sink, trigger: in }
+edges: [policy.out -> dst.in, slow.out -> dst2.in]
+)"));
+  const RunResult r = l->run();
+  ASSERT_EQ(r.status, RunStatus::kCompleted);
+  EXPECT_NEAR(r.metrics.at("dst.min_delay"), 0.05, 1e-12);
+  EXPECT_NEAR(r.metrics.at("dst.max_delay"), 0.05, 1e-12);
+  EXPECT_EQ(r.metrics.at("dst.count"), 20.0);
+  // 0.25 s of compute at 10 Hz: busy for 2 more activations after each start
+  // (0.1, 0.2 skipped), so it starts at 0.0, 0.3, 0.6, ... 1.8: 7 runs.
+  EXPECT_EQ(r.nodes[1].steps, 7u);
+  EXPECT_EQ(r.nodes[1].overruns, 13u);
+  EXPECT_EQ(r.metrics.at("engine.overruns.slow"), 13.0);
+  EXPECT_NEAR(r.metrics.at("dst2.min_delay"), 0.25, 1e-12);
+}
+
+TEST(SimExecutor, SameSeedGivesIdenticalBytesDifferentSeedDoesNot) {
+  const std::string yaml = pipeline("{ duration: 1.0, seed: 11 }", R"(nodes:
+  n: { type: noise, rate: 100 }
+  dst: { type: sink, rate: 100 }
+  gen: { type: signal_generator, rate: 50, params: { noise_std: 0.3 } }
+edges: [n.out -> dst.in]
+record: [n.out, gen.signal]
+)");
+  auto a = test::load_text(yaml);
+  auto b = test::load_text(yaml);
+  LoadOptions other;
+  other.seed = 12;
+  auto c = test::load_text(yaml, other);
+  const RunResult ra = a->run(), rb = b->run(), rc = c->run();
+  EXPECT_EQ(metrics_json(ra), metrics_json(rb));
+  EXPECT_NE(metrics_json(ra), metrics_json(rc));
+  ASSERT_EQ(a->recorder.series().size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(a->recorder.series()[i]->values, b->recorder.series()[i]->values);
+    EXPECT_NE(a->recorder.series()[i]->values, c->recorder.series()[i]->values);
+  }
+  // The noise is N(0,1): 100 samples have a mean within 4 sigma/sqrt(100).
+  EXPECT_NEAR(ra.metrics.at("dst.sum") / 100.0, 0.0, 0.4);
+}
+
+TEST(SimExecutor, AddingANodeDoesNotChangeAnotherNodesRandomStream) {
+  const std::string base = pipeline("{ duration: 0.5, seed: 5 }", R"(nodes:
+  n: { type: noise, rate: 100 }
+  dst: { type: sink, rate: 100 }
+EXTRA
+edges: [n.out -> dst.in]
+)");
+  auto a = test::load_text(std::regex_replace(base, std::regex("EXTRA\n"), ""));
+  auto b = test::load_text(std::regex_replace(base, std::regex("EXTRA"), "  other: { type: noise, rate: 100 }"));
+  EXPECT_EQ(a->run().metrics.at("dst.sum"), b->run().metrics.at("dst.sum"));
+}
+
+TEST(Faults, StopPolicyEndsTheRunWithTheNodesName) {
+  auto l = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
+  t: { type: thrower, rate: 10, params: { throw_at_step: 3 } }
+  dst: { type: sink, rate: 10 }
+edges: [t.out -> dst.in]
+)"));
+  const RunResult r = l->run();
+  EXPECT_EQ(r.status, RunStatus::kFaulted);
+  EXPECT_TRUE(std::regex_search(r.message, std::regex("node 't' \\(thrower\\) failed at t = 0.30* s: step threw: "
+                                                      "deliberate failure at step 3")))
+      << r.message;
+  EXPECT_EQ(r.metrics.at("dst.last"), 2.0);  // the failing step's output never arrived
+  EXPECT_EQ(r.metrics.at("engine.faults.t"), 1.0);
+}
+
+TEST(Faults, HoldLastKeepsRunningAndDropsOnlyTheFailedStepsOutput) {
+  auto l = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
+  t: { type: thrower, rate: 10, on_fault: hold_last, params: { throw_at_step: 3 } }
+  dst: { type: sink, rate: 10 }
+edges: [t.out -> dst.in]
+)"));
+  const RunResult r = l->run();
+  EXPECT_EQ(r.status, RunStatus::kCompleted);
+  EXPECT_EQ(r.metrics.at("dst.count"), 9.0);            // 10 steps, one dropped
+  EXPECT_EQ(r.metrics.at("dst.sum"), 45.0 - 3.0);       // 0..9 without 3
+  EXPECT_EQ(r.metrics.at("engine.faults"), 1.0);
+}
+
+TEST(Faults, DisablePolicyStopsSteppingTheNode) {
+  auto l = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
+  t: { type: thrower, rate: 10, on_fault: disable, params: { throw_at_step: 4, keep_throwing: true } }
+  dst: { type: sink, rate: 10 }
+edges: [t.out -> dst.in]
+)"));
+  const RunResult r = l->run();
+  EXPECT_EQ(r.status, RunStatus::kCompleted);
+  EXPECT_EQ(r.nodes[0].steps, 5u);
+  EXPECT_TRUE(r.nodes[0].disabled);
+  EXPECT_EQ(r.metrics.at("dst.last"), 3.0);
+}
+
+TEST(Faults, NonFiniteCommandNeverReachesItsConsumer) {
+  auto l = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
+  ctrl: { type: nan_command, rate: 100, on_fault: hold_last, params: { nan_at_step: 5 } }
+  drv: { type: command_sink, rate: 100 }
+edges: [ctrl.command -> drv.command]
+)"));
+  const RunResult r = l->run();
+  EXPECT_EQ(r.status, RunStatus::kCompleted);
+  EXPECT_EQ(r.metrics.at("drv.nonfinite"), 0.0);
+  EXPECT_EQ(r.metrics.at("drv.count"), 99.0);
+  EXPECT_EQ(r.metrics.at("engine.faults.ctrl"), 1.0);
+  auto s = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
+  ctrl: { type: nan_command, rate: 100, params: { nan_at_step: 5 } }
+  drv: { type: command_sink, rate: 100 }
+edges: [ctrl.command -> drv.command]
+)"));
+  const RunResult rs = s->run();
+  EXPECT_EQ(rs.status, RunStatus::kFaulted);
+  EXPECT_TRUE(std::regex_search(rs.message, std::regex("published a non-finite value on output 'command' "
+                                                       "\\(amflow.msgs.WholeBodyCommand, field 'f' component 1\\)")))
+      << rs.message;
+}
+
+TEST(Inputs, QueueKeepsOrderAndCountsDrops) {
+  auto l = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
+  src: { type: counter, rate: 100 }
+  q: { type: queue_sink, rate: 10 }
+edges: [src.out -> q.in]
+)"));
+  const RunResult r = l->run();
+  // t = 0: 1 message popped. Each of the 9 later consumer steps finds 10 new
+  // messages of which the queue kept the last 4 (6 dropped). The 9 messages
+  // after the last consumer step leave 4 queued and 5 more dropped.
+  EXPECT_EQ(r.metrics.at("q.popped"), 1.0 + 9 * 4.0);
+  EXPECT_EQ(r.metrics.at("q.dropped"), 9 * 6.0 + 5.0);
+  EXPECT_EQ(r.metrics.at("q.out_of_order"), 0.0);
+}
+
+TEST(Metrics, SameKeyFromTwoNodesIsReported) {
+  auto l = test::load_text(pipeline("{ duration: 0.2 }", R"(nodes:
+  src: { type: counter, rate: 10 }
+  m1: { type: tracking_metrics, rate: 10 }
+  m2: { type: tracking_metrics, rate: 10 }
+edges: [src.out -> m1.reference, src.out -> m1.measured, src.out -> m2.reference, src.out -> m2.measured]
+)"));
+  const RunResult r = l->run();
+  ASSERT_EQ(r.metric_conflicts.size(), 3u);
+  EXPECT_TRUE(std::regex_search(r.metric_conflicts[0], std::regex("set by both 'm1' and 'm2'")));
+}
+
+TEST(RealtimeExecutor, PacesToTheWallClockAndCountsDeadlineMisses) {
+  auto l = test::load_text(pipeline("{ mode: realtime, duration: 0.3 }", R"(nodes:
+  slow: { type: busy, rate: 100, params: { busy_seconds: 0.02 } }
+  src: { type: counter, rate: 100 }
+  dst: { type: sink, rate: 100 }
+edges: [src.out -> dst.in]
+)"));
+  const auto w0 = std::chrono::steady_clock::now();
+  const RunResult r = l->run();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  ASSERT_EQ(r.status, RunStatus::kCompleted);
+  EXPECT_GE(wall, 0.3);                         // never faster than the wall clock
+  EXPECT_GT(r.nodes[0].deadline_misses, 10u);   // 20 ms of work every 10 ms
+  EXPECT_EQ(r.nodes[0].steps, 30u);             // every activation still happens
+  EXPECT_EQ(r.metrics.at("engine.deadline_misses.slow"), static_cast<double>(r.nodes[0].deadline_misses));
+}
+
+TEST(RealtimeExecutor, AsyncNodeRunsOnItsOwnThreadAndSkipsWhileBusy) {
+  auto l = test::load_text(pipeline("{ mode: realtime, duration: 0.4 }", R"(nodes:
+  policy: { type: busy, rate: 100, latency: 0.001, params: { busy_seconds: 0.05 } }
+  dst: { type: sink, trigger: in }
+edges: [policy.out -> dst.in]
+)"));
+  const RunResult r = l->run();
+  ASSERT_EQ(r.status, RunStatus::kCompleted);
+  EXPECT_GT(r.nodes[0].overruns, 20u);  // 50 ms of work at 100 Hz: most activations skipped
+  EXPECT_GE(r.metrics.at("dst.count"), 2.0);
+  EXPECT_GE(r.metrics.at("dst.min_delay"), 0.0);
+}
+
+TEST(RunDirectory, WritesMetricsPipelineAndSeriesToSqlite) {
+  const auto out = test::temp_dir("runs");
+  auto l = test::load_text(pipeline("{ duration: 0.5, seed: 2 }", R"(name: rd
+nodes:
+  src: { type: counter, rate: 10 }
+  dst: { type: sink, rate: 10 }
+edges: [src.out -> dst.in]
+record: [src.out]
+)"));
+  RunDirectory dir(out, l->cfg);
+  dir.write_pipeline(l->graph);
+  const RunResult r = l->run();
+  dir.write_results(l->graph, r, l->recorder);
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "metrics.json"));
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "pipeline.yaml"));
+  EXPECT_NE(dir.path().string().find("rd/"), std::string::npos);
+  EXPECT_NE(dir.path().filename().string().find("-seed2"), std::string::npos);
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open((dir.path() / "run.db").c_str(), &db), SQLITE_OK);
+  auto scalar = [&](const char* sql) {
+    sqlite3_stmt* s = nullptr;
+    EXPECT_EQ(sqlite3_prepare_v2(db, sql, -1, &s, nullptr), SQLITE_OK) << sqlite3_errmsg(db);
+    double v = NAN;
+    if (sqlite3_step(s) == SQLITE_ROW) v = sqlite3_column_double(s, 0);
+    sqlite3_finalize(s);
+    return v;
+  };
+  EXPECT_EQ(scalar("SELECT COUNT(*) FROM \"ts:src.out\""), 5.0);
+  EXPECT_EQ(scalar("SELECT SUM(value) FROM \"ts:src.out\""), 0 + 1 + 2 + 3 + 4.0);
+  EXPECT_EQ(scalar("SELECT MAX(t) FROM \"ts:src.out\""), 0.4);
+  EXPECT_EQ(scalar("SELECT value FROM metrics WHERE key = 'dst.count'"), 5.0);
+  EXPECT_EQ(scalar("SELECT value FROM params WHERE node = 'src' AND name = 'start'"), 0.0);
+  EXPECT_EQ(scalar("SELECT steps FROM nodes WHERE name = 'dst'"), 5.0);
+  sqlite3_close(db);
+}
+
+TEST(PlantThroughEngine, MassUnderConstantForceMatchesClosedForm) {
+  // m x'' = F - c x' from rest: x(t) = F/c (t - (1 - e^{-a t})/a), a = c/m.
+  auto l = test::load_text(pipeline("{ duration: 2.0 }", R"(nodes:
+  f: { type: signal_generator, rate: 1000, params: { waveform: constant, amplitude: 3.0 } }
+  plant: { type: mass_plant, rate: 250, params: { mass: 2.0, damping: 0.8 } }
+  probe: { type: gain, trigger: in }
+edges: [f.signal -> plant.force, plant.position -> probe.in]
+record: [probe.out]
+)"));
+  l->run();
+  const Series& s = *l->recorder.series()[0];
+  ASSERT_EQ(s.rows(), 500u);
+  const double a = 0.8 / 2.0;
+  for (std::size_t i = 1; i < s.rows(); i += 37) {
+    // The generator runs first in each tick, so the plant's step over
+    // [t - h, t] already holds the force: it acts from t = 0.
+    const double t = s.t[i];
+    const double x = 3.0 / 0.8 * (t - (1.0 - std::exp(-a * t)) / a);
+    EXPECT_NEAR(s.values[i], x, 1e-9) << "t = " << s.t[i];
+  }
+}

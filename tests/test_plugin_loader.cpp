@@ -1,0 +1,116 @@
+// Each deliberately broken plugin is rejected by the real loader with a
+// message that says what is wrong; healthy plugins are indexed.
+#include <regex>
+
+#include "test_support.hpp"
+
+using namespace amflow;
+
+namespace {
+std::string load_error(const std::string& name) {
+  PluginRegistry reg(test::plugin_dirs());
+  try {
+    reg.load(name);
+  } catch (const PluginError& e) {
+    return e.what();
+  }
+  return "(loaded)";
+}
+#define EXPECT_MATCH(text, pattern) \
+  EXPECT_TRUE(std::regex_search(text, std::regex(pattern))) << "text: " << text << "\npattern: " << pattern
+}  // namespace
+
+TEST(PluginLoader, LoadsHealthyPluginAndIndexesItsTypes) {
+  PluginRegistry reg(test::plugin_dirs());
+  const auto p = reg.load("testkit");
+  EXPECT_EQ(p->name, "testkit");
+  EXPECT_EQ(p->version, "1.0.0");
+  const auto* t = reg.find_type("counter");
+  ASSERT_NE(t, nullptr);
+  ASSERT_EQ(t->spec.outputs().size(), 1u);
+  EXPECT_EQ(t->spec.outputs()[0].type->name, "amflow.msgs.Scalar");
+  EXPECT_EQ(reg.load("testkit"), p);  // loading twice returns the same plugin
+}
+
+TEST(PluginLoader, RejectsLibraryWithoutManifest) {
+  EXPECT_MATCH(load_error("broken_no_manifest"),
+               "amflow_broken_no_manifest.so' is not an amflow plugin: it does not export the symbol "
+               "'amflow_plugin_manifest'");
+}
+
+TEST(PluginLoader, RejectsWrongAbiNamingBothVersionsWithoutCallingIt) {
+  // The plugin's describe() and create() throw: reaching them would show
+  // in the message instead of the ABI text.
+  EXPECT_MATCH(load_error("broken_wrong_abi"),
+               "built against amflow SDK ABI version 999, but this amflow uses ABI version 1: rebuild");
+}
+
+TEST(PluginLoader, RejectsOtherCompilerOrStandardLibrary) {
+  EXPECT_MATCH(load_error("broken_wrong_compiler"), "built with clang 3 / libc\\+\\+ 1000, but this amflow was built with gcc");
+}
+
+TEST(PluginLoader, QuotesDlerrorForMissingSymbol) {
+  EXPECT_MATCH(load_error("broken_missing_symbol"),
+               "cannot load plugin '.*amflow_broken_missing_symbol.so': .*undefined symbol: "
+               "amflow_symbol_that_no_library_defines");
+}
+
+TEST(PluginLoader, QuotesDlerrorForFileThatIsNotASharedObject) {
+  const auto dir = test::temp_dir("fake");
+  test::write_file(dir / "amflow_fake.so", "this is not an ELF file\n");
+  PluginRegistry reg({dir});
+  try {
+    reg.load("fake");
+    FAIL() << "loaded a text file";
+  } catch (const PluginError& e) {
+    EXPECT_MATCH(std::string(e.what()), "cannot load plugin '.*amflow_fake.so': .*(invalid ELF header|file too short)");
+  }
+}
+
+TEST(PluginLoader, RejectsDuplicateTypeWithinPlugin) {
+  EXPECT_MATCH(load_error("broken_duplicate_type"), "declares node type 'dup' twice");
+}
+
+TEST(PluginLoader, RejectsTypeAlreadyProvidedByAnotherPlugin) {
+  PluginRegistry reg(test::plugin_dirs());
+  reg.load("testkit");
+  try {
+    reg.load("clashing_type");
+    FAIL() << "accepted a clashing type";
+  } catch (const PluginError& e) {
+    EXPECT_MATCH(std::string(e.what()), "declares node type 'counter', already provided by plugin 'testkit'");
+  }
+  EXPECT_NE(reg.find_type("counter"), nullptr);  // the first one is still there
+}
+
+TEST(PluginLoader, MissingPluginListsSearchedPathsAndSuggests) {
+  const std::string msg = load_error("testkti");
+  EXPECT_MATCH(msg, "plugin 'testkti' not found; did you mean 'testkit'\\?");
+  EXPECT_MATCH(msg, "searched: .*tests/plugins/amflow_testkti.so");
+  EXPECT_MATCH(msg, "available plugins: .*testkit");
+}
+
+TEST(PluginLoader, ConstructorThrowIsContainedAndNamed) {
+  auto l = test::load_text("amflow: 1\nplugins: [broken_ctor_throws]\nnodes:\n  dev: { type: needs_hardware }\n");
+  const std::string msg = test::config_error_of([&] { Engine e(l->graph, {}); });
+  EXPECT_MATCH(msg, "pipeline.yaml:4:3: error: nodes.dev: node 'dev' \\(type 'needs_hardware' from plugin "
+                    "'broken_ctor_throws'\\): constructor threw: serial device /dev/ttyACM7 not found");
+}
+
+TEST(PluginLoader, StepThrowStopsTheRunNamingTheNode) {
+  auto l = test::load_text(
+      "amflow: 1\nplugins: [broken_step_throws]\nclock: { duration: 2.0 }\nnodes:\n  motor: { type: flaky }\n");
+  const RunResult r = l->run();
+  EXPECT_EQ(r.status, RunStatus::kFaulted);
+  EXPECT_MATCH(r.message, "node 'motor' \\(flaky\\) failed at t = 0.50* s: step threw: lost contact with the motor controller");
+  EXPECT_EQ(r.nodes[0].steps, 51u);  // 0.00 .. 0.50 at 100 Hz
+}
+
+TEST(PluginLoader, LoadAllFindsEveryPluginAndReportsBrokenOnes) {
+  PluginRegistry reg(test::plugin_dirs());
+  const auto errors = reg.load_all();
+  EXPECT_NE(reg.find_type("signal_generator"), nullptr);
+  EXPECT_NE(reg.find_type("counter"), nullptr);
+  // no manifest, wrong ABI, wrong compiler, missing symbol, duplicate type, clashing type
+  EXPECT_EQ(errors.size(), 6u) << ::testing::PrintToString(errors);
+}

@@ -1,0 +1,140 @@
+// SDK pieces plugin authors use directly: time, the seeded generator,
+// rotations, message flattening and the output pool.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numeric>
+
+#include "amflow/math/rotation.hpp"
+#include "amflow/msgs/all.hpp"
+#include "amflow/ports.hpp"
+#include "amflow/rng.hpp"
+#include "amflow/framework/recorder.hpp"
+
+using namespace amflow;
+
+TEST(Time, ConvertsAndSchedulesWithoutDrift) {
+  EXPECT_EQ(Time::from_seconds(1.5).ns, 1500000000);
+  EXPECT_EQ(Time::from_seconds(-0.25).ns, -250000000);
+  EXPECT_DOUBLE_EQ(Time{2500000000}.seconds(), 2.5);
+  EXPECT_EQ(activation_time(30, 30.0).ns, 1000000000);
+  EXPECT_EQ(activation_time(1, 30.0).ns, 33333333);
+  EXPECT_EQ(activation_time(3000, 30.0).ns, 100000000000);
+}
+
+TEST(Rng, SameSeedSameNumbersAndKnownMoments) {
+  Rng a(42), b(42), c(43);
+  for (int i = 0; i < 10; ++i) EXPECT_EQ(a.bits(), b.bits());
+  EXPECT_NE(Rng(42).bits(), c.bits());
+  // First output of the standard mt19937_64 seeded with 5489 (C++ standard, [rand.predef]:
+  // the 10000th is 9981545732273789042); checks we use the standard engine.
+  Rng d(5489);
+  for (int i = 0; i < 9999; ++i) d.bits();
+  EXPECT_EQ(d.bits(), 9981545732273789042ull);
+  Rng n(7);
+  const int N = 200000;
+  double s = 0, s2 = 0, s4 = 0;
+  for (int i = 0; i < N; ++i) {
+    const double x = n.normal(1.0, 2.0);
+    s += x;
+    s2 += (x - 1) * (x - 1);
+    s4 += std::pow((x - 1) / 2.0, 4);
+  }
+  EXPECT_NEAR(s / N, 1.0, 4 * 2.0 / std::sqrt(N));
+  EXPECT_NEAR(s2 / N, 4.0, 0.05);
+  EXPECT_NEAR(s4 / N, 3.0, 0.06);  // kurtosis of a normal
+  double u = 0;
+  for (int i = 0; i < N; ++i) u += n.uniform(-1, 3);
+  EXPECT_NEAR(u / N, 1.0, 0.02);
+  EXPECT_NE(Rng::derive_seed(1, "a"), Rng::derive_seed(1, "b"));
+  EXPECT_NE(Rng::derive_seed(1, "a"), Rng::derive_seed(2, "a"));
+}
+
+TEST(Rotation, EulerZyxMatchesAxisAngleProductAndRoundTrips) {
+  const Eigen::Vector3d eta(0.3, -0.4, 2.0);
+  const Eigen::Matrix3d R = math::euler_zyx_to_rotation(eta);
+  const Eigen::Matrix3d Rz = Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d Ry = Eigen::AngleAxisd(-0.4, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d Rx = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  EXPECT_TRUE(R.isApprox(Rz * Ry * Rx, 1e-14));
+  EXPECT_TRUE(math::rotation_to_euler_zyx(R).isApprox(eta, 1e-12));
+}
+
+TEST(Rotation, Rot6dRoundTripsAndOrthonormalises) {
+  const Eigen::Matrix3d R = math::euler_zyx_to_rotation({0.1, 0.7, -1.2});
+  EXPECT_TRUE(math::rot6d_to_rotation(math::rotation_to_rot6d(R)).isApprox(R, 1e-14));
+  Eigen::Matrix<double, 6, 1> noisy = 3.0 * math::rotation_to_rot6d(R);
+  noisy(4) += 0.2;
+  const Eigen::Matrix3d Q = math::rot6d_to_rotation(noisy);
+  EXPECT_TRUE((Q.transpose() * Q).isApprox(Eigen::Matrix3d::Identity(), 1e-14));
+  EXPECT_NEAR(Q.determinant(), 1.0, 1e-14);
+  EXPECT_TRUE(Q.col(0).isApprox(R.col(0), 1e-14));  // first column only rescaled
+}
+
+TEST(Rotation, So3ExpLogAreInverseAndMatchRodrigues) {
+  const Eigen::Vector3d w(0.3, -0.2, 0.9);
+  const Eigen::Matrix3d K = math::skew(w / w.norm());
+  const double th = w.norm();
+  const Eigen::Matrix3d rodrigues = Eigen::Matrix3d::Identity() + std::sin(th) * K + (1 - std::cos(th)) * K * K;
+  EXPECT_TRUE(math::so3_exp(w).isApprox(rodrigues, 1e-14));
+  EXPECT_TRUE(math::so3_log(math::so3_exp(w)).isApprox(w, 1e-12));
+  EXPECT_NEAR(math::wrap_angle(3 * M_PI), M_PI, 1e-12);
+  EXPECT_NEAR(math::wrap_angle(-0.5), -0.5, 1e-15);
+}
+
+TEST(Messages, FlattenToNamedColumns) {
+  msgs::BaseState s;
+  s.p = {1, 2, 3};
+  const auto cols = field_columns(message_type<msgs::BaseState>(), &s);
+  ASSERT_EQ(cols.size(), 13u);
+  EXPECT_EQ(cols[0], "p.x");
+  EXPECT_EQ(cols[11], "omega.z");
+  msgs::WholeBodyCommand c;
+  c.q_ref = {0, 1, 2, 3};
+  const auto cc = field_columns(message_type<msgs::WholeBodyCommand>(), &c);
+  EXPECT_EQ(cc[6], "q_ref[0]");
+  EXPECT_TRUE(message_type<msgs::WholeBodyCommand>().guard_finite);
+  EXPECT_FALSE(message_type<msgs::Imu>().guard_finite);
+  msgs::EePlan plan;
+  plan.waypoints.resize(2);
+  const auto pc = field_columns(message_type<msgs::EePlan>(), &plan);
+  EXPECT_EQ(pc[1], "position.x");
+  EXPECT_EQ(pc[9], "position#1.x");
+}
+
+TEST(Ports, PoolNeverReusesAMessageSomeoneStillHolds) {
+  OutputBase out("o", message_type<msgs::Scalar>());
+  InputBase in("i", message_type<msgs::Scalar>(), {});
+  out.connect(&in);
+  Output<msgs::Scalar> h(&out);
+  auto a = h.loan();
+  a->value = 1;
+  h.publish(a);
+  const msgs::Scalar* first = a.get();
+  a.reset();
+  auto b = h.loan();  // the input still holds the first message
+  EXPECT_NE(b.get(), first);
+  b->value = 2;
+  h.publish(b);
+  b.reset();
+  auto c = h.loan();  // now the first one is free again
+  EXPECT_EQ(c.get(), first);
+  EXPECT_EQ(Input<msgs::Scalar>(&in).latest()->value, 2.0);
+}
+
+TEST(Ports, GuardRejectsNonFiniteCommands) {
+  OutputBase out("command", message_type<msgs::WholeBodyCommand>());
+  InputBase in("i", message_type<msgs::WholeBodyCommand>(), {});
+  out.connect(&in);
+  Output<msgs::WholeBodyCommand> h(&out);
+  msgs::WholeBodyCommand c;
+  c.q_ref = {0, INFINITY, 0, 0};
+  EXPECT_FALSE(h.publish(c));
+  EXPECT_EQ(out.rejected(), 1u);
+  EXPECT_EQ(out.rejected_field(), "q_ref");
+  EXPECT_EQ(out.rejected_index(), 1u);
+  EXPECT_EQ(in.received(), 0u);
+  c.q_ref[1] = 0;
+  EXPECT_TRUE(h.publish(c));
+  EXPECT_EQ(in.received(), 1u);
+}

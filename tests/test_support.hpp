@@ -1,0 +1,78 @@
+#pragma once
+// Helpers shared by the engine tests: run a pipeline given as text, with the
+// test plugins and the built plugins on the search path.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include "amflow/framework/engine.hpp"
+#include "amflow/framework/graph.hpp"
+#include "amflow/framework/pipeline.hpp"
+#include "amflow/framework/plugin_registry.hpp"
+#include "amflow/framework/recorder.hpp"
+
+namespace amflow::test {
+
+inline std::vector<std::filesystem::path> plugin_dirs() {
+  return {AMFLOW_TEST_PLUGIN_DIR, AMFLOW_BUILD_PLUGIN_DIR};
+}
+
+/// A fresh, empty folder for one test.
+inline std::filesystem::path temp_dir(const std::string& name) {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const auto d = std::filesystem::temp_directory_path() / "amflow-tests" /
+                 (std::string(info->test_suite_name()) + "." + info->name() + "." + name);
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+inline std::filesystem::path write_file(const std::filesystem::path& p, const std::string& text) {
+  std::filesystem::create_directories(p.parent_path());
+  std::ofstream(p) << text;
+  return p;
+}
+
+/// A loaded, resolved pipeline that can be run once.
+struct Loaded {
+  PipelineConfig cfg;
+  std::unique_ptr<PluginRegistry> registry;
+  ResolvedGraph graph;
+  Recorder recorder;
+
+  RunResult run() {
+    EngineOptions o;
+    o.recorder = &recorder;
+    Engine e(graph, std::move(o));
+    return e.run();
+  }
+};
+
+inline std::unique_ptr<Loaded> load_file(const std::filesystem::path& file, const LoadOptions& opts = {}) {
+  auto l = std::make_unique<Loaded>();
+  l->cfg = load_pipeline(file, opts);
+  l->registry = std::make_unique<PluginRegistry>(plugin_dirs());
+  l->graph = resolve_graph(l->cfg, *l->registry);
+  return l;
+}
+
+inline std::unique_ptr<Loaded> load_text(const std::string& yaml, const LoadOptions& opts = {}) {
+  const auto dir = temp_dir("pipeline");
+  return load_file(write_file(dir / "pipeline.yaml", yaml), opts);
+}
+
+/// The full text of a configuration error (every diagnostic).
+template <class F>
+std::string config_error_of(F&& f) {
+  try {
+    f();
+  } catch (const ConfigurationError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+}  // namespace amflow::test
