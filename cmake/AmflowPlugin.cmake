@@ -17,7 +17,11 @@ function(amflow_add_plugin name)
   if(DEFINED AMFLOW_PLUGIN_OUTPUT_DIR)
     set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${AMFLOW_PLUGIN_OUTPUT_DIR}")
   endif()
+  # In-tree plugins install where the engine looks; out-of-tree ones into
+  # their own prefix's lib/amflow/plugins (add it to AMFLOW_PLUGIN_PATH).
   if(DEFINED AMFLOW_PLUGIN_INSTALL_DIR)
     install(TARGETS ${target} LIBRARY DESTINATION ${AMFLOW_PLUGIN_INSTALL_DIR})
+  else()
+    install(TARGETS ${target} LIBRARY DESTINATION lib/amflow/plugins)
   endif()
 endfunction()

@@ -1,1 +1,35 @@
+# Installs amflow to a temporary prefix, builds examples/thirdparty_plugin
+# against it with find_package(amflow), and runs its pipeline with the
+# installed `amflow`. Fails on any step that fails.
+function(run)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "failed (${rc}): ${ARGN}\n${out}\n${err}")
+  endif()
+  set(LAST_OUTPUT "${out}${err}" PARENT_SCOPE)
+endfunction()
 
+file(REMOVE_RECURSE "${WORK_DIR}")
+set(prefix "${WORK_DIR}/prefix")
+run(${CMAKE_COMMAND} --install "${BUILD_DIR}" --prefix "${prefix}")
+run(${CMAKE_COMMAND} -S "${SOURCE_DIR}/examples/thirdparty_plugin" -B "${WORK_DIR}/build"
+    -G "${GENERATOR}" -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release)
+run(${CMAKE_COMMAND} --build "${WORK_DIR}/build")
+run(${CMAKE_COMMAND} -E env AMFLOW_PLUGIN_PATH=${WORK_DIR}/build
+    "${prefix}/bin/amflow" run "${SOURCE_DIR}/examples/thirdparty_plugin/pipeline.yaml" --out "${WORK_DIR}/runs")
+message(STATUS "${LAST_OUTPUT}")
+if(NOT LAST_OUTPUT MATCHES "smooth_rms_error")
+  message(FATAL_ERROR "the example's metric is missing from the run summary")
+endif()
+file(GLOB_RECURSE metrics "${WORK_DIR}/runs/*/metrics.json")
+list(LENGTH metrics n)
+if(NOT n EQUAL 1)
+  message(FATAL_ERROR "expected one metrics.json, found ${n}")
+endif()
+file(READ "${metrics}" text)
+string(JSON raw GET "${text}" raw_rms_error)
+string(JSON smooth GET "${text}" smooth_rms_error)
+if(NOT smooth LESS raw)
+  message(FATAL_ERROR "moving average did not reduce the error: raw ${raw}, smooth ${smooth}")
+endif()
+message(STATUS "third-party plugin OK: raw_rms_error ${raw}, smooth_rms_error ${smooth}")

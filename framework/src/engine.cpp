@@ -12,6 +12,10 @@
 
 #include "amflow/framework/recorder.hpp"
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <x86intrin.h>
+#endif
+
 namespace fs = std::filesystem;
 
 namespace amflow {
@@ -41,6 +45,34 @@ std::string format_time(Time t) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%10.4f", t.seconds());
   return buf;
+}
+
+// Step timing on every step of every node must cost little next to a
+// trivial step: a cycle counter where there is one (a few ns; a VM's
+// clock_gettime can cost 30+ ns), converted to seconds at the end.
+inline std::uint64_t cycles() {
+#if defined(__x86_64__) || defined(__i386__)
+  return __rdtsc();
+#else
+  return static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+#endif
+}
+
+/// Cycles per second: measured over the run when it lasted long enough,
+/// else from a one-off 2 ms calibration per process.
+double cycles_per_second(std::chrono::steady_clock::time_point w0, std::uint64_t c0) {
+  const auto w1 = std::chrono::steady_clock::now();
+  const std::uint64_t c1 = cycles();
+  if (w1 - w0 >= std::chrono::milliseconds(20))
+    return static_cast<double>(c1 - c0) / std::chrono::duration<double>(w1 - w0).count();
+  static const double calibrated = [] {
+    const auto a = std::chrono::steady_clock::now();
+    const std::uint64_t ca = cycles();
+    auto b = a;
+    while (b - a < std::chrono::milliseconds(2)) b = std::chrono::steady_clock::now();
+    return static_cast<double>(cycles() - ca) / std::chrono::duration<double>(b - a).count();
+  }();
+  return calibrated;
 }
 
 }  // namespace
@@ -103,6 +135,7 @@ struct NodeRuntime {
   std::map<std::string, double> metrics;
   bool periodic = false;
   double rate = 0.0;
+  std::int64_t period_ns = 0;  ///< exact period if 1e9 / rate is an integer, else 0
   std::int64_t k = 0;
   Time next;
   int trigger = -1;
@@ -110,8 +143,12 @@ struct NodeRuntime {
   Time latency;
   Time busy_until;
   FaultPolicy policy = FaultPolicy::kStop;
+  bool deferred = false;  ///< outputs held until the step returns
   bool disabled = false;
   NodeStats stats;
+  // Step timing (see run_node): cycles summed over the timed steps.
+  std::uint64_t timed_cycles = 0, timed_steps = 0, max_cycles = 0;
+  bool time_every_step = false;
   std::unique_ptr<Node> node;  // destroyed before the plugin (declared after it)
 
   // Realtime worker of an asynchronous node.
@@ -243,24 +280,36 @@ void Engine::Impl::build() {
     rt->name = r.config->name;
     rt->rng = Rng(Rng::derive_seed(cfg.clock.seed, rt->name));
     rt->periodic = r.trigger_input < 0;
+    rt->time_every_step = realtime;
     rt->rate = r.rate;
+    if (r.rate > 0) {
+      const double p = 1e9 / r.rate;
+      if (p == std::floor(p)) rt->period_ns = static_cast<std::int64_t>(p);
+    }
     rt->trigger = r.trigger_input;
     rt->latency = Time::from_seconds(r.config->latency);
     rt->async = r.config->latency > 0;
     rt->policy = r.config->on_fault;
+
     rt->stats.name = rt->name;
     rt->stats.type = r.config->type;
     for (const auto& in : r.type->spec.inputs())
       rt->inputs.push_back(std::make_unique<InputBase>(in.name, *in.type, in.options));
+    // Outputs are held until the step returns when the node is
+    // asynchronous (they appear after its latency) or may keep running
+    // after a fault (a step that faults half-way then publishes nothing).
+    // Under the default policy, stop, a fault ends the run before anyone
+    // reads them, so they go straight to the inputs: no cost.
+    rt->deferred = rt->async || rt->policy != FaultPolicy::kStop;
     for (const auto& out : r.type->spec.outputs()) {
       rt->outputs.push_back(std::make_unique<OutputBase>(out.name, *out.type));
-      // Every output is held until the step returns: a step that faults
-      // half-way publishes nothing.
-      rt->outputs.back()->set_deferred(true);
+      rt->outputs.back()->set_deferred(rt->deferred);
     }
     rt->rejected_seen.assign(rt->outputs.size(), 0);
-    if (realtime && rt->async)
+    if (realtime && rt->async) {
       for (auto& in : rt->inputs) in->enable_locking();
+      for (auto& out : rt->outputs) out->enable_locking();
+    }
     rt->ctx = std::make_unique<NodeContext>(*this, *rt);
     rt->logger = std::make_unique<NodeLogger>(opts.log, rt->name, rt->now);
     const std::string where = "node '" + rt->name + "' (type '" + r.config->type + "' from plugin '" +
@@ -336,30 +385,32 @@ void Engine::Impl::finish_step(NodeRuntime& rt, Time t, const std::string* error
   if (!ok) fault(rt, t, *error);
   for (std::size_t i = 0; i < rt.outputs.size(); ++i) {
     auto& out = *rt.outputs[i];
-    if (out.rejected() != rt.rejected_seen[i]) {
-      rt.rejected_seen[i] = out.rejected();
-      if (ok)
-        fault(rt, t, "published a non-finite value on output '" + out.name() + "' (" + std::string(out.type().name) +
-                         ", field '" + std::string(out.rejected_field()) + "' component " +
-                         std::to_string(out.rejected_index()) + "); the message was not delivered");
-      ok = false;
-    }
+    if (out.rejected() == rt.rejected_seen[i]) [[likely]]
+      continue;
+    rt.rejected_seen[i] = out.rejected();
+    if (ok)
+      fault(rt, t, "published a non-finite value on output '" + out.name() + "' (" + std::string(out.type().name) +
+                       ", field '" + std::string(out.rejected_field()) + "' component " +
+                       std::to_string(out.rejected_index()) + "); the message was not delivered");
+    ok = false;
   }
   for (auto& in : rt.inputs) in->mark_seen();
+  if (!rt.deferred) return;
+  if (!(rt.async && !realtime)) {
+    for (auto& out : rt.outputs) out->flush(ok);  // a faulted step publishes nothing
+    return;
+  }
+  // Modelled latency: the outputs appear `latency` after the step's time.
   for (auto& out : rt.outputs) {
     scratch.clear();
     out->take_pending(scratch);
-    if (!ok) continue;  // a faulted step publishes nothing
+    if (!ok) continue;
     for (auto& m : scratch) {
-      if (rt.async && !realtime) {
-        Release r{t + rt.latency, release_seq++, out.get(), std::move(m)};
-        const auto pos = std::upper_bound(releases.begin(), releases.end(), r, [](const Release& a, const Release& b) {
-          return a.t != b.t ? a.t < b.t : a.seq < b.seq;
-        });
-        releases.insert(pos, std::move(r));
-      } else {
-        out->deliver_now(m);
-      }
+      Release r{t + rt.latency, release_seq++, out.get(), std::move(m)};
+      const auto pos = std::upper_bound(releases.begin(), releases.end(), r, [](const Release& a, const Release& b) {
+        return a.t != b.t ? a.t < b.t : a.seq < b.seq;
+      });
+      releases.insert(pos, std::move(r));
     }
   }
   scratch.clear();
@@ -384,23 +435,35 @@ void Engine::Impl::run_node(NodeRuntime& rt, Time t) {
     }
   }
   rt.now = t;
-  const auto w0 = std::chrono::steady_clock::now();
-  std::string error;
-  bool failed = false;
+  // Reading the cycle counter costs ~17 ns in a VM: more than a trivial
+  // node's step. Nodes time every step when their steps are long (the
+  // first 16 decide: mean above ~1 us) or in realtime mode, else one step
+  // in 16; exec time is extrapolated, the max is over the timed steps.
+  const bool timed = rt.time_every_step || (rt.stats.steps & 15u) == 0;
+  const std::uint64_t c0 = timed ? cycles() : 0;
   try {
     rt.node->step(t);
   } catch (const std::exception& e) {
-    failed = true;
-    error = std::string("step threw: ") + e.what();
+    const std::string error = std::string("step threw: ") + e.what();
+    finish_step(rt, t, &error);
+    ++rt.stats.steps;
+    return;
   } catch (...) {
-    failed = true;
-    error = "step threw a non-standard exception";
+    const std::string error = "step threw a non-standard exception";
+    finish_step(rt, t, &error);
+    ++rt.stats.steps;
+    return;
   }
-  const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  if (timed) {
+    const std::uint64_t dc = cycles() - c0;
+    rt.timed_cycles += dc;
+    ++rt.timed_steps;
+    rt.max_cycles = std::max(rt.max_cycles, dc);
+    if (rt.timed_steps == 2 && !rt.time_every_step)
+      rt.time_every_step = rt.timed_cycles / rt.timed_steps > 3000;  // ~1 us at 3 GHz
+  }
   ++rt.stats.steps;
-  rt.stats.exec_seconds += dt;
-  rt.stats.max_step_seconds = std::max(rt.stats.max_step_seconds, dt);
-  finish_step(rt, t, failed ? &error : nullptr);
+  finish_step(rt, t, nullptr);
 }
 
 void Engine::Impl::start_worker(NodeRuntime& rt) {
@@ -471,13 +534,13 @@ void Engine::Impl::run_loop() {
   const Time progress_step{std::max<std::int64_t>(1, end.ns / 200)};
   Time next_progress;
   using clock = std::chrono::steady_clock;
-  while (!stop) {
-    Time t{INT64_MAX};
-    for (NodeRuntime* rt : order)
-      if (rt->periodic && !rt->disabled) t = std::min(t, rt->next);
+  Time t{INT64_MAX};
+  for (NodeRuntime* rt : order)
+    if (rt->periodic) t = std::min(t, rt->next);
+  for (std::uint64_t tick = 0; !stop; ++tick) {
     if (!releases.empty()) t = std::min(t, releases.front().t);
     if (t >= end) break;
-    if (opts.interrupted && opts.interrupted()) {
+    if ((tick & 255u) == 0 && opts.interrupted && opts.interrupted()) {
       result.status = RunStatus::kInterrupted;
       result.message = "interrupted at t = " + std::to_string(t.seconds()) + " s";
       break;
@@ -488,16 +551,19 @@ void Engine::Impl::run_loop() {
     }
     result.sim_time = t;
     release_due(t);
+    // One pass runs the nodes due now and finds the next activation time.
+    Time next{INT64_MAX};
     for (NodeRuntime* rt : order) {
       if (rt->disabled || stop) continue;
       if (rt->periodic) {
-        if (rt->next != t) continue;
-        run_node(*rt, t);
-        rt->next = activation_time(++rt->k, rt->rate);
-        if (realtime && !rt->async) {
-          const auto deadline = wall_start + std::chrono::nanoseconds(rt->next.ns);
-          if (clock::now() > deadline) ++rt->stats.deadline_misses;
+        if (rt->next == t) {
+          run_node(*rt, t);
+          ++rt->k;
+          rt->next = rt->period_ns ? Time{rt->next.ns + rt->period_ns} : activation_time(rt->k, rt->rate);
+          if (realtime && !rt->async && clock::now() > wall_start + std::chrono::nanoseconds(rt->next.ns))
+            ++rt->stats.deadline_misses;
         }
+        if (!rt->disabled) next = std::min(next, rt->next);
       } else if (rt->inputs[rt->trigger]->updated()) {
         run_node(*rt, t);
       }
@@ -518,6 +584,7 @@ void Engine::Impl::run_loop() {
       opts.progress(t, end);
       next_progress = t + progress_step;
     }
+    t = next;
   }
   if (result.status == RunStatus::kCompleted) result.sim_time = end;
 }
@@ -544,6 +611,7 @@ RunResult Engine::run() {
     }
   }
   e.wall_start = std::chrono::steady_clock::now();
+  const std::uint64_t cycles_start = cycles();
   if (e.realtime)
     for (auto& rt : e.nodes)
       if (rt->async) e.start_worker(*rt);
@@ -551,6 +619,13 @@ RunResult Engine::run() {
   e.stop_workers();
   if (e.realtime) e.poll_workers();
   e.result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - e.wall_start).count();
+  const double hz = cycles_per_second(e.wall_start, cycles_start);
+  for (auto& rt : e.nodes) {
+    if (rt->timed_steps)
+      rt->stats.exec_seconds += static_cast<double>(rt->timed_cycles) / hz *
+                                (static_cast<double>(rt->stats.steps) / static_cast<double>(rt->timed_steps));
+    rt->stats.max_step_seconds = std::max(rt->stats.max_step_seconds, static_cast<double>(rt->max_cycles) / hz);
+  }
   for (auto& rt : e.nodes) {
     rt->now = e.result.sim_time;
     try {

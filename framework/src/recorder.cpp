@@ -53,7 +53,7 @@ class Recorder::Tap final : public InputBase {
  public:
   Tap(Series& s, const MessageType& type)
       : InputBase("record:" + s.topic, type, InputOptions{false, false, 0}), s_(s) {}
-  void deliver(const std::shared_ptr<const void>& msg) override {
+  void deliver(std::shared_ptr<const void>&& msg) override {
     if (s_.t.empty() && s_.columns.empty()) s_.columns = field_columns(type(), msg.get());
     const std::size_t start = s_.values.size();
     s_.values.resize(start + s_.columns.size(), std::nan(""));

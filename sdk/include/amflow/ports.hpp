@@ -47,20 +47,28 @@ class InputBase {
   const InputOptions& options() const { return opts_; }
 
   /// Stores a message (called by the connected output).
-  virtual void deliver(const std::shared_ptr<const void>& msg) {
+  void deliver(const std::shared_ptr<const void>& msg) { deliver(std::shared_ptr<const void>(msg)); }
+  /// Stores a message, taking over the caller's reference.
+  virtual void deliver(std::shared_ptr<const void>&& msg) {
     std::unique_lock lock = maybe_lock();
-    latest_ = msg;
+    if (!ring_.empty()) push_queue(msg);
+    latest_ = std::move(msg);
     ++seq_;
-    if (!ring_.empty()) {
-      if (count_ == ring_.size()) {
-        head_ = (head_ + 1) % ring_.size();
-        --count_;
-        ++dropped_;
-      }
-      ring_[(head_ + count_) % ring_.size()] = msg;
-      ++count_;
-    }
   }
+
+
+ private:
+  void push_queue(const std::shared_ptr<const void>& msg) {
+    if (count_ == ring_.size()) {
+      head_ = (head_ + 1) % ring_.size();
+      --count_;
+      ++dropped_;
+    }
+    ring_[(head_ + count_) % ring_.size()] = msg;
+    ++count_;
+  }
+
+ public:
 
   /// Latest message, or null if none arrived yet.
   std::shared_ptr<const void> latest_erased() const {
@@ -126,7 +134,7 @@ class OutputBase {
   /// outputs the engine delays to model compute latency). A message of a
   /// guarded type (commands) with a non-finite field is not sent: it is
   /// counted, remembered for the engine's fault report, and false returned.
-  bool publish_erased(const std::shared_ptr<const void>& msg) {
+  bool publish_erased(std::shared_ptr<const void> msg) {
     if (type_->guard_finite) {
       detail::FiniteCheck check;
       type_->visit(msg.get(), check);
@@ -139,8 +147,12 @@ class OutputBase {
     }
     ++published_;
     if (deferred_) {
-      std::lock_guard lock(pending_mutex_);
-      pending_.push_back(msg);
+      if (locking_) {
+        std::lock_guard lock(pending_mutex_);
+        pending_.push_back(std::move(msg));
+      } else {
+        pending_.push_back(std::move(msg));
+      }
       return true;
     }
     deliver_now(msg);
@@ -164,10 +176,27 @@ class OutputBase {
     deferred_ = d;
     pending_.reserve(16);
   }
-  /// Moves held messages into `out` (appends). Thread-safe.
+  /// Guards the held messages with a mutex (outputs of nodes that run on a
+  /// worker thread).
+  void enable_locking() { locking_ = true; }
+  /// Moves held messages into `out` (appends).
   void take_pending(std::vector<std::shared_ptr<const void>>& out) {
-    std::lock_guard lock(pending_mutex_);
+    std::unique_lock lock(pending_mutex_, std::defer_lock);
+    if (locking_) lock.lock();
     for (auto& m : pending_) out.push_back(std::move(m));
+    pending_.clear();
+  }
+  /// Delivers (or, if `deliver` is false, drops) the held messages.
+  void flush(bool deliver) {
+    std::unique_lock lock(pending_mutex_, std::defer_lock);
+    if (locking_) lock.lock();
+    if (deliver && !subscribers_.empty()) {
+      const std::size_t last = subscribers_.size() - 1;
+      for (auto& m : pending_) {
+        for (std::size_t i = 0; i < last; ++i) subscribers_[i]->deliver(m);
+        subscribers_[last]->deliver(std::move(m));  // saves a reference-count round trip
+      }
+    }
     pending_.clear();
   }
   void clear_rejected() { rejected_field_ = {}; }
@@ -177,6 +206,7 @@ class OutputBase {
   const MessageType* type_;
   std::vector<InputBase*> subscribers_;
   bool deferred_ = false;
+  bool locking_ = false;
   std::mutex pending_mutex_;
   std::vector<std::shared_ptr<const void>> pending_;
   std::uint64_t published_ = 0, rejected_ = 0;
