@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Installs what is missing, then configures and builds amflow in ./build
+# (or $AMFLOW_BUILD_DIR). Incremental and ccache-backed: a second run only
+# rebuilds what changed. CI (CI=true) turns warnings into errors.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install_deps.sh
+
+BUILD_DIR=${AMFLOW_BUILD_DIR:-build}
+JOBS=${AMFLOW_JOBS:-$(nproc)}
+WERROR=OFF
+if [ "${CI:-}" = "true" ]; then WERROR=ON; fi
+
+cmake -S . -B "$BUILD_DIR" -G Ninja \
+  -DCMAKE_BUILD_TYPE=${AMFLOW_BUILD_TYPE:-RelWithDebInfo} \
+  -DAMFLOW_WERROR=$WERROR
+cmake --build "$BUILD_DIR" -j "$JOBS"
