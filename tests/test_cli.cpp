@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cstdio>
+#include <fstream>
 #include <regex>
 #include <string>
 
@@ -50,6 +51,40 @@ TEST(Cli, RunWritesTheRunFolderAndPrintsASummary) {
   for (const auto& e : std::filesystem::recursive_directory_iterator(out))
     if (e.path().filename() == "metrics.json") ++folders;
   EXPECT_EQ(folders, 1);
+}
+
+TEST(Cli, TwoRunsWithTheSameSeedWriteIdenticalResults) {
+  const auto out = amflow::test::temp_dir("runs");
+  const std::string args = "run " + kExample + " -q --set clock.duration=3 --set nodes.reference.params.noise_std=0.1 --out ";
+  ASSERT_EQ(run(args + (out / "a").string()).status, 0);
+  ASSERT_EQ(run(args + (out / "b").string()).status, 0);
+  ASSERT_EQ(run(args + (out / "c").string() + " --seed 2").status, 0);
+  auto find = [&](const std::string& sub, const std::string& file) {
+    for (const auto& e : std::filesystem::recursive_directory_iterator(out / sub))
+      if (e.path().filename() == file) return e.path();
+    return std::filesystem::path();
+  };
+  auto slurp = [](const std::filesystem::path& p) {
+    std::ifstream f(p);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  // Recorded series, dumped by SQLite itself.
+  auto dump = [&](const std::string& sub) {
+    const auto db = find(sub, "run.db");
+    FILE* p = popen(("sqlite3 " + db.string() + " 'SELECT * FROM \"ts:plant.position\"; SELECT * FROM \"ts:pid.command\";'").c_str(), "r");
+    std::string s;
+    std::array<char, 4096> buf{};
+    while (std::fgets(buf.data(), buf.size(), p)) s += buf.data();
+    pclose(p);
+    return s;
+  };
+  EXPECT_EQ(slurp(find("a", "metrics.json")), slurp(find("b", "metrics.json")));
+  EXPECT_NE(slurp(find("a", "metrics.json")), slurp(find("c", "metrics.json")));
+  const std::string da = dump("a");
+  EXPECT_GT(da.size(), 10000u);
+  EXPECT_EQ(da, dump("b"));
+  EXPECT_NE(da, dump("c"));
+  EXPECT_EQ(slurp(find("a", "pipeline.yaml")), slurp(find("b", "pipeline.yaml")));
 }
 
 TEST(Cli, FaultingRunExitsWith1NamingTheNode) {

@@ -140,7 +140,11 @@ int cmd_run(const Common& c, const std::string& out_root, bool quiet, bool verbo
   eo.interrupted = [] { return g_interrupted.load(); };
   const auto wall0 = std::chrono::steady_clock::now();
   if (tty) {
-    eo.progress = [wall0](Time now, Time end) {
+    eo.progress = [wall0, last = std::chrono::steady_clock::time_point{}](Time now, Time end) mutable {
+      // Redraw at most 10 times a second, and always at the end.
+      const auto w = std::chrono::steady_clock::now();
+      if (now < end && w - last < std::chrono::milliseconds(100)) return;
+      last = w;
       const double frac = end.ns > 0 ? static_cast<double>(now.ns) / static_cast<double>(end.ns) : 1.0;
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
       const int width = 30, fill = static_cast<int>(frac * width + 0.5);
@@ -152,18 +156,25 @@ int cmd_run(const Common& c, const std::string& out_root, bool quiet, bool verbo
     };
   }
   dir.write_pipeline(l->graph);
+  dir.log_line("amflow " AMFLOW_SDK_VERSION ": running '" + l->cfg.name + "' from " + l->cfg.file.string() +
+               (l->cfg.variant.empty() ? "" : " variant " + l->cfg.variant) + ", seed " +
+               std::to_string(l->cfg.clock.seed) + ", " + to_string(l->cfg.clock.mode) + " mode, " +
+               std::to_string(l->cfg.clock.duration) + " s");
   std::signal(SIGINT, [](int) { g_interrupted = true; });
   Engine engine(l->graph, std::move(eo));
   RunResult r = engine.run();
   if (tty) std::fprintf(stderr, "\n");
+  dir.log_line(std::string("run ") + to_string(r.status) + " at t = " + std::to_string(r.sim_time.seconds()) +
+               " s after " + std::to_string(r.wall_seconds) + " s wall" + (r.message.empty() ? "" : ": " + r.message));
   dir.write_results(l->graph, r, recorder);
   for (const auto& m : r.metric_conflicts) std::fprintf(stderr, "warning: %s (first one kept)\n", m.c_str());
 
   if (!quiet) {
-    std::printf("run '%s'%s seed %llu %s: %.2f s of %s time in %.2f s wall (%.1fx real time)\n", l->cfg.name.c_str(),
+    std::printf("run '%s'%s seed %llu %s: %.2f s %s in %.2f s wall (%.1fx real time)\n", l->cfg.name.c_str(),
                 l->cfg.variant.empty() ? "" : (" variant '" + l->cfg.variant + "'").c_str(),
                 static_cast<unsigned long long>(l->cfg.clock.seed), to_string(r.status), r.sim_time.seconds(),
-                to_string(l->cfg.clock.mode), r.wall_seconds, r.wall_seconds > 0 ? r.sim_time.seconds() / r.wall_seconds : 0.0);
+                l->cfg.clock.mode == ClockMode::kSim ? "of sim time" : "paced to the wall clock", r.wall_seconds,
+                r.wall_seconds > 0 ? r.sim_time.seconds() / r.wall_seconds : 0.0);
     if (!r.message.empty()) std::printf("  %s\n", r.message.c_str());
     std::printf("  %-16s %-20s %9s %7s %9s %10s%s\n", "node", "type", "steps", "faults", "overruns", "max step",
                 l->cfg.clock.mode == ClockMode::kRealtime ? "  deadline misses" : "");
