@@ -1,5 +1,4 @@
 # The engine: pipelines, plugin loading, executors, run records.
-find_package(nlohmann_json REQUIRED)
 
 add_library(amflow_framework STATIC
   src/diagnostics.cpp
@@ -9,7 +8,9 @@ add_library(amflow_framework STATIC
   src/plugin_registry.cpp
   src/engine.cpp
   src/recorder.cpp
-  src/run_dir.cpp)
+  src/run_dir.cpp
+  src/stats.cpp
+  src/compare.cpp)
 add_library(amflow::framework ALIAS amflow_framework)
 target_include_directories(amflow_framework PUBLIC include)
 target_link_libraries(amflow_framework

@@ -23,8 +23,9 @@ add_executable(test_engine
   test_plugin_loader.cpp
   test_engine.cpp
   test_sdk.cpp
-  test_cli.cpp)
-target_link_libraries(test_engine PRIVATE amflow_framework GTest::gtest_main SQLite::SQLite3)
+  test_cli.cpp
+  test_compare.cpp)
+target_link_libraries(test_engine PRIVATE amflow_framework GTest::gtest_main SQLite::SQLite3 nlohmann_json::nlohmann_json)
 target_compile_definitions(test_engine PRIVATE ${test_defs})
 add_dependencies(test_engine ${AMFLOW_TEST_PLUGINS} amflow amflow_basic)
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 60)

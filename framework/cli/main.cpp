@@ -9,6 +9,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "amflow/framework/compare.hpp"
 #include "amflow/framework/engine.hpp"
 #include "amflow/framework/graph.hpp"
 #include "amflow/framework/pipeline.hpp"
@@ -128,9 +129,9 @@ int cmd_graph(const Common& c, const std::string& out) {
   return kExitOk;
 }
 
-int cmd_run(const Common& c, const std::string& out_root, bool quiet, bool verbose) {
+int cmd_run(const Common& c, const std::string& out_root, const std::string& run_dir, bool quiet, bool verbose) {
   auto l = load(c);
-  RunDirectory dir(out_root, l->cfg);
+  RunDirectory dir = run_dir.empty() ? RunDirectory(out_root, l->cfg) : RunDirectory::at(run_dir);
   Recorder recorder;
   const bool tty = isatty(STDERR_FILENO) && !quiet;
   EngineOptions eo;
@@ -291,7 +292,9 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "amflow " AMFLOW_SDK_VERSION " (SDK ABI " AMFLOW_STRINGIFY(AMFLOW_SDK_ABI_VERSION) ")");
 
   Common run_c, check_c, graph_c;
-  std::string out_root = "runs", graph_out;
+  std::string out_root = "runs", graph_out, run_dir;
+  CompareOptions cmp;
+  std::vector<std::string> cmp_only_csv;
   bool quiet = false, verbose = false, json = false;
   std::vector<std::string> plugin_dirs;
 
@@ -300,11 +303,22 @@ int main(int argc, char** argv) {
   run->add_option("--out", out_root, "Root folder of run folders")->capture_default_str();
   run->add_flag("-q,--quiet", quiet, "No progress and no summary");
   run->add_flag("-v,--verbose", verbose, "Show nodes' info log lines on the terminal");
+  run->add_option("--run-dir", run_dir, "Write the run into exactly this folder (instead of OUT/NAME/TIME-seedN)");
   auto* check = app.add_subcommand("check", "Validate a pipeline: plugins, types, ports, rates, loops, parameters");
   check_c.add(check);
   auto* graph = app.add_subcommand("graph", "Print the resolved graph in Graphviz DOT");
   graph_c.add(graph);
   graph->add_option("-o,--output", graph_out, "Write to a file instead of stdout");
+  auto* compare = app.add_subcommand("compare", "Run variants of a pipeline on the same seeds and compare their metrics");
+  std::string cmp_pipeline, cmp_out = "runs";
+  compare->add_option("pipeline", cmp_pipeline, "Pipeline YAML file")->required();
+  compare->add_option("--variants", cmp_only_csv, "Pipeline variants to compare (default: all)")->delimiter(',');
+  compare->add_option("--variant", cmp.adhoc, "Ad-hoc variant NAME:KEY=VALUE[,KEY=VALUE...] (repeatable)");
+  compare->add_option("--set", cmp.sets, "Override for every variant: KEY.PATH=VALUE (repeatable)");
+  compare->add_option("--seeds", cmp.seeds, "Number of paired seeds")->capture_default_str()->check(CLI::PositiveNumber);
+  compare->add_option("--seed", cmp.first_seed, "First seed (default: the pipeline's clock.seed)");
+  compare->add_option("-j,--jobs", cmp.jobs, "Runs in parallel")->capture_default_str()->check(CLI::PositiveNumber);
+  compare->add_option("--out", cmp_out, "Root folder of run folders")->capture_default_str();
   auto* plugins = app.add_subcommand("plugins", "List plugins, node types, ports and parameters");
   plugins->add_flag("--json", json, "Machine-readable output");
   plugins->add_option("--path", plugin_dirs, "Extra folder to search first (repeatable)");
@@ -316,7 +330,20 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : kExitInvalid;
   }
   try {
-    if (*run) return cmd_run(run_c, out_root, quiet, verbose);
+    if (*run) return cmd_run(run_c, out_root, run_dir, quiet, verbose);
+    if (*compare) {
+      cmp.pipeline = cmp_pipeline;
+      cmp.only = cmp_only_csv;
+      cmp.out_root = cmp_out;
+      std::error_code ec;
+      cmp.exe = fs::read_symlink("/proc/self/exe", ec);
+      if (ec) cmp.exe = argv[0];
+      fs::path folder;
+      const int rc = run_compare(cmp, &folder);
+      std::ifstream md(folder / "compare.md");
+      std::cout << md.rdbuf() << "\nwrote " << (folder / "compare.json").string() << " and compare.md\n";
+      return rc;
+    }
     if (*check) return cmd_check(check_c);
     if (*graph) return cmd_graph(graph_c, graph_out);
     if (*plugins) return cmd_plugins(json, plugin_dirs);

@@ -73,12 +73,25 @@ RunDirectory::RunDirectory(const fs::path& out_root, const PipelineConfig& cfg) 
   std::string leaf = timestamp("%Y%m%d-%H%M%S") + "-seed" + std::to_string(cfg.clock.seed);
   if (!cfg.variant.empty()) leaf += "-" + cfg.variant;
   fs::path base = out_root / cfg.name / leaf;
-  path_ = base;
-  for (int i = 2; fs::exists(path_); ++i) path_ = base.string() + "-" + std::to_string(i);
+  fs::path p = base;
+  for (int i = 2; fs::exists(p); ++i) p = base.string() + "-" + std::to_string(i);
+  open(p);
+}
+
+RunDirectory RunDirectory::at(const fs::path& folder) {
+  RunDirectory d;
+  d.started_ = timestamp("%Y-%m-%dT%H:%M:%SZ");
+  d.open(folder);
+  return d;
+}
+
+void RunDirectory::open(const fs::path& folder) {
+  path_ = folder;
   std::error_code ec;
   fs::create_directories(path_, ec);
   if (ec) throw std::runtime_error("cannot create run folder " + path_.string() + ": " + ec.message());
   log_.open(path_ / "log.txt");
+  if (!log_) throw std::runtime_error("cannot write " + (path_ / "log.txt").string());
 }
 
 void RunDirectory::log_line(const std::string& line) {

@@ -19,6 +19,8 @@ class RunDirectory {
  public:
   /// Creates a fresh folder under `out_root` for this pipeline and seed.
   RunDirectory(const std::filesystem::path& out_root, const PipelineConfig& cfg);
+  /// Uses exactly `folder` (created if needed; used by `amflow compare`).
+  static RunDirectory at(const std::filesystem::path& folder);
   const std::filesystem::path& path() const { return path_; }
 
   /// Appends a line to log.txt.
@@ -30,6 +32,8 @@ class RunDirectory {
   void write_results(const ResolvedGraph& g, const RunResult& r, const Recorder& rec);
 
  private:
+  RunDirectory() = default;
+  void open(const std::filesystem::path& folder);
   std::filesystem::path path_;
   std::ofstream log_;
   std::string started_;
