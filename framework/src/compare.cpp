@@ -215,38 +215,27 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
   }
   if (tty) std::fprintf(stderr, "\n");
 
-  // Collect metrics: value[variant][metric][seed index].
-  std::vector<std::map<std::string, std::vector<double>>> values(variants.size());
+  // Collect metrics: value[variant][metric][seed index] (NaN where a run
+  // wrote no value).
+  std::vector<nlohmann::json> per_job(jobs.size(), nlohmann::json::object());
   std::set<std::string> keys;
   for (std::size_t i = 0; i < jobs.size(); ++i) {
-    const Job& j = jobs[i];
-    std::ifstream f(j.dir / "metrics.json");
-    nlohmann::json m = nlohmann::json::object();
-    if (f) {
-      try {
-        f >> m;
-      } catch (...) {
-      }
+    std::ifstream f(jobs[i].dir / "metrics.json");
+    try {
+      if (f) f >> per_job[i];
+    } catch (const nlohmann::json::exception&) {
+      per_job[i] = nlohmann::json::object();  // a run that died mid-write counts as no values
     }
-    for (auto it = m.begin(); it != m.end(); ++it) keys.insert(it.key());
-    (void)i;
+    for (auto it = per_job[i].begin(); it != per_job[i].end(); ++it) keys.insert(it.key());
   }
   const std::size_t nseeds = static_cast<std::size_t>(opts.seeds);
+  std::vector<std::map<std::string, std::vector<double>>> values(variants.size());
   for (auto& v : values)
     for (const auto& k : keys) v[k].assign(nseeds, std::nan(""));
   for (std::size_t i = 0; i < jobs.size(); ++i) {
-    const Job& j = jobs[i];
-    std::ifstream f(j.dir / "metrics.json");
-    nlohmann::json m = nlohmann::json::object();
-    if (f) {
-      try {
-        f >> m;
-      } catch (...) {
-      }
-    }
-    const std::size_t s = static_cast<std::size_t>(j.seed - seed0);
-    for (auto it = m.begin(); it != m.end(); ++it)
-      if (it->is_number()) values[j.variant][it.key()][s] = it->get<double>();
+    const std::size_t s = static_cast<std::size_t>(jobs[i].seed - seed0);
+    for (auto it = per_job[i].begin(); it != per_job[i].end(); ++it)
+      if (it->is_number()) values[jobs[i].variant][it.key()][s] = it->get<double>();
   }
   // Metrics first, the engine's bookkeeping last.
   std::vector<std::string> order;
