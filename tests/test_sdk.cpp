@@ -138,3 +138,34 @@ TEST(Ports, GuardRejectsNonFiniteCommands) {
   EXPECT_TRUE(h.publish(c));
   EXPECT_EQ(in.received(), 1u);
 }
+
+#include "amflow/math/plan_sampling.hpp"
+
+TEST(PlanSampling, InterpolatesOnSe3AndHoldsTheEnds) {
+  msgs::EePlan plan;
+  msgs::EeWaypoint a, b;
+  a.t = Time::from_seconds(1.0);
+  a.position = {0, 0, 1};
+  a.gripper_width = 0.02;
+  b.t = Time::from_seconds(1.5);
+  b.position = {1, -2, 1};
+  b.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(1.2, Eigen::Vector3d::UnitZ()));
+  b.gripper_width = 0.06;
+  plan.waypoints = {a, b};
+  const auto mid = math::sample_plan(plan, Time::from_seconds(1.125));  // a quarter of the way
+  EXPECT_TRUE(mid.valid);
+  EXPECT_FALSE(mid.held);
+  EXPECT_TRUE(mid.position.isApprox(Eigen::Vector3d(0.25, -0.5, 1), 1e-12));
+  EXPECT_NEAR(mid.gripper_width, 0.03, 1e-12);
+  // Slerp about a fixed axis: a quarter of the angle, same axis.
+  const Eigen::AngleAxisd aa(mid.orientation);
+  EXPECT_NEAR(aa.angle(), 0.3, 1e-12);
+  EXPECT_TRUE(aa.axis().isApprox(Eigen::Vector3d::UnitZ(), 1e-12));
+  const auto before = math::sample_plan(plan, Time::from_seconds(0.2));
+  EXPECT_TRUE(before.position.isApprox(a.position));
+  EXPECT_FALSE(before.held);
+  const auto after = math::sample_plan(plan, Time::from_seconds(9.0));
+  EXPECT_TRUE(after.position.isApprox(b.position));
+  EXPECT_TRUE(after.held);
+  EXPECT_FALSE(math::sample_plan(msgs::EePlan{}, Time{}).valid);
+}
