@@ -34,7 +34,8 @@ void BM_EdgeDelivery(benchmark::State& state) {
     h.publish(std::move(m));
     benchmark::DoNotOptimize(in.latest_erased());
   }
-  state.counters["deliveries/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["deliveries/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_EdgeDelivery);
 
@@ -69,7 +70,8 @@ fs::path pipeline_file() {
   std::ofstream f(p);
   f << "amflow: 1\nplugins: [basic]\nclock: { duration: " << kSeconds << " }\nnodes:\n";
   f << "  n0: { type: signal_generator, rate: 1000, params: { waveform: constant } }\n";
-  for (int i = 1; i < kNodes; ++i) f << "  n" << i << ": { type: gain, rate: 1000, params: { k: 1.0001 } }\n";
+  for (int i = 1; i < kNodes; ++i)
+    f << "  n" << i << ": { type: gain, rate: 1000, params: { k: 1.0001 } }\n";
   f << "edges:\n";
   for (int i = 1; i < kNodes; ++i)
     f << "  - n" << (i - 1) << (i == 1 ? ".signal" : ".out") << " -> n" << i << ".in\n";
@@ -98,9 +100,9 @@ void BM_Engine10Nodes1kHz(benchmark::State& state) {
     e.reset();
     state.ResumeTiming();
   }
-  state.counters["s/tick"] = benchmark::Counter(
-      kSeconds * 1000.0,
-      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["s/tick"] =
+      benchmark::Counter(kSeconds * 1000.0, benchmark::Counter::kIsIterationInvariantRate |
+                                                benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_Engine10Nodes1kHz)->Unit(benchmark::kMillisecond);
 
@@ -110,12 +112,16 @@ class BareContext final : public Context {
  public:
   BareContext(const NodeTypeEntry& t, std::string name) : type_(t), name_(std::move(name)) {
     for (const auto& p : t.spec.params()) params_[p.name] = *p.default_value;
-    for (const auto& in : t.spec.inputs()) inputs.push_back(std::make_unique<InputBase>(in.name, *in.type, in.options));
-    for (const auto& out : t.spec.outputs()) outputs.push_back(std::make_unique<OutputBase>(out.name, *out.type));
+    for (const auto& in : t.spec.inputs())
+      inputs.push_back(std::make_unique<InputBase>(in.name, *in.type, in.options));
+    for (const auto& out : t.spec.outputs())
+      outputs.push_back(std::make_unique<OutputBase>(out.name, *out.type));
   }
   const std::string& node_name() const override { return name_; }
   double rate() const override { return 1000.0; }
-  const ParamValue& param_value(std::string_view n) const override { return params_.find(n)->second; }
+  const ParamValue& param_value(std::string_view n) const override {
+    return params_.find(n)->second;
+  }
   InputBase& input_port(std::string_view n, const MessageType&) override {
     for (auto& i : inputs)
       if (i->name() == n) return *i;
@@ -172,9 +178,9 @@ void BM_HandLoop10Nodes1kHz(benchmark::State& state) {
     ctx.clear();
     state.ResumeTiming();
   }
-  state.counters["s/tick"] = benchmark::Counter(
-      kSeconds * 1000.0,
-      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["s/tick"] =
+      benchmark::Counter(kSeconds * 1000.0, benchmark::Counter::kIsIterationInvariantRate |
+                                                benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_HandLoop10Nodes1kHz)->Unit(benchmark::kMillisecond);
 

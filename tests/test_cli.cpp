@@ -17,7 +17,8 @@ struct Result {
 };
 
 Result run(const std::string& args) {
-  const std::string cmd = "AMFLOW_PLUGIN_PATH=" AMFLOW_TEST_PLUGIN_DIR " " AMFLOW_EXE " " + args + " 2>&1";
+  const std::string cmd =
+      "AMFLOW_PLUGIN_PATH=" AMFLOW_TEST_PLUGIN_DIR " " AMFLOW_EXE " " + args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   std::string out;
   std::array<char, 4096> buf{};
@@ -34,8 +35,9 @@ const std::string kExample = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/exampl
 TEST(Cli, InvalidPipelineExitsWith2AndShowsTheLine) {
   const auto r = run("check " + kFixtures + "/invalid-unknown-node-type.yaml");
   EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_TRUE(std::regex_search(r.output, std::regex("invalid-unknown-node-type.yaml:6:16: error: nodes.src.type: "
-                                                     "unknown node type 'countr'; did you mean 'counter'")))
+  EXPECT_TRUE(std::regex_search(
+      r.output, std::regex("invalid-unknown-node-type.yaml:6:16: error: nodes.src.type: "
+                           "unknown node type 'countr'; did you mean 'counter'")))
       << r.output;
   EXPECT_NE(r.output.find("src: { type: countr, rate: 10 }"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("nothing was run"), std::string::npos);
@@ -45,7 +47,9 @@ TEST(Cli, RunWritesTheRunFolderAndPrintsASummary) {
   const auto out = amflow::test::temp_dir("runs");
   const auto r = run("run " + kExample + " --out " + out.string() + " --set clock.duration=2");
   EXPECT_EQ(r.status, 0) << r.output;
-  EXPECT_TRUE(std::regex_search(r.output, std::regex("run 'pid_mass' seed 1 completed: 2.00 s of sim time"))) << r.output;
+  EXPECT_TRUE(std::regex_search(r.output,
+                                std::regex("run 'pid_mass' seed 1 completed: 2.00 s of sim time")))
+      << r.output;
   EXPECT_NE(r.output.find("rms_error"), std::string::npos);
   int folders = 0;
   for (const auto& e : std::filesystem::recursive_directory_iterator(out))
@@ -55,7 +59,9 @@ TEST(Cli, RunWritesTheRunFolderAndPrintsASummary) {
 
 TEST(Cli, TwoRunsWithTheSameSeedWriteIdenticalResults) {
   const auto out = amflow::test::temp_dir("runs");
-  const std::string args = "run " + kExample + " -q --set clock.duration=3 --set nodes.reference.params.noise_std=0.1 --out ";
+  const std::string args =
+      "run " + kExample +
+      " -q --set clock.duration=3 --set nodes.reference.params.noise_std=0.1 --out ";
   ASSERT_EQ(run(args + (out / "a").string()).status, 0);
   ASSERT_EQ(run(args + (out / "b").string()).status, 0);
   ASSERT_EQ(run(args + (out / "c").string() + " --seed 2").status, 0);
@@ -71,7 +77,10 @@ TEST(Cli, TwoRunsWithTheSameSeedWriteIdenticalResults) {
   // Recorded series, dumped by SQLite itself.
   auto dump = [&](const std::string& sub) {
     const auto db = find(sub, "run.db");
-    FILE* p = popen(("sqlite3 " + db.string() + " 'SELECT * FROM \"ts:plant.position\"; SELECT * FROM \"ts:pid.command\";'").c_str(), "r");
+    FILE* p = popen(("sqlite3 " + db.string() +
+                     " 'SELECT * FROM \"ts:plant.position\"; SELECT * FROM \"ts:pid.command\";'")
+                        .c_str(),
+                    "r");
     std::string s;
     std::array<char, 4096> buf{};
     while (std::fgets(buf.data(), buf.size(), p)) s += buf.data();
@@ -89,8 +98,9 @@ TEST(Cli, TwoRunsWithTheSameSeedWriteIdenticalResults) {
 
 TEST(Cli, FaultingRunExitsWith1NamingTheNode) {
   const auto out = amflow::test::temp_dir("runs");
-  const auto file = amflow::test::write_file(out / "flaky.yaml", "amflow: 1\nplugins: [broken_step_throws]\n"
-                                                                 "nodes:\n  motor: { type: flaky }\n");
+  const auto file = amflow::test::write_file(out / "flaky.yaml",
+                                             "amflow: 1\nplugins: [broken_step_throws]\n"
+                                             "nodes:\n  motor: { type: flaky }\n");
   const auto r = run("run " + file.string() + " --out " + out.string());
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("node 'motor' (flaky) failed at t = 0.5"), std::string::npos) << r.output;
@@ -99,7 +109,8 @@ TEST(Cli, FaultingRunExitsWith1NamingTheNode) {
 TEST(Cli, BadSetPathExitsWith2) {
   const auto r = run("check " + kExample + " --set nodes.pdi.params.kp=3");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.output.find("no key 'pdi' under 'nodes'; did you mean 'pid'?"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("no key 'pdi' under 'nodes'; did you mean 'pid'?"), std::string::npos)
+      << r.output;
 }
 
 TEST(Cli, PluginsJsonListsTypesPortsAndParams) {

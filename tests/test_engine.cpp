@@ -121,7 +121,8 @@ EXTRA
 edges: [n.out -> dst.in]
 )");
   auto a = test::load_text(std::regex_replace(base, std::regex("EXTRA\n"), ""));
-  auto b = test::load_text(std::regex_replace(base, std::regex("EXTRA"), "  other: { type: noise, rate: 100 }"));
+  auto b = test::load_text(
+      std::regex_replace(base, std::regex("EXTRA"), "  other: { type: noise, rate: 100 }"));
   EXPECT_EQ(a->run().metrics.at("dst.sum"), b->run().metrics.at("dst.sum"));
 }
 
@@ -133,8 +134,9 @@ edges: [t.out -> dst.in]
 )"));
   const RunResult r = l->run();
   EXPECT_EQ(r.status, RunStatus::kFaulted);
-  EXPECT_TRUE(std::regex_search(r.message, std::regex("node 't' \\(thrower\\) failed at t = 0.30* s: step threw: "
-                                                      "deliberate failure at step 3")))
+  EXPECT_TRUE(std::regex_search(
+      r.message, std::regex("node 't' \\(thrower\\) failed at t = 0.30* s: step threw: "
+                            "deliberate failure at step 3")))
       << r.message;
   EXPECT_EQ(r.metrics.at("dst.last"), 2.0);  // the failing step's output never arrived
   EXPECT_EQ(r.metrics.at("engine.faults.t"), 1.0);
@@ -148,8 +150,8 @@ edges: [t.out -> dst.in]
 )"));
   const RunResult r = l->run();
   EXPECT_EQ(r.status, RunStatus::kCompleted);
-  EXPECT_EQ(r.metrics.at("dst.count"), 9.0);            // 10 steps, one dropped
-  EXPECT_EQ(r.metrics.at("dst.sum"), 45.0 - 3.0);       // 0..9 without 3
+  EXPECT_EQ(r.metrics.at("dst.count"), 9.0);       // 10 steps, one dropped
+  EXPECT_EQ(r.metrics.at("dst.sum"), 45.0 - 3.0);  // 0..9 without 3
   EXPECT_EQ(r.metrics.at("engine.faults"), 1.0);
 }
 
@@ -184,8 +186,9 @@ edges: [ctrl.command -> drv.command]
 )"));
   const RunResult rs = s->run();
   EXPECT_EQ(rs.status, RunStatus::kFaulted);
-  EXPECT_TRUE(std::regex_search(rs.message, std::regex("published a non-finite value on output 'command' "
-                                                       "\\(amflow.msgs.WholeBodyCommand, field 'f' component 1\\)")))
+  EXPECT_TRUE(std::regex_search(
+      rs.message, std::regex("published a non-finite value on output 'command' "
+                             "\\(amflow.msgs.WholeBodyCommand, field 'f' component 1\\)")))
       << rs.message;
 }
 
@@ -227,10 +230,11 @@ edges: [src.out -> dst.in]
   const RunResult r = l->run();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   ASSERT_EQ(r.status, RunStatus::kCompleted);
-  EXPECT_GE(wall, 0.3);                         // never faster than the wall clock
-  EXPECT_GT(r.nodes[0].deadline_misses, 10u);   // 20 ms of work every 10 ms
-  EXPECT_EQ(r.nodes[0].steps, 30u);             // every activation still happens
-  EXPECT_EQ(r.metrics.at("engine.deadline_misses.slow"), static_cast<double>(r.nodes[0].deadline_misses));
+  EXPECT_GE(wall, 0.3);                        // never faster than the wall clock
+  EXPECT_GT(r.nodes[0].deadline_misses, 10u);  // 20 ms of work every 10 ms
+  EXPECT_EQ(r.nodes[0].steps, 30u);            // every activation still happens
+  EXPECT_EQ(r.metrics.at("engine.deadline_misses.slow"),
+            static_cast<double>(r.nodes[0].deadline_misses));
 }
 
 TEST(RealtimeExecutor, AsyncNodeRunsOnItsOwnThreadAndSkipsWhileBusy) {

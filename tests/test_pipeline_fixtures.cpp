@@ -45,8 +45,10 @@ Header read_header(const fs::path& p) {
       // The location is the first token, or "--set <arg>" for overrides.
       std::string rest = *v;
       std::size_t split;
-      if (rest.rfind("--set ", 0) == 0) split = rest.find(' ', 6);
-      else split = rest.find(' ');
+      if (rest.rfind("--set ", 0) == 0)
+        split = rest.find(' ', 6);
+      else
+        split = rest.find(' ');
       h.expect_loc = rest.substr(0, split);
       h.expect_regex = rest.substr(split + 1);
     }
@@ -73,7 +75,8 @@ TEST_P(ValidPipeline, LoadsResolvesAndRuns) {
   o.sets = h.sets;
   o.variant = h.variant;
   std::unique_ptr<test::Loaded> l;
-  ASSERT_NO_THROW(l = test::load_file(file, o)) << test::config_error_of([&] { test::load_file(file, o); });
+  ASSERT_NO_THROW(l = test::load_file(file, o))
+      << test::config_error_of([&] { test::load_file(file, o); });
   const RunResult r = l->run();
   EXPECT_EQ(r.status, RunStatus::kCompleted) << r.message;
   EXPECT_EQ(r.sim_time, Time::from_seconds(l->cfg.clock.duration));
@@ -103,17 +106,21 @@ TEST_P(InvalidPipeline, IsRejectedWithLocatedMessage) {
     bool matched = false;
     for (const auto& d : e.diagnostics()) {
       const std::string loc = d.loc.str();
-      const bool loc_ok = loc.size() >= h.expect_loc.size() &&
-                          loc.compare(loc.size() - h.expect_loc.size(), h.expect_loc.size(), h.expect_loc) == 0;
+      const bool loc_ok =
+          loc.size() >= h.expect_loc.size() &&
+          loc.compare(loc.size() - h.expect_loc.size(), h.expect_loc.size(), h.expect_loc) == 0;
       if (loc_ok && std::regex_search(d.str(), re)) matched = true;
     }
-    EXPECT_TRUE(matched) << "expected at " << h.expect_loc << ": /" << h.expect_regex << "/\n got:\n" << e.what();
+    EXPECT_TRUE(matched) << "expected at " << h.expect_loc << ": /" << h.expect_regex
+                         << "/\n got:\n"
+                         << e.what();
   }
   EXPECT_TRUE(threw) << GetParam() << " was accepted";
 }
 
 INSTANTIATE_TEST_SUITE_P(Fixtures, ValidPipeline, ::testing::ValuesIn(fixtures("valid-")), name_of);
-INSTANTIATE_TEST_SUITE_P(Fixtures, InvalidPipeline, ::testing::ValuesIn(fixtures("invalid-")), name_of);
+INSTANTIATE_TEST_SUITE_P(Fixtures, InvalidPipeline, ::testing::ValuesIn(fixtures("invalid-")),
+                         name_of);
 
 TEST(PipelineFixtures, TableIsNotEmpty) {
   EXPECT_GE(fixtures("valid-").size(), 5u);

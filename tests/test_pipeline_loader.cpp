@@ -38,7 +38,8 @@ TEST(YamlTree, MergeLetsTheOverlayWinAndKeepsOtherKeys) {
 
 TEST(YamlTree, DuplicateKeysAreErrors) {
   const std::string msg = config_error_of([] { load_yaml_string("a: 1\na: 2\n", "dup.yaml"); });
-  EXPECT_TRUE(std::regex_search(msg, std::regex("dup.yaml:2:1: error: a: duplicate key 'a'"))) << msg;
+  EXPECT_TRUE(std::regex_search(msg, std::regex("dup.yaml:2:1: error: a: duplicate key 'a'")))
+      << msg;
 }
 
 TEST(ApplySet, ReplacesExistingValuesAndCreatesParams) {
@@ -53,9 +54,11 @@ TEST(ApplySet, ReplacesExistingValuesAndCreatesParams) {
 TEST(ApplySet, RejectsPathsThroughMissingNodesWithSuggestion) {
   YNode doc = load_yaml_string("nodes:\n  controller: {type: x}\n", "p.yaml");
   const Loc loc{std::make_shared<const std::string>("--set nodes.controler.type=y"), 0, 0};
-  const std::string msg =
-      config_error_of([&] { apply_set(doc, "nodes.controler.type", YNode::scalar("y", loc), loc); });
-  EXPECT_TRUE(std::regex_search(msg, std::regex("no key 'controler' under 'nodes'; did you mean 'controller'"))) << msg;
+  const std::string msg = config_error_of(
+      [&] { apply_set(doc, "nodes.controler.type", YNode::scalar("y", loc), loc); });
+  EXPECT_TRUE(std::regex_search(
+      msg, std::regex("no key 'controler' under 'nodes'; did you mean 'controller'")))
+      << msg;
 }
 
 TEST(ApplySet, IndexesListsAndRejectsBadIndices) {
@@ -63,8 +66,10 @@ TEST(ApplySet, IndexesListsAndRejectsBadIndices) {
   const Loc loc{std::make_shared<const std::string>("--set"), 0, 0};
   apply_set(doc, "edges.0", YNode::scalar("x.y -> z.w", loc), loc);
   EXPECT_EQ(doc.find("edges")->items()[0].text(), "x.y -> z.w");
-  const std::string msg = config_error_of([&] { apply_set(doc, "edges.3", YNode::scalar("q", loc), loc); });
-  EXPECT_TRUE(std::regex_search(msg, std::regex("is a list of 1 items; '3' is not a valid index"))) << msg;
+  const std::string msg =
+      config_error_of([&] { apply_set(doc, "edges.3", YNode::scalar("q", loc), loc); });
+  EXPECT_TRUE(std::regex_search(msg, std::regex("is a list of 1 items; '3' is not a valid index")))
+      << msg;
 }
 
 TEST(Vars, WholeScalarKeepsTypeAndPartialInterpolates) {
@@ -105,7 +110,9 @@ variants:
     bad.variant = "bgi";
     test::load_text(yaml, bad);
   });
-  EXPECT_TRUE(std::regex_search(msg, std::regex("unknown variant 'bgi'; did you mean 'big'\\?; defined: big"))) << msg;
+  EXPECT_TRUE(std::regex_search(
+      msg, std::regex("unknown variant 'bgi'; did you mean 'big'\\?; defined: big")))
+      << msg;
 }
 
 TEST(Overrides, MalformedSetIsAnError) {
@@ -114,7 +121,8 @@ TEST(Overrides, MalformedSetIsAnError) {
     o.sets = {"nodes.src.rate"};
     test::load_text("amflow: 1\nnodes: {}\n", o);
   });
-  EXPECT_TRUE(std::regex_search(msg, std::regex("--set nodes.src.rate: error: expected KEY=VALUE"))) << msg;
+  EXPECT_TRUE(std::regex_search(msg, std::regex("--set nodes.src.rate: error: expected KEY=VALUE")))
+      << msg;
 }
 
 TEST(Params, ConvertChecksTypeRangeChoicesAndListSize) {
@@ -124,10 +132,14 @@ TEST(Params, ConvertChecksTypeRangeChoicesAndListSize) {
   d.min = 0;
   d.list_size = 3;
   const YNode ok = load_yaml_string("[1, 2.5, 3]", "m");
-  EXPECT_EQ(std::get<std::vector<double>>(convert_param(d, ok, "w")), (std::vector<double>{1, 2.5, 3}));
-  const std::string neg = config_error_of([&] { convert_param(d, load_yaml_string("[1, -2, 3]", "m"), "w"); });
-  EXPECT_TRUE(std::regex_search(neg, std::regex(R"(w\[1\]: value -2.0 is out of range >= 0.0)"))) << neg;
-  const std::string len = config_error_of([&] { convert_param(d, load_yaml_string("[1, 2]", "m"), "w"); });
+  EXPECT_EQ(std::get<std::vector<double>>(convert_param(d, ok, "w")),
+            (std::vector<double>{1, 2.5, 3}));
+  const std::string neg =
+      config_error_of([&] { convert_param(d, load_yaml_string("[1, -2, 3]", "m"), "w"); });
+  EXPECT_TRUE(std::regex_search(neg, std::regex(R"(w\[1\]: value -2.0 is out of range >= 0.0)")))
+      << neg;
+  const std::string len =
+      config_error_of([&] { convert_param(d, load_yaml_string("[1, 2]", "m"), "w"); });
   EXPECT_TRUE(std::regex_search(len, std::regex("expected 3 numbers, got 2"))) << len;
   ParamSpec b;
   b.type = ParamType::kBool;

@@ -16,8 +16,9 @@ std::string load_error(const std::string& name) {
   }
   return "(loaded)";
 }
-#define EXPECT_MATCH(text, pattern) \
-  EXPECT_TRUE(std::regex_search(text, std::regex(pattern))) << "text: " << text << "\npattern: " << pattern
+#define EXPECT_MATCH(text, pattern)                         \
+  EXPECT_TRUE(std::regex_search(text, std::regex(pattern))) \
+      << "text: " << text << "\npattern: " << pattern
 }  // namespace
 
 TEST(PluginLoader, LoadsHealthyPluginAndIndexesItsTypes) {
@@ -33,20 +34,23 @@ TEST(PluginLoader, LoadsHealthyPluginAndIndexesItsTypes) {
 }
 
 TEST(PluginLoader, RejectsLibraryWithoutManifest) {
-  EXPECT_MATCH(load_error("broken_no_manifest"),
-               "amflow_broken_no_manifest.so' is not an amflow plugin: it does not export the symbol "
-               "'amflow_plugin_manifest'");
+  EXPECT_MATCH(
+      load_error("broken_no_manifest"),
+      "amflow_broken_no_manifest.so' is not an amflow plugin: it does not export the symbol "
+      "'amflow_plugin_manifest'");
 }
 
 TEST(PluginLoader, RejectsWrongAbiNamingBothVersionsWithoutCallingIt) {
   // The plugin's describe() and create() throw: reaching them would show
   // in the message instead of the ABI text.
-  EXPECT_MATCH(load_error("broken_wrong_abi"),
-               "built against amflow SDK ABI version 999, but this amflow uses ABI version 1: rebuild");
+  EXPECT_MATCH(
+      load_error("broken_wrong_abi"),
+      "built against amflow SDK ABI version 999, but this amflow uses ABI version 1: rebuild");
 }
 
 TEST(PluginLoader, RejectsOtherCompilerOrStandardLibrary) {
-  EXPECT_MATCH(load_error("broken_wrong_compiler"), "built with clang 3 / libc\\+\\+ 1000, but this amflow was built with gcc");
+  EXPECT_MATCH(load_error("broken_wrong_compiler"),
+               "built with clang 3 / libc\\+\\+ 1000, but this amflow was built with gcc");
 }
 
 TEST(PluginLoader, QuotesDlerrorForMissingSymbol) {
@@ -63,7 +67,8 @@ TEST(PluginLoader, QuotesDlerrorForFileThatIsNotASharedObject) {
     reg.load("fake");
     FAIL() << "loaded a text file";
   } catch (const PluginError& e) {
-    EXPECT_MATCH(std::string(e.what()), "cannot load plugin '.*amflow_fake.so': .*(invalid ELF header|file too short)");
+    EXPECT_MATCH(std::string(e.what()),
+                 "cannot load plugin '.*amflow_fake.so': .*(invalid ELF header|file too short)");
   }
 }
 
@@ -78,7 +83,8 @@ TEST(PluginLoader, RejectsTypeAlreadyProvidedByAnotherPlugin) {
     reg.load("clashing_type");
     FAIL() << "accepted a clashing type";
   } catch (const PluginError& e) {
-    EXPECT_MATCH(std::string(e.what()), "declares node type 'counter', already provided by plugin 'testkit'");
+    EXPECT_MATCH(std::string(e.what()),
+                 "declares node type 'counter', already provided by plugin 'testkit'");
   }
   EXPECT_NE(reg.find_type("counter"), nullptr);  // the first one is still there
 }
@@ -91,18 +97,24 @@ TEST(PluginLoader, MissingPluginListsSearchedPathsAndSuggests) {
 }
 
 TEST(PluginLoader, ConstructorThrowIsContainedAndNamed) {
-  auto l = test::load_text("amflow: 1\nplugins: [broken_ctor_throws]\nnodes:\n  dev: { type: needs_hardware }\n");
+  auto l = test::load_text(
+      "amflow: 1\nplugins: [broken_ctor_throws]\nnodes:\n  dev: { type: needs_hardware }\n");
   const std::string msg = test::config_error_of([&] { Engine e(l->graph, {}); });
-  EXPECT_MATCH(msg, "pipeline.yaml:4:3: error: nodes.dev: node 'dev' \\(type 'needs_hardware' from plugin "
-                    "'broken_ctor_throws'\\): constructor threw: serial device /dev/ttyACM7 not found");
+  EXPECT_MATCH(
+      msg,
+      "pipeline.yaml:4:3: error: nodes.dev: node 'dev' \\(type 'needs_hardware' from plugin "
+      "'broken_ctor_throws'\\): constructor threw: serial device /dev/ttyACM7 not found");
 }
 
 TEST(PluginLoader, StepThrowStopsTheRunNamingTheNode) {
   auto l = test::load_text(
-      "amflow: 1\nplugins: [broken_step_throws]\nclock: { duration: 2.0 }\nnodes:\n  motor: { type: flaky }\n");
+      "amflow: 1\nplugins: [broken_step_throws]\nclock: { duration: 2.0 }\nnodes:\n  motor: { "
+      "type: flaky }\n");
   const RunResult r = l->run();
   EXPECT_EQ(r.status, RunStatus::kFaulted);
-  EXPECT_MATCH(r.message, "node 'motor' \\(flaky\\) failed at t = 0.50* s: step threw: lost contact with the motor controller");
+  EXPECT_MATCH(r.message,
+               "node 'motor' \\(flaky\\) failed at t = 0.50* s: step threw: lost contact with the "
+               "motor controller");
   EXPECT_EQ(r.nodes[0].steps, 51u);  // 0.00 .. 0.50 at 100 Hz
 }
 

@@ -5,11 +5,11 @@
 #include <cmath>
 #include <numeric>
 
+#include "amflow/framework/recorder.hpp"
 #include "amflow/math/rotation.hpp"
 #include "amflow/msgs/all.hpp"
 #include "amflow/ports.hpp"
 #include "amflow/rng.hpp"
-#include "amflow/framework/recorder.hpp"
 
 using namespace amflow;
 
@@ -75,7 +75,8 @@ TEST(Rotation, So3ExpLogAreInverseAndMatchRodrigues) {
   const Eigen::Vector3d w(0.3, -0.2, 0.9);
   const Eigen::Matrix3d K = math::skew(w / w.norm());
   const double th = w.norm();
-  const Eigen::Matrix3d rodrigues = Eigen::Matrix3d::Identity() + std::sin(th) * K + (1 - std::cos(th)) * K * K;
+  const Eigen::Matrix3d rodrigues =
+      Eigen::Matrix3d::Identity() + std::sin(th) * K + (1 - std::cos(th)) * K * K;
   EXPECT_TRUE(math::so3_exp(w).isApprox(rodrigues, 1e-14));
   EXPECT_TRUE(math::so3_log(math::so3_exp(w)).isApprox(w, 1e-12));
   EXPECT_NEAR(math::wrap_angle(3 * M_PI), M_PI, 1e-12);

@@ -51,7 +51,8 @@ struct Loaded {
   }
 };
 
-inline std::unique_ptr<Loaded> load_file(const std::filesystem::path& file, const LoadOptions& opts = {}) {
+inline std::unique_ptr<Loaded> load_file(const std::filesystem::path& file,
+                                         const LoadOptions& opts = {}) {
   auto l = std::make_unique<Loaded>();
   l->cfg = load_pipeline(file, opts);
   l->registry = std::make_unique<PluginRegistry>(plugin_dirs());

@@ -57,9 +57,12 @@ struct Common {
   std::int64_t seed = -1;
   void add(CLI::App* app) {
     app->add_option("pipeline", pipeline, "Pipeline YAML file")->required();
-    app->add_option("--set", sets, "Override a key: KEY.PATH=VALUE (repeatable), e.g. nodes.controller.params.horizon=30");
+    app->add_option(
+        "--set", sets,
+        "Override a key: KEY.PATH=VALUE (repeatable), e.g. nodes.controller.params.horizon=30");
     app->add_option("--variant", variant, "Apply a variant from the pipeline's 'variants:'");
-    app->add_option("--seed", seed, "Run seed (overrides clock.seed)")->check(CLI::NonNegativeNumber);
+    app->add_option("--seed", seed, "Run seed (overrides clock.seed)")
+        ->check(CLI::NonNegativeNumber);
   }
   LoadOptions options() const {
     LoadOptions o;
@@ -79,27 +82,33 @@ struct Loaded {
 std::unique_ptr<Loaded> load(const Common& c) {
   auto l = std::make_unique<Loaded>();
   l->cfg = load_pipeline(c.pipeline, c.options());
-  l->registry = std::make_unique<PluginRegistry>(PluginRegistry::default_search_path(l->cfg.file.parent_path()));
+  l->registry = std::make_unique<PluginRegistry>(
+      PluginRegistry::default_search_path(l->cfg.file.parent_path()));
   l->graph = resolve_graph(l->cfg, *l->registry);
   return l;
 }
 
 std::string human_seconds(double s) {
   char b[32];
-  if (s < 1e-3) std::snprintf(b, sizeof b, "%.1f us", s * 1e6);
-  else if (s < 1) std::snprintf(b, sizeof b, "%.2f ms", s * 1e3);
-  else std::snprintf(b, sizeof b, "%.2f s", s);
+  if (s < 1e-3)
+    std::snprintf(b, sizeof b, "%.1f us", s * 1e6);
+  else if (s < 1)
+    std::snprintf(b, sizeof b, "%.2f ms", s * 1e3);
+  else
+    std::snprintf(b, sizeof b, "%.2f s", s);
   return b;
 }
 
 int cmd_check(const Common& c) {
   auto l = load(c);
   const auto& g = l->graph;
-  std::printf("ok: pipeline '%s' (%s): %zu nodes, %zu edges, mode %s, %.3g s, seed %llu\n", l->cfg.name.c_str(),
-              l->cfg.file.c_str(), g.nodes.size(), g.edges.size(), to_string(l->cfg.clock.mode), l->cfg.clock.duration,
+  std::printf("ok: pipeline '%s' (%s): %zu nodes, %zu edges, mode %s, %.3g s, seed %llu\n",
+              l->cfg.name.c_str(), l->cfg.file.c_str(), g.nodes.size(), g.edges.size(),
+              to_string(l->cfg.clock.mode), l->cfg.clock.duration,
               static_cast<unsigned long long>(l->cfg.clock.seed));
   std::printf("  plugins:");
-  for (const auto& p : l->registry->plugins()) std::printf(" %s %s", p->name.c_str(), p->version.c_str());
+  for (const auto& p : l->registry->plugins())
+    std::printf(" %s %s", p->name.c_str(), p->version.c_str());
   std::printf("\n  execution order:");
   for (int i : g.order) std::printf(" %s", g.nodes[i].config->name.c_str());
   std::printf("\n");
@@ -124,12 +133,14 @@ int cmd_graph(const Common& c, const std::string& out) {
   } else {
     std::ofstream f(out);
     f << dot;
-    std::fprintf(stderr, "wrote %s (render with: dot -Tpng %s -o graph.png)\n", out.c_str(), out.c_str());
+    std::fprintf(stderr, "wrote %s (render with: dot -Tpng %s -o graph.png)\n", out.c_str(),
+                 out.c_str());
   }
   return kExitOk;
 }
 
-int cmd_run(const Common& c, const std::string& out_root, const std::string& run_dir, bool quiet, bool verbose) {
+int cmd_run(const Common& c, const std::string& out_root, const std::string& run_dir, bool quiet,
+            bool verbose) {
   auto l = load(c);
   RunDirectory dir = run_dir.empty() ? RunDirectory(out_root, l->cfg) : RunDirectory::at(run_dir);
   Recorder recorder;
@@ -141,15 +152,19 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
   eo.interrupted = [] { return g_interrupted.load(); };
   const auto wall0 = std::chrono::steady_clock::now();
   if (tty) {
-    eo.progress = [wall0, last = std::chrono::steady_clock::time_point{}](Time now, Time end) mutable {
+    eo.progress = [wall0, last = std::chrono::steady_clock::time_point{}](Time now,
+                                                                          Time end) mutable {
       // Redraw at most 10 times a second, and always at the end.
       const auto w = std::chrono::steady_clock::now();
       if (now < end && w - last < std::chrono::milliseconds(100)) return;
       last = w;
-      const double frac = end.ns > 0 ? static_cast<double>(now.ns) / static_cast<double>(end.ns) : 1.0;
-      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+      const double frac =
+          end.ns > 0 ? static_cast<double>(now.ns) / static_cast<double>(end.ns) : 1.0;
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
       const int width = 30, fill = static_cast<int>(frac * width + 0.5);
-      std::fprintf(stderr, "\r  sim %7.2f / %.2f s [%s%s] %3.0f%%  %6.1fx real time ", now.seconds(), end.seconds(),
+      std::fprintf(stderr, "\r  sim %7.2f / %.2f s [%s%s] %3.0f%%  %6.1fx real time ",
+                   now.seconds(), end.seconds(),
                    std::string(static_cast<std::size_t>(fill), '#').c_str(),
                    std::string(static_cast<std::size_t>(width - fill), '.').c_str(), frac * 100.0,
                    wall > 0 ? now.seconds() / wall : 0.0);
@@ -157,33 +172,39 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
     };
   }
   dir.write_pipeline(l->graph);
-  dir.log_line("amflow " AMFLOW_SDK_VERSION ": running '" + l->cfg.name + "' from " + l->cfg.file.string() +
-               (l->cfg.variant.empty() ? "" : " variant " + l->cfg.variant) + ", seed " +
-               std::to_string(l->cfg.clock.seed) + ", " + to_string(l->cfg.clock.mode) + " mode, " +
-               std::to_string(l->cfg.clock.duration) + " s");
+  dir.log_line("amflow " AMFLOW_SDK_VERSION ": running '" + l->cfg.name + "' from " +
+               l->cfg.file.string() + (l->cfg.variant.empty() ? "" : " variant " + l->cfg.variant) +
+               ", seed " + std::to_string(l->cfg.clock.seed) + ", " + to_string(l->cfg.clock.mode) +
+               " mode, " + std::to_string(l->cfg.clock.duration) + " s");
   std::signal(SIGINT, [](int) { g_interrupted = true; });
   Engine engine(l->graph, std::move(eo));
   RunResult r = engine.run();
   if (tty) std::fprintf(stderr, "\n");
-  dir.log_line(std::string("run ") + to_string(r.status) + " at t = " + std::to_string(r.sim_time.seconds()) +
-               " s after " + std::to_string(r.wall_seconds) + " s wall" + (r.message.empty() ? "" : ": " + r.message));
+  dir.log_line(std::string("run ") + to_string(r.status) + " at t = " +
+               std::to_string(r.sim_time.seconds()) + " s after " + std::to_string(r.wall_seconds) +
+               " s wall" + (r.message.empty() ? "" : ": " + r.message));
   dir.write_results(l->graph, r, recorder);
-  for (const auto& m : r.metric_conflicts) std::fprintf(stderr, "warning: %s (first one kept)\n", m.c_str());
+  for (const auto& m : r.metric_conflicts)
+    std::fprintf(stderr, "warning: %s (first one kept)\n", m.c_str());
 
   if (!quiet) {
-    std::printf("run '%s'%s seed %llu %s: %.2f s %s in %.2f s wall (%.1fx real time)\n", l->cfg.name.c_str(),
+    std::printf("run '%s'%s seed %llu %s: %.2f s %s in %.2f s wall (%.1fx real time)\n",
+                l->cfg.name.c_str(),
                 l->cfg.variant.empty() ? "" : (" variant '" + l->cfg.variant + "'").c_str(),
-                static_cast<unsigned long long>(l->cfg.clock.seed), to_string(r.status), r.sim_time.seconds(),
-                l->cfg.clock.mode == ClockMode::kSim ? "of sim time" : "paced to the wall clock", r.wall_seconds,
-                r.wall_seconds > 0 ? r.sim_time.seconds() / r.wall_seconds : 0.0);
+                static_cast<unsigned long long>(l->cfg.clock.seed), to_string(r.status),
+                r.sim_time.seconds(),
+                l->cfg.clock.mode == ClockMode::kSim ? "of sim time" : "paced to the wall clock",
+                r.wall_seconds, r.wall_seconds > 0 ? r.sim_time.seconds() / r.wall_seconds : 0.0);
     if (!r.message.empty()) std::printf("  %s\n", r.message.c_str());
-    std::printf("  %-16s %-20s %9s %7s %9s %10s%s\n", "node", "type", "steps", "faults", "overruns", "max step",
-                l->cfg.clock.mode == ClockMode::kRealtime ? "  deadline misses" : "");
+    std::printf("  %-16s %-20s %9s %7s %9s %10s%s\n", "node", "type", "steps", "faults", "overruns",
+                "max step", l->cfg.clock.mode == ClockMode::kRealtime ? "  deadline misses" : "");
     for (const auto& n : r.nodes) {
-      std::printf("  %-16s %-20s %9llu %7llu %9llu %10s", n.name.c_str(), n.type.c_str(),
-                  static_cast<unsigned long long>(n.steps), static_cast<unsigned long long>(n.faults),
-                  static_cast<unsigned long long>(n.overruns), human_seconds(n.max_step_seconds).c_str());
-      if (l->cfg.clock.mode == ClockMode::kRealtime) std::printf("  %15llu", static_cast<unsigned long long>(n.deadline_misses));
+      std::printf(
+          "  %-16s %-20s %9llu %7llu %9llu %10s", n.name.c_str(), n.type.c_str(),
+          static_cast<unsigned long long>(n.steps), static_cast<unsigned long long>(n.faults),
+          static_cast<unsigned long long>(n.overruns), human_seconds(n.max_step_seconds).c_str());
+      if (l->cfg.clock.mode == ClockMode::kRealtime)
+        std::printf("  %15llu", static_cast<unsigned long long>(n.deadline_misses));
       std::printf("%s\n", n.disabled ? "  (disabled after fault)" : "");
     }
     std::printf("  metrics:\n");
@@ -200,8 +221,10 @@ nlohmann::json param_json(const ParamSpec& p) {
   j["type"] = to_string(p.type);
   j["doc"] = p.doc;
   if (!p.unit.empty()) j["unit"] = p.unit;
-  if (p.default_value) j["default"] = param_to_string(*p.default_value);
-  else j["required"] = true;
+  if (p.default_value)
+    j["default"] = param_to_string(*p.default_value);
+  else
+    j["required"] = true;
   if (std::isfinite(p.min)) j["min"] = p.min;
   if (std::isfinite(p.max)) j["max"] = p.max;
   if (!p.choices.empty()) j["choices"] = p.choices;
@@ -233,12 +256,16 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
         if (e->spec.default_rate() > 0) tj["default_rate"] = e->spec.default_rate();
         tj["inputs"] = nlohmann::json::array();
         for (const auto& in : e->spec.inputs())
-          tj["inputs"].push_back({{"name", in.name}, {"type", std::string(in.type->name)}, {"doc", in.doc},
-                                  {"required", in.options.required}, {"feedthrough", in.options.feedthrough},
+          tj["inputs"].push_back({{"name", in.name},
+                                  {"type", std::string(in.type->name)},
+                                  {"doc", in.doc},
+                                  {"required", in.options.required},
+                                  {"feedthrough", in.options.feedthrough},
                                   {"queue", in.options.queue}});
         tj["outputs"] = nlohmann::json::array();
         for (const auto& out : e->spec.outputs())
-          tj["outputs"].push_back({{"name", out.name}, {"type", std::string(out.type->name)}, {"doc", out.doc}});
+          tj["outputs"].push_back(
+              {{"name", out.name}, {"type", std::string(out.type->name)}, {"doc", out.doc}});
         tj["params"] = nlohmann::json::array();
         for (const auto& pr : e->spec.params()) tj["params"].push_back(param_json(pr));
         pj["node_types"].push_back(tj);
@@ -250,7 +277,8 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
     return kExitOk;
   }
   std::printf("search path:\n");
-  for (const auto& d : reg.search_dirs()) std::printf("  %s%s\n", d.c_str(), fs::exists(d) ? "" : "  (missing)");
+  for (const auto& d : reg.search_dirs())
+    std::printf("  %s%s\n", d.c_str(), fs::exists(d) ? "" : "  (missing)");
   for (const auto& p : reg.plugins()) {
     std::printf("\nplugin %s %s  (%s)\n", p->name.c_str(), p->version.c_str(), p->path.c_str());
     for (const auto& t : p->node_types) {
@@ -259,10 +287,13 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
       if (e->spec.default_rate() > 0) std::printf("  (default rate %g Hz)", e->spec.default_rate());
       std::printf("\n    %s\n", e->spec.doc().c_str());
       for (const auto& in : e->spec.inputs())
-        std::printf("    in  %-18s %-28s %s%s%s\n", in.name.c_str(), std::string(in.type->name).c_str(), in.doc.c_str(),
-                    in.options.required ? "" : " [optional]", in.options.feedthrough ? "" : " [no feedthrough]");
+        std::printf("    in  %-18s %-28s %s%s%s\n", in.name.c_str(),
+                    std::string(in.type->name).c_str(), in.doc.c_str(),
+                    in.options.required ? "" : " [optional]",
+                    in.options.feedthrough ? "" : " [no feedthrough]");
       for (const auto& out : e->spec.outputs())
-        std::printf("    out %-18s %-28s %s\n", out.name.c_str(), std::string(out.type->name).c_str(), out.doc.c_str());
+        std::printf("    out %-18s %-28s %s\n", out.name.c_str(),
+                    std::string(out.type->name).c_str(), out.doc.c_str());
       for (const auto& pr : e->spec.params()) {
         std::string extra_text;
         auto num = [](double v) {
@@ -274,8 +305,9 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
           extra_text += " range [" + num(pr.min) + ", " + num(pr.max) + "]";
         if (!pr.choices.empty()) extra_text += " one of {" + join(pr.choices) + "}";
         std::printf("    param %-16s %-14s = %-12s %s%s%s\n", pr.name.c_str(), to_string(pr.type),
-                    pr.default_value ? param_to_string(*pr.default_value).c_str() : "(required)", pr.doc.c_str(),
-                    pr.unit.empty() ? "" : (" [" + pr.unit + "]").c_str(), extra_text.c_str());
+                    pr.default_value ? param_to_string(*pr.default_value).c_str() : "(required)",
+                    pr.doc.c_str(), pr.unit.empty() ? "" : (" [" + pr.unit + "]").c_str(),
+                    extra_text.c_str());
       }
     }
   }
@@ -286,10 +318,12 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"amflow " AMFLOW_SDK_VERSION ": dataflow engine for aerial manipulation.\n"
+  CLI::App app{"amflow " AMFLOW_SDK_VERSION
+               ": dataflow engine for aerial manipulation.\n"
                "Exit status: 0 success, 1 the run failed (a node faulted), 2 invalid input."};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "amflow " AMFLOW_SDK_VERSION " (SDK ABI " AMFLOW_STRINGIFY(AMFLOW_SDK_ABI_VERSION) ")");
+  app.set_version_flag("--version", "amflow " AMFLOW_SDK_VERSION
+                                    " (SDK ABI " AMFLOW_STRINGIFY(AMFLOW_SDK_ABI_VERSION) ")");
 
   Common run_c, check_c, graph_c;
   std::string out_root = "runs", graph_out, run_dir;
@@ -303,21 +337,30 @@ int main(int argc, char** argv) {
   run->add_option("--out", out_root, "Root folder of run folders")->capture_default_str();
   run->add_flag("-q,--quiet", quiet, "No progress and no summary");
   run->add_flag("-v,--verbose", verbose, "Show nodes' info log lines on the terminal");
-  run->add_option("--run-dir", run_dir, "Write the run into exactly this folder (instead of OUT/NAME/TIME-seedN)");
-  auto* check = app.add_subcommand("check", "Validate a pipeline: plugins, types, ports, rates, loops, parameters");
+  run->add_option("--run-dir", run_dir,
+                  "Write the run into exactly this folder (instead of OUT/NAME/TIME-seedN)");
+  auto* check = app.add_subcommand(
+      "check", "Validate a pipeline: plugins, types, ports, rates, loops, parameters");
   check_c.add(check);
   auto* graph = app.add_subcommand("graph", "Print the resolved graph in Graphviz DOT");
   graph_c.add(graph);
   graph->add_option("-o,--output", graph_out, "Write to a file instead of stdout");
-  auto* compare = app.add_subcommand("compare", "Run variants of a pipeline on the same seeds and compare their metrics");
+  auto* compare = app.add_subcommand(
+      "compare", "Run variants of a pipeline on the same seeds and compare their metrics");
   std::string cmp_pipeline, cmp_out = "runs";
   compare->add_option("pipeline", cmp_pipeline, "Pipeline YAML file")->required();
-  compare->add_option("--variants", cmp_only_csv, "Pipeline variants to compare (default: all)")->delimiter(',');
-  compare->add_option("--variant", cmp.adhoc, "Ad-hoc variant NAME:KEY=VALUE[,KEY=VALUE...] (repeatable)");
+  compare->add_option("--variants", cmp_only_csv, "Pipeline variants to compare (default: all)")
+      ->delimiter(',');
+  compare->add_option("--variant", cmp.adhoc,
+                      "Ad-hoc variant NAME:KEY=VALUE[,KEY=VALUE...] (repeatable)");
   compare->add_option("--set", cmp.sets, "Override for every variant: KEY.PATH=VALUE (repeatable)");
-  compare->add_option("--seeds", cmp.seeds, "Number of paired seeds")->capture_default_str()->check(CLI::PositiveNumber);
+  compare->add_option("--seeds", cmp.seeds, "Number of paired seeds")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   compare->add_option("--seed", cmp.first_seed, "First seed (default: the pipeline's clock.seed)");
-  compare->add_option("-j,--jobs", cmp.jobs, "Runs in parallel")->capture_default_str()->check(CLI::PositiveNumber);
+  compare->add_option("-j,--jobs", cmp.jobs, "Runs in parallel")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   compare->add_option("--out", cmp_out, "Root folder of run folders")->capture_default_str();
   auto* plugins = app.add_subcommand("plugins", "List plugins, node types, ports and parameters");
   plugins->add_flag("--json", json, "Machine-readable output");
@@ -341,7 +384,8 @@ int main(int argc, char** argv) {
       fs::path folder;
       const int rc = run_compare(cmp, &folder);
       std::ifstream md(folder / "compare.md");
-      std::cout << md.rdbuf() << "\nwrote " << (folder / "compare.json").string() << " and compare.md\n";
+      std::cout << md.rdbuf() << "\nwrote " << (folder / "compare.json").string()
+                << " and compare.md\n";
       return rc;
     }
     if (*check) return cmd_check(check_c);

@@ -1,15 +1,15 @@
 #include "amflow/framework/compare.hpp"
 
+#include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <chrono>
-#include <csignal>
-#include <cstring>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <iomanip>
@@ -32,7 +32,9 @@ namespace amflow {
 
 namespace {
 
-Loc cli_loc(const std::string& what) { return Loc{std::make_shared<const std::string>(what), 0, 0}; }
+Loc cli_loc(const std::string& what) {
+  return Loc{std::make_shared<const std::string>(what), 0, 0};
+}
 
 std::vector<std::string> split_top_level(const std::string& s, char sep) {
   std::vector<std::string> out;
@@ -91,14 +93,16 @@ bool is_binary(const std::vector<double>& v) {
 CompareVariant parse_adhoc_variant(const std::string& spec) {
   const auto colon = spec.find(':');
   if (colon == std::string::npos || colon == 0)
-    throw ConfigurationError(cli_loc("--variant " + spec), "",
-                             "expected NAME:KEY=VALUE[,KEY=VALUE...], e.g. ik:nodes.controller.type=ik_controller");
+    throw ConfigurationError(
+        cli_loc("--variant " + spec), "",
+        "expected NAME:KEY=VALUE[,KEY=VALUE...], e.g. ik:nodes.controller.type=ik_controller");
   CompareVariant v;
   v.name = spec.substr(0, colon);
   v.from_pipeline = false;
   for (const auto& kv : split_top_level(spec.substr(colon + 1), ',')) {
     if (kv.find('=') == std::string::npos || kv.front() == '=')
-      throw ConfigurationError(cli_loc("--variant " + spec), "", "override '" + kv + "' is not KEY=VALUE");
+      throw ConfigurationError(cli_loc("--variant " + spec), "",
+                               "override '" + kv + "' is not KEY=VALUE");
     v.sets.push_back(kv);
   }
   return v;
@@ -107,7 +111,8 @@ CompareVariant parse_adhoc_variant(const std::string& spec) {
 int run_compare(const CompareOptions& opts, fs::path* folder) {
   // Everything is validated before the first run: each variant's pipeline
   // must load and resolve.
-  const PipelineConfig base = load_pipeline(opts.pipeline, LoadOptions{opts.sets, "", std::nullopt});
+  const PipelineConfig base =
+      load_pipeline(opts.pipeline, LoadOptions{opts.sets, "", std::nullopt});
   std::vector<CompareVariant> variants;
   std::vector<std::string> known;
   for (const auto& v : base.variants) known.push_back(v.name);
@@ -116,15 +121,17 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
   }
   for (const auto& n : opts.only) {
     if (std::find(known.begin(), known.end(), n) == known.end())
-      throw ConfigurationError(cli_loc("--variants"), "", "unknown variant '" + n + "'" + did_you_mean(n, known) +
-                                                              "; defined: " + (known.empty() ? "(none)" : join(known)));
+      throw ConfigurationError(cli_loc("--variants"), "",
+                               "unknown variant '" + n + "'" + did_you_mean(n, known) +
+                                   "; defined: " + (known.empty() ? "(none)" : join(known)));
     variants.push_back({n, true, {}});
   }
   for (const auto& spec : opts.adhoc) variants.push_back(parse_adhoc_variant(spec));
   if (variants.size() < 2)
     throw ConfigurationError(cli_loc(opts.pipeline.string()), "variants",
                              "a comparison needs at least two variants; the pipeline defines " +
-                                 std::to_string(known.size()) + (known.empty() ? "" : " (" + join(known) + ")") +
+                                 std::to_string(known.size()) +
+                                 (known.empty() ? "" : " (" + join(known) + ")") +
                                  "; add some with --variant NAME:KEY=VALUE,...");
   std::set<std::string> names;
   for (const auto& v : variants)
@@ -138,10 +145,12 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
     resolve_graph(cfg, reg);
   }
   if (opts.seeds < 1) throw ConfigurationError(cli_loc("--seeds"), "", "need at least one seed");
-  const std::uint64_t seed0 = opts.first_seed >= 0 ? static_cast<std::uint64_t>(opts.first_seed) : base.clock.seed;
+  const std::uint64_t seed0 =
+      opts.first_seed >= 0 ? static_cast<std::uint64_t>(opts.first_seed) : base.clock.seed;
 
   fs::path dir = opts.out_root / base.name / ("compare-" + stamp_now());
-  for (int i = 2; fs::exists(dir); ++i) dir = opts.out_root / base.name / ("compare-" + stamp_now() + "-" + std::to_string(i));
+  for (int i = 2; fs::exists(dir); ++i)
+    dir = opts.out_root / base.name / ("compare-" + stamp_now() + "-" + std::to_string(i));
   fs::create_directories(dir);
   if (folder) *folder = dir;
 
@@ -162,8 +171,9 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
   auto launch = [&](std::size_t i) {
     Job& j = jobs[i];
     fs::create_directories(j.dir);
-    std::vector<std::string> args = {opts.exe.string(), "run", opts.pipeline.string(), "--quiet",
-                                     "--seed", std::to_string(j.seed), "--run-dir", j.dir.string()};
+    std::vector<std::string> args = {opts.exe.string(), "run",         opts.pipeline.string(),
+                                     "--quiet",         "--seed",      std::to_string(j.seed),
+                                     "--run-dir",       j.dir.string()};
     const auto& v = variants[j.variant];
     if (v.from_pipeline) {
       args.push_back("--variant");
@@ -177,7 +187,8 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
     const std::string out = (j.dir / "output.txt").string();
-    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                     0644);
     posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
     posix_spawn_file_actions_addopen(&fa, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
     pid_t pid = 0;
@@ -196,21 +207,24 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
     if (it == running.end()) continue;
     Job& j = jobs[it->second.first];
     j.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
-    j.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - it->second.second).count();
+    j.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - it->second.second).count();
     running.erase(it);
     ++done;
     if (j.status != 0) ++failed;
     if (opts.progress) {
-      std::fprintf(stderr, "%s  [%3zu/%zu] %-6s %-12s seed %-6llu %6.1f s%s", tty ? "\r" : "", done, jobs.size(),
-                   j.status == 0 ? "ok" : "FAILED", variants[j.variant].name.c_str(),
+      std::fprintf(stderr, "%s  [%3zu/%zu] %-6s %-12s seed %-6llu %6.1f s%s", tty ? "\r" : "", done,
+                   jobs.size(), j.status == 0 ? "ok" : "FAILED", variants[j.variant].name.c_str(),
                    static_cast<unsigned long long>(j.seed), j.seconds, tty ? "" : "\n");
-      if (j.status != 0 && tty) std::fprintf(stderr, "\n    see %s\n", (j.dir / "output.txt").c_str());
+      if (j.status != 0 && tty)
+        std::fprintf(stderr, "\n    see %s\n", (j.dir / "output.txt").c_str());
       std::fflush(stderr);
     }
     if (j.status == 2) {
       for (auto& [p, _] : running) kill(p, SIGTERM);
-      throw ConfigurationError(cli_loc((j.dir / "output.txt").string()), "",
-                               "run of variant '" + variants[j.variant].name + "' rejected its input; see that file");
+      throw ConfigurationError(
+          cli_loc((j.dir / "output.txt").string()), "",
+          "run of variant '" + variants[j.variant].name + "' rejected its input; see that file");
     }
   }
   if (tty) std::fprintf(stderr, "\n");
@@ -264,16 +278,20 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
   for (std::size_t v = 0; v < variants.size(); ++v) {
     nlohmann::ordered_json vj;
     vj["name"] = variants[v].name;
-    vj["overrides"] = variants[v].from_pipeline ? nlohmann::json("pipeline variant") : nlohmann::json(variants[v].sets);
+    vj["overrides"] = variants[v].from_pipeline ? nlohmann::json("pipeline variant")
+                                                : nlohmann::json(variants[v].sets);
     vj["runs"] = nlohmann::json::array();
     for (const auto& j : jobs)
       if (j.variant == v)
-        vj["runs"].push_back({{"seed", j.seed}, {"exit_status", j.status}, {"dir", fs::relative(j.dir, dir).string()}});
+        vj["runs"].push_back({{"seed", j.seed},
+                              {"exit_status", j.status},
+                              {"dir", fs::relative(j.dir, dir).string()}});
     nlohmann::ordered_json mj;
     for (const auto& k : order) {
       auto sj = summary_json(stats::summarize(values[v][k]));
       nlohmann::json vals = nlohmann::json::array();
-      for (double x : values[v][k]) vals.push_back(std::isfinite(x) ? nlohmann::json(x) : nlohmann::json());
+      for (double x : values[v][k])
+        vals.push_back(std::isfinite(x) ? nlohmann::json(x) : nlohmann::json());
       sj["values"] = vals;
       if (is_binary(values[v][k]) && k.rfind("engine.", 0) != 0) {
         std::size_t ones = 0, n = 0;
@@ -313,7 +331,8 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
   std::ostringstream md;
   md << "# Comparison: " << base.name << "\n\n"
      << "Pipeline `" << base.file.string() << "`, " << variants.size() << " variants x " << nseeds
-     << " paired seeds (" << seed0 << " to " << seed0 + nseeds - 1 << "), " << failed << " failed runs.\n\n";
+     << " paired seeds (" << seed0 << " to " << seed0 + nseeds - 1 << "), " << failed
+     << " failed runs.\n\n";
   md << "| metric |";
   for (const auto& v : variants) md << " " << v.name << " |";
   md << "\n| --- |";
@@ -330,7 +349,8 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
         stats::wilson_interval(ones, s.n, &lo, &hi);
         md << " " << ones << "/" << s.n << " [" << fmt(lo, 2) << ", " << fmt(hi, 2) << "] |";
       } else {
-        md << " " << fmt(s.mean) << " ± " << fmt(s.std, 2) << " [" << fmt(s.ci_low) << ", " << fmt(s.ci_high) << "] |";
+        md << " " << fmt(s.mean) << " ± " << fmt(s.std, 2) << " [" << fmt(s.ci_low) << ", "
+           << fmt(s.ci_high) << "] |";
       }
     }
     md << "\n";
@@ -339,12 +359,14 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
         "successes/runs [95% Wilson interval].\n";
   for (std::size_t v = 1; v < variants.size(); ++v) {
     md << "\n## " << variants[v].name << " − " << variants[0].name << " (paired by seed)\n\n"
-       << "| metric | mean difference | 95% CI | t | p (two-sided) |\n| --- | --- | --- | --- | --- |\n";
+       << "| metric | mean difference | 95% CI | t | p (two-sided) |\n| --- | --- | --- | --- | "
+          "--- |\n";
     for (const auto& k : order) {
       const auto t = stats::paired_t_test(values[0][k], values[v][k]);
       if (t.n < 2) continue;
-      md << "| " << k << " | " << fmt(t.diff.mean) << " | [" << fmt(t.diff.ci_low) << ", " << fmt(t.diff.ci_high)
-         << "] | " << fmt(t.t, 3) << " | " << fmt(t.p_value, 3) << (t.p_value < 0.05 ? " *" : "") << " |\n";
+      md << "| " << k << " | " << fmt(t.diff.mean) << " | [" << fmt(t.diff.ci_low) << ", "
+         << fmt(t.diff.ci_high) << "] | " << fmt(t.t, 3) << " | " << fmt(t.p_value, 3)
+         << (t.p_value < 0.05 ? " *" : "") << " |\n";
     }
     md << "\n`*`: significant at the 5% level (paired t-test over " << nseeds << " seeds).\n";
   }

@@ -60,8 +60,8 @@ std::string did_you_mean(std::string_view word, const std::vector<std::string>& 
   for (const auto& c : candidates) {
     std::size_t d = edit_distance(word, c);
     // A prefix ("output" for "out", "pos" for "position") is a likely slip too.
-    const bool prefix = std::min(word.size(), c.size()) >= 2 &&
-                        (c.rfind(word, 0) == 0 || word.rfind(c, 0) == 0);
+    const bool prefix =
+        std::min(word.size(), c.size()) >= 2 && (c.rfind(word, 0) == 0 || word.rfind(c, 0) == 0);
     if (prefix) d = std::min<std::size_t>(d, 1);
     if (d < best_d) {
       best_d = d;

@@ -22,9 +22,12 @@ namespace amflow {
 
 const char* to_string(RunStatus s) {
   switch (s) {
-    case RunStatus::kCompleted: return "completed";
-    case RunStatus::kFaulted: return "faulted";
-    case RunStatus::kInterrupted: return "interrupted";
+    case RunStatus::kCompleted:
+      return "completed";
+    case RunStatus::kFaulted:
+      return "faulted";
+    case RunStatus::kInterrupted:
+      return "interrupted";
   }
   return "?";
 }
@@ -33,10 +36,14 @@ namespace {
 
 const char* level_name(LogLevel l) {
   switch (l) {
-    case LogLevel::kDebug: return "debug";
-    case LogLevel::kInfo: return "info";
-    case LogLevel::kWarn: return "warn";
-    case LogLevel::kError: return "error";
+    case LogLevel::kDebug:
+      return "debug";
+    case LogLevel::kInfo:
+      return "info";
+    case LogLevel::kWarn:
+      return "warn";
+    case LogLevel::kError:
+      return "error";
   }
   return "?";
 }
@@ -202,8 +209,9 @@ double NodeContext::rate() const { return rt_.rate; }
 const ParamValue& NodeContext::param_value(std::string_view name) const {
   const auto it = rt_.res->params.find(name);
   if (it == rt_.res->params.end())
-    throw ConfigError(std::string(name), "node type '" + rt_.res->config->type + "' reads parameter '" +
-                                             std::string(name) + "' that its describe() does not declare");
+    throw ConfigError(std::string(name), "node type '" + rt_.res->config->type +
+                                             "' reads parameter '" + std::string(name) +
+                                             "' that its describe() does not declare");
   return it->second;
 }
 InputBase& NodeContext::input_port(std::string_view name, const MessageType& type) {
@@ -211,7 +219,8 @@ InputBase& NodeContext::input_port(std::string_view name, const MessageType& typ
     if (in->name() == name) {
       if (in->type().name != type.name)
         throw ConfigError("", "input '" + std::string(name) + "' is declared as " +
-                                  std::string(in->type().name) + " but bound as " + std::string(type.name));
+                                  std::string(in->type().name) + " but bound as " +
+                                  std::string(type.name));
       return *in;
     }
   }
@@ -223,7 +232,8 @@ OutputBase& NodeContext::output_port(std::string_view name, const MessageType& t
     if (out->name() == name) {
       if (out->type().name != type.name)
         throw ConfigError("", "output '" + std::string(name) + "' is declared as " +
-                                  std::string(out->type().name) + " but bound as " + std::string(type.name));
+                                  std::string(out->type().name) + " but bound as " +
+                                  std::string(type.name));
       return *out;
     }
   }
@@ -234,17 +244,22 @@ Time NodeContext::now() const { return rt_.now; }
 Logger& NodeContext::log() { return *rt_.logger; }
 Rng& NodeContext::rng() { return rt_.rng; }
 std::uint64_t NodeContext::seed() const { return eng_.graph.pipeline->clock.seed; }
-void NodeContext::set_metric(std::string_view key, double value) { rt_.metrics[std::string(key)] = value; }
+void NodeContext::set_metric(std::string_view key, double value) {
+  rt_.metrics[std::string(key)] = value;
+}
 
 std::string NodeContext::resolve_path(std::string_view param_name) const {
   const auto& v = param_value(param_name);
   const auto* s = std::get_if<std::string>(&v);
-  if (!s) throw ConfigError(std::string(param_name), "parameter '" + std::string(param_name) + "' is not a path");
+  if (!s)
+    throw ConfigError(std::string(param_name),
+                      "parameter '" + std::string(param_name) + "' is not a path");
   const fs::path p = *s;
   if (p.empty() || p.is_absolute()) return p.string();
   std::vector<fs::path> candidates;
   const auto lit = rt_.res->param_locs.find(param_name);
-  if (lit != rt_.res->param_locs.end() && lit->second.file && lit->second.file->rfind("--set", 0) != 0)
+  if (lit != rt_.res->param_locs.end() && lit->second.file &&
+      lit->second.file->rfind("--set", 0) != 0)
     candidates.push_back(fs::path(*lit->second.file).parent_path() / p);
   else
     candidates.push_back(fs::current_path() / p);
@@ -257,8 +272,8 @@ std::string NodeContext::resolve_path(std::string_view param_name) const {
 #ifdef AMFLOW_SOURCE_DIR
   candidates.push_back(fs::path(AMFLOW_SOURCE_DIR) / p);
 #endif
-  candidates.push_back(rt_.plugin->path.parent_path().parent_path().parent_path().parent_path() / "share" /
-                       "amflow" / p);
+  candidates.push_back(rt_.plugin->path.parent_path().parent_path().parent_path().parent_path() /
+                       "share" / "amflow" / p);
   for (const auto& c : candidates)
     if (fs::exists(c)) return c.lexically_normal().string();
   return candidates.front().lexically_normal().string();
@@ -312,15 +327,17 @@ void Engine::Impl::build() {
     }
     rt->ctx = std::make_unique<NodeContext>(*this, *rt);
     rt->logger = std::make_unique<NodeLogger>(opts.log, rt->name, rt->now);
-    const std::string where = "node '" + rt->name + "' (type '" + r.config->type + "' from plugin '" +
-                              r.type->plugin->name + "')";
+    const std::string where = "node '" + rt->name + "' (type '" + r.config->type +
+                              "' from plugin '" + r.type->plugin->name + "')";
     try {
       rt->node.reset(r.type->info->create());
       if (!rt->node) throw std::runtime_error("the factory returned null");
     } catch (const std::exception& e) {
-      diags.push_back({r.config->loc, "nodes." + rt->name, where + ": constructor threw: " + e.what()});
+      diags.push_back(
+          {r.config->loc, "nodes." + rt->name, where + ": constructor threw: " + e.what()});
     } catch (...) {
-      diags.push_back({r.config->loc, "nodes." + rt->name, where + ": constructor threw a non-standard exception"});
+      diags.push_back({r.config->loc, "nodes." + rt->name,
+                       where + ": constructor threw a non-standard exception"});
     }
     nodes.push_back(std::move(rt));
   }
@@ -346,9 +363,11 @@ void Engine::Impl::build() {
       diags.push_back({loc, "nodes." + rt->name + (e.key().empty() ? "" : ".params." + e.key()),
                        "configure failed: " + std::string(e.what())});
     } catch (const std::exception& e) {
-      diags.push_back({r.config->loc, "nodes." + rt->name, "configure failed: " + std::string(e.what())});
+      diags.push_back(
+          {r.config->loc, "nodes." + rt->name, "configure failed: " + std::string(e.what())});
     } catch (...) {
-      diags.push_back({r.config->loc, "nodes." + rt->name, "configure threw a non-standard exception"});
+      diags.push_back(
+          {r.config->loc, "nodes." + rt->name, "configure threw a non-standard exception"});
     }
   }
   if (!diags.empty()) throw ConfigurationError(diags);
@@ -362,17 +381,19 @@ void Engine::Impl::build() {
 
 void Engine::Impl::fault(NodeRuntime& rt, Time t, const std::string& what) {
   ++rt.stats.faults;
-  rt.logger->write(LogLevel::kError, "fault (policy " + std::string(to_string(rt.policy)) + "): " + what);
+  rt.logger->write(LogLevel::kError,
+                   "fault (policy " + std::string(to_string(rt.policy)) + "): " + what);
   switch (rt.policy) {
     case FaultPolicy::kStop:
       if (!stop) {
         stop = true;
         result.status = RunStatus::kFaulted;
-        result.message = "node '" + rt.name + "' (" + rt.res->config->type + ") failed at t = " +
-                         std::to_string(t.seconds()) + " s: " + what;
+        result.message = "node '" + rt.name + "' (" + rt.res->config->type +
+                         ") failed at t = " + std::to_string(t.seconds()) + " s: " + what;
       }
       break;
-    case FaultPolicy::kHoldLast: break;
+    case FaultPolicy::kHoldLast:
+      break;
     case FaultPolicy::kDisable:
       rt.disabled = true;
       rt.stats.disabled = true;
@@ -389,9 +410,11 @@ void Engine::Impl::finish_step(NodeRuntime& rt, Time t, const std::string* error
       continue;
     rt.rejected_seen[i] = out.rejected();
     if (ok)
-      fault(rt, t, "published a non-finite value on output '" + out.name() + "' (" + std::string(out.type().name) +
-                       ", field '" + std::string(out.rejected_field()) + "' component " +
-                       std::to_string(out.rejected_index()) + "); the message was not delivered");
+      fault(rt, t,
+            "published a non-finite value on output '" + out.name() + "' (" +
+                std::string(out.type().name) + ", field '" + std::string(out.rejected_field()) +
+                "' component " + std::to_string(out.rejected_index()) +
+                "); the message was not delivered");
     ok = false;
   }
   for (auto& in : rt.inputs) in->mark_seen();
@@ -407,9 +430,10 @@ void Engine::Impl::finish_step(NodeRuntime& rt, Time t, const std::string* error
     if (!ok) continue;
     for (auto& m : scratch) {
       Release r{t + rt.latency, release_seq++, out.get(), std::move(m)};
-      const auto pos = std::upper_bound(releases.begin(), releases.end(), r, [](const Release& a, const Release& b) {
-        return a.t != b.t ? a.t < b.t : a.seq < b.seq;
-      });
+      const auto pos = std::upper_bound(releases.begin(), releases.end(), r,
+                                        [](const Release& a, const Release& b) {
+                                          return a.t != b.t ? a.t < b.t : a.seq < b.seq;
+                                        });
       releases.insert(pos, std::move(r));
     }
   }
@@ -484,7 +508,8 @@ void Engine::Impl::start_worker(NodeRuntime& rt) {
       } catch (...) {
         error = "step threw a non-standard exception";
       }
-      const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+      const double dt =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
       lock.lock();
       rt.stats.exec_seconds += dt;
       rt.stats.max_step_seconds = std::max(rt.stats.max_step_seconds, dt);
@@ -559,8 +584,10 @@ void Engine::Impl::run_loop() {
         if (rt->next == t) {
           run_node(*rt, t);
           ++rt->k;
-          rt->next = rt->period_ns ? Time{rt->next.ns + rt->period_ns} : activation_time(rt->k, rt->rate);
-          if (realtime && !rt->async && clock::now() > wall_start + std::chrono::nanoseconds(rt->next.ns))
+          rt->next =
+              rt->period_ns ? Time{rt->next.ns + rt->period_ns} : activation_time(rt->k, rt->rate);
+          if (realtime && !rt->async &&
+              clock::now() > wall_start + std::chrono::nanoseconds(rt->next.ns))
             ++rt->stats.deadline_misses;
         }
         if (!rt->disabled) next = std::min(next, rt->next);
@@ -618,13 +645,16 @@ RunResult Engine::run() {
   if (!e.stop) e.run_loop();
   e.stop_workers();
   if (e.realtime) e.poll_workers();
-  e.result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - e.wall_start).count();
+  e.result.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - e.wall_start).count();
   const double hz = cycles_per_second(e.wall_start, cycles_start);
   for (auto& rt : e.nodes) {
     if (rt->timed_steps)
-      rt->stats.exec_seconds += static_cast<double>(rt->timed_cycles) / hz *
-                                (static_cast<double>(rt->stats.steps) / static_cast<double>(rt->timed_steps));
-    rt->stats.max_step_seconds = std::max(rt->stats.max_step_seconds, static_cast<double>(rt->max_cycles) / hz);
+      rt->stats.exec_seconds +=
+          static_cast<double>(rt->timed_cycles) / hz *
+          (static_cast<double>(rt->stats.steps) / static_cast<double>(rt->timed_steps));
+    rt->stats.max_step_seconds =
+        std::max(rt->stats.max_step_seconds, static_cast<double>(rt->max_cycles) / hz);
   }
   for (auto& rt : e.nodes) {
     rt->now = e.result.sim_time;
@@ -642,17 +672,21 @@ RunResult Engine::run() {
   for (auto& rt : e.nodes) {
     for (const auto& [k, v] : rt->metrics) {
       if (const auto it = owner.find(k); it != owner.end()) {
-        e.result.metric_conflicts.push_back("metric '" + k + "' set by both '" + it->second + "' and '" + rt->name + "'");
+        e.result.metric_conflicts.push_back("metric '" + k + "' set by both '" + it->second +
+                                            "' and '" + rt->name + "'");
         continue;
       }
       owner[k] = rt->name;
       e.result.metrics[k] = v;
     }
     faults += rt->stats.faults;
-    if (rt->stats.faults) e.result.metrics["engine.faults." + rt->name] = static_cast<double>(rt->stats.faults);
-    if (rt->stats.overruns) e.result.metrics["engine.overruns." + rt->name] = static_cast<double>(rt->stats.overruns);
+    if (rt->stats.faults)
+      e.result.metrics["engine.faults." + rt->name] = static_cast<double>(rt->stats.faults);
+    if (rt->stats.overruns)
+      e.result.metrics["engine.overruns." + rt->name] = static_cast<double>(rt->stats.overruns);
     if (e.realtime)
-      e.result.metrics["engine.deadline_misses." + rt->name] = static_cast<double>(rt->stats.deadline_misses);
+      e.result.metrics["engine.deadline_misses." + rt->name] =
+          static_cast<double>(rt->stats.deadline_misses);
     e.result.nodes.push_back(rt->stats);
   }
   e.result.metrics["engine.faults"] = static_cast<double>(faults);

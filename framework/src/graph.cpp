@@ -36,8 +36,9 @@ std::string range_text(const ParamSpec& s) {
 
 void check_range(const ParamSpec& s, double v, const YNode& n, const std::string& path) {
   if (v < s.min || v > s.max)
-    throw ConfigurationError(n.loc(), path, "value " + fmt_double(v) + " is out of range " +
-                                                range_text(s) + (s.unit.empty() ? "" : " " + s.unit));
+    throw ConfigurationError(n.loc(), path,
+                             "value " + fmt_double(v) + " is out of range " + range_text(s) +
+                                 (s.unit.empty() ? "" : " " + s.unit));
 }
 
 int port_index(const std::vector<PortSpec>& ports, const std::string& name) {
@@ -76,7 +77,8 @@ std::string param_to_string(const ParamValue& v) {
 
 ParamValue convert_param(const ParamSpec& s, const YNode& n, const std::string& path) {
   switch (s.type) {
-    case ParamType::kBool: return yaml_bool(n, path);
+    case ParamType::kBool:
+      return yaml_bool(n, path);
     case ParamType::kInt: {
       const auto v = yaml_int(n, path);
       check_range(s, static_cast<double>(v), n, path);
@@ -90,8 +92,9 @@ ParamValue convert_param(const ParamSpec& s, const YNode& n, const std::string& 
     case ParamType::kString: {
       const std::string& v = yaml_string(n, path);
       if (!s.choices.empty() && std::find(s.choices.begin(), s.choices.end(), v) == s.choices.end())
-        throw ConfigurationError(n.loc(), path, "'" + v + "' is not a valid choice" +
-                                                    did_you_mean(v, s.choices) + "; valid: " + join(s.choices));
+        throw ConfigurationError(n.loc(), path,
+                                 "'" + v + "' is not a valid choice" + did_you_mean(v, s.choices) +
+                                     "; valid: " + join(s.choices));
       return v;
     }
     case ParamType::kDoubleList: {
@@ -105,8 +108,9 @@ ParamValue convert_param(const ParamSpec& s, const YNode& n, const std::string& 
         out.push_back(v);
       }
       if (s.list_size >= 0 && static_cast<std::int64_t>(out.size()) != s.list_size)
-        throw ConfigurationError(n.loc(), path, "expected " + std::to_string(s.list_size) +
-                                                    " numbers, got " + std::to_string(out.size()));
+        throw ConfigurationError(n.loc(), path,
+                                 "expected " + std::to_string(s.list_size) + " numbers, got " +
+                                     std::to_string(out.size()));
       return out;
     }
   }
@@ -164,8 +168,8 @@ ResolvedGraph resolve_graph(const PipelineConfig& cfg, PluginRegistry& registry)
       if (!ps) {
         diags.push_back({e.key_loc, path,
                          "unknown parameter '" + e.key + "' for node type '" + n.type + "'" +
-                             did_you_mean(e.key, known) + "; valid: " +
-                             (known.empty() ? "(none)" : join(known))});
+                             did_you_mean(e.key, known) +
+                             "; valid: " + (known.empty() ? "(none)" : join(known))});
         continue;
       }
       collect([&] {
@@ -175,9 +179,12 @@ ResolvedGraph resolve_graph(const PipelineConfig& cfg, PluginRegistry& registry)
     }
     for (const auto& p : spec.params()) {
       if (r.params.count(p.name) || n.params.find(p.name)) continue;
-      if (p.default_value) r.params[p.name] = *p.default_value;
-      else diags.push_back({n.loc, base + ".params." + p.name,
-                            "missing required parameter '" + p.name + "' (" + to_string(p.type) + "): " + p.doc});
+      if (p.default_value)
+        r.params[p.name] = *p.default_value;
+      else
+        diags.push_back(
+            {n.loc, base + ".params." + p.name,
+             "missing required parameter '" + p.name + "' (" + to_string(p.type) + "): " + p.doc});
     }
     // Activation.
     if (!n.trigger.empty()) {
@@ -194,10 +201,13 @@ ResolvedGraph resolve_graph(const PipelineConfig& cfg, PluginRegistry& registry)
     } else if (spec.default_rate() > 0) {
       r.rate = spec.default_rate();
     } else {
-      diags.push_back({n.loc, base, "node '" + n.name + "' needs a 'rate' (Hz) or a 'trigger' (one of its inputs)"});
+      diags.push_back(
+          {n.loc, base,
+           "node '" + n.name + "' needs a 'rate' (Hz) or a 'trigger' (one of its inputs)"});
     }
     if (n.latency >= cfg.clock.duration)
-      diags.push_back({n.latency_loc, base + ".latency", "latency must be shorter than the run's duration"});
+      diags.push_back(
+          {n.latency_loc, base + ".latency", "latency must be shorter than the run's duration"});
     g.nodes.push_back(std::move(r));
   }
 
@@ -209,11 +219,13 @@ ResolvedGraph resolve_graph(const PipelineConfig& cfg, PluginRegistry& registry)
     re.from_node = g.find_node(e.from_node);
     re.to_node = g.find_node(e.to_node);
     bool ok = true;
-    for (auto [idx, nm] : {std::pair{re.from_node, e.from_node}, std::pair{re.to_node, e.to_node}}) {
+    for (auto [idx, nm] :
+         {std::pair{re.from_node, e.from_node}, std::pair{re.to_node, e.to_node}}) {
       if (idx < 0) {
-        diags.push_back({e.loc, "edges", "edge '" + e.text() + "': no node named '" + nm + "'" +
-                                             did_you_mean(nm, cfg.node_names()) + "; nodes: " +
-                                             join(cfg.node_names())});
+        diags.push_back({e.loc, "edges",
+                         "edge '" + e.text() + "': no node named '" + nm + "'" +
+                             did_you_mean(nm, cfg.node_names()) +
+                             "; nodes: " + join(cfg.node_names())});
         ok = false;
       } else if (!g.nodes[static_cast<std::size_t>(idx)].type) {
         ok = false;  // already reported
@@ -225,39 +237,46 @@ ResolvedGraph resolve_graph(const PipelineConfig& cfg, PluginRegistry& registry)
     re.from_port = port_index(fs.outputs(), e.from_port);
     re.to_port = port_index(ts.inputs(), e.to_port);
     if (re.from_port < 0) {
-      diags.push_back({e.loc, "edges", "edge '" + e.text() + "': node '" + e.from_node + "' (" +
-                                           g.nodes[re.from_node].config->type + ") has no output '" +
-                                           e.from_port + "'" + did_you_mean(e.from_port, bare_names(fs.outputs())) +
-                                           "; outputs: " + (fs.outputs().empty() ? "(none)" : join(port_names(fs.outputs())))});
+      diags.push_back(
+          {e.loc, "edges",
+           "edge '" + e.text() + "': node '" + e.from_node + "' (" +
+               g.nodes[re.from_node].config->type + ") has no output '" + e.from_port + "'" +
+               did_you_mean(e.from_port, bare_names(fs.outputs())) +
+               "; outputs: " + (fs.outputs().empty() ? "(none)" : join(port_names(fs.outputs())))});
       ok = false;
     }
     if (re.to_port < 0) {
-      diags.push_back({e.loc, "edges", "edge '" + e.text() + "': node '" + e.to_node + "' (" +
-                                           g.nodes[re.to_node].config->type + ") has no input '" +
-                                           e.to_port + "'" + did_you_mean(e.to_port, bare_names(ts.inputs())) +
-                                           "; inputs: " + (ts.inputs().empty() ? "(none)" : join(port_names(ts.inputs())))});
+      diags.push_back({e.loc, "edges",
+                       "edge '" + e.text() + "': node '" + e.to_node + "' (" +
+                           g.nodes[re.to_node].config->type + ") has no input '" + e.to_port + "'" +
+                           did_you_mean(e.to_port, bare_names(ts.inputs())) + "; inputs: " +
+                           (ts.inputs().empty() ? "(none)" : join(port_names(ts.inputs())))});
       ok = false;
     }
     if (!ok) continue;
     const MessageType* ft = fs.outputs()[re.from_port].type;
     const MessageType* tt = ts.inputs()[re.to_port].type;
     if (ft->name != tt->name) {
-      diags.push_back({e.loc, "edges", "edge '" + e.text() + "': type mismatch: output '" + e.from_node + "." +
-                                           e.from_port + "' sends " + std::string(ft->name) + " but input '" +
-                                           e.to_node + "." + e.to_port + "' expects " + std::string(tt->name)});
+      diags.push_back({e.loc, "edges",
+                       "edge '" + e.text() + "': type mismatch: output '" + e.from_node + "." +
+                           e.from_port + "' sends " + std::string(ft->name) + " but input '" +
+                           e.to_node + "." + e.to_port + "' expects " + std::string(tt->name)});
       continue;
     }
     if (ft->size != tt->size) {
-      diags.push_back({e.loc, "edges", "edge '" + e.text() + "': both ends use " + std::string(ft->name) +
-                                           " but with different layouts (" + std::to_string(ft->size) + " vs " +
-                                           std::to_string(tt->size) + " bytes): the plugins were built against different SDK versions"});
+      diags.push_back({e.loc, "edges",
+                       "edge '" + e.text() + "': both ends use " + std::string(ft->name) +
+                           " but with different layouts (" + std::to_string(ft->size) + " vs " +
+                           std::to_string(tt->size) +
+                           " bytes): the plugins were built against different SDK versions"});
       continue;
     }
     const auto key = std::make_pair(re.to_node, re.to_port);
     if (const auto it = fed.find(key); it != fed.end()) {
-      diags.push_back({e.loc, "edges", "input '" + e.to_node + "." + e.to_port + "' is connected twice: by '" +
-                                           it->second->text() + "' (" + it->second->loc.str() + ") and by '" +
-                                           e.text() + "'; an input takes one edge"});
+      diags.push_back({e.loc, "edges",
+                       "input '" + e.to_node + "." + e.to_port + "' is connected twice: by '" +
+                           it->second->text() + "' (" + it->second->loc.str() + ") and by '" +
+                           e.text() + "'; an input takes one edge"});
       continue;
     }
     fed[key] = &e;
@@ -271,7 +290,8 @@ ResolvedGraph resolve_graph(const PipelineConfig& cfg, PluginRegistry& registry)
       if (ins[p].options.required && !fed.count({static_cast<int>(i), static_cast<int>(p)}))
         diags.push_back({r.config->loc, "nodes." + r.config->name,
                          "required input '" + r.config->name + "." + ins[p].name + "' (" +
-                             std::string(ins[p].type->name) + ") is not connected; add an edge 'producer.output -> " +
+                             std::string(ins[p].type->name) +
+                             ") is not connected; add an edge 'producer.output -> " +
                              r.config->name + "." + ins[p].name + "'"});
     }
   }
@@ -280,16 +300,19 @@ ResolvedGraph resolve_graph(const PipelineConfig& cfg, PluginRegistry& registry)
   for (const auto& rc : cfg.record) {
     const int ni = g.find_node(rc.node);
     if (ni < 0) {
-      diags.push_back({rc.loc, "record", "no node named '" + rc.node + "'" + did_you_mean(rc.node, cfg.node_names())});
+      diags.push_back(
+          {rc.loc, "record",
+           "no node named '" + rc.node + "'" + did_you_mean(rc.node, cfg.node_names())});
       continue;
     }
     if (!g.nodes[ni].type) continue;
     const auto& outs = g.nodes[ni].type->spec.outputs();
     const int pi = port_index(outs, rc.port);
     if (pi < 0) {
-      diags.push_back({rc.loc, "record", "node '" + rc.node + "' has no output '" + rc.port + "'" +
-                                             did_you_mean(rc.port, bare_names(outs)) + "; outputs: " +
-                                             (outs.empty() ? "(none)" : join(bare_names(outs)))});
+      diags.push_back({rc.loc, "record",
+                       "node '" + rc.node + "' has no output '" + rc.port + "'" +
+                           did_you_mean(rc.port, bare_names(outs)) +
+                           "; outputs: " + (outs.empty() ? "(none)" : join(bare_names(outs)))});
       continue;
     }
     g.record.push_back({ni, pi, rc.node + "." + rc.port});
@@ -304,9 +327,9 @@ ResolvedGraph resolve_graph(const PipelineConfig& cfg, PluginRegistry& registry)
     const auto& in = g.nodes[e.to_node].type->spec.inputs()[e.to_port];
     if (!in.options.feedthrough || e.from_node == e.to_node) {
       if (e.from_node == e.to_node && in.options.feedthrough) {
-        throw ConfigurationError(e.config->loc, "edges",
-                                 "algebraic loop: '" + e.config->text() +
-                                     "' feeds a node's own feedthrough input");
+        throw ConfigurationError(
+            e.config->loc, "edges",
+            "algebraic loop: '" + e.config->text() + "' feeds a node's own feedthrough input");
       }
       continue;
     }
@@ -353,12 +376,15 @@ ResolvedGraph resolve_graph(const PipelineConfig& cfg, PluginRegistry& registry)
     for (std::size_t i = 0; i < n && cycle.empty(); ++i)
       if (!done[i] && state[i] == 0) dfs(static_cast<int>(i));
     std::string path;
-    for (const auto* e : cycle) path += "\n    " + e->config->text() + "   (" + e->config->loc.str() + ")";
-    throw ConfigurationError(cycle.empty() ? Loc{} : cycle.front()->config->loc, "edges",
-                             "algebraic loop: these edges all feed direct-feedthrough inputs, so no node "
-                             "can run first:" + path +
-                                 "\n  break it with a node whose input is not feedthrough (a delay, or a "
-                                 "simulator's command input)");
+    for (const auto* e : cycle)
+      path += "\n    " + e->config->text() + "   (" + e->config->loc.str() + ")";
+    throw ConfigurationError(
+        cycle.empty() ? Loc{} : cycle.front()->config->loc, "edges",
+        "algebraic loop: these edges all feed direct-feedthrough inputs, so no node "
+        "can run first:" +
+            path +
+            "\n  break it with a node whose input is not feedthrough (a delay, or a "
+            "simulator's command input)");
   }
   return g;
 }
@@ -384,8 +410,10 @@ YNode resolved_document(const ResolvedGraph& g) {
   for (const auto& r : g.nodes) {
     YNode n = YNode::map(none);
     n.set("type", none, S(r.config->type));
-    if (r.trigger_input >= 0) n.set("trigger", none, S(r.config->trigger));
-    else n.set("rate", none, S(fmt_double(r.rate)));
+    if (r.trigger_input >= 0)
+      n.set("trigger", none, S(r.config->trigger));
+    else
+      n.set("rate", none, S(fmt_double(r.rate)));
     if (r.config->latency > 0) n.set("latency", none, S(fmt_double(r.config->latency)));
     n.set("on_fault", none, S(to_string(r.config->on_fault)));
     YNode params = YNode::map(none);
@@ -419,7 +447,8 @@ YNode resolved_document(const ResolvedGraph& g) {
 
 std::string to_dot(const ResolvedGraph& g) {
   std::ostringstream os;
-  os << "digraph \"" << g.pipeline->name << "\" {\n  rankdir=LR;\n  node [shape=record, fontname=\"Helvetica\"];\n";
+  os << "digraph \"" << g.pipeline->name
+     << "\" {\n  rankdir=LR;\n  node [shape=record, fontname=\"Helvetica\"];\n";
   for (const auto& r : g.nodes) {
     const auto& s = r.type->spec;
     os << "  \"" << r.config->name << "\" [label=\"{{";
@@ -434,9 +463,9 @@ std::string to_dot(const ResolvedGraph& g) {
   for (const auto& e : g.edges) {
     const auto& in = g.nodes[e.to_node].type->spec.inputs()[e.to_port];
     const auto& out = g.nodes[e.from_node].type->spec.outputs()[e.from_port];
-    os << "  \"" << e.config->from_node << "\":o_" << e.config->from_port << " -> \"" << e.config->to_node
-       << "\":i_" << e.config->to_port << " [label=\"" << out.type->name << "\""
-       << (in.options.feedthrough ? "" : ", style=dashed") << "];\n";
+    os << "  \"" << e.config->from_node << "\":o_" << e.config->from_port << " -> \""
+       << e.config->to_node << "\":i_" << e.config->to_port << " [label=\"" << out.type->name
+       << "\"" << (in.options.feedthrough ? "" : ", style=dashed") << "];\n";
   }
   os << "}\n";
   return os.str();

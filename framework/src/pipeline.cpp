@@ -14,9 +14,12 @@ namespace amflow {
 const char* to_string(ClockMode m) { return m == ClockMode::kSim ? "sim" : "realtime"; }
 const char* to_string(FaultPolicy p) {
   switch (p) {
-    case FaultPolicy::kStop: return "stop";
-    case FaultPolicy::kHoldLast: return "hold_last";
-    case FaultPolicy::kDisable: return "disable";
+    case FaultPolicy::kStop:
+      return "stop";
+    case FaultPolicy::kHoldLast:
+      return "hold_last";
+    case FaultPolicy::kDisable:
+      return "disable";
   }
   return "?";
 }
@@ -86,8 +89,7 @@ YNode load_with_includes(const fs::path& file, std::vector<fs::path>& stack, con
   std::error_code ec;
   const fs::path canon = fs::weakly_canonical(file, ec);
   if (!fs::exists(canon)) {
-    if (from.known())
-      fail(from, "include", "included file '" + file.string() + "' not found");
+    if (from.known()) fail(from, "include", "included file '" + file.string() + "' not found");
     fail(Loc{std::make_shared<const std::string>(file.string()), 0, 0}, "",
          "pipeline file not found");
   }
@@ -97,13 +99,17 @@ YNode load_with_includes(const fs::path& file, std::vector<fs::path>& stack, con
     fail(from, "include", "include cycle: " + chain + canon.filename().string());
   }
   YNode doc = load_yaml_file(canon);
-  if (!doc.is_map()) fail(doc.loc(), "", "a pipeline file must be a mapping, got " + doc.describe());
+  if (!doc.is_map())
+    fail(doc.loc(), "", "a pipeline file must be a mapping, got " + doc.describe());
   const YNode* inc = doc.find("include");
   if (!inc) return doc;
   std::vector<const YNode*> items;
-  if (inc->is_scalar()) items.push_back(inc);
-  else if (inc->is_seq()) for (const auto& i : inc->items()) items.push_back(&i);
-  else fail(inc->loc(), "include", "expected a file name or a list of file names");
+  if (inc->is_scalar())
+    items.push_back(inc);
+  else if (inc->is_seq())
+    for (const auto& i : inc->items()) items.push_back(&i);
+  else
+    fail(inc->loc(), "include", "expected a file name or a list of file names");
   stack.push_back(canon);
   YNode merged = YNode::map(doc.loc());
   for (const YNode* i : items) {
@@ -136,9 +142,10 @@ void substitute(YNode& n, const YNode& vars, const std::string& path) {
     // so its type: a number stays a number).
     if (std::regex_match(t, m, var_regex())) {
       const YNode* v = vars.find(m[1].str());
-      if (!v) fail(n.loc(), path, "unknown variable '${" + m[1].str() + "}'" +
-                                      did_you_mean(m[1].str(), vars.keys()) + "; defined: " +
-                                      (vars.keys().empty() ? "(none)" : join(vars.keys())));
+      if (!v)
+        fail(n.loc(), path,
+             "unknown variable '${" + m[1].str() + "}'" + did_you_mean(m[1].str(), vars.keys()) +
+                 "; defined: " + (vars.keys().empty() ? "(none)" : join(vars.keys())));
       const Loc keep = n.loc();
       n = *v;
       n.set_loc(keep);
@@ -151,9 +158,9 @@ void substitute(YNode& n, const YNode& vars, const std::string& path) {
       out.append(begin, mm[0].first);
       const YNode* v = vars.find(mm[1].str());
       if (!v || !v->is_scalar())
-        fail(n.loc(), path, "unknown variable '${" + mm[1].str() + "}'" +
-                                did_you_mean(mm[1].str(), vars.keys()) + "; defined: " +
-                                (vars.keys().empty() ? "(none)" : join(vars.keys())));
+        fail(n.loc(), path,
+             "unknown variable '${" + mm[1].str() + "}'" + did_you_mean(mm[1].str(), vars.keys()) +
+                 "; defined: " + (vars.keys().empty() ? "(none)" : join(vars.keys())));
       out += v->text();
       begin = mm[0].second;
     }
@@ -162,7 +169,8 @@ void substitute(YNode& n, const YNode& vars, const std::string& path) {
     return;
   }
   if (n.is_map())
-    for (auto& e : n.entries()) substitute(e.value, vars, path.empty() ? e.key : path + "." + e.key);
+    for (auto& e : n.entries())
+      substitute(e.value, vars, path.empty() ? e.key : path + "." + e.key);
   if (n.is_seq())
     for (std::size_t i = 0; i < n.items().size(); ++i)
       substitute(n.items()[i], vars, path + "[" + std::to_string(i) + "]");
@@ -218,9 +226,9 @@ void apply_set(YNode& root, const std::string& path, YNode value, const Loc& loc
       std::size_t idx = 0;
       const auto r = std::from_chars(k.data(), k.data() + k.size(), idx);
       if (r.ec != std::errc() || r.ptr != k.data() + k.size() || idx >= cur->items().size())
-        fail(loc, path, "'" + (walked.empty() ? std::string("(root)") : walked) + "' is a list of " +
-                            std::to_string(cur->items().size()) + " items; '" + k +
-                            "' is not a valid index");
+        fail(loc, path,
+             "'" + (walked.empty() ? std::string("(root)") : walked) + "' is a list of " +
+                 std::to_string(cur->items().size()) + " items; '" + k + "' is not a valid index");
       if (last) {
         cur->items()[idx] = std::move(value);
         return;
@@ -241,9 +249,10 @@ void apply_set(YNode& root, const std::string& path, YNode value, const Loc& loc
         static const std::set<std::string> creatable = {"params", "vars", "clock", "variants"};
         if (!creatable.count(k)) {
           const auto keys = cur->keys();
-          fail(loc, path, "no key '" + k + "' under '" + (walked.empty() ? "(root)" : walked) + "'" +
-                              did_you_mean(k, keys) + "; existing keys: " +
-                              (keys.empty() ? "(none)" : join(keys)));
+          fail(loc, path,
+               "no key '" + k + "' under '" + (walked.empty() ? "(root)" : walked) + "'" +
+                   did_you_mean(k, keys) +
+                   "; existing keys: " + (keys.empty() ? "(none)" : join(keys)));
         }
         next = &cur->set(k, loc, YNode::map(loc));
       }
@@ -273,7 +282,8 @@ PipelineConfig load_pipeline(const fs::path& file, const LoadOptions& opts) {
         vc.loc = v.key_loc;
         if (!v.value.is_map()) {
           diags.push_back({v.value.loc(), "variants." + v.key,
-                           "expected a mapping of key paths to values, e.g. {nodes.controller.type: ik_controller}"});
+                           "expected a mapping of key paths to values, e.g. "
+                           "{nodes.controller.type: ik_controller}"});
           continue;
         }
         for (const auto& s : v.value.entries()) {
@@ -294,8 +304,8 @@ PipelineConfig load_pipeline(const fs::path& file, const LoadOptions& opts) {
     if (!found)
       throw ConfigurationError(Loc{std::make_shared<const std::string>("--variant"), 0, 0}, "",
                                "unknown variant '" + opts.variant + "'" +
-                                   did_you_mean(opts.variant, names) + "; defined: " +
-                                   (names.empty() ? "(none)" : join(names)));
+                                   did_you_mean(opts.variant, names) +
+                                   "; defined: " + (names.empty() ? "(none)" : join(names)));
     for (std::size_t i = 0; i < found->sets.size(); ++i)
       collect(diags, [&] {
         apply_set(doc, found->sets[i].first, found->sets[i].second, found->set_locs[i]);
@@ -306,7 +316,8 @@ PipelineConfig load_pipeline(const fs::path& file, const LoadOptions& opts) {
     for (const auto& v : cfg.variants) {
       YNode scratch = doc;
       for (std::size_t i = 0; i < v.sets.size(); ++i)
-        collect(diags, [&] { apply_set(scratch, v.sets[i].first, v.sets[i].second, v.set_locs[i]); });
+        collect(diags,
+                [&] { apply_set(scratch, v.sets[i].first, v.sets[i].second, v.set_locs[i]); });
     }
   }
   for (const auto& s : opts.sets) {
@@ -337,49 +348,58 @@ PipelineConfig load_pipeline(const fs::path& file, const LoadOptions& opts) {
   // Variables.
   YNode vars = YNode::map(doc.loc());
   if (const YNode* v = doc.find("vars")) {
-    if (!v->is_map()) throw ConfigurationError(v->loc(), "vars", "expected a mapping of names to values");
+    if (!v->is_map())
+      throw ConfigurationError(v->loc(), "vars", "expected a mapping of names to values");
     vars = *v;
     for (const auto& e : vars.entries())
       if (!is_identifier(e.key))
-        diags.push_back({e.key_loc, "vars." + e.key, "variable names are identifiers ([A-Za-z_][A-Za-z0-9_]*)"});
+        diags.push_back({e.key_loc, "vars." + e.key,
+                         "variable names are identifiers ([A-Za-z_][A-Za-z0-9_]*)"});
   }
   for (auto& e : doc.entries())
-    if (e.key != "vars" && e.key != "variants") collect(diags, [&] { substitute(e.value, vars, e.key); });
+    if (e.key != "vars" && e.key != "variants")
+      collect(diags, [&] { substitute(e.value, vars, e.key); });
   if (!diags.empty()) throw ConfigurationError(diags);
 
   // Schema.
-  check_keys(doc, "", {"amflow", "name", "description", "include", "plugins", "vars", "clock", "nodes",
-                       "edges", "record", "variants"},
+  check_keys(doc, "",
+             {"amflow", "name", "description", "include", "plugins", "vars", "clock", "nodes",
+              "edges", "record", "variants"},
              diags);
   if (const YNode* v = doc.find("amflow")) {
     collect(diags, [&] {
       const auto ver = yaml_int(*v, "amflow");
       if (ver != 1)
-        fail(v->loc(), "amflow", "unsupported schema version " + std::to_string(ver) +
-                                     "; this amflow reads version 1");
+        fail(v->loc(), "amflow",
+             "unsupported schema version " + std::to_string(ver) + "; this amflow reads version 1");
     });
   } else {
-    diags.push_back({doc.loc(), "amflow", "missing 'amflow: 1' (the schema version) at the top of the file"});
+    diags.push_back(
+        {doc.loc(), "amflow", "missing 'amflow: 1' (the schema version) at the top of the file"});
   }
   if (const YNode* v = doc.find("name")) {
     collect(diags, [&] {
       cfg.name = yaml_string(*v, "name");
       if (!std::regex_match(cfg.name, std::regex(R"([A-Za-z0-9_.-]+)")))
-        fail(v->loc(), "name", "names may contain letters, digits, '_', '-' and '.' (it names the run folder)");
+        fail(v->loc(), "name",
+             "names may contain letters, digits, '_', '-' and '.' (it names the run folder)");
     });
   } else {
     cfg.name = cfg.file.stem().string();
   }
-  if (const YNode* v = doc.find("description")) collect(diags, [&] { cfg.description = yaml_string(*v, "description"); });
+  if (const YNode* v = doc.find("description"))
+    collect(diags, [&] { cfg.description = yaml_string(*v, "description"); });
 
   if (const YNode* v = doc.find("plugins")) {
     if (!v->is_seq()) {
-      diags.push_back({v->loc(), "plugins", "expected a list of plugin names, e.g. [sim_mujoco, controller_wbmpc]"});
+      diags.push_back({v->loc(), "plugins",
+                       "expected a list of plugin names, e.g. [sim_mujoco, controller_wbmpc]"});
     } else {
       for (std::size_t i = 0; i < v->items().size(); ++i)
         collect(diags, [&] {
           const auto& item = v->items()[i];
-          cfg.plugins.emplace_back(yaml_string(item, "plugins[" + std::to_string(i) + "]"), item.loc());
+          cfg.plugins.emplace_back(yaml_string(item, "plugins[" + std::to_string(i) + "]"),
+                                   item.loc());
         });
     }
   }
@@ -394,15 +414,19 @@ PipelineConfig load_pipeline(const fs::path& file, const LoadOptions& opts) {
       if (const YNode* m = c->find("mode"))
         collect(diags, [&] {
           const auto& s = yaml_string(*m, "clock.mode");
-          if (s == "sim") cfg.clock.mode = ClockMode::kSim;
-          else if (s == "realtime") cfg.clock.mode = ClockMode::kRealtime;
-          else fail(m->loc(), "clock.mode", "unknown mode '" + s + "'; valid: sim, realtime");
+          if (s == "sim")
+            cfg.clock.mode = ClockMode::kSim;
+          else if (s == "realtime")
+            cfg.clock.mode = ClockMode::kRealtime;
+          else
+            fail(m->loc(), "clock.mode", "unknown mode '" + s + "'; valid: sim, realtime");
         });
       if (const YNode* d = c->find("duration"))
         collect(diags, [&] {
           cfg.clock.duration = yaml_double(*d, "clock.duration");
           if (!(cfg.clock.duration > 0) || !std::isfinite(cfg.clock.duration))
-            fail(d->loc(), "clock.duration", "must be a positive number of seconds, got " + d->text());
+            fail(d->loc(), "clock.duration",
+                 "must be a positive number of seconds, got " + d->text());
         });
       if (const YNode* s = c->find("seed"))
         collect(diags, [&] {
@@ -429,7 +453,8 @@ PipelineConfig load_pipeline(const fs::path& file, const LoadOptions& opts) {
           continue;
         }
         if (!e.value.is_map()) {
-          diags.push_back({e.value.loc(), base, "expected a mapping with at least 'type', got " + e.value.describe()});
+          diags.push_back({e.value.loc(), base,
+                           "expected a mapping with at least 'type', got " + e.value.describe()});
           continue;
         }
         const YNode& m = e.value;
@@ -438,7 +463,8 @@ PipelineConfig load_pipeline(const fs::path& file, const LoadOptions& opts) {
           collect(diags, [&] { n.type = yaml_string(*t, base + ".type"); });
           n.type_loc = t->loc();
         } else {
-          diags.push_back({e.key_loc, base + ".type", "missing 'type' (the node type, see `amflow plugins`)"});
+          diags.push_back(
+              {e.key_loc, base + ".type", "missing 'type' (the node type, see `amflow plugins`)"});
         }
         if (const YNode* r = m.find("rate")) {
           n.rate_loc = r->loc();
@@ -456,12 +482,17 @@ PipelineConfig load_pipeline(const fs::path& file, const LoadOptions& opts) {
         if (const YNode* f = m.find("on_fault")) {
           collect(diags, [&] {
             const auto& s = yaml_string(*f, base + ".on_fault");
-            if (s == "stop") n.on_fault = FaultPolicy::kStop;
-            else if (s == "hold_last") n.on_fault = FaultPolicy::kHoldLast;
-            else if (s == "disable") n.on_fault = FaultPolicy::kDisable;
-            else fail(f->loc(), base + ".on_fault", "unknown policy '" + s + "'" +
-                                                        did_you_mean(s, {"stop", "hold_last", "disable"}) +
-                                                        "; valid: stop, hold_last, disable");
+            if (s == "stop")
+              n.on_fault = FaultPolicy::kStop;
+            else if (s == "hold_last")
+              n.on_fault = FaultPolicy::kHoldLast;
+            else if (s == "disable")
+              n.on_fault = FaultPolicy::kDisable;
+            else
+              fail(f->loc(), base + ".on_fault",
+                   "unknown policy '" + s + "'" +
+                       did_you_mean(s, {"stop", "hold_last", "disable"}) +
+                       "; valid: stop, hold_last, disable");
           });
         }
         if (const YNode* l = m.find("latency")) {
@@ -473,9 +504,11 @@ PipelineConfig load_pipeline(const fs::path& file, const LoadOptions& opts) {
           });
         }
         if (const YNode* p = m.find("params")) {
-          if (p->is_map()) n.params = *p;
+          if (p->is_map())
+            n.params = *p;
           else if (!p->is_null())
-            diags.push_back({p->loc(), base + ".params", "expected a mapping of parameter names to values"});
+            diags.push_back(
+                {p->loc(), base + ".params", "expected a mapping of parameter names to values"});
         }
         cfg.nodes.push_back(std::move(n));
       }
@@ -488,14 +521,16 @@ PipelineConfig load_pipeline(const fs::path& file, const LoadOptions& opts) {
       R"(^\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)\s*->\s*([A-Za-z_][A-Za-z0-9_]*)\.([A-Za-z_][A-Za-z0-9_]*)\s*$)");
   if (const YNode* es = doc.find("edges")) {
     if (!es->is_seq() && !es->is_null()) {
-      diags.push_back({es->loc(), "edges", "expected a list of 'node.output -> node.input' strings"});
+      diags.push_back(
+          {es->loc(), "edges", "expected a list of 'node.output -> node.input' strings"});
     } else {
       for (std::size_t i = 0; i < es->items().size(); ++i) {
         const YNode& item = es->items()[i];
         const std::string path = "edges[" + std::to_string(i) + "]";
         std::smatch m;
         if (!item.is_scalar() || !std::regex_match(item.text(), m, edge_re)) {
-          diags.push_back({item.loc(), path, "expected 'node.output -> node.input', got " + item.describe()});
+          diags.push_back(
+              {item.loc(), path, "expected 'node.output -> node.input', got " + item.describe()});
           continue;
         }
         cfg.edges.push_back({m[1], m[2], m[3], m[4], item.loc()});

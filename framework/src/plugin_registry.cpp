@@ -45,7 +45,8 @@ std::vector<fs::path> PluginRegistry::default_search_path(const fs::path& pipeli
     std::size_t pos = 0;
     while (pos <= s.size()) {
       const auto next = s.find(':', pos);
-      const std::string part = s.substr(pos, next == std::string::npos ? std::string::npos : next - pos);
+      const std::string part =
+          s.substr(pos, next == std::string::npos ? std::string::npos : next - pos);
       if (!part.empty()) dirs.emplace_back(part);
       if (next == std::string::npos) break;
       pos = next + 1;
@@ -83,8 +84,8 @@ std::vector<std::string> PluginRegistry::available() const {
 
 std::shared_ptr<LoadedPlugin> PluginRegistry::load(const std::string& name_or_path,
                                                    const fs::path& base_dir) {
-  const bool is_path = name_or_path.find('/') != std::string::npos ||
-                       fs::path(name_or_path).extension() == ".so";
+  const bool is_path =
+      name_or_path.find('/') != std::string::npos || fs::path(name_or_path).extension() == ".so";
   if (is_path) {
     fs::path p = name_or_path;
     if (p.is_relative() && !base_dir.empty()) p = base_dir / p;
@@ -139,22 +140,25 @@ std::shared_ptr<LoadedPlugin> PluginRegistry::load_file(const fs::path& file) {
     throw PluginError("cannot load plugin '" + canon.string() + "': " + dlerror_text(e));
   }
   if (!lib->has(kManifestSymbol)) {
-    throw PluginError("'" + canon.string() + "' is not an amflow plugin: it does not export the symbol '" +
+    throw PluginError("'" + canon.string() +
+                      "' is not an amflow plugin: it does not export the symbol '" +
                       kManifestSymbol + "' (define it with AMFLOW_PLUGIN(...) in one source file)");
   }
   const auto& m = lib->get<const PluginManifest>(kManifestSymbol);
   const std::string where = "plugin '" + canon.string() + "'";
-  if (m.magic != kManifestMagic)
-    throw PluginError(where + ": corrupt manifest (bad magic number)");
+  if (m.magic != kManifestMagic) throw PluginError(where + ": corrupt manifest (bad magic number)");
   if (m.abi_version != AMFLOW_SDK_ABI_VERSION) {
     throw PluginError(where + " was built against amflow SDK ABI version " +
                       std::to_string(m.abi_version) + ", but this amflow uses ABI version " +
-                      std::to_string(AMFLOW_SDK_ABI_VERSION) + ": rebuild the plugin against this SDK");
+                      std::to_string(AMFLOW_SDK_ABI_VERSION) +
+                      ": rebuild the plugin against this SDK");
   }
-  if (std::strcmp(m.compiler, AMFLOW_COMPILER_ID) != 0 || std::strcmp(m.stdlib, AMFLOW_STDLIB_ID) != 0) {
-    throw PluginError(where + " was built with " + m.compiler + " / " + m.stdlib +
-                      ", but this amflow was built with " AMFLOW_COMPILER_ID " / " AMFLOW_STDLIB_ID
-                      ": C++ objects cannot cross that boundary; rebuild the plugin with the same toolchain");
+  if (std::strcmp(m.compiler, AMFLOW_COMPILER_ID) != 0 ||
+      std::strcmp(m.stdlib, AMFLOW_STDLIB_ID) != 0) {
+    throw PluginError(
+        where + " was built with " + m.compiler + " / " + m.stdlib +
+        ", but this amflow was built with " AMFLOW_COMPILER_ID " / " AMFLOW_STDLIB_ID
+        ": C++ objects cannot cross that boundary; rebuild the plugin with the same toolchain");
   }
 
   auto plugin = std::make_shared<LoadedPlugin>();
@@ -176,11 +180,11 @@ std::shared_ptr<LoadedPlugin> PluginRegistry::load_file(const fs::path& file) {
     if (!info.name || !info.describe || !info.create)
       throw PluginError(where + ": node type #" + std::to_string(i) + " is incomplete");
     const std::string tname = info.name;
-    if (mine.count(tname))
-      throw PluginError(where + " declares node type '" + tname + "' twice");
+    if (mine.count(tname)) throw PluginError(where + " declares node type '" + tname + "' twice");
     if (const auto it = types_.find(tname); it != types_.end())
-      throw PluginError(where + " declares node type '" + tname + "', already provided by plugin '" +
-                        it->second.plugin->name + "' (" + it->second.plugin->path.string() + ")");
+      throw PluginError(where + " declares node type '" + tname +
+                        "', already provided by plugin '" + it->second.plugin->name + "' (" +
+                        it->second.plugin->path.string() + ")");
     NodeTypeEntry e;
     e.name = tname;
     e.info = &info;
@@ -190,19 +194,23 @@ std::shared_ptr<LoadedPlugin> PluginRegistry::load_file(const fs::path& file) {
     } catch (const std::exception& ex) {
       throw PluginError(where + ": describe() of node type '" + tname + "' threw: " + ex.what());
     } catch (...) {
-      throw PluginError(where + ": describe() of node type '" + tname + "' threw a non-standard exception");
+      throw PluginError(where + ": describe() of node type '" + tname +
+                        "' threw a non-standard exception");
     }
     std::set<std::string> ports;
     for (const auto& in : e.spec.inputs())
       if (!ports.insert("in:" + in.name).second)
-        throw PluginError(where + ": node type '" + tname + "' declares input '" + in.name + "' twice");
+        throw PluginError(where + ": node type '" + tname + "' declares input '" + in.name +
+                          "' twice");
     for (const auto& out : e.spec.outputs())
       if (!ports.insert("out:" + out.name).second)
-        throw PluginError(where + ": node type '" + tname + "' declares output '" + out.name + "' twice");
+        throw PluginError(where + ": node type '" + tname + "' declares output '" + out.name +
+                          "' twice");
     std::set<std::string> params;
     for (const auto& p : e.spec.params())
       if (!params.insert(p.name).second)
-        throw PluginError(where + ": node type '" + tname + "' declares parameter '" + p.name + "' twice");
+        throw PluginError(where + ": node type '" + tname + "' declares parameter '" + p.name +
+                          "' twice");
     mine.emplace(tname, std::move(e));
   }
   for (auto& [n, e] : mine) {

@@ -23,10 +23,18 @@ struct NameSink final : FieldSink {
     static const char* kXyz[] = {"x", "y", "z"};
     static const char* kWxyz[] = {"w", "x", "y", "z"};
     switch (shape) {
-      case FieldShape::kScalar: names.push_back(current); break;
-      case FieldShape::kVector3: names.push_back(current + "." + kXyz[index]); break;
-      case FieldShape::kQuaternion: names.push_back(current + "." + kWxyz[index]); break;
-      case FieldShape::kArray: names.push_back(current + "[" + std::to_string(index) + "]"); break;
+      case FieldShape::kScalar:
+        names.push_back(current);
+        break;
+      case FieldShape::kVector3:
+        names.push_back(current + "." + kXyz[index]);
+        break;
+      case FieldShape::kQuaternion:
+        names.push_back(current + "." + kWxyz[index]);
+        break;
+      case FieldShape::kArray:
+        names.push_back(current + "[" + std::to_string(index) + "]");
+        break;
     }
     (void)current_count;
   }

@@ -48,11 +48,13 @@ class Db {
   sqlite3_stmt* prepare(const std::string& sql) {
     sqlite3_stmt* s = nullptr;
     if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &s, nullptr) != SQLITE_OK)
-      throw std::runtime_error(std::string("run.db: ") + sqlite3_errmsg(db_) + " in: " + sql.substr(0, 200));
+      throw std::runtime_error(std::string("run.db: ") + sqlite3_errmsg(db_) +
+                               " in: " + sql.substr(0, 200));
     return s;
   }
   void step(sqlite3_stmt* s) {
-    if (sqlite3_step(s) != SQLITE_DONE) throw std::runtime_error(std::string("run.db: ") + sqlite3_errmsg(db_));
+    if (sqlite3_step(s) != SQLITE_DONE)
+      throw std::runtime_error(std::string("run.db: ") + sqlite3_errmsg(db_));
     sqlite3_reset(s);
   }
 
@@ -89,7 +91,8 @@ void RunDirectory::open(const fs::path& folder) {
   path_ = folder;
   std::error_code ec;
   fs::create_directories(path_, ec);
-  if (ec) throw std::runtime_error("cannot create run folder " + path_.string() + ": " + ec.message());
+  if (ec)
+    throw std::runtime_error("cannot create run folder " + path_.string() + ": " + ec.message());
   log_.open(path_ / "log.txt");
   if (!log_) throw std::runtime_error("cannot write " + (path_ / "log.txt").string());
 }
@@ -108,23 +111,31 @@ void RunDirectory::write_pipeline(const ResolvedGraph& g) {
 std::string metrics_json(const RunResult& r) {
   nlohmann::ordered_json j = nlohmann::ordered_json::object();
   for (const auto& [k, v] : r.metrics) {
-    if (std::isfinite(v)) j[k] = v;
-    else j[k] = nullptr;  // JSON has no NaN; null keeps the key visible
+    if (std::isfinite(v))
+      j[k] = v;
+    else
+      j[k] = nullptr;  // JSON has no NaN; null keeps the key visible
   }
   return j.dump(2) + "\n";
 }
 
-void write_run_database(const fs::path& file, const ResolvedGraph& g, const RunResult& r, const Recorder& rec,
-                        const std::map<std::string, std::string>& info) {
+void write_run_database(const fs::path& file, const ResolvedGraph& g, const RunResult& r,
+                        const Recorder& rec, const std::map<std::string, std::string>& info) {
   fs::remove(file);
   Db db(file);
   db.exec("PRAGMA journal_mode=OFF; PRAGMA synchronous=OFF; BEGIN;");
   db.exec("CREATE TABLE run (key TEXT PRIMARY KEY, value TEXT)");
-  db.exec("CREATE TABLE params (node TEXT, type TEXT, name TEXT, value TEXT, PRIMARY KEY (node, name))");
+  db.exec(
+      "CREATE TABLE params (node TEXT, type TEXT, name TEXT, value TEXT, PRIMARY KEY (node, "
+      "name))");
   db.exec("CREATE TABLE metrics (key TEXT PRIMARY KEY, value REAL)");
-  db.exec("CREATE TABLE nodes (name TEXT PRIMARY KEY, type TEXT, steps INTEGER, faults INTEGER, overruns INTEGER, "
-          "deadline_misses INTEGER, exec_seconds REAL, max_step_seconds REAL)");
-  db.exec("CREATE TABLE series (topic TEXT PRIMARY KEY, type TEXT, table_name TEXT, rows INTEGER, columns TEXT)");
+  db.exec(
+      "CREATE TABLE nodes (name TEXT PRIMARY KEY, type TEXT, steps INTEGER, faults INTEGER, "
+      "overruns INTEGER, "
+      "deadline_misses INTEGER, exec_seconds REAL, max_step_seconds REAL)");
+  db.exec(
+      "CREATE TABLE series (topic TEXT PRIMARY KEY, type TEXT, table_name TEXT, rows INTEGER, "
+      "columns TEXT)");
   {
     sqlite3_stmt* s = db.prepare("INSERT INTO run VALUES (?, ?)");
     for (const auto& [k, v] : info) {
@@ -151,8 +162,10 @@ void write_run_database(const fs::path& file, const ResolvedGraph& g, const RunR
     sqlite3_stmt* s = db.prepare("INSERT INTO metrics VALUES (?, ?)");
     for (const auto& [k, v] : r.metrics) {
       sqlite3_bind_text(s, 1, k.c_str(), -1, SQLITE_TRANSIENT);
-      if (std::isfinite(v)) sqlite3_bind_double(s, 2, v);
-      else sqlite3_bind_null(s, 2);
+      if (std::isfinite(v))
+        sqlite3_bind_double(s, 2, v);
+      else
+        sqlite3_bind_null(s, 2);
       db.step(s);
     }
     sqlite3_finalize(s);
@@ -198,8 +211,10 @@ void write_run_database(const fs::path& file, const ResolvedGraph& g, const RunR
       sqlite3_bind_double(s, 1, se.t[row]);
       for (std::size_t c = 0; c < nc; ++c) {
         const double v = se.values[row * nc + c];
-        if (std::isfinite(v)) sqlite3_bind_double(s, static_cast<int>(c + 2), v);
-        else sqlite3_bind_null(s, static_cast<int>(c + 2));
+        if (std::isfinite(v))
+          sqlite3_bind_double(s, static_cast<int>(c + 2), v);
+        else
+          sqlite3_bind_null(s, static_cast<int>(c + 2));
       }
       db.step(s);
     }

@@ -43,7 +43,8 @@ double beta_cf(double a, double b, double x) {
 double incomplete_beta(double a, double b, double x) {
   if (x <= 0) return 0.0;
   if (x >= 1) return 1.0;
-  const double lbt = std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) + a * std::log(x) + b * std::log1p(-x);
+  const double lbt =
+      std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) + a * std::log(x) + b * std::log1p(-x);
   const double bt = std::exp(lbt);
   if (x < (a + 1.0) / (a + b + 2.0)) return bt * beta_cf(a, b, x) / a;
   return 1.0 - bt * beta_cf(b, a, 1.0 - x) / b;
@@ -83,7 +84,8 @@ Summary summarize(const std::vector<double>& x) {
     s.max = std::max(s.max, v);
   }
   if (s.n == 0) {
-    s.mean = s.std = s.ci_low = s.ci_high = s.min = s.max = std::numeric_limits<double>::quiet_NaN();
+    s.mean = s.std = s.ci_low = s.ci_high = s.min = s.max =
+        std::numeric_limits<double>::quiet_NaN();
     return s;
   }
   s.mean = sum / static_cast<double>(s.n);
@@ -93,7 +95,8 @@ Summary summarize(const std::vector<double>& x) {
   s.std = s.n > 1 ? std::sqrt(ss / static_cast<double>(s.n - 1)) : 0.0;
   s.ci_low = s.ci_high = s.mean;
   if (s.n > 1) {
-    const double h = student_t_quantile(0.975, static_cast<double>(s.n - 1)) * s.std / std::sqrt(static_cast<double>(s.n));
+    const double h = student_t_quantile(0.975, static_cast<double>(s.n - 1)) * s.std /
+                     std::sqrt(static_cast<double>(s.n));
     s.ci_low = s.mean - h;
     s.ci_high = s.mean + h;
   }
@@ -110,7 +113,8 @@ PairedTest paired_t_test(const std::vector<double>& a, const std::vector<double>
   if (r.n < 2) return r;
   const double se = r.diff.std / std::sqrt(static_cast<double>(r.n));
   if (se == 0) {
-    r.t = r.diff.mean == 0 ? 0.0 : std::copysign(std::numeric_limits<double>::infinity(), r.diff.mean);
+    r.t = r.diff.mean == 0 ? 0.0
+                           : std::copysign(std::numeric_limits<double>::infinity(), r.diff.mean);
     r.p_value = r.diff.mean == 0 ? 1.0 : 0.0;
     return r;
   }

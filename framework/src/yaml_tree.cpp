@@ -81,10 +81,14 @@ std::vector<std::string> YNode::keys() const {
 
 std::string YNode::describe() const {
   switch (kind_) {
-    case Kind::kNull: return "nothing (null)";
-    case Kind::kScalar: return "'" + text_ + "'";
-    case Kind::kMap: return "a mapping";
-    case Kind::kSeq: return "a list";
+    case Kind::kNull:
+      return "nothing (null)";
+    case Kind::kScalar:
+      return "'" + text_ + "'";
+    case Kind::kMap:
+      return "a mapping";
+    case Kind::kSeq:
+      return "a list";
   }
   return "?";
 }
@@ -188,10 +192,14 @@ void merge_into(YNode& base, const YNode& over) {
 namespace {
 void emit(YAML::Emitter& out, const YNode& n) {
   switch (n.kind()) {
-    case YNode::Kind::kNull: out << YAML::Null; break;
+    case YNode::Kind::kNull:
+      out << YAML::Null;
+      break;
     case YNode::Kind::kScalar:
-      if (n.quoted()) out << YAML::DoubleQuoted << n.text();
-      else out << n.text();
+      if (n.quoted())
+        out << YAML::DoubleQuoted << n.text();
+      else
+        out << n.text();
       break;
     case YNode::Kind::kSeq: {
       // Short lists of scalars on one line, anything else one item per line.

@@ -4,7 +4,9 @@
 class NeedsHardware final : public amflow::Node {
  public:
   NeedsHardware() { throw std::runtime_error("serial device /dev/ttyACM7 not found"); }
-  static void describe(amflow::NodeSpec& s) { s.doc("Throws from its constructor.").default_rate(10); }
+  static void describe(amflow::NodeSpec& s) {
+    s.doc("Throws from its constructor.").default_rate(10);
+  }
   void configure() override {}
   void step(amflow::Time) override {}
 };

@@ -14,4 +14,5 @@ class B final : public amflow::Node {
   void step(amflow::Time) override {}
 };
 
-AMFLOW_PLUGIN(broken_duplicate_type, "1.0.0", amflow::node_type<A>("dup"), amflow::node_type<B>("dup"));
+AMFLOW_PLUGIN(broken_duplicate_type, "1.0.0", amflow::node_type<A>("dup"),
+              amflow::node_type<B>("dup"));

@@ -8,7 +8,9 @@ class UsesMissing final : public amflow::Node {
  public:
   static void describe(amflow::NodeSpec& s) { s.doc("uses a missing symbol").default_rate(1); }
   void configure() override {}
-  void step(amflow::Time now) override { v_ = amflow_symbol_that_no_library_defines(now.seconds()); }
+  void step(amflow::Time now) override {
+    v_ = amflow_symbol_that_no_library_defines(now.seconds());
+  }
 
  private:
   double v_ = 0;

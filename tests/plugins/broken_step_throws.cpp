@@ -4,7 +4,9 @@
 class Flaky final : public amflow::Node {
  public:
   static void describe(amflow::NodeSpec& s) {
-    s.doc("Throws from step() from t = 0.5 s on.").default_rate(100).output<amflow::msgs::Scalar>("out", "t");
+    s.doc("Throws from step() from t = 0.5 s on.")
+        .default_rate(100)
+        .output<amflow::msgs::Scalar>("out", "t");
   }
   void configure() override { out_ = output<amflow::msgs::Scalar>("out"); }
   void step(amflow::Time now) override {

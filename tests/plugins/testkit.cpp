@@ -36,7 +36,8 @@ class Counter final : public Node {
 class Noise final : public Node {
  public:
   static void describe(NodeSpec& s) {
-    s.doc("Publishes N(0, 1) samples from the node's seeded stream.").output<Scalar>("out", "sample");
+    s.doc("Publishes N(0, 1) samples from the node's seeded stream.")
+        .output<Scalar>("out", "sample");
   }
   void configure() override { out_ = output<Scalar>("out"); }
   void step(Time now) override {
@@ -88,7 +89,8 @@ class Sink final : public Node {
 class QueueSink final : public Node {
  public:
   static void describe(NodeSpec& s) {
-    s.doc("Pops every queued message each step.").input<Scalar>("in", "anything", InputOptions{.queue = 4});
+    s.doc("Pops every queued message each step.")
+        .input<Scalar>("in", "anything", InputOptions{.queue = 4});
   }
   void configure() override { in_ = input<Scalar>("in"); }
   void step(Time) override {
@@ -113,7 +115,8 @@ class QueueSink final : public Node {
 class OptionalSink final : public Node {
  public:
   static void describe(NodeSpec& s) {
-    s.doc("Has an optional input.").input<Scalar>("in", "anything", InputOptions{.required = false});
+    s.doc("Has an optional input.")
+        .input<Scalar>("in", "anything", InputOptions{.required = false});
   }
   void configure() override { in_ = input<Scalar>("in"); }
   void step(Time) override {}
@@ -126,7 +129,9 @@ class OptionalSink final : public Node {
 class Relay final : public Node {
  public:
   static void describe(NodeSpec& s) {
-    s.doc("Forwards its input in the same step.").input<Scalar>("in", "value").output<Scalar>("out", "same value");
+    s.doc("Forwards its input in the same step.")
+        .input<Scalar>("in", "value")
+        .output<Scalar>("out", "same value");
   }
   void configure() override {
     in_ = input<Scalar>("in");
@@ -169,7 +174,9 @@ class Delay final : public Node {
 
 class ImuSource final : public Node {
  public:
-  static void describe(NodeSpec& s) { s.doc("Publishes a constant IMU sample.").output<msgs::Imu>("imu", "sample"); }
+  static void describe(NodeSpec& s) {
+    s.doc("Publishes a constant IMU sample.").output<msgs::Imu>("imu", "sample");
+  }
   void configure() override { out_ = output<msgs::Imu>("imu"); }
   void step(Time now) override {
     auto m = out_.loan();
@@ -184,7 +191,9 @@ class ImuSource final : public Node {
 
 class StateSink final : public Node {
  public:
-  static void describe(NodeSpec& s) { s.doc("Needs a base state.").input<msgs::BaseState>("state", "state"); }
+  static void describe(NodeSpec& s) {
+    s.doc("Needs a base state.").input<msgs::BaseState>("state", "state");
+  }
   void configure() override { in_ = input<msgs::BaseState>("state"); }
   void step(Time) override {}
 
@@ -221,7 +230,8 @@ class NanCommand final : public Node {
 class CommandSink final : public Node {
  public:
   static void describe(NodeSpec& s) {
-    s.doc("Counts commands and non-finite values among them.").input<msgs::WholeBodyCommand>("command", "command");
+    s.doc("Counts commands and non-finite values among them.")
+        .input<msgs::WholeBodyCommand>("command", "command");
   }
   void configure() override { in_ = input<msgs::WholeBodyCommand>("command"); }
   void step(Time) override {
@@ -244,7 +254,8 @@ class CommandSink final : public Node {
 class Thrower final : public Node {
  public:
   static void describe(NodeSpec& s) {
-    s.doc("Throws from step() on purpose.").output<Scalar>("out", "count (not published by failing steps)");
+    s.doc("Throws from step() on purpose.")
+        .output<Scalar>("out", "count (not published by failing steps)");
     s.param("throw_at_step", 3, "first failing step").min(0);
     s.param("keep_throwing", false, "fail every step from then on");
   }
@@ -259,7 +270,8 @@ class Thrower final : public Node {
     m->stamp = now;
     m->value = static_cast<double>(k);
     out_.publish(std::move(m));  // held by the engine: discarded if we throw
-    if (k == at_ || (keep_ && k > at_)) throw std::runtime_error("deliberate failure at step " + std::to_string(k));
+    if (k == at_ || (keep_ && k > at_))
+      throw std::runtime_error("deliberate failure at step " + std::to_string(k));
   }
 
  private:
@@ -309,8 +321,7 @@ class ConfigFail final : public Node {
 
 }  // namespace amflow::testkit
 
-AMFLOW_PLUGIN(testkit, "1.0.0",
-              amflow::node_type<amflow::testkit::Counter>("counter"),
+AMFLOW_PLUGIN(testkit, "1.0.0", amflow::node_type<amflow::testkit::Counter>("counter"),
               amflow::node_type<amflow::testkit::Noise>("noise"),
               amflow::node_type<amflow::testkit::Sink>("sink"),
               amflow::node_type<amflow::testkit::QueueSink>("queue_sink"),

@@ -1,6 +1,5 @@
 // A third-party node: the moving average of the last `window` inputs.
 #include <amflow/sdk.hpp>
-
 #include <vector>
 
 namespace example {
@@ -19,7 +18,8 @@ class MovingAverage final : public amflow::Node {
   void configure() override {
     in_ = input<amflow::msgs::Scalar>("in");
     out_ = output<amflow::msgs::Scalar>("out");
-    ring_.assign(static_cast<std::size_t>(param<int>("window")), 0.0);  // allocate here, not in step()
+    ring_.assign(static_cast<std::size_t>(param<int>("window")),
+                 0.0);  // allocate here, not in step()
   }
 
   void step(amflow::Time now) override {

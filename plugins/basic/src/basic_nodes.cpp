@@ -16,10 +16,13 @@ using msgs::Scalar;
 class SignalGenerator final : public Node {
  public:
   static void describe(NodeSpec& s) {
-    s.doc("Publishes a waveform: offset + amplitude * shape(2 pi frequency t), plus seeded Gaussian noise.")
+    s.doc(
+         "Publishes a waveform: offset + amplitude * shape(2 pi frequency t), plus seeded Gaussian "
+         "noise.")
         .default_rate(100.0)
         .output<Scalar>("signal", "the waveform value");
-    s.param("waveform", "sine", "shape of the signal").choices({"sine", "square", "step", "constant"});
+    s.param("waveform", "sine", "shape of the signal")
+        .choices({"sine", "square", "step", "constant"});
     s.param("amplitude", 1.0, "peak amplitude");
     s.param("frequency", 0.5, "frequency (sine, square)").unit("Hz").min(0.0);
     s.param("offset", 0.0, "constant added to the waveform");
@@ -41,10 +44,18 @@ class SignalGenerator final : public Node {
     const double phase = 2.0 * M_PI * frequency_ * t;
     double v = 0.0;
     switch (shape_) {
-      case 0: v = std::sin(phase); break;
-      case 1: v = std::sin(phase) >= 0 ? 1.0 : -1.0; break;
-      case 2: v = t >= step_time_ ? 1.0 : 0.0; break;
-      default: v = 1.0; break;
+      case 0:
+        v = std::sin(phase);
+        break;
+      case 1:
+        v = std::sin(phase) >= 0 ? 1.0 : -1.0;
+        break;
+      case 2:
+        v = t >= step_time_ ? 1.0 : 0.0;
+        break;
+      default:
+        v = 1.0;
+        break;
     }
     auto m = out_.loan();
     m->stamp = now;
@@ -63,8 +74,9 @@ class SignalGenerator final : public Node {
 class Pid final : public Node {
  public:
   static void describe(NodeSpec& s) {
-    s.doc("PID controller: command = kp e + ki int(e) + kd de/dt with e = reference - measurement; "
-          "saturated to +-output_limit, integration paused while saturated.")
+    s.doc(
+         "PID controller: command = kp e + ki int(e) + kd de/dt with e = reference - measurement; "
+         "saturated to +-output_limit, integration paused while saturated.")
         .default_rate(200.0)
         .input<Scalar>("reference", "desired value")
         .input<Scalar>("measurement", "measured value")
@@ -116,9 +128,12 @@ class Pid final : public Node {
 class MassPlant final : public Node {
  public:
   static void describe(NodeSpec& s) {
-    s.doc("A 1-D mass with viscous damping, m x'' = F - c x', integrated exactly under a zero-order hold.")
+    s.doc(
+         "A 1-D mass with viscous damping, m x'' = F - c x', integrated exactly under a zero-order "
+         "hold.")
         .default_rate(1000.0)
-        .input<Scalar>("force", "applied force, N", InputOptions{.required = false, .feedthrough = false})
+        .input<Scalar>("force", "applied force, N",
+                       InputOptions{.required = false, .feedthrough = false})
         .output<Scalar>("position", "x, m")
         .output<Scalar>("velocity", "x', m/s");
     s.param("mass", 1.0, "mass").unit("kg").min(1e-6);
@@ -174,8 +189,10 @@ class MassPlant final : public Node {
 class TrackingMetrics final : public Node {
  public:
   static void describe(NodeSpec& s) {
-    s.doc("Tracking error statistics written to metrics.json: <prefix>rms_error, <prefix>max_abs_error, "
-          "<prefix>samples. Samples once both inputs have data and t >= start_time.")
+    s.doc(
+         "Tracking error statistics written to metrics.json: <prefix>rms_error, "
+         "<prefix>max_abs_error, "
+         "<prefix>samples. Samples once both inputs have data and t >= start_time.")
         .default_rate(100.0)
         .input<Scalar>("reference", "desired value")
         .input<Scalar>("measured", "actual value");
@@ -216,7 +233,9 @@ class TrackingMetrics final : public Node {
 class Gain final : public Node {
  public:
   static void describe(NodeSpec& s) {
-    s.doc("Multiplies its input by a constant: out = k * in (nothing published before the first input).")
+    s.doc(
+         "Multiplies its input by a constant: out = k * in (nothing published before the first "
+         "input).")
         .input<Scalar>("in", "input value")
         .output<Scalar>("out", "k * in");
     s.param("k", 1.0, "gain");
@@ -243,8 +262,7 @@ class Gain final : public Node {
 
 }  // namespace amflow::basic
 
-AMFLOW_PLUGIN(basic, "0.1.0",
-              amflow::node_type<amflow::basic::SignalGenerator>("signal_generator"),
+AMFLOW_PLUGIN(basic, "0.1.0", amflow::node_type<amflow::basic::SignalGenerator>("signal_generator"),
               amflow::node_type<amflow::basic::Pid>("pid"),
               amflow::node_type<amflow::basic::MassPlant>("mass_plant"),
               amflow::node_type<amflow::basic::TrackingMetrics>("tracking_metrics"),

@@ -23,13 +23,21 @@ class Logger {
 
   /// Concatenates the arguments with operator<< and writes them.
   template <class... A>
-  void debug(const A&... a) { emit(LogLevel::kDebug, a...); }
+  void debug(const A&... a) {
+    emit(LogLevel::kDebug, a...);
+  }
   template <class... A>
-  void info(const A&... a) { emit(LogLevel::kInfo, a...); }
+  void info(const A&... a) {
+    emit(LogLevel::kInfo, a...);
+  }
   template <class... A>
-  void warn(const A&... a) { emit(LogLevel::kWarn, a...); }
+  void warn(const A&... a) {
+    emit(LogLevel::kWarn, a...);
+  }
   template <class... A>
-  void error(const A&... a) { emit(LogLevel::kError, a...); }
+  void error(const A&... a) {
+    emit(LogLevel::kError, a...);
+  }
 
  private:
   template <class... A>

@@ -32,8 +32,8 @@ class FieldSink {
  public:
   virtual ~FieldSink() = default;
   /// One number: component `index` of `count` of field `name`.
-  virtual void value(std::string_view name, FieldShape shape, std::size_t index,
-                     std::size_t count, double v) = 0;
+  virtual void value(std::string_view name, FieldShape shape, std::size_t index, std::size_t count,
+                     double v) = 0;
 };
 
 namespace detail {
@@ -45,7 +45,7 @@ struct FieldVisitor {
   void operator()(std::string_view n, float x) { (*this)(n, static_cast<double>(x)); }
   void operator()(std::string_view n, bool x) { (*this)(n, x ? 1.0 : 0.0); }
   template <class I>
-    requires std::is_integral_v<I>
+  requires std::is_integral_v<I>
   void operator()(std::string_view n, I x) { (*this)(n, static_cast<double>(x)); }
   void operator()(std::string_view n, const Time& t) { (*this)(n, t.seconds()); }
   void operator()(std::string_view n, const Eigen::Vector3d& x) {
@@ -66,12 +66,16 @@ struct FieldVisitor {
 };
 
 template <class T>
-concept HasGuardFinite = requires { T::kGuardFinite; };
+concept HasGuardFinite = requires {
+  T::kGuardFinite;
+};
 
 template <class T>
 constexpr bool guard_finite() {
-  if constexpr (HasGuardFinite<T>) return T::kGuardFinite;
-  else return false;
+  if constexpr (HasGuardFinite<T>)
+    return T::kGuardFinite;
+  else
+    return false;
 }
 
 /// Finds the first non-finite field of a message, without allocating.
@@ -79,8 +83,7 @@ struct FiniteCheck final : FieldSink {
   std::string_view bad_field;
   std::size_t bad_index = 0;
   bool ok = true;
-  void value(std::string_view name, FieldShape, std::size_t index, std::size_t,
-             double v) override {
+  void value(std::string_view name, FieldShape, std::size_t index, std::size_t, double v) override {
     if (ok && !std::isfinite(v)) {
       ok = false;
       bad_field = name;
@@ -93,9 +96,9 @@ struct FiniteCheck final : FieldSink {
 
 /// Type-erased description of a message type, shared by ports and the engine.
 struct MessageType {
-  std::string_view name;   ///< stable type name, e.g. "amflow.msgs.Imu"
-  std::size_t size;        ///< sizeof(T): a cheap layout check across plugins
-  bool guard_finite;       ///< refuse non-finite values (commands)
+  std::string_view name;  ///< stable type name, e.g. "amflow.msgs.Imu"
+  std::size_t size;       ///< sizeof(T): a cheap layout check across plugins
+  bool guard_finite;      ///< refuse non-finite values (commands)
   /// Flattens a message (which must be of this type) into `sink`.
   void (*visit)(const void* msg, FieldSink& sink);
   /// The message's stamp.
@@ -105,13 +108,12 @@ struct MessageType {
 /// The MessageType of `T`; one instance per type and per binary.
 template <class T>
 const MessageType& message_type() {
-  static const MessageType info{
-      T::kTypeName, sizeof(T), detail::guard_finite<T>(),
-      [](const void* m, FieldSink& s) {
-        detail::FieldVisitor v{s};
-        static_cast<const T*>(m)->visit(v);
-      },
-      [](const void* m) { return static_cast<const T*>(m)->stamp; }};
+  static const MessageType info{T::kTypeName, sizeof(T), detail::guard_finite<T>(),
+                                [](const void* m, FieldSink& s) {
+                                  detail::FieldVisitor v{s};
+                                  static_cast<const T*>(m)->visit(v);
+                                },
+                                [](const void* m) { return static_cast<const T*>(m)->stamp; }};
   return info;
 }
 

@@ -55,16 +55,22 @@ struct PortSpec {
   std::string name;
   const MessageType* type = nullptr;
   std::string doc;
-  InputOptions options;   ///< inputs only
+  InputOptions options;  ///< inputs only
 };
 
 /// Static description of a node type: ports, parameters, docs.
 class NodeSpec {
  public:
   /// One-paragraph description shown by `amflow plugins`.
-  NodeSpec& doc(std::string d) { doc_ = std::move(d); return *this; }
+  NodeSpec& doc(std::string d) {
+    doc_ = std::move(d);
+    return *this;
+  }
   /// Default activation rate in Hz, used when the pipeline gives none.
-  NodeSpec& default_rate(double hz) { default_rate_ = hz; return *this; }
+  NodeSpec& default_rate(double hz) {
+    default_rate_ = hz;
+    return *this;
+  }
 
   /// Declares an input port carrying messages of type T.
   template <class T>
@@ -210,8 +216,8 @@ class Node {
   template <class T>
   static const T& get(const ParamValue& v, std::string_view pname) {
     if (const T* p = std::get_if<T>(&v)) return *p;
-    throw ConfigError(std::string(pname), "parameter '" + std::string(pname) +
-                                              "' read as " + to_string(ParamTraits<T>::kType) +
+    throw ConfigError(std::string(pname), "parameter '" + std::string(pname) + "' read as " +
+                                              to_string(ParamTraits<T>::kType) +
                                               " but declared as another type");
   }
   Context* ctx_ = nullptr;

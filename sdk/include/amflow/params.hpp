@@ -18,11 +18,16 @@ enum class ParamType { kBool, kInt, kDouble, kString, kDoubleList };
 /// Name of a parameter type as written in docs and errors ("double", ...).
 inline const char* to_string(ParamType t) {
   switch (t) {
-    case ParamType::kBool: return "bool";
-    case ParamType::kInt: return "int";
-    case ParamType::kDouble: return "double";
-    case ParamType::kString: return "string";
-    case ParamType::kDoubleList: return "list of double";
+    case ParamType::kBool:
+      return "bool";
+    case ParamType::kInt:
+      return "int";
+    case ParamType::kDouble:
+      return "double";
+    case ParamType::kString:
+      return "string";
+    case ParamType::kDoubleList:
+      return "list of double";
   }
   return "?";
 }
@@ -34,15 +39,25 @@ using ParamValue = std::variant<bool, std::int64_t, double, std::string, std::ve
 template <class T>
 struct ParamTraits;
 template <>
-struct ParamTraits<bool> { static constexpr ParamType kType = ParamType::kBool; };
+struct ParamTraits<bool> {
+  static constexpr ParamType kType = ParamType::kBool;
+};
 template <>
-struct ParamTraits<std::int64_t> { static constexpr ParamType kType = ParamType::kInt; };
+struct ParamTraits<std::int64_t> {
+  static constexpr ParamType kType = ParamType::kInt;
+};
 template <>
-struct ParamTraits<int> { static constexpr ParamType kType = ParamType::kInt; };
+struct ParamTraits<int> {
+  static constexpr ParamType kType = ParamType::kInt;
+};
 template <>
-struct ParamTraits<double> { static constexpr ParamType kType = ParamType::kDouble; };
+struct ParamTraits<double> {
+  static constexpr ParamType kType = ParamType::kDouble;
+};
 template <>
-struct ParamTraits<std::string> { static constexpr ParamType kType = ParamType::kString; };
+struct ParamTraits<std::string> {
+  static constexpr ParamType kType = ParamType::kString;
+};
 template <>
 struct ParamTraits<std::vector<double>> {
   static constexpr ParamType kType = ParamType::kDoubleList;
@@ -53,12 +68,12 @@ struct ParamSpec {
   std::string name;
   ParamType type = ParamType::kDouble;
   std::string doc;
-  std::string unit;                         ///< SI unit, "" if dimensionless
-  std::optional<ParamValue> default_value;  ///< none: the parameter is required
+  std::string unit;                                       ///< SI unit, "" if dimensionless
+  std::optional<ParamValue> default_value;                ///< none: the parameter is required
   double min = -std::numeric_limits<double>::infinity();  ///< numbers and list elements
   double max = std::numeric_limits<double>::infinity();
-  std::vector<std::string> choices;          ///< strings: the allowed values (empty: any)
-  std::int64_t list_size = -1;               ///< lists: required length (-1: any)
+  std::vector<std::string> choices;  ///< strings: the allowed values (empty: any)
+  std::int64_t list_size = -1;       ///< lists: required length (-1: any)
 };
 
 /// Fluent setter returned by NodeSpec::param().
@@ -71,15 +86,33 @@ class ParamBuilder {
     s_->max = hi;
     return *this;
   }
-  ParamBuilder& min(double lo) { s_->min = lo; return *this; }
-  ParamBuilder& max(double hi) { s_->max = hi; return *this; }
+  ParamBuilder& min(double lo) {
+    s_->min = lo;
+    return *this;
+  }
+  ParamBuilder& max(double hi) {
+    s_->max = hi;
+    return *this;
+  }
   /// The only values a string parameter may take.
-  ParamBuilder& choices(std::vector<std::string> c) { s_->choices = std::move(c); return *this; }
+  ParamBuilder& choices(std::vector<std::string> c) {
+    s_->choices = std::move(c);
+    return *this;
+  }
   /// Required length of a list parameter.
-  ParamBuilder& size(std::int64_t n) { s_->list_size = n; return *this; }
-  ParamBuilder& unit(std::string u) { s_->unit = std::move(u); return *this; }
+  ParamBuilder& size(std::int64_t n) {
+    s_->list_size = n;
+    return *this;
+  }
+  ParamBuilder& unit(std::string u) {
+    s_->unit = std::move(u);
+    return *this;
+  }
   /// Makes the parameter required (no default).
-  ParamBuilder& required() { s_->default_value.reset(); return *this; }
+  ParamBuilder& required() {
+    s_->default_value.reset();
+    return *this;
+  }
 
  private:
   ParamSpec* s_;

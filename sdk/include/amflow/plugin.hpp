@@ -20,9 +20,9 @@ namespace amflow {
 
 /// One node type of a plugin. Plain C layout.
 struct NodeTypeInfo {
-  const char* name;                 ///< type name used in pipelines ("wbmpc")
-  void (*describe)(NodeSpec& spec); ///< fills the static description
-  Node* (*create)();                ///< new instance; the engine deletes it
+  const char* name;                  ///< type name used in pipelines ("wbmpc")
+  void (*describe)(NodeSpec& spec);  ///< fills the static description
+  Node* (*create)();                 ///< new instance; the engine deletes it
 };
 
 inline constexpr std::uint32_t kManifestMagic = 0x414d464cu;  // "AMFL"
@@ -60,19 +60,19 @@ constexpr NodeTypeInfo node_type(const char* type_name) {
 /// @param plugin_name identifier, the plugin's name in pipelines
 /// @param plugin_version string literal, semantic version
 /// @param ... one amflow::node_type<T>("name") per node type
-#define AMFLOW_PLUGIN(plugin_name, plugin_version, ...)                                  \
-  namespace {                                                                            \
-  constexpr ::amflow::NodeTypeInfo amflow_plugin_node_types_[] = {__VA_ARGS__};          \
-  }                                                                                      \
-  extern "C" AMFLOW_EXPORT const ::amflow::PluginManifest amflow_plugin_manifest;        \
-  extern "C" AMFLOW_EXPORT const ::amflow::PluginManifest amflow_plugin_manifest = {     \
-      ::amflow::kManifestMagic,                                                          \
-      AMFLOW_SDK_ABI_VERSION,                                                            \
-      AMFLOW_SDK_VERSION,                                                                \
-      AMFLOW_COMPILER_ID,                                                                \
-      AMFLOW_STDLIB_ID,                                                                  \
-      #plugin_name,                                                                      \
-      plugin_version,                                                                    \
-      static_cast<std::uint32_t>(sizeof(amflow_plugin_node_types_) /                     \
-                                 sizeof(amflow_plugin_node_types_[0])),                  \
+#define AMFLOW_PLUGIN(plugin_name, plugin_version, ...)                              \
+  namespace {                                                                        \
+  constexpr ::amflow::NodeTypeInfo amflow_plugin_node_types_[] = {__VA_ARGS__};      \
+  }                                                                                  \
+  extern "C" AMFLOW_EXPORT const ::amflow::PluginManifest amflow_plugin_manifest;    \
+  extern "C" AMFLOW_EXPORT const ::amflow::PluginManifest amflow_plugin_manifest = { \
+      ::amflow::kManifestMagic,                                                      \
+      AMFLOW_SDK_ABI_VERSION,                                                        \
+      AMFLOW_SDK_VERSION,                                                            \
+      AMFLOW_COMPILER_ID,                                                            \
+      AMFLOW_STDLIB_ID,                                                              \
+      #plugin_name,                                                                  \
+      plugin_version,                                                                \
+      static_cast<std::uint32_t>(sizeof(amflow_plugin_node_types_) /                 \
+                                 sizeof(amflow_plugin_node_types_[0])),              \
       amflow_plugin_node_types_}

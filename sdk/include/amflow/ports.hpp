@@ -47,7 +47,9 @@ class InputBase {
   const InputOptions& options() const { return opts_; }
 
   /// Stores a message (called by the connected output).
-  void deliver(const std::shared_ptr<const void>& msg) { deliver(std::shared_ptr<const void>(msg)); }
+  void deliver(const std::shared_ptr<const void>& msg) {
+    deliver(std::shared_ptr<const void>(msg));
+  }
   /// Stores a message, taking over the caller's reference.
   virtual void deliver(std::shared_ptr<const void>&& msg) {
     std::unique_lock lock = maybe_lock();
@@ -55,7 +57,6 @@ class InputBase {
     latest_ = std::move(msg);
     ++seq_;
   }
-
 
  private:
   void push_queue(const std::shared_ptr<const void>& msg) {
@@ -69,7 +70,6 @@ class InputBase {
   }
 
  public:
-
   /// Latest message, or null if none arrived yet.
   std::shared_ptr<const void> latest_erased() const {
     std::unique_lock lock = maybe_lock();

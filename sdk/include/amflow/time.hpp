@@ -28,8 +28,14 @@ struct Time {
   constexpr auto operator<=>(const Time&) const = default;
   constexpr Time operator+(Time o) const { return Time{ns + o.ns}; }
   constexpr Time operator-(Time o) const { return Time{ns - o.ns}; }
-  constexpr Time& operator+=(Time o) { ns += o.ns; return *this; }
-  constexpr Time& operator-=(Time o) { ns -= o.ns; return *this; }
+  constexpr Time& operator+=(Time o) {
+    ns += o.ns;
+    return *this;
+  }
+  constexpr Time& operator-=(Time o) {
+    ns -= o.ns;
+    return *this;
+  }
 };
 
 /// Period in nanoseconds of the k-th activation of a rate in Hz: activations

@@ -27,8 +27,9 @@
 // std::string/std::list ABI flag. Two sides must agree exactly, because
 // std::string, std::vector and std::shared_ptr cross the boundary.
 #if defined(_GLIBCXX_RELEASE)
-#define AMFLOW_STDLIB_ID \
-  "libstdc++ " AMFLOW_STRINGIFY(_GLIBCXX_RELEASE) " cxx11abi=" AMFLOW_STRINGIFY(_GLIBCXX_USE_CXX11_ABI)
+#define AMFLOW_STDLIB_ID                                                         \
+  "libstdc++ " AMFLOW_STRINGIFY(_GLIBCXX_RELEASE) " cxx11abi=" AMFLOW_STRINGIFY( \
+      _GLIBCXX_USE_CXX11_ABI)
 #elif defined(_LIBCPP_VERSION)
 #define AMFLOW_STDLIB_ID "libc++ " AMFLOW_STRINGIFY(_LIBCPP_VERSION)
 #else

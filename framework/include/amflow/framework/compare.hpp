@@ -13,20 +13,20 @@ namespace amflow {
 
 struct CompareVariant {
   std::string name;
-  bool from_pipeline = true;          ///< a `variants:` entry, else ad hoc
-  std::vector<std::string> sets;      ///< ad hoc: key=value overrides
+  bool from_pipeline = true;      ///< a `variants:` entry, else ad hoc
+  std::vector<std::string> sets;  ///< ad hoc: key=value overrides
 };
 
 struct CompareOptions {
   std::filesystem::path pipeline;
-  std::vector<std::string> sets;      ///< applied to every variant
-  std::vector<std::string> only;      ///< pipeline variants to use (empty: all)
-  std::vector<std::string> adhoc;     ///< "name:key=value,key=value"
+  std::vector<std::string> sets;   ///< applied to every variant
+  std::vector<std::string> only;   ///< pipeline variants to use (empty: all)
+  std::vector<std::string> adhoc;  ///< "name:key=value,key=value"
   int seeds = 10;
-  std::int64_t first_seed = -1;       ///< -1: the pipeline's clock.seed
+  std::int64_t first_seed = -1;  ///< -1: the pipeline's clock.seed
   int jobs = 1;
   std::filesystem::path out_root = "runs";
-  std::filesystem::path exe;          ///< the amflow executable to run
+  std::filesystem::path exe;  ///< the amflow executable to run
   bool progress = true;
 };
 

@@ -36,8 +36,8 @@ class ConfigurationError : public std::runtime_error {
  public:
   explicit ConfigurationError(std::vector<Diagnostic> d);
   ConfigurationError(Loc loc, std::string key_path, std::string message)
-      : ConfigurationError(std::vector<Diagnostic>{{std::move(loc), std::move(key_path),
-                                                    std::move(message)}}) {}
+      : ConfigurationError(
+            std::vector<Diagnostic>{{std::move(loc), std::move(key_path), std::move(message)}}) {}
   const std::vector<Diagnostic>& diagnostics() const { return diags_; }
 
  private:

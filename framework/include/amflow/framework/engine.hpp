@@ -27,17 +27,17 @@ struct NodeStats {
   std::string type;
   std::uint64_t steps = 0;
   std::uint64_t faults = 0;
-  std::uint64_t overruns = 0;        ///< async activations skipped while busy
-  std::uint64_t deadline_misses = 0; ///< realtime: step ended after its next activation
-  double exec_seconds = 0.0;         ///< wall time spent in step (realtime and sim)
+  std::uint64_t overruns = 0;         ///< async activations skipped while busy
+  std::uint64_t deadline_misses = 0;  ///< realtime: step ended after its next activation
+  double exec_seconds = 0.0;          ///< wall time spent in step (realtime and sim)
   double max_step_seconds = 0.0;
   bool disabled = false;
 };
 
 struct RunResult {
   RunStatus status = RunStatus::kCompleted;
-  std::string message;              ///< why it stopped, if not completed
-  Time sim_time;                    ///< time reached
+  std::string message;  ///< why it stopped, if not completed
+  Time sim_time;        ///< time reached
   double wall_seconds = 0.0;
   std::vector<NodeStats> nodes;
   /// Metrics set by nodes plus the engine's own ("engine.*"), sorted by key.

@@ -19,8 +19,8 @@ struct ResolvedNode {
   const NodeTypeEntry* type = nullptr;
   std::map<std::string, ParamValue, std::less<>> params;  ///< every declared parameter
   std::map<std::string, Loc, std::less<>> param_locs;     ///< where each set value came from
-  double rate = 0.0;           ///< Hz; 0 if triggered
-  int trigger_input = -1;      ///< index into type->spec.inputs(), or -1
+  double rate = 0.0;                                      ///< Hz; 0 if triggered
+  int trigger_input = -1;                                 ///< index into type->spec.inputs(), or -1
 };
 
 struct ResolvedEdge {

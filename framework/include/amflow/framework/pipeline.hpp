@@ -26,30 +26,32 @@ const char* to_string(FaultPolicy p);
 
 struct ClockConfig {
   ClockMode mode = ClockMode::kSim;
-  double duration = 10.0;      ///< s of (sim or wall) time
-  std::uint64_t seed = 0;      ///< run seed; every random stream derives from it
+  double duration = 10.0;  ///< s of (sim or wall) time
+  std::uint64_t seed = 0;  ///< run seed; every random stream derives from it
   Loc loc;
 };
 
 struct NodeConfig {
   std::string name;
-  Loc loc;                     ///< of the node's key
+  Loc loc;  ///< of the node's key
   std::string type;
   Loc type_loc;
   std::optional<double> rate;  ///< Hz
   Loc rate_loc;
-  std::string trigger;         ///< input name that activates the node, or ""
+  std::string trigger;  ///< input name that activates the node, or ""
   Loc trigger_loc;
   FaultPolicy on_fault = FaultPolicy::kStop;
-  double latency = 0.0;        ///< s; > 0 makes the node asynchronous
+  double latency = 0.0;  ///< s; > 0 makes the node asynchronous
   Loc latency_loc;
-  YNode params;                ///< mapping (possibly empty)
+  YNode params;  ///< mapping (possibly empty)
 };
 
 struct EdgeConfig {
   std::string from_node, from_port, to_node, to_port;
   Loc loc;
-  std::string text() const { return from_node + "." + from_port + " -> " + to_node + "." + to_port; }
+  std::string text() const {
+    return from_node + "." + from_port + " -> " + to_node + "." + to_port;
+  }
 };
 
 struct RecordConfig {
@@ -68,7 +70,7 @@ struct VariantConfig {
 /// A pipeline after includes, variant, overrides and variables, checked
 /// against the schema (but not yet against the plugins: see resolve_graph).
 struct PipelineConfig {
-  std::filesystem::path file;   ///< the top-level file
+  std::filesystem::path file;  ///< the top-level file
   std::string name;
   std::string description;
   std::vector<std::pair<std::string, Loc>> plugins;
@@ -77,8 +79,8 @@ struct PipelineConfig {
   std::vector<EdgeConfig> edges;
   std::vector<RecordConfig> record;
   std::vector<VariantConfig> variants;
-  std::string variant;          ///< the applied variant, or ""
-  YNode tree;                   ///< the merged, substituted document
+  std::string variant;  ///< the applied variant, or ""
+  YNode tree;           ///< the merged, substituted document
 
   const NodeConfig* find_node(const std::string& n) const;
   std::vector<std::string> node_names() const;
@@ -86,9 +88,9 @@ struct PipelineConfig {
 
 /// Options of load_pipeline().
 struct LoadOptions {
-  std::vector<std::string> sets;        ///< "key.path=value" overrides, applied in order
-  std::string variant;                  ///< a name from `variants:`, or ""
-  std::optional<std::uint64_t> seed;    ///< overrides clock.seed
+  std::vector<std::string> sets;      ///< "key.path=value" overrides, applied in order
+  std::string variant;                ///< a name from `variants:`, or ""
+  std::optional<std::uint64_t> seed;  ///< overrides clock.seed
 };
 
 /// Loads and checks a pipeline. @throws ConfigurationError with every

@@ -43,7 +43,8 @@ class RunDirectory {
 std::string metrics_json(const RunResult& r);
 
 /// Writes run.db. @throws std::runtime_error naming SQLite's message.
-void write_run_database(const std::filesystem::path& file, const ResolvedGraph& g, const RunResult& r,
-                        const Recorder& rec, const std::map<std::string, std::string>& info);
+void write_run_database(const std::filesystem::path& file, const ResolvedGraph& g,
+                        const RunResult& r, const Recorder& rec,
+                        const std::map<std::string, std::string>& info);
 
 }  // namespace amflow

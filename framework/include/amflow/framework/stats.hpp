@@ -20,7 +20,8 @@ double student_t_quantile(double p, double dof);
 struct Summary {
   std::size_t n = 0;
   double mean = 0, std = 0;  ///< std is the sample standard deviation (n - 1)
-  double ci_low = 0, ci_high = 0;  ///< 95% confidence interval of the mean (t-based); = mean if n < 2
+  double ci_low = 0,
+         ci_high = 0;  ///< 95% confidence interval of the mean (t-based); = mean if n < 2
   double min = 0, max = 0;
 };
 
@@ -28,10 +29,10 @@ struct Summary {
 Summary summarize(const std::vector<double>& x);
 
 struct PairedTest {
-  std::size_t n = 0;        ///< pairs with both values finite
-  Summary diff;             ///< of b - a
-  double t = 0;             ///< t statistic
-  double p_value = 1;       ///< two-sided; 1 if undefined (n < 2 or zero variance and mean)
+  std::size_t n = 0;   ///< pairs with both values finite
+  Summary diff;        ///< of b - a
+  double t = 0;        ///< t statistic
+  double p_value = 1;  ///< two-sided; 1 if undefined (n < 2 or zero variance and mean)
 };
 
 /// Paired t-test of b - a (pairs with a non-finite member are skipped).

@@ -14,8 +14,8 @@ struct EeTarget {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();               ///< world, m
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  ///< world_R_ee
   double gripper_width = 0.0;                                       ///< m
-  bool valid = false;   ///< false if the plan has no waypoint
-  bool held = false;    ///< t is after the last waypoint: the last one is held (stale plan)
+  bool valid = false;  ///< false if the plan has no waypoint
+  bool held = false;   ///< t is after the last waypoint: the last one is held (stale plan)
 };
 
 /// The plan's target at time `t`: piecewise linear in position and gripper

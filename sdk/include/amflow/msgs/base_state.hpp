@@ -11,12 +11,12 @@ struct BaseState {
   static constexpr std::string_view kTypeName = "amflow.msgs.BaseState";
   /// Bits of `flags`.
   enum Flag : std::uint32_t {
-    kUnreliable = 1u << 0,   ///< do not trust (e.g. estimator lost or not initialised)
-    kDegenerate = 1u << 1,   ///< some direction is poorly observed
+    kUnreliable = 1u << 0,  ///< do not trust (e.g. estimator lost or not initialised)
+    kDegenerate = 1u << 1,  ///< some direction is poorly observed
   };
   Time stamp;
-  Eigen::Vector3d p = Eigen::Vector3d::Zero();      ///< position of the base in world, m
-  Eigen::Vector3d v = Eigen::Vector3d::Zero();      ///< velocity in world, m/s
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();  ///< position of the base in world, m
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();  ///< velocity in world, m/s
   /// Euler angles (roll, pitch, yaw), ZYX convention: R = Rz(yaw) Ry(pitch) Rx(roll), rad.
   Eigen::Vector3d eta = Eigen::Vector3d::Zero();
   Eigen::Vector3d omega = Eigen::Vector3d::Zero();  ///< angular velocity in body frame, rad/s

@@ -9,10 +9,10 @@ namespace amflow::msgs {
 /// An image, row-major, top row first, interleaved channels.
 struct Image {
   static constexpr std::string_view kTypeName = "amflow.msgs.Image";
-  Time stamp;               ///< exposure time
-  int width = 0;            ///< pixels
-  int height = 0;           ///< pixels
-  int channels = 3;         ///< 3 = RGB8, 1 = MONO8
+  Time stamp;                      ///< exposure time
+  int width = 0;                   ///< pixels
+  int height = 0;                  ///< pixels
+  int channels = 3;                ///< 3 = RGB8, 1 = MONO8
   std::vector<std::uint8_t> data;  ///< height * width * channels bytes
   template <class V>
   void visit(V& v) const {

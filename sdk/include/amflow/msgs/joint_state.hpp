@@ -9,8 +9,8 @@ namespace amflow::msgs {
 struct JointState {
   static constexpr std::string_view kTypeName = "amflow.msgs.JointState";
   Time stamp;
-  std::vector<double> position;   ///< rad (revolute) or m (prismatic)
-  std::vector<double> velocity;   ///< rad/s or m/s; empty if not measured
+  std::vector<double> position;  ///< rad (revolute) or m (prismatic)
+  std::vector<double> velocity;  ///< rad/s or m/s; empty if not measured
   template <class V>
   void visit(V& v) const {
     v("position", position);

@@ -8,10 +8,10 @@ namespace amflow::msgs {
 
 /// One LiDAR return, in the sensor frame at the instant it was measured.
 struct Point {
-  float x = 0, y = 0, z = 0;   ///< m, sensor frame
-  float intensity = 0;         ///< sensor units (reflectivity, 0..255 for Livox)
-  float time_offset = 0;       ///< s after the scan's stamp (>= 0): per-point time
-  std::uint8_t line = 0;       ///< laser line / channel that measured it
+  float x = 0, y = 0, z = 0;  ///< m, sensor frame
+  float intensity = 0;        ///< sensor units (reflectivity, 0..255 for Livox)
+  float time_offset = 0;      ///< s after the scan's stamp (>= 0): per-point time
+  std::uint8_t line = 0;      ///< laser line / channel that measured it
 };
 
 /// A LiDAR scan. `stamp` is the time of the scan's first point; each point's
@@ -20,7 +20,7 @@ struct Point {
 struct PointCloud {
   static constexpr std::string_view kTypeName = "amflow.msgs.PointCloud";
   Time stamp;
-  double duration = 0.0;       ///< s covered by the scan (last offset)
+  double duration = 0.0;  ///< s covered by the scan (last offset)
   std::vector<Point> points;
   template <class V>
   void visit(V& v) const {

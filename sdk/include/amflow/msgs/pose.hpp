@@ -8,8 +8,8 @@ namespace amflow::msgs {
 struct Pose {
   static constexpr std::string_view kTypeName = "amflow.msgs.Pose";
   Time stamp;
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();                 ///< m
-  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();    ///< parent_R_child
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();               ///< m
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  ///< parent_R_child
   template <class V>
   void visit(V& v) const {
     v("position", position);

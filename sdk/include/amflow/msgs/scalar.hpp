@@ -9,7 +9,9 @@ struct Scalar {
   Time stamp;
   double value = 0.0;
   template <class V>
-  void visit(V& v) const { v("value", value); }
+  void visit(V& v) const {
+    v("value", value);
+  }
 };
 
 }  // namespace amflow::msgs

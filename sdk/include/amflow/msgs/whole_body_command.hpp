@@ -14,10 +14,10 @@ struct WholeBodyCommand {
   static constexpr std::string_view kTypeName = "amflow.msgs.WholeBodyCommand";
   static constexpr bool kGuardFinite = true;
   Time stamp;
-  Eigen::Vector3d f = Eigen::Vector3d::Zero();     ///< force in world frame, N (gravity excluded)
-  Eigen::Vector3d tau = Eigen::Vector3d::Zero();   ///< torque in body frame, N m
-  std::vector<double> q_ref;                       ///< arm joint references, rad
-  double gripper_width = 0.0;                      ///< commanded gripper opening, m
+  Eigen::Vector3d f = Eigen::Vector3d::Zero();    ///< force in world frame, N (gravity excluded)
+  Eigen::Vector3d tau = Eigen::Vector3d::Zero();  ///< torque in body frame, N m
+  std::vector<double> q_ref;                      ///< arm joint references, rad
+  double gripper_width = 0.0;                     ///< commanded gripper opening, m
   template <class V>
   void visit(V& v) const {
     v("f", f);

@@ -23,9 +23,9 @@ struct Joint {
   double max_velocity = 3.0;                             ///< rad/s (servo)
   double max_torque = 3.0;                               ///< N m (servo stall)
   /// Link that moves with this joint (for the simulator's inertia).
-  double link_mass = 0.1;                                ///< kg
-  Eigen::Vector3d link_com = Eigen::Vector3d::Zero();    ///< m, joint frame
-  double link_radius = 0.015;                            ///< m, capsule radius for collision/visuals
+  double link_mass = 0.1;                              ///< kg
+  Eigen::Vector3d link_com = Eigen::Vector3d::Zero();  ///< m, joint frame
+  double link_radius = 0.015;                          ///< m, capsule radius for collision/visuals
 };
 
 /// The arm: where it is mounted on the base, its joints from base to tip, and
