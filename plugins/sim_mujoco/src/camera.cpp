@@ -1,0 +1,82 @@
+#include "amflow/sim/camera.hpp"
+
+#include <GL/osmesa.h>
+
+#include <cstring>
+#include <stdexcept>
+#include <vector>
+
+namespace amflow::sim {
+
+struct CameraRenderer::Gl {
+  OSMesaContext ctx = nullptr;
+  std::vector<unsigned char> buffer;  // OSMesa's window buffer (unused: we render to MuJoCo's FBO)
+  int w = 0, h = 0;
+  void make_current() {
+    if (!OSMesaMakeCurrent(ctx, buffer.data(), GL_UNSIGNED_BYTE, w, h))
+      throw std::runtime_error("sim_mujoco camera: OSMesaMakeCurrent failed");
+  }
+};
+
+CameraRenderer::CameraRenderer(const mjModel* m, const std::string& camera, const CameraParams& p)
+    : m_(m), p_(p), gl_(std::make_unique<Gl>()) {
+  const int cam_id = mj_name2id(m, mjOBJ_CAMERA, camera.c_str());
+  if (cam_id < 0) throw std::runtime_error("sim_mujoco camera: no camera named '" + camera + "'");
+  gl_->w = p.width;
+  gl_->h = p.height;
+  gl_->buffer.resize(static_cast<std::size_t>(p.width * p.height * 4));
+  gl_->ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
+  if (!gl_->ctx)
+    throw std::runtime_error(
+        "sim_mujoco camera: cannot create an OSMesa GL context (is libOSMesa installed?)");
+  gl_->make_current();
+  // Software rendering: no shadow map, no multisampling (the model's
+  // <visual> says so too; enforce it for any model).
+  mjModel* mm = const_cast<mjModel*>(m);
+  mm->vis.quality.shadowsize = 0;
+  mm->vis.quality.offsamples = 0;
+  if (mm->vis.global.offwidth < p.width) mm->vis.global.offwidth = p.width;
+  if (mm->vis.global.offheight < p.height) mm->vis.global.offheight = p.height;
+  mjv_defaultScene(&scn_);
+  mjv_defaultCamera(&cam_);
+  mjv_defaultOption(&opt_);
+  mjr_defaultContext(&con_);
+  mjv_makeScene(m, &scn_, 2000);
+  mjr_makeContext(m, &con_, mjFONTSCALE_100);
+  mjr_setBuffer(mjFB_OFFSCREEN, &con_);
+  if (con_.currentBuffer != mjFB_OFFSCREEN)
+    throw std::runtime_error("sim_mujoco camera: offscreen framebuffer not available");
+  cam_.type = mjCAMERA_FIXED;
+  cam_.fixedcamid = cam_id;
+  rgb_ = std::make_unique<unsigned char[]>(static_cast<std::size_t>(3 * p.width * p.height));
+}
+
+CameraRenderer::~CameraRenderer() {
+  if (gl_ && gl_->ctx) {
+    gl_->make_current();
+    mjr_freeContext(&con_);
+    mjv_freeScene(&scn_);
+    OSMesaDestroyContext(gl_->ctx);
+  }
+}
+
+void CameraRenderer::render(mjData* d, Time stamp, msgs::Image& out) {
+  gl_->make_current();
+  mjr_setBuffer(mjFB_OFFSCREEN, &con_);
+  const mjrRect vp{0, 0, p_.width, p_.height};
+  mjv_updateScene(m_, d, &opt_, nullptr, &cam_, mjCAT_ALL, &scn_);
+  mjr_render(vp, &scn_, &con_);
+  mjr_readPixels(rgb_.get(), nullptr, vp, &con_);
+  out.stamp = stamp;
+  out.width = p_.width;
+  out.height = p_.height;
+  out.channels = 3;
+  out.data.resize(static_cast<std::size_t>(3 * p_.width * p_.height));
+  // OpenGL's rows are bottom-up; the message's are top-down.
+  const std::size_t row = static_cast<std::size_t>(3 * p_.width);
+  for (int y = 0; y < p_.height; ++y)
+    std::memcpy(out.data.data() + static_cast<std::size_t>(y) * row,
+                rgb_.get() + static_cast<std::size_t>(p_.height - 1 - y) * row, row);
+}
+
+}  // namespace amflow::sim

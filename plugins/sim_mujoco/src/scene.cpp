@@ -1,0 +1,241 @@
+#include "amflow/sim/scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "amflow/arm/arm_description.hpp"
+
+#ifndef AMFLOW_SIM_MODELS_DIR
+#define AMFLOW_SIM_MODELS_DIR "models"
+#endif
+
+namespace amflow::sim {
+namespace {
+
+constexpr const char* kPlatformFile = "hexarotor.xml";
+constexpr const char* kTaskFile = "task_peg_in_hole.xml";
+
+std::string num(double v) {
+  std::ostringstream s;
+  s.precision(17);
+  s << v;
+  return s.str();
+}
+
+std::string models_dir(const SceneConfig& cfg) {
+  return cfg.models_dir.empty() ? std::string(AMFLOW_SIM_MODELS_DIR) : cfg.models_dir;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("sim_mujoco: cannot open model file '" + path + "'");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The children of the <mujoco> root of an MJCF document, as text.
+std::string mujoco_inner(const std::string& text, const std::string& path) {
+  const auto open = text.find("<mujoco");
+  const auto open_end = open == std::string::npos ? open : text.find('>', open);
+  const auto close = text.rfind("</mujoco>");
+  if (open_end == std::string::npos || close == std::string::npos || close < open_end)
+    throw std::runtime_error("sim_mujoco: model file '" + path +
+                             "' is not an MJCF document (no <mujoco> ... </mujoco> root)");
+  return text.substr(open_end + 1, close - open_end - 1);
+}
+
+void replace_marker(std::string& text, const std::string& marker, const std::string& by,
+                    const std::string& path) {
+  const auto at = text.find(marker);
+  if (at == std::string::npos)
+    throw std::runtime_error("sim_mujoco: model file '" + path + "' lacks the marker " + marker);
+  text.replace(at, marker.size(), by);
+}
+
+std::string rotor_sites(const HexarotorParams& p) {
+  std::ostringstream s;
+  const auto rotors = hexarotor_rotors(p);
+  for (std::size_t i = 0; i < rotors.size(); ++i) {
+    const Rotor& r = rotors[i];
+    const Eigen::Vector3d& c = r.position;
+    const Eigen::Vector3d& n = r.axis;
+    // The site's z axis is the thrust axis; arms and motors are visuals.
+    s << "<site name=\"rotor" << i << "\" pos=\"" << num(c.x()) << " " << num(c.y()) << " "
+      << num(c.z()) << "\" zaxis=\"" << num(n.x()) << " " << num(n.y()) << " " << num(n.z())
+      << "\" size=\"0.01\"/>\n";
+    s << "<geom name=\"arm" << i << "\" type=\"capsule\" fromto=\"0 0 0 " << num(c.x()) << " "
+      << num(c.y()) << " 0\" size=\"0.012\" material=\"carbon\" mass=\"0\"/>\n";
+    s << "<geom name=\"motor" << i << "\" type=\"cylinder\" size=\"0.02 0.015\" pos=\"" << num(c.x())
+      << " " << num(c.y()) << " " << num(c.z() - 0.015) << "\" zaxis=\"" << num(n.x()) << " "
+      << num(n.y()) << " " << num(n.z()) << "\" material=\"motor\" mass=\"0\"/>\n";
+    // Propeller disc (10 inch): visual only, it must not touch the world.
+    s << "<geom name=\"prop" << i << "\" type=\"cylinder\" size=\"0.127 0.002\" pos=\""
+      << num(c.x() + 0.01 * n.x()) << " " << num(c.y() + 0.01 * n.y()) << " "
+      << num(c.z() + 0.01 * n.z()) << "\" zaxis=\"" << num(n.x()) << " " << num(n.y()) << " "
+      << num(n.z()) << "\" material=\"" << (r.spin > 0 ? "prop_ccw" : "prop_cw")
+      << "\" contype=\"0\" conaffinity=\"0\" mass=\"0\"/>\n";
+  }
+  return s.str();
+}
+
+std::string wall_body(const TaskGeometry& t, const SceneLayout& layout) {
+  const Eigen::Vector3d& h = layout.hole_center;
+  const double th = 0.5 * t.wall_thickness;
+  const double a = 0.05;  // half side of the square opening the ring fills
+  const double r_in = 0.5 * t.hole_diameter;
+  const double r_out = 0.08;  // > a * sqrt(2): the ring covers the opening's corners
+  const int n_seg = 16;
+  // Tangential half width: covers the outer edge of each sector, with overlap.
+  const double w = 1.05 * r_out * std::tan(M_PI / n_seg);
+  const double y_lo = -0.5 * t.wall_width - h.y(), y_hi = 0.5 * t.wall_width - h.y();
+  const double z_lo = -h.z(), z_hi = t.wall_height - h.z();
+  std::ostringstream s;
+  const std::string common =
+      "condim=\"3\" friction=\"0.4 0.005 0.0001\" solref=\"0.005 1\" group=\"0\" contype=\"1\" "
+      "conaffinity=\"1\"";
+  auto box = [&](const std::string& name, double y0, double y1, double z0, double z1,
+                 const char* mat) {
+    s << "<geom name=\"" << name << "\" type=\"box\" pos=\"" << num(th) << " "
+      << num(0.5 * (y0 + y1)) << " " << num(0.5 * (z0 + z1)) << "\" size=\"" << num(th) << " "
+      << num(0.5 * (y1 - y0)) << " " << num(0.5 * (z1 - z0)) << "\" material=\"" << mat << "\" "
+      << common << "/>\n";
+  };
+  s << "<body name=\"task_wall\" pos=\"" << num(h.x()) << " " << num(h.y()) << " " << num(h.z())
+    << "\">\n";
+  box("wall_left", a, y_hi, z_lo, z_hi, "task_wall");
+  box("wall_right", y_lo, -a, z_lo, z_hi, "task_wall");
+  box("wall_top", -a, a, a, z_hi, "task_wall");
+  box("wall_bottom", -a, a, z_lo, -a, "task_wall");
+  for (int k = 0; k < n_seg; ++k) {
+    const double th_k = 2.0 * M_PI * k / n_seg;
+    const double rc = 0.5 * (r_in + r_out);
+    s << "<geom name=\"hole_rim" << k << "\" type=\"box\" pos=\"" << num(th) << " "
+      << num(rc * std::cos(th_k)) << " " << num(rc * std::sin(th_k)) << "\" quat=\""
+      << num(std::cos(0.5 * th_k)) << " " << num(std::sin(0.5 * th_k)) << " 0 0\" size=\""
+      << num(th) << " " << num(0.5 * (r_out - r_in)) << " " << num(w)
+      << "\" material=\"task_rim\" " << common << "/>\n";
+  }
+  s << "<site name=\"hole_center\" pos=\"0 0 0\" size=\"0.005\" group=\"0\"/>\n";
+  s << "</body>\n";
+  return s.str();
+}
+
+}  // namespace
+
+std::string default_models_dir() { return AMFLOW_SIM_MODELS_DIR; }
+
+const std::vector<std::string>& world_names() {
+  static const std::vector<std::string> n{"indoor", "outdoor_field"};
+  return n;
+}
+
+SceneLayout sample_layout(const SceneConfig& cfg, Rng& rng) {
+  const arm::ArmDescription& arm = arm::default_arm();
+  SceneLayout l;
+  l.hole_center = {cfg.task.wall_x, 0.0, cfg.task.hole_height};
+  l.hole_axis = Eigen::Vector3d::UnitX();
+  l.base_position = {0.1, 0.0, 1.45};
+  l.base_eta = Eigen::Vector3d::Zero();
+  l.q_arm = arm.q_nominal;
+  if (!cfg.randomize) return l;
+  const RandomizationRanges& r = cfg.ranges;
+  // Fixed draw order: the layout of a seed does not depend on anything else.
+  l.hole_center.y() += rng.uniform(-r.hole_dy, r.hole_dy);
+  l.hole_center.z() += rng.uniform(-r.hole_dz, r.hole_dz);
+  l.base_position = {rng.uniform(r.base_x_min, r.base_x_max), rng.uniform(-r.base_dy, r.base_dy),
+                     rng.uniform(r.base_z_min, r.base_z_max)};
+  l.base_eta = {0.0, 0.0, rng.uniform(-r.base_dyaw, r.base_dyaw)};
+  for (std::size_t i = 0; i < l.q_arm.size(); ++i) {
+    const arm::Joint& j = arm.joints[i];
+    l.q_arm[i] = std::clamp(l.q_arm[i] + rng.uniform(-r.dq, r.dq), j.lower, j.upper);
+  }
+  return l;
+}
+
+std::string build_scene_xml(const SceneConfig& cfg, const SceneLayout& layout) {
+  const auto& worlds = world_names();
+  if (std::find(worlds.begin(), worlds.end(), cfg.world) == worlds.end()) {
+    std::string valid;
+    for (const auto& w : worlds) valid += (valid.empty() ? "" : ", ") + w;
+    throw std::runtime_error("sim_mujoco: unknown world '" + cfg.world + "' (valid worlds: " +
+                             valid + ")");
+  }
+  const std::filesystem::path dir(models_dir(cfg));
+  const std::string world_path = (dir / (cfg.world + ".xml")).string();
+  const std::string platform_path = (dir / kPlatformFile).string();
+  const std::string task_path = (dir / kTaskFile).string();
+
+  const std::string world = mujoco_inner(read_file(world_path), world_path);
+  std::string platform = mujoco_inner(read_file(platform_path), platform_path);
+  std::string task = mujoco_inner(read_file(task_path), task_path);
+
+  const HexarotorParams& hp = cfg.hexarotor;
+  const ArmMjcf arm = arm_mjcf(cfg.task);
+  replace_marker(platform, "<!--AMFLOW:BASE_INERTIAL-->",
+                 "<inertial pos=\"0 0 0\" mass=\"" + num(hp.base_mass) + "\" diaginertia=\"" +
+                     num(hp.base_inertia.x()) + " " + num(hp.base_inertia.y()) + " " +
+                     num(hp.base_inertia.z()) + "\"/>",
+                 platform_path);
+  replace_marker(platform, "<!--AMFLOW:ROTORS-->", rotor_sites(hp), platform_path);
+  replace_marker(platform, "<!--AMFLOW:ARM-->", arm.bodies, platform_path);
+  replace_marker(task, "<!--AMFLOW:WALL-->", wall_body(cfg.task, layout), task_path);
+
+  std::ostringstream s;
+  s << "<mujoco model=\"amflow_" << cfg.world << "\">\n"
+    // Radians everywhere (joint ranges come from the arm description).
+    << "<compiler angle=\"radian\" inertiafromgeom=\"auto\"/>\n"
+    // Euler integration at 1 ms: joint damping is integrated implicitly, and
+    // 1 ms resolves the 5 ms contacts and the 30 ms motor lag.
+    << "<option timestep=\"" << num(cfg.timestep)
+    << "\" gravity=\"0 0 -9.81\" integrator=\"Euler\" density=\"0\" viscosity=\"0\"/>\n"
+    << "<visual><quality shadowsize=\"0\" offsamples=\"0\"/>"
+    << "<global offwidth=\"256\" offheight=\"256\"/></visual>\n"
+    << world << platform << task << "<actuator>\n"
+    << arm.actuators << "</actuator>\n</mujoco>\n";
+  return s.str();
+}
+
+ModelPtr compile_mjcf(const std::string& xml, const std::string& origin) {
+  // mjVFS holds 2000 file names of 1000 bytes: ~2 MB, so it lives on the heap.
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const char* name = "amflow_scene.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(xml.size())) != 0)
+    throw std::runtime_error("sim_mujoco: cannot allocate the MuJoCo VFS for " + origin);
+  const int idx = mj_findFileVFS(vfs.get(), name);
+  std::memcpy(vfs->filedata[idx], xml.data(), xml.size());
+  char err[1024] = {0};
+  mjModel* m = mj_loadXML(name, vfs.get(), err, sizeof(err));
+  mj_deleteVFS(vfs.get());
+  if (!m) throw std::runtime_error("sim_mujoco: MuJoCo rejected " + origin + ": " + err);
+  return ModelPtr(m);
+}
+
+ModelPtr load_mjcf_file(const std::string& path) {
+  if (!std::filesystem::exists(path))
+    throw std::runtime_error("sim_mujoco: model file '" + path + "' does not exist");
+  char err[1024] = {0};
+  mjModel* m = mj_loadXML(path.c_str(), nullptr, err, sizeof(err));
+  if (!m) throw std::runtime_error("sim_mujoco: MuJoCo rejected '" + path + "': " + err);
+  return ModelPtr(m);
+}
+
+ModelPtr build_scene_model(const SceneConfig& cfg, const SceneLayout& layout) {
+  const std::string xml = build_scene_xml(cfg, layout);
+  try {
+    return compile_mjcf(xml, "the scene assembled for world '" + cfg.world + "'");
+  } catch (const std::runtime_error& assembled) {
+    const std::filesystem::path dir(models_dir(cfg));
+    for (const std::string& f : {cfg.world + ".xml", std::string(kPlatformFile), std::string(kTaskFile)})
+      load_mjcf_file((dir / f).string());  // throws naming the file
+    throw;
+  }
+}
+
+}  // namespace amflow::sim
