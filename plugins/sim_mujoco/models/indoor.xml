@@ -16,7 +16,8 @@
     <light name="lamp_2" pos="-2 2 3.3" dir="0 0 -1" diffuse="0.35 0.35 0.35" specular="0.1 0.1 0.1" castshadow="false" attenuation="1 0 0"/>
     <light name="lamp_3" pos="2 -2 3.3" dir="0 0 -1" diffuse="0.35 0.35 0.35" specular="0.1 0.1 0.1" castshadow="false" attenuation="1 0 0"/>
     <light name="lamp_4" pos="-2 -2 3.3" dir="0 0 -1" diffuse="0.35 0.35 0.35" specular="0.1 0.1 0.1" castshadow="false" attenuation="1 0 0"/>
-    <geom name="floor" type="plane" size="5 5 0.1" material="lab_floor" friction="0.8 0.005 0.0001"/>
+    <!-- Third size: rendering grid spacing (coarse: cheap software rendering). -->
+    <geom name="floor" type="plane" size="5 5 1" material="lab_floor" friction="0.8 0.005 0.0001"/>
     <!-- Walls 0.1 m thick, ceiling at 3.5 m: the LiDAR sees a closed room. -->
     <geom name="wall_north" type="box" size="5 0.05 1.75" pos="0 5.05 1.75" material="lab_wall"/>
     <geom name="wall_south" type="box" size="5 0.05 1.75" pos="0 -5.05 1.75" material="lab_wall"/>

@@ -20,7 +20,9 @@
          warmer and stronger than the lab lamps; some ambient for the sky. -->
     <light name="sun" directional="true" pos="0 0 10" dir="0.57 0.57 -0.57"
            diffuse="0.85 0.8 0.7" specular="0.2 0.2 0.2" ambient="0.25 0.27 0.3" castshadow="false"/>
-    <geom name="ground" type="plane" size="40 40 0.1" material="grass" friction="1.0 0.005 0.0001"/>
+    <!-- A plane's third size is its rendering grid spacing: 4 m keeps the
+         software renderer at ~2 ms per frame (0.1 m would draw 640k quads). -->
+    <geom name="ground" type="plane" size="40 40 4" material="grass" friction="1.0 0.005 0.0001"/>
     <!-- Trees: trunk capsules with ellipsoid crowns, 4-8 m from the task. -->
     <geom name="tree1_trunk" type="capsule" fromto="6 4 0 6 4 3" size="0.15" material="bark"/>
     <geom name="tree1_crown" type="ellipsoid" size="1.5 1.5 2" pos="6 4 4.2" material="leaves"/>

@@ -90,3 +90,37 @@ TEST(SimLidar, IndoorScanSeesTheRoomAndWallButNotTheVehicle) {
   EXPECT_GT(floor, 2000);
   EXPECT_GT(wall, 500);
 }
+
+TEST(SimLidar, BinnedRaysAgreeWithMjRay) {
+  // Reference: MuJoCo's own mj_ray with the same group filter, every ray.
+  for (const char* world : {"indoor", "outdoor_field"}) {
+    SimConfig c;
+    c.seed = 8;
+    c.scene.world = world;
+    c.sensors.enable_camera = false;
+    Simulator sim(c);
+    sim.run_for(0.05);
+    const mjModel* m = sim.model();
+    const mjData* d = sim.data();
+    Lidar* lidar = sim.lidar();
+    lidar->prepare(d);
+    const int s = mj_name2id(m, mjOBJ_SITE, names::kLidarSite);
+    const mjtNum* o = d->site_xpos + 3 * s;
+    const Eigen::Matrix3d R =
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d->site_xmat + 9 * s);
+    mjtByte groups[mjNGROUP] = {1, 1, 1, 1, 1, 1};
+    groups[kVehicleGeomGroup] = 0;
+    int hits = 0;
+    for (int k = 0; k < lidar->params().points_per_scan; ++k) {
+      double az = 0;
+      const Eigen::Vector3d v = R * lidar->direction(3, k, nullptr, &az);
+      int g_ref = -1, g = -1;
+      const double ref = mj_ray(m, d, o, v.data(), groups, 1, -1, &g_ref);
+      const double got = lidar->ray(d, o, v.data(), az, &g);
+      ASSERT_NEAR(got, ref, 1e-9) << world << " ray " << k;
+      ASSERT_EQ(g, g_ref) << world << " ray " << k;
+      hits += ref >= 0;
+    }
+    EXPECT_GT(hits, 5000) << world;
+  }
+}

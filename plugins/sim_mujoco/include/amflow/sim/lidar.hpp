@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <vector>
 
 #include "amflow/msgs/point_cloud.hpp"
 #include "amflow/rng.hpp"
@@ -48,12 +49,23 @@ class Lidar {
   const msgs::PointCloud& scan() const { return done_; }
   /// One whole scan at the frozen state in `d` (benchmarks and tests).
   void scan_now(const mjData* d, Time t, msgs::PointCloud& out);
-  /// Unit direction of point k of scan s, sensor frame; `line` gets its laser.
-  Eigen::Vector3d direction(std::int64_t s, int k, std::uint8_t* line) const;
+  /// Unit direction of point k of scan s, sensor frame; `line` gets its
+  /// laser and `azimuth` its azimuth in [0, 2 pi) if not null.
+  Eigen::Vector3d direction(std::int64_t s, int k, std::uint8_t* line,
+                            double* azimuth = nullptr) const;
   const LidarParams& params() const { return p_; }
+
+  /// Distance along a unit world ray from the sensor origin to the nearest
+  /// visible geom outside the vehicle group, or -1; what mj_ray with the
+  /// same filter returns, only faster (azimuth bins built by prepare()).
+  double ray(const mjData* d, const mjtNum origin[3], const mjtNum vec[3], double azimuth,
+             int* geom) const;
+  /// Rebuilds the azimuth bins for the geoms' current poses.
+  void prepare(const mjData* d);
 
  private:
   void cast(const mjData* d, std::int64_t s, int k, msgs::PointCloud& out);
+  static constexpr int kBins = 256;
 
   const mjModel* m_;
   int site_;
@@ -63,6 +75,9 @@ class Lidar {
   std::int64_t next_ = 0;  ///< global index of the next point to cast
   mjtByte groups_[mjNGROUP];
   msgs::PointCloud building_, done_;
+  std::vector<int> candidates_;            ///< geoms the LiDAR can see
+  std::vector<int> always_;                ///< planes, geoms around the sensor
+  std::vector<std::vector<int>> bins_;     ///< per azimuth bin: geoms to test
 };
 
 }  // namespace amflow::sim
