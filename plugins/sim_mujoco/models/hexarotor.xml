@@ -12,6 +12,11 @@
     <default class="vehicle">
       <geom group="2" contype="2" conaffinity="1" condim="3" friction="0.6 0.005 0.0001"/>
       <site group="2"/>
+      <!-- Visual-only parts: no collision pairs to test (the broadphase
+           cost of ~30 geoms against the world's ~55 was half a step). -->
+      <default class="vehicle_visual">
+        <geom contype="0" conaffinity="0"/>
+      </default>
     </default>
   </default>
   <asset>
@@ -31,17 +36,17 @@
       <!-- Visual/collision shell: central stack (battery, computer) and the
            landing skids. Their masses are inside the inertial above. -->
       <geom name="base_plate" type="cylinder" size="0.12 0.02" material="carbon" mass="0"/>
-      <geom name="base_stack" type="box" size="0.08 0.06 0.035" pos="0 0 -0.05" material="carbon" mass="0"/>
+      <geom name="base_stack" class="vehicle_visual" type="box" size="0.08 0.06 0.035" pos="0 0 -0.05" material="carbon" mass="0"/>
       <geom name="skid_left" type="capsule" fromto="-0.12 0.14 -0.22 0.12 0.14 -0.22" size="0.008" material="carbon" mass="0"/>
       <geom name="skid_right" type="capsule" fromto="-0.12 -0.14 -0.22 0.12 -0.14 -0.22" size="0.008" material="carbon" mass="0"/>
-      <geom name="leg_fl" type="capsule" fromto="0.06 0.06 -0.02 0.06 0.14 -0.22" size="0.007" material="carbon" mass="0"/>
-      <geom name="leg_fr" type="capsule" fromto="0.06 -0.06 -0.02 0.06 -0.14 -0.22" size="0.007" material="carbon" mass="0"/>
-      <geom name="leg_rl" type="capsule" fromto="-0.06 0.06 -0.02 -0.06 0.14 -0.22" size="0.007" material="carbon" mass="0"/>
-      <geom name="leg_rr" type="capsule" fromto="-0.06 -0.06 -0.02 -0.06 -0.14 -0.22" size="0.007" material="carbon" mass="0"/>
+      <geom name="leg_fl" class="vehicle_visual" type="capsule" fromto="0.06 0.06 -0.02 0.06 0.14 -0.22" size="0.007" material="carbon" mass="0"/>
+      <geom name="leg_fr" class="vehicle_visual" type="capsule" fromto="0.06 -0.06 -0.02 0.06 -0.14 -0.22" size="0.007" material="carbon" mass="0"/>
+      <geom name="leg_rl" class="vehicle_visual" type="capsule" fromto="-0.06 0.06 -0.02 -0.06 0.14 -0.22" size="0.007" material="carbon" mass="0"/>
+      <geom name="leg_rr" class="vehicle_visual" type="capsule" fromto="-0.06 -0.06 -0.02 -0.06 -0.14 -0.22" size="0.007" material="carbon" mass="0"/>
       <!-- Livox Mid-360 (65 x 65 x 60 mm, 265 g: inside base_mass), mounted
            upside down under the stack (sensor z down): its -7..52 deg field
            then covers the ground and the task wall in front, not the sky. -->
-      <geom name="lidar_housing" type="box" size="0.0325 0.0325 0.03" pos="0 0 -0.115" material="lidar_body" mass="0"/>
+      <geom name="lidar_housing" class="vehicle_visual" type="box" size="0.0325 0.0325 0.03" pos="0 0 -0.115" material="lidar_body" mass="0"/>
       <site name="lidar" pos="0 0 -0.12" quat="0 1 0 0" size="0.01"/>
       <!-- IMU at the base origin, axes aligned with the body frame. -->
       <site name="imu" pos="0 0 0" size="0.01"/>

@@ -42,7 +42,7 @@ ArmMjcf arm_mjcf(const TaskGeometry& task) {
   std::ostringstream b, a;
   b << "<body name=\"arm_mount\" pos=\"" << vec(arm.mount_xyz) << "\" quat=\""
     << quat_from_rpy(arm.mount_rpy) << "\">\n";
-  b << "<geom name=\"arm_mount_plate\" type=\"box\" size=\"0.03 0.03 0.01\" material=\"aluminium\" "
+  b << "<geom name=\"arm_mount_plate\" class=\"vehicle_visual\" type=\"box\" size=\"0.03 0.03 0.01\" material=\"aluminium\" "
        "mass=\"0\"/>\n";
   for (int i = 0; i < arm.dof(); ++i) {
     const arm::Joint& j = arm.joints[static_cast<std::size_t>(i)];
@@ -63,7 +63,7 @@ ArmMjcf arm_mjcf(const TaskGeometry& task) {
       << "\" range=\"" << num(j.lower) << " " << num(j.upper) << "\" limited=\"true\" damping=\""
       << num(servo.kp * arm.servo_time_constant) << "\" armature=\"" << num(servo.armature)
       << "\"/>\n";
-    b << "<geom name=\"" << j.name << "_servo\" type=\"box\" size=\"0.018 0.014 0.017\" "
+    b << "<geom name=\"" << j.name << "_servo\" class=\"vehicle_visual\" type=\"box\" size=\"0.018 0.014 0.017\" "
          "material=\"carbon\" mass=\"0\"/>\n";
     if (end.norm() > 1e-6)
       b << "<geom name=\"" << j.name << "_tube\" type=\"capsule\" fromto=\"0 0 0 " << vec(end)
@@ -92,7 +92,7 @@ ArmMjcf arm_mjcf(const TaskGeometry& task) {
   // OAK-1W: 120 deg diagonal field of view; for a square image that is a
   // vertical (= horizontal) fov of 2 atan(tan(60 deg) / sqrt 2) = 101 deg.
   // MuJoCo cameras look along -z with y up: -z_cam = +x_ee, y_cam = +z_ee.
-  b << "<geom name=\"oak1w_housing\" type=\"box\" size=\"0.012 0.018 0.012\" pos=\"-0.04 0 0.04\" "
+  b << "<geom name=\"oak1w_housing\" class=\"vehicle_visual\" type=\"box\" size=\"0.012 0.018 0.012\" pos=\"-0.04 0 0.04\" "
        "material=\"lidar_body\" mass=\"0.02\"/>\n";
   b << "<camera name=\"ego_cam\" pos=\"-0.026 0 0.04\" xyaxes=\"0 -1 0 0 0 1\" fovy=\"101\"/>\n";
   for (int side = 0; side < 2; ++side) {

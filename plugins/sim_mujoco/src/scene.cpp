@@ -69,9 +69,9 @@ std::string rotor_sites(const HexarotorParams& p) {
     s << "<site name=\"rotor" << i << "\" pos=\"" << num(c.x()) << " " << num(c.y()) << " "
       << num(c.z()) << "\" zaxis=\"" << num(n.x()) << " " << num(n.y()) << " " << num(n.z())
       << "\" size=\"0.01\"/>\n";
-    s << "<geom name=\"arm" << i << "\" type=\"capsule\" fromto=\"0 0 0 " << num(c.x()) << " "
+    s << "<geom name=\"arm" << i << "\" class=\"vehicle_visual\" type=\"capsule\" fromto=\"0 0 0 " << num(c.x()) << " "
       << num(c.y()) << " 0\" size=\"0.012\" material=\"carbon\" mass=\"0\"/>\n";
-    s << "<geom name=\"motor" << i << "\" type=\"cylinder\" size=\"0.02 0.015\" pos=\"" << num(c.x())
+    s << "<geom name=\"motor" << i << "\" class=\"vehicle_visual\" type=\"cylinder\" size=\"0.02 0.015\" pos=\"" << num(c.x())
       << " " << num(c.y()) << " " << num(c.z() - 0.015) << "\" zaxis=\"" << num(n.x()) << " "
       << num(n.y()) << " " << num(n.z()) << "\" material=\"motor\" mass=\"0\"/>\n";
     // Propeller disc (10 inch): visual only, it must not touch the world.
