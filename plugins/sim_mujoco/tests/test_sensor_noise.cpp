@@ -6,6 +6,7 @@
 
 #include "amflow/sim/imu_model.hpp"
 #include "amflow/sim/mocap.hpp"
+#include "amflow/sim/wind.hpp"
 
 using namespace amflow;
 using namespace amflow::sim;
@@ -122,4 +123,32 @@ TEST(SimEncoderNoise, ReadingsAreQuantisedToTwelveBits) {
       EXPECT_NEAR(counts, std::round(counts), 1e-6);
     }
   }
+}
+
+TEST(SimWind, GustsHaveTheDrydenIntensityAndCorrelationLength) {
+  WindParams p;
+  p.enabled = true;
+  Wind w(p, 21);
+  // MIL-F-8785C at the 10 ft floor: sigma_w = 0.1 W20, sigma_u = sigma_w / (0.177 + 0.00823)^0.4.
+  const double sw = 0.1 * p.w20, su = sw / std::pow(0.177 + 0.000823 * 10.0, 0.4);
+  EXPECT_NEAR(w.sigma().z(), sw, 1e-12);
+  EXPECT_NEAR(w.sigma().x(), su, 1e-12);
+  const double dt = 0.01;
+  const int n = 1000000;  // ~1300 correlation times: ~3% error on the std
+  const int lag = static_cast<int>(std::round(w.length_scale().x() / p.steady.norm() / dt));
+  std::vector<double> u(n), vz(n);
+  for (int k = 0; k < n; ++k) {
+    w.step(dt);
+    u[static_cast<std::size_t>(k)] = w.velocity().x() - p.steady.x();
+    vz[static_cast<std::size_t>(k)] = w.velocity().z();
+  }
+  const Stats su_s = stats(u), sz_s = stats(vz);
+  EXPECT_NEAR(su_s.std, su, 0.1 * su);
+  EXPECT_NEAR(sz_s.std, sw, 0.1 * sw);
+  EXPECT_NEAR(su_s.mean, 0.0, 0.2 * su);
+  // First-order Gauss-Markov: autocorrelation e^-1 at one length scale of travel.
+  double c = 0;
+  for (int k = 0; k + lag < n; ++k) c += u[static_cast<std::size_t>(k)] * u[static_cast<std::size_t>(k + lag)];
+  c /= (n - lag) * su_s.std * su_s.std;
+  EXPECT_NEAR(c, std::exp(-1.0), 0.1);
 }
