@@ -8,7 +8,7 @@
   <default>
     <!-- Vehicle geoms: group 2 (the LiDAR excludes it, the camera sees it);
          contype 2 / conaffinity 1 collide with the world (contype 1) but not
-         with each other. -->
+         with each other. Friction 0.6: carbon/plastic on wood or grass. -->
     <default class="vehicle">
       <geom group="2" contype="2" conaffinity="1" condim="3" friction="0.6 0.005 0.0001"/>
       <site group="2"/>

@@ -63,6 +63,7 @@ ArmMjcf arm_mjcf(const TaskGeometry& task) {
       << "\" range=\"" << num(j.lower) << " " << num(j.upper) << "\" limited=\"true\" damping=\""
       << num(servo.kp * arm.servo_time_constant) << "\" armature=\"" << num(servo.armature)
       << "\"/>\n";
+    // Servo case (XM430: 28.5 x 34 x 46 mm), visual; its mass is in link_mass.
     b << "<geom name=\"" << j.name << "_servo\" class=\"vehicle_visual\" type=\"box\" size=\"0.018 0.014 0.017\" "
          "material=\"carbon\" mass=\"0\"/>\n";
     if (end.norm() > 1e-6)
@@ -79,6 +80,7 @@ ArmMjcf arm_mjcf(const TaskGeometry& task) {
   b << "<body name=\"ee\" pos=\"" << vec(arm.ee_xyz) << "\" quat=\"" << quat_from_rpy(arm.ee_rpy)
     << "\">\n";
   b << "<site name=\"ee\" size=\"0.005\"/>\n";
+  // Palm: a 3D-printed soft-gripper body with its micro servo, ~30 g.
   b << "<geom name=\"gripper_palm\" type=\"box\" size=\"0.012 0.04 0.018\" pos=\"-0.035 0 0\" "
        "material=\"gripper\" mass=\"0.03\"/>\n";
   // The stick is held rigidly at the gripper centre (a firm grasp is assumed;
@@ -92,9 +94,12 @@ ArmMjcf arm_mjcf(const TaskGeometry& task) {
   // OAK-1W: 120 deg diagonal field of view; for a square image that is a
   // vertical (= horizontal) fov of 2 atan(tan(60 deg) / sqrt 2) = 101 deg.
   // MuJoCo cameras look along -z with y up: -z_cam = +x_ee, y_cam = +z_ee.
+  // OAK-1W housing (~20 g with its lens; the enclosure stand is left out).
   b << "<geom name=\"oak1w_housing\" class=\"vehicle_visual\" type=\"box\" size=\"0.012 0.018 0.012\" pos=\"-0.04 0 0.04\" "
        "material=\"lidar_body\" mass=\"0.02\"/>\n";
   b << "<camera name=\"ego_cam\" pos=\"-0.026 0 0.04\" xyaxes=\"0 -1 0 0 0 1\" fovy=\"101\"/>\n";
+  // Fingers: 10 g printed pads on slide joints; damping 2 N s/m gives the
+  // finger servo (kp 200 N/m) a 10 ms first-order response.
   for (int side = 0; side < 2; ++side) {
     const double s = side == 0 ? 1.0 : -1.0;
     const char* name = side == 0 ? "finger_left" : "finger_right";

@@ -96,6 +96,8 @@ std::string wall_body(const TaskGeometry& t, const SceneLayout& layout) {
   const double y_lo = -0.5 * t.wall_width - h.y(), y_hi = 0.5 * t.wall_width - h.y();
   const double z_lo = -h.z(), z_hi = t.wall_height - h.z();
   std::ostringstream s;
+  // Painted wood: friction 0.4 against the wooden stick; 5 ms contact time
+  // constant (stiffer than MuJoCo's 20 ms default) so the rim does not give.
   const std::string common =
       "condim=\"3\" friction=\"0.4 0.005 0.0001\" solref=\"0.005 1\" group=\"0\" contype=\"1\" "
       "conaffinity=\"1\"";
