@@ -6,6 +6,10 @@
 
 namespace amflow::sim {
 
+MocapModel::MocapModel(const MocapParams& p, std::uint64_t seed)
+    : p_(p), rng_(seed),
+      ring_(static_cast<std::size_t>(std::ceil(p.latency * p.rate)) + 4) {}
+
 void MocapModel::capture(Time t, const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
   msgs::Pose m;
   m.stamp = t;
@@ -15,14 +19,20 @@ void MocapModel::capture(Time t, const Eigen::Vector3d& p, const Eigen::Quaterni
   // Small rotation error on the world side.
   m.orientation = Eigen::Quaterniond(math::so3_exp(dw)) * q;
   m.orientation.normalize();
-  pending_.push_back(m);
+  if (count_ == ring_.size()) {
+    head_ = (head_ + 1) % ring_.size();
+    --count_;
+  }
+  ring_[(head_ + count_) % ring_.size()] = m;
+  ++count_;
 }
 
 std::optional<msgs::Pose> MocapModel::deliver(Time now) {
-  if (pending_.empty()) return std::nullopt;
-  if (pending_.front().stamp + Time::from_seconds(p_.latency) > now) return std::nullopt;
-  msgs::Pose m = pending_.front();
-  pending_.pop_front();
+  if (count_ == 0) return std::nullopt;
+  const msgs::Pose& m = ring_[head_];
+  if (m.stamp + Time::from_seconds(p_.latency) > now) return std::nullopt;
+  head_ = (head_ + 1) % ring_.size();
+  --count_;
   return m;
 }
 

@@ -4,7 +4,6 @@
 /// (quantisation + noise).
 
 #include <Eigen/Geometry>
-#include <deque>
 #include <optional>
 #include <vector>
 
@@ -25,10 +24,13 @@ struct MocapParams {
 };
 
 /// Samples the base pose with noise and delivers it `latency` later; the
-/// message's stamp is the capture time.
+/// message's stamp is the capture time. The delay line is a fixed ring sized
+/// from latency * rate: no allocation after construction (a capture that
+/// finds it full drops the oldest, which only happens if deliver() is not
+/// called).
 class MocapModel {
  public:
-  MocapModel(const MocapParams& p, std::uint64_t seed) : p_(p), rng_(seed) {}
+  MocapModel(const MocapParams& p, std::uint64_t seed);
   /// Captures the true pose at `t` (world_T_base).
   void capture(Time t, const Eigen::Vector3d& p, const Eigen::Quaterniond& q);
   /// The oldest capture whose delivery time (stamp + latency) is <= now, if any.
@@ -38,7 +40,8 @@ class MocapModel {
  private:
   MocapParams p_;
   Rng rng_;
-  std::deque<msgs::Pose> pending_;
+  std::vector<msgs::Pose> ring_;
+  std::size_t head_ = 0, count_ = 0;
 };
 
 /// Joint encoders. Defaults: a 12-bit magnetic encoder (Dynamixel XM430:
