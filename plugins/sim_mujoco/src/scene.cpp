@@ -27,6 +27,10 @@ std::string num(double v) {
   return s.str();
 }
 
+std::string vec3(const Eigen::Vector3d& v) {
+  return num(v.x()) + " " + num(v.y()) + " " + num(v.z());
+}
+
 std::string models_dir(const SceneConfig& cfg) {
   return cfg.models_dir.empty() ? std::string(AMFLOW_SIM_MODELS_DIR) : cfg.models_dir;
 }
@@ -132,6 +136,21 @@ std::string wall_body(const TaskGeometry& t, const SceneLayout& layout) {
 
 std::string default_models_dir() { return AMFLOW_SIM_MODELS_DIR; }
 
+Eigen::Vector3d balanced_base_com(const HexarotorParams& p, double ee_mass) {
+  const arm::ArmDescription& arm = arm::default_arm();
+  Eigen::Isometry3d T = arm::offset_transform(arm.mount_xyz, arm.mount_rpy);
+  Eigen::Vector3d moment = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < arm.joints.size(); ++i) {
+    const arm::Joint& j = arm.joints[i];
+    T = T * arm::offset_transform(j.origin_xyz, j.origin_rpy);
+    T.rotate(Eigen::AngleAxisd(arm.q_nominal[i], j.axis));
+    moment += j.link_mass * (T * j.link_com);
+  }
+  const Eigen::Isometry3d ee = arm::forward_kinematics(arm, arm.q_nominal.data());
+  moment += ee_mass * ee.translation();
+  return {-moment.x() / p.base_mass, -moment.y() / p.base_mass, 0.0};
+}
+
 const std::vector<std::string>& world_names() {
   static const std::vector<std::string> n{"indoor", "outdoor_field"};
   return n;
@@ -180,7 +199,8 @@ std::string build_scene_xml(const SceneConfig& cfg, const SceneLayout& layout) {
   const HexarotorParams& hp = cfg.hexarotor;
   const ArmMjcf arm = arm_mjcf(cfg.task);
   replace_marker(platform, "<!--AMFLOW:BASE_INERTIAL-->",
-                 "<inertial pos=\"0 0 0\" mass=\"" + num(hp.base_mass) + "\" diaginertia=\"" +
+                 "<inertial pos=\"" + vec3(balanced_base_com(hp, kEeExtraMass)) + "\" mass=\"" +
+                     num(hp.base_mass) + "\" diaginertia=\"" +
                      num(hp.base_inertia.x()) + " " + num(hp.base_inertia.y()) + " " +
                      num(hp.base_inertia.z()) + "\"/>",
                  platform_path);

@@ -88,12 +88,7 @@ void Simulator::reset() {
   q_ref_applied_ = layout_.q_arm;
   settle_arm(layout_.q_arm);
   // Motors start at the hover thrusts: the vehicle is flying at t = 0.
-  const Eigen::Matrix3d R = base_rotation();
-  const Eigen::Vector3d com_w = Eigen::Map<const Eigen::Vector3d>(d->subtree_com + 3 * base_body_);
-  const Eigen::Vector3d p_w = Eigen::Map<const Eigen::Vector3d>(d->xpos + 3 * base_body_);
-  const double g = Eigen::Map<const Eigen::Vector3d>(m->opt.gravity).norm();
-  last_alloc_ = alloc_.allocate(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), R, total_mass(),
-                                R.transpose() * (com_w - p_w), g);
+  last_alloc_ = allocate_command();
   motors_.reset(last_alloc_.thrusts);
   time_ns_ = 0;
   k_imu_ = k_mocap_ = k_joints_ = k_gt_ = k_camera_ = 0;
@@ -114,6 +109,15 @@ void Simulator::settle_arm(const std::vector<double>& q_ref) {
   }
   for (int i = 0; i < n_arm_; ++i) d->ctrl[i] = q_ref[static_cast<std::size_t>(i)];
   mj_forward(m, d);
+}
+
+Allocation::Result Simulator::allocate_command() const {
+  const mjData* d = d_.get();
+  const Eigen::Matrix3d R = base_rotation();
+  const Eigen::Vector3d p_w = Eigen::Map<const Eigen::Vector3d>(d->xpos + 3 * base_body_);
+  const Eigen::Vector3d com_w = Eigen::Map<const Eigen::Vector3d>(d->subtree_com + 3 * base_body_);
+  const double g = Eigen::Map<const Eigen::Vector3d>(m_->opt.gravity).norm();
+  return alloc_.allocate(cmd_.f, cmd_.tau, R, total_mass(), R.transpose() * (com_w - p_w), g);
 }
 
 double Simulator::total_mass() const { return m_->body_subtreemass[base_body_]; }
@@ -154,6 +158,9 @@ void Simulator::set_kinematic_state(const Eigen::Vector3d& p, const Eigen::Quate
   for (int i = 0; i < m_->nv; ++i) d->qvel[i] = 0.0;
   if (arm_at_equilibrium && static_cast<int>(q_arm.size()) == n_arm_) settle_arm(q_arm);
   mj_forward(m_.get(), d);
+  // The rotors already give the current command in the new state: no motor
+  // lag transient (open loop, it would leave the vehicle spinning).
+  motors_.reset(allocate_command().thrusts);
   detector_.update(stick_tip());
 }
 
@@ -163,9 +170,7 @@ void Simulator::apply_controls() {
   const double dt = m->opt.timestep;
   const Eigen::Matrix3d R = base_rotation();
   const Eigen::Vector3d p_w = Eigen::Map<const Eigen::Vector3d>(d->xpos + 3 * base_body_);
-  const Eigen::Vector3d com_w = Eigen::Map<const Eigen::Vector3d>(d->subtree_com + 3 * base_body_);
-  const double g = Eigen::Map<const Eigen::Vector3d>(m->opt.gravity).norm();
-  last_alloc_ = alloc_.allocate(cmd_.f, cmd_.tau, R, total_mass(), R.transpose() * (com_w - p_w), g);
+  last_alloc_ = allocate_command();
   // The rotors produce the lagged thrusts; the lag then moves toward the
   // new command over this step.
   const Vector6d w_b = alloc_.wrench_of(motors_.thrusts());

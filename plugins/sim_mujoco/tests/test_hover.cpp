@@ -63,3 +63,51 @@ TEST(SimHover, ArmMotionDisturbsTheBase) {
   EXPECT_GT(std::abs(b.eta.z() - a.eta.z()) + tilt(b), 2e-3);
   EXPECT_LT(std::abs(a.eta.z() - still.layout().base_eta.z()), 1e-3);
 }
+
+TEST(SimHover, ImuReadsTheSpecificForceInTheBodyFrame) {
+  // Noise-free IMU on a vehicle hovering with 10 deg of roll: it feels
+  // R^T (0, 0, g) = (0, g sin(roll), g cos(roll)) and no rotation.
+  SimConfig c = physics_only(3);
+  c.sensors.imu.gyro_noise_density = c.sensors.imu.accel_noise_density = 0;
+  c.sensors.imu.gyro_bias_random_walk = c.sensors.imu.accel_bias_random_walk = 0;
+  c.sensors.imu.gyro_turn_on_bias = c.sensors.imu.accel_turn_on_bias = 0;
+  Simulator sim(c);
+  const double roll = 10.0 * M_PI / 180;
+  sim.set_kinematic_state(sim.layout().base_position,
+                          Eigen::Quaterniond(Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX())),
+                          sim.layout().q_arm, true);
+  sim.run_for(0.3);  // motors settle to the tilted hover thrusts
+  Eigen::Vector3d acc = Eigen::Vector3d::Zero(), gyr = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (int i = 0; i < 200; ++i) {
+    const auto& o = sim.step();
+    if (!o.imu_new) continue;
+    acc += o.imu.linear_acceleration;
+    gyr += o.imu.angular_velocity;
+    ++n;
+  }
+  ASSERT_EQ(n, 40);
+  acc /= n;
+  gyr /= n;
+  const double g = 9.81;
+  EXPECT_NEAR(acc.x(), 0.0, 0.02);
+  EXPECT_NEAR(acc.y(), g * std::sin(roll), 0.02);
+  EXPECT_NEAR(acc.z(), g * std::cos(roll), 0.02);
+  EXPECT_LT(gyr.norm(), 1e-3);
+}
+
+TEST(SimHover, OutdoorWindPushesTheVehicleDownwind) {
+  SimConfig c = physics_only(4);
+  c.scene.world = "outdoor_field";
+  Simulator sim(c);
+  const auto s0 = sim.base_state();
+  sim.run_for(1.0);
+  const auto s1 = sim.base_state();
+  // Drag of the 3 m/s steady wind alone: F = 0.5 rho Cd A v^2, a = F / m.
+  const WindParams& w = sim.wind().params();
+  const double a = 0.5 * w.air_density * w.drag_coefficient * w.area * 9.0 / sim.total_mass();
+  // Gusts (sigma_u ~0.8 m/s) change the drag by tens of percent: a broad band.
+  EXPECT_GT(s1.v.x(), 0.4 * a * 1.0);
+  EXPECT_LT(s1.v.x(), 2.0 * a * 1.0);
+  EXPECT_GT(s1.p.x() - s0.p.x(), 0.0);
+}

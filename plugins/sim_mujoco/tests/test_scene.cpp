@@ -118,3 +118,16 @@ TEST(SimScene, InvalidWorldFileIsNamedWithMujocosError) {
     EXPECT_TRUE(matches(msg, "bogus"));  // MuJoCo's own text
   }
 }
+
+TEST(SimScene, VehicleIsBalancedOverTheRotorCentreAtTheNominalArmPose) {
+  // Reference: MuJoCo's own subtree centre of mass (every body and geom mass).
+  SimConfig c = quiet_config();
+  c.scene.randomize = false;
+  Simulator sim(c);
+  sim.set_kinematic_state({0, 0, 1.5}, Eigen::Quaterniond::Identity(), arm::default_arm().q_nominal);
+  const int base = mj_name2id(sim.model(), mjOBJ_BODY, "base");
+  const Eigen::Vector3d com = Eigen::Map<const Eigen::Vector3d>(sim.data()->subtree_com + 3 * base);
+  // Within 1 mm: the gripper parts are lumped at the EE for the balance.
+  EXPECT_NEAR(com.x(), 0.0, 1e-3);
+  EXPECT_NEAR(com.y(), 0.0, 1e-3);
+}

@@ -5,7 +5,8 @@
 /// compensation, thrust saturation, first-order motor lag).
 ///
 /// Frames: world z-up ENU; body x forward, y left, z up, origin at the base
-/// body's frame origin (which is also the base link's centre of mass).
+/// body's frame origin, the centre of the rotor hubs (the base link's centre
+/// of mass is offset from it to balance the arm: see balanced_base_com).
 
 #include <Eigen/Core>
 #include <array>

@@ -112,6 +112,19 @@ inline constexpr double kFingerForce = 10.0;
 /// Finger travel per side, m.
 inline constexpr double kFingerTravel = 0.03;
 
+/// Centre of mass of the base link, body frame, m: the battery is placed so
+/// that the whole vehicle's centre of mass lies on the rotor axis of symmetry
+/// (x = y = 0) with the arm at q_nominal, as builders balance real vehicles;
+/// an arm hanging 0.1 m forward would otherwise cost ~60% of one rotor's
+/// thrust range and saturate at ~5 deg of tilt. Computed from
+/// default_arm() (link masses and COMs, FK at q_nominal) and `ee_mass`
+/// (gripper, camera, stick) at the EE.
+Eigen::Vector3d balanced_base_com(const HexarotorParams& p, double ee_mass);
+
+/// Mass of the parts carried at the EE beyond the arm description: palm
+/// 0.03, camera 0.02, two fingers 0.01 each, stick 0.044 (kg).
+inline constexpr double kEeExtraMass = 0.03 + 0.02 + 0.02 + 0.044;
+
 /// Owns an mjModel.
 struct ModelDeleter {
   void operator()(mjModel* m) const { mj_deleteModel(m); }

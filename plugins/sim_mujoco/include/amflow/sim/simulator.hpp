@@ -78,6 +78,8 @@ class Simulator {
   /// kinematics: scripted motions for tests. The arm servos' references are
   /// set to `q_arm` too. With `arm_at_equilibrium` the joints are put where
   /// the servos holding references `q_arm` settle under gravity (the sag).
+  /// The motors are set to the thrusts of the current command in the new
+  /// state (no lag transient).
   void set_kinematic_state(const Eigen::Vector3d& p, const Eigen::Quaterniond& q,
                            const std::vector<double>& q_arm, bool arm_at_equilibrium = false);
 
@@ -106,6 +108,7 @@ class Simulator {
  private:
   void reset();
   void settle_arm(const std::vector<double>& q_ref);
+  Allocation::Result allocate_command() const;
   void apply_controls();
   void sample_kinematic_sensors();
   Eigen::Matrix3d base_rotation() const;
