@@ -32,8 +32,39 @@ endif()
 # finds them under the data folder (SceneConfig::models_dir overrides both).
 target_compile_definitions(amflow_sim_core PRIVATE
   AMFLOW_SIM_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
-set_target_properties(amflow_sim_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# Hidden: linked into the plugin module, nothing of the core may leak out of
+# it (two plugins with different copies must not interpose each other).
+set_target_properties(amflow_sim_core PROPERTIES POSITION_INDEPENDENT_CODE ON
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 install(DIRECTORY models/ DESTINATION ${AMFLOW_DATA_INSTALL_DIR}/sim_mujoco/models)
+
+# The node plugin (MODULE, hidden visibility) over the core. It needs an SDK
+# whose message_type<T>() compiles for messages without kGuardFinite (this
+# branch's SDK evaluates T::kGuardFinite in a plain ?:, fixed on main with
+# `if constexpr`): probe it, keyed on the header's hash so that the fix is
+# picked up without clearing the cache.
+include(CheckCXXSourceCompiles)
+file(MD5 "${PROJECT_SOURCE_DIR}/sdk/include/amflow/message.hpp" _amflow_msg_hash)
+set(CMAKE_REQUIRED_INCLUDES "${PROJECT_SOURCE_DIR}/sdk/include")
+set(CMAKE_REQUIRED_LIBRARIES Eigen3::Eigen)
+set(CMAKE_REQUIRED_FLAGS "-std=c++20")
+check_cxx_source_compiles([=[
+#include "amflow/msgs/imu.hpp"
+int main() { return amflow::message_type<amflow::msgs::Imu>().guard_finite ? 1 : 0; }
+]=] AMFLOW_SDK_MESSAGE_TYPE_OK_${_amflow_msg_hash})
+unset(CMAKE_REQUIRED_INCLUDES)
+unset(CMAKE_REQUIRED_LIBRARIES)
+unset(CMAKE_REQUIRED_FLAGS)
+set(AMFLOW_SIM_NODE_PLUGIN ${AMFLOW_SDK_MESSAGE_TYPE_OK_${_amflow_msg_hash}})
+if(AMFLOW_SIM_NODE_PLUGIN)
+  amflow_add_plugin(sim_mujoco SOURCES src/nodes/mujoco_sim_node.cpp LINK amflow_sim_core)
+  # Static libraries' symbols (common_arm's too) stay inside the module.
+  target_link_options(amflow_sim_mujoco PRIVATE "LINKER:--exclude-libs,ALL")
+else()
+  message(WARNING "sim_mujoco: node plugin not built: this SDK's amflow::message_type<T>() "
+                  "does not compile for messages without kGuardFinite (sdk/include/amflow/"
+                  "message.hpp; fixed on main). amflow_sim_core and its tests are built.")
+endif()
 
 if(AMFLOW_BUILD_TESTS)
   add_executable(test_sim_mujoco
@@ -46,6 +77,13 @@ if(AMFLOW_BUILD_TESTS)
     tests/test_determinism.cpp
     tests/test_task.cpp)
   target_link_libraries(test_sim_mujoco PRIVATE amflow_sim_core GTest::gtest_main)
+  if(AMFLOW_SIM_NODE_PLUGIN)
+    target_sources(test_sim_mujoco PRIVATE tests/test_plugin_manifest.cpp)
+    target_link_libraries(test_sim_mujoco PRIVATE ${CMAKE_DL_LIBS})
+    add_dependencies(test_sim_mujoco amflow_sim_mujoco)
+    target_compile_definitions(test_sim_mujoco PRIVATE
+      AMFLOW_SIM_PLUGIN_PATH="$<TARGET_FILE:amflow_sim_mujoco>")
+  endif()
   # ctest -R sim selects these.
   gtest_discover_tests(test_sim_mujoco TEST_PREFIX "sim_mujoco." DISCOVERY_TIMEOUT 30)
 endif()

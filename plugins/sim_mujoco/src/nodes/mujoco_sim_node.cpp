@@ -1,0 +1,133 @@
+// The sim_mujoco plugin: a thin node over amflow::sim::Simulator. It steps
+// physics up to the engine's time at each activation and publishes every
+// sensor message that became due in between (stamped with its own sample
+// time). Compile-only until the engine that loads plugins is merged.
+#include <memory>
+
+#include "amflow/arm/arm_description.hpp"
+#include "amflow/msgs/all.hpp"
+#include "amflow/plugin.hpp"
+#include "amflow/sim/simulator.hpp"
+
+namespace amflow::sim {
+
+class MujocoSim final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc("MuJoCo simulation of the hexarotor aerial manipulator with the peg-in-hole task: "
+          "rotor allocation, arm servos, wind, and IMU, LiDAR, motion capture, joint encoders, "
+          "egocentric camera and ground truth, each at its own rate with seeded noise.")
+        .default_rate(1000.0);
+    s.input<msgs::WholeBodyCommand>("command", "whole-body command u = [f (world), tau (body), q_ref]",
+                                    InputOptions{.required = false, .feedthrough = false});
+    s.input<msgs::Pose>("ee_reference", "desired EE pose in world, for the rho_ee metric",
+                        InputOptions{.required = false, .feedthrough = false});
+    s.output<msgs::Imu>("imu", "IMU sample, body frame (BMI088-like noise)");
+    s.output<msgs::PointCloud>("lidar", "Mid-360-like scan, LiDAR frame, per-point time offsets");
+    s.output<msgs::Pose>("mocap", "world_T_base from motion capture (noise, latency; stamp = capture)");
+    s.output<msgs::JointState>("joints", "arm joint encoders, from the base");
+    s.output<msgs::Image>("camera", "egocentric RGB8 image (OAK-1W-like, ~120 deg diagonal)");
+    s.output<msgs::BaseState>("ground_truth", "true base state");
+    s.output<msgs::Pose>("ee_pose", "true world_T_ee");
+    std::vector<std::string> worlds = world_names();
+    s.param("world", "indoor", "world to simulate").choices(worlds);
+    s.param("models_dir", "", "folder with the MJCF files (empty: the built-in models)");
+    s.param("timestep", 0.001, "physics step").unit("s").range(1e-4, 0.01);
+    s.param("enable_lidar", true, "simulate the LiDAR");
+    s.param("enable_camera", true, "render the egocentric camera");
+    s.param("camera_width", 96, "image width").unit("px").range(8, 1024);
+    s.param("camera_height", 96, "image height").unit("px").range(8, 1024);
+    s.param("camera_rate", 15.0, "camera frame rate").unit("Hz").range(0.1, 120);
+    s.param("lidar_rate", 10.0, "LiDAR scan rate").unit("Hz").range(0.1, 50);
+    s.param("imu_rate", 200.0, "IMU rate").unit("Hz").range(1, 1000);
+    s.param("mocap_rate", 100.0, "motion-capture rate").unit("Hz").range(1, 1000);
+    s.param("mocap_latency", 0.01, "motion-capture latency").unit("s").range(0, 1);
+    s.param("wind", "auto", "wind: auto (outdoor only), on or off").choices({"auto", "on", "off"});
+    s.param("randomize", true, "randomise hole, initial pose and arm pose from the run seed");
+  }
+
+  void configure() override {
+    SimConfig c;
+    c.seed = context().seed();
+    c.scene.world = param<std::string>("world");
+    if (!param<std::string>("models_dir").empty()) c.scene.models_dir = context().resolve_path("models_dir");
+    c.scene.timestep = param<double>("timestep");
+    c.scene.randomize = param<bool>("randomize");
+    c.sensors.enable_lidar = param<bool>("enable_lidar");
+    c.sensors.enable_camera = param<bool>("enable_camera");
+    c.sensors.camera.width = param<int>("camera_width");
+    c.sensors.camera.height = param<int>("camera_height");
+    c.sensors.camera.rate = param<double>("camera_rate");
+    c.sensors.lidar.rate = param<double>("lidar_rate");
+    c.sensors.imu.rate = param<double>("imu_rate");
+    c.sensors.mocap.rate = param<double>("mocap_rate");
+    c.sensors.mocap.latency = param<double>("mocap_latency");
+    const std::string wind = param<std::string>("wind");
+    if (wind != "auto") {
+      WindParams w;
+      w.enabled = wind == "on";
+      c.wind = w;
+    }
+    try {
+      sim_ = std::make_unique<Simulator>(c);
+    } catch (const std::runtime_error& e) {
+      throw ConfigError(e.what());
+    }
+    metrics_ = std::make_unique<TaskMetrics>(arm::default_arm().reach());
+    command_ = input<msgs::WholeBodyCommand>("command");
+    ee_ref_ = input<msgs::Pose>("ee_reference");
+    imu_ = output<msgs::Imu>("imu");
+    lidar_ = output<msgs::PointCloud>("lidar");
+    mocap_ = output<msgs::Pose>("mocap");
+    joints_ = output<msgs::JointState>("joints");
+    camera_ = output<msgs::Image>("camera");
+    gt_ = output<msgs::BaseState>("ground_truth");
+    ee_ = output<msgs::Pose>("ee_pose");
+  }
+
+  void step(Time now) override {
+    if (command_.connected() && command_.updated())
+      if (auto cmd = command_.latest()) sim_->set_command(*cmd);
+    while (sim_->time() <= now) {
+      const SensorOutputs& o = sim_->step();
+      if (o.imu_new) imu_.publish(o.imu);
+      if (o.lidar_new) lidar_.publish(sim_->lidar_scan());
+      if (o.mocap_new) mocap_.publish(o.mocap);
+      if (o.joints_new) joints_.publish(o.joints);
+      if (o.camera_new) camera_.publish(o.camera);
+      if (o.ground_truth_new) {
+        gt_.publish(o.ground_truth);
+        ee_.publish(o.ee_pose);
+        if (ee_ref_.connected())
+          if (auto ref = ee_ref_.latest())
+            metrics_->add(o.ee_pose.position, ref->position, o.ground_truth.eta);
+      }
+    }
+  }
+
+  void stop() override {
+    if (!sim_) return;
+    set_metric("sim.success", sim_->task().success() ? 1.0 : 0.0);
+    if (metrics_->samples() > 0) {
+      set_metric("sim.rho_ee", metrics_->rho_ee());
+      set_metric("sim.u_tilt_deg", metrics_->u_tilt_deg());
+    }
+  }
+
+ private:
+  std::unique_ptr<Simulator> sim_;
+  std::unique_ptr<TaskMetrics> metrics_;
+  Input<msgs::WholeBodyCommand> command_;
+  Input<msgs::Pose> ee_ref_;
+  Output<msgs::Imu> imu_;
+  Output<msgs::PointCloud> lidar_;
+  Output<msgs::Pose> mocap_;
+  Output<msgs::JointState> joints_;
+  Output<msgs::Image> camera_;
+  Output<msgs::BaseState> gt_;
+  Output<msgs::Pose> ee_;
+};
+
+}  // namespace amflow::sim
+
+AMFLOW_PLUGIN(sim_mujoco, "0.1.0", amflow::node_type<amflow::sim::MujocoSim>("mujoco_sim"));
