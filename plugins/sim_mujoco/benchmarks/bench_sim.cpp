@@ -69,8 +69,25 @@ void BM_CameraFrame(benchmark::State& state) {
   }
 }
 
+// Baseline for ratios on this shared machine: one simulated second of a
+// single free box (MuJoCo's own floor of cost per step).
+void BM_BaselineFreeBox(benchmark::State& state) {
+  ModelPtr m = compile_mjcf(
+      "<mujoco><option timestep=\"0.001\"/><worldbody><body pos=\"0 0 1\"><freejoint/>"
+      "<geom type=\"box\" size=\"0.1 0.1 0.1\"/></body></worldbody></mujoco>",
+      "baseline");
+  DataPtr d(mj_makeData(m.get()));
+  m->opt.gravity[2] = 0;
+  for (auto _ : state) {
+    for (int i = 0; i < 1000; ++i) mj_step(m.get(), d.get());
+    benchmark::DoNotOptimize(d->qpos[0]);
+  }
+  state.counters["rtf"] = benchmark::Counter(1.0, benchmark::Counter::kIsIterationInvariantRate);
+}
+
 }  // namespace
 
+BENCHMARK(BM_BaselineFreeBox)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_OutdoorPhysicsImuMocap)->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK(BM_OutdoorAllSensors)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_LidarScan)->Unit(benchmark::kMillisecond);

@@ -1,6 +1,7 @@
 <!-- Indoor lab (the paper's training environment): a 10 x 10 x 3.5 m room,
      grey floor, light walls, an even light from four ceiling lamps and no
-     shadows. World geoms are group 0 with contype/conaffinity 1. -->
+     shadows. World geoms are group 0 with contype/conaffinity 1; each object
+     is its own static body so that the broadphase prunes it by its box. -->
 <mujoco model="indoor">
   <asset>
     <texture name="lab_floor" type="2d" builtin="checker" width="256" height="256"
@@ -19,14 +20,30 @@
     <!-- Third size: rendering grid spacing (coarse: cheap software rendering). -->
     <geom name="floor" type="plane" size="5 5 1" material="lab_floor" friction="0.8 0.005 0.0001"/>
     <!-- Walls 0.1 m thick, ceiling at 3.5 m: the LiDAR sees a closed room. -->
-    <geom name="wall_north" type="box" size="5 0.05 1.75" pos="0 5.05 1.75" material="lab_wall"/>
-    <geom name="wall_south" type="box" size="5 0.05 1.75" pos="0 -5.05 1.75" material="lab_wall"/>
-    <geom name="wall_east" type="box" size="0.05 5 1.75" pos="5.05 0 1.75" material="lab_wall"/>
-    <geom name="wall_west" type="box" size="0.05 5 1.75" pos="-5.05 0 1.75" material="lab_wall"/>
-    <geom name="ceiling" type="box" size="5 5 0.05" pos="0 0 3.55" material="lab_ceiling"/>
+    <body name="wall_north">
+      <geom name="wall_north" type="box" size="5 0.05 1.75" pos="0 5.05 1.75" material="lab_wall"/>
+    </body>
+    <body name="wall_south">
+      <geom name="wall_south" type="box" size="5 0.05 1.75" pos="0 -5.05 1.75" material="lab_wall"/>
+    </body>
+    <body name="wall_east">
+      <geom name="wall_east" type="box" size="0.05 5 1.75" pos="5.05 0 1.75" material="lab_wall"/>
+    </body>
+    <body name="wall_west">
+      <geom name="wall_west" type="box" size="0.05 5 1.75" pos="-5.05 0 1.75" material="lab_wall"/>
+    </body>
+    <body name="ceiling">
+      <geom name="ceiling" type="box" size="5 5 0.05" pos="0 0 3.55" material="lab_ceiling"/>
+    </body>
     <!-- A safety-net frame and a floor mat: a few features for the LiDAR. -->
-    <geom name="net_post_1" type="cylinder" size="0.04 1.6" pos="-3 3 1.6" material="lab_mat"/>
-    <geom name="net_post_2" type="cylinder" size="0.04 1.6" pos="-3 -3 1.6" material="lab_mat"/>
-    <geom name="table" type="box" size="0.6 0.4 0.38" pos="-3.5 0 0.38" material="lab_mat"/>
+    <body name="net_post_1">
+      <geom name="net_post_1" type="cylinder" size="0.04 1.6" pos="-3 3 1.6" material="lab_mat"/>
+    </body>
+    <body name="net_post_2">
+      <geom name="net_post_2" type="cylinder" size="0.04 1.6" pos="-3 -3 1.6" material="lab_mat"/>
+    </body>
+    <body name="table">
+      <geom name="table" type="box" size="0.6 0.4 0.38" pos="-3.5 0 0.38" material="lab_mat"/>
+    </body>
   </worldbody>
 </mujoco>

@@ -118,6 +118,9 @@ std::string wall_body(const TaskGeometry& t, const SceneLayout& layout) {
   box("wall_right", y_lo, -a, z_lo, z_hi, "task_wall");
   box("wall_top", -a, a, a, z_hi, "task_wall");
   box("wall_bottom", -a, a, z_lo, -a, "task_wall");
+  // The rim is its own (small) static body: the broadphase only pairs it
+  // with the stick when the stick is near the hole.
+  s << "<body name=\"task_hole\">\n";
   for (int k = 0; k < n_seg; ++k) {
     const double th_k = 2.0 * M_PI * k / n_seg;
     const double rc = 0.5 * (r_in + r_out);
@@ -128,7 +131,7 @@ std::string wall_body(const TaskGeometry& t, const SceneLayout& layout) {
       << "\" material=\"task_rim\" " << common << "/>\n";
   }
   s << "<site name=\"hole_center\" pos=\"0 0 0\" size=\"0.005\" group=\"0\"/>\n";
-  s << "</body>\n";
+  s << "</body>\n</body>\n";
   return s.str();
 }
 
