@@ -12,11 +12,13 @@
     <material name="lab_mat" rgba="0.15 0.35 0.6 1"/>
   </asset>
   <worldbody>
-    <!-- Even light: four ceiling lamps of equal intensity, no shadows. -->
-    <light name="lamp_1" pos="2 2 3.3" dir="0 0 -1" diffuse="0.35 0.35 0.35" specular="0.1 0.1 0.1" castshadow="false" attenuation="1 0 0"/>
-    <light name="lamp_2" pos="-2 2 3.3" dir="0 0 -1" diffuse="0.35 0.35 0.35" specular="0.1 0.1 0.1" castshadow="false" attenuation="1 0 0"/>
-    <light name="lamp_3" pos="2 -2 3.3" dir="0 0 -1" diffuse="0.35 0.35 0.35" specular="0.1 0.1 0.1" castshadow="false" attenuation="1 0 0"/>
-    <light name="lamp_4" pos="-2 -2 3.3" dir="0 0 -1" diffuse="0.35 0.35 0.35" specular="0.1 0.1 0.1" castshadow="false" attenuation="1 0 0"/>
+    <!-- Even light: four diffuse lamps near the ceiling corners aimed at the
+         room's centre (equal intensity, no shadows), so vertical surfaces
+         such as the task wall are lit as well as the floor. -->
+    <light name="lamp_1" directional="true" pos="3 3 3.3" dir="-0.5 -0.5 -0.7" diffuse="0.3 0.3 0.3" specular="0.05 0.05 0.05" castshadow="false"/>
+    <light name="lamp_2" directional="true" pos="-3 3 3.3" dir="0.5 -0.5 -0.7" diffuse="0.3 0.3 0.3" specular="0.05 0.05 0.05" castshadow="false"/>
+    <light name="lamp_3" directional="true" pos="3 -3 3.3" dir="-0.5 0.5 -0.7" diffuse="0.3 0.3 0.3" specular="0.05 0.05 0.05" castshadow="false"/>
+    <light name="lamp_4" directional="true" pos="-3 -3 3.3" dir="0.5 0.5 -0.7" diffuse="0.3 0.3 0.3" specular="0.05 0.05 0.05" castshadow="false"/>
     <!-- Third size: rendering grid spacing (coarse: cheap software rendering). -->
     <geom name="floor" type="plane" size="5 5 1" material="lab_floor" friction="0.8 0.005 0.0001"/>
     <!-- Walls 0.1 m thick, ceiling at 3.5 m: the LiDAR sees a closed room. -->

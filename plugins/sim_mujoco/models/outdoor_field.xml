@@ -19,9 +19,10 @@
   </asset>
   <worldbody>
     <!-- Sun: a single directional light from the south-west, 35 deg high,
-         warmer and stronger than the lab lamps; some ambient for the sky. -->
+         warmer and more directional than the lab lamps; a bluish ambient for
+         the sky. -->
     <light name="sun" directional="true" pos="0 0 10" dir="0.57 0.57 -0.57"
-           diffuse="0.85 0.8 0.7" specular="0.2 0.2 0.2" ambient="0.25 0.27 0.3" castshadow="false"/>
+           diffuse="0.6 0.56 0.48" specular="0.15 0.15 0.15" ambient="0.12 0.13 0.16" castshadow="false"/>
     <!-- A plane's third size is its rendering grid spacing: 4 m keeps the
          software renderer at ~2 ms per frame (0.1 m would draw 640k quads). -->
     <geom name="ground" type="plane" size="40 40 4" material="grass" friction="1.0 0.005 0.0001"/>

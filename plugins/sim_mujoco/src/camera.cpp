@@ -35,11 +35,20 @@ CameraRenderer::CameraRenderer(const mjModel* m, const std::string& camera, cons
   mjModel* mm = const_cast<mjModel*>(m);
   mm->vis.quality.shadowsize = 0;
   mm->vis.quality.offsamples = 0;
+  // Clip planes are relative to the model's extent (~50 m with the ground):
+  // MuJoCo's default near plane would be ~0.5 m and hide the stick and the
+  // gripper. Near 1 cm, far 100 m, in metres.
+  if (mm->stat.extent > 0) {
+    mm->vis.map.znear = static_cast<float>(0.01 / mm->stat.extent);
+    mm->vis.map.zfar = static_cast<float>(100.0 / mm->stat.extent);
+  }
   if (mm->vis.global.offwidth < p.width) mm->vis.global.offwidth = p.width;
   if (mm->vis.global.offheight < p.height) mm->vis.global.offheight = p.height;
   mjv_defaultScene(&scn_);
   mjv_defaultCamera(&cam_);
   mjv_defaultOption(&opt_);
+  // Sites are frames, not things a camera sees.
+  for (int g = 0; g < mjNGROUP; ++g) opt_.sitegroup[g] = 0;
   mjr_defaultContext(&con_);
   mjv_makeScene(m, &scn_, 2000);
   mjr_makeContext(m, &con_, mjFONTSCALE_100);
