@@ -28,10 +28,11 @@ if(OSMESA_FOUND)
 else()
   target_link_libraries(amflow_sim_core PRIVATE ${OSMESA_LIBRARY})
 endif()
-# The models folder of the source tree is the default; an installed build
-# finds them under the data folder (SceneConfig::models_dir overrides both).
+# Models: SceneConfig::models_dir, else $AMFLOW_SIM_MODELS_DIR, the source
+# tree, the installed data folder, then $AMFLOW_DATA_PATH/sim_mujoco/models.
 target_compile_definitions(amflow_sim_core PRIVATE
-  AMFLOW_SIM_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
+  AMFLOW_SIM_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models"
+  AMFLOW_SIM_INSTALLED_MODELS_DIR="${CMAKE_INSTALL_PREFIX}/${AMFLOW_DATA_INSTALL_DIR}/sim_mujoco/models")
 # Hidden: linked into the plugin module, nothing of the core may leak out of
 # it (two plugins with different copies must not interpose each other).
 set_target_properties(amflow_sim_core PROPERTIES POSITION_INDEPENDENT_CODE ON

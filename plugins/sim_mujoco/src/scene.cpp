@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -31,8 +32,9 @@ std::string vec3(const Eigen::Vector3d& v) {
   return num(v.x()) + " " + num(v.y()) + " " + num(v.z());
 }
 
+// (default_models_dir() is declared in scene.hpp.)
 std::string models_dir(const SceneConfig& cfg) {
-  return cfg.models_dir.empty() ? std::string(AMFLOW_SIM_MODELS_DIR) : cfg.models_dir;
+  return cfg.models_dir.empty() ? default_models_dir() : cfg.models_dir;
 }
 
 std::string read_file(const std::string& path) {
@@ -137,7 +139,30 @@ std::string wall_body(const TaskGeometry& t, const SceneLayout& layout) {
 
 }  // namespace
 
-std::string default_models_dir() { return AMFLOW_SIM_MODELS_DIR; }
+std::string default_models_dir() {
+  // 1. An explicit override; 2. the source tree this was built from; 3. the
+  // installed data folder; 4. AMFLOW_DATA_PATH entries (as the engine's
+  // resolve_path searches them). Falls back to the source tree, which the
+  // "missing file" error then names.
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("AMFLOW_SIM_MODELS_DIR"); env && *env) return env;
+  if (fs::exists(fs::path(AMFLOW_SIM_MODELS_DIR) / kPlatformFile)) return AMFLOW_SIM_MODELS_DIR;
+#ifdef AMFLOW_SIM_INSTALLED_MODELS_DIR
+  if (fs::exists(fs::path(AMFLOW_SIM_INSTALLED_MODELS_DIR) / kPlatformFile))
+    return AMFLOW_SIM_INSTALLED_MODELS_DIR;
+#endif
+  if (const char* dp = std::getenv("AMFLOW_DATA_PATH"); dp && *dp) {
+    std::string paths = dp;
+    std::size_t start = 0;
+    while (start <= paths.size()) {
+      const std::size_t end = std::min(paths.find(':', start), paths.size());
+      const fs::path cand = fs::path(paths.substr(start, end - start)) / "sim_mujoco" / "models";
+      if (fs::exists(cand / kPlatformFile)) return cand.string();
+      start = end + 1;
+    }
+  }
+  return AMFLOW_SIM_MODELS_DIR;
+}
 
 Eigen::Vector3d balanced_base_com(const HexarotorParams& p, double ee_mass) {
   const arm::ArmDescription& arm = arm::default_arm();

@@ -16,7 +16,10 @@
 
 namespace amflow::sim {
 
-/// The models folder used when SceneConfig::models_dir is empty.
+/// The models folder used when SceneConfig::models_dir is empty: the
+/// environment's AMFLOW_SIM_MODELS_DIR, else the source tree it was built
+/// from, else the installed data folder, else AMFLOW_DATA_PATH entries'
+/// sim_mujoco/models, the first that holds hexarotor.xml.
 std::string default_models_dir();
 
 /// The names accepted by SceneConfig::world.
