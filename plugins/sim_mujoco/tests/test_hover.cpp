@@ -111,3 +111,29 @@ TEST(SimHover, OutdoorWindPushesTheVehicleDownwind) {
   EXPECT_LT(s1.v.x(), 2.0 * a * 1.0);
   EXPECT_GT(s1.p.x() - s0.p.x(), 0.0);
 }
+
+TEST(SimHover, SaturatedCommandStaysFiniteAndKeepsThrustLimits) {
+  Simulator sim(physics_only(5));
+  msgs::WholeBodyCommand cmd;
+  cmd.f = Eigen::Vector3d(500, -300, 200);  // far beyond the rotors
+  cmd.tau = Eigen::Vector3d(20, -20, 10);
+  cmd.q_ref = {0.1, 0.2};  // wrong size: ignored, the arm keeps its references
+  cmd.gripper_width = 0.02;
+  sim.set_command(cmd);
+  const std::vector<double> q0 = sim.layout().q_arm;
+  sim.run_for(0.05);
+  const auto& r = sim.last_allocation();
+  EXPECT_TRUE(r.saturated);
+  const auto& hp = sim.allocation().params();
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_GE(sim.motors().thrusts()(i), hp.thrust_min - 1e-9);
+    EXPECT_LE(sim.motors().thrusts()(i), hp.thrust_max + 1e-9);
+  }
+  const auto s = sim.base_state();
+  EXPECT_TRUE(s.p.allFinite());
+  EXPECT_TRUE(s.v.allFinite());
+  // The servos kept the old references: the joints stay near them.
+  const mjModel* m = sim.model();
+  const int j0 = mj_name2id(m, mjOBJ_JOINT, "shoulder_yaw");
+  EXPECT_NEAR(sim.data()->qpos[m->jnt_qposadr[j0]], q0[0], 0.05);
+}
