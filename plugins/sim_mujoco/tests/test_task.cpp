@@ -93,3 +93,40 @@ TEST(SimTask, RhoEeAndTiltMatchHandComputedValues) {
   EXPECT_NEAR(tm.u_tilt_deg(), 0.05 * 180 / M_PI, 1e-12);
   EXPECT_EQ(tm.samples(), 3u);
 }
+
+TEST(SimTask, SimplePdControllerInsertsTheStickFromRandomHoles) {
+  // End to end with physics: a PD law on the true state (a stand-in for the
+  // MPC) flies the tip to 5 cm in front of the hole, then pushes it 4 cm
+  // deep. The fully actuated base keeps level; the arm holds a level pose.
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    Simulator sim(config(seed));
+    const Eigen::Vector3d hole = sim.layout().hole_center;
+    // Tip offset from the base with the settled level arm (body = world here).
+    sim.set_kinematic_state(sim.layout().base_position, Eigen::Quaterniond::Identity(), kLevelArm,
+                            true);
+    const Eigen::Vector3d off = sim.stick_tip() - sim.layout().base_position;
+    const double m = sim.total_mass();
+    TaskMetrics metrics(arm::default_arm().reach());
+    msgs::WholeBodyCommand cmd;
+    cmd.q_ref = kLevelArm;
+    cmd.gripper_width = 0.02;
+    for (int k = 0; k < 5000; ++k) {
+      const double t = k * sim.timestep();
+      // Approach for 2.5 s, then advance 8 cm along the hole axis in 2 s.
+      const double depth = t < 2.5 ? -0.05 : std::min(-0.05 + 0.04 * (t - 2.5), 0.04);
+      const Eigen::Vector3d tip_des = hole + depth * sim.layout().hole_axis;
+      const auto s = sim.base_state();
+      const Eigen::Vector3d p_des = tip_des - off;
+      cmd.f = m * (9.0 * (p_des - s.p) - 5.4 * s.v);
+      cmd.tau = -Eigen::Vector3d(11.0, 11.0, 14.0).cwiseProduct(s.eta) -
+                Eigen::Vector3d(1.4, 1.4, 1.8).cwiseProduct(s.omega);
+      sim.set_command(cmd);
+      sim.step();
+      metrics.add(sim.stick_tip(), tip_des, s.eta);
+    }
+    EXPECT_TRUE(sim.task().success()) << "seed " << seed << " final depth "
+                                      << sim.task().depth(sim.stick_tip()) << " radial "
+                                      << sim.task().radial(sim.stick_tip());
+    EXPECT_LT(metrics.u_tilt_deg(), 4.0) << "seed " << seed;  // the paper's bound
+  }
+}
