@@ -94,36 +94,69 @@ TEST(SimTask, RhoEeAndTiltMatchHandComputedValues) {
   EXPECT_EQ(tm.samples(), 3u);
 }
 
+namespace {
+// PD stand-in for the MPC: flies the settled level-arm tip along
+// hole + lateral + depth(t) * axis; calls `each` after every step.
+template <class F>
+void pd_insertion(Simulator& sim, const Eigen::Vector3d& lateral, int steps, F each) {
+  const Eigen::Vector3d hole = sim.layout().hole_center;
+  sim.set_kinematic_state(sim.layout().base_position, Eigen::Quaterniond::Identity(), kLevelArm,
+                          true);
+  const Eigen::Vector3d off = sim.stick_tip() - sim.layout().base_position;
+  const double m = sim.total_mass();
+  msgs::WholeBodyCommand cmd;
+  cmd.q_ref = kLevelArm;
+  cmd.gripper_width = 0.02;
+  for (int k = 0; k < steps; ++k) {
+    const double t = k * sim.timestep();
+    // Approach for 2.5 s, then advance 9 cm along the hole axis in 2.25 s.
+    const double depth = t < 2.5 ? -0.05 : std::min(-0.05 + 0.04 * (t - 2.5), 0.04);
+    const Eigen::Vector3d tip_des = hole + lateral + depth * sim.layout().hole_axis;
+    const auto s = sim.base_state();
+    cmd.f = m * (9.0 * (tip_des - off - s.p) - 5.4 * s.v);
+    cmd.tau = -Eigen::Vector3d(11.0, 11.0, 14.0).cwiseProduct(s.eta) -
+              Eigen::Vector3d(1.4, 1.4, 1.8).cwiseProduct(s.omega);
+    sim.set_command(cmd);
+    sim.step();
+    each(tip_des, s);
+  }
+}
+}  // namespace
+
+TEST(SimTask, OffsetStickTouchesTheRimAndStaysStable) {
+  // 18 mm off the axis the 10 mm stick overlaps the 25 mm rim by 3 mm: it
+  // must really touch a rim box (it may then slide in or jam).
+  Simulator sim(config(2));
+  const mjModel* m = sim.model();
+  const int stick = mj_name2id(m, mjOBJ_GEOM, "stick");
+  const int hole_body = mj_name2id(m, mjOBJ_BODY, "task_hole");
+  bool rim_contact = false;
+  double max_tilt = 0;
+  pd_insertion(sim, Eigen::Vector3d(0, 0.018, 0), 5000, [&](const Eigen::Vector3d&, const msgs::BaseState& s) {
+    const mjData* d = sim.data();
+    for (int c = 0; c < d->ncon; ++c) {
+      const int g1 = d->contact[c].geom1, g2 = d->contact[c].geom2;
+      const int other = g1 == stick ? g2 : (g2 == stick ? g1 : -1);
+      if (other >= 0 && m->geom_bodyid[other] == hole_body) rim_contact = true;
+    }
+    max_tilt = std::max(max_tilt, std::hypot(s.eta.x(), s.eta.y()));
+  });
+  EXPECT_TRUE(rim_contact);
+  EXPECT_TRUE(sim.base_state().p.allFinite());
+  EXPECT_LT(max_tilt, 10 * M_PI / 180);
+}
+
 TEST(SimTask, SimplePdControllerInsertsTheStickFromRandomHoles) {
   // End to end with physics: a PD law on the true state (a stand-in for the
   // MPC) flies the tip to 5 cm in front of the hole, then pushes it 4 cm
   // deep. The fully actuated base keeps level; the arm holds a level pose.
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     Simulator sim(config(seed));
-    const Eigen::Vector3d hole = sim.layout().hole_center;
-    // Tip offset from the base with the settled level arm (body = world here).
-    sim.set_kinematic_state(sim.layout().base_position, Eigen::Quaterniond::Identity(), kLevelArm,
-                            true);
-    const Eigen::Vector3d off = sim.stick_tip() - sim.layout().base_position;
-    const double m = sim.total_mass();
     TaskMetrics metrics(arm::default_arm().reach());
-    msgs::WholeBodyCommand cmd;
-    cmd.q_ref = kLevelArm;
-    cmd.gripper_width = 0.02;
-    for (int k = 0; k < 5000; ++k) {
-      const double t = k * sim.timestep();
-      // Approach for 2.5 s, then advance 8 cm along the hole axis in 2 s.
-      const double depth = t < 2.5 ? -0.05 : std::min(-0.05 + 0.04 * (t - 2.5), 0.04);
-      const Eigen::Vector3d tip_des = hole + depth * sim.layout().hole_axis;
-      const auto s = sim.base_state();
-      const Eigen::Vector3d p_des = tip_des - off;
-      cmd.f = m * (9.0 * (p_des - s.p) - 5.4 * s.v);
-      cmd.tau = -Eigen::Vector3d(11.0, 11.0, 14.0).cwiseProduct(s.eta) -
-                Eigen::Vector3d(1.4, 1.4, 1.8).cwiseProduct(s.omega);
-      sim.set_command(cmd);
-      sim.step();
-      metrics.add(sim.stick_tip(), tip_des, s.eta);
-    }
+    pd_insertion(sim, Eigen::Vector3d::Zero(), 5000,
+                 [&](const Eigen::Vector3d& tip_des, const msgs::BaseState& s) {
+                   metrics.add(sim.stick_tip(), tip_des, s.eta);
+                 });
     EXPECT_TRUE(sim.task().success()) << "seed " << seed << " final depth "
                                       << sim.task().depth(sim.stick_tip()) << " radial "
                                       << sim.task().radial(sim.stick_tip());
