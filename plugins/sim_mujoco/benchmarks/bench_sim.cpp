@@ -55,8 +55,9 @@ void BM_LidarScan(benchmark::State& state) {
     benchmark::DoNotOptimize(pc.points.data());
   }
   state.counters["points"] = static_cast<double>(pc.points.size());
-  state.counters["rays_per_s"] = benchmark::Counter(
-      static_cast<double>(sim.lidar()->params().points_per_scan), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["rays_per_s"] =
+      benchmark::Counter(static_cast<double>(sim.lidar()->params().points_per_scan),
+                         benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void BM_CameraFrame(benchmark::State& state) {

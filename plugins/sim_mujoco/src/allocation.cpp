@@ -41,8 +41,7 @@ Allocation::Allocation(const HexarotorParams& params)
 Allocation::Result Allocation::allocate(const Eigen::Vector3d& f_world,
                                         const Eigen::Vector3d& tau_body,
                                         const Eigen::Matrix3d& R_wb, double mass,
-                                        const Eigen::Vector3d& com_body,
-                                        double gravity) const {
+                                        const Eigen::Vector3d& com_body, double gravity) const {
   // Gravity acts at the centre of mass: hold its force and its moment about
   // the base origin. The command's force also acts at the centre of mass.
   const Eigen::Vector3d f_g = R_wb.transpose() * Eigen::Vector3d(0, 0, mass * gravity);

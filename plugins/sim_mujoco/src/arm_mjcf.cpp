@@ -16,7 +16,9 @@ std::string num(double v) {
   s << v;
   return s.str();
 }
-std::string vec(const Eigen::Vector3d& v) { return num(v.x()) + " " + num(v.y()) + " " + num(v.z()); }
+std::string vec(const Eigen::Vector3d& v) {
+  return num(v.x()) + " " + num(v.y()) + " " + num(v.z());
+}
 std::string quat_from_rpy(const Eigen::Vector3d& rpy) {
   const Eigen::Quaterniond q(math::euler_zyx_to_rotation(rpy));
   return num(q.w()) + " " + num(q.x()) + " " + num(q.y()) + " " + num(q.z());
@@ -42,7 +44,8 @@ ArmMjcf arm_mjcf(const TaskGeometry& task) {
   std::ostringstream b, a;
   b << "<body name=\"arm_mount\" pos=\"" << vec(arm.mount_xyz) << "\" quat=\""
     << quat_from_rpy(arm.mount_rpy) << "\">\n";
-  b << "<geom name=\"arm_mount_plate\" class=\"vehicle_visual\" type=\"box\" size=\"0.03 0.03 0.01\" material=\"aluminium\" "
+  b << "<geom name=\"arm_mount_plate\" class=\"vehicle_visual\" type=\"box\" size=\"0.03 0.03 "
+       "0.01\" material=\"aluminium\" "
        "mass=\"0\"/>\n";
   for (int i = 0; i < arm.dof(); ++i) {
     const arm::Joint& j = arm.joints[static_cast<std::size_t>(i)];
@@ -51,20 +54,21 @@ ArmMjcf arm_mjcf(const TaskGeometry& task) {
                                     ? arm.joints[static_cast<std::size_t>(i + 1)].origin_xyz
                                     : Eigen::Vector3d(arm.ee_xyz);
     const double len = std::max(end.norm(), 1e-3);
-    const Eigen::Vector3d u = end.norm() > 1e-9 ? Eigen::Vector3d(end / end.norm())
-                                                : Eigen::Vector3d::UnitX();
+    const Eigen::Vector3d u =
+        end.norm() > 1e-9 ? Eigen::Vector3d(end / end.norm()) : Eigen::Vector3d::UnitX();
     b << "<body name=\"" << j.name << "_link\" pos=\"" << vec(j.origin_xyz) << "\" quat=\""
       << quat_from_rpy(j.origin_rpy) << "\">\n";
     b << "<inertial pos=\"" << vec(j.link_com) << "\" mass=\"" << num(j.link_mass)
       << "\" fullinertia=\"" << cylinder_inertia(j.link_mass, j.link_radius, len, u) << "\"/>\n";
     // damping = kp * time constant makes the servo the paper's first-order
     // q' = k_q (q_ref - q) for the light links.
-    b << "<joint name=\"" << j.name << "\" type=\"hinge\" axis=\"" << vec(j.axis)
-      << "\" range=\"" << num(j.lower) << " " << num(j.upper) << "\" limited=\"true\" damping=\""
+    b << "<joint name=\"" << j.name << "\" type=\"hinge\" axis=\"" << vec(j.axis) << "\" range=\""
+      << num(j.lower) << " " << num(j.upper) << "\" limited=\"true\" damping=\""
       << num(servo.kp * arm.servo_time_constant) << "\" armature=\"" << num(servo.armature)
       << "\"/>\n";
     // Servo case (XM430: 28.5 x 34 x 46 mm), visual; its mass is in link_mass.
-    b << "<geom name=\"" << j.name << "_servo\" class=\"vehicle_visual\" type=\"box\" size=\"0.018 0.014 0.017\" "
+    b << "<geom name=\"" << j.name
+      << "_servo\" class=\"vehicle_visual\" type=\"box\" size=\"0.018 0.014 0.017\" "
          "material=\"carbon\" mass=\"0\"/>\n";
     if (end.norm() > 1e-6)
       b << "<geom name=\"" << j.name << "_tube\" type=\"capsule\" fromto=\"0 0 0 " << vec(end)
@@ -95,7 +99,8 @@ ArmMjcf arm_mjcf(const TaskGeometry& task) {
   // vertical (= horizontal) fov of 2 atan(tan(60 deg) / sqrt 2) = 101 deg.
   // MuJoCo cameras look along -z with y up: -z_cam = +x_ee, y_cam = +z_ee.
   // OAK-1W housing (~20 g with its lens; the enclosure stand is left out).
-  b << "<geom name=\"oak1w_housing\" class=\"vehicle_visual\" type=\"box\" size=\"0.012 0.018 0.012\" pos=\"-0.04 0 0.04\" "
+  b << "<geom name=\"oak1w_housing\" class=\"vehicle_visual\" type=\"box\" size=\"0.012 0.018 "
+       "0.012\" pos=\"-0.04 0 0.04\" "
        "material=\"lidar_body\" mass=\"0.02\"/>\n";
   b << "<camera name=\"ego_cam\" pos=\"-0.026 0 0.04\" xyaxes=\"0 -1 0 0 0 1\" fovy=\"101\"/>\n";
   // Fingers: 10 g printed pads on slide joints; damping 2 N s/m gives the
@@ -104,15 +109,16 @@ ArmMjcf arm_mjcf(const TaskGeometry& task) {
     const double s = side == 0 ? 1.0 : -1.0;
     const char* name = side == 0 ? "finger_left" : "finger_right";
     b << "<body name=\"" << name << "\" pos=\"0 " << num(s * grip) << " 0\">\n";
-    b << "<joint name=\"" << name << "\" type=\"slide\" axis=\"0 " << num(s)
-      << " 0\" range=\"0 " << num(kFingerTravel) << "\" limited=\"true\" damping=\"2\"/>\n";
-    b << "<geom name=\"" << name << "_pad\" type=\"box\" size=\"0.025 0.004 0.012\" "
+    b << "<joint name=\"" << name << "\" type=\"slide\" axis=\"0 " << num(s) << " 0\" range=\"0 "
+      << num(kFingerTravel) << "\" limited=\"true\" damping=\"2\"/>\n";
+    b << "<geom name=\"" << name
+      << "_pad\" type=\"box\" size=\"0.025 0.004 0.012\" "
          "pos=\"-0.005 0 0\" material=\"gripper\" mass=\"0.01\"/>\n";
     b << "</body>\n";
-    a << "<position name=\"" << name << "_servo\" joint=\"" << name << "\" kp=\""
-      << num(kFingerKp) << "\" ctrllimited=\"true\" ctrlrange=\"0 " << num(kFingerTravel)
-      << "\" forcelimited=\"true\" forcerange=\"" << num(-kFingerForce) << " "
-      << num(kFingerForce) << "\"/>\n";
+    a << "<position name=\"" << name << "_servo\" joint=\"" << name << "\" kp=\"" << num(kFingerKp)
+      << "\" ctrllimited=\"true\" ctrlrange=\"0 " << num(kFingerTravel)
+      << "\" forcelimited=\"true\" forcerange=\"" << num(-kFingerForce) << " " << num(kFingerForce)
+      << "\"/>\n";
   }
   b << "</body>\n";  // ee
   for (int i = 0; i < arm.dof(); ++i) b << "</body>\n";

@@ -11,7 +11,10 @@ double frac(double x) { return x - std::floor(x); }
 }  // namespace
 
 Lidar::Lidar(const mjModel* m, int site, const LidarParams& p, std::uint64_t seed)
-    : m_(m), site_(site), p_(p), rng_(seed),
+    : m_(m),
+      site_(site),
+      p_(p),
+      rng_(seed),
       period_ns_(static_cast<std::int64_t>(std::llround(1e9 / p.rate))) {
   for (int g = 0; g < mjNGROUP; ++g) groups_[g] = (g == kVehicleGeomGroup) ? 0 : 1;
   // The geoms mj_ray would test: in a visible group and not transparent.
@@ -30,8 +33,7 @@ Lidar::Lidar(const mjModel* m, int site, const LidarParams& p, std::uint64_t see
   done_.points.reserve(static_cast<std::size_t>(p_.points_per_scan));
 }
 
-Eigen::Vector3d Lidar::direction(std::int64_t s, int k, std::uint8_t* line,
-                                 double* azimuth) const {
+Eigen::Vector3d Lidar::direction(std::int64_t s, int k, std::uint8_t* line, double* azimuth) const {
   const std::int64_t g = s * p_.points_per_scan + k;
   const int l = static_cast<int>(g % p_.lines);
   if (line) *line = static_cast<std::uint8_t>(l);
@@ -39,10 +41,11 @@ Eigen::Vector3d Lidar::direction(std::int64_t s, int k, std::uint8_t* line,
   // are spread around it. Elevation: a triangle wave at a frequency
   // incommensurate with the azimuth (golden ratio), phase-shifted per line.
   const double n = static_cast<double>(p_.points_per_scan);
-  const double az = 2.0 * M_PI * (frac(static_cast<double>(g) * p_.revolutions_per_scan / n) +
-                                  static_cast<double>(l) / p_.lines);
-  const double u = frac(static_cast<double>(g) * 0.6180339887498949 / 97.0 +
-                        static_cast<double>(l) / p_.lines);
+  const double az = 2.0 * M_PI *
+                    (frac(static_cast<double>(g) * p_.revolutions_per_scan / n) +
+                     static_cast<double>(l) / p_.lines);
+  const double u =
+      frac(static_cast<double>(g) * 0.6180339887498949 / 97.0 + static_cast<double>(l) / p_.lines);
   const double tri = 1.0 - std::abs(2.0 * u - 1.0);
   if (azimuth) *azimuth = 2.0 * M_PI * frac(az / (2.0 * M_PI));
   const double el = p_.elevation_min + (p_.elevation_max - p_.elevation_min) * tri;
@@ -56,7 +59,8 @@ void Lidar::cast(const mjData* d, std::int64_t s, int k, msgs::PointCloud& out) 
   const mjtNum* R = d->site_xmat + 9 * site_;  // row-major world_R_site
   const mjtNum* o = d->site_xpos + 3 * site_;
   mjtNum vec[3];
-  for (int r = 0; r < 3; ++r) vec[r] = R[3 * r] * dir.x() + R[3 * r + 1] * dir.y() + R[3 * r + 2] * dir.z();
+  for (int r = 0; r < 3; ++r)
+    vec[r] = R[3 * r] * dir.x() + R[3 * r + 1] * dir.y() + R[3 * r + 2] * dir.z();
   int geom = -1;
   const mjtNum dist = ray(d, o, vec, az, &geom);
   // Always draw the same numbers per ray so that the streams stay aligned.
@@ -112,7 +116,8 @@ void Lidar::prepare(const mjData* d) {
     // One bin of margin each side for rounding.
     const int lo = static_cast<int>(std::floor((center - half) / bin_w)) - 1;
     const int hi = static_cast<int>(std::floor((center + half) / bin_w)) + 1;
-    for (int b = lo; b <= hi && b - lo < kBins; ++b) bins_[static_cast<std::size_t>(((b % kBins) + kBins) % kBins)].push_back(g);
+    for (int b = lo; b <= hi && b - lo < kBins; ++b)
+      bins_[static_cast<std::size_t>(((b % kBins) + kBins) % kBins)].push_back(g);
   }
 }
 
@@ -130,8 +135,8 @@ double Lidar::ray(const mjData* d, const mjtNum origin[3], const mjtNum vec[3], 
     else if (type == mjGEOM_HFIELD)
       x = mj_rayHfield(m_, d, g, origin, vec);
     else
-      x = mju_rayGeom(d->geom_xpos + 3 * g, d->geom_xmat + 9 * g, m_->geom_size + 3 * g, origin, vec,
-                      type);
+      x = mju_rayGeom(d->geom_xpos + 3 * g, d->geom_xmat + 9 * g, m_->geom_size + 3 * g, origin,
+                      vec, type);
     if (x >= 0 && (best < 0 || x < best)) {
       best = x;
       best_g = g;

@@ -7,8 +7,7 @@
 namespace amflow::sim {
 
 MocapModel::MocapModel(const MocapParams& p, std::uint64_t seed)
-    : p_(p), rng_(seed),
-      ring_(static_cast<std::size_t>(std::ceil(p.latency * p.rate)) + 4) {}
+    : p_(p), rng_(seed), ring_(static_cast<std::size_t>(std::ceil(p.latency * p.rate)) + 4) {}
 
 void MocapModel::capture(Time t, const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
   msgs::Pose m;

@@ -75,9 +75,11 @@ std::string rotor_sites(const HexarotorParams& p) {
     s << "<site name=\"rotor" << i << "\" pos=\"" << num(c.x()) << " " << num(c.y()) << " "
       << num(c.z()) << "\" zaxis=\"" << num(n.x()) << " " << num(n.y()) << " " << num(n.z())
       << "\" size=\"0.01\"/>\n";
-    s << "<geom name=\"arm" << i << "\" class=\"vehicle_visual\" type=\"capsule\" fromto=\"0 0 0 " << num(c.x()) << " "
-      << num(c.y()) << " 0\" size=\"0.012\" material=\"carbon\" mass=\"0\"/>\n";
-    s << "<geom name=\"motor" << i << "\" class=\"vehicle_visual\" type=\"cylinder\" size=\"0.02 0.015\" pos=\"" << num(c.x())
+    s << "<geom name=\"arm" << i << "\" class=\"vehicle_visual\" type=\"capsule\" fromto=\"0 0 0 "
+      << num(c.x()) << " " << num(c.y())
+      << " 0\" size=\"0.012\" material=\"carbon\" mass=\"0\"/>\n";
+    s << "<geom name=\"motor" << i
+      << "\" class=\"vehicle_visual\" type=\"cylinder\" size=\"0.02 0.015\" pos=\"" << num(c.x())
       << " " << num(c.y()) << " " << num(c.z() - 0.015) << "\" zaxis=\"" << num(n.x()) << " "
       << num(n.y()) << " " << num(n.z()) << "\" material=\"motor\" mass=\"0\"/>\n";
     // Propeller disc (10 inch): visual only, it must not touch the world.
@@ -129,8 +131,8 @@ std::string wall_body(const TaskGeometry& t, const SceneLayout& layout) {
     s << "<geom name=\"hole_rim" << k << "\" type=\"box\" pos=\"" << num(th) << " "
       << num(rc * std::cos(th_k)) << " " << num(rc * std::sin(th_k)) << "\" quat=\""
       << num(std::cos(0.5 * th_k)) << " " << num(std::sin(0.5 * th_k)) << " 0 0\" size=\""
-      << num(th) << " " << num(0.5 * (r_out - r_in)) << " " << num(w)
-      << "\" material=\"task_rim\" " << common << "/>\n";
+      << num(th) << " " << num(0.5 * (r_out - r_in)) << " " << num(w) << "\" material=\"task_rim\" "
+      << common << "/>\n";
   }
   s << "<site name=\"hole_center\" pos=\"0 0 0\" size=\"0.005\" group=\"0\"/>\n";
   s << "</body>\n</body>\n";
@@ -212,8 +214,8 @@ std::string build_scene_xml(const SceneConfig& cfg, const SceneLayout& layout) {
   if (std::find(worlds.begin(), worlds.end(), cfg.world) == worlds.end()) {
     std::string valid;
     for (const auto& w : worlds) valid += (valid.empty() ? "" : ", ") + w;
-    throw std::runtime_error("sim_mujoco: unknown world '" + cfg.world + "' (valid worlds: " +
-                             valid + ")");
+    throw std::runtime_error("sim_mujoco: unknown world '" + cfg.world +
+                             "' (valid worlds: " + valid + ")");
   }
   const std::filesystem::path dir(models_dir(cfg));
   const std::string world_path = (dir / (cfg.world + ".xml")).string();
@@ -228,16 +230,16 @@ std::string build_scene_xml(const SceneConfig& cfg, const SceneLayout& layout) {
   const ArmMjcf arm = arm_mjcf(cfg.task);
   replace_marker(platform, "<!--AMFLOW:BASE_INERTIAL-->",
                  "<inertial pos=\"" + vec3(balanced_base_com(hp, kEeExtraMass)) + "\" mass=\"" +
-                     num(hp.base_mass) + "\" diaginertia=\"" +
-                     num(hp.base_inertia.x()) + " " + num(hp.base_inertia.y()) + " " +
-                     num(hp.base_inertia.z()) + "\"/>",
+                     num(hp.base_mass) + "\" diaginertia=\"" + num(hp.base_inertia.x()) + " " +
+                     num(hp.base_inertia.y()) + " " + num(hp.base_inertia.z()) + "\"/>",
                  platform_path);
   replace_marker(platform, "<!--AMFLOW:ROTORS-->", rotor_sites(hp), platform_path);
   replace_marker(platform, "<!--AMFLOW:ARM-->", arm.bodies, platform_path);
   replace_marker(task, "<!--AMFLOW:WALL-->", wall_body(cfg.task, layout), task_path);
 
   std::ostringstream s;
-  s << "<mujoco model=\"amflow_" << cfg.world << "\">\n"
+  s << "<mujoco model=\"amflow_" << cfg.world
+    << "\">\n"
     // Radians everywhere (joint ranges come from the arm description).
     << "<compiler angle=\"radian\" inertiafromgeom=\"auto\"/>\n"
     // Euler integration at 1 ms: joint damping is integrated implicitly, and
@@ -282,7 +284,8 @@ ModelPtr build_scene_model(const SceneConfig& cfg, const SceneLayout& layout) {
     return compile_mjcf(xml, "the scene assembled for world '" + cfg.world + "'");
   } catch (const std::runtime_error& assembled) {
     const std::filesystem::path dir(models_dir(cfg));
-    for (const std::string& f : {cfg.world + ".xml", std::string(kPlatformFile), std::string(kTaskFile)})
+    for (const std::string& f :
+         {cfg.world + ".xml", std::string(kPlatformFile), std::string(kTaskFile)})
       load_mjcf_file((dir / f).string());  // throws naming the file
     throw;
   }

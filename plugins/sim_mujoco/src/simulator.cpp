@@ -220,7 +220,8 @@ msgs::BaseState Simulator::base_state() const {
 
 Eigen::Isometry3d Simulator::ee_pose() const {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d_->site_xmat + 9 * ee_site_);
+  T.linear() =
+      Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d_->site_xmat + 9 * ee_site_);
   T.translation() = Eigen::Map<const Eigen::Vector3d>(d_->site_xpos + 3 * ee_site_);
   return T;
 }
@@ -289,7 +290,8 @@ const SensorOutputs& Simulator::step() {
 }
 
 void Simulator::run_for(double seconds) {
-  const auto n = static_cast<std::int64_t>(std::llround(seconds * 1e9 / static_cast<double>(dt_ns_)));
+  const auto n =
+      static_cast<std::int64_t>(std::llround(seconds * 1e9 / static_cast<double>(dt_ns_)));
   for (std::int64_t i = 0; i < n; ++i) step();
 }
 

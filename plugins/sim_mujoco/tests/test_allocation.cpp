@@ -54,8 +54,8 @@ TEST(SimAllocation, MatrixMatchesTheCompiledRotorSites) {
     ASSERT_GE(s, 0);
     ASSERT_EQ(m->site_bodyid[s], base);
     const Eigen::Vector3d r(m->site_pos[3 * s], m->site_pos[3 * s + 1], m->site_pos[3 * s + 2]);
-    const Eigen::Quaterniond q(m->site_quat[4 * s], m->site_quat[4 * s + 1], m->site_quat[4 * s + 2],
-                               m->site_quat[4 * s + 3]);
+    const Eigen::Quaterniond q(m->site_quat[4 * s], m->site_quat[4 * s + 1],
+                               m->site_quat[4 * s + 2], m->site_quat[4 * s + 3]);
     const Eigen::Vector3d n = q * Eigen::Vector3d::UnitZ();
     const double spin = (i % 2 == 0) ? 1.0 : -1.0;
     Vector6d col;

@@ -44,14 +44,15 @@ TEST(SimCamera, ImageChangesWithThePoseAndIsRepeatable) {
   sim->set_kinematic_state(p, Eigen::Quaterniond::Identity(), q);
   sim->camera()->render(sim->data(), Time{}, a);
   sim->camera()->render(sim->data(), Time{}, a2);
-  sim->set_kinematic_state(p, Eigen::Quaterniond(Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitZ())), q);
+  sim->set_kinematic_state(p, Eigen::Quaterniond(Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitZ())),
+                           q);
   sim->camera()->render(sim->data(), Time{}, b);
   ASSERT_EQ(a.width, 96);
   ASSERT_EQ(a.height, 96);
   ASSERT_EQ(a.data.size(), 96u * 96u * 3u);
-  EXPECT_GT(pixel_std(a), 5.0);           // a scene, not a blank frame
-  EXPECT_EQ(mean_abs_diff(a, a2), 0.0);   // same state, same image
-  EXPECT_GT(mean_abs_diff(a, b), 5.0);    // turned 34 deg: a different view
+  EXPECT_GT(pixel_std(a), 5.0);          // a scene, not a blank frame
+  EXPECT_EQ(mean_abs_diff(a, a2), 0.0);  // same state, same image
+  EXPECT_GT(mean_abs_diff(a, b), 5.0);   // turned 34 deg: a different view
 }
 
 TEST(SimCamera, StickAndWallAreInViewFacingTheHole) {

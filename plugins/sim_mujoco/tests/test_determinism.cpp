@@ -34,7 +34,8 @@ Streams record(std::uint64_t seed) {
       }
     if (o.mocap_new)
       for (int k = 0; k < 3; ++k) s.mocap.push_back(o.mocap.position(k));
-    if (o.joints_new) s.joints.insert(s.joints.end(), o.joints.velocity.begin(), o.joints.velocity.end());
+    if (o.joints_new)
+      s.joints.insert(s.joints.end(), o.joints.velocity.begin(), o.joints.velocity.end());
     if (o.ground_truth_new)
       for (int k = 0; k < 3; ++k) s.gt.push_back(o.ground_truth.p(k));
     if (o.lidar_new)

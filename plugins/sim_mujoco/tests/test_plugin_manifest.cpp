@@ -23,7 +23,7 @@ TEST(SimPlugin, ManifestDescribesTheMujocoSimNode) {
   std::set<std::string> outs;
   for (const auto& p : spec.outputs()) outs.insert(p.name);
   EXPECT_EQ(outs, (std::set<std::string>{"imu", "lidar", "mocap", "joints", "camera",
-                                          "ground_truth", "ee_pose"}));
+                                         "ground_truth", "ee_pose"}));
   ASSERT_FALSE(spec.inputs().empty());
   EXPECT_EQ(spec.inputs()[0].name, "command");
   EXPECT_FALSE(spec.inputs()[0].options.required);

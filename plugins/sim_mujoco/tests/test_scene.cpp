@@ -106,7 +106,8 @@ TEST(SimScene, InvalidWorldFileIsNamedWithMujocosError) {
   const std::filesystem::path src(default_models_dir());
   for (const char* f : {"hexarotor.xml", "task_peg_in_hole.xml"})
     std::filesystem::copy_file(src / f, dir / f, std::filesystem::copy_options::overwrite_existing);
-  std::ofstream(dir / "indoor.xml") << "<mujoco><worldbody><geom type=\"bogus\"/></worldbody></mujoco>";
+  std::ofstream(dir / "indoor.xml")
+      << "<mujoco><worldbody><geom type=\"bogus\"/></worldbody></mujoco>";
   SimConfig c = quiet_config();
   c.scene.models_dir = dir.string();
   try {
@@ -124,7 +125,8 @@ TEST(SimScene, VehicleIsBalancedOverTheRotorCentreAtTheNominalArmPose) {
   SimConfig c = quiet_config();
   c.scene.randomize = false;
   Simulator sim(c);
-  sim.set_kinematic_state({0, 0, 1.5}, Eigen::Quaterniond::Identity(), arm::default_arm().q_nominal);
+  sim.set_kinematic_state({0, 0, 1.5}, Eigen::Quaterniond::Identity(),
+                          arm::default_arm().q_nominal);
   const int base = mj_name2id(sim.model(), mjOBJ_BODY, "base");
   const Eigen::Vector3d com = Eigen::Map<const Eigen::Vector3d>(sim.data()->subtree_com + 3 * base);
   // Within 1 mm: the gripper parts are lumped at the EE for the balance.

@@ -148,7 +148,8 @@ TEST(SimWind, GustsHaveTheDrydenIntensityAndCorrelationLength) {
   EXPECT_NEAR(su_s.mean, 0.0, 0.2 * su);
   // First-order Gauss-Markov: autocorrelation e^-1 at one length scale of travel.
   double c = 0;
-  for (int k = 0; k + lag < n; ++k) c += u[static_cast<std::size_t>(k)] * u[static_cast<std::size_t>(k + lag)];
+  for (int k = 0; k + lag < n; ++k)
+    c += u[static_cast<std::size_t>(k)] * u[static_cast<std::size_t>(k + lag)];
   c /= (n - lag) * su_s.std * su_s.std;
   EXPECT_NEAR(c, std::exp(-1.0), 0.1);
 }

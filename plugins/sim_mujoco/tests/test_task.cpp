@@ -132,15 +132,16 @@ TEST(SimTask, OffsetStickTouchesTheRimAndStaysStable) {
   const int hole_body = mj_name2id(m, mjOBJ_BODY, "task_hole");
   bool rim_contact = false;
   double max_tilt = 0;
-  pd_insertion(sim, Eigen::Vector3d(0, 0.018, 0), 5000, [&](const Eigen::Vector3d&, const msgs::BaseState& s) {
-    const mjData* d = sim.data();
-    for (int c = 0; c < d->ncon; ++c) {
-      const int g1 = d->contact[c].geom1, g2 = d->contact[c].geom2;
-      const int other = g1 == stick ? g2 : (g2 == stick ? g1 : -1);
-      if (other >= 0 && m->geom_bodyid[other] == hole_body) rim_contact = true;
-    }
-    max_tilt = std::max(max_tilt, std::hypot(s.eta.x(), s.eta.y()));
-  });
+  pd_insertion(sim, Eigen::Vector3d(0, 0.018, 0), 5000,
+               [&](const Eigen::Vector3d&, const msgs::BaseState& s) {
+                 const mjData* d = sim.data();
+                 for (int c = 0; c < d->ncon; ++c) {
+                   const int g1 = d->contact[c].geom1, g2 = d->contact[c].geom2;
+                   const int other = g1 == stick ? g2 : (g2 == stick ? g1 : -1);
+                   if (other >= 0 && m->geom_bodyid[other] == hole_body) rim_contact = true;
+                 }
+                 max_tilt = std::max(max_tilt, std::hypot(s.eta.x(), s.eta.y()));
+               });
   EXPECT_TRUE(rim_contact);
   EXPECT_TRUE(sim.base_state().p.allFinite());
   EXPECT_LT(max_tilt, 10 * M_PI / 180);
@@ -157,9 +158,9 @@ TEST(SimTask, SimplePdControllerInsertsTheStickFromRandomHoles) {
                  [&](const Eigen::Vector3d& tip_des, const msgs::BaseState& s) {
                    metrics.add(sim.stick_tip(), tip_des, s.eta);
                  });
-    EXPECT_TRUE(sim.task().success()) << "seed " << seed << " final depth "
-                                      << sim.task().depth(sim.stick_tip()) << " radial "
-                                      << sim.task().radial(sim.stick_tip());
+    EXPECT_TRUE(sim.task().success())
+        << "seed " << seed << " final depth " << sim.task().depth(sim.stick_tip()) << " radial "
+        << sim.task().radial(sim.stick_tip());
     EXPECT_LT(metrics.u_tilt_deg(), 4.0) << "seed " << seed;  // the paper's bound
   }
 }

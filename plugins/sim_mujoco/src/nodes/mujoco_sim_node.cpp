@@ -14,17 +14,20 @@ namespace amflow::sim {
 class MujocoSim final : public Node {
  public:
   static void describe(NodeSpec& s) {
-    s.doc("MuJoCo simulation of the hexarotor aerial manipulator with the peg-in-hole task: "
-          "rotor allocation, arm servos, wind, and IMU, LiDAR, motion capture, joint encoders, "
-          "egocentric camera and ground truth, each at its own rate with seeded noise.")
+    s.doc(
+         "MuJoCo simulation of the hexarotor aerial manipulator with the peg-in-hole task: "
+         "rotor allocation, arm servos, wind, and IMU, LiDAR, motion capture, joint encoders, "
+         "egocentric camera and ground truth, each at its own rate with seeded noise.")
         .default_rate(1000.0);
-    s.input<msgs::WholeBodyCommand>("command", "whole-body command u = [f (world), tau (body), q_ref]",
+    s.input<msgs::WholeBodyCommand>("command",
+                                    "whole-body command u = [f (world), tau (body), q_ref]",
                                     InputOptions{.required = false, .feedthrough = false});
     s.input<msgs::Pose>("ee_reference", "desired EE pose in world, for the rho_ee metric",
                         InputOptions{.required = false, .feedthrough = false});
     s.output<msgs::Imu>("imu", "IMU sample, body frame (BMI088-like noise)");
     s.output<msgs::PointCloud>("lidar", "Mid-360-like scan, LiDAR frame, per-point time offsets");
-    s.output<msgs::Pose>("mocap", "world_T_base from motion capture (noise, latency; stamp = capture)");
+    s.output<msgs::Pose>("mocap",
+                         "world_T_base from motion capture (noise, latency; stamp = capture)");
     s.output<msgs::JointState>("joints", "arm joint encoders, from the base");
     s.output<msgs::Image>("camera", "egocentric RGB8 image (OAK-1W-like, ~120 deg diagonal)");
     s.output<msgs::BaseState>("ground_truth", "true base state");
@@ -50,7 +53,8 @@ class MujocoSim final : public Node {
     SimConfig c;
     c.seed = context().seed();
     c.scene.world = param<std::string>("world");
-    if (!param<std::string>("models_dir").empty()) c.scene.models_dir = context().resolve_path("models_dir");
+    if (!param<std::string>("models_dir").empty())
+      c.scene.models_dir = context().resolve_path("models_dir");
     c.scene.timestep = param<double>("timestep");
     c.scene.randomize = param<bool>("randomize");
     c.sensors.enable_lidar = param<bool>("enable_lidar");

@@ -19,13 +19,13 @@ namespace amflow::sim {
 /// 360 x (-7..52) deg, range 0.1-40 m at 10% reflectivity, range precision
 /// <= 2 cm 1-sigma, 4 laser lines).
 struct LidarParams {
-  double rate = 10.0;                 ///< scans per second, Hz
-  int points_per_scan = 20000;        ///< 200 kpts/s / 10 Hz
+  double rate = 10.0;                                            ///< scans per second, Hz
+  int points_per_scan = 20000;                                   ///< 200 kpts/s / 10 Hz
   double elevation_min = -7.0 * 3.14159265358979323846 / 180.0;  ///< rad, sensor frame
   double elevation_max = 52.0 * 3.14159265358979323846 / 180.0;  ///< rad
-  double range_min = 0.1;             ///< m (blind zone)
-  double range_max = 40.0;            ///< m
-  double range_std = 0.02;            ///< m, 1 sigma
+  double range_min = 0.1;                                        ///< m (blind zone)
+  double range_max = 40.0;                                       ///< m
+  double range_std = 0.02;                                       ///< m, 1 sigma
   /// Random loss probability of a return that is in range (dark or grazing
   /// surfaces, multipath): 2%, a choice; out-of-range rays never return.
   double dropout = 0.02;
@@ -75,9 +75,9 @@ class Lidar {
   std::int64_t next_ = 0;  ///< global index of the next point to cast
   mjtByte groups_[mjNGROUP];
   msgs::PointCloud building_, done_;
-  std::vector<int> candidates_;            ///< geoms the LiDAR can see
-  std::vector<int> always_;                ///< planes, geoms around the sensor
-  std::vector<std::vector<int>> bins_;     ///< per azimuth bin: geoms to test
+  std::vector<int> candidates_;         ///< geoms the LiDAR can see
+  std::vector<int> always_;             ///< planes, geoms around the sensor
+  std::vector<std::vector<int>> bins_;  ///< per azimuth bin: geoms to test
 };
 
 }  // namespace amflow::sim

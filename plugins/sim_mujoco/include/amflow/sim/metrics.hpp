@@ -16,8 +16,8 @@ class InsertionDetector {
   /// @param axis    unit hole axis pointing into the wall, world
   /// @param hole_radius  m
   /// @param success_depth  m past the front face
-  InsertionDetector(const Eigen::Vector3d& center, const Eigen::Vector3d& axis,
-                    double hole_radius, double success_depth);
+  InsertionDetector(const Eigen::Vector3d& center, const Eigen::Vector3d& axis, double hole_radius,
+                    double success_depth);
   /// Depth of `tip` past the front plane, m (negative in front of the wall).
   double depth(const Eigen::Vector3d& tip) const;
   /// Distance of `tip` from the hole axis, m.
@@ -45,8 +45,8 @@ class TaskMetrics {
   /// angles (roll, pitch, yaw), rad.
   void add(const Eigen::Vector3d& p_ee, const Eigen::Vector3d& p_ee_des,
            const Eigen::Vector3d& eta);
-  double rho_ee() const;       ///< dimensionless; 0 if no sample
-  double u_tilt_deg() const;   ///< degrees
+  double rho_ee() const;      ///< dimensionless; 0 if no sample
+  double u_tilt_deg() const;  ///< degrees
   std::size_t samples() const { return n_; }
 
  private:

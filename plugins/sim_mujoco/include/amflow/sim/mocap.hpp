@@ -15,8 +15,8 @@ namespace amflow::sim {
 
 /// Defaults: an OptiTrack/Vicon-class room tracking a rigid marker set.
 struct MocapParams {
-  double rate = 100.0;            ///< Hz (typical streaming rate to a vehicle)
-  double position_std = 0.5e-3;   ///< m per axis (sub-millimetre marker fits)
+  double rate = 100.0;           ///< Hz (typical streaming rate to a vehicle)
+  double position_std = 0.5e-3;  ///< m per axis (sub-millimetre marker fits)
   /// Orientation std per axis, rad (0.1 deg: a ~0.3 m marker span).
   double orientation_std = 0.1 * 3.14159265358979323846 / 180.0;
   /// Capture-to-delivery latency, s (camera exposure + processing + network).

@@ -36,8 +36,8 @@ struct TaskGeometry {
   /// Wall: an 18 mm plywood-like board would bend; 30 mm keeps the hole a
   /// short tube so that the stick can jam in it at an angle.
   double wall_thickness = 0.030;
-  double wall_width = 3.0;        ///< m, along world y
-  double wall_height = 2.5;       ///< m, from the ground
+  double wall_width = 3.0;   ///< m, along world y
+  double wall_height = 2.5;  ///< m, from the ground
   /// Front face of the wall (the side the vehicle approaches), world x, m.
   double wall_x = 1.2;
   /// Nominal hole centre height, m (paper: ~1.3 m).
@@ -73,14 +73,14 @@ struct RandomizationRanges {
 
 /// What to assemble.
 struct SceneConfig {
-  std::string world = "indoor";   ///< one of world_names()
+  std::string world = "indoor";  ///< one of world_names()
   /// Folder with the MJCF files; empty: the source tree's models/ folder.
   std::string models_dir;
   HexarotorParams hexarotor;
   TaskGeometry task;
   RandomizationRanges ranges;
-  bool randomize = true;          ///< false: the nominal layout
-  double timestep = 0.001;        ///< physics step, s
+  bool randomize = true;    ///< false: the nominal layout
+  double timestep = 0.001;  ///< physics step, s
 };
 
 /// Draws a layout from `rng` (or the nominal one if !cfg.randomize).

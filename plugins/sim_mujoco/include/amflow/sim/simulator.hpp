@@ -50,10 +50,10 @@ struct SensorOutputs {
        joints_new = false, ground_truth_new = false;
   msgs::Imu imu;
   msgs::Image camera;
-  msgs::Pose mocap;          ///< world_T_base, stamped at capture
-  msgs::JointState joints;   ///< arm joints from the base, encoder readings
+  msgs::Pose mocap;         ///< world_T_base, stamped at capture
+  msgs::JointState joints;  ///< arm joints from the base, encoder readings
   msgs::BaseState ground_truth;
-  msgs::Pose ee_pose;        ///< world_T_ee, true (with ground_truth)
+  msgs::Pose ee_pose;  ///< world_T_ee, true (with ground_truth)
 };
 
 class Simulator {

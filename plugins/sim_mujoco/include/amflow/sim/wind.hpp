@@ -26,7 +26,7 @@ struct WindParams {
   /// with arm and battery seen from the side ~0.06 m^2, Cd ~1.0 (bluff body).
   double air_density = 1.225;  ///< kg/m^3, ISA sea level
   double drag_coefficient = 1.0;
-  double area = 0.06;          ///< m^2
+  double area = 0.06;  ///< m^2
 };
 
 /// Dryden-like gusts: each axis a first-order Gauss-Markov process with the
