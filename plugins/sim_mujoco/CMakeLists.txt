@@ -18,11 +18,10 @@ add_library(amflow_sim_core STATIC
   src/mocap.cpp
   src/lidar.cpp
   src/camera.cpp
-  src/metrics.cpp
   src/simulator.cpp)
 add_library(amflow::sim_core ALIAS amflow_sim_core)
 target_include_directories(amflow_sim_core PUBLIC include)
-target_link_libraries(amflow_sim_core PUBLIC amflow::sdk amflow::common_arm mujoco::mujoco)
+target_link_libraries(amflow_sim_core PUBLIC amflow::sdk amflow::common_arm amflow::common_task mujoco::mujoco)
 if(OSMESA_FOUND)
   target_link_libraries(amflow_sim_core PRIVATE PkgConfig::OSMESA)
 else()
@@ -39,33 +38,10 @@ set_target_properties(amflow_sim_core PROPERTIES POSITION_INDEPENDENT_CODE ON
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 install(DIRECTORY models/ DESTINATION ${AMFLOW_DATA_INSTALL_DIR}/sim_mujoco/models)
 
-# The node plugin (MODULE, hidden visibility) over the core. It needs an SDK
-# whose message_type<T>() compiles for messages without kGuardFinite (this
-# branch's SDK evaluates T::kGuardFinite in a plain ?:, fixed on main with
-# `if constexpr`): probe it, keyed on the header's hash so that the fix is
-# picked up without clearing the cache.
-include(CheckCXXSourceCompiles)
-file(MD5 "${PROJECT_SOURCE_DIR}/sdk/include/amflow/message.hpp" _amflow_msg_hash)
-set(CMAKE_REQUIRED_INCLUDES "${PROJECT_SOURCE_DIR}/sdk/include")
-set(CMAKE_REQUIRED_LIBRARIES Eigen3::Eigen)
-set(CMAKE_REQUIRED_FLAGS "-std=c++20")
-check_cxx_source_compiles([=[
-#include "amflow/msgs/imu.hpp"
-int main() { return amflow::message_type<amflow::msgs::Imu>().guard_finite ? 1 : 0; }
-]=] AMFLOW_SDK_MESSAGE_TYPE_OK_${_amflow_msg_hash})
-unset(CMAKE_REQUIRED_INCLUDES)
-unset(CMAKE_REQUIRED_LIBRARIES)
-unset(CMAKE_REQUIRED_FLAGS)
-set(AMFLOW_SIM_NODE_PLUGIN ${AMFLOW_SDK_MESSAGE_TYPE_OK_${_amflow_msg_hash}})
-if(AMFLOW_SIM_NODE_PLUGIN)
-  amflow_add_plugin(sim_mujoco SOURCES src/nodes/mujoco_sim_node.cpp LINK amflow_sim_core)
-  # Static libraries' symbols (common_arm's too) stay inside the module.
-  target_link_options(amflow_sim_mujoco PRIVATE "LINKER:--exclude-libs,ALL")
-else()
-  message(WARNING "sim_mujoco: node plugin not built: this SDK's amflow::message_type<T>() "
-                  "does not compile for messages without kGuardFinite (sdk/include/amflow/"
-                  "message.hpp; fixed on main). amflow_sim_core and its tests are built.")
-endif()
+# The node plugin (MODULE, hidden visibility) over the core.
+amflow_add_plugin(sim_mujoco SOURCES src/nodes/mujoco_sim_node.cpp LINK amflow_sim_core)
+# Static libraries' symbols (common_arm's too) stay inside the module.
+target_link_options(amflow_sim_mujoco PRIVATE "LINKER:--exclude-libs,ALL")
 
 if(AMFLOW_BUILD_TESTS)
   add_executable(test_sim_mujoco
@@ -77,14 +53,11 @@ if(AMFLOW_BUILD_TESTS)
     tests/test_camera.cpp
     tests/test_determinism.cpp
     tests/test_task.cpp)
-  target_link_libraries(test_sim_mujoco PRIVATE amflow_sim_core GTest::gtest_main)
-  if(AMFLOW_SIM_NODE_PLUGIN)
-    target_sources(test_sim_mujoco PRIVATE tests/test_plugin_manifest.cpp)
-    target_link_libraries(test_sim_mujoco PRIVATE ${CMAKE_DL_LIBS})
-    add_dependencies(test_sim_mujoco amflow_sim_mujoco)
-    target_compile_definitions(test_sim_mujoco PRIVATE
-      AMFLOW_SIM_PLUGIN_PATH="$<TARGET_FILE:amflow_sim_mujoco>")
-  endif()
+  target_sources(test_sim_mujoco PRIVATE tests/test_plugin_manifest.cpp)
+  target_link_libraries(test_sim_mujoco PRIVATE amflow_sim_core GTest::gtest_main ${CMAKE_DL_LIBS})
+  add_dependencies(test_sim_mujoco amflow_sim_mujoco)
+  target_compile_definitions(test_sim_mujoco PRIVATE
+    AMFLOW_SIM_PLUGIN_PATH="$<TARGET_FILE:amflow_sim_mujoco>")
   # ctest -R sim selects these.
   gtest_discover_tests(test_sim_mujoco TEST_PREFIX "sim_mujoco." DISCOVERY_TIMEOUT 30)
 endif()

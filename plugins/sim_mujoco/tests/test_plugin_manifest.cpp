@@ -1,5 +1,5 @@
 // The plugin module exports a valid manifest whose node describes the ports
-// the brief asks for (the engine's loader is not merged yet: dlopen here).
+// the brief asks for (read with dlopen directly, without the engine).
 #include <dlfcn.h>
 #include <gtest/gtest.h>
 
@@ -23,7 +23,7 @@ TEST(SimPlugin, ManifestDescribesTheMujocoSimNode) {
   std::set<std::string> outs;
   for (const auto& p : spec.outputs()) outs.insert(p.name);
   EXPECT_EQ(outs, (std::set<std::string>{"imu", "lidar", "mocap", "joints", "camera",
-                                         "ground_truth", "ee_pose"}));
+                                         "ground_truth", "ee_pose", "task"}));
   ASSERT_FALSE(spec.inputs().empty());
   EXPECT_EQ(spec.inputs()[0].name, "command");
   EXPECT_FALSE(spec.inputs()[0].options.required);

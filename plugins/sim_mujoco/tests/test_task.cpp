@@ -84,7 +84,7 @@ TEST(SimTask, PushedStickGoesThroughTheHoleButIsStoppedByTheWall) {
 }
 
 TEST(SimTask, RhoEeAndTiltMatchHandComputedValues) {
-  TaskMetrics tm(arm::default_arm().reach());
+  task::TaskMetrics tm(arm::default_arm().reach());
   const double L = 0.59;  // 0.05 + 0.22 + 0.20 + 0.12 (shared arm test)
   tm.add({0, 0, 0}, {0.03, 0.04, 0}, {0.01, 0.0, 1.0});  // error 5 cm
   tm.add({1, 1, 1}, {1, 1, 1}, {0.03, 0.04, -2.0});      // error 0, tilt 0.05 rad
@@ -153,7 +153,7 @@ TEST(SimTask, SimplePdControllerInsertsTheStickFromRandomHoles) {
   // deep. The fully actuated base keeps level; the arm holds a level pose.
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     Simulator sim(config(seed));
-    TaskMetrics metrics(arm::default_arm().reach());
+    task::TaskMetrics metrics(arm::default_arm().reach());
     pd_insertion(sim, Eigen::Vector3d::Zero(), 5000,
                  [&](const Eigen::Vector3d& tip_des, const msgs::BaseState& s) {
                    metrics.add(sim.stick_tip(), tip_des, s.eta);

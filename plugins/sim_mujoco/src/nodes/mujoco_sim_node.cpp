@@ -1,7 +1,7 @@
 // The sim_mujoco plugin: a thin node over amflow::sim::Simulator. It steps
 // physics up to the engine's time at each activation and publishes every
 // sensor message that became due in between (stamped with its own sample
-// time). Compile-only until the engine that loads plugins is merged.
+// time).
 #include <memory>
 
 #include "amflow/arm/arm_description.hpp"
@@ -22,8 +22,6 @@ class MujocoSim final : public Node {
     s.input<msgs::WholeBodyCommand>("command",
                                     "whole-body command u = [f (world), tau (body), q_ref]",
                                     InputOptions{.required = false, .feedthrough = false});
-    s.input<msgs::Pose>("ee_reference", "desired EE pose in world, for the rho_ee metric",
-                        InputOptions{.required = false, .feedthrough = false});
     s.output<msgs::Imu>("imu", "IMU sample, body frame (BMI088-like noise)");
     s.output<msgs::PointCloud>("lidar", "Mid-360-like scan, LiDAR frame, per-point time offsets");
     s.output<msgs::Pose>("mocap",
@@ -32,6 +30,9 @@ class MujocoSim final : public Node {
     s.output<msgs::Image>("camera", "egocentric RGB8 image (OAK-1W-like, ~120 deg diagonal)");
     s.output<msgs::BaseState>("ground_truth", "true base state");
     s.output<msgs::Pose>("ee_pose", "true world_T_ee");
+    s.output<msgs::TaskStatus>("task",
+                               "true task state: success (latched), insertion depth, hole frame "
+                               "(x into the wall), stick tip; evaluation and scripted references only");
     std::vector<std::string> worlds = world_names();
     s.param("world", "indoor", "world to simulate").choices(worlds);
     s.param("models_dir", "", "folder with the MJCF files (empty: the built-in models)");
@@ -77,9 +78,7 @@ class MujocoSim final : public Node {
     } catch (const std::runtime_error& e) {
       throw ConfigError(e.what());
     }
-    metrics_ = std::make_unique<TaskMetrics>(arm::default_arm().reach());
     command_ = input<msgs::WholeBodyCommand>("command");
-    ee_ref_ = input<msgs::Pose>("ee_reference");
     imu_ = output<msgs::Imu>("imu");
     lidar_ = output<msgs::PointCloud>("lidar");
     mocap_ = output<msgs::Pose>("mocap");
@@ -87,6 +86,15 @@ class MujocoSim final : public Node {
     camera_ = output<msgs::Image>("camera");
     gt_ = output<msgs::BaseState>("ground_truth");
     ee_ = output<msgs::Pose>("ee_pose");
+    task_ = output<msgs::TaskStatus>("task");
+    // The hole frame: x along the hole axis (into the wall), z as close to up as possible.
+    const Eigen::Vector3d x = sim_->layout().hole_axis.normalized();
+    Eigen::Vector3d y = Eigen::Vector3d::UnitZ().cross(x);
+    if (y.norm() < 1e-9) y = Eigen::Vector3d::UnitY();
+    y.normalize();
+    Eigen::Matrix3d R;
+    R << x, y, x.cross(y);
+    hole_orientation_ = Eigen::Quaterniond(R);
   }
 
   void step(Time now) override {
@@ -102,27 +110,32 @@ class MujocoSim final : public Node {
       if (o.ground_truth_new) {
         gt_.publish(o.ground_truth);
         ee_.publish(o.ee_pose);
-        if (ee_ref_.connected())
-          if (auto ref = ee_ref_.latest())
-            metrics_->add(o.ee_pose.position, ref->position, o.ground_truth.eta);
+        if (task_.connected()) publish_task(o.ground_truth.stamp);
       }
     }
   }
 
   void stop() override {
-    if (!sim_) return;
-    set_metric("sim.success", sim_->task().success() ? 1.0 : 0.0);
-    if (metrics_->samples() > 0) {
-      set_metric("sim.rho_ee", metrics_->rho_ee());
-      set_metric("sim.u_tilt_deg", metrics_->u_tilt_deg());
-    }
+    if (sim_) set_metric(name() + ".inserted", sim_->task().success() ? 1.0 : 0.0);
   }
 
  private:
+  void publish_task(Time stamp) {
+    auto t = task_.loan();
+    const Eigen::Vector3d tip = sim_->stick_tip();
+    t->stamp = stamp;
+    t->success = sim_->task().success();
+    t->progress = sim_->task().depth(tip);
+    t->lateral_error = sim_->task().radial(tip);
+    t->target_position = sim_->layout().hole_center;
+    t->target_orientation = hole_orientation_;
+    t->tool_tip = tip;
+    task_.publish(std::move(t));
+  }
+
   std::unique_ptr<Simulator> sim_;
-  std::unique_ptr<TaskMetrics> metrics_;
+  Eigen::Quaterniond hole_orientation_ = Eigen::Quaterniond::Identity();
   Input<msgs::WholeBodyCommand> command_;
-  Input<msgs::Pose> ee_ref_;
   Output<msgs::Imu> imu_;
   Output<msgs::PointCloud> lidar_;
   Output<msgs::Pose> mocap_;
@@ -130,6 +143,7 @@ class MujocoSim final : public Node {
   Output<msgs::Image> camera_;
   Output<msgs::BaseState> gt_;
   Output<msgs::Pose> ee_;
+  Output<msgs::TaskStatus> task_;
 };
 
 }  // namespace amflow::sim

@@ -9,4 +9,5 @@
 #include "amflow/msgs/point_cloud.hpp"
 #include "amflow/msgs/pose.hpp"
 #include "amflow/msgs/scalar.hpp"
+#include "amflow/msgs/task_status.hpp"
 #include "amflow/msgs/whole_body_command.hpp"

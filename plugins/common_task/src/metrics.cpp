@@ -1,10 +1,10 @@
-#include "amflow/sim/metrics.hpp"
+#include "amflow/task/metrics.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
-namespace amflow::sim {
+namespace amflow::task {
 
 InsertionDetector::InsertionDetector(const Eigen::Vector3d& center, const Eigen::Vector3d& axis,
                                      double hole_radius, double success_depth)
@@ -35,4 +35,4 @@ void TaskMetrics::add(const Eigen::Vector3d& p_ee, const Eigen::Vector3d& p_ee_d
 double TaskMetrics::rho_ee() const { return n_ ? sum_ / static_cast<double>(n_) : 0.0; }
 double TaskMetrics::u_tilt_deg() const { return max_tilt_ * 180.0 / M_PI; }
 
-}  // namespace amflow::sim
+}  // namespace amflow::task
