@@ -1,5 +1,5 @@
 # Shared arm kinematics: one description used by the simulator, the MPC and IK.
-add_library(amflow_common_arm STATIC src/arm_description.cpp)
+add_library(amflow_common_arm STATIC src/arm_description.cpp src/arm_jacobian.cpp)
 add_library(amflow::common_arm ALIAS amflow_common_arm)
 target_include_directories(amflow_common_arm PUBLIC include)
 target_link_libraries(amflow_common_arm PUBLIC amflow::sdk)
