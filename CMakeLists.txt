@@ -57,7 +57,7 @@ add_subdirectory(sdk)
 add_subdirectory(framework)
 
 # Plugins: each can be switched off with -DAMFLOW_PLUGIN_<name>=OFF.
-set(AMFLOW_PLUGINS basic common_arm)
+set(AMFLOW_PLUGINS basic common_arm controller_wbmpc)
 foreach(p IN LISTS AMFLOW_PLUGINS)
   option(AMFLOW_PLUGIN_${p} "Build plugin ${p}" ON)
   if(AMFLOW_PLUGIN_${p})

@@ -1,0 +1,29 @@
+# Whole-body MPC (paper section "Whole-Body Model Predictive Control"): the
+# algorithm core as a plain static library, free of engine code, so that the
+# plugin node, tests and benchmarks share it.
+add_library(amflow_wbmpc_core STATIC
+  src/model.cpp
+  src/options.cpp
+  src/riccati_ipm.cpp
+  src/whole_body_mpc.cpp)
+add_library(amflow::wbmpc_core ALIAS amflow_wbmpc_core)
+target_include_directories(amflow_wbmpc_core PUBLIC include)
+target_link_libraries(amflow_wbmpc_core PUBLIC amflow::sdk amflow::common_arm)
+set_target_properties(amflow_wbmpc_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+if(AMFLOW_BUILD_TESTS)
+  find_package(Ceres REQUIRED)
+  add_executable(test_wbmpc
+    tests/test_arm_jacobian.cpp
+    tests/test_dynamics.cpp
+    tests/test_options.cpp
+    tests/test_riccati_ipm.cpp
+    tests/test_rti_vs_ceres.cpp)
+  target_link_libraries(test_wbmpc PRIVATE amflow_wbmpc_core Ceres::ceres GTest::gtest_main)
+  gtest_discover_tests(test_wbmpc TEST_PREFIX "wbmpc." DISCOVERY_TIMEOUT 60)
+endif()
+
+if(AMFLOW_BUILD_BENCHMARKS)
+  add_executable(bench_wbmpc_rti benchmarks/bench_rti.cpp)
+  target_link_libraries(bench_wbmpc_rti PRIVATE amflow_wbmpc_core benchmark::benchmark)
+endif()

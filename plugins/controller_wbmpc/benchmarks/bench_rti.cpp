@@ -1,0 +1,162 @@
+// One SQP-RTI cycle (prepare + feedback + advance) of the whole-body MPC in
+// closed loop on a realistic EE tracking task with active bounds.
+//
+// Reports per-iteration median and p99 (manual percentiles over all timed
+// iterations), heap allocations per iteration (global operator new is
+// counted while a cycle runs: target 0), mean QP iterations and the fraction
+// of cycles with at least one active bound.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+#include <vector>
+
+#include "amflow/wbmpc/whole_body_mpc.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+
+void* counted_alloc(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* counted_aligned_alloc(std::size_t n, std::align_val_t al) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  const auto a = static_cast<std::size_t>(al);
+  if (void* p = std::aligned_alloc(a, (std::max<std::size_t>(n, 1) + a - 1) / a * a)) return p;
+  throw std::bad_alloc();
+}
+}  // namespace
+
+void* operator new(std::size_t n) { return counted_alloc(n); }
+void* operator new[](std::size_t n) { return counted_alloc(n); }
+void* operator new(std::size_t n, std::align_val_t a) { return counted_aligned_alloc(n, a); }
+void* operator new[](std::size_t n, std::align_val_t a) { return counted_aligned_alloc(n, a); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace {
+
+using namespace amflow::wbmpc;
+
+/// EE reference at time t (s): a 0.15 m circle in the y-z plane in front of
+/// the vehicle at about 1.3 m height, tool level, yaw swinging +-0.3 rad.
+void reference_at(double t, Eigen::Vector3d* p, Eigen::Vector3d* eta) {
+  const double w = 2.0 * M_PI / 4.0;
+  *p = Eigen::Vector3d(0.85, 0.15 * std::sin(w * t), 1.0 + 0.15 * std::cos(w * t));
+  *eta = Eigen::Vector3d(0.0, 0.0, 0.3 * std::sin(0.5 * w * t));
+}
+
+void BM_RtiIteration(benchmark::State& state) {
+  Options opt = Options::with_default_bounds();
+  opt.horizon = static_cast<int>(state.range(0));
+  // Tighter than the defaults so that bounds are active along the way.
+  opt.x_lower.segment<2>(kIdxEta).setConstant(-0.08);
+  opt.x_upper.segment<2>(kIdxEta).setConstant(0.08);
+  opt.u_lower.segment<3>(kIdxF) << -1.2, -1.2, -3.0;
+  opt.u_upper.segment<3>(kIdxF) << 1.2, 1.2, 3.0;
+  opt.u_lower.segment<3>(kIdxTau).setConstant(-0.2);
+  opt.u_upper.segment<3>(kIdxTau).setConstant(0.2);
+  opt.qp.tol_stationarity = 1e-6;
+  opt.qp.tol_feasibility = 1e-6;
+  opt.qp.tol_complementarity = 1e-6;
+  WholeBodyMpc mpc(opt);
+  const int N = opt.horizon;
+
+  StateVector x = StateVector::Zero();
+  x.segment<3>(kIdxP) << 0.0, 0.0, 1.2;
+  x.segment<kNq>(kIdxQ) = opt.q_nominal;
+  mpc.initialize(x);
+  double t = 0.0;
+  auto set_refs = [&] {
+    for (int k = 0; k <= N; ++k) {
+      Eigen::Vector3d p, eta;
+      reference_at(t + k * opt.dt, &p, &eta);
+      mpc.set_reference_euler(k, p, eta);
+    }
+  };
+  // Plant: the same LTI model plus a small deterministic disturbance force.
+  auto plant_step = [&](const ControlVector& u) {
+    ControlVector ud = u;
+    ud(kIdxF) += 1.0 * std::sin(1.3 * t);
+    ud(kIdxF + 1) += 0.8 * std::cos(0.7 * t);
+    x = mpc.model().step(x, ud);
+    t += opt.dt;
+  };
+  auto bounds_active = [&] {
+    for (int k = 0; k < N; ++k) {
+      const ControlVector& u = mpc.u(k);
+      const StateVector& xk = mpc.x(k + 1);
+      if (((u - opt.u_lower).array() < 1e-5).any() || ((opt.u_upper - u).array() < 1e-5).any() ||
+          ((xk - opt.x_lower).array() < 1e-5).any() || ((opt.x_upper - xk).array() < 1e-5).any())
+        return true;
+    }
+    return false;
+  };
+  for (int i = 0; i < 100; ++i) {  // settle onto the trajectory
+    set_refs();
+    mpc.prepare();
+    plant_step(mpc.feedback(x));
+    mpc.advance();
+  }
+
+  std::vector<double> times_us;
+  times_us.reserve(1 << 20);
+  long allocations = 0, cycles = 0, qp_iterations = 0, active = 0, not_ok = 0;
+  for (auto _ : state) {
+    set_refs();
+    g_allocations.store(0);
+    g_counting.store(true);
+    const auto t0 = std::chrono::steady_clock::now();
+    mpc.prepare();
+    const ControlVector& u = mpc.feedback(x);
+    const auto t1 = std::chrono::steady_clock::now();
+    g_counting.store(false);
+    benchmark::DoNotOptimize(u.data());
+    qp_iterations += mpc.summary().qp.iterations;
+    not_ok += mpc.summary().status != MpcStatus::kOk;
+    active += bounds_active();  // on the solution, before the shift
+    g_counting.store(true);
+    const auto t2 = std::chrono::steady_clock::now();
+    mpc.advance();  // the shift (warm start) is part of the cycle
+    const auto t3 = std::chrono::steady_clock::now();
+    g_counting.store(false);
+    allocations += g_allocations.load();
+    const double us = std::chrono::duration<double, std::micro>((t1 - t0) + (t3 - t2)).count();
+    state.SetIterationTime(us * 1e-6);
+    if (times_us.size() < times_us.capacity()) times_us.push_back(us);
+    ++cycles;
+    plant_step(u);  // u refers to the controller's output, unchanged by advance()
+  }
+  std::sort(times_us.begin(), times_us.end());
+  auto pct = [&](double q) {
+    if (times_us.empty()) return 0.0;
+    const auto i = static_cast<std::size_t>(q * static_cast<double>(times_us.size() - 1));
+    return times_us[i];
+  };
+  state.counters["median_us"] = pct(0.5);
+  state.counters["p99_us"] = pct(0.99);
+  state.counters["max_us"] = times_us.empty() ? 0.0 : times_us.back();
+  state.counters["allocs_per_iter"] = static_cast<double>(allocations) / std::max(cycles, 1L);
+  state.counters["qp_iters_mean"] = static_cast<double>(qp_iterations) / std::max(cycles, 1L);
+  state.counters["active_bounds_frac"] = static_cast<double>(active) / std::max(cycles, 1L);
+  state.counters["not_ok"] = static_cast<double>(not_ok);
+}
+
+BENCHMARK(BM_RtiIteration)->Arg(10)->Arg(20)->Arg(50)->UseManualTime()->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
