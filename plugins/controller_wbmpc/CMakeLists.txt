@@ -10,6 +10,9 @@ add_library(amflow::wbmpc_core ALIAS amflow_wbmpc_core)
 target_include_directories(amflow_wbmpc_core PUBLIC include)
 target_link_libraries(amflow_wbmpc_core PUBLIC amflow::sdk amflow::common_arm)
 set_target_properties(amflow_wbmpc_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# The solver is small fixed-size linear algebra in tight loops: -O3 (portable,
+# no -march) lets GCC unroll and vectorise them. Only in optimised builds.
+target_compile_options(amflow_wbmpc_core PRIVATE $<$<CONFIG:Release,RelWithDebInfo>:-O3>)
 
 if(AMFLOW_BUILD_TESTS)
   find_package(Ceres REQUIRED)
@@ -21,6 +24,10 @@ if(AMFLOW_BUILD_TESTS)
     tests/test_rti_vs_ceres.cpp)
   target_link_libraries(test_wbmpc PRIVATE amflow_wbmpc_core Ceres::ceres GTest::gtest_main)
   gtest_discover_tests(test_wbmpc TEST_PREFIX "wbmpc." DISCOVERY_TIMEOUT 60)
+  # Own binary: it replaces the global operator new to count allocations.
+  add_executable(test_wbmpc_alloc tests/test_no_allocation.cpp)
+  target_link_libraries(test_wbmpc_alloc PRIVATE amflow_wbmpc_core GTest::gtest_main)
+  gtest_discover_tests(test_wbmpc_alloc TEST_PREFIX "wbmpc.")
 endif()
 
 if(AMFLOW_BUILD_BENCHMARKS)

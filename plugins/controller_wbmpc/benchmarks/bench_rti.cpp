@@ -69,9 +69,12 @@ void BM_RtiIteration(benchmark::State& state) {
   opt.u_upper.segment<3>(kIdxF) << 1.2, 1.2, 3.0;
   opt.u_lower.segment<3>(kIdxTau).setConstant(-0.2);
   opt.u_upper.segment<3>(kIdxTau).setConstant(0.2);
-  opt.qp.tol_stationarity = 1e-6;
-  opt.qp.tol_feasibility = 1e-6;
-  opt.qp.tol_complementarity = 1e-6;
+  // QP tolerance 10^-range(1) (default 1e-6: ample for an RTI step).
+  const double tol = std::pow(10.0, -static_cast<double>(state.range(1)));
+  opt.qp.tol_stationarity = tol;
+  opt.qp.tol_feasibility = tol;
+  opt.qp.tol_complementarity = tol;
+  if (const char* s0 = std::getenv("WBMPC_BENCH_S0")) opt.qp.initial_slack = std::atof(s0);
   WholeBodyMpc mpc(opt);
   const int N = opt.horizon;
 
@@ -155,7 +158,15 @@ void BM_RtiIteration(benchmark::State& state) {
   state.counters["not_ok"] = static_cast<double>(not_ok);
 }
 
-BENCHMARK(BM_RtiIteration)->Arg(10)->Arg(20)->Arg(50)->UseManualTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RtiIteration)
+    ->ArgNames({"N", "tol_exp"})
+    ->Args({10, 6})
+    ->Args({20, 6})
+    ->Args({50, 6})
+    ->Args({20, 4})
+    ->Args({20, 8})
+    ->UseManualTime()
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

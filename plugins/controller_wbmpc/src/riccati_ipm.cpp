@@ -31,6 +31,16 @@ RiccatiIpm::RiccatiIpm(int horizon, const IpmOptions& options)
   work_.resize(static_cast<std::size_t>(horizon) + 1);
 }
 
+void RiccatiIpm::analyze() {
+  for (int k = 0; k < n_; ++k) {
+    Work& wk = w(k);
+    const QpStage& d = stage(k);
+    wk.A.assign(d.A);
+    wk.B.assign(d.B);
+    wk.S_zero = d.S.isZero(0.0);
+  }
+}
+
 void RiccatiIpm::initialize() {
   // Start from u = 0 rolled out through the dynamics: every later iterate is a
   // convex combination of dynamically feasible points, so the equality
@@ -43,7 +53,11 @@ void RiccatiIpm::initialize() {
     const QpStage& d = stage(k);
     wk.u.setZero();
     wk.pi.setZero();
-    if (k < n_) w(k + 1).x.noalias() = d.A * wk.x + d.b;
+    if (k < n_) {
+      StateVector& xn = w(k + 1).x;
+      xn = d.b;
+      wk.A.mul_add(wk.x, xn);
+    }
     wk.lb << d.x_lower, d.u_lower;
     wk.ub << d.x_upper, d.u_upper;
     for (int i = 0; i < kNz; ++i) {
@@ -62,6 +76,14 @@ void RiccatiIpm::initialize() {
   }
 }
 
+// Backward Riccati recursion on the value function
+//   V_k(x, w) = 1/2 [x; w]^T [Pxx Pxw; Pxw^T Pww] [x; w] + [px; pw]^T [x; w],
+// w = u_{k-1}. With V_{k+1} evaluated at x+ = A x + B u, w+ = u:
+//   Hu  = R + Sigma_u + B^T Pxx B + B^T Pxw + Pxw^T B + Pww,  Hu = L L^T
+//   Hux = S + (B^T Pxx + Pxw^T) A,                           M  = L^{-1} Hux
+//   Huw = C,                                                 Nw = L^{-1} C
+//   Pxx_k = Q + Sigma_x + A^T Pxx A - M^T M,  Pxw_k = -M^T Nw,  Pww_k = -Nw^T Nw.
+// A and B are applied through their structural non-zeros.
 bool RiccatiIpm::factorize() {
   for (int k = 0; k <= n_; ++k) {
     Work& wk = w(k);
@@ -72,76 +94,102 @@ bool RiccatiIpm::factorize() {
   wn0.Pxx.diagonal() += wn0.sigma.head<kNx>();
   wn0.Pxw.setZero();
   wn0.Pww.setZero();
-  Eigen::Matrix<double, kNu, kNu> Hu;
-  Eigen::Matrix<double, kNu, kNx> Hux;
-  StateMatrix PA;
+  Eigen::Matrix<double, kNx, kNu> GT;  // Pxx B + Pxw = (B^T Pxx + Pxw^T)^T
+  Eigen::Matrix<double, kNx, kNx> PA;  // Pxx A
+  Eigen::Matrix<double, kNx, kNx> AtPA;
   for (int k = n_ - 1; k >= 0; --k) {
     Work& wk = w(k);
     const Work& wn = w(k + 1);
     const QpStage& d = stage(k);
-    wk.G.noalias() = d.B.transpose() * wn.Pxx;
-    wk.G += wn.Pxw.transpose();
-    Hu = d.R + wn.Pww;
-    Hu.noalias() += wk.G * d.B;
-    Hu.noalias() += d.B.transpose() * wn.Pxw;
-    Hu.diagonal() += wk.sigma.tail<kNu>();
-    Hu.diagonal().array() += opt_.regularization;
-    Hux = d.S;
-    Hux.noalias() += wk.G * d.A;
-    wk.llt.compute(Hu);
-    if (wk.llt.info() != Eigen::Success) return false;
-    wk.M = Hux;
-    wk.llt.matrixL().solveInPlace(wk.M);
-    if (k >= 1) {
-      wk.Nw = d.C;
-      wk.llt.matrixL().solveInPlace(wk.Nw);
-    } else {
-      wk.Nw.setZero();
+    const auto& As = wk.A;
+    const auto& Bs = wk.B;
+    GT = wn.Pxw;
+    Bs.right_mul_add(wn.Pxx, GT);
+    // Hu (lower triangle is enough for the factorisation, but it is tiny).
+    wk.L = d.R + wn.Pww;
+    wk.L.diagonal() += wk.sigma.tail<kNu>();
+    wk.L.diagonal().array() += opt_.regularization;
+    for (int j = 0; j < kNu; ++j) {
+      for (int e = Bs.start[j]; e < Bs.start[j + 1]; ++e) {
+        const double b = Bs.val[e];
+        const int i = Bs.row[e];
+        for (int c = 0; c < kNu; ++c) {
+          wk.L(j, c) += b * GT(i, c);   // B^T (Pxx B + Pxw)
+          wk.L(c, j) += b * wn.Pxw(i, c);  // Pxw^T B
+        }
+      }
     }
-    PA.noalias() = wn.Pxx * d.A;
-    wk.Pxx = d.Q;
+    // Hux = S + GT^T A, written row-major into M, then M = L^{-1} Hux.
+    if (wk.S_zero) {
+      wk.M.setZero();
+    } else {
+      wk.M = d.S;
+    }
+    for (int c = 0; c < kNx; ++c) {
+      for (int e = As.start[c]; e < As.start[c + 1]; ++e) {
+        wk.M.col(c) += As.val[e] * GT.row(As.row[e]).transpose();
+      }
+    }
+    if (!detail::cholesky_in_place<kNu>(wk.L, wk.L_inv_diag)) return false;
+    detail::forward_solve_rows<kNu>(wk.L, wk.L_inv_diag, wk.M);
+    if (k == 0) break;  // V_0 is never used: x_0 is fixed
+    wk.Nw = d.C;
+    detail::forward_solve_rows<kNu>(wk.L, wk.L_inv_diag, wk.Nw);
+    PA.setZero();
+    As.right_mul_add(wn.Pxx, PA);
+    AtPA.setZero();
+    for (int c = 0; c < kNx; ++c) {
+      for (int r = 0; r < kNx; ++r) {
+        double s = 0.0;
+        for (int e = As.start[r]; e < As.start[r + 1]; ++e) s += As.val[e] * PA(As.row[e], c);
+        AtPA(r, c) = s;
+      }
+    }
+    wk.Pxx = d.Q + AtPA;
     wk.Pxx.diagonal() += wk.sigma.head<kNx>();
-    wk.Pxx.noalias() += d.A.transpose() * PA;
-    wk.Pxx.noalias() -= wk.M.transpose() * wk.M;
-    wk.Pxw.noalias() = -wk.M.transpose() * wk.Nw;
-    wk.Pww.noalias() = -wk.Nw.transpose() * wk.Nw;
+    wk.Pxx.noalias() -= wk.M.transpose().lazyProduct(wk.M);
+    wk.Pxw.noalias() = -wk.M.transpose().lazyProduct(wk.Nw);
+    wk.Pww.noalias() = -wk.Nw.transpose().lazyProduct(wk.Nw);
   }
   return true;
 }
 
-void RiccatiIpm::solve_vectors() {
+// Backward pass on the gradient of V_k, then the forward pass: the Newton
+// step (dx, du, dpi) with dx_0 = 0 into x_new, u_new, pi_new.
+void RiccatiIpm::solve_vectors(bool with_multipliers) {
   Work& wn0 = w(n_);
   wn0.px = wn0.g_mod.head<kNx>();
   wn0.pw.setZero();
-  ControlVector hu;
   for (int k = n_ - 1; k >= 0; --k) {
     Work& wk = w(k);
     const Work& wn = w(k + 1);
-    const QpStage& d = stage(k);
-    hu = wk.g_mod.tail<kNu>() + wn.pw;
-    hu.noalias() += d.B.transpose() * wn.px;
+    wk.m = wk.g_mod.tail<kNu>() + wn.pw;
+    wk.B.tmul_add(wn.px, wk.m);
+    detail::forward_solve<kNu>(wk.L, wk.L_inv_diag, wk.m);
+    if (k == 0) break;
     wk.px = wk.g_mod.head<kNx>();
-    wk.px.noalias() += d.A.transpose() * wn.px;
-    wk.m = hu;
-    wk.llt.matrixL().solveInPlace(wk.m);
-    wk.px.noalias() -= wk.M.transpose() * wk.m;
-    wk.pw.noalias() = -wk.Nw.transpose() * wk.m;
+    wk.A.tmul_add(wn.px, wk.px);
+    wk.px.noalias() -= wk.M.transpose().lazyProduct(wk.m);
+    wk.pw.noalias() = -wk.Nw.transpose().lazyProduct(wk.m);
   }
   w(0).x_new.setZero();
+  ControlVector t;
   for (int k = 0; k < n_; ++k) {
     Work& wk = w(k);
     Work& wn = w(k + 1);
-    const QpStage& d = stage(k);
-    hu = wk.m;
-    hu.noalias() += wk.M * wk.x_new;
-    if (k >= 1) hu.noalias() += wk.Nw * w(k - 1).u_new;
-    wk.llt.matrixU().solveInPlace(hu);
-    wk.u_new = -hu;
-    wn.x_new.noalias() = d.A * wk.x_new;
-    wn.x_new.noalias() += d.B * wk.u_new;
-    wn.pi_new = wn.px;
-    wn.pi_new.noalias() += wn.Pxx * wn.x_new;
-    wn.pi_new.noalias() += wn.Pxw * wk.u_new;
+    t = wk.m;
+    t.noalias() += wk.M.lazyProduct(wk.x_new);
+    if (k >= 1) t.noalias() += wk.Nw.lazyProduct(w(k - 1).u_new);
+    detail::backward_solve_transposed<kNu>(wk.L, wk.L_inv_diag, t);
+    wk.u_new = -t;
+    wn.x_new.setZero();
+    wk.A.mul_add(wk.x_new, wn.x_new);
+    wk.B.mul_add(wk.u_new, wn.x_new);
+    if (with_multipliers) {
+      wn.pi_new = wn.px;
+      wn.pi_new.noalias() += wn.Pxx.lazyProduct(wn.x_new);
+      wn.pi_new.noalias() += wn.Pxw.lazyProduct(wk.u_new);
+    }
   }
   w(n_).u_new.setZero();
 }
@@ -218,6 +266,7 @@ void RiccatiIpm::compute_residuals() {
   double stat = 0.0, feas = 0.0, comp = 0.0;
   ControlVector ru;
   StateVector rx;
+  StageVector z;
   for (int k = 0; k <= n_; ++k) {
     Work& wk = w(k);
     const QpStage& d = stage(k);
@@ -225,29 +274,29 @@ void RiccatiIpm::compute_residuals() {
     if (k < n_) {
       const Work& wn = w(k + 1);
       ru = d.r - wk.ll.tail<kNu>() + wk.lu.tail<kNu>();
-      ru.noalias() += d.R * wk.u;
-      ru.noalias() += d.S * wk.x;
-      ru.noalias() += d.B.transpose() * wn.pi;
-      if (k >= 1) ru.noalias() += d.C * w(k - 1).u;
-      if (k + 1 <= n_ - 1) ru.noalias() += stage(k + 1).C.transpose() * wn.u;
+      ru.noalias() += d.R.lazyProduct(wk.u);
+      if (!wk.S_zero) ru.noalias() += d.S.lazyProduct(wk.x);
+      wk.B.tmul_add(wn.pi, ru);
+      if (k >= 1) ru.noalias() += d.C.lazyProduct(w(k - 1).u);
+      if (k + 1 <= n_ - 1) ru.noalias() += stage(k + 1).C.transpose().lazyProduct(wn.u);
       stat = std::max(stat, inf_norm(ru));
       wk.rz.tail<kNu>() = ru;
       rx = wn.x - d.b;
-      rx.noalias() -= d.A * wk.x;
-      rx.noalias() -= d.B * wk.u;
-      feas = std::max(feas, inf_norm(rx));
+      StateVector ax = StateVector::Zero();
+      wk.A.mul_add(wk.x, ax);
+      wk.B.mul_add(wk.u, ax);
+      feas = std::max(feas, inf_norm(rx - ax));
     }
     if (k >= 1) {
       rx = d.q - wk.pi - wk.ll.head<kNx>() + wk.lu.head<kNx>();
-      rx.noalias() += d.Q * wk.x;
+      rx.noalias() += d.Q.lazyProduct(wk.x);
       if (k < n_) {
-        rx.noalias() += d.S.transpose() * wk.u;
-        rx.noalias() += d.A.transpose() * w(k + 1).pi;
+        if (!wk.S_zero) rx.noalias() += d.S.transpose().lazyProduct(wk.u);
+        wk.A.tmul_add(w(k + 1).pi, rx);
       }
       stat = std::max(stat, inf_norm(rx));
       wk.rz.head<kNx>() = rx;
     }
-    StageVector z;
     z << wk.x, wk.u;
     feas = std::max(feas, inf_norm(wk.has_lb.cwiseProduct(z - wk.lb - wk.sl)));
     feas = std::max(feas, inf_norm(wk.has_ub.cwiseProduct(wk.ub - z - wk.su)));
@@ -260,6 +309,7 @@ void RiccatiIpm::compute_residuals() {
 
 QpStatus RiccatiIpm::solve() {
   summary_ = QpSummary{};
+  analyze();
   initialize();
   for (int it = 0;; ++it) {
     compute_residuals();
@@ -281,16 +331,16 @@ QpStatus RiccatiIpm::solve() {
       // Predictor (affine scaling) step, then the centred corrector.
       double mu_aff = 0.0;
       build_gradient(0.0, false);
-      solve_vectors();
+      solve_vectors(false);  // the predictor needs no dynamics multipliers
       step_length(&mu_aff, true);
       const double ratio = mu > 0 ? std::min(1.0, mu_aff / mu) : 0.0;
       const double sigma = ratio * ratio * ratio;
       build_gradient(sigma * mu, true);
-      solve_vectors();
+      solve_vectors(true);
       alpha = std::min(1.0, opt_.fraction_to_boundary * step_length(nullptr, false));
     } else {
       build_gradient(0.0, false);
-      solve_vectors();
+      solve_vectors(true);
       for (int k = 0; k <= n_; ++k) {
         w(k).dsl_aff.setZero();
         w(k).dsu_aff.setZero();

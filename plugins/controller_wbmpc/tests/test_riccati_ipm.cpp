@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <random>
 
 #include "amflow/wbmpc/ocp_qp.hpp"
@@ -35,7 +36,10 @@ void fill_random(RiccatiIpm& qp, unsigned seed) {
     s.R = H.bottomRightCorner<kNu, kNu>();
     s.R.diagonal().array() += 0.5;  // room for the coupling below
     s.C.setZero();
-    if (k >= 1) s.C.diagonal().setConstant(-0.25);
+    if (k >= 1) {
+      rnd(s.C, 0.03);  // dense, so the solver's general coupling path is covered
+      s.C.diagonal().array() -= 0.25;
+    }
     rnd(s.q, 1.0);
     rnd(s.r, 1.0);
     rnd(s.A, 0.1);
@@ -98,17 +102,45 @@ Dense condense(const RiccatiIpm& qp, const StateVector& x0) {
   return d;
 }
 
-/// Projected gradient for min 1/2 U^T H U + g^T U, lo <= U <= hi (convex).
-VectorXd projected_gradient(const MatrixXd& H, const VectorXd& g, const VectorXd& lo,
-                            const VectorXd& hi) {
+/// Reference box QP solver: min 1/2 U^T H U + g^T U, lo <= U <= hi (H > 0).
+/// Projected gradient identifies the active set, then the free variables are
+/// solved exactly with LDLT; repeated until the KKT conditions hold.
+VectorXd box_qp_reference(const MatrixXd& H, const VectorXd& g, const VectorXd& lo,
+                          const VectorXd& hi) {
   const double L = Eigen::SelfAdjointEigenSolver<MatrixXd>(H).eigenvalues().maxCoeff();
-  VectorXd U = VectorXd::Zero(g.size()).cwiseMax(lo).cwiseMin(hi);
-  for (int it = 0; it < 400000; ++it) {
-    const VectorXd Un = (U - (H * U + g) / L).cwiseMax(lo).cwiseMin(hi);
-    const double change = (Un - U).lpNorm<Eigen::Infinity>();
-    U = Un;
-    if (change < 1e-13) break;
+  const int n = static_cast<int>(g.size());
+  VectorXd U = VectorXd::Zero(n).cwiseMax(lo).cwiseMin(hi);
+  for (int round = 0; round < 50; ++round) {
+    for (int it = 0; it < 20000; ++it) U = (U - (H * U + g) / L).cwiseMax(lo).cwiseMin(hi);
+    // Polish on the active set of the projected-gradient iterate.
+    std::vector<int> free;
+    for (int i = 0; i < n; ++i)
+      if (U(i) > lo(i) && U(i) < hi(i)) free.push_back(i);
+    const int nf = static_cast<int>(free.size());
+    MatrixXd Hff(nf, nf);
+    VectorXd rhs(nf);
+    for (int a = 0; a < nf; ++a) {
+      rhs(a) = -g(free[a]);
+      for (int j = 0; j < n; ++j)
+        if (std::find(free.begin(), free.end(), j) == free.end()) rhs(a) -= H(free[a], j) * U(j);
+      for (int b = 0; b < nf; ++b) Hff(a, b) = H(free[a], free[b]);
+    }
+    const VectorXd Uf = Hff.ldlt().solve(rhs);
+    VectorXd V = U;
+    for (int a = 0; a < nf; ++a) V(free[a]) = Uf(a);
+    // KKT: feasible, and the gradient points out of the box on active bounds.
+    const VectorXd grad = H * V + g;
+    bool kkt = true;
+    for (int i = 0; i < n; ++i) {
+      if (V(i) < lo(i) - 1e-12 || V(i) > hi(i) + 1e-12) kkt = false;
+      const bool at_lo = V(i) <= lo(i), at_hi = V(i) >= hi(i);
+      if (!at_lo && !at_hi && std::abs(grad(i)) > 1e-9) kkt = false;
+      if (at_lo && grad(i) < -1e-9) kkt = false;
+      if (at_hi && grad(i) > 1e-9) kkt = false;
+    }
+    if (kkt) return V;
   }
+  ADD_FAILURE() << "reference box QP did not reach a KKT point";
   return U;
 }
 
@@ -144,17 +176,22 @@ TEST(WbmpcRiccatiIpm, InputBoxMatchesDenseProjectedGradient) {
     qp.stage(k).u_lower.setConstant(-0.3);
     qp.stage(k).u_upper.setConstant(0.25);
   }
+  // Tight tolerances: a weakly active bound (zero multiplier) converges only
+  // like sqrt(mu) in an interior-point method.
+  qp.options().tol_complementarity = 1e-13;
+  qp.options().tol_stationarity = 1e-11;
+  qp.options().max_iterations = 60;
   ASSERT_EQ(qp.solve(), QpStatus::kSolved) << qp.summary().iterations;
   const Dense d = condense(qp, x0);
   const VectorXd lo = VectorXd::Constant(N * kNu, -0.3), hi = VectorXd::Constant(N * kNu, 0.25);
-  const VectorXd U = projected_gradient(d.H, d.g, lo, hi);
+  const VectorXd U = box_qp_reference(d.H, d.g, lo, hi);
   // The reference must really be constrained for this test to mean anything.
   const VectorXd U_free = d.H.ldlt().solve(-d.g);
   ASSERT_GT((U_free - U).lpNorm<Eigen::Infinity>(), 1e-2);
   int active = 0;
   for (int i = 0; i < U.size(); ++i) active += (U(i) <= -0.3 + 1e-9 || U(i) >= 0.25 - 1e-9);
   EXPECT_GT(active, 3);
-  EXPECT_LT((stacked_u(qp) - U).lpNorm<Eigen::Infinity>(), 1e-6);
+  EXPECT_LT((stacked_u(qp) - U).lpNorm<Eigen::Infinity>(), 1e-7);
 }
 
 TEST(WbmpcRiccatiIpm, KktConditionsHoldWithStateAndInputBounds) {
@@ -163,11 +200,11 @@ TEST(WbmpcRiccatiIpm, KktConditionsHoldWithStateAndInputBounds) {
   fill_random(qp, 23);
   for (int k = 0; k <= N; ++k) {
     QpStage& s = qp.stage(k);
-    s.x_lower.setConstant(-0.4);
-    s.x_upper.setConstant(0.4);
+    s.x_lower.setConstant(-0.3);
+    s.x_upper.setConstant(0.3);
     s.x_lower(3) = -QpStage::kInf;  // one unbounded component
-    s.u_lower.setConstant(-0.5);
-    s.u_upper.setConstant(0.5);
+    s.u_lower.setConstant(-0.4);
+    s.u_upper.setConstant(0.4);
   }
   StateVector x0 = StateVector::Constant(0.1);
   qp.set_initial_state(x0);
@@ -220,7 +257,7 @@ TEST(WbmpcRiccatiIpm, KktConditionsHoldWithStateAndInputBounds) {
   EXPECT_GT(active, 5) << "the test needs active bounds";
   EXPECT_LT(stat, 1e-7);
   EXPECT_LT(feas, 1e-7);
-  EXPECT_LT(comp, 1e-7);
+  EXPECT_LT(comp, 1e-6);  // the solver stops on the mean of s*lambda <= 1e-8
   EXPECT_GE(dual, -1e-12);
 }
 

@@ -20,10 +20,10 @@
 /// Infinite bounds (+-inf) are ignored. Everything is allocated in the
 /// constructor; solve() does not allocate.
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <vector>
 
+#include "amflow/wbmpc/internal/small_kernels.hpp"
 #include "amflow/wbmpc/model.hpp"
 
 namespace amflow::wbmpc {
@@ -111,23 +111,27 @@ class RiccatiIpm {
     StageVector rcl, rcu;                         // complementarity residuals of the current rhs
     StageVector sigma, g_mod;                     // barrier Hessian diagonal, Newton rhs
     StageVector rz;                               // Lagrangian gradient (stationarity residual)
-    StateMatrix Pxx;
+    StateMatrix Pxx;                      // value function V_k(x_k, u_{k-1}): Hessian blocks
     Eigen::Matrix<double, kNx, kNu> Pxw;
     Eigen::Matrix<double, kNu, kNu> Pww;
-    StateVector px;
+    StateVector px;                       // ... and gradient
     ControlVector pw;
-    Eigen::Matrix<double, kNu, kNx> G;   // B^T Pxx_{k+1} + Pxw_{k+1}^T
-    Eigen::Matrix<double, kNu, kNx> M;   // L^{-1} Hux
-    Eigen::Matrix<double, kNu, kNu> Nw;  // L^{-1} C
-    ControlVector m;
-    Eigen::LLT<Eigen::Matrix<double, kNu, kNu>> llt;
+    Eigen::Matrix<double, kNu, kNu> L;    // Cholesky factor of the reduced control Hessian
+    ControlVector L_inv_diag;
+    Eigen::Matrix<double, kNu, kNx, Eigen::RowMajor> M;             // L^{-1} H_ux
+    Eigen::Matrix<double, kNu, kNu, Eigen::RowMajor> Nw;             // L^{-1} C
+    ControlVector m;                      // L^{-1} h_u
+    detail::SparseColumns<kNx, kNx> A;    // structural non-zeros of the stage's A, B
+    detail::SparseColumns<kNx, kNu> B;
+    bool S_zero = false;
   };
   Work& w(int k) { return work_[static_cast<std::size_t>(k)]; }
   const Work& w(int k) const { return work_[static_cast<std::size_t>(k)]; }
 
+  void analyze();  // sparsity of A, B and whether S = 0, per stage
   void initialize();
   bool factorize();
-  void solve_vectors();  // backward vector pass + forward pass: the step into *_new
+  void solve_vectors(bool with_multipliers);  // backward vector pass + forward pass: the step into *_new
   void build_gradient(double sigma_mu, bool corrector);
   double step_length(double* mu_aff, bool affine);
   void compute_residuals();

@@ -1,0 +1,118 @@
+#pragma once
+// Private kernels of the Riccati IPM for the small fixed sizes of this OCP:
+// a column-compressed copy of the (sparse) dynamics matrices and an unblocked
+// Cholesky with row-oriented triangular solves. Eigen's general products
+// pack and block even 16x16 fixed-size operands, which dominated the first
+// profile; these loops touch only the structural non-zeros.
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+namespace amflow::wbmpc::detail {
+
+/// Non-zeros of a Rows x Cols matrix, column by column: (row, value).
+template <int Rows, int Cols>
+struct SparseColumns {
+  std::array<std::int16_t, Cols + 1> start{};
+  std::array<std::int16_t, Rows * Cols> row{};
+  std::array<double, Rows * Cols> val{};
+
+  template <class M>
+  void assign(const M& m) {
+    int n = 0;
+    for (int c = 0; c < Cols; ++c) {
+      start[static_cast<std::size_t>(c)] = static_cast<std::int16_t>(n);
+      for (int r = 0; r < Rows; ++r) {
+        const double v = m(r, c);
+        if (v != 0.0) {
+          row[static_cast<std::size_t>(n)] = static_cast<std::int16_t>(r);
+          val[static_cast<std::size_t>(n)] = v;
+          ++n;
+        }
+      }
+    }
+    start[Cols] = static_cast<std::int16_t>(n);
+  }
+
+  /// y += M x.
+  template <class X, class Y>
+  void mul_add(const X& x, Y& y) const {
+    for (int c = 0; c < Cols; ++c) {
+      const double xc = x(c);
+      for (int e = start[static_cast<std::size_t>(c)]; e < start[static_cast<std::size_t>(c) + 1]; ++e)
+        y(row[static_cast<std::size_t>(e)]) += val[static_cast<std::size_t>(e)] * xc;
+    }
+  }
+  /// y += M^T x.
+  template <class X, class Y>
+  void tmul_add(const X& x, Y& y) const {
+    for (int c = 0; c < Cols; ++c) {
+      double s = 0.0;
+      for (int e = start[static_cast<std::size_t>(c)]; e < start[static_cast<std::size_t>(c) + 1]; ++e)
+        s += val[static_cast<std::size_t>(e)] * x(row[static_cast<std::size_t>(e)]);
+      y(c) += s;
+    }
+  }
+  /// Out.col(c) += sum_e val_e * In.col(row_e) over column c: Out += In * M.
+  template <class In, class Out>
+  void right_mul_add(const In& in, Out& out) const {
+    for (int c = 0; c < Cols; ++c)
+      for (int e = start[static_cast<std::size_t>(c)]; e < start[static_cast<std::size_t>(c) + 1]; ++e)
+        out.col(c) += val[static_cast<std::size_t>(e)] * in.col(row[static_cast<std::size_t>(e)]);
+  }
+};
+
+/// In-place lower Cholesky of a symmetric positive definite N x N matrix
+/// (lower triangle read and overwritten; inv_diag receives 1 / L(i,i)).
+/// Returns false on a non-positive or non-finite pivot.
+template <int N, class M, class V>
+bool cholesky_in_place(M& a, V& inv_diag) {
+  for (int j = 0; j < N; ++j) {
+    double d = a(j, j);
+    for (int k = 0; k < j; ++k) d -= a(j, k) * a(j, k);
+    if (!(d > 0.0) || !std::isfinite(d)) return false;
+    const double l = std::sqrt(d);
+    a(j, j) = l;
+    inv_diag(j) = 1.0 / l;
+    for (int i = j + 1; i < N; ++i) {
+      double s = a(i, j);
+      for (int k = 0; k < j; ++k) s -= a(i, k) * a(j, k);
+      a(i, j) = s * inv_diag(j);
+    }
+  }
+  return true;
+}
+
+/// X <- L^{-1} X for a row-major X (rows are contiguous, so each update is a
+/// vectorised axpy of a full row).
+template <int N, class L, class V, class X>
+void forward_solve_rows(const L& l, const V& inv_diag, X& x) {
+  for (int i = 0; i < N; ++i) {
+    for (int k = 0; k < i; ++k) x.row(i) -= l(i, k) * x.row(k);
+    x.row(i) *= inv_diag(i);
+  }
+}
+
+/// x <- L^{-1} x.
+template <int N, class L, class V, class X>
+void forward_solve(const L& l, const V& inv_diag, X& x) {
+  for (int i = 0; i < N; ++i) {
+    double s = x(i);
+    for (int k = 0; k < i; ++k) s -= l(i, k) * x(k);
+    x(i) = s * inv_diag(i);
+  }
+}
+
+/// x <- L^{-T} x.
+template <int N, class L, class V, class X>
+void backward_solve_transposed(const L& l, const V& inv_diag, X& x) {
+  for (int i = N - 1; i >= 0; --i) {
+    double s = x(i);
+    for (int k = i + 1; k < N; ++k) s -= l(k, i) * x(k);
+    x(i) = s * inv_diag(i);
+  }
+}
+
+}  // namespace amflow::wbmpc::detail
