@@ -94,8 +94,15 @@ bool RiccatiIpm::factorize() {
   wn0.Pxx.diagonal() += wn0.sigma.head<kNx>();
   wn0.Pxw.setZero();
   wn0.Pww.setZero();
-  Eigen::Matrix<double, kNx, kNu> GT;  // Pxx B + Pxw = (B^T Pxx + Pxw^T)^T
-  Eigen::Matrix<double, kNx, kNx> PA;  // Pxx A
+  // Products with the sparse A, B are taken column by column (contiguous
+  // axpys); where a product needs rows, a transposed copy is made first.
+  Eigen::Matrix<double, kNx, kNu> GT;   // Pxx B + Pxw
+  Eigen::Matrix<double, kNu, kNx> G;    // its transpose, B^T Pxx + Pxw^T
+  Eigen::Matrix<double, kNu, kNx> PxwT;
+  Eigen::Matrix<double, kNu, kNu> X;
+  Eigen::Matrix<double, kNu, kNx> Hux;
+  Eigen::Matrix<double, kNx, kNx> PA;   // Pxx A
+  Eigen::Matrix<double, kNx, kNx> PAt;  // (Pxx A)^T = A^T Pxx
   Eigen::Matrix<double, kNx, kNx> AtPA;
   for (int k = n_ - 1; k >= 0; --k) {
     Work& wk = w(k);
@@ -105,31 +112,24 @@ bool RiccatiIpm::factorize() {
     const auto& Bs = wk.B;
     GT = wn.Pxw;
     Bs.right_mul_add(wn.Pxx, GT);
-    // Hu (lower triangle is enough for the factorisation, but it is tiny).
+    G = GT.transpose();
+    PxwT = wn.Pxw.transpose();
+    // Hu = R + Pww + G B + B^T Pxw  (G B = B^T Pxx B + Pxw^T B).
     wk.L = d.R + wn.Pww;
+    Bs.right_mul_add(G, wk.L);
+    X.setZero();
+    Bs.right_mul_add(PxwT, X);  // Pxw^T B
+    wk.L += X.transpose();
     wk.L.diagonal() += wk.sigma.tail<kNu>();
     wk.L.diagonal().array() += opt_.regularization;
-    for (int j = 0; j < kNu; ++j) {
-      for (int e = Bs.start[j]; e < Bs.start[j + 1]; ++e) {
-        const double b = Bs.val[e];
-        const int i = Bs.row[e];
-        for (int c = 0; c < kNu; ++c) {
-          wk.L(j, c) += b * GT(i, c);   // B^T (Pxx B + Pxw)
-          wk.L(c, j) += b * wn.Pxw(i, c);  // Pxw^T B
-        }
-      }
-    }
-    // Hux = S + GT^T A, written row-major into M, then M = L^{-1} Hux.
+    // Hux = S + G A, then M = L^{-1} Hux (row-major).
     if (wk.S_zero) {
-      wk.M.setZero();
+      Hux.setZero();
     } else {
-      wk.M = d.S;
+      Hux = d.S;
     }
-    for (int c = 0; c < kNx; ++c) {
-      for (int e = As.start[c]; e < As.start[c + 1]; ++e) {
-        wk.M.col(c) += As.val[e] * GT.row(As.row[e]).transpose();
-      }
-    }
+    As.right_mul_add(G, Hux);
+    wk.M = Hux;
     if (!detail::cholesky_in_place<kNu>(wk.L, wk.L_inv_diag)) return false;
     detail::forward_solve_rows<kNu>(wk.L, wk.L_inv_diag, wk.M);
     if (k == 0) break;  // V_0 is never used: x_0 is fixed
@@ -137,14 +137,9 @@ bool RiccatiIpm::factorize() {
     detail::forward_solve_rows<kNu>(wk.L, wk.L_inv_diag, wk.Nw);
     PA.setZero();
     As.right_mul_add(wn.Pxx, PA);
+    PAt = PA.transpose();
     AtPA.setZero();
-    for (int c = 0; c < kNx; ++c) {
-      for (int r = 0; r < kNx; ++r) {
-        double s = 0.0;
-        for (int e = As.start[r]; e < As.start[r + 1]; ++e) s += As.val[e] * PA(As.row[e], c);
-        AtPA(r, c) = s;
-      }
-    }
+    As.right_mul_add(PAt, AtPA);  // A^T Pxx A
     wk.Pxx = d.Q + AtPA;
     wk.Pxx.diagonal() += wk.sigma.head<kNx>();
     wk.Pxx.noalias() -= wk.M.transpose().lazyProduct(wk.M);

@@ -230,3 +230,41 @@ TEST(WbmpcRti, NonFiniteMeasurementFallsBackWithoutNaN) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(WbmpcRti, ClosedLoopBringsTheEeToAStaticTarget) {
+  using namespace amflow::wbmpc;
+  Options opt = Options::with_default_bounds();
+  opt.horizon = 20;
+  WholeBodyMpc mpc(opt);
+  StateVector x = StateVector::Zero();
+  x.segment<3>(kIdxP) << 0.0, 0.0, 1.2;
+  x.segment<kNq>(kIdxQ) = opt.q_nominal;
+  mpc.initialize(x);
+  const Eigen::Vector3d target(1.2, 0.3, 1.4);
+  const Eigen::Vector3d target_euler(0.0, 0.0, 0.4);
+  for (int k = 0; k <= opt.horizon; ++k) mpc.set_reference_euler(k, target, target_euler);
+  for (int step = 0; step < 100; ++step) {  // 5 s
+    mpc.prepare();
+    const ControlVector u = mpc.feedback(x);
+    ASSERT_EQ(mpc.summary().status, MpcStatus::kOk) << mpc.summary().brief_report();
+    ASSERT_TRUE((u.array() >= opt.u_lower.array() - 1e-9).all());
+    ASSERT_TRUE((u.array() <= opt.u_upper.array() + 1e-9).all());
+    mpc.advance();
+    x = mpc.model().step(x, u);
+  }
+  const double q[4] = {x(12), x(13), x(14), x(15)};
+  const Eigen::Isometry3d T = amflow::arm::whole_body_fk(
+      amflow::arm::default_arm(), x.segment<3>(kIdxP), x.segment<3>(kIdxEta), q);
+  EXPECT_LT((T.translation() - target).norm(), 0.02);
+  const Eigen::Matrix3d Rd = math::euler_zyx_to_rotation(target_euler);
+  EXPECT_LT(math::so3_log(Rd.transpose() * T.linear()).norm(), 0.05);
+  // Base near level, yaw following the EE yaw, state bounds respected.
+  EXPECT_LT(x.segment<2>(kIdxEta).norm(), 0.05);
+  EXPECT_LT(std::abs(x(kIdxEta + 2) - 0.4), 0.1);
+  EXPECT_TRUE((x.array() >= opt.x_lower.array() - 1e-6).all());
+  EXPECT_TRUE((x.array() <= opt.x_upper.array() + 1e-6).all());
+}
+
+}  // namespace
