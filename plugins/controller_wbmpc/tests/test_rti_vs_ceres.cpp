@@ -268,3 +268,44 @@ TEST(WbmpcRti, ClosedLoopBringsTheEeToAStaticTarget) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(WbmpcRti, InfeasibleQpFallsBackToShiftedPlanThenHover) {
+  using namespace amflow::wbmpc;
+  Options opt = Options::with_default_bounds();  // |v| <= 2 m/s, |f_x| <= 15 N
+  opt.horizon = 10;
+  opt.qp.max_iterations = 25;
+  WholeBodyMpc mpc(opt);
+  StateVector x = StateVector::Zero();
+  x.segment<kNq>(kIdxQ) = opt.q_nominal;
+  mpc.initialize(x);
+  for (int k = 0; k <= opt.horizon; ++k) {
+    mpc.set_reference_euler(k, Eigen::Vector3d(0.9, 0.0, -0.1), Eigen::Vector3d::Zero());
+  }
+  mpc.prepare();
+  mpc.feedback(x);
+  ASSERT_EQ(mpc.summary().status, MpcStatus::kOk);
+  mpc.advance();
+  // Measured at 6 m/s: no admissible force brings v_1 back under 2 m/s.
+  StateVector fast = x;
+  fast(kIdxV) = 6.0;
+  int failures = 0;
+  for (int i = 0; i < opt.horizon + 2; ++i) {
+    mpc.prepare();
+    const ControlVector u = mpc.feedback(fast);
+    EXPECT_TRUE(u.allFinite());
+    EXPECT_TRUE((u.array() >= opt.u_lower.array()).all() && (u.array() <= opt.u_upper.array()).all());
+    EXPECT_NE(mpc.summary().qp.status, QpStatus::kSolved);
+    failures += mpc.summary().status != MpcStatus::kOk;
+    if (i == 0) {
+      EXPECT_EQ(mpc.summary().status, MpcStatus::kFallbackShifted);
+    }
+    mpc.advance();
+  }
+  EXPECT_EQ(failures, opt.horizon + 2);
+  EXPECT_EQ(mpc.summary().fallback_count, opt.horizon + 2);
+  EXPECT_EQ(mpc.summary().status, MpcStatus::kFallbackHover);
+}
+
+}  // namespace
