@@ -142,9 +142,11 @@ bool RiccatiIpm::factorize() {
     As.right_mul_add(PAt, AtPA);  // A^T Pxx A
     wk.Pxx = d.Q + AtPA;
     wk.Pxx.diagonal() += wk.sigma.head<kNx>();
-    wk.Pxx.noalias() -= wk.M.transpose().lazyProduct(wk.M);
-    wk.Pxw.noalias() = -wk.M.transpose().lazyProduct(wk.Nw);
-    wk.Pww.noalias() = -wk.Nw.transpose().lazyProduct(wk.Nw);
+    detail::sub_ata_lower<kNu, kNx>(wk.M, wk.Pxx);
+    wk.Pxw.setZero();
+    detail::sub_at_b<kNu, kNx, kNu>(wk.M, wk.Nw, wk.Pxw);
+    wk.Pww.setZero();
+    detail::sub_ata_lower<kNu, kNu>(wk.Nw, wk.Pww);
   }
   return true;
 }
@@ -306,19 +308,29 @@ QpStatus RiccatiIpm::solve() {
   summary_ = QpSummary{};
   analyze();
   initialize();
+  compute_residuals();
+  bool exact = true;  // residuals recomputed from the data (not propagated)
   for (int it = 0;; ++it) {
-    compute_residuals();
     summary_.iterations = it;
     const bool finite = std::isfinite(summary_.res_stationarity) &&
                         std::isfinite(summary_.res_feasibility) &&
                         std::isfinite(summary_.res_complementarity);
     if (!finite) return summary_.status = QpStatus::kNumericalFailure;
-    if (summary_.res_stationarity <= opt_.tol_stationarity &&
-        summary_.res_feasibility <= opt_.tol_feasibility &&
-        summary_.res_complementarity <= opt_.tol_complementarity) {
-      return summary_.status = QpStatus::kSolved;
+    const bool converged = summary_.res_stationarity <= opt_.tol_stationarity &&
+                           summary_.res_feasibility <= opt_.tol_feasibility &&
+                           summary_.res_complementarity <= opt_.tol_complementarity;
+    if (converged && !exact) {
+      // Confirm with residuals computed from scratch; go on if they disagree.
+      compute_residuals();
+      exact = true;
+      --it;
+      continue;
     }
-    if (it >= opt_.max_iterations) return summary_.status = QpStatus::kMaxIterations;
+    if (converged) return summary_.status = QpStatus::kSolved;
+    if (it >= opt_.max_iterations) {
+      if (!exact) compute_residuals();
+      return summary_.status = QpStatus::kMaxIterations;
+    }
     if (!factorize()) return summary_.status = QpStatus::kNumericalFailure;
     const double mu = summary_.res_complementarity;
     double alpha = 1.0;
@@ -343,6 +355,13 @@ QpStatus RiccatiIpm::solve() {
         w(k).dlu_aff.setZero();
       }
     }
+    // The Newton step solves the linearised KKT system exactly, and its
+    // stationarity and bound rows are linear: after a step of length alpha
+    // those residuals are (1 - alpha) times the old ones. They are propagated
+    // that way (saving the dense residual products); complementarity is
+    // recomputed, and convergence is confirmed from scratch above.
+    const double shrink = 1.0 - alpha;
+    double comp = 0.0;
     for (int k = 0; k <= n_; ++k) {
       Work& wk = w(k);
       wk.x += alpha * wk.x_new;
@@ -352,7 +371,13 @@ QpStatus RiccatiIpm::solve() {
       wk.su += alpha * wk.dsu_aff;
       wk.ll += alpha * wk.dll_aff;
       wk.lu += alpha * wk.dlu_aff;
+      wk.rz *= shrink;
+      comp += wk.sl.cwiseProduct(wk.ll).dot(wk.has_lb) + wk.su.cwiseProduct(wk.lu).dot(wk.has_ub);
     }
+    summary_.res_stationarity *= shrink;
+    summary_.res_feasibility *= shrink;
+    summary_.res_complementarity = n_bounds_ > 0 ? comp / n_bounds_ : 0.0;
+    exact = false;
   }
 }
 
