@@ -224,7 +224,7 @@ double RiccatiIpm::step_length(double* mu_aff, bool affine) {
   // Uses x_new/u_new (z+) and the r_cl/r_cu of build_gradient; writes the
   // slack and multiplier steps into d*_aff (the affine ones are kept for the
   // corrector's right-hand side, which has been built by then).
-  double alpha = 1.0;
+  double max_ratio = 1.0;
   StageVector z, dz, rl, ru, dsl, dsu, dll, dlu;
   for (int k = 0; k <= n_; ++k) {
     Work& wk = w(k);
@@ -236,17 +236,21 @@ double RiccatiIpm::step_length(double* mu_aff, bool affine) {
     dsu = wk.has_ub.cwiseProduct(ru - dz);
     dll = wk.has_lb.array() * (-wk.rcl.array() - wk.ll.array() * dsl.array()) / wk.sl.array();
     dlu = wk.has_ub.array() * (-wk.rcu.array() - wk.lu.array() * dsu.array()) / wk.su.array();
-    for (int i = 0; i < kNz; ++i) {
-      if (dsl(i) < 0) alpha = std::min(alpha, -wk.sl(i) / dsl(i));
-      if (dsu(i) < 0) alpha = std::min(alpha, -wk.su(i) / dsu(i));
-      if (dll(i) < 0) alpha = std::min(alpha, -wk.ll(i) / dll(i));
-      if (dlu(i) < 0) alpha = std::min(alpha, -wk.lu(i) / dlu(i));
-    }
+    // Largest alpha <= 1 keeping s, l > 0 is 1 / max(1, max(-d/v)); written
+    // branch-free (inactive entries have d = 0; their l = 0 is replaced by 1).
+    const auto no_l = 1.0 - wk.has_lb.array();
+    const auto no_u = 1.0 - wk.has_ub.array();
+    const double worst = std::max(
+        std::max((-dsl.array() / wk.sl.array()).maxCoeff(), (-dsu.array() / wk.su.array()).maxCoeff()),
+        std::max((-dll.array() / (wk.ll.array() + no_l)).maxCoeff(),
+                 (-dlu.array() / (wk.lu.array() + no_u)).maxCoeff()));
+    max_ratio = std::max(max_ratio, worst);
     wk.dsl_aff = dsl;
     wk.dsu_aff = dsu;
     wk.dll_aff = dll;
     wk.dlu_aff = dlu;
   }
+  const double alpha = 1.0 / max_ratio;
   if (affine) {
     double s = 0.0;
     for (int k = 0; k <= n_; ++k) {

@@ -17,6 +17,7 @@ template <int Rows, int Cols>
 struct SparseColumns {
   std::array<std::int16_t, Cols + 1> start{};
   std::array<std::int16_t, Rows * Cols> row{};
+  std::array<std::int16_t, Rows * Cols> col{};
   std::array<double, Rows * Cols> val{};
 
   template <class M>
@@ -28,6 +29,7 @@ struct SparseColumns {
         const double v = m(r, c);
         if (v != 0.0) {
           row[static_cast<std::size_t>(n)] = static_cast<std::int16_t>(r);
+          col[static_cast<std::size_t>(n)] = static_cast<std::int16_t>(c);
           val[static_cast<std::size_t>(n)] = v;
           ++n;
         }
@@ -36,23 +38,23 @@ struct SparseColumns {
     start[Cols] = static_cast<std::int16_t>(n);
   }
 
-  /// y += M x.
+  /// y += M x (one flat loop over the non-zeros: they are few and the
+  /// per-column loops would be mostly overhead).
   template <class X, class Y>
   void mul_add(const X& x, Y& y) const {
-    for (int c = 0; c < Cols; ++c) {
-      const double xc = x(c);
-      for (int e = start[static_cast<std::size_t>(c)]; e < start[static_cast<std::size_t>(c) + 1]; ++e)
-        y(row[static_cast<std::size_t>(e)]) += val[static_cast<std::size_t>(e)] * xc;
+    const int n = start[Cols];
+    for (int e = 0; e < n; ++e) {
+      const auto i = static_cast<std::size_t>(e);
+      y(row[i]) += val[i] * x(col[i]);
     }
   }
   /// y += M^T x.
   template <class X, class Y>
   void tmul_add(const X& x, Y& y) const {
-    for (int c = 0; c < Cols; ++c) {
-      double s = 0.0;
-      for (int e = start[static_cast<std::size_t>(c)]; e < start[static_cast<std::size_t>(c) + 1]; ++e)
-        s += val[static_cast<std::size_t>(e)] * x(row[static_cast<std::size_t>(e)]);
-      y(c) += s;
+    const int n = start[Cols];
+    for (int e = 0; e < n; ++e) {
+      const auto i = static_cast<std::size_t>(e);
+      y(col[i]) += val[i] * x(row[i]);
     }
   }
   /// Out.col(c) += sum_e val_e * In.col(row_e) over column c: Out += In * M.
