@@ -34,3 +34,19 @@ if(AMFLOW_BUILD_BENCHMARKS)
   add_executable(bench_wbmpc_rti benchmarks/bench_rti.cpp)
   target_link_libraries(bench_wbmpc_rti PRIVATE amflow_wbmpc_core benchmark::benchmark)
 endif()
+
+# The node plugin over the core.
+amflow_add_plugin(controller_wbmpc SOURCES src/nodes/wbmpc_node.cpp LINK amflow_wbmpc_core)
+target_link_options(amflow_controller_wbmpc PRIVATE "LINKER:--exclude-libs,ALL")
+
+if(AMFLOW_BUILD_TESTS)
+  # Through the real engine and loader, with the simulator in the loop.
+  add_executable(test_wbmpc_node tests/test_node.cpp)
+  target_include_directories(test_wbmpc_node PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(test_wbmpc_node PRIVATE amflow_framework GTest::gtest_main)
+  target_compile_definitions(test_wbmpc_node PRIVATE
+    AMFLOW_TEST_PLUGIN_DIR="${CMAKE_BINARY_DIR}/tests/plugins"
+    AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}")
+  add_dependencies(test_wbmpc_node amflow_controller_wbmpc amflow_sim_mujoco amflow_task_peg)
+  gtest_discover_tests(test_wbmpc_node TEST_PREFIX "wbmpc." DISCOVERY_TIMEOUT 60)
+endif()
