@@ -102,6 +102,11 @@ std::string human_seconds(double s) {
 int cmd_check(const Common& c) {
   auto l = load(c);
   const auto& g = l->graph;
+  // Constructing and configuring every node is part of checking: it catches
+  // what only the node can know (a missing model file, an infeasible bound).
+  {
+    Engine engine(g, EngineOptions{});
+  }
   std::printf("ok: pipeline '%s' (%s): %zu nodes, %zu edges, mode %s, %.3g s, seed %llu\n",
               l->cfg.name.c_str(), l->cfg.file.c_str(), g.nodes.size(), g.edges.size(),
               to_string(l->cfg.clock.mode), l->cfg.clock.duration,
@@ -117,10 +122,6 @@ int cmd_check(const Common& c) {
     for (const auto& v : l->cfg.variants) std::printf(" %s", v.name.c_str());
     std::printf("\n");
   }
-  // Constructing and configuring every node is part of checking: it catches
-  // what only the node can know (a missing model file, an infeasible bound).
-  EngineOptions eo;
-  Engine engine(g, std::move(eo));
   std::printf("  all %zu nodes constructed and configured\n", g.nodes.size());
   return kExitOk;
 }

@@ -62,6 +62,18 @@ if(AMFLOW_BUILD_TESTS)
   gtest_discover_tests(test_sim_mujoco TEST_PREFIX "sim_mujoco." DISCOVERY_TIMEOUT 30)
 endif()
 
+if(AMFLOW_BUILD_TESTS)
+  # The node through the real engine and loader.
+  add_executable(test_sim_node tests/test_node.cpp)
+  target_include_directories(test_sim_node PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(test_sim_node PRIVATE amflow_framework GTest::gtest_main)
+  target_compile_definitions(test_sim_node PRIVATE
+    AMFLOW_TEST_PLUGIN_DIR="${CMAKE_BINARY_DIR}/tests/plugins"
+    AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}")
+  add_dependencies(test_sim_node amflow_sim_mujoco)
+  gtest_discover_tests(test_sim_node TEST_PREFIX "sim_mujoco." DISCOVERY_TIMEOUT 30)
+endif()
+
 if(AMFLOW_BUILD_BENCHMARKS)
   add_executable(bench_sim benchmarks/bench_sim.cpp)
   target_link_libraries(bench_sim PRIVATE amflow_sim_core benchmark::benchmark)

@@ -73,10 +73,22 @@ class MujocoSim final : public Node {
       w.enabled = wind == "on";
       c.wind = w;
     }
+    // Every sensor samples on physics steps: a rate above the physics rate
+    // cannot be served (it would silently alias to the step rate).
+    const double physics_rate = 1.0 / c.scene.timestep;
+    for (const char* key : {"imu_rate", "mocap_rate", "lidar_rate", "camera_rate"}) {
+      const double r = param<double>(key);
+      if (r > physics_rate * (1.0 + 1e-9))
+        throw ConfigError(key, std::string(key) + " = " + std::to_string(r) +
+                                   " Hz is above the physics rate " + std::to_string(physics_rate) +
+                                   " Hz (timestep " + std::to_string(c.scene.timestep) +
+                                   " s): lower it or the timestep");
+    }
     try {
       sim_ = std::make_unique<Simulator>(c);
     } catch (const std::runtime_error& e) {
-      throw ConfigError(e.what());
+      // A model problem is the fault of the folder or the world chosen.
+      throw ConfigError(param<std::string>("models_dir").empty() ? "world" : "models_dir", e.what());
     }
     command_ = input<msgs::WholeBodyCommand>("command");
     imu_ = output<msgs::Imu>("imu");
