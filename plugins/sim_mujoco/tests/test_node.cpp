@@ -27,7 +27,9 @@ record: [sim.imu, sim.mocap, sim.lidar, sim.camera, sim.ground_truth, sim.joints
   EXPECT_EQ(rows["sim.task"], 200u);
   // The LiDAR scans carry ~20k points (recorded as their count).
   for (const auto& s : l->recorder.series()) {
-    if (s->topic == "sim.lidar") EXPECT_GT(s->values[0], 15000.0);
+    if (s->topic == "sim.lidar") {
+      EXPECT_GT(s->values[0], 15000.0);
+    }
   }
 }
 
