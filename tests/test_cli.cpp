@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <regex>
+#include <set>
 #include <string>
 
 #include "test_support.hpp"
@@ -122,6 +123,19 @@ TEST(Cli, PluginsJsonListsTypesPortsAndParams) {
   EXPECT_NE(r.output.find("broken_wrong_abi"), std::string::npos);  // listed under errors
 }
 
+TEST(Cli, RunWithPlotsDrawsEveryRecordedSeries) {
+  const auto out = amflow::test::temp_dir("runs");
+  const auto r = run("run " + kExample + " -q --plots --set clock.duration=1 --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::set<std::string> pngs;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(out))
+    if (e.path().extension() == ".png" && std::filesystem::file_size(e.path()) > 1000)
+      pngs.insert(e.path().filename().string());
+  EXPECT_EQ(pngs, (std::set<std::string>{"series_pid.command.png", "series_plant.position.png",
+                                         "series_reference.signal.png"}));
+  EXPECT_EQ(run("report " + out.string()).status, 2);  // not a run folder
+}
+
 TEST(Cli, GraphPrintsDot) {
   const auto r = run("graph " + kExample);
   EXPECT_EQ(r.status, 0);
@@ -130,7 +144,7 @@ TEST(Cli, GraphPrintsDot) {
 }
 
 TEST(Cli, EverySubcommandHasHelp) {
-  for (const char* sub : {"run", "check", "graph", "plugins"}) {
+  for (const char* sub : {"run", "check", "graph", "plugins", "compare", "report"}) {
     const auto r = run(std::string(sub) + " --help");
     EXPECT_EQ(r.status, 0) << sub;
     EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub;

@@ -140,8 +140,10 @@ int cmd_graph(const Common& c, const std::string& out) {
   return kExitOk;
 }
 
+int draw_plots(const fs::path& dir);
+
 int cmd_run(const Common& c, const std::string& out_root, const std::string& run_dir, bool quiet,
-            bool verbose) {
+            bool verbose, bool plots) {
   auto l = load(c);
   RunDirectory dir = run_dir.empty() ? RunDirectory(out_root, l->cfg) : RunDirectory::at(run_dir);
   Recorder recorder;
@@ -213,7 +215,36 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
       if (k.rfind("engine.", 0) != 0) std::printf("    %-28s %.6g\n", k.c_str(), v);
     std::printf("  run folder: %s\n", dir.path().c_str());
   }
+  if (plots && draw_plots(dir.path()) != kExitOk) return kExitRunFailed;
   return r.status == RunStatus::kCompleted ? kExitOk : kExitRunFailed;
+}
+
+// Plots are drawn by share/report.py with Debian's matplotlib: the script
+// sits in the source tree or in <prefix>/share/amflow.
+int draw_plots(const fs::path& dir) {
+  std::vector<fs::path> candidates = {AMFLOW_SOURCE_DIR "/share/report.py"};
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share" / "amflow" / "report.py");
+  fs::path script;
+  for (const auto& c : candidates)
+    if (fs::exists(c)) {
+      script = c;
+      break;
+    }
+  if (script.empty()) {
+    std::fprintf(stderr, "error: report.py not found (looked in %s)\n", candidates.front().c_str());
+    return kExitInvalid;
+  }
+  const char* py = std::getenv("AMFLOW_PYTHON");
+  const std::string cmd = std::string(py ? py : "/usr/bin/python3") + " '" + script.string() + "' '" +
+                          dir.string() + "'";
+  const int st = std::system(cmd.c_str());
+  if (st != 0) {
+    std::fprintf(stderr, "error: plotting failed (%s); it needs Debian's python3-matplotlib\n", cmd.c_str());
+    return kExitRunFailed;
+  }
+  return kExitOk;
 }
 
 nlohmann::json param_json(const ParamSpec& p) {
@@ -330,7 +361,8 @@ int main(int argc, char** argv) {
   std::string out_root = "runs", graph_out, run_dir;
   CompareOptions cmp;
   std::vector<std::string> cmp_only_csv;
-  bool quiet = false, verbose = false, json = false;
+  bool quiet = false, verbose = false, json = false, plots = false, no_plots = false;
+  std::string report_dir;
   std::vector<std::string> plugin_dirs;
 
   auto* run = app.add_subcommand("run", "Run a pipeline and write its run folder");
@@ -338,6 +370,7 @@ int main(int argc, char** argv) {
   run->add_option("--out", out_root, "Root folder of run folders")->capture_default_str();
   run->add_flag("-q,--quiet", quiet, "No progress and no summary");
   run->add_flag("-v,--verbose", verbose, "Show nodes' info log lines on the terminal");
+  run->add_flag("--plots", plots, "Draw plots/*.png into the run folder (needs python3-matplotlib)");
   run->add_option("--run-dir", run_dir,
                   "Write the run into exactly this folder (instead of OUT/NAME/TIME-seedN)");
   auto* check = app.add_subcommand(
@@ -363,6 +396,11 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   compare->add_option("--out", cmp_out, "Root folder of run folders")->capture_default_str();
+  compare->add_flag("--no-plots", no_plots, "Skip the plots");
+  auto* report = app.add_subcommand("report", "Draw the plots of a run folder or a comparison folder");
+  report->add_option("dir", report_dir, "Run folder (with run.db) or comparison folder (with compare.json)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   auto* plugins = app.add_subcommand("plugins", "List plugins, node types, ports and parameters");
   plugins->add_flag("--json", json, "Machine-readable output");
   plugins->add_option("--path", plugin_dirs, "Extra folder to search first (repeatable)");
@@ -374,7 +412,8 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : kExitInvalid;
   }
   try {
-    if (*run) return cmd_run(run_c, out_root, run_dir, quiet, verbose);
+    if (*run) return cmd_run(run_c, out_root, run_dir, quiet, verbose, plots);
+    if (*report) return draw_plots(report_dir);
     if (*compare) {
       cmp.pipeline = cmp_pipeline;
       cmp.only = cmp_only_csv;

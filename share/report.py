@@ -1,0 +1,230 @@
+#!/usr/bin/python3
+"""Plots of an amflow run folder or comparison folder (called by `amflow report`).
+
+Run folder (has run.db): for every recorded series one PNG of its fields over
+time; the EE reference (dashed) against the measured EE (solid) per axis, like
+the paper's Fig. 4, when an `*.ee_target` and an `*ee_pose` series are
+recorded; the base tilt sqrt(roll^2 + pitch^2) of every BaseState series; a
+histogram of every `*.solve_time` series. Comparison folder (has
+compare.json): the metrics per variant with 95% intervals, and the run plots
+of the first seed of each variant overlaid.
+"""
+import json
+import math
+import os
+import sqlite3
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def load_series(db_path):
+    con = sqlite3.connect(db_path)
+    out = {}
+    for topic, typ, table, _rows, cols in con.execute("SELECT topic, type, table_name, rows, columns FROM series"):
+        cols = json.loads(cols)
+        data = con.execute('SELECT * FROM "%s" ORDER BY rowid' % table.replace('"', '""')).fetchall()
+        columns = {"t": [r[0] for r in data]}
+        for i, c in enumerate(cols):
+            columns[c] = [r[i + 1] if r[i + 1] is not None else float("nan") for r in data]
+        out[topic] = (typ, columns)
+    con.close()
+    return out
+
+
+def groups(columns):
+    """Field groups: 'p.x','p.y','p.z' -> 'p'; 'q_ref[0]'... -> 'q_ref'."""
+    g = {}
+    for c in columns:
+        if c == "t":
+            continue
+        base = c.split("[")[0].split(".")[0]
+        g.setdefault(base, []).append(c)
+    return g
+
+
+def safe(name):
+    return "".join(ch if ch.isalnum() or ch in "._-" else "_" for ch in name)
+
+
+def plot_series(topic, typ, cols, out_dir):
+    g = groups(cols)
+    n = len(g)
+    if n == 0 or not cols["t"]:
+        return None
+    fig, axes = plt.subplots(n, 1, figsize=(8, 1.9 * n + 0.6), sharex=True, squeeze=False)
+    for ax, (name, fields) in zip(axes[:, 0], g.items()):
+        for f in fields:
+            ax.plot(cols["t"], cols[f], label=f, lw=1)
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+        if len(fields) > 1:
+            ax.legend(fontsize=7, loc="upper right", ncol=min(4, len(fields)))
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.suptitle("%s (%s)" % (topic, typ), fontsize=10)
+    fig.tight_layout()
+    path = os.path.join(out_dir, "series_%s.png" % safe(topic))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def find_pair(series):
+    ref = next((t for t in series if t.endswith(".ee_target")), None)
+    meas = next((t for t in series if t.endswith("ee_pose") and t != ref), None)
+    return ref, meas
+
+
+def plot_ee_tracking(runs, out_dir, title):
+    """runs: list of (label, series). Reference dashed, measured solid, per axis."""
+    fig, axes = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True)
+    drawn = False
+    for k, (label, series) in enumerate(runs):
+        ref, meas = find_pair(series)
+        if not ref or not meas:
+            continue
+        colour = "C%d" % k
+        _, r = series[ref]
+        _, m = series[meas]
+        for ax, axis in zip(axes, "xyz"):
+            ax.plot(m["t"], m["position." + axis], color=colour, lw=1.2, label="%s measured" % label)
+            ax.plot(r["t"], r["position." + axis], color=colour, lw=1.2, ls="--", label="%s reference" % label)
+            ax.set_ylabel("EE %s [m]" % axis)
+            ax.grid(alpha=0.3)
+        drawn = True
+    if not drawn:
+        plt.close(fig)
+        return None
+    axes[0].legend(fontsize=7, loc="best")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    path = os.path.join(out_dir, "ee_tracking.png")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_tilt(runs, out_dir):
+    fig, ax = plt.subplots(figsize=(8, 3))
+    drawn = False
+    for k, (label, series) in enumerate(runs):
+        for topic, (typ, c) in series.items():
+            if typ != "amflow.msgs.BaseState" or "eta.x" not in c:
+                continue
+            tilt = [math.degrees(math.hypot(a, b)) for a, b in zip(c["eta.x"], c["eta.y"])]
+            ax.plot(c["t"], tilt, color="C%d" % k, lw=1, label="%s %s" % (label, topic))
+            drawn = True
+    if not drawn:
+        plt.close(fig)
+        return None
+    ax.set_ylabel("tilt sqrt(roll^2+pitch^2) [deg]")
+    ax.set_xlabel("t [s]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = os.path.join(out_dir, "base_tilt.png")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_solve_times(runs, out_dir):
+    fig, ax = plt.subplots(figsize=(8, 3))
+    drawn = False
+    for k, (label, series) in enumerate(runs):
+        for topic, (_typ, c) in series.items():
+            if topic.endswith(".solve_time") and c["t"]:
+                us = [v * 1e6 for v in c["value"] if v == v]
+                ax.hist(us, bins=60, alpha=0.5, color="C%d" % k, label="%s %s" % (label, topic))
+                drawn = True
+    if not drawn:
+        plt.close(fig)
+        return None
+    ax.set_xlabel("solve time [us]")
+    ax.set_ylabel("steps")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path = os.path.join(out_dir, "solve_times.png")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def report_run(run_dir):
+    out = os.path.join(run_dir, "plots")
+    os.makedirs(out, exist_ok=True)
+    series = load_series(os.path.join(run_dir, "run.db"))
+    made = [plot_series(t, typ, c, out) for t, (typ, c) in series.items()]
+    runs = [("", series)]
+    made += [plot_ee_tracking(runs, out, "EE tracking: reference dashed, measured solid"),
+             plot_tilt(runs, out), plot_solve_times(runs, out)]
+    return [m for m in made if m]
+
+
+def report_compare(cmp_dir):
+    out = os.path.join(cmp_dir, "plots")
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(cmp_dir, "compare.json")) as f:
+        cmp = json.load(f)
+    made = []
+    variants = cmp["variants"]
+    metrics = [k for k in variants[0]["metrics"] if not k.startswith("engine.")]
+    if metrics:
+        fig, axes = plt.subplots(len(metrics), 1, figsize=(7, 1.6 * len(metrics) + 0.6), squeeze=False)
+        for ax, key in zip(axes[:, 0], metrics):
+            names, means, lo, hi = [], [], [], []
+            for v in variants:
+                s = v["metrics"].get(key, {})
+                mean = s.get("mean")
+                ci = s.get("ci95") or [None, None]
+                if mean is None:
+                    continue
+                names.append(v["name"])
+                means.append(mean)
+                lo.append(mean - (ci[0] if ci[0] is not None else mean))
+                hi.append((ci[1] if ci[1] is not None else mean) - mean)
+            ax.barh(names, means, xerr=[lo, hi], color=["C%d" % i for i in range(len(names))], alpha=0.8)
+            ax.set_title(key, fontsize=9)
+            ax.grid(alpha=0.3, axis="x")
+        fig.suptitle("%s: mean and 95%% interval over %d seeds" % (cmp["name"], len(cmp["seeds"])), fontsize=10)
+        fig.tight_layout()
+        path = os.path.join(out, "metrics.png")
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        made.append(path)
+    runs = []
+    for v in variants:
+        first = v["runs"][0]["dir"]
+        db = os.path.join(cmp_dir, first, "run.db")
+        if os.path.exists(db):
+            runs.append((v["name"], load_series(db)))
+    if runs:
+        made += [plot_ee_tracking(runs, out, "EE tracking, seed %d: reference dashed, measured solid" % cmp["seeds"][0]),
+                 plot_tilt(runs, out), plot_solve_times(runs, out)]
+    return [m for m in made if m]
+
+
+def main():
+    if len(sys.argv) != 2:
+        print("usage: report.py RUN_OR_COMPARE_DIR", file=sys.stderr)
+        return 2
+    d = sys.argv[1]
+    if os.path.exists(os.path.join(d, "compare.json")):
+        made = report_compare(d)
+    elif os.path.exists(os.path.join(d, "run.db")):
+        made = report_run(d)
+    else:
+        print("error: %s is neither a run folder (run.db) nor a comparison folder (compare.json)" % d, file=sys.stderr)
+        return 2
+    for m in made:
+        print(m)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
