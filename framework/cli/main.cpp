@@ -1,4 +1,5 @@
 // The `amflow` command: run, check, graph, plugins.
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -240,6 +241,7 @@ int draw_plots(const fs::path& dir) {
   const std::string cmd = std::string(py ? py : "/usr/bin/python3") + " '" + script.string() + "' '" +
                           dir.string() + "'";
   const int st = std::system(cmd.c_str());
+  if (WIFEXITED(st) && WEXITSTATUS(st) == 2) return kExitInvalid;  // the script said why
   if (st != 0) {
     std::fprintf(stderr, "error: plotting failed (%s); it needs Debian's python3-matplotlib\n", cmd.c_str());
     return kExitRunFailed;
