@@ -1,12 +1,11 @@
 # The whole-body MPC follows the scripted approach-and-insert reference in the
-# indoor lab. The controller's state is the simulator's ground truth here
-# (mocap-quality state); swap in an estimator by changing two edges.
+# indoor lab, with the base state estimated from motion capture and the IMU.
 #   amflow run pipelines/track_indoor.yaml
 #   amflow run pipelines/track_indoor.yaml --set nodes.controller.params.horizon=30
 amflow: 1
 name: track_indoor
 description: whole-body MPC tracking the scripted peg-in-hole reference, indoors
-plugins: [sim_mujoco, task_peg, controller_wbmpc]
+plugins: [sim_mujoco, estimator_mocap, task_peg, controller_wbmpc]
 vars: { ctrl_rate: 100 }
 clock: { mode: sim, duration: 15.0, seed: 1 }
 nodes:
@@ -14,6 +13,9 @@ nodes:
     type: mujoco_sim
     rate: 1000
     params: { world: indoor, enable_lidar: false, enable_camera: false }
+  estimator:
+    type: mocap_estimator
+    trigger: imu
   reference:
     type: scripted_insertion
     rate: 10
@@ -27,7 +29,9 @@ nodes:
 edges:
   - sim.task           -> reference.task
   - sim.ee_pose        -> reference.ee_pose
-  - sim.ground_truth   -> controller.state
+  - sim.imu            -> estimator.imu
+  - sim.mocap          -> estimator.mocap
+  - estimator.state    -> controller.state
   - sim.joints         -> controller.joints
   - reference.ee_plan  -> controller.ee_reference
   - controller.command -> sim.command
@@ -35,4 +39,4 @@ edges:
   - reference.ee_plan  -> metrics.ee_reference
   - sim.ground_truth   -> metrics.base_state
   - sim.task           -> metrics.task
-record: [sim.ground_truth, sim.ee_pose, sim.task, metrics.ee_target, controller.command]
+record: [sim.ground_truth, estimator.state, sim.ee_pose, sim.task, metrics.ee_target, controller.command]
