@@ -24,10 +24,12 @@ add_executable(test_engine
   test_engine.cpp
   test_sdk.cpp
   test_cli.cpp
-  test_compare.cpp)
+  test_compare.cpp
+  test_shipped_pipelines.cpp)
 target_link_libraries(test_engine PRIVATE amflow_framework GTest::gtest_main SQLite::SQLite3 nlohmann_json::nlohmann_json)
 target_compile_definitions(test_engine PRIVATE ${test_defs})
-add_dependencies(test_engine ${AMFLOW_TEST_PLUGINS} amflow amflow_basic)
+add_dependencies(test_engine ${AMFLOW_TEST_PLUGINS} amflow amflow_basic amflow_sim_mujoco
+  amflow_task_peg amflow_controller_wbmpc amflow_estimator_mocap)
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 60)
 
 # The out-of-tree plugin example, built against a temporary install of amflow.

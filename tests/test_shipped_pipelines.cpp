@@ -1,0 +1,43 @@
+// Every pipeline shipped in pipelines/ (and every one of its variants)
+// loads, resolves against the built plugins, and configures: what users run
+// first must never rot.
+#include "test_support.hpp"
+
+namespace fs = std::filesystem;
+using namespace amflow;
+
+namespace {
+std::vector<std::string> shipped() {
+  std::vector<std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(std::string(AMFLOW_SOURCE_DIR) + "/pipelines"))
+    if (e.path().extension() == ".yaml" && e.path().parent_path().filename() != "common")
+      out.push_back(fs::relative(e.path(), std::string(AMFLOW_SOURCE_DIR) + "/pipelines").string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+class ShippedPipeline : public ::testing::TestWithParam<std::string> {};
+}  // namespace
+
+TEST_P(ShippedPipeline, ChecksWithEveryVariant) {
+  const fs::path file = fs::path(AMFLOW_SOURCE_DIR) / "pipelines" / GetParam();
+  std::unique_ptr<test::Loaded> l;
+  ASSERT_NO_THROW(l = test::load_file(file)) << test::config_error_of([&] { test::load_file(file); });
+  ASSERT_NO_THROW(Engine(l->graph, {}));
+  for (const auto& v : l->cfg.variants) {
+    LoadOptions o;
+    o.variant = v.name;
+    std::unique_ptr<test::Loaded> lv;
+    ASSERT_NO_THROW(lv = test::load_file(file, o)) << v.name << ": " << test::config_error_of([&] {
+      test::load_file(file, o);
+    });
+    EXPECT_NO_THROW(Engine(lv->graph, {})) << v.name;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Pipelines, ShippedPipeline, ::testing::ValuesIn(shipped()),
+                         [](const auto& info) {
+                           std::string n = info.param.substr(0, info.param.size() - 5);
+                           for (char& c : n)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return n;
+                         });
