@@ -58,7 +58,7 @@ add_subdirectory(sdk)
 add_subdirectory(framework)
 
 # Plugins: each can be switched off with -DAMFLOW_PLUGIN_<name>=OFF.
-set(AMFLOW_PLUGINS basic common_arm common_task sim_mujoco task_peg controller_wbmpc)
+set(AMFLOW_PLUGINS basic common_arm common_task sim_mujoco task_peg controller_wbmpc controller_ik)
 foreach(p IN LISTS AMFLOW_PLUGINS)
   option(AMFLOW_PLUGIN_${p} "Build plugin ${p}" ON)
   if(AMFLOW_PLUGIN_${p})
