@@ -1,0 +1,354 @@
+// The controller_ik plugin: the decoupled IK baseline the paper compares its
+// whole-body MPC against (ik_controller), and a base pose hold with the arm
+// at its nominal posture (base_hold). Same ports as the MPC node, so swapping
+// controllers is one YAML line. The control laws live in dls_ik / base_pd.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include "amflow/arm/arm_description.hpp"
+#include "amflow/math/plan_sampling.hpp"
+#include "amflow/math/rotation.hpp"
+#include "amflow/msgs/all.hpp"
+#include "amflow/plugin.hpp"
+#include "base_pd.hpp"
+#include "dls_ik.hpp"
+
+namespace amflow::ik {
+
+namespace {
+
+constexpr int kMaxDof = arm::kMaxJacobianDof;
+
+// Parameters shared by both nodes: the vehicle model and the base PD.
+void describe_base_pd(NodeSpec& s) {
+  const BasePdParams d;
+  s.param("mass", d.mass,
+          "total mass (vehicle + arm + gripper + stick); the default is the sim_mujoco "
+          "model's total mass (3.914 kg: 3.2 kg base link + 0.6 kg arm + EE parts)")
+      .unit("kg")
+      .range(0.1, 100.0);
+  s.param("inertia", std::vector<double>{d.inertia.x(), d.inertia.y(), d.inertia.z()},
+          "principal inertia about the COM, body frame; default: the sim's base link "
+          "(0.035, 0.035, 0.064) plus the arm's link and EE masses at q_nominal as point masses "
+          "about the balanced COM; MuJoCo's mass matrix at the start pose gives 0.052, 0.288, "
+          "0.302 about the base origin")
+      .unit("kg m^2")
+      .size(3);
+  s.param("kp_position", d.kp_position, "position stiffness per unit mass")
+      .unit("1/s^2")
+      .range(0, 1e3);
+  s.param("kd_position", d.kd_position, "velocity damping per unit mass").unit("1/s").range(0, 1e3);
+  s.param("kp_attitude", d.kp_attitude, "attitude stiffness per unit inertia")
+      .unit("1/s^2")
+      .range(0, 1e4);
+  s.param("kd_attitude", d.kd_attitude, "angular-rate damping per unit inertia")
+      .unit("1/s")
+      .range(0, 1e3);
+  s.param("max_force", d.max_force, "norm limit of f (world, gravity excluded)")
+      .unit("N")
+      .range(0.0, 1e3);
+  s.param("max_torque", d.max_torque, "norm limit of tau (body)").unit("N m").range(0.0, 1e3);
+  s.param("q0", arm::default_arm().q_nominal,
+          "nominal arm posture (default: default_arm().q_nominal)")
+      .unit("rad")
+      .size(static_cast<std::size_t>(arm::default_arm().dof()));
+}
+
+std::array<double, kMaxDof> to_array(const std::vector<double>& v) {
+  std::array<double, kMaxDof> a{};
+  std::copy_n(v.begin(), std::min<std::size_t>(v.size(), kMaxDof), a.begin());
+  return a;
+}
+
+bool finite(const BaseWrench& w) { return w.f.allFinite() && w.tau.allFinite(); }
+
+}  // namespace
+
+/// Base of both nodes: reads the parameters describe_base_pd declared.
+class PdNode : public Node {
+ protected:
+  BasePdParams read_base_pd() const {
+    BasePdParams p;
+    p.mass = param<double>("mass");
+    const auto I = param<std::vector<double>>("inertia");
+    for (double v : I)
+      if (!(v > 0)) throw ConfigError("inertia", "inertia: every component must be > 0 kg m^2");
+    p.inertia = {I[0], I[1], I[2]};
+    p.kp_position = param<double>("kp_position");
+    p.kd_position = param<double>("kd_position");
+    p.kp_attitude = param<double>("kp_attitude");
+    p.kd_attitude = param<double>("kd_attitude");
+    p.max_force = param<double>("max_force");
+    p.max_torque = param<double>("max_torque");
+    return p;
+  }
+};
+
+/// The decoupled IK baseline: base PD to the pose from which the arm reaches
+/// the EE reference in q0; arm joints from DLS IK on the measured base pose.
+class IkController final : public PdNode {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc(
+         "Decoupled IK baseline: samples the EE plan, flies the level base (yaw following the "
+         "EE reference) to where the arm reaches the target in its nominal posture q0 (saturated "
+         "position and attitude PD), and sets the arm joints by damped-least-squares IK on the "
+         "measured base pose (joint limits, rate limit). Without a plan it holds the first "
+         "measured pose with the arm at q0.")
+        .default_rate(200.0)
+        .input<msgs::BaseState>("state", "base state (p, v world; eta ZYX; omega body)")
+        .input<msgs::JointState>("joints", "arm joint encoders, from the base")
+        .input<msgs::EePlan>("ee_reference", "EE plan (world_T_ee targets)")
+        .output<msgs::WholeBodyCommand>("command", "u = [f (world), tau (body), q_ref]");
+    describe_base_pd(s);
+    const DlsIkOptions d;
+    s.param("ik_damping", d.damping, "DLS damping lambda").range(1e-6, 10.0);
+    s.param("ik_iterations", d.iterations, "DLS steps per control step").range(1, 50);
+    s.param("ik_position_weight", d.position_weight, "weight of the EE position residual")
+        .unit("1/m")
+        .range(0.0, 1e3);
+    s.param("ik_orientation_weight", d.orientation_weight,
+            "weight of the EE orientation residual (log map)")
+        .unit("1/rad")
+        .range(0.0, 1e3);
+    s.param("ik_posture_weight", d.posture_weight, "weight pulling q towards q0")
+        .unit("1/rad")
+        .range(0.0, 1e3);
+    s.param("max_joint_speed", 3.0,
+            "rate limit of q_ref (default: the servos' max_velocity in default_arm())")
+        .unit("rad/s")
+        .range(0.01, 100.0);
+    s.param("joint_integral_gain", 2.0,
+            "integral action on q_ref - q_measured that cancels the servos' steady sag under "
+            "gravity (0: off)")
+        .unit("1/s")
+        .range(0.0, 50.0);
+    s.param("max_joint_offset", 0.15, "anti-windup limit of that integral offset per joint")
+        .unit("rad")
+        .range(0.0, 1.0);
+    s.param("velocity_feedforward", true,
+            "feed the base target's velocity (central difference of the sampled plan) forward");
+  }
+
+  void configure() override {
+    state_ = input<msgs::BaseState>("state");
+    joints_ = input<msgs::JointState>("joints");
+    ref_ = input<msgs::EePlan>("ee_reference");
+    cmd_ = output<msgs::WholeBodyCommand>("command");
+    pd_ = BasePd(read_base_pd());
+    const arm::ArmDescription& arm = arm::default_arm();
+    dof_ = arm.dof();
+    const auto q0 = param<std::vector<double>>("q0");
+    DlsIkOptions o;
+    o.damping = param<double>("ik_damping");
+    o.iterations = param<int>("ik_iterations");
+    o.position_weight = param<double>("ik_position_weight");
+    o.orientation_weight = param<double>("ik_orientation_weight");
+    o.posture_weight = param<double>("ik_posture_weight");
+    ik_.emplace(arm, q0, o);
+    q0_ = to_array(q0);
+    ik_->clamp_to_limits(q0_.data());
+    base_T_ee0_ = arm::forward_kinematics(arm, q0_.data());
+    max_speed_ = param<double>("max_joint_speed");
+    feedforward_ = param<bool>("velocity_feedforward");
+    ki_joint_ = param<double>("joint_integral_gain");
+    max_offset_ = param<double>("max_joint_offset");
+    period_ = context().rate() > 0 ? 1.0 / context().rate() : 0.005;
+  }
+
+  void step(Time now) override {
+    const auto st = state_.latest();
+    const auto js = joints_.latest();
+    if (!st || !js || static_cast<int>(js->position.size()) != dof_) return;
+    if (!st->p.allFinite() || !st->v.allFinite() || !st->eta.allFinite() || !st->omega.allFinite())
+      return;
+    if (!started_) {
+      // Start from the measured arm: no jump in q_ref; hold here until a plan comes.
+      for (int i = 0; i < dof_; ++i) {
+        const double q = js->position[static_cast<std::size_t>(i)];
+        q_ref_[static_cast<std::size_t>(i)] =
+            std::isfinite(q) ? q : q0_[static_cast<std::size_t>(i)];
+      }
+      ik_->clamp_to_limits(q_ref_.data());
+      q_ik_ = q_ref_;
+      hold_ = {st->p, st->eta.z()};
+      started_ = true;
+      last_ = now;
+    }
+    const double dt = now > last_ ? (now - last_).seconds() : period_;
+    last_ = now;
+
+    const auto plan = ref_.latest();
+    math::EeTarget tgt;
+    if (plan) tgt = math::sample_plan(*plan, now);
+    LevelPose base_des = hold_;
+    Eigen::Vector3d v_des = Eigen::Vector3d::Zero();
+    std::array<double, kMaxDof> q_goal = q0_;
+    if (tgt.valid) {
+      const Eigen::Matrix3d R_des = tgt.orientation.toRotationMatrix();
+      base_des = base_target_for_ee(base_T_ee0_, tgt.position, R_des);
+      if (feedforward_) {
+        const Time h = Time::from_seconds(kFeedforwardHalfSpan);
+        const auto a = math::sample_plan(*plan, Time{now.ns - h.ns});
+        const auto b = math::sample_plan(*plan, Time{now.ns + h.ns});
+        const auto pa =
+            base_target_for_ee(base_T_ee0_, a.position, a.orientation.toRotationMatrix());
+        const auto pb =
+            base_target_for_ee(base_T_ee0_, b.position, b.orientation.toRotationMatrix());
+        v_des = (pb.position - pa.position) / (2.0 * kFeedforwardHalfSpan);
+      }
+      const DlsIkResult r = ik_->solve(st->p, st->eta, tgt.position, R_des, q_ik_.data());
+      if (r.finite) {
+        q_goal = q_ik_;
+        ++ik_solves_;
+        sum_pos_res_ += r.position_error;
+        sum_ori_res_ += r.orientation_error;
+        max_pos_res_ = std::max(max_pos_res_, r.position_error);
+      } else {
+        // Keep the last q_ref and restart the iteration from it next time.
+        ++ik_failures_;
+        q_goal = q_ref_;
+        q_ik_ = q_ref_;
+      }
+      gripper_ = tgt.gripper_width;
+    } else {
+      ++hold_steps_;
+    }
+    const double dq_max = max_speed_ * dt;
+    for (int i = 0; i < dof_; ++i) {
+      const auto iu = static_cast<std::size_t>(i);
+      q_ref_[iu] += std::clamp(q_goal[iu] - q_ref_[iu], -dq_max, dq_max);
+      // The position servos sag under gravity (q settles below q_ref): integrate
+      // the measured shortfall into an offset, bounded against wind-up in contact.
+      const double q_meas = js->position[iu];
+      if (std::isfinite(q_meas))
+        offset_[iu] = std::clamp(offset_[iu] + ki_joint_ * dt * (q_ref_[iu] - q_meas), -max_offset_,
+                                 max_offset_);
+      q_cmd_[iu] = std::clamp(q_ref_[iu] + offset_[iu], ik_->lower(i), ik_->upper(i));
+    }
+    if (!v_des.allFinite()) v_des.setZero();
+    const BaseWrench w = pd_.compute(*st, base_des.position, v_des, base_des.yaw);
+    if (!finite(w)) {
+      ++nonfinite_;
+      return;  // never publish NaN; the simulator keeps the previous command
+    }
+    ++steps_;
+    force_sat_ += w.force_saturated ? 1 : 0;
+    torque_sat_ += w.torque_saturated ? 1 : 0;
+    auto m = cmd_.loan();
+    m->stamp = now;
+    m->f = w.f;
+    m->tau = w.tau;
+    m->q_ref.resize(static_cast<std::size_t>(dof_));  // pooled: allocates only while filling
+    std::copy_n(q_cmd_.begin(), dof_, m->q_ref.begin());
+    m->gripper_width = gripper_;
+    cmd_.publish(std::move(m));
+  }
+
+  void stop() override {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double n = static_cast<double>(ik_solves_);
+    const std::string p = name() + ".";
+    set_metric(p + "ik_residual_mean", ik_solves_ ? sum_pos_res_ / n : nan);
+    set_metric(p + "ik_residual_max", ik_solves_ ? max_pos_res_ : nan);
+    set_metric(p + "ik_orientation_residual_mean", ik_solves_ ? sum_ori_res_ / n : nan);
+    set_metric(p + "ik_failures", static_cast<double>(ik_failures_));
+    set_metric(p + "hold_steps", static_cast<double>(hold_steps_));
+    set_metric(p + "nonfinite_commands_dropped", static_cast<double>(nonfinite_));
+    const double s = static_cast<double>(std::max<long>(steps_, 1));
+    set_metric(p + "force_saturated_fraction", static_cast<double>(force_sat_) / s);
+    set_metric(p + "torque_saturated_fraction", static_cast<double>(torque_sat_) / s);
+  }
+
+ private:
+  static constexpr double kFeedforwardHalfSpan = 0.02;  // s
+  Input<msgs::BaseState> state_;
+  Input<msgs::JointState> joints_;
+  Input<msgs::EePlan> ref_;
+  Output<msgs::WholeBodyCommand> cmd_;
+  BasePd pd_;
+  std::optional<DlsIk> ik_;
+  int dof_ = 0;
+  std::array<double, kMaxDof> q0_{}, q_ref_{}, q_ik_{}, offset_{}, q_cmd_{};
+  Eigen::Isometry3d base_T_ee0_ = Eigen::Isometry3d::Identity();
+  double max_speed_ = 3.0, period_ = 0.005, gripper_ = 0.0, ki_joint_ = 2.0, max_offset_ = 0.15;
+  bool feedforward_ = true, started_ = false;
+  LevelPose hold_;
+  Time last_;
+  long steps_ = 0, ik_solves_ = 0, ik_failures_ = 0, hold_steps_ = 0, nonfinite_ = 0;
+  long force_sat_ = 0, torque_sat_ = 0;
+  double sum_pos_res_ = 0, sum_ori_res_ = 0, max_pos_res_ = 0;
+};
+
+/// Holds a level base pose with the arm at q0.
+class BaseHold final : public PdNode {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc(
+         "Holds the base at a level pose (target position, yaw) with a saturated position and "
+         "attitude PD, the arm at its nominal posture q0.")
+        .default_rate(200.0)
+        .input<msgs::BaseState>("state", "base state (p, v world; eta ZYX; omega body)")
+        .input<msgs::JointState>("joints", "arm joint encoders (unused; for port compatibility)",
+                                 InputOptions{.required = false})
+        .output<msgs::WholeBodyCommand>("command", "u = [f (world), tau (body), q_ref = q0]");
+    s.param("target", std::vector<double>{0.1, 0.0, 1.45},
+            "base position to hold, world (default: sim_mujoco's start without randomize)")
+        .unit("m")
+        .size(3);
+    s.param("yaw", 0.0, "yaw to hold").unit("rad").range(-M_PI, M_PI);
+    s.param("hold_initial_pose", false,
+            "hold the first measured position and yaw instead of target/yaw");
+    s.param("gripper_width", 0.02, "commanded gripper opening").unit("m").range(0.0, 0.2);
+    describe_base_pd(s);
+  }
+
+  void configure() override {
+    state_ = input<msgs::BaseState>("state");
+    cmd_ = output<msgs::WholeBodyCommand>("command");
+    pd_ = BasePd(read_base_pd());
+    const auto t = param<std::vector<double>>("target");
+    target_ = {Eigen::Vector3d(t[0], t[1], t[2]), param<double>("yaw")};
+    from_first_ = param<bool>("hold_initial_pose");
+    q0_ = param<std::vector<double>>("q0");
+    gripper_ = param<double>("gripper_width");
+  }
+
+  void step(Time now) override {
+    const auto st = state_.latest();
+    if (!st) return;
+    if (from_first_ && !latched_) {
+      target_ = {st->p, st->eta.z()};
+      latched_ = true;
+    }
+    const BaseWrench w = pd_.compute(*st, target_.position, Eigen::Vector3d::Zero(), target_.yaw);
+    if (!finite(w)) return;
+    max_error_ = std::max(max_error_, (st->p - target_.position).norm());
+    auto m = cmd_.loan();
+    m->stamp = now;
+    m->f = w.f;
+    m->tau = w.tau;
+    m->q_ref.assign(q0_.begin(), q0_.end());  // pooled: allocates only while filling
+    m->gripper_width = gripper_;
+    cmd_.publish(std::move(m));
+  }
+
+  void stop() override { set_metric(name() + ".max_position_error", max_error_); }
+
+ private:
+  Input<msgs::BaseState> state_;
+  Output<msgs::WholeBodyCommand> cmd_;
+  BasePd pd_;
+  LevelPose target_;
+  bool from_first_ = false, latched_ = false;
+  std::vector<double> q0_;
+  double gripper_ = 0.02, max_error_ = 0.0;
+};
+
+}  // namespace amflow::ik
+
+AMFLOW_PLUGIN(controller_ik, "0.1.0", amflow::node_type<amflow::ik::IkController>("ik_controller"),
+              amflow::node_type<amflow::ik::BaseHold>("base_hold"));

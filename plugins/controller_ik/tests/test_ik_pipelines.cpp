@@ -1,0 +1,67 @@
+// End to end through the real loader and engine: base_hold hovering indoors
+// and the IK baseline inserting the stick with the scripted reference.
+#include <cmath>
+#include <string>
+
+#include "test_support.hpp"
+
+using namespace amflow;
+
+namespace {
+// ground_truth as the controller's state: the estimators come later.
+std::string insertion_pipeline(double duration) {
+  return R"(amflow: 1
+plugins: [sim_mujoco, task_peg, controller_ik]
+clock: { mode: sim, duration: )" +
+         std::to_string(duration) + R"(, seed: 1 }
+nodes:
+  sim:
+    type: mujoco_sim
+    rate: 1000
+    params: { world: indoor, enable_lidar: false, enable_camera: false }
+  plan: { type: scripted_insertion, rate: 10 }
+  ctrl: { type: ik_controller, rate: 200 }
+  eval: { type: task_metrics, rate: 100 }
+edges:
+  - sim.ground_truth -> ctrl.state
+  - sim.joints -> ctrl.joints
+  - plan.ee_plan -> ctrl.ee_reference
+  - ctrl.command -> sim.command
+  - sim.task -> plan.task
+  - sim.ee_pose -> plan.ee_pose
+  - sim.ee_pose -> eval.ee_pose
+  - plan.ee_plan -> eval.ee_reference
+  - sim.ground_truth -> eval.base_state
+  - sim.task -> eval.task
+)";
+}
+}  // namespace
+
+TEST(IkPipelines, HoverIndoorHoldsTheBaseWithinTwoCentimetres) {
+  auto l = test::load_file(std::string(AMFLOW_SOURCE_DIR) + "/pipelines/hover_indoor.yaml");
+  const RunResult r = l->run();
+  ASSERT_EQ(r.status, RunStatus::kCompleted) << r.message;
+  EXPECT_NEAR(r.sim_time.seconds(), 5.0, 0.01);
+  EXPECT_LT(r.metrics.at("hold.max_position_error"), 0.02);
+}
+
+TEST(IkPipelines, IkControllerInsertsTheStickOnTenSeeds) {
+  // The scripted path ends its insertion at ~8-9 s on these seeds; 12 s
+  // leaves a margin. Every seed checked so far succeeds.
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u, 5u, 6u, 7u, 8u, 9u, 10u}) {
+    LoadOptions o;
+    o.seed = seed;
+    auto l = test::load_text(insertion_pipeline(12.0), o);
+    const RunResult r = l->run();
+    ASSERT_EQ(r.status, RunStatus::kCompleted) << r.message;
+    std::printf(
+        "seed %llu: success %g insertion_time %.2f norm_ee_error %.4f max_tilt_deg %.2f "
+        "ik_residual_mean %.4f\n",
+        static_cast<unsigned long long>(seed), r.metrics.at("success"),
+        r.metrics.at("insertion_time"), r.metrics.at("norm_ee_error"), r.metrics.at("max_tilt_deg"),
+        r.metrics.at("ctrl.ik_residual_mean"));
+    EXPECT_EQ(r.metrics.at("success"), 1.0) << "seed " << seed;
+    EXPECT_LT(r.metrics.at("max_tilt_deg"), 4.0) << "seed " << seed;
+    EXPECT_EQ(r.metrics.at("ctrl.ik_failures"), 0.0) << "seed " << seed;
+  }
+}
