@@ -326,7 +326,8 @@ class BaseHold final : public PdNode {
     }
     const BaseWrench w = pd_.compute(*st, target_.position, Eigen::Vector3d::Zero(), target_.yaw);
     if (!finite(w)) return;
-    max_error_ = std::max(max_error_, (st->p - target_.position).norm());
+    last_error_ = (st->p - target_.position).norm();
+    max_error_ = std::max(max_error_, last_error_);
     auto m = cmd_.loan();
     m->stamp = now;
     m->f = w.f;
@@ -336,7 +337,10 @@ class BaseHold final : public PdNode {
     cmd_.publish(std::move(m));
   }
 
-  void stop() override { set_metric(name() + ".max_position_error", max_error_); }
+  void stop() override {
+    set_metric(name() + ".max_position_error", max_error_);
+    set_metric(name() + ".final_position_error", last_error_);
+  }
 
  private:
   Input<msgs::BaseState> state_;
@@ -345,7 +349,7 @@ class BaseHold final : public PdNode {
   LevelPose target_;
   bool from_first_ = false, latched_ = false;
   std::vector<double> q0_;
-  double gripper_ = 0.02, max_error_ = 0.0;
+  double gripper_ = 0.02, max_error_ = 0.0, last_error_ = 0.0;
 };
 
 }  // namespace amflow::ik

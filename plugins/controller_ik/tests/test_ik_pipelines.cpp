@@ -38,11 +38,42 @@ edges:
 }  // namespace
 
 TEST(IkPipelines, HoverIndoorHoldsTheBaseWithinTwoCentimetres) {
-  auto l = test::load_file(std::string(AMFLOW_SOURCE_DIR) + "/pipelines/hover_indoor.yaml");
+  const std::string file = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/hover_indoor.yaml";
+  auto l = test::load_file(file);
   const RunResult r = l->run();
   ASSERT_EQ(r.status, RunStatus::kCompleted) << r.message;
   EXPECT_NEAR(r.sim_time.seconds(), 5.0, 0.01);
   EXPECT_LT(r.metrics.at("hold.max_position_error"), 0.02);
+}
+
+TEST(IkPipelines, BaseHoldRejectsIndoorGustsThatMoveTheUncontrolledVehicle) {
+  // Indoors the start is a steady hover, so holding it proves little: switch
+  // the sim's gusts on and compare with the same gusts and no controller.
+  const std::string file = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/hover_indoor.yaml";
+  LoadOptions o;
+  o.sets = {"nodes.sim.params.wind=on"};
+  const RunResult held = test::load_file(file, o)->run();
+  o.sets.push_back("nodes.hold.params.max_force=0");
+  o.sets.push_back("nodes.hold.params.max_torque=0");
+  const RunResult open_loop = test::load_file(file, o)->run();
+  ASSERT_EQ(held.status, RunStatus::kCompleted) << held.message;
+  ASSERT_EQ(open_loop.status, RunStatus::kCompleted) << open_loop.message;
+  std::printf("wind: held max error %.4f m, open loop %.4f m\n",
+              held.metrics.at("hold.max_position_error"),
+              open_loop.metrics.at("hold.max_position_error"));
+  EXPECT_LT(held.metrics.at("hold.max_position_error"), 0.05);
+  EXPECT_GT(open_loop.metrics.at("hold.max_position_error"),
+            2.0 * held.metrics.at("hold.max_position_error"));
+}
+
+TEST(IkPipelines, BaseHoldFliesToAnOffsetTargetAndSettles) {
+  const std::string file = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/hover_indoor.yaml";
+  LoadOptions o;
+  o.sets = {"nodes.hold.params.target=[0.2, -0.1, 1.55]", "nodes.hold.params.yaw=0.3"};
+  const RunResult r = test::load_file(file, o)->run();
+  ASSERT_EQ(r.status, RunStatus::kCompleted) << r.message;
+  EXPECT_NEAR(r.metrics.at("hold.max_position_error"), std::sqrt(0.03), 1e-3);  // the start
+  EXPECT_LT(r.metrics.at("hold.final_position_error"), 0.01);
 }
 
 TEST(IkPipelines, IkControllerInsertsTheStickOnTenSeeds) {
