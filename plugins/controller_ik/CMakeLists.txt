@@ -13,6 +13,10 @@ if(AMFLOW_BUILD_TESTS)
   add_executable(test_controller_ik tests/test_dls_ik.cpp tests/test_base_pd.cpp)
   target_link_libraries(test_controller_ik PRIVATE amflow_ik_core GTest::gtest_main)
   gtest_discover_tests(test_controller_ik TEST_PREFIX "controller_ik.")
+  # Own binary: it replaces the global operator new to count allocations.
+  add_executable(test_controller_ik_alloc tests/test_no_allocation.cpp)
+  target_link_libraries(test_controller_ik_alloc PRIVATE amflow_ik_core GTest::gtest_main)
+  gtest_discover_tests(test_controller_ik_alloc TEST_PREFIX "controller_ik.")
 
   # Closed loop through the real engine and loader: needs the simulator and
   # task plugins built next to this one.
