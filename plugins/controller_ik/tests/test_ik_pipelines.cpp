@@ -1,6 +1,7 @@
 // End to end through the real loader and engine: base_hold hovering indoors
 // and the IK baseline inserting the stick with the scripted reference.
 #include <cmath>
+#include <regex>
 #include <string>
 
 #include "test_support.hpp"
@@ -95,4 +96,18 @@ TEST(IkPipelines, IkControllerInsertsTheStickOnTenSeeds) {
     EXPECT_LT(r.metrics.at("max_tilt_deg"), 4.0) << "seed " << seed;
     EXPECT_EQ(r.metrics.at("ctrl.ik_failures"), 0.0) << "seed " << seed;
   }
+}
+
+TEST(IkPipelines, NonPositiveInertiaIsRejectedAtTheParameter) {
+  const std::string file = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/hover_indoor.yaml";
+  LoadOptions o;
+  o.sets = {"nodes.hold.params.inertia=[0.05, 0.0, 0.3]"};
+  const std::string what = test::config_error_of([&] {
+    auto l = test::load_file(file, o);
+    Engine engine(l->graph, {});  // configure() runs here
+  });
+  EXPECT_TRUE(std::regex_search(
+      what, std::regex("nodes.hold.params.inertia: configure failed: inertia: every component "
+                       "must be > 0 kg m\\^2")))
+      << what;
 }
