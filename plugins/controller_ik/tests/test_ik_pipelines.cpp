@@ -9,37 +9,13 @@
 using namespace amflow;
 
 namespace {
-// ground_truth as the controller's state: the estimators come later.
-std::string insertion_pipeline(double duration) {
-  return R"(amflow: 1
-plugins: [sim_mujoco, task_peg, controller_ik]
-clock: { mode: sim, duration: )" +
-         std::to_string(duration) + R"(, seed: 1 }
-nodes:
-  sim:
-    type: mujoco_sim
-    rate: 1000
-    params: { world: indoor, enable_lidar: false, enable_camera: false }
-  plan: { type: scripted_insertion, rate: 10 }
-  ctrl: { type: ik_controller, rate: 200 }
-  eval: { type: task_metrics, rate: 100 }
-edges:
-  - sim.ground_truth -> ctrl.state
-  - sim.joints -> ctrl.joints
-  - plan.ee_plan -> ctrl.ee_reference
-  - ctrl.command -> sim.command
-  - sim.task -> plan.task
-  - sim.ee_pose -> plan.ee_pose
-  - sim.ee_pose -> eval.ee_pose
-  - plan.ee_plan -> eval.ee_reference
-  - sim.ground_truth -> eval.base_state
-  - sim.task -> eval.task
-)";
+std::string source_file(const std::string& rel) {
+  return std::string(AMFLOW_SOURCE_DIR) + "/" + rel;
 }
 }  // namespace
 
 TEST(IkPipelines, HoverIndoorHoldsTheBaseWithinTwoCentimetres) {
-  const std::string file = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/hover_indoor.yaml";
+  const std::string file = source_file("pipelines/hover_indoor.yaml");
   auto l = test::load_file(file);
   const RunResult r = l->run();
   ASSERT_EQ(r.status, RunStatus::kCompleted) << r.message;
@@ -50,7 +26,7 @@ TEST(IkPipelines, HoverIndoorHoldsTheBaseWithinTwoCentimetres) {
 TEST(IkPipelines, BaseHoldRejectsIndoorGustsThatMoveTheUncontrolledVehicle) {
   // Indoors the start is a steady hover, so holding it proves little: switch
   // the sim's gusts on and compare with the same gusts and no controller.
-  const std::string file = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/hover_indoor.yaml";
+  const std::string file = source_file("pipelines/hover_indoor.yaml");
   LoadOptions o;
   o.sets = {"nodes.sim.params.wind=on"};
   const RunResult held = test::load_file(file, o)->run();
@@ -68,7 +44,7 @@ TEST(IkPipelines, BaseHoldRejectsIndoorGustsThatMoveTheUncontrolledVehicle) {
 }
 
 TEST(IkPipelines, BaseHoldFliesToAnOffsetTargetAndSettles) {
-  const std::string file = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/hover_indoor.yaml";
+  const std::string file = source_file("pipelines/hover_indoor.yaml");
   LoadOptions o;
   o.sets = {"nodes.hold.params.target=[0.2, -0.1, 1.55]", "nodes.hold.params.yaw=0.3"};
   const RunResult r = test::load_file(file, o)->run();
@@ -78,12 +54,14 @@ TEST(IkPipelines, BaseHoldFliesToAnOffsetTargetAndSettles) {
 }
 
 TEST(IkPipelines, IkControllerInsertsTheStickOnTenSeeds) {
-  // The scripted path ends its insertion at ~8-9 s on these seeds; 12 s
-  // leaves a margin. Every seed checked so far succeeds.
+  // The README's pipeline (ground truth as the state: the estimators come
+  // later). The scripted path ends its insertion at ~8-9 s on these seeds;
+  // its 12 s leave a margin. Every seed checked so far succeeds.
   for (std::uint64_t seed : {1u, 2u, 3u, 4u, 5u, 6u, 7u, 8u, 9u, 10u}) {
     LoadOptions o;
     o.seed = seed;
-    auto l = test::load_text(insertion_pipeline(12.0), o);
+    auto l =
+        test::load_file(source_file("plugins/controller_ik/pipelines/peg_insertion_ik.yaml"), o);
     const RunResult r = l->run();
     ASSERT_EQ(r.status, RunStatus::kCompleted) << r.message;
     std::printf(
@@ -99,7 +77,7 @@ TEST(IkPipelines, IkControllerInsertsTheStickOnTenSeeds) {
 }
 
 TEST(IkPipelines, NonPositiveInertiaIsRejectedAtTheParameter) {
-  const std::string file = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/hover_indoor.yaml";
+  const std::string file = source_file("pipelines/hover_indoor.yaml");
   LoadOptions o;
   o.sets = {"nodes.hold.params.inertia=[0.05, 0.0, 0.3]"};
   const std::string what = test::config_error_of([&] {

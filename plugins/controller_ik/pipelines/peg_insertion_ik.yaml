@@ -1,8 +1,8 @@
 # Peg-in-hole with the decoupled IK baseline on the true state: the scripted
 # reference, the simulator, the paper's metrics. Swap `ctrl` for the MPC node
 # (same ports) to compare.
-#   amflow run pipelines/peg_insertion_ik.yaml --seed 3
-#   amflow run pipelines/peg_insertion_ik.yaml --set nodes.sim.params.world=outdoor_field
+#   amflow run plugins/controller_ik/pipelines/peg_insertion_ik.yaml --seed 3
+#   amflow run plugins/controller_ik/pipelines/peg_insertion_ik.yaml --set nodes.sim.params.world=outdoor_field
 amflow: 1
 name: peg_insertion_ik
 description: scripted peg-in-hole with ik_controller (ground-truth state)
