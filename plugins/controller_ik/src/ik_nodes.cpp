@@ -15,6 +15,7 @@
 #include "amflow/plugin.hpp"
 #include "base_pd.hpp"
 #include "dls_ik.hpp"
+#include "joint_reference.hpp"
 
 namespace amflow::ik {
 
@@ -152,10 +153,17 @@ class IkController final : public PdNode {
     q0_ = to_array(q0);
     ik_->clamp_to_limits(q0_.data());
     base_T_ee0_ = arm::forward_kinematics(arm, q0_.data());
-    max_speed_ = param<double>("max_joint_speed");
     feedforward_ = param<bool>("velocity_feedforward");
-    ki_joint_ = param<double>("joint_integral_gain");
-    max_offset_ = param<double>("max_joint_offset");
+    JointReferenceOptions jo;
+    jo.max_speed = param<double>("max_joint_speed");
+    jo.integral_gain = param<double>("joint_integral_gain");
+    jo.max_offset = param<double>("max_joint_offset");
+    std::array<double, kMaxDof> lo{}, hi{};
+    for (int i = 0; i < dof_; ++i) {
+      lo[static_cast<std::size_t>(i)] = ik_->lower(i);
+      hi[static_cast<std::size_t>(i)] = ik_->upper(i);
+    }
+    joint_ref_.emplace(dof_, lo.data(), hi.data(), jo);
     period_ = context().rate() > 0 ? 1.0 / context().rate() : 0.005;
   }
 
@@ -167,13 +175,14 @@ class IkController final : public PdNode {
       return;
     if (!started_) {
       // Start from the measured arm: no jump in q_ref; hold here until a plan comes.
+      std::array<double, kMaxDof> q{};
       for (int i = 0; i < dof_; ++i) {
-        const double q = js->position[static_cast<std::size_t>(i)];
-        q_ref_[static_cast<std::size_t>(i)] =
-            std::isfinite(q) ? q : q0_[static_cast<std::size_t>(i)];
+        const auto iu = static_cast<std::size_t>(i);
+        q[iu] = std::isfinite(js->position[iu]) ? js->position[iu] : q0_[iu];
       }
-      ik_->clamp_to_limits(q_ref_.data());
-      q_ik_ = q_ref_;
+      joint_ref_->reset(q.data());
+      q_ik_ = q;
+      ik_->clamp_to_limits(q_ik_.data());
       hold_ = {st->p, st->eta.z()};
       started_ = true;
       last_ = now;
@@ -210,25 +219,16 @@ class IkController final : public PdNode {
       } else {
         // Keep the last q_ref and restart the iteration from it next time.
         ++ik_failures_;
-        q_goal = q_ref_;
-        q_ik_ = q_ref_;
+        std::copy_n(joint_ref_->reference(), dof_, q_goal.begin());
+        q_ik_ = q_goal;
       }
       gripper_ = tgt.gripper_width;
     } else {
       ++hold_steps_;
     }
-    const double dq_max = max_speed_ * dt;
-    for (int i = 0; i < dof_; ++i) {
-      const auto iu = static_cast<std::size_t>(i);
-      q_ref_[iu] += std::clamp(q_goal[iu] - q_ref_[iu], -dq_max, dq_max);
-      // The position servos sag under gravity (q settles below q_ref): integrate
-      // the measured shortfall into an offset, bounded against wind-up in contact.
-      const double q_meas = js->position[iu];
-      if (std::isfinite(q_meas))
-        offset_[iu] = std::clamp(offset_[iu] + ki_joint_ * dt * (q_ref_[iu] - q_meas), -max_offset_,
-                                 max_offset_);
-      q_cmd_[iu] = std::clamp(q_ref_[iu] + offset_[iu], ik_->lower(i), ik_->upper(i));
-    }
+    // The servos sag under gravity (q settles below q_ref): JointReference
+    // integrates the measured shortfall into a bounded offset.
+    joint_ref_->update(q_goal.data(), js->position.data(), dt);
     if (!v_des.allFinite()) v_des.setZero();
     const BaseWrench w = pd_.compute(*st, base_des.position, v_des, base_des.yaw);
     if (!finite(w)) {
@@ -243,7 +243,7 @@ class IkController final : public PdNode {
     m->f = w.f;
     m->tau = w.tau;
     m->q_ref.resize(static_cast<std::size_t>(dof_));  // pooled: allocates only while filling
-    std::copy_n(q_cmd_.begin(), dof_, m->q_ref.begin());
+    std::copy_n(joint_ref_->command(), dof_, m->q_ref.begin());
     m->gripper_width = gripper_;
     cmd_.publish(std::move(m));
   }
@@ -272,9 +272,10 @@ class IkController final : public PdNode {
   BasePd pd_;
   std::optional<DlsIk> ik_;
   int dof_ = 0;
-  std::array<double, kMaxDof> q0_{}, q_ref_{}, q_ik_{}, offset_{}, q_cmd_{};
+  std::array<double, kMaxDof> q0_{}, q_ik_{};
+  std::optional<JointReference> joint_ref_;
   Eigen::Isometry3d base_T_ee0_ = Eigen::Isometry3d::Identity();
-  double max_speed_ = 3.0, period_ = 0.005, gripper_ = 0.0, ki_joint_ = 2.0, max_offset_ = 0.15;
+  double period_ = 0.005, gripper_ = 0.0;
   bool feedforward_ = true, started_ = false;
   LevelPose hold_;
   Time last_;

@@ -1,5 +1,5 @@
 // The per-step work of ik_controller (plan sampling, base target, base PD,
-// DLS IK) must not touch the heap. This binary replaces the global operator
+// DLS IK, joint reference) must not touch the heap. This binary replaces the global operator
 // new to count allocations inside a window.
 #include <gtest/gtest.h>
 
@@ -12,6 +12,7 @@
 #include "amflow/math/plan_sampling.hpp"
 #include "base_pd.hpp"
 #include "dls_ik.hpp"
+#include "joint_reference.hpp"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -60,6 +61,13 @@ TEST(IkRealTime, ControlStepDoesNotAllocate) {
   s.p = {0.3, 0.1, 1.5};
   s.eta = {0.02, -0.01, 0.1};
   std::vector<double> q = a.q_nominal;
+  std::vector<double> lo, hi;
+  for (const auto& j : a.joints) {
+    lo.push_back(j.lower);
+    hi.push_back(j.upper);
+  }
+  ik::JointReference joint_ref(a.dof(), lo.data(), hi.data());
+  joint_ref.reset(q.data());
   // The counter counts at all.
   g_counting = true;
   {
@@ -78,7 +86,8 @@ TEST(IkRealTime, ControlStepDoesNotAllocate) {
     const ik::LevelPose b = ik::base_target_for_ee(T0, tgt.position, R);
     const ik::BaseWrench w = pd.compute(s, b.position, Eigen::Vector3d::Zero(), b.yaw);
     const ik::DlsIkResult r = solver.solve(s.p, s.eta, tgt.position, R, q.data());
-    sink += w.f.x() + r.position_error;
+    joint_ref.update(q.data(), a.q_nominal.data(), 0.005);
+    sink += w.f.x() + r.position_error + joint_ref.command()[0];
   }
   g_counting = false;
   EXPECT_EQ(g_allocations.load(), 0);
