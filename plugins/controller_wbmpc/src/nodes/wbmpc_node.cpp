@@ -46,9 +46,9 @@ class WbmpcNode final : public Node {
     s.param("horizon", d.horizon, "shooting intervals N").range(1, 200);
     s.param("dt", d.dt, "interval length").unit("s").range(1e-3, 1.0);
     s.param("mass", 3.9, "total mass m (the simulator's vehicle with arm: ~3.9 kg)").unit("kg").min(0.1);
-    s.param("inertia", std::vector<double>{0.05, 0.12, 0.15},
-            "diag(Ix, Iy, Iz) about the centre of mass: the simulator's base link plus the arm "
-            "at q0 (0.6 kg about 0.4 m ahead of the centre adds ~0.09 about y and z)")
+    s.param("inertia", std::vector<double>{0.055, 0.29, 0.30},
+            "diag(Ix, Iy, Iz): the simulator's vehicle with the arm at q0 (MuJoCo's mass matrix "
+            "about the base origin gives 0.052, 0.288, 0.302; the same as controller_ik)")
         .unit("kg m^2")
         .size(3)
         .min(1e-4);
