@@ -75,6 +75,9 @@ void BM_RtiIteration(benchmark::State& state) {
   opt.qp.tol_feasibility = tol;
   opt.qp.tol_complementarity = tol;
   if (const char* s0 = std::getenv("WBMPC_BENCH_S0")) opt.qp.initial_slack = std::atof(s0);
+  if (const char* v = std::getenv("WBMPC_BENCH_MAXIT")) opt.qp.max_iterations = std::atoi(v);
+  if (const char* v = std::getenv("WBMPC_BENCH_WARM")) opt.qp.warm_start = std::atoi(v) != 0;
+  if (const char* v = std::getenv("WBMPC_BENCH_FLOOR")) opt.qp.warm_start_floor = std::atof(v);
   WholeBodyMpc mpc(opt);
   const int N = opt.horizon;
 
@@ -118,6 +121,12 @@ void BM_RtiIteration(benchmark::State& state) {
   std::vector<double> times_us;
   times_us.reserve(1 << 20);
   long allocations = 0, cycles = 0, qp_iterations = 0, active = 0, not_ok = 0;
+  // Closed-loop quality: mean NLS cost at the linearisation over the first
+  // kCostCycles cycles (a fixed stretch of the trajectory, so runs compare).
+  constexpr long kCostCycles = 2000;
+  double cost_sum = 0.0;
+  std::vector<double> violations;  // bound violation of each QP step
+  violations.reserve(1 << 20);
   for (auto _ : state) {
     set_refs();
     g_allocations.store(0);
@@ -129,6 +138,8 @@ void BM_RtiIteration(benchmark::State& state) {
     g_counting.store(false);
     benchmark::DoNotOptimize(u.data());
     qp_iterations += mpc.summary().qp.iterations;
+    if (cycles < kCostCycles) cost_sum += mpc.summary().cost;
+    if (violations.size() < violations.capacity()) violations.push_back(mpc.summary().qp.bound_violation);
     not_ok += mpc.summary().status != MpcStatus::kOk;
     active += bounds_active();  // on the solution, before the shift
     g_counting.store(true);
@@ -156,6 +167,12 @@ void BM_RtiIteration(benchmark::State& state) {
   state.counters["qp_iters_mean"] = static_cast<double>(qp_iterations) / std::max(cycles, 1L);
   state.counters["active_bounds_frac"] = static_cast<double>(active) / std::max(cycles, 1L);
   state.counters["not_ok"] = static_cast<double>(not_ok);
+  std::sort(violations.begin(), violations.end());
+  if (!violations.empty()) {
+    state.counters["viol_p50"] = violations[violations.size() / 2];
+    state.counters["viol_max"] = violations.back();
+  }
+  state.counters["cost_mean"] = cycles >= kCostCycles ? cost_sum / kCostCycles : -1.0;
 }
 
 BENCHMARK(BM_RtiIteration)

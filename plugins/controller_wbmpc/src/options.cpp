@@ -82,6 +82,7 @@ bool Options::is_valid(std::string* why) const {
   if (!(qp.fraction_to_boundary > 0.0 && qp.fraction_to_boundary < 1.0))
     return fail(why, "qp.fraction_to_boundary must be in (0, 1)");
   if (!(qp.initial_slack > 0.0)) return fail(why, "qp.initial_slack must be > 0");
+  if (!(qp.warm_start_floor > 0.0)) return fail(why, "qp.warm_start_floor must be > 0");
   if (!(accept_tolerance > 0.0)) return fail(why, "accept_tolerance must be > 0");
   return true;
 }

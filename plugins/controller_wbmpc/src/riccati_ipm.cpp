@@ -46,7 +46,8 @@ void RiccatiIpm::initialize() {
   // convex combination of dynamically feasible points, so the equality
   // constraints hold throughout and only the bounds are treated by the IPM.
   n_bounds_ = 0;
-  const double s0 = opt_.initial_slack;
+  const bool warm = opt_.warm_start && warm_valid_;
+  const double s0 = warm ? opt_.warm_start_floor : opt_.initial_slack;
   w(0).x = x_init_;
   for (int k = 0; k <= n_; ++k) {
     Work& wk = w(k);
@@ -69,8 +70,8 @@ void RiccatiIpm::initialize() {
       wk.has_ub(i) = has_u ? 1.0 : 0.0;
       wk.sl(i) = has_l ? std::max(z - wk.lb(i), s0) : 1.0;
       wk.su(i) = has_u ? std::max(wk.ub(i) - z, s0) : 1.0;
-      wk.ll(i) = has_l ? s0 : 0.0;
-      wk.lu(i) = has_u ? s0 : 0.0;
+      wk.ll(i) = has_l ? (warm ? std::max(wk.ll(i), s0) : s0) : 0.0;
+      wk.lu(i) = has_u ? (warm ? std::max(wk.lu(i), s0) : s0) : 0.0;
       n_bounds_ += (has_l ? 1 : 0) + (has_u ? 1 : 0);
     }
   }
@@ -308,6 +309,35 @@ void RiccatiIpm::compute_residuals() {
   summary_.res_complementarity = n_bounds_ > 0 ? comp / n_bounds_ : 0.0;
 }
 
+void RiccatiIpm::shift_warm_start() {
+  for (int k = 0; k < n_; ++k) {
+    Work& wk = w(k);
+    const Work& wn = w(k + 1);
+    wk.ll.head<kNx>() = wn.ll.head<kNx>();
+    wk.lu.head<kNx>() = wn.lu.head<kNx>();
+    if (k + 1 < n_) {
+      wk.ll.tail<kNu>() = wn.ll.tail<kNu>();
+      wk.lu.tail<kNu>() = wn.lu.tail<kNu>();
+    }
+  }
+}
+
+QpStatus RiccatiIpm::finish(QpStatus s) {
+  double viol = 0.0;
+  bool finite = true;
+  StageVector z;
+  for (int k = 0; k <= n_; ++k) {
+    Work& wk = w(k);
+    z << wk.x, wk.u;
+    viol = std::max(viol, (wk.has_lb.cwiseProduct(wk.lb - z)).maxCoeff());
+    viol = std::max(viol, (wk.has_ub.cwiseProduct(z - wk.ub)).maxCoeff());
+    finite = finite && wk.ll.allFinite() && wk.lu.allFinite();
+  }
+  summary_.bound_violation = viol;
+  warm_valid_ = finite && s != QpStatus::kNumericalFailure;
+  return summary_.status = s;
+}
+
 QpStatus RiccatiIpm::solve() {
   summary_ = QpSummary{};
   analyze();
@@ -319,7 +349,7 @@ QpStatus RiccatiIpm::solve() {
     const bool finite = std::isfinite(summary_.res_stationarity) &&
                         std::isfinite(summary_.res_feasibility) &&
                         std::isfinite(summary_.res_complementarity);
-    if (!finite) return summary_.status = QpStatus::kNumericalFailure;
+    if (!finite) return finish(QpStatus::kNumericalFailure);
     const bool converged = summary_.res_stationarity <= opt_.tol_stationarity &&
                            summary_.res_feasibility <= opt_.tol_feasibility &&
                            summary_.res_complementarity <= opt_.tol_complementarity;
@@ -330,12 +360,12 @@ QpStatus RiccatiIpm::solve() {
       --it;
       continue;
     }
-    if (converged) return summary_.status = QpStatus::kSolved;
+    if (converged) return finish(QpStatus::kSolved);
     if (it >= opt_.max_iterations) {
       if (!exact) compute_residuals();
-      return summary_.status = QpStatus::kMaxIterations;
+      return finish(QpStatus::kMaxIterations);
     }
-    if (!factorize()) return summary_.status = QpStatus::kNumericalFailure;
+    if (!factorize()) return finish(QpStatus::kNumericalFailure);
     const double mu = summary_.res_complementarity;
     double alpha = 1.0;
     if (n_bounds_ > 0) {

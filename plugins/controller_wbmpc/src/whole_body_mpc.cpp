@@ -207,10 +207,12 @@ const ControlVector& WholeBodyMpc::feedback(const StateVector& x_meas) {
     const QpStatus st = qp_.solve();
     summary_.qp = qp_.summary();
     const QpSummary& q = summary_.qp;
+    const bool converged_enough = q.res_stationarity <= opt_.accept_tolerance &&
+                                  q.res_feasibility <= opt_.accept_tolerance &&
+                                  q.res_complementarity <= opt_.accept_tolerance;
     ok = st == QpStatus::kSolved ||
-         (st == QpStatus::kMaxIterations && q.res_stationarity <= opt_.accept_tolerance &&
-          q.res_feasibility <= opt_.accept_tolerance &&
-          q.res_complementarity <= opt_.accept_tolerance);
+         (st == QpStatus::kMaxIterations && q.bound_violation <= opt_.accept_tolerance &&
+          (opt_.accept_inexact_qp || converged_enough));
     for (int k = 0; ok && k <= n_; ++k) {
       ok = qp_.x(k).allFinite() && (k == n_ || qp_.u(k).allFinite());
     }
@@ -225,6 +227,7 @@ const ControlVector& WholeBodyMpc::feedback(const StateVector& x_meas) {
     summary_.status = MpcStatus::kOk;
     summary_.consecutive_failures = 0;
   } else {
+    qp_.reset_warm_start();  // a rejected QP's multipliers are no guide
     ++summary_.fallback_count;
     ++summary_.consecutive_failures;
     bool usable = summary_.consecutive_failures < n_;
@@ -250,6 +253,7 @@ const ControlVector& WholeBodyMpc::feedback(const StateVector& x_meas) {
 
 void WholeBodyMpc::advance() {
   u_prev_ = u_out_;
+  qp_.shift_warm_start();
   for (int k = 0; k < n_; ++k) {
     const auto i = static_cast<std::size_t>(k);
     xbar_[i] = xbar_[i + 1];

@@ -59,6 +59,13 @@ struct IpmOptions {
   double fraction_to_boundary = 0.995;
   double initial_slack = 1.0;        ///< lower limit of the initial slacks and multipliers
   double regularization = 1e-10;     ///< added to the reduced control Hessian
+  /// Warm start (for SQP-RTI): if true and the previous solve() ended with
+  /// finite multipliers, the bound multipliers start from that solution (as
+  /// moved by shift_warm_start()) and the slacks from the bound distances of
+  /// the primal start z = 0, both floored at warm_start_floor, instead of
+  /// initial_slack. The primal start is z = 0 in both cases.
+  bool warm_start = false;
+  double warm_start_floor = 1e-3;
 };
 
 enum class QpStatus { kSolved, kMaxIterations, kNumericalFailure };
@@ -72,6 +79,9 @@ struct QpSummary {
   double res_stationarity = 0.0;
   double res_feasibility = 0.0;
   double res_complementarity = 0.0;
+  /// max over bounded entries of the bound violation of the returned z
+  /// (max(lb - z, z - ub, 0)); the slacks do not enter.
+  double bound_violation = 0.0;
 };
 
 class RiccatiIpm {
@@ -91,6 +101,12 @@ class RiccatiIpm {
   QpStatus solve();
 
   const QpSummary& summary() const { return summary_; }
+  /// Moves the stored bound multipliers one stage forward (stage k takes
+  /// stage k+1's; the last control's are kept), for the next warm start
+  /// after an MPC shift.
+  void shift_warm_start();
+  /// Forgets the stored multipliers: the next solve() starts cold.
+  void reset_warm_start() { warm_valid_ = false; }
   /// Primal solution x_k (k = 0..N), u_k (k = 0..N-1).
   const StateVector& x(int k) const { return w(k).x; }
   const ControlVector& u(int k) const { return w(k).u; }
@@ -142,7 +158,9 @@ class RiccatiIpm {
   std::vector<Work> work_;
   StateVector x_init_ = StateVector::Zero();
   int n_bounds_ = 0;
+  bool warm_valid_ = false;
   QpSummary summary_;
+  QpStatus finish(QpStatus s);
 };
 
 }  // namespace amflow::wbmpc

@@ -39,10 +39,25 @@ struct Options {
   StateVector x_upper = StateVector::Constant(1e30);
   ControlVector u_lower = ControlVector::Constant(-1e30);
   ControlVector u_upper = ControlVector::Constant(1e30);
-  /// The QP solver's options (tolerances, iteration limit).
-  IpmOptions qp;
-  /// A QP that stops at max_iterations is still used if its residuals are below this.
+  /// The QP solver's options (tolerances, iteration limit, warm start).
+  IpmOptions qp = rti_qp_options();
+  /// A QP that stops at max_iterations is still used if its returned step
+  /// violates no bound by more than this and (unless accept_inexact_qp) all
+  /// its residuals are below this.
   double accept_tolerance = 1e-4;
+  /// SQP-RTI only needs an approximate QP solution: with this set, a QP
+  /// stopped at qp.max_iterations is used if it is finite and within the
+  /// bounds (its stationarity and complementarity are not checked).
+  bool accept_inexact_qp = true;
+
+  /// The production QP settings of the RTI loop (see the README): capped
+  /// iterations, warm-started multipliers.
+  static IpmOptions rti_qp_options() {
+    IpmOptions o;
+    o.max_iterations = 4;
+    o.warm_start = true;
+    return o;
+  }
 
   /// Options with the arm's joint limits, the paper-like tilt limits and
   /// actuator limits filled in (see the README for the numbers).
