@@ -78,6 +78,7 @@ void BM_RtiIteration(benchmark::State& state) {
   if (const char* v = std::getenv("WBMPC_BENCH_MAXIT")) opt.qp.max_iterations = std::atoi(v);
   if (const char* v = std::getenv("WBMPC_BENCH_WARM")) opt.qp.warm_start = std::atoi(v) != 0;
   if (const char* v = std::getenv("WBMPC_BENCH_FLOOR")) opt.qp.warm_start_floor = std::atof(v);
+  if (const char* v = std::getenv("WBMPC_BENCH_EARLY")) opt.qp.early_stop_iterations = std::atoi(v);
   WholeBodyMpc mpc(opt);
   const int N = opt.horizon;
 
@@ -125,6 +126,7 @@ void BM_RtiIteration(benchmark::State& state) {
   // kCostCycles cycles (a fixed stretch of the trajectory, so runs compare).
   constexpr long kCostCycles = 2000;
   double cost_sum = 0.0;
+  long qp_iterations_max = 0, qp_over2 = 0;
   std::vector<double> violations;  // bound violation of each QP step
   violations.reserve(1 << 20);
   for (auto _ : state) {
@@ -138,6 +140,8 @@ void BM_RtiIteration(benchmark::State& state) {
     g_counting.store(false);
     benchmark::DoNotOptimize(u.data());
     qp_iterations += mpc.summary().qp.iterations;
+    qp_iterations_max = std::max<long>(qp_iterations_max, mpc.summary().qp.iterations);
+    qp_over2 += mpc.summary().qp.iterations > 2;
     if (cycles < kCostCycles) cost_sum += mpc.summary().cost;
     if (violations.size() < violations.capacity()) violations.push_back(mpc.summary().qp.bound_violation);
     not_ok += mpc.summary().status != MpcStatus::kOk;
@@ -172,6 +176,8 @@ void BM_RtiIteration(benchmark::State& state) {
     state.counters["viol_p50"] = violations[violations.size() / 2];
     state.counters["viol_max"] = violations.back();
   }
+  state.counters["qp_iters_max"] = static_cast<double>(qp_iterations_max);
+  state.counters["qp_iters_gt2_frac"] = static_cast<double>(qp_over2) / std::max(cycles, 1L);
   state.counters["cost_mean"] = cycles >= kCostCycles ? cost_sum / kCostCycles : -1.0;
 }
 

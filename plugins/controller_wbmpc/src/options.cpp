@@ -83,6 +83,8 @@ bool Options::is_valid(std::string* why) const {
     return fail(why, "qp.fraction_to_boundary must be in (0, 1)");
   if (!(qp.initial_slack > 0.0)) return fail(why, "qp.initial_slack must be > 0");
   if (!(qp.warm_start_floor > 0.0)) return fail(why, "qp.warm_start_floor must be > 0");
+  if (qp.early_stop_iterations < 0) return fail(why, "qp.early_stop_iterations must be >= 0");
+  if (!(qp.early_stop_violation >= 0.0)) return fail(why, "qp.early_stop_violation must be >= 0");
   if (!(accept_tolerance > 0.0)) return fail(why, "accept_tolerance must be > 0");
   return true;
 }

@@ -322,18 +322,22 @@ void RiccatiIpm::shift_warm_start() {
   }
 }
 
-QpStatus RiccatiIpm::finish(QpStatus s) {
+double RiccatiIpm::bound_violation() const {
   double viol = 0.0;
-  bool finite = true;
   StageVector z;
   for (int k = 0; k <= n_; ++k) {
-    Work& wk = w(k);
+    const Work& wk = w(k);
     z << wk.x, wk.u;
     viol = std::max(viol, (wk.has_lb.cwiseProduct(wk.lb - z)).maxCoeff());
     viol = std::max(viol, (wk.has_ub.cwiseProduct(z - wk.ub)).maxCoeff());
-    finite = finite && wk.ll.allFinite() && wk.lu.allFinite();
   }
-  summary_.bound_violation = viol;
+  return viol;
+}
+
+QpStatus RiccatiIpm::finish(QpStatus s) {
+  bool finite = true;
+  for (int k = 0; k <= n_; ++k) finite = finite && w(k).ll.allFinite() && w(k).lu.allFinite();
+  summary_.bound_violation = bound_violation();
   warm_valid_ = finite && s != QpStatus::kNumericalFailure;
   return summary_.status = s;
 }
@@ -361,6 +365,11 @@ QpStatus RiccatiIpm::solve() {
       continue;
     }
     if (converged) return finish(QpStatus::kSolved);
+    if (opt_.early_stop_iterations > 0 && it >= opt_.early_stop_iterations &&
+        bound_violation() <= opt_.early_stop_violation) {
+      if (!exact) compute_residuals();
+      return finish(QpStatus::kMaxIterations);
+    }
     if (it >= opt_.max_iterations) {
       if (!exact) compute_residuals();
       return finish(QpStatus::kMaxIterations);

@@ -66,6 +66,11 @@ struct IpmOptions {
   /// initial_slack. The primal start is z = 0 in both cases.
   bool warm_start = false;
   double warm_start_floor = 1e-3;
+  /// Early stop (for SQP-RTI; 0 = off): after this many iterations, stop
+  /// (status kMaxIterations) as soon as the iterate z violates no bound by
+  /// more than early_stop_violation; max_iterations stays the hard limit.
+  int early_stop_iterations = 0;
+  double early_stop_violation = 1e-5;
 };
 
 enum class QpStatus { kSolved, kMaxIterations, kNumericalFailure };
@@ -161,6 +166,7 @@ class RiccatiIpm {
   bool warm_valid_ = false;
   QpSummary summary_;
   QpStatus finish(QpStatus s);
+  double bound_violation() const;
 };
 
 }  // namespace amflow::wbmpc

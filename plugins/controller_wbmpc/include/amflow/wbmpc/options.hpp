@@ -50,12 +50,15 @@ struct Options {
   /// bounds (its stationarity and complementarity are not checked).
   bool accept_inexact_qp = true;
 
-  /// The production QP settings of the RTI loop (see the README): capped
-  /// iterations, warm-started multipliers.
+  /// The production QP settings of the RTI loop (see the README):
+  /// warm-started multipliers, stop after 2 IPM iterations once the step is
+  /// within the bounds, at most 8. Set early_stop_iterations = 0 and
+  /// max_iterations = 30 for a converged QP.
   static IpmOptions rti_qp_options() {
     IpmOptions o;
-    o.max_iterations = 4;
+    o.max_iterations = 8;
     o.warm_start = true;
+    o.early_stop_iterations = 2;
     return o;
   }
 
