@@ -35,8 +35,15 @@ void RiccatiIpm::analyze() {
   for (int k = 0; k < n_; ++k) {
     Work& wk = w(k);
     const QpStage& d = stage(k);
-    wk.A.assign(d.A);
-    wk.B.assign(d.B);
+    // A and B are usually constant (exact LTI discretisation): re-scan only
+    // when they changed.
+    if (!wk.analyzed || d.A != wk.A_seen || d.B != wk.B_seen) {
+      wk.A.assign(d.A);
+      wk.B.assign(d.B);
+      wk.A_seen = d.A;
+      wk.B_seen = d.B;
+      wk.analyzed = true;
+    }
     wk.S_zero = d.S.isZero(0.0);
   }
 }

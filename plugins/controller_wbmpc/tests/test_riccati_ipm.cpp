@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <random>
+#include <vector>
 
 #include "amflow/wbmpc/ocp_qp.hpp"
 
@@ -259,6 +260,82 @@ TEST(WbmpcRiccatiIpm, KktConditionsHoldWithStateAndInputBounds) {
   EXPECT_LT(feas, 1e-7);
   EXPECT_LT(comp, 1e-6);  // the solver stops on the mean of s*lambda <= 1e-8
   EXPECT_GE(dual, -1e-12);
+}
+
+// Warm start as SQP-RTI uses it: the QP is in step form, so after a step the
+// next QP is the same problem re-centred at its solution z* (solution z = 0).
+// Started from the stored multipliers, the solver needs fewer iterations
+// than from the cold start and finds the same solution. Early stop: the
+// returned step is within the bounds.
+TEST(WbmpcRiccatiIpm, WarmStartAndEarlyStop) {
+  const int N = 6;
+  auto setup = [&](RiccatiIpm& qp) {
+    fill_random(qp, 23);
+    for (int k = 0; k <= N; ++k) {
+      QpStage& s = qp.stage(k);
+      s.x_lower.setConstant(-0.3);
+      s.x_upper.setConstant(0.3);
+      s.u_lower.setConstant(-0.4);
+      s.u_upper.setConstant(0.4);
+    }
+    qp.set_initial_state(StateVector::Constant(0.1));
+  };
+  // Shift the variables by the current solution: z = z* + z'.
+  auto recentre = [&](RiccatiIpm& qp) {
+    std::vector<StateVector> xs(N + 1);
+    std::vector<ControlVector> us(N, ControlVector::Zero());
+    for (int k = 0; k <= N; ++k) xs[k] = qp.x(k);
+    for (int k = 0; k < N; ++k) us[k] = qp.u(k);
+    for (int k = 0; k <= N; ++k) {
+      QpStage& s = qp.stage(k);
+      s.q += s.Q * xs[k];
+      if (k < N) {
+        s.q += s.S.transpose() * us[k];
+        s.r += s.R * us[k] + s.S * xs[k];
+        if (k >= 1) s.r += s.C * us[k - 1];
+        if (k + 1 < N) s.r += qp.stage(k + 1).C.transpose() * us[k + 1];
+        s.b += s.A * xs[k] + s.B * us[k] - xs[k + 1];
+        s.u_lower -= us[k];
+        s.u_upper -= us[k];
+      }
+      s.x_lower -= xs[k];
+      s.x_upper -= xs[k];
+    }
+    qp.set_initial_state(StateVector::Zero());
+  };
+  RiccatiIpm cold(N), warm(N);
+  warm.options().warm_start = true;
+  setup(cold);
+  setup(warm);
+  ASSERT_EQ(cold.solve(), QpStatus::kSolved);
+  ASSERT_EQ(warm.solve(), QpStatus::kSolved);  // nothing stored yet: a cold start
+  EXPECT_EQ(warm.summary().iterations, cold.summary().iterations);
+  recentre(cold);
+  recentre(warm);
+  ASSERT_EQ(cold.solve(), QpStatus::kSolved);
+  ASSERT_EQ(warm.solve(), QpStatus::kSolved);
+  EXPECT_LT(warm.summary().iterations, cold.summary().iterations);
+  for (int k = 0; k < N; ++k) {
+    EXPECT_LT(warm.u(k).lpNorm<Eigen::Infinity>(), 1e-4);
+    EXPECT_LT(cold.u(k).lpNorm<Eigen::Infinity>(), 1e-4);
+  }
+  // After reset_warm_start() the next solve is cold again.
+  warm.reset_warm_start();
+  ASSERT_EQ(warm.solve(), QpStatus::kSolved);
+  EXPECT_EQ(warm.summary().iterations, cold.summary().iterations);
+
+  RiccatiIpm full(N), early(N);
+  early.options().early_stop_iterations = 2;
+  setup(full);
+  setup(early);
+  ASSERT_EQ(full.solve(), QpStatus::kSolved);
+  EXPECT_EQ(early.solve(), QpStatus::kMaxIterations);
+  EXPECT_GE(early.summary().iterations, 2);
+  EXPECT_LT(early.summary().iterations, full.summary().iterations);
+  EXPECT_LE(early.summary().bound_violation, early.options().early_stop_violation);
+  for (int k = 0; k < N; ++k) {
+    EXPECT_TRUE((early.u(k).array() >= -0.4 - 1e-5).all() && (early.u(k).array() <= 0.4 + 1e-5).all());
+  }
 }
 
 TEST(WbmpcRiccatiIpm, InfeasibleBoundsDoNotReturnSolved) {

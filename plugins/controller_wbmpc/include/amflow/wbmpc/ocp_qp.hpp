@@ -145,6 +145,9 @@ class RiccatiIpm {
     detail::SparseColumns<kNx, kNx> A;    // structural non-zeros of the stage's A, B
     detail::SparseColumns<kNx, kNu> B;
     bool S_zero = false;
+    bool analyzed = false;                // A, B below hold the data A_seen, B_seen
+    StateMatrix A_seen;
+    InputMatrix B_seen;
   };
   Work& w(int k) { return work_[static_cast<std::size_t>(k)]; }
   const Work& w(int k) const { return work_[static_cast<std::size_t>(k)]; }
