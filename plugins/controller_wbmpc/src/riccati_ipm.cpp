@@ -45,6 +45,7 @@ void RiccatiIpm::analyze() {
       wk.analyzed = true;
     }
     wk.S_zero = d.S.isZero(0.0);
+    wk.C_lower = d.C.triangularView<Eigen::StrictlyUpper>().toDenseMatrix().isZero(0.0);
   }
 }
 
@@ -111,7 +112,6 @@ bool RiccatiIpm::factorize() {
   Eigen::Matrix<double, kNu, kNx> Hux;
   Eigen::Matrix<double, kNx, kNx> PA;   // Pxx A
   Eigen::Matrix<double, kNx, kNx> PAt;  // (Pxx A)^T = A^T Pxx
-  Eigen::Matrix<double, kNx, kNx> AtPA;
   for (int k = n_ - 1; k >= 0; --k) {
     Work& wk = w(k);
     const Work& wn = w(k + 1);
@@ -146,15 +146,21 @@ bool RiccatiIpm::factorize() {
     PA.setZero();
     As.right_mul_add(wn.Pxx, PA);
     PAt = PA.transpose();
-    AtPA.setZero();
-    As.right_mul_add(PAt, AtPA);  // A^T Pxx A
-    wk.Pxx = d.Q + AtPA;
+    wk.Pxx = d.Q;
+    As.right_mul_add(PAt, wk.Pxx);  // + A^T Pxx A
     wk.Pxx.diagonal() += wk.sigma.head<kNx>();
     detail::sub_ata_lower<kNu, kNx>(wk.M, wk.Pxx);
+    // Nw = L^{-1} C is lower triangular when C is (L is): the rank updates
+    // then skip its structural zeros.
     wk.Pxw.setZero();
-    detail::sub_at_b<kNu, kNx, kNu>(wk.M, wk.Nw, wk.Pxw);
     wk.Pww.setZero();
-    detail::sub_ata_lower<kNu, kNu>(wk.Nw, wk.Pww);
+    if (wk.C_lower) {
+      detail::sub_at_b<kNu, kNx, kNu, true>(wk.M, wk.Nw, wk.Pxw);
+      detail::sub_ata_lower<kNu, kNu, true>(wk.Nw, wk.Pww);
+    } else {
+      detail::sub_at_b<kNu, kNx, kNu>(wk.M, wk.Nw, wk.Pxw);
+      detail::sub_ata_lower<kNu, kNu>(wk.Nw, wk.Pww);
+    }
   }
   return true;
 }

@@ -145,6 +145,7 @@ class RiccatiIpm {
     detail::SparseColumns<kNx, kNx> A;    // structural non-zeros of the stage's A, B
     detail::SparseColumns<kNx, kNu> B;
     bool S_zero = false;
+    bool C_lower = false;                 // C lower triangular (diagonal in the MPC): so is Nw
     bool analyzed = false;                // A, B below hold the data A_seen, B_seen
     StateMatrix A_seen;
     InputMatrix B_seen;

@@ -120,11 +120,15 @@ void backward_solve_transposed(const L& l, const V& inv_diag, X& x) {
 /// out -= a^T b for row-major a (R x NA) and b (R x NB), one column of the
 /// result at a time in an accumulator (rows of a are contiguous, each
 /// b(r, j) is broadcast once per column).
-template <int R, int NA, int NB, class A, class B, class Out>
+/// With BLower, b is lower triangular (b(r, j) = 0 for r < j) and those
+/// rows are skipped (exact).
+template <int R, int NA, int NB, bool BLower = false, class A, class B, class Out>
 void sub_at_b(const A& a, const B& b, Out& out) {
   for (int j = 0; j < NB; ++j) {
-    Eigen::Matrix<double, NA, 1> acc = a.row(0).transpose() * b(0, j);
-    for (int r = 1; r < R; ++r) acc.noalias() += a.row(r).transpose() * b(r, j);
+    const int r0 = BLower ? j : 0;
+    if (r0 >= R) break;
+    Eigen::Matrix<double, NA, 1> acc = a.row(r0).transpose() * b(r0, j);
+    for (int r = r0 + 1; r < R; ++r) acc.noalias() += a.row(r).transpose() * b(r, j);
     out.col(j) -= acc;
   }
 }
@@ -132,17 +136,22 @@ void sub_at_b(const A& a, const B& b, Out& out) {
 /// Symmetric out -= a^T a for a row-major a (R x N): only the lower triangle
 /// is computed (from the even row at or above the diagonal, keeping packets
 /// aligned), then mirrored. `out` must be symmetric on entry.
-template <int R, int N, int J = 0, class A, class Out>
+/// With ALower, a is lower triangular (a(r, j) = 0 for r < j) and those rows
+/// are skipped (exact).
+template <int R, int N, bool ALower = false, int J = 0, class A, class Out>
 void sub_ata_lower(const A& a, Out& out) {
   if constexpr (J < N) {
     constexpr int kJ0 = J & ~1;
     constexpr int kLen = N - kJ0;
-    Eigen::Matrix<double, kLen, 1> acc =
-        a.row(0).template segment<kLen>(kJ0).transpose() * a(0, J);
-    for (int r = 1; r < R; ++r)
-      acc.noalias() += a.row(r).template segment<kLen>(kJ0).transpose() * a(r, J);
-    out.col(J).template segment<kLen>(kJ0) -= acc;
-    sub_ata_lower<R, N, J + 1>(a, out);
+    constexpr int kR0 = ALower ? J : 0;
+    if constexpr (kR0 < R) {
+      Eigen::Matrix<double, kLen, 1> acc =
+          a.row(kR0).template segment<kLen>(kJ0).transpose() * a(kR0, J);
+      for (int r = kR0 + 1; r < R; ++r)
+        acc.noalias() += a.row(r).template segment<kLen>(kJ0).transpose() * a(r, J);
+      out.col(J).template segment<kLen>(kJ0) -= acc;
+    }
+    sub_ata_lower<R, N, ALower, J + 1>(a, out);
   } else {
     for (int j = 1; j < N; ++j)
       for (int i = 0; i < j; ++i) out(i, j) = out(j, i);
