@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 #include "amflow/wbmpc/ocp_qp.hpp"
@@ -37,7 +38,9 @@ void RiccatiIpm::analyze() {
     const QpStage& d = stage(k);
     // A and B are usually constant (exact LTI discretisation): re-scan only
     // when they changed.
-    if (!wk.analyzed || d.A != wk.A_seen || d.B != wk.B_seen) {
+    // (memcmp: bit-identical, so -0.0 or NaN changes re-scan, conservatively.)
+    if (!wk.analyzed || std::memcmp(d.A.data(), wk.A_seen.data(), sizeof(double) * kNx * kNx) != 0 ||
+        std::memcmp(d.B.data(), wk.B_seen.data(), sizeof(double) * kNx * kNu) != 0) {
       wk.A.assign(d.A);
       wk.B.assign(d.B);
       wk.A_seen = d.A;
