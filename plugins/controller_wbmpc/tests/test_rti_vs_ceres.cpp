@@ -4,6 +4,8 @@
 #include <ceres/ceres.h>
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <cmath>
 #include <limits>
 
@@ -233,10 +235,15 @@ TEST(WbmpcRti, NonFiniteMeasurementFallsBackWithoutNaN) {
 
 namespace {
 
-TEST(WbmpcRti, ClosedLoopBringsTheEeToAStaticTarget) {
+void closed_loop_to_static_target(bool converged_qp) {
   using namespace amflow::wbmpc;
   Options opt = Options::with_default_bounds();
   opt.horizon = 20;
+  if (converged_qp) {
+    opt.qp.early_stop_iterations = 0;
+    opt.qp.warm_start = false;
+    opt.qp.max_iterations = 30;
+  }
   WholeBodyMpc mpc(opt);
   StateVector x = StateVector::Zero();
   x.segment<3>(kIdxP) << 0.0, 0.0, 1.2;
@@ -257,8 +264,11 @@ TEST(WbmpcRti, ClosedLoopBringsTheEeToAStaticTarget) {
   const double q[4] = {x(12), x(13), x(14), x(15)};
   const Eigen::Isometry3d T = amflow::arm::whole_body_fk(
       amflow::arm::default_arm(), x.segment<3>(kIdxP), x.segment<3>(kIdxEta), q);
-  EXPECT_LT((T.translation() - target).norm(), 0.02);
   const Eigen::Matrix3d Rd = math::euler_zyx_to_rotation(target_euler);
+  std::printf("[%s QP] EE position error %.3g m, orientation error %.3g rad\n",
+              converged_qp ? "converged" : "production", (T.translation() - target).norm(),
+              math::so3_log(Rd.transpose() * T.linear()).norm());
+  EXPECT_LT((T.translation() - target).norm(), 0.02);
   EXPECT_LT(math::so3_log(Rd.transpose() * T.linear()).norm(), 0.05);
   // Base near level, yaw following the EE yaw, state bounds respected.
   EXPECT_LT(x.segment<2>(kIdxEta).norm(), 0.05);
@@ -266,6 +276,16 @@ TEST(WbmpcRti, ClosedLoopBringsTheEeToAStaticTarget) {
   EXPECT_TRUE((x.array() >= opt.x_lower.array() - 1e-6).all());
   EXPECT_TRUE((x.array() <= opt.x_upper.array() + 1e-6).all());
 }
+
+// Run with the production (early-stopped, warm-started) QP and with a
+// converged cold-started one; both must meet the same accuracy.
+TEST(WbmpcRti, ClosedLoopBringsTheEeToAStaticTarget) {
+  for (const bool converged_qp : {false, true}) {
+    SCOPED_TRACE(converged_qp ? "converged QP" : "production QP");
+    closed_loop_to_static_target(converged_qp);
+  }
+}
+
 
 }  // namespace
 
