@@ -138,8 +138,10 @@ void WholeBodyMpc::prepare() {
     J.bottomRows<3>().noalias() = d_world * fk_.d_rotation;
     wt << W.ee_position, W.ee_orientation;
     const Eigen::Matrix<double, 10, 6> JtW = J.transpose() * wt.asDiagonal();
-    const Eigen::Matrix<double, 10, 10> H = JtW * J;
-    const Eigen::Matrix<double, 10, 1> g = JtW * rt;
+    // lazyProduct: a 10x6x10 product is below what Eigen's blocked GEMM
+    // (which it picks for this size) pays off for.
+    const Eigen::Matrix<double, 10, 10> H = JtW.lazyProduct(J);
+    const Eigen::Matrix<double, 10, 1> g = JtW.lazyProduct(rt);
     cost += rt.dot(wt.cwiseProduct(rt));
     s.Q.setZero();
     s.q.setZero();
