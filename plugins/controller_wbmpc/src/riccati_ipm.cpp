@@ -383,7 +383,8 @@ QpStatus RiccatiIpm::solve() {
     if (converged) return finish(QpStatus::kSolved);
     if (opt_.early_stop_iterations > 0 && it >= opt_.early_stop_iterations &&
         bound_violation() <= opt_.early_stop_violation) {
-      if (!exact) compute_residuals();
+      // No recomputation: an early stop claims no convergence, and the
+      // propagated residuals are those of the linear KKT rows (see below).
       return finish(QpStatus::kMaxIterations);
     }
     if (it >= opt_.max_iterations) {

@@ -69,6 +69,8 @@ struct IpmOptions {
   /// Early stop (for SQP-RTI; 0 = off): after this many iterations, stop
   /// (status kMaxIterations) as soon as the iterate z violates no bound by
   /// more than early_stop_violation; max_iterations stays the hard limit.
+  /// The summary's stationarity/feasibility residuals are then the
+  /// propagated ones ((1 - alpha) per step), not recomputed from the data.
   int early_stop_iterations = 0;
   double early_stop_violation = 1e-5;
 };
