@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 #include "amflow/wbmpc/ocp_qp.hpp"
@@ -35,9 +36,19 @@ void RiccatiIpm::analyze() {
   for (int k = 0; k < n_; ++k) {
     Work& wk = w(k);
     const QpStage& d = stage(k);
-    wk.A.assign(d.A);
-    wk.B.assign(d.B);
+    // A and B are usually constant (exact LTI discretisation): re-scan only
+    // when they changed.
+    // (memcmp: bit-identical, so -0.0 or NaN changes re-scan, conservatively.)
+    if (!wk.analyzed || std::memcmp(d.A.data(), wk.A_seen.data(), sizeof(double) * kNx * kNx) != 0 ||
+        std::memcmp(d.B.data(), wk.B_seen.data(), sizeof(double) * kNx * kNu) != 0) {
+      wk.A.assign(d.A);
+      wk.B.assign(d.B);
+      wk.A_seen = d.A;
+      wk.B_seen = d.B;
+      wk.analyzed = true;
+    }
     wk.S_zero = d.S.isZero(0.0);
+    wk.C_lower = d.C.triangularView<Eigen::StrictlyUpper>().toDenseMatrix().isZero(0.0);
   }
 }
 
@@ -46,7 +57,8 @@ void RiccatiIpm::initialize() {
   // convex combination of dynamically feasible points, so the equality
   // constraints hold throughout and only the bounds are treated by the IPM.
   n_bounds_ = 0;
-  const double s0 = opt_.initial_slack;
+  const bool warm = opt_.warm_start && warm_valid_;
+  const double s0 = warm ? opt_.warm_start_floor : opt_.initial_slack;
   w(0).x = x_init_;
   for (int k = 0; k <= n_; ++k) {
     Work& wk = w(k);
@@ -69,8 +81,8 @@ void RiccatiIpm::initialize() {
       wk.has_ub(i) = has_u ? 1.0 : 0.0;
       wk.sl(i) = has_l ? std::max(z - wk.lb(i), s0) : 1.0;
       wk.su(i) = has_u ? std::max(wk.ub(i) - z, s0) : 1.0;
-      wk.ll(i) = has_l ? s0 : 0.0;
-      wk.lu(i) = has_u ? s0 : 0.0;
+      wk.ll(i) = has_l ? (warm ? std::max(wk.ll(i), s0) : s0) : 0.0;
+      wk.lu(i) = has_u ? (warm ? std::max(wk.lu(i), s0) : s0) : 0.0;
       n_bounds_ += (has_l ? 1 : 0) + (has_u ? 1 : 0);
     }
   }
@@ -103,7 +115,6 @@ bool RiccatiIpm::factorize() {
   Eigen::Matrix<double, kNu, kNx> Hux;
   Eigen::Matrix<double, kNx, kNx> PA;   // Pxx A
   Eigen::Matrix<double, kNx, kNx> PAt;  // (Pxx A)^T = A^T Pxx
-  Eigen::Matrix<double, kNx, kNx> AtPA;
   for (int k = n_ - 1; k >= 0; --k) {
     Work& wk = w(k);
     const Work& wn = w(k + 1);
@@ -138,15 +149,21 @@ bool RiccatiIpm::factorize() {
     PA.setZero();
     As.right_mul_add(wn.Pxx, PA);
     PAt = PA.transpose();
-    AtPA.setZero();
-    As.right_mul_add(PAt, AtPA);  // A^T Pxx A
-    wk.Pxx = d.Q + AtPA;
+    wk.Pxx = d.Q;
+    As.right_mul_add(PAt, wk.Pxx);  // + A^T Pxx A
     wk.Pxx.diagonal() += wk.sigma.head<kNx>();
     detail::sub_ata_lower<kNu, kNx>(wk.M, wk.Pxx);
+    // Nw = L^{-1} C is lower triangular when C is (L is): the rank updates
+    // then skip its structural zeros.
     wk.Pxw.setZero();
-    detail::sub_at_b<kNu, kNx, kNu>(wk.M, wk.Nw, wk.Pxw);
     wk.Pww.setZero();
-    detail::sub_ata_lower<kNu, kNu>(wk.Nw, wk.Pww);
+    if (wk.C_lower) {
+      detail::sub_at_b<kNu, kNx, kNu, true>(wk.M, wk.Nw, wk.Pxw);
+      detail::sub_ata_lower<kNu, kNu, true>(wk.Nw, wk.Pww);
+    } else {
+      detail::sub_at_b<kNu, kNx, kNu>(wk.M, wk.Nw, wk.Pxw);
+      detail::sub_ata_lower<kNu, kNu>(wk.Nw, wk.Pww);
+    }
   }
   return true;
 }
@@ -308,6 +325,39 @@ void RiccatiIpm::compute_residuals() {
   summary_.res_complementarity = n_bounds_ > 0 ? comp / n_bounds_ : 0.0;
 }
 
+void RiccatiIpm::shift_warm_start() {
+  for (int k = 0; k < n_; ++k) {
+    Work& wk = w(k);
+    const Work& wn = w(k + 1);
+    wk.ll.head<kNx>() = wn.ll.head<kNx>();
+    wk.lu.head<kNx>() = wn.lu.head<kNx>();
+    if (k + 1 < n_) {
+      wk.ll.tail<kNu>() = wn.ll.tail<kNu>();
+      wk.lu.tail<kNu>() = wn.lu.tail<kNu>();
+    }
+  }
+}
+
+double RiccatiIpm::bound_violation() const {
+  double viol = 0.0;
+  StageVector z;
+  for (int k = 0; k <= n_; ++k) {
+    const Work& wk = w(k);
+    z << wk.x, wk.u;
+    viol = std::max(viol, (wk.has_lb.cwiseProduct(wk.lb - z)).maxCoeff());
+    viol = std::max(viol, (wk.has_ub.cwiseProduct(z - wk.ub)).maxCoeff());
+  }
+  return viol;
+}
+
+QpStatus RiccatiIpm::finish(QpStatus s) {
+  bool finite = true;
+  for (int k = 0; k <= n_; ++k) finite = finite && w(k).ll.allFinite() && w(k).lu.allFinite();
+  summary_.bound_violation = bound_violation();
+  warm_valid_ = finite && s != QpStatus::kNumericalFailure;
+  return summary_.status = s;
+}
+
 QpStatus RiccatiIpm::solve() {
   summary_ = QpSummary{};
   analyze();
@@ -319,7 +369,7 @@ QpStatus RiccatiIpm::solve() {
     const bool finite = std::isfinite(summary_.res_stationarity) &&
                         std::isfinite(summary_.res_feasibility) &&
                         std::isfinite(summary_.res_complementarity);
-    if (!finite) return summary_.status = QpStatus::kNumericalFailure;
+    if (!finite) return finish(QpStatus::kNumericalFailure);
     const bool converged = summary_.res_stationarity <= opt_.tol_stationarity &&
                            summary_.res_feasibility <= opt_.tol_feasibility &&
                            summary_.res_complementarity <= opt_.tol_complementarity;
@@ -330,12 +380,18 @@ QpStatus RiccatiIpm::solve() {
       --it;
       continue;
     }
-    if (converged) return summary_.status = QpStatus::kSolved;
+    if (converged) return finish(QpStatus::kSolved);
+    if (opt_.early_stop_iterations > 0 && it >= opt_.early_stop_iterations &&
+        bound_violation() <= opt_.early_stop_violation) {
+      // No recomputation: an early stop claims no convergence, and the
+      // propagated residuals are those of the linear KKT rows (see below).
+      return finish(QpStatus::kMaxIterations);
+    }
     if (it >= opt_.max_iterations) {
       if (!exact) compute_residuals();
-      return summary_.status = QpStatus::kMaxIterations;
+      return finish(QpStatus::kMaxIterations);
     }
-    if (!factorize()) return summary_.status = QpStatus::kNumericalFailure;
+    if (!factorize()) return finish(QpStatus::kNumericalFailure);
     const double mu = summary_.res_complementarity;
     double alpha = 1.0;
     if (n_bounds_ > 0) {

@@ -138,8 +138,10 @@ void WholeBodyMpc::prepare() {
     J.bottomRows<3>().noalias() = d_world * fk_.d_rotation;
     wt << W.ee_position, W.ee_orientation;
     const Eigen::Matrix<double, 10, 6> JtW = J.transpose() * wt.asDiagonal();
-    const Eigen::Matrix<double, 10, 10> H = JtW * J;
-    const Eigen::Matrix<double, 10, 1> g = JtW * rt;
+    // lazyProduct: a 10x6x10 product is below what Eigen's blocked GEMM
+    // (which it picks for this size) pays off for.
+    const Eigen::Matrix<double, 10, 10> H = JtW.lazyProduct(J);
+    const Eigen::Matrix<double, 10, 1> g = JtW.lazyProduct(rt);
     cost += rt.dot(wt.cwiseProduct(rt));
     s.Q.setZero();
     s.q.setZero();
@@ -207,10 +209,12 @@ const ControlVector& WholeBodyMpc::feedback(const StateVector& x_meas) {
     const QpStatus st = qp_.solve();
     summary_.qp = qp_.summary();
     const QpSummary& q = summary_.qp;
+    const bool converged_enough = q.res_stationarity <= opt_.accept_tolerance &&
+                                  q.res_feasibility <= opt_.accept_tolerance &&
+                                  q.res_complementarity <= opt_.accept_tolerance;
     ok = st == QpStatus::kSolved ||
-         (st == QpStatus::kMaxIterations && q.res_stationarity <= opt_.accept_tolerance &&
-          q.res_feasibility <= opt_.accept_tolerance &&
-          q.res_complementarity <= opt_.accept_tolerance);
+         (st == QpStatus::kMaxIterations && q.bound_violation <= opt_.accept_tolerance &&
+          (opt_.accept_inexact_qp || converged_enough));
     for (int k = 0; ok && k <= n_; ++k) {
       ok = qp_.x(k).allFinite() && (k == n_ || qp_.u(k).allFinite());
     }
@@ -225,6 +229,7 @@ const ControlVector& WholeBodyMpc::feedback(const StateVector& x_meas) {
     summary_.status = MpcStatus::kOk;
     summary_.consecutive_failures = 0;
   } else {
+    qp_.reset_warm_start();  // a rejected QP's multipliers are no guide
     ++summary_.fallback_count;
     ++summary_.consecutive_failures;
     bool usable = summary_.consecutive_failures < n_;
@@ -250,6 +255,7 @@ const ControlVector& WholeBodyMpc::feedback(const StateVector& x_meas) {
 
 void WholeBodyMpc::advance() {
   u_prev_ = u_out_;
+  qp_.shift_warm_start();
   for (int k = 0; k < n_; ++k) {
     const auto i = static_cast<std::size_t>(k);
     xbar_[i] = xbar_[i + 1];

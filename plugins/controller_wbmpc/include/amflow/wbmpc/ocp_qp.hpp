@@ -59,6 +59,20 @@ struct IpmOptions {
   double fraction_to_boundary = 0.995;
   double initial_slack = 1.0;        ///< lower limit of the initial slacks and multipliers
   double regularization = 1e-10;     ///< added to the reduced control Hessian
+  /// Warm start (for SQP-RTI): if true and the previous solve() ended with
+  /// finite multipliers, the bound multipliers start from that solution (as
+  /// moved by shift_warm_start()) and the slacks from the bound distances of
+  /// the primal start z = 0, both floored at warm_start_floor, instead of
+  /// initial_slack. The primal start is z = 0 in both cases.
+  bool warm_start = false;
+  double warm_start_floor = 1e-3;
+  /// Early stop (for SQP-RTI; 0 = off): after this many iterations, stop
+  /// (status kMaxIterations) as soon as the iterate z violates no bound by
+  /// more than early_stop_violation; max_iterations stays the hard limit.
+  /// The summary's stationarity/feasibility residuals are then the
+  /// propagated ones ((1 - alpha) per step), not recomputed from the data.
+  int early_stop_iterations = 0;
+  double early_stop_violation = 1e-5;
 };
 
 enum class QpStatus { kSolved, kMaxIterations, kNumericalFailure };
@@ -72,6 +86,9 @@ struct QpSummary {
   double res_stationarity = 0.0;
   double res_feasibility = 0.0;
   double res_complementarity = 0.0;
+  /// max over bounded entries of the bound violation of the returned z
+  /// (max(lb - z, z - ub, 0)); the slacks do not enter.
+  double bound_violation = 0.0;
 };
 
 class RiccatiIpm {
@@ -91,6 +108,12 @@ class RiccatiIpm {
   QpStatus solve();
 
   const QpSummary& summary() const { return summary_; }
+  /// Moves the stored bound multipliers one stage forward (stage k takes
+  /// stage k+1's; the last control's are kept), for the next warm start
+  /// after an MPC shift.
+  void shift_warm_start();
+  /// Forgets the stored multipliers: the next solve() starts cold.
+  void reset_warm_start() { warm_valid_ = false; }
   /// Primal solution x_k (k = 0..N), u_k (k = 0..N-1).
   const StateVector& x(int k) const { return w(k).x; }
   const ControlVector& u(int k) const { return w(k).u; }
@@ -124,6 +147,10 @@ class RiccatiIpm {
     detail::SparseColumns<kNx, kNx> A;    // structural non-zeros of the stage's A, B
     detail::SparseColumns<kNx, kNu> B;
     bool S_zero = false;
+    bool C_lower = false;                 // C lower triangular (diagonal in the MPC): so is Nw
+    bool analyzed = false;                // A, B below hold the data A_seen, B_seen
+    StateMatrix A_seen;
+    InputMatrix B_seen;
   };
   Work& w(int k) { return work_[static_cast<std::size_t>(k)]; }
   const Work& w(int k) const { return work_[static_cast<std::size_t>(k)]; }
@@ -142,7 +169,10 @@ class RiccatiIpm {
   std::vector<Work> work_;
   StateVector x_init_ = StateVector::Zero();
   int n_bounds_ = 0;
+  bool warm_valid_ = false;
   QpSummary summary_;
+  QpStatus finish(QpStatus s);
+  double bound_violation() const;
 };
 
 }  // namespace amflow::wbmpc
