@@ -136,6 +136,17 @@ TEST(Cli, RunWithPlotsDrawsEveryRecordedSeries) {
   EXPECT_EQ(run("report " + out.string()).status, 2);  // not a run folder
 }
 
+TEST(Cli, CompareWritesTablesAndPlots) {
+  const auto out = amflow::test::temp_dir("cmp");
+  const auto r = run("compare " + kExample + " --seeds 2 -j 2 --set clock.duration=1 --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("## stiff − soft (paired by seed)"), std::string::npos) << r.output;
+  int found = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(out))
+    found += e.path().filename() == "metrics.png" || e.path().filename() == "compare.json";
+  EXPECT_EQ(found, 2);
+}
+
 TEST(Cli, GraphPrintsDot) {
   const auto r = run("graph " + kExample);
   EXPECT_EQ(r.status, 0);

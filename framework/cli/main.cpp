@@ -428,6 +428,8 @@ int main(int argc, char** argv) {
       std::ifstream md(folder / "compare.md");
       std::cout << md.rdbuf() << "\nwrote " << (folder / "compare.json").string()
                 << " and compare.md\n";
+      std::cout.flush();
+      if (!no_plots && draw_plots(folder) != kExitOk) return kExitRunFailed;
       return rc;
     }
     if (*check) return cmd_check(check_c);
