@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "amflow/arm/arm_description.hpp"
@@ -11,6 +12,7 @@
 #include "amflow/math/plan_sampling.hpp"
 #include "amflow/msgs/all.hpp"
 #include "amflow/plugin.hpp"
+#include "amflow/wbmpc/force_observer.hpp"
 #include "amflow/wbmpc/whole_body_mpc.hpp"
 
 namespace amflow::wbmpc {
@@ -39,13 +41,16 @@ class WbmpcNode final : public Node {
         .input<msgs::BaseState>("state", "base state (p, v world; eta ZYX; omega body)")
         .input<msgs::JointState>("joints", "arm joint encoders, from the base")
         .input<msgs::EePlan>("ee_reference", "EE plan; sampled at t + k dt for stage k")
-        .output<msgs::WholeBodyCommand>("command", "u_0 = [f (world, N, gravity excluded), tau, q_ref]")
+        .output<msgs::WholeBodyCommand>("command",
+                                        "u_0 = [f (world, N, gravity excluded), tau, q_ref]")
         .output<msgs::Scalar>("solve_time",
                               "wall time of prepare + feedback, s (not deterministic: do not "
                               "record it where byte-identical runs matter)");
     s.param("horizon", d.horizon, "shooting intervals N").range(1, 200);
     s.param("dt", d.dt, "interval length").unit("s").range(1e-3, 1.0);
-    s.param("mass", 3.9, "total mass m (the simulator's vehicle with arm: ~3.9 kg)").unit("kg").min(0.1);
+    s.param("mass", 3.9, "total mass m (the simulator's vehicle with arm: ~3.9 kg)")
+        .unit("kg")
+        .min(0.1);
     s.param("inertia", std::vector<double>{0.055, 0.29, 0.30},
             "diag(Ix, Iy, Iz): the simulator's vehicle with the arm at q0 (MuJoCo's mass matrix "
             "about the base origin gives 0.052, 0.288, 0.302; the same as controller_ik)")
@@ -54,26 +59,51 @@ class WbmpcNode final : public Node {
         .min(1e-4);
     s.param("k_q", 1.0 / arm.servo_time_constant, "joint servo bandwidth k_q").unit("1/s").min(0.0);
     s.param("w_ee_position", list(d.stage.ee_position), "Q_p").size(3).min(0.0);
-    s.param("w_ee_orientation", list(d.stage.ee_orientation), "Q_eta (on log(R_d^T R))").size(3).min(0.0);
+    s.param("w_ee_orientation", list(d.stage.ee_orientation), "Q_eta (on log(R_d^T R))")
+        .size(3)
+        .min(0.0);
     s.param("w_velocity", list(d.stage.velocity), "Q_v").size(3).min(0.0);
-    s.param("w_attitude", list(d.stage.attitude), "Q_B on eta - (0, 0, yaw of the EE reference)").size(3).min(0.0);
+    s.param("w_attitude", list(d.stage.attitude), "Q_B on eta - (0, 0, yaw of the EE reference)")
+        .size(3)
+        .min(0.0);
     s.param("w_angular_velocity", list(d.stage.angular_velocity), "Q_omega").size(3).min(0.0);
     s.param("w_joints", list(d.stage.joints), "Q_q on q - q0").size(4).min(0.0);
     s.param("terminal_scale", 1.0, "terminal weights = this x the stage state weights").min(0.0);
     s.param("w_control", list(d.control_weight), "R on u - u0 (u0 = hover)").size(10).min(0.0);
-    s.param("w_control_rate", list(d.control_rate_weight), "R_Delta on u_k - u_{k-1}").size(10).min(0.0);
-    s.param("q0", arm.q_nominal, "nominal arm posture q0 (default: the arm description's)").unit("rad").size(4);
+    s.param("w_control_rate", list(d.control_rate_weight), "R_Delta on u_k - u_{k-1}")
+        .size(10)
+        .min(0.0);
+    s.param("q0", arm.q_nominal, "nominal arm posture q0 (default: the arm description's)")
+        .unit("rad")
+        .size(4);
     s.param("max_velocity", d.x_upper(kIdxV), "bound on |v_i|").unit("m/s").min(0.0);
     s.param("max_tilt", d.x_upper(kIdxEta), "bound on |roll|, |pitch|").unit("rad").range(0.0, 1.5);
     s.param("max_body_rate", d.x_upper(kIdxOmega), "bound on |omega_i|").unit("rad/s").min(0.0);
-    s.param("max_force", list(d.u_upper.segment<3>(kIdxF)), "bound on |f_i| (gravity excluded)").unit("N").size(3).min(0.0);
-    s.param("max_torque", list(d.u_upper.segment<3>(kIdxTau)), "bound on |tau_i|").unit("N m").size(3).min(0.0);
+    s.param("max_force", list(d.u_upper.segment<3>(kIdxF)), "bound on |f_i| (gravity excluded)")
+        .unit("N")
+        .size(3)
+        .min(0.0);
+    s.param("max_torque", list(d.u_upper.segment<3>(kIdxTau)), "bound on |tau_i|")
+        .unit("N m")
+        .size(3)
+        .min(0.0);
     s.param("servo_offset_time_constant", 0.5,
             "offset-free tracking: time constant of the estimate of each joint servo's steady "
             "offset (gravity sag) d, q_ss = q_ref + d, removed from the q_ref sent; 0 turns it off")
         .unit("s")
         .range(0.0, 100.0);
-    s.param("qp_max_iterations", d.qp.max_iterations, "interior-point iterations per RTI step").range(1, 200);
+    s.param("force_disturbance_time_constant", 1.0,
+            "offset-free translation: time constant of the estimate of the external force d on "
+            "the base (wind, mass error), m v' = f + d, removed from the f sent; 0 turns it off")
+        .unit("s")
+        .range(0.0, 100.0);
+    s.param("max_force_disturbance", std::vector<double>{6.0, 6.0, 10.0},
+            "bound on each component of the estimated external force")
+        .unit("N")
+        .size(3)
+        .min(0.0);
+    s.param("qp_max_iterations", d.qp.max_iterations, "interior-point iterations per RTI step")
+        .range(1, 200);
     s.param("qp_tolerance", 1e-6, "QP residual tolerance").range(1e-12, 1.0);
   }
 
@@ -109,9 +139,10 @@ class WbmpcNode final : public Node {
     for (int j = 0; j < kNq; ++j) {
       const auto& jn = arm.joints[static_cast<std::size_t>(j)];
       if (o.q_nominal(j) < jn.lower || o.q_nominal(j) > jn.upper)
-        throw ConfigError("q0", "q0[" + std::to_string(j) + "] = " + std::to_string(o.q_nominal(j)) +
-                                    " rad is outside joint '" + jn.name + "' limits [" +
-                                    std::to_string(jn.lower) + ", " + std::to_string(jn.upper) + "]");
+        throw ConfigError("q0",
+                          "q0[" + std::to_string(j) + "] = " + std::to_string(o.q_nominal(j)) +
+                              " rad is outside joint '" + jn.name + "' limits [" +
+                              std::to_string(jn.lower) + ", " + std::to_string(jn.upper) + "]");
     }
     for (int i = 0; i < 3; ++i) {
       o.x_lower(kIdxV + i) = -param<double>("max_velocity");
@@ -120,8 +151,10 @@ class WbmpcNode final : public Node {
       o.x_upper(kIdxOmega + i) = param<double>("max_body_rate");
       o.u_lower(kIdxF + i) = -param<std::vector<double>>("max_force")[static_cast<std::size_t>(i)];
       o.u_upper(kIdxF + i) = param<std::vector<double>>("max_force")[static_cast<std::size_t>(i)];
-      o.u_lower(kIdxTau + i) = -param<std::vector<double>>("max_torque")[static_cast<std::size_t>(i)];
-      o.u_upper(kIdxTau + i) = param<std::vector<double>>("max_torque")[static_cast<std::size_t>(i)];
+      o.u_lower(kIdxTau + i) =
+          -param<std::vector<double>>("max_torque")[static_cast<std::size_t>(i)];
+      o.u_upper(kIdxTau + i) =
+          param<std::vector<double>>("max_torque")[static_cast<std::size_t>(i)];
     }
     for (int i = 0; i < 2; ++i) {
       o.x_lower(kIdxEta + i) = -param<double>("max_tilt");
@@ -137,6 +170,9 @@ class WbmpcNode final : public Node {
     dt_ = Time::from_seconds(o.dt);
     offset_tau_ = param<double>("servo_offset_time_constant");
     k_q_ = o.model.k_q;
+    f_max_ = o.u_upper.segment<3>(kIdxF);
+    force_obs_.emplace(o.model.mass, param<double>("force_disturbance_time_constant"),
+                       vec<3>(param<std::vector<double>>("max_force_disturbance")));
   }
 
   void step(Time now) override {
@@ -150,6 +186,7 @@ class WbmpcNode final : public Node {
       return;  // the estimator sent garbage: hold the last command downstream
     }
     update_servo_offset(now, x.segment<kNq>(kIdxQ));
+    if (have_sent_) force_obs_->update(now.seconds(), state->v, f_sent_);
     if (!initialized_) {
       mpc_->initialize(x);
       arm::WholeBodyFkDerivatives fk;
@@ -175,14 +212,19 @@ class WbmpcNode final : public Node {
     const auto w0 = std::chrono::steady_clock::now();
     mpc_->prepare();
     const ControlVector& u = mpc_->feedback(x);
-    const double solve = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    const double solve =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
     mpc_->advance();
     ++steps_;
     qp_iterations_ += mpc_->summary().qp.iterations;
     last_gripper_ = gripper;
     auto c = cmd_.loan();
     c->stamp = now;
-    c->f = u.segment<3>(kIdxF);
+    // The MPC plans with m v' = f; the vehicle obeys m v' = f + d.
+    f_sent_ = (u.segment<3>(kIdxF) - force_obs_->estimate()).cwiseMax(-f_max_).cwiseMin(f_max_);
+    if (!have_sent_) force_obs_->update(now.seconds(), state->v, f_sent_);
+    force_obs_->set_last_force(f_sent_);
+    c->f = f_sent_;
     c->tau = u.segment<3>(kIdxTau);
     c->q_ref.resize(kNq);  // capacity kept by the pool after the first loans
     // The MPC plans with an ideal servo; the real one settles at q_ref + d.
@@ -205,7 +247,11 @@ class WbmpcNode final : public Node {
 
   void stop() override {
     if (!mpc_) return;
-    for (int j = 0; j < kNq; ++j) set_metric(name() + ".servo_offset[" + std::to_string(j) + "]", offset_(j));
+    for (int j = 0; j < kNq; ++j)
+      set_metric(name() + ".servo_offset[" + std::to_string(j) + "]", offset_(j));
+    for (int i = 0; i < 3; ++i)
+      set_metric(name() + ".force_disturbance[" + std::to_string(i) + "]",
+                 force_obs_->estimate()(i));
     set_metric(name() + ".fallbacks", mpc_->summary().fallback_count);
     set_metric(name() + ".qp_iterations_mean",
                steps_ ? static_cast<double>(qp_iterations_) / static_cast<double>(steps_) : 0.0);
@@ -245,6 +291,8 @@ class WbmpcNode final : public Node {
   Eigen::Matrix<double, kNq, 1> q_ref_sent_ = Eigen::Matrix<double, kNq, 1>::Zero();
   Eigen::Matrix<double, kNq, 1> prev_q_ = Eigen::Matrix<double, kNq, 1>::Zero();
   Time prev_t_;
+  std::optional<ForceDisturbanceObserver> force_obs_;
+  Eigen::Vector3d f_sent_ = Eigen::Vector3d::Zero(), f_max_ = Eigen::Vector3d::Constant(15.0);
   bool have_sent_ = false;
   std::uint64_t steps_ = 0, qp_iterations_ = 0, bad_inputs_ = 0;
 };

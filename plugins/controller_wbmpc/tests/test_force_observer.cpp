@@ -1,0 +1,80 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "amflow/wbmpc/force_observer.hpp"
+
+namespace amflow::wbmpc {
+namespace {
+
+// A point mass under a PD force and a constant external force d, integrated
+// exactly between 100 Hz control steps: the observer must find d.
+struct PointMass {
+  double m = 3.9;
+  Eigen::Vector3d p = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero();
+  void step(const Eigen::Vector3d& f, const Eigen::Vector3d& d, double h) {
+    const Eigen::Vector3d a = (f + d) / m;
+    p += v * h + 0.5 * a * h * h;
+    v += a * h;
+  }
+};
+
+TEST(ForceObserver, ConvergesToAConstantExternalForceInClosedLoop) {
+  const Eigen::Vector3d d(2.0, -1.5, 0.8);  // N: a steady wind
+  ForceDisturbanceObserver obs(3.9, 0.5, Eigen::Vector3d::Constant(10.0));
+  PointMass pm;
+  const double h = 0.01;
+  for (int k = 0; k < 500; ++k) {
+    const Eigen::Vector3d f_pd = -pm.m * (4.0 * pm.p + 4.0 * pm.v);
+    obs.update(k * h, pm.v, f_pd);
+    const Eigen::Vector3d f = f_pd - obs.estimate();
+    obs.set_last_force(f);
+    pm.step(f, d, h);
+  }
+  EXPECT_LT((obs.estimate() - d).norm(), 1e-3) << obs.estimate().transpose();
+  // With the estimate subtracted the PD has no steady offset; without it
+  // the offset would be d / (4 m) = 0.13 m in x.
+  EXPECT_LT(pm.p.norm(), 1e-3) << pm.p.transpose();
+}
+
+TEST(ForceObserver, NoisyVelocityGivesABoundedEstimate) {
+  // 5 mm/s white velocity noise at 100 Hz (a mocap-grade estimate): with
+  // d = 0 the estimate must stay small, well under the force bounds.
+  ForceDisturbanceObserver obs(3.9, 1.0, Eigen::Vector3d::Constant(10.0));
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n(0.0, 0.005);
+  double worst = 0;
+  for (int k = 0; k < 3000; ++k) {
+    obs.update(k * 0.01, Eigen::Vector3d(n(rng), n(rng), n(rng)), Eigen::Vector3d::Zero());
+    if (k > 500) worst = std::max(worst, obs.estimate().cwiseAbs().maxCoeff());
+  }
+  // Analytic: per-sample noise m sqrt(2) sigma / h = 2.76 N; the low-pass
+  // keeps a fraction sqrt(beta / (2 - beta)) ~ 0.07 of it (std ~0.2 N).
+  EXPECT_LT(worst, 1.0);
+  EXPECT_GT(worst, 0.05);  // it does see the noise: the test can fail
+}
+
+TEST(ForceObserver, ClampsAndIgnoresBadInput) {
+  ForceDisturbanceObserver obs(1.0, 0.1, Eigen::Vector3d(1.0, 2.0, 3.0));
+  obs.update(0.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  for (int k = 1; k < 200; ++k)  // a huge observed force: 100 N in every axis
+    obs.update(k * 0.01, Eigen::Vector3d::Constant(k * 1.0), Eigen::Vector3d::Zero());
+  EXPECT_DOUBLE_EQ(obs.estimate().x(), 1.0);
+  EXPECT_DOUBLE_EQ(obs.estimate().y(), 2.0);
+  EXPECT_DOUBLE_EQ(obs.estimate().z(), 3.0);
+  const Eigen::Vector3d before = obs.estimate();
+  obs.update(5.0, Eigen::Vector3d::Constant(std::nan("")), Eigen::Vector3d::Zero());
+  obs.update(1.0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());  // time went back
+  EXPECT_EQ(obs.estimate(), before);
+  EXPECT_TRUE(obs.estimate().allFinite());
+}
+
+TEST(ForceObserver, OffStaysZero) {
+  ForceDisturbanceObserver obs(3.9, 0.0, Eigen::Vector3d::Constant(10.0));
+  for (int k = 0; k < 100; ++k)
+    obs.update(k * 0.01, Eigen::Vector3d::Constant(k * 0.1), Eigen::Vector3d::Zero());
+  EXPECT_EQ(obs.estimate(), Eigen::Vector3d::Zero());
+}
+
+}  // namespace
+}  // namespace amflow::wbmpc
