@@ -1,4 +1,5 @@
 // The `amflow` command: run, check, graph, plugins.
+#include <algorithm>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -212,8 +213,10 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
       std::printf("%s\n", n.disabled ? "  (disabled after fault)" : "");
     }
     std::printf("  metrics:\n");
+    int width = 0;
+    for (const auto& [k, v] : r.metrics) width = std::max(width, static_cast<int>(k.size()));
     for (const auto& [k, v] : r.metrics)
-      if (k.rfind("engine.", 0) != 0) std::printf("    %-28s %.6g\n", k.c_str(), v);
+      if (k.rfind("engine.", 0) != 0) std::printf("    %-*s %.6g\n", width, k.c_str(), v);
     std::printf("  run folder: %s\n", dir.path().c_str());
   }
   if (plots && draw_plots(dir.path()) != kExitOk) return kExitRunFailed;
