@@ -112,11 +112,14 @@ def plot_tilt(runs, out_dir):
     fig, ax = plt.subplots(figsize=(8, 3))
     drawn = False
     for k, (label, series) in enumerate(runs):
-        for topic, (typ, c) in series.items():
-            if typ != "amflow.msgs.BaseState" or "eta.x" not in c:
-                continue
+        # Colour per run, line style per series: truth solid, estimates dashed.
+        topics = sorted((t for t, (typ, c) in series.items() if typ == "amflow.msgs.BaseState" and "eta.x" in c),
+                        key=lambda t: (0 if "ground_truth" in t else 1, t))
+        for j, topic in enumerate(topics):
+            c = series[topic][1]
             tilt = [math.degrees(math.hypot(a, b)) for a, b in zip(c["eta.x"], c["eta.y"])]
-            ax.plot(c["t"], tilt, color="C%d" % k, lw=1, label="%s %s" % (label, topic))
+            style = ["-", "--", ":", "-."][j % 4]
+            ax.plot(c["t"], tilt, color="C%d" % k, ls=style, lw=1, label="%s %s" % (label, topic))
             drawn = True
     if not drawn:
         plt.close(fig)
