@@ -57,6 +57,13 @@ include(AmflowPlugin)
 add_subdirectory(sdk)
 add_subdirectory(framework)
 
+if(AMFLOW_BUILD_TESTS OR AMFLOW_BUILD_BENCHMARKS)
+  # Heap-allocation counting for "never allocates" tests and benchmarks: an
+  # object library, so that its operator new replacement is always linked.
+  add_library(amflow_alloc_counter OBJECT tests/support/alloc_counter.cpp)
+  target_include_directories(amflow_alloc_counter PUBLIC tests/support)
+endif()
+
 # Plugins: each can be switched off with -DAMFLOW_PLUGIN_<name>=OFF.
 set(AMFLOW_PLUGINS basic common_arm common_task sim_mujoco task_peg controller_wbmpc controller_ik
   estimator_mocap policy_diffusion)

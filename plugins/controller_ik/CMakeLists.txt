@@ -14,9 +14,9 @@ if(AMFLOW_BUILD_TESTS)
     tests/test_joint_reference.cpp)
   target_link_libraries(test_controller_ik PRIVATE amflow_ik_core GTest::gtest_main)
   gtest_discover_tests(test_controller_ik TEST_PREFIX "controller_ik.")
-  # Own binary: it replaces the global operator new to count allocations.
+  # Own binary: amflow_alloc_counter replaces its global operator new.
   add_executable(test_controller_ik_alloc tests/test_no_allocation.cpp)
-  target_link_libraries(test_controller_ik_alloc PRIVATE amflow_ik_core GTest::gtest_main)
+  target_link_libraries(test_controller_ik_alloc PRIVATE amflow_ik_core amflow_alloc_counter GTest::gtest_main)
   gtest_discover_tests(test_controller_ik_alloc TEST_PREFIX "controller_ik.")
 
   # Closed loop through the real engine and loader: needs the simulator and

@@ -25,15 +25,15 @@ if(AMFLOW_BUILD_TESTS)
     tests/test_rti_vs_ceres.cpp)
   target_link_libraries(test_wbmpc PRIVATE amflow_wbmpc_core Ceres::ceres GTest::gtest_main)
   gtest_discover_tests(test_wbmpc TEST_PREFIX "wbmpc." DISCOVERY_TIMEOUT 60)
-  # Own binary: it replaces the global operator new to count allocations.
+  # Own binary: amflow_alloc_counter replaces its global operator new.
   add_executable(test_wbmpc_alloc tests/test_no_allocation.cpp)
-  target_link_libraries(test_wbmpc_alloc PRIVATE amflow_wbmpc_core GTest::gtest_main)
+  target_link_libraries(test_wbmpc_alloc PRIVATE amflow_wbmpc_core amflow_alloc_counter GTest::gtest_main)
   gtest_discover_tests(test_wbmpc_alloc TEST_PREFIX "wbmpc.")
 endif()
 
 if(AMFLOW_BUILD_BENCHMARKS)
   add_executable(bench_wbmpc_rti benchmarks/bench_rti.cpp)
-  target_link_libraries(bench_wbmpc_rti PRIVATE amflow_wbmpc_core benchmark::benchmark)
+  target_link_libraries(bench_wbmpc_rti PRIVATE amflow_wbmpc_core amflow_alloc_counter benchmark::benchmark)
 endif()
 
 # The node plugin over the core.

@@ -1,47 +1,16 @@
 // The per-step work of ik_controller (plan sampling, base target, base PD,
-// DLS IK, joint reference) must not touch the heap. This binary replaces the global operator
-// new to count allocations inside a window.
+// DLS IK, joint reference) must not touch the heap. Allocations are counted by
+// tests/support/alloc_counter (it replaces this binary's operator new).
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 
+#include "alloc_counter.hpp"
 #include "amflow/arm/arm_description.hpp"
 #include "amflow/math/plan_sampling.hpp"
 #include "base_pd.hpp"
 #include "dls_ik.hpp"
 #include "joint_reference.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-void* counted(std::size_t n) {
-  if (g_counting.load()) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* counted_aligned(std::size_t n, std::align_val_t al) {
-  if (g_counting.load()) g_allocations.fetch_add(1);
-  const auto a = static_cast<std::size_t>(al);
-  if (void* p = std::aligned_alloc(a, (std::max<std::size_t>(n, 1) + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-}  // namespace
-
-void* operator new(std::size_t n) { return counted(n); }
-void* operator new[](std::size_t n) { return counted(n); }
-void* operator new(std::size_t n, std::align_val_t a) { return counted_aligned(n, a); }
-void* operator new[](std::size_t n, std::align_val_t a) { return counted_aligned(n, a); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 using namespace amflow;
 
@@ -69,16 +38,9 @@ TEST(IkRealTime, ControlStepDoesNotAllocate) {
   ik::JointReference joint_ref(a.dof(), lo.data(), hi.data());
   joint_ref.reset(q.data());
   // The counter counts at all.
-  g_counting = true;
-  {
-    auto* probe = new int(3);
-    delete probe;
-  }
-  g_counting = false;
-  ASSERT_EQ(g_allocations.load(), 1);
-  g_allocations = 0;
+  ASSERT_TRUE(amflow::test::AllocCounter::self_test());
 
-  g_counting = true;
+  amflow::test::AllocCounter::on();
   double sink = 0;
   for (int k = 0; k < 50; ++k) {
     const auto tgt = math::sample_plan(plan, Time::from_seconds(0.013 * k));
@@ -89,7 +51,7 @@ TEST(IkRealTime, ControlStepDoesNotAllocate) {
     joint_ref.update(q.data(), a.q_nominal.data(), 0.005);
     sink += w.f.x() + r.position_error + joint_ref.command()[0];
   }
-  g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  amflow::test::AllocCounter::off();
+  EXPECT_EQ(amflow::test::AllocCounter::count(), 0);
   EXPECT_TRUE(std::isfinite(sink));
 }

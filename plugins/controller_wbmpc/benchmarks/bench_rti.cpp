@@ -8,44 +8,12 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "alloc_counter.hpp"
 #include "amflow/wbmpc/whole_body_mpc.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-
-void* counted_alloc(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* counted_aligned_alloc(std::size_t n, std::align_val_t al) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  const auto a = static_cast<std::size_t>(al);
-  if (void* p = std::aligned_alloc(a, (std::max<std::size_t>(n, 1) + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-}  // namespace
-
-void* operator new(std::size_t n) { return counted_alloc(n); }
-void* operator new[](std::size_t n) { return counted_alloc(n); }
-void* operator new(std::size_t n, std::align_val_t a) { return counted_aligned_alloc(n, a); }
-void* operator new[](std::size_t n, std::align_val_t a) { return counted_aligned_alloc(n, a); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace {
 
@@ -60,6 +28,10 @@ void reference_at(double t, Eigen::Vector3d* p, Eigen::Vector3d* eta) {
 }
 
 void BM_RtiIteration(benchmark::State& state) {
+  if (!amflow::test::AllocCounter::self_test()) {
+    state.SkipWithError("the allocation counter does not count: allocs_per_iter would lie");
+    return;
+  }
   Options opt = Options::with_default_bounds();
   opt.horizon = static_cast<int>(state.range(0));
   // Tighter than the defaults so that bounds are active along the way.
@@ -131,27 +103,28 @@ void BM_RtiIteration(benchmark::State& state) {
   violations.reserve(1 << 20);
   for (auto _ : state) {
     set_refs();
-    g_allocations.store(0);
-    g_counting.store(true);
+    amflow::test::AllocCounter::reset();
+    amflow::test::AllocCounter::on();
     const auto t0 = std::chrono::steady_clock::now();
     mpc.prepare();
     const ControlVector& u = mpc.feedback(x);
     const auto t1 = std::chrono::steady_clock::now();
-    g_counting.store(false);
+    amflow::test::AllocCounter::off();
     benchmark::DoNotOptimize(u.data());
     qp_iterations += mpc.summary().qp.iterations;
     qp_iterations_max = std::max<long>(qp_iterations_max, mpc.summary().qp.iterations);
     qp_over2 += mpc.summary().qp.iterations > 2;
     if (cycles < kCostCycles) cost_sum += mpc.summary().cost;
-    if (violations.size() < violations.capacity()) violations.push_back(mpc.summary().qp.bound_violation);
+    if (violations.size() < violations.capacity())
+      violations.push_back(mpc.summary().qp.bound_violation);
     not_ok += mpc.summary().status != MpcStatus::kOk;
     active += bounds_active();  // on the solution, before the shift
-    g_counting.store(true);
+    amflow::test::AllocCounter::on();
     const auto t2 = std::chrono::steady_clock::now();
     mpc.advance();  // the shift (warm start) is part of the cycle
     const auto t3 = std::chrono::steady_clock::now();
-    g_counting.store(false);
-    allocations += g_allocations.load();
+    amflow::test::AllocCounter::off();
+    allocations += amflow::test::AllocCounter::count();
     const double us = std::chrono::duration<double, std::micro>((t1 - t0) + (t3 - t2)).count();
     state.SetIterationTime(us * 1e-6);
     if (times_us.size() < times_us.capacity()) times_us.push_back(us);
