@@ -1,0 +1,139 @@
+// The whole filter on a synthetic flight with exact geometry and a noisy,
+// biased IMU: static initialisation, propagation, undistortion, IEKF and
+// map growth together track the truth; an IMU gap is flagged and survived.
+#include <gtest/gtest.h>
+
+#include "amflow/lio/lio_filter.hpp"
+#include "amflow/math/rotation.hpp"
+#include "synthetic_scene.hpp"
+
+using namespace amflow::lio;
+using amflow::math::so3_exp;
+using amflow::math::so3_log;
+
+namespace {
+// Truth: at rest for 1 s, then a smooth figure with a yaw swing.
+struct Truth {
+  Eigen::Vector3d p0{0.5, 0.5, 1.5};
+  double s(double t) const { return t < 1.0 ? 0.0 : t - 1.0; }
+  Eigen::Vector3d p(double t) const {
+    const double u = s(t), e = 1.0 - std::exp(-u);  // eases in from rest
+    return p0 + e * Eigen::Vector3d(2.0 * std::sin(0.5 * u), 1.5 * std::sin(0.3 * u),
+                                    0.3 * std::sin(0.7 * u));
+  }
+  double yaw(double t) const {
+    const double u = s(t);
+    return (1.0 - std::exp(-u)) * 0.6 * std::sin(0.4 * u);
+  }
+  Eigen::Matrix3d R(double t) const { return amflow::math::euler_zyx_to_rotation({0, 0, yaw(t)}); }
+};
+
+struct FlightResult {
+  double max_p = 0, max_att = 0, final_p = 0;
+  std::uint64_t gaps = 0;
+  bool unreliable_in_gap = false, reliable_at_end = false;
+};
+
+FlightResult fly(double duration, bool with_gap) {
+  const Truth tr;
+  const test::Scene scene;
+  LioOptions o;
+  o.initial_position = tr.p0;
+  o.R_IL = amflow::math::euler_zyx_to_rotation({M_PI, 0, 0});
+  o.t_IL = {0, 0, -0.12};
+  o.scan_leaf = 0.4;
+  LioFilter f(o);
+  std::mt19937 rng(9);
+  std::normal_distribution<double> n(0, 1);
+  const Eigen::Vector3d bg(0.002, -0.001, 0.0015), ba(0.03, -0.02, 0.04);
+  const double h = 1e-4;  // numerical derivatives of the analytic truth
+  FlightResult run;
+  std::vector<Eigen::Vector3f> pts;
+  std::vector<float> off;
+  const int scans = static_cast<int>(duration * 10);
+  for (int k = 0; k < static_cast<int>(duration * 200); ++k) {
+    const double t = k * 0.005;
+    if (with_gap && t > 3.0 && t < 3.1) continue;  // 100 ms without IMU
+    const Eigen::Matrix3d R = tr.R(t);
+    const Eigen::Vector3d a = (tr.p(t + h) - 2 * tr.p(t) + tr.p(t - h)) / (h * h);
+    const Eigen::Vector3d w = so3_log(tr.R(t).transpose() * tr.R(t + h)) / h;
+    ImuSample s;
+    s.t = t;
+    s.gyro = w + bg + 2.5e-4 * std::sqrt(200.0) * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    s.accel = R.transpose() * (a + Eigen::Vector3d(0, 0, 9.81)) + ba +
+              1.7e-3 * std::sqrt(200.0) * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    f.add_imu(s);
+    if (with_gap && t > 3.1 && t < 3.2) run.unreliable_in_gap |= f.unreliable();
+    // A scan ends every 0.1 s; the next IMU sample makes it processable.
+    if (k % 20 == 19 && k / 20 < scans) {
+      const double t0 = (k / 20) * 0.1;
+      pts.clear();
+      off.clear();
+      for (int i = 0; i < 4000; ++i) {
+        const double ti = t0 + 0.1 * i / 4000.0;
+        const Eigen::Matrix3d Rw = tr.R(ti) * o.R_IL;
+        const Eigen::Vector3d org = tr.R(ti) * o.t_IL + tr.p(ti);
+        const Eigen::Vector3d d = Eigen::Vector3d(n(rng), n(rng), -std::abs(n(rng))).normalized();
+        const double r = scene.ray(org, Rw * d);
+        if (r > 40) continue;
+        pts.push_back((d * (r + 0.01 * n(rng))).cast<float>());
+        off.push_back(static_cast<float>(ti - t0));
+      }
+      f.add_scan(t0, 0.1 * 3999 / 4000.0, pts, off);
+    }
+    if (f.initialized() && t > 1.5) {
+      const double e = (f.output().p - tr.p(t)).norm();
+      run.max_p = std::max(run.max_p, e);
+      run.final_p = e;
+      run.max_att = std::max(run.max_att, so3_log(R.transpose() * f.output().R).norm());
+      if (std::getenv("LIO_DEBUG") && k % 100 == 0)
+        std::printf(
+            "t %.2f ep %.4f eeta %.3f deg  ba %.3f %.3f %.3f  g %.3f %.3f %.3f deg %d m %d\n", t, e,
+            (amflow::math::rotation_to_euler_zyx(f.output().R) -
+             amflow::math::rotation_to_euler_zyx(R))
+                    .norm() *
+                57.3,
+            f.state().ba.x(), f.state().ba.y(), f.state().ba.z(), f.state().g.x(), f.state().g.y(),
+            f.state().g.z(), f.degenerate(), f.health().last.matched);
+      if (std::getenv("LIO_DEBUG") && k % 100 == 0) {
+        const Eigen::Vector3d d = (amflow::math::rotation_to_euler_zyx(f.output().R) -
+                                   amflow::math::rotation_to_euler_zyx(R)) *
+                                  57.3;
+        std::printf("   droll %.3f dpitch %.3f dyaw %.3f  sd_ba %.4f %.4f sd_g %.5f\n", d.x(),
+                    d.y(), d.z(), std::sqrt(f.covariance()(18, 18)),
+                    std::sqrt(f.covariance()(19, 19)), std::sqrt(f.covariance()(21, 21)));
+      }
+    }
+  }
+  run.gaps = f.health().imu_gaps;
+  run.reliable_at_end = !f.unreliable();
+  return run;
+}
+}  // namespace
+
+TEST(LioFilter, TracksASyntheticFlightWithANoisyBiasedImu) {
+  const FlightResult r = fly(12.0, false);
+  EXPECT_LT(r.max_p, 0.03);
+  EXPECT_LT(r.max_att * 180 / M_PI, 0.3);
+  EXPECT_TRUE(r.reliable_at_end);
+  EXPECT_EQ(r.gaps, 0u);
+}
+
+TEST(LioFilter, FlagsAnImuGapAndRecovers) {
+  const FlightResult r = fly(6.0, true);
+  EXPECT_EQ(r.gaps, 1u);
+  EXPECT_TRUE(r.unreliable_in_gap);
+  EXPECT_TRUE(r.reliable_at_end);
+  EXPECT_LT(r.final_p, 0.05);
+}
+
+TEST(LioFilter, RejectsInvalidOptionsByName) {
+  LioOptions o;
+  o.scan_leaf = 0;
+  try {
+    LioFilter f(o);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("scan_leaf"), std::string::npos) << e.what();
+  }
+}

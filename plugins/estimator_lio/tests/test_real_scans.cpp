@@ -1,0 +1,89 @@
+// Real data: two consecutive outdoor scans of a spinning LiDAR with a
+// reference alignment (see /work/shared/data/lidar_scan_pair/README.md).
+// The LIO's own map and IEKF update register one to the other from identity.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "amflow/lio/registration.hpp"
+#include "amflow/lio/voxel_filter.hpp"
+#include "amflow/math/rotation.hpp"
+
+using namespace amflow::lio;
+namespace fs = std::filesystem;
+
+namespace {
+fs::path data_dir() {
+  std::vector<fs::path> c;
+  if (const char* e = std::getenv("AMFLOW_DATA_DIR")) c.emplace_back(e);
+  c.emplace_back(fs::path(AMFLOW_SOURCE_DIR) / ".." / "shared" / "data");
+  c.emplace_back("/work/shared/data");
+  for (const auto& d : c)
+    if (fs::exists(d / "lidar_scan_pair" / "target.ply")) return d / "lidar_scan_pair";
+  return {};
+}
+
+// Binary little-endian PLY with float x y z (+ further float properties).
+std::vector<Eigen::Vector3f> read_ply(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::string line;
+  std::size_t n = 0, props = 0;
+  bool binary = false;
+  while (std::getline(in, line) && line.rfind("end_header", 0) != 0) {
+    std::istringstream ls(line);
+    std::string w, a, b;
+    ls >> w >> a >> b;
+    if (w == "format") binary = (a == "binary_little_endian");
+    if (w == "element" && a == "vertex") n = std::stoul(b);
+    if (w == "property") {
+      if (a != "float") throw std::runtime_error(p.string() + ": only float properties supported");
+      ++props;
+    }
+  }
+  if (!binary || props < 3) throw std::runtime_error(p.string() + ": not a binary float PLY");
+  std::vector<float> buf(n * props);
+  in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(buf.size() * 4));
+  if (!in) throw std::runtime_error(p.string() + ": truncated");
+  std::vector<Eigen::Vector3f> out(n);
+  for (std::size_t i = 0; i < n; ++i)
+    out[i] = {buf[i * props], buf[i * props + 1], buf[i * props + 2]};
+  return out;
+}
+}  // namespace
+
+TEST(RealScans, RegistersTheSourceScanToTheTargetMapFromIdentity) {
+  const fs::path d = data_dir();
+  if (d.empty())
+    GTEST_SKIP() << "lidar_scan_pair not found (set AMFLOW_DATA_DIR, or place shared/data beside "
+                    "the source tree, or /work/shared/data)";
+  const auto target = read_ply(d / "target.ply"), source = read_ply(d / "source.ply");
+  ASSERT_EQ(target.size(), 69088u);
+  ASSERT_EQ(source.size(), 69792u);
+  Eigen::Matrix4d T_ref;
+  std::ifstream tf(d / "T_target_source.txt");
+  for (int i = 0; i < 16; ++i) tf >> T_ref(i / 4, i % 4);
+  ASSERT_TRUE(tf) << "T_target_source.txt unreadable";
+
+  // The production map settings, the scan downsampled as the filter does.
+  VoxelMapOptions mo;
+  VoxelMap map(mo);
+  map.add(target);
+  VoxelFilter f(0.5, source.size());
+  std::vector<Eigen::Vector3f> scan;
+  f.filter(source, scan);
+  MatchOptions o;
+  o.max_iterations = 30;
+  const RegistrationResult r = register_scan(map, scan, Eigen::Isometry3d::Identity(), o);
+  const Eigen::Matrix3d R_ref = T_ref.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t_ref = T_ref.topRightCorner<3, 1>();
+  const double dp = (r.map_T_scan.translation() - t_ref).norm();
+  const double dr =
+      amflow::math::so3_log(R_ref.transpose() * r.map_T_scan.linear()).norm() * 180 / M_PI;
+  std::cout << "real scans: " << r.summary.iterations << " iterations, " << r.summary.matched
+            << " matched, error " << dp * 100 << " cm, " << dr << " deg\n";
+  EXPECT_LT(dp, 0.05);
+  EXPECT_LT(dr, 0.5);
+}
