@@ -59,7 +59,7 @@ add_subdirectory(framework)
 
 # Plugins: each can be switched off with -DAMFLOW_PLUGIN_<name>=OFF.
 set(AMFLOW_PLUGINS basic common_arm common_task sim_mujoco task_peg controller_wbmpc controller_ik
-  estimator_mocap estimator_lio policy_diffusion)
+  estimator_mocap estimator_lio eval_odometry policy_diffusion)
 foreach(p IN LISTS AMFLOW_PLUGINS)
   option(AMFLOW_PLUGIN_${p} "Build plugin ${p}" ON)
   if(AMFLOW_PLUGIN_${p})

@@ -295,6 +295,10 @@ class BaseHold final : public PdNode {
         .input<msgs::BaseState>("state", "base state (p, v world; eta ZYX; omega body)")
         .input<msgs::JointState>("joints", "arm joint encoders (unused; for port compatibility)",
                                  InputOptions{.required = false})
+        .input<msgs::BaseState>("reference",
+                                "optional moving target: p, v (world) and yaw = eta.z; once one "
+                                "arrives it replaces target/yaw (e.g. trajectory_generator)",
+                                InputOptions{.required = false})
         .output<msgs::WholeBodyCommand>("command", "u = [f (world), tau (body), q_ref = q0]");
     s.param("target", std::vector<double>{0.1, 0.0, 1.45},
             "base position to hold, world (default: sim_mujoco's start without randomize)")
@@ -309,6 +313,7 @@ class BaseHold final : public PdNode {
 
   void configure() override {
     state_ = input<msgs::BaseState>("state");
+    ref_ = input<msgs::BaseState>("reference");
     cmd_ = output<msgs::WholeBodyCommand>("command");
     pd_ = BasePd(read_base_pd());
     const auto t = param<std::vector<double>>("target");
@@ -325,7 +330,13 @@ class BaseHold final : public PdNode {
       target_ = {st->p, st->eta.z()};
       latched_ = true;
     }
-    const BaseWrench w = pd_.compute(*st, target_.position, Eigen::Vector3d::Zero(), target_.yaw);
+    Eigen::Vector3d v_des = Eigen::Vector3d::Zero();
+    if (const auto r = ref_.latest();
+        r && r->p.allFinite() && r->v.allFinite() && r->eta.allFinite()) {
+      target_ = {r->p, r->eta.z()};
+      v_des = r->v;
+    }
+    const BaseWrench w = pd_.compute(*st, target_.position, v_des, target_.yaw);
     if (!finite(w)) return;
     last_error_ = (st->p - target_.position).norm();
     max_error_ = std::max(max_error_, last_error_);
@@ -344,7 +355,7 @@ class BaseHold final : public PdNode {
   }
 
  private:
-  Input<msgs::BaseState> state_;
+  Input<msgs::BaseState> state_, ref_;
   Output<msgs::WholeBodyCommand> cmd_;
   BasePd pd_;
   LevelPose target_;

@@ -1,0 +1,61 @@
+# LiDAR-inertial odometry evaluated open loop: base_hold flies the hexarotor
+# (fed by ground truth) two ~44 m loops around the trees, poles and shed of
+# the outdoor field, at up to 2 m/s with yaw following the loop and altitude
+# changes, in wind; the LIO estimate is compared with ground truth.
+#   amflow run pipelines/lio_outdoor_flight.yaml --plots
+# metrics.json: ate_rmse_m, final_drift_percent, rpe_mean_m, max_roll_pitch_error_deg,
+# hover_1s_error_rms_m, degenerate_samples (docs/estimation.md has the numbers).
+amflow: 1
+name: lio_outdoor_flight
+description: LIO against ground truth on a 2-minute, ~90 m flight in the outdoor field
+plugins: [sim_mujoco, estimator_lio, controller_ik, eval_odometry]
+clock: { mode: sim, duration: 110.0, seed: 1 }
+nodes:
+  sim:
+    type: mujoco_sim
+    rate: 1000
+    # randomize false: the start pose is (0.1, 0, 1.45), yaw 0 (the LIO's initial pose).
+    params: { world: outdoor_field, randomize: false, enable_camera: false }
+  lio:
+    type: lio_estimator
+    trigger: imu
+    params: { initial_position: [0.1, 0.0, 1.45], initial_yaw: 0.0 }
+  path:
+    type: trajectory_generator
+    rate: 100
+    params:
+      max_speed: 2.0
+      max_yaw_rate: 0.5
+      start_time: 3.0
+      # x, y, z, yaw: a rectangle around the shed and trees, twice, climbing.
+      waypoints: [0.1, 0.0, 1.45, 0.0,
+                  0.1, -2.5, 1.5, 0.0,
+                  8.5, -2.5, 1.8, 0.0,
+                  8.5, 8.0, 2.0, 1.5708,
+                  -2.0, 8.0, 1.8, 3.1416,
+                  -2.0, -1.5, 1.6, 4.7124,
+                  0.1, -2.5, 2.0, 6.2832,
+                  8.5, -2.5, 2.3, 6.2832,
+                  8.5, 8.0, 2.0, 7.854,
+                  -2.0, 8.0, 2.4, 9.4248,
+                  -2.0, -1.5, 2.0, 10.996,
+                  0.1, -2.5, 1.6, 12.566,
+                  0.1, 0.0, 1.45, 12.566]
+  hold:
+    type: base_hold
+    rate: 200
+    params: { target: [0.1, 0.0, 1.45], yaw: 0.0 }
+  metrics:
+    type: trajectory_metrics
+    trigger: estimate
+    params: { start_time: 1.0 }
+edges:
+  - sim.imu -> lio.imu
+  - sim.lidar -> lio.lidar
+  - sim.ground_truth -> hold.state
+  - path.reference -> hold.reference
+  - hold.command -> sim.command
+  - lio.state -> metrics.estimate
+  - sim.ground_truth -> metrics.ground_truth
+record: [sim.ground_truth, lio.state, lio.matched_points, lio.degeneracy, lio.solve_time,
+         metrics.position_error, path.reference]
