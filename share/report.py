@@ -5,7 +5,9 @@ Run folder (has run.db): for every recorded series one PNG of its fields over
 time; the EE reference (dashed) against the measured EE (solid) per axis, like
 the paper's Fig. 4, when an `*.ee_target` and an `*ee_pose` series are
 recorded; the base tilt sqrt(roll^2 + pitch^2) of every BaseState series; a
-histogram of every `*.solve_time` series. Comparison folder (has
+histogram of every `*.solve_time` series; the trajectories of every
+BaseState series overlaid (top view and height), e.g. an estimate against
+ground truth. Comparison folder (has
 compare.json): the metrics per variant with 95% intervals, and the run plots
 of the first seed of each variant overlaid.
 """
@@ -155,6 +157,39 @@ def plot_solve_times(runs, out_dir):
     return path
 
 
+def plot_trajectories(runs, out_dir):
+    """Every BaseState series (estimates, ground truth, references): x-y top view and z over time."""
+    fig, (ax_xy, ax_z) = plt.subplots(1, 2, figsize=(11, 4.6), gridspec_kw={"width_ratios": [1.2, 1]})
+    drawn = 0
+    for k, (label, series) in enumerate(runs):
+        for j, (topic, (typ, c)) in enumerate(series.items()):
+            if typ != "amflow.msgs.BaseState" or "p.x" not in c or not c["t"]:
+                continue
+            name = ("%s %s" % (label, topic)).strip()
+            style = "--" if "ground_truth" in topic else "-"
+            colour = "C%d" % (drawn % 10)
+            ax_xy.plot(c["p.x"], c["p.y"], style, color=colour, lw=1.1, label=name)
+            ax_z.plot(c["t"], c["p.z"], style, color=colour, lw=1.1, label=name)
+            drawn += 1
+    if drawn < 1:
+        plt.close(fig)
+        return None
+    ax_xy.set_xlabel("x [m]")
+    ax_xy.set_ylabel("y [m]")
+    ax_xy.set_aspect("equal", adjustable="datalim")
+    ax_xy.grid(alpha=0.3)
+    ax_xy.legend(fontsize=7, loc="best")
+    ax_z.set_xlabel("t [s]")
+    ax_z.set_ylabel("z [m]")
+    ax_z.grid(alpha=0.3)
+    fig.suptitle("base trajectories (ground truth dashed)", fontsize=10)
+    fig.tight_layout()
+    path = os.path.join(out_dir, "trajectories.png")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def report_run(run_dir):
     out = os.path.join(run_dir, "plots")
     os.makedirs(out, exist_ok=True)
@@ -162,7 +197,7 @@ def report_run(run_dir):
     made = [plot_series(t, typ, c, out) for t, (typ, c) in series.items()]
     runs = [("", series)]
     made += [plot_ee_tracking(runs, out, "EE tracking: reference dashed, measured solid"),
-             plot_tilt(runs, out), plot_solve_times(runs, out)]
+             plot_tilt(runs, out), plot_solve_times(runs, out), plot_trajectories(runs, out)]
     return [m for m in made if m]
 
 

@@ -33,4 +33,22 @@ if(AMFLOW_BUILD_TESTS)
   target_compile_definitions(test_estimator_lio PRIVATE
     AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(test_estimator_lio TEST_PREFIX "estimator_lio." DISCOVERY_TIMEOUT 30)
+
+  # The node through the real loader and engine, against the simulator.
+  add_executable(test_lio_pipelines tests/test_lio_pipelines.cpp)
+  target_include_directories(test_lio_pipelines PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(test_lio_pipelines PRIVATE amflow_framework GTest::gtest_main)
+  target_compile_definitions(test_lio_pipelines PRIVATE
+    AMFLOW_TEST_PLUGIN_DIR="${CMAKE_BINARY_DIR}/tests/plugins"
+    AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}")
+  add_dependencies(test_lio_pipelines amflow_estimator_lio amflow_sim_mujoco amflow_controller_ik
+    amflow_eval_odometry)
+  gtest_discover_tests(test_lio_pipelines TEST_PREFIX "estimator_lio." DISCOVERY_TIMEOUT 30
+    PROPERTIES TIMEOUT 120)
+endif()
+
+if(AMFLOW_BUILD_BENCHMARKS AND TARGET amflow_sim_core)
+  # Real simulator scans as input: links the simulator core (benchmark only).
+  add_executable(bench_lio benchmarks/bench_lio.cpp)
+  target_link_libraries(bench_lio PRIVATE amflow_lio amflow_sim_core benchmark::benchmark)
 endif()

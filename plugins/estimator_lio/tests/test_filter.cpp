@@ -15,6 +15,7 @@ namespace {
 // Truth: at rest for 1 s, then a smooth figure with a yaw swing.
 struct Truth {
   Eigen::Vector3d p0{0.5, 0.5, 1.5};
+  double yaw_amp = 0.6;  // rad
   double s(double t) const { return t < 1.0 ? 0.0 : t - 1.0; }
   Eigen::Vector3d p(double t) const {
     const double u = s(t), e = 1.0 - std::exp(-u);  // eases in from rest
@@ -23,7 +24,7 @@ struct Truth {
   }
   double yaw(double t) const {
     const double u = s(t);
-    return (1.0 - std::exp(-u)) * 0.6 * std::sin(0.4 * u);
+    return (1.0 - std::exp(-u)) * yaw_amp * std::sin(0.4 * u);
   }
   Eigen::Matrix3d R(double t) const { return amflow::math::euler_zyx_to_rotation({0, 0, yaw(t)}); }
 };
@@ -86,23 +87,6 @@ FlightResult fly(double duration, bool with_gap) {
       run.max_p = std::max(run.max_p, e);
       run.final_p = e;
       run.max_att = std::max(run.max_att, so3_log(R.transpose() * f.output().R).norm());
-      if (std::getenv("LIO_DEBUG") && k % 100 == 0)
-        std::printf(
-            "t %.2f ep %.4f eeta %.3f deg  ba %.3f %.3f %.3f  g %.3f %.3f %.3f deg %d m %d\n", t, e,
-            (amflow::math::rotation_to_euler_zyx(f.output().R) -
-             amflow::math::rotation_to_euler_zyx(R))
-                    .norm() *
-                57.3,
-            f.state().ba.x(), f.state().ba.y(), f.state().ba.z(), f.state().g.x(), f.state().g.y(),
-            f.state().g.z(), f.degenerate(), f.health().last.matched);
-      if (std::getenv("LIO_DEBUG") && k % 100 == 0) {
-        const Eigen::Vector3d d = (amflow::math::rotation_to_euler_zyx(f.output().R) -
-                                   amflow::math::rotation_to_euler_zyx(R)) *
-                                  57.3;
-        std::printf("   droll %.3f dpitch %.3f dyaw %.3f  sd_ba %.4f %.4f sd_g %.5f\n", d.x(),
-                    d.y(), d.z(), std::sqrt(f.covariance()(18, 18)),
-                    std::sqrt(f.covariance()(19, 19)), std::sqrt(f.covariance()(21, 21)));
-      }
     }
   }
   run.gaps = f.health().imu_gaps;

@@ -23,7 +23,7 @@ struct MatchOptions {
   int min_matched_points = 50;
   /// Degenerate when the smallest eigenvalue of the pose information is
   /// below this (units: points' worth of unit-normal constraint; see below).
-  double degeneracy_threshold = 30.0;
+  double degeneracy_threshold = 2.0;
   bool estimate_extrinsic = false;
 };
 

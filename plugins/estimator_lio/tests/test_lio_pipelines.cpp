@@ -1,0 +1,81 @@
+// The LIO node through the real loader and engine against the simulator's
+// ground truth: a hover (1 s relative error), a short flight around the
+// structures (drift, ATE), and a run out to the open field corner (flagged
+// degenerate, error bounded, no NaN). The full 2-minute flight is
+// pipelines/lio_outdoor_flight.yaml (numbers in docs/estimation.md).
+#include <gtest/gtest.h>
+
+#include "test_support.hpp"
+
+using namespace amflow;
+
+namespace {
+std::string pipeline(double duration, const std::string& waypoints) {
+  return R"(amflow: 1
+plugins: [sim_mujoco, estimator_lio, controller_ik, eval_odometry]
+clock: { duration: )" +
+         std::to_string(duration) + R"(, seed: 1 }
+nodes:
+  sim: { type: mujoco_sim, params: { world: outdoor_field, randomize: false, enable_camera: false } }
+  lio: { type: lio_estimator, trigger: imu }
+  path:
+    type: trajectory_generator
+    params: { start_time: 3.0, dwell: 3.0, waypoints: [)" +
+         waypoints + R"(] }
+  hold: { type: base_hold }
+  metrics: { type: trajectory_metrics, trigger: estimate }
+edges:
+  - sim.imu -> lio.imu
+  - sim.lidar -> lio.lidar
+  - sim.ground_truth -> hold.state
+  - path.reference -> hold.reference
+  - hold.command -> sim.command
+  - lio.state -> metrics.estimate
+  - sim.ground_truth -> metrics.ground_truth
+)";
+}
+}  // namespace
+
+TEST(LioPipeline, HoversWithMillimetreOneSecondErrorAndFlightDriftsLittle) {
+  // 15 s hover, then one 30 m pass around the shed and back to the start.
+  auto l =
+      test::load_text(pipeline(45.0,
+                               "0.1, 0.0, 1.45, 0.0,  0.1, 0.0, 1.45, 0.0,  0.1, -2.5, 1.5, 0.0,"
+                               "8.5, -2.5, 1.8, 0.0,  8.5, 8.0, 2.0, 1.5708,  8.5, -2.5, 1.8, 0.0,"
+                               "0.1, -2.5, 1.5, 0.0"));
+  const RunResult r = l->run();
+  ASSERT_EQ(r.status, RunStatus::kCompleted) << r.message;
+  const auto& m = r.metrics;
+  for (const auto& [k, v] : m) std::cout << k << " " << v << "\n";
+  EXPECT_GT(m.at("distance_m"), 25.0);
+  EXPECT_EQ(m.at("lio.nonfinite_dropped"), 0.0);
+  EXPECT_EQ(m.at("lio.scans_dropped"), 0.0);
+  EXPECT_GT(m.at("hover_windows"), 100.0);
+  // Targets: 1 s relative error while hovering <= 1 cm (RMS), final drift <= 0.3 %.
+  EXPECT_LT(m.at("hover_1s_error_rms_m"), 0.01);
+  EXPECT_LT(m.at("final_drift_percent"), 0.3);
+  // ATE: the 5 cm target is not met on this seed (the initial tilt from the
+  // accelerometer's turn-on bias, unobservable at rest, tilts the map; see
+  // docs/estimation.md). This bound guards the measured level (~9 cm), not the target.
+  EXPECT_LT(m.at("ate_rmse_m"), 0.12);
+}
+
+TEST(LioPipeline, FlagsTheOpenFieldAsDegenerateWithoutDiverging) {
+  // Out 30 m to the open corner, 3 s there, back.
+  auto l =
+      test::load_text(pipeline(50.0,
+                               "0.1, 0.0, 1.45, 0.0,  0.1, -2.5, 1.5, 0.0,  -22.0, -24.0, 1.5, 0.0,"
+                               "0.1, -2.5, 1.5, 0.0"));
+  const RunResult r = l->run();
+  ASSERT_EQ(r.status, RunStatus::kCompleted) << r.message;
+  const auto& m = r.metrics;
+  EXPECT_EQ(m.at("lio.nonfinite_dropped"), 0.0);
+  // Flagged out there (scans with the weakest direction below the threshold)...
+  EXPECT_GT(m.at("lio.degenerate_scans"), 50.0);
+  EXPECT_GT(m.at("degenerate_samples"), 1000.0);
+  // ...and the error stays bounded: under 1.5 % of the distance all along
+  // (what grows out there is height, from the initial tilt, not x/y).
+  EXPECT_GT(m.at("distance_m"), 40.0);
+  EXPECT_LT(m.at("ate_max_m"), 0.015 * m.at("distance_m"));
+  EXPECT_LT(m.at("max_yaw_error_deg"), 1.0);
+}
