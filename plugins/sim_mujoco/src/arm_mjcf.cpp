@@ -38,6 +38,50 @@ std::string cylinder_inertia(double m, double r, double l, const Eigen::Vector3d
 
 }  // namespace
 
+EeMjcf ee_mjcf(const TaskGeometry& task) {
+  std::ostringstream b, a;
+  const double r = 0.5 * task.stick_diameter;
+  const double grip = r + 0.004;  // finger inner face touches the stick when closed
+  b << "<site name=\"ee\" size=\"0.005\"/>\n";
+  // Palm: a 3D-printed soft-gripper body with its micro servo, ~30 g.
+  b << "<geom name=\"gripper_palm\" type=\"box\" size=\"0.012 0.04 0.018\" pos=\"-0.035 0 0\" "
+       "material=\"gripper\" mass=\"0.03\"/>\n";
+  // The stick is held rigidly at the gripper centre (a firm grasp is assumed;
+  // the fingers are simulated bodies, but the grasp is not friction-limited).
+  // Hardwood dowel 20 mm: 700 kg/m^3 * pi r^2 * 0.2 m = 0.044 kg. Stiffer
+  // contact (5 ms) than MuJoCo's default, like the wall.
+  b << "<geom name=\"stick\" type=\"capsule\" fromto=\"-0.02 0 0 " << num(task.stick_length - r)
+    << " 0 0\" size=\"" << num(r) << "\" material=\"stick\" mass=\"0.044\" "
+    << "friction=\"0.4 0.005 0.0001\" solref=\"0.005 1\"/>\n";
+  b << "<site name=\"stick_tip\" pos=\"" << num(task.stick_length) << " 0 0\" size=\"0.004\"/>\n";
+  // OAK-1W: 120 deg diagonal field of view; for a square image that is a
+  // vertical (= horizontal) fov of 2 atan(tan(60 deg) / sqrt 2) = 101 deg.
+  // MuJoCo cameras look along -z with y up: -z_cam = +x_ee, y_cam = +z_ee.
+  // OAK-1W housing (~20 g with its lens; the enclosure stand is left out).
+  b << "<geom name=\"oak1w_housing\" class=\"vehicle_visual\" type=\"box\" size=\"0.012 0.018 "
+       "0.012\" pos=\"-0.04 0 0.04\" "
+       "material=\"lidar_body\" mass=\"0.02\"/>\n";
+  b << "<camera name=\"ego_cam\" pos=\"-0.026 0 0.04\" xyaxes=\"0 -1 0 0 0 1\" fovy=\"101\"/>\n";
+  // Fingers: 10 g printed pads on slide joints; damping 2 N s/m gives the
+  // finger servo (kp 200 N/m) a 10 ms first-order response.
+  for (int side = 0; side < 2; ++side) {
+    const double s = side == 0 ? 1.0 : -1.0;
+    const char* name = side == 0 ? "finger_left" : "finger_right";
+    b << "<body name=\"" << name << "\" pos=\"0 " << num(s * grip) << " 0\">\n";
+    b << "<joint name=\"" << name << "\" type=\"slide\" axis=\"0 " << num(s) << " 0\" range=\"0 "
+      << num(kFingerTravel) << "\" limited=\"true\" damping=\"2\"/>\n";
+    b << "<geom name=\"" << name
+      << "_pad\" type=\"box\" size=\"0.025 0.004 0.012\" "
+         "pos=\"-0.005 0 0\" material=\"gripper\" mass=\"0.01\"/>\n";
+    b << "</body>\n";
+    a << "<position name=\"" << name << "_servo\" joint=\"" << name << "\" kp=\"" << num(kFingerKp)
+      << "\" ctrllimited=\"true\" ctrlrange=\"0 " << num(kFingerTravel)
+      << "\" forcelimited=\"true\" forcerange=\"" << num(-kFingerForce) << " " << num(kFingerForce)
+      << "\"/>\n";
+  }
+  return {b.str(), a.str()};
+}
+
 ArmMjcf arm_mjcf(const TaskGeometry& task) {
   const arm::ArmDescription& arm = arm::default_arm();
   const ServoParams servo;
@@ -79,47 +123,11 @@ ArmMjcf arm_mjcf(const TaskGeometry& task) {
       << num(j.max_torque) << "\"/>\n";
   }
   // End-effector: gripper centre frame, x along the stick.
-  const double r = 0.5 * task.stick_diameter;
-  const double grip = r + 0.004;  // finger inner face touches the stick when closed
+  const EeMjcf ee = ee_mjcf(task);
   b << "<body name=\"ee\" pos=\"" << vec(arm.ee_xyz) << "\" quat=\"" << quat_from_rpy(arm.ee_rpy)
-    << "\">\n";
-  b << "<site name=\"ee\" size=\"0.005\"/>\n";
-  // Palm: a 3D-printed soft-gripper body with its micro servo, ~30 g.
-  b << "<geom name=\"gripper_palm\" type=\"box\" size=\"0.012 0.04 0.018\" pos=\"-0.035 0 0\" "
-       "material=\"gripper\" mass=\"0.03\"/>\n";
-  // The stick is held rigidly at the gripper centre (a firm grasp is assumed;
-  // the fingers are simulated bodies, but the grasp is not friction-limited).
-  // Hardwood dowel 20 mm: 700 kg/m^3 * pi r^2 * 0.2 m = 0.044 kg. Stiffer
-  // contact (5 ms) than MuJoCo's default, like the wall.
-  b << "<geom name=\"stick\" type=\"capsule\" fromto=\"-0.02 0 0 " << num(task.stick_length - r)
-    << " 0 0\" size=\"" << num(r) << "\" material=\"stick\" mass=\"0.044\" "
-    << "friction=\"0.4 0.005 0.0001\" solref=\"0.005 1\"/>\n";
-  b << "<site name=\"stick_tip\" pos=\"" << num(task.stick_length) << " 0 0\" size=\"0.004\"/>\n";
-  // OAK-1W: 120 deg diagonal field of view; for a square image that is a
-  // vertical (= horizontal) fov of 2 atan(tan(60 deg) / sqrt 2) = 101 deg.
-  // MuJoCo cameras look along -z with y up: -z_cam = +x_ee, y_cam = +z_ee.
-  // OAK-1W housing (~20 g with its lens; the enclosure stand is left out).
-  b << "<geom name=\"oak1w_housing\" class=\"vehicle_visual\" type=\"box\" size=\"0.012 0.018 "
-       "0.012\" pos=\"-0.04 0 0.04\" "
-       "material=\"lidar_body\" mass=\"0.02\"/>\n";
-  b << "<camera name=\"ego_cam\" pos=\"-0.026 0 0.04\" xyaxes=\"0 -1 0 0 0 1\" fovy=\"101\"/>\n";
-  // Fingers: 10 g printed pads on slide joints; damping 2 N s/m gives the
-  // finger servo (kp 200 N/m) a 10 ms first-order response.
-  for (int side = 0; side < 2; ++side) {
-    const double s = side == 0 ? 1.0 : -1.0;
-    const char* name = side == 0 ? "finger_left" : "finger_right";
-    b << "<body name=\"" << name << "\" pos=\"0 " << num(s * grip) << " 0\">\n";
-    b << "<joint name=\"" << name << "\" type=\"slide\" axis=\"0 " << num(s) << " 0\" range=\"0 "
-      << num(kFingerTravel) << "\" limited=\"true\" damping=\"2\"/>\n";
-    b << "<geom name=\"" << name
-      << "_pad\" type=\"box\" size=\"0.025 0.004 0.012\" "
-         "pos=\"-0.005 0 0\" material=\"gripper\" mass=\"0.01\"/>\n";
-    b << "</body>\n";
-    a << "<position name=\"" << name << "_servo\" joint=\"" << name << "\" kp=\"" << num(kFingerKp)
-      << "\" ctrllimited=\"true\" ctrlrange=\"0 " << num(kFingerTravel)
-      << "\" forcelimited=\"true\" forcerange=\"" << num(-kFingerForce) << " " << num(kFingerForce)
-      << "\"/>\n";
-  }
+    << "\">\n"
+    << ee.contents;
+  a << ee.actuators;
   b << "</body>\n";  // ee
   for (int i = 0; i < arm.dof(); ++i) b << "</body>\n";
   b << "</body>\n";  // mount

@@ -209,7 +209,7 @@ SceneLayout sample_layout(const SceneConfig& cfg, Rng& rng) {
   return l;
 }
 
-std::string build_scene_xml(const SceneConfig& cfg, const SceneLayout& layout) {
+std::string world_mjcf(const SceneConfig& cfg) {
   const auto& worlds = world_names();
   if (std::find(worlds.begin(), worlds.end(), cfg.world) == worlds.end()) {
     std::string valid;
@@ -217,14 +217,36 @@ std::string build_scene_xml(const SceneConfig& cfg, const SceneLayout& layout) {
     throw std::runtime_error("sim_mujoco: unknown world '" + cfg.world +
                              "' (valid worlds: " + valid + ")");
   }
-  const std::filesystem::path dir(models_dir(cfg));
-  const std::string world_path = (dir / (cfg.world + ".xml")).string();
-  const std::string platform_path = (dir / kPlatformFile).string();
-  const std::string task_path = (dir / kTaskFile).string();
+  const std::string world_path = (std::filesystem::path(models_dir(cfg)) / (cfg.world + ".xml")).string();
+  return mujoco_inner(read_file(world_path), world_path);
+}
 
-  const std::string world = mujoco_inner(read_file(world_path), world_path);
-  std::string platform = mujoco_inner(read_file(platform_path), platform_path);
+std::string task_mjcf(const SceneConfig& cfg, const SceneLayout& layout) {
+  const std::string task_path = (std::filesystem::path(models_dir(cfg)) / kTaskFile).string();
   std::string task = mujoco_inner(read_file(task_path), task_path);
+  replace_marker(task, "<!--AMFLOW:WALL-->", wall_body(cfg.task, layout), task_path);
+  return task;
+}
+
+std::string scene_header_mjcf(const SceneConfig& cfg) {
+  std::ostringstream s;
+  // Radians everywhere (joint ranges come from the arm description).
+  s << "<compiler angle=\"radian\" inertiafromgeom=\"auto\"/>\n"
+    // Euler integration at 1 ms: joint damping is integrated implicitly, and
+    // 1 ms resolves the 5 ms contacts and the 30 ms motor lag.
+    << "<option timestep=\"" << num(cfg.timestep)
+    << "\" gravity=\"0 0 -9.81\" integrator=\"Euler\" density=\"0\" viscosity=\"0\"/>\n"
+    << "<visual><quality shadowsize=\"0\" offsamples=\"0\"/>"
+    << "<global offwidth=\"256\" offheight=\"256\"/></visual>\n";
+  return s.str();
+}
+
+std::string build_scene_xml(const SceneConfig& cfg, const SceneLayout& layout) {
+  const std::string world = world_mjcf(cfg);
+  const std::filesystem::path dir(models_dir(cfg));
+  const std::string platform_path = (dir / kPlatformFile).string();
+  std::string platform = mujoco_inner(read_file(platform_path), platform_path);
+  const std::string task = task_mjcf(cfg, layout);
 
   const HexarotorParams& hp = cfg.hexarotor;
   const ArmMjcf arm = arm_mjcf(cfg.task);
@@ -235,20 +257,10 @@ std::string build_scene_xml(const SceneConfig& cfg, const SceneLayout& layout) {
                  platform_path);
   replace_marker(platform, "<!--AMFLOW:ROTORS-->", rotor_sites(hp), platform_path);
   replace_marker(platform, "<!--AMFLOW:ARM-->", arm.bodies, platform_path);
-  replace_marker(task, "<!--AMFLOW:WALL-->", wall_body(cfg.task, layout), task_path);
 
   std::ostringstream s;
-  s << "<mujoco model=\"amflow_" << cfg.world
-    << "\">\n"
-    // Radians everywhere (joint ranges come from the arm description).
-    << "<compiler angle=\"radian\" inertiafromgeom=\"auto\"/>\n"
-    // Euler integration at 1 ms: joint damping is integrated implicitly, and
-    // 1 ms resolves the 5 ms contacts and the 30 ms motor lag.
-    << "<option timestep=\"" << num(cfg.timestep)
-    << "\" gravity=\"0 0 -9.81\" integrator=\"Euler\" density=\"0\" viscosity=\"0\"/>\n"
-    << "<visual><quality shadowsize=\"0\" offsamples=\"0\"/>"
-    << "<global offwidth=\"256\" offheight=\"256\"/></visual>\n"
-    << world << platform << task << "<actuator>\n"
+  s << "<mujoco model=\"amflow_" << cfg.world << "\">\n"
+    << scene_header_mjcf(cfg) << world << platform << task << "<actuator>\n"
     << arm.actuators << "</actuator>\n</mujoco>\n";
   return s.str();
 }

@@ -8,6 +8,7 @@
 #include "amflow/msgs/all.hpp"
 #include "amflow/plugin.hpp"
 #include "amflow/sim/simulator.hpp"
+#include "handheld_node.hpp"
 
 namespace amflow::sim {
 
@@ -160,4 +161,5 @@ class MujocoSim final : public Node {
 
 }  // namespace amflow::sim
 
-AMFLOW_PLUGIN(sim_mujoco, "0.1.0", amflow::node_type<amflow::sim::MujocoSim>("mujoco_sim"));
+AMFLOW_PLUGIN(sim_mujoco, "0.1.0", amflow::node_type<amflow::sim::MujocoSim>("mujoco_sim"),
+              amflow::node_type<amflow::sim::HandheldSim>("handheld_sim"));

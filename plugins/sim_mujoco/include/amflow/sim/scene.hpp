@@ -90,6 +90,14 @@ SceneLayout sample_layout(const SceneConfig& cfg, Rng& rng);
 /// naming the file that is missing or malformed, or listing the valid worlds.
 std::string build_scene_xml(const SceneConfig& cfg, const SceneLayout& layout);
 
+/// The pieces build_scene_xml assembles (also used for the handheld scene):
+/// the inside of the world file's <mujoco> root (@throws std::runtime_error
+/// listing the valid worlds, or naming a missing file), the task with the
+/// wall for `layout`, and the <compiler>, <option> and <visual> elements.
+std::string world_mjcf(const SceneConfig& cfg);
+std::string task_mjcf(const SceneConfig& cfg, const SceneLayout& layout);
+std::string scene_header_mjcf(const SceneConfig& cfg);
+
 /// MJCF of the arm, generated from amflow::arm::default_arm() (mount, links,
 /// joints, gripper, camera, stick) and its servos. Used by build_scene_xml.
 struct ArmMjcf {
@@ -97,6 +105,15 @@ struct ArmMjcf {
   std::string actuators;  ///< goes inside <actuator>: arm joints first, then fingers
 };
 ArmMjcf arm_mjcf(const TaskGeometry& task);
+
+/// MJCF of what the end-effector carries (the "ee" site, gripper palm and
+/// fingers, stick, OAK-1W camera), shared by the aerial arm and the handheld
+/// UMI device so that both see and touch the world identically.
+struct EeMjcf {
+  std::string contents;   ///< goes inside the EE body (its frame is the EE frame)
+  std::string actuators;  ///< the two finger servos
+};
+EeMjcf ee_mjcf(const TaskGeometry& task);
 
 /// Servo model of the arm joints (MuJoCo position actuators), documented.
 struct ServoParams {
