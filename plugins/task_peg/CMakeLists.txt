@@ -1,5 +1,5 @@
 # The peg-in-hole task: scripted reference source and evaluation node.
-add_library(amflow_task_peg_core STATIC src/scripted_insertion.cpp)
+add_library(amflow_task_peg_core STATIC src/scripted_insertion.cpp src/human_demo.cpp)
 target_include_directories(amflow_task_peg_core PUBLIC src)
 target_link_libraries(amflow_task_peg_core PUBLIC amflow::sdk)
 set_target_properties(amflow_task_peg_core PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,6 +1,7 @@
 // The task_peg plugin: the peg-in-hole task's scripted reference source and
 // its evaluation node. Both only use messages: they work with the simulator
 // or with real hardware that provides the same ports.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -10,6 +11,7 @@
 #include "amflow/msgs/all.hpp"
 #include "amflow/plugin.hpp"
 #include "amflow/task/metrics.hpp"
+#include "human_demo.hpp"
 #include "scripted_insertion.hpp"
 
 namespace amflow::task {
@@ -106,6 +108,78 @@ class ScriptedInsertion final : public Node {
   double width_ = 0.02;
 };
 
+/// A human-like demonstrator for the handheld UMI device (see human_demo.hpp).
+class HumanDemonstrator final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc(
+         "Scripted human-like peg-in-hole demonstrator for the handheld UMI device: a reaction "
+         "delay, a bowed minimum-jerk reach to a pre-insert pose aimed by eye (slightly off), a "
+         "visual correction onto the hole axis, a hold, a minimum-jerk push, and hand tremor; "
+         "every choice drawn from the node's seeded generator. Publishes dense EePlan chunks "
+         "(`horizon` waypoints `dt` apart) for the hand to follow.")
+        .default_rate(50.0)
+        .input<msgs::TaskStatus>("task", "true hole frame and tool tip (what the person sees)")
+        .input<msgs::Pose>("ee_pose", "measured world_T_ee (start pose and tool offset)")
+        .output<msgs::EePlan>("ee_plan", "where the hand moves the device");
+    s.param("horizon", 10, "waypoints per chunk").range(1, 256);
+    s.param("dt", 0.02, "time between waypoints").unit("s").range(0.001, 1.0);
+    s.param("gripper_width", 0.02, "gripper width of every waypoint (closed on the stick)")
+        .unit("m")
+        .range(0.0, 0.2);
+    s.param("tremor", 0.0015, "hand tremor amplitude per axis").unit("m").range(0.0, 0.02);
+    s.param("reach_speed_max", 0.22, "fastest mean reach speed").unit("m/s").range(0.05, 2.0);
+  }
+
+  void configure() override {
+    task_ = input<msgs::TaskStatus>("task");
+    ee_ = input<msgs::Pose>("ee_pose");
+    out_ = output<msgs::EePlan>("ee_plan");
+    horizon_ = param<int>("horizon");
+    dt_ = Time::from_seconds(param<double>("dt"));
+    width_ = param<double>("gripper_width");
+    p_.tremor = param<double>("tremor");
+    p_.speed_max = param<double>("reach_speed_max");
+    p_.speed_min = std::min(p_.speed_min, p_.speed_max);
+  }
+
+  void step(Time now) override {
+    if (!demo_) {
+      const auto task = task_.latest();
+      const auto ee = ee_.latest();
+      if (!task || !ee) return;
+      const Eigen::Isometry3d T_ee = to_iso(ee->position, ee->orientation);
+      const Eigen::Vector3d tool = T_ee.inverse() * task->tool_tip;
+      demo_.emplace(p_, rng(), now.seconds(), T_ee, tool,
+                    to_iso(task->target_position, task->target_orientation));
+      log().info("human demonstrator: aims at ", demo_->aimed_pose().translation().transpose(),
+                 ", push ends at t = ", demo_->end_time(), " s");
+    }
+    auto plan = out_.loan();
+    plan->stamp = now;
+    plan->waypoints.resize(static_cast<std::size_t>(horizon_));
+    for (int k = 0; k < horizon_; ++k) {
+      auto& w = plan->waypoints[static_cast<std::size_t>(k)];
+      w.t = Time{now.ns + k * dt_.ns};
+      const Eigen::Isometry3d T = demo_->at(w.t.seconds());
+      w.position = T.translation();
+      w.orientation = Eigen::Quaterniond(T.linear());
+      w.gripper_width = width_;
+    }
+    out_.publish(std::move(plan));
+  }
+
+ private:
+  Input<msgs::TaskStatus> task_;
+  Input<msgs::Pose> ee_;
+  Output<msgs::EePlan> out_;
+  HumanDemoParams p_;
+  std::optional<HumanDemonstration> demo_;
+  int horizon_ = 10;
+  Time dt_;
+  double width_ = 0.02;
+};
+
 /// The paper's metrics for any pipeline: success, insertion time, rho_ee and
 /// U_tilt, written to metrics.json.
 class TaskMetricsNode final : public Node {
@@ -188,4 +262,5 @@ class TaskMetricsNode final : public Node {
 
 AMFLOW_PLUGIN(task_peg, "0.1.0",
               amflow::node_type<amflow::task::ScriptedInsertion>("scripted_insertion"),
+              amflow::node_type<amflow::task::HumanDemonstrator>("human_demonstrator"),
               amflow::node_type<amflow::task::TaskMetricsNode>("task_metrics"));
