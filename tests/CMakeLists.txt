@@ -30,6 +30,10 @@ target_link_libraries(test_engine PRIVATE amflow_framework GTest::gtest_main SQL
 target_compile_definitions(test_engine PRIVATE ${test_defs})
 add_dependencies(test_engine ${AMFLOW_TEST_PLUGINS} amflow amflow_basic amflow_sim_mujoco
   amflow_task_peg amflow_controller_wbmpc amflow_estimator_mocap)
+if(TARGET amflow_policy_diffusion)
+  # The shipped policy pipelines and `amflow train` (amflow-train).
+  add_dependencies(test_engine amflow_policy_diffusion amflow-train)
+endif()
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 60)
 
 # The out-of-tree plugin example, built against a temporary install of amflow.

@@ -155,10 +155,29 @@ TEST(Cli, GraphPrintsDot) {
 }
 
 TEST(Cli, EverySubcommandHasHelp) {
-  for (const char* sub : {"run", "check", "graph", "plugins", "compare", "report"}) {
+  for (const char* sub : {"run", "check", "graph", "plugins", "compare", "report", "collect"}) {
     const auto r = run(std::string(sub) + " --help");
     EXPECT_EQ(r.status, 0) << sub;
     EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub;
   }
   EXPECT_EQ(run("frobnicate").status, 2);
+}
+
+TEST(Cli, CollectWithoutARecorderIsAnError) {
+  const auto r = run("collect " + kExample + " --demos 1");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("records no demonstrations: no node sets the metric demo.saved"),
+            std::string::npos)
+      << r.output;
+}
+
+TEST(Cli, TrainRunsAmflowTrain) {
+  auto r = run("train --help");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("usage: amflow train CONFIG"), std::string::npos) << r.output;
+  r = run("train /nonexistent/train.yaml");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("training config '/nonexistent/train.yaml' does not exist"),
+            std::string::npos)
+      << r.output;
 }

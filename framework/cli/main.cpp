@@ -1,11 +1,15 @@
-// The `amflow` command: run, check, graph, plugins.
+// The `amflow` command: run, check, graph, plugins, compare, report, collect, and
+// train (which runs the policy plugin's amflow-train, git-style, so that the
+// engine never links libtorch).
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <csignal>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -349,12 +353,94 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
   return errors.empty() ? kExitOk : kExitInvalid;
 }
 
+// Runs the pipeline on successive seeds until `demos` runs have saved a
+// demonstration (a node sets the metric demo.saved to 1: demo_recorder).
+int cmd_collect(const Common& c, int demos, int max_runs, bool verbose) {
+  std::uint64_t seed = 0;
+  {
+    auto first = load_pipeline(c.pipeline, c.options());
+    seed = first.clock.seed;
+  }
+  if (max_runs <= 0) max_runs = 2 * demos + 10;
+  int saved = 0, runs = 0;
+  const auto wall0 = std::chrono::steady_clock::now();
+  while (saved < demos && runs < max_runs) {
+    Common ci = c;
+    ci.seed = static_cast<std::int64_t>(seed + static_cast<std::uint64_t>(runs));
+    auto l = load(ci);
+    EngineOptions eo;
+    eo.log.terminal_level = verbose ? LogLevel::kInfo : LogLevel::kWarn;
+    eo.interrupted = [] { return g_interrupted.load(); };
+    std::signal(SIGINT, [](int) { g_interrupted = true; });
+    Engine engine(l->graph, std::move(eo));
+    const RunResult r = engine.run();
+    ++runs;
+    if (r.status != RunStatus::kCompleted) {
+      std::fprintf(stderr, "error: seed %lld: run %s: %s\n", static_cast<long long>(ci.seed),
+                   to_string(r.status), r.message.c_str());
+      return kExitRunFailed;
+    }
+    const auto it = r.metrics.find("demo.saved");
+    if (it == r.metrics.end()) {
+      std::fprintf(stderr,
+                   "error: pipeline '%s' records no demonstrations: no node sets the metric "
+                   "demo.saved (add a demo_recorder node)\n",
+                   c.pipeline.c_str());
+      return kExitInvalid;
+    }
+    if (r.metrics.count("demo.write_failed")) {
+      std::fprintf(stderr, "error: seed %lld: the demonstration could not be written (see the log line above)\n",
+                   static_cast<long long>(ci.seed));
+      return kExitRunFailed;
+    }
+    const bool ok = it->second > 0.5;
+    saved += ok ? 1 : 0;
+    const auto samples = r.metrics.find("demo.samples");
+    std::printf("seed %5lld: %s (%g samples, %.2f s wall)   demos %d/%d\n",
+                static_cast<long long>(ci.seed), ok ? "saved    " : "discarded",
+                samples == r.metrics.end() ? 0.0 : samples->second, r.wall_seconds, saved, demos);
+    std::fflush(stdout);
+  }
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  std::printf("collected %d demonstrations in %d runs (seeds %llu..%llu), %.1f s\n", saved, runs,
+              static_cast<unsigned long long>(seed),
+              static_cast<unsigned long long>(seed + static_cast<std::uint64_t>(runs) - 1), wall);
+  return saved >= demos ? kExitOk : kExitRunFailed;
+}
+
+// `amflow train ...` executes amflow-train from the folder of this binary
+// (the build tree or <prefix>/bin), else from PATH.
+int exec_train(int argc, char** argv) {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  std::vector<std::string> candidates;
+  if (!ec) candidates.push_back((exe.parent_path() / "amflow-train").string());
+  std::vector<char*> args;
+  std::string name = "amflow-train";
+  args.push_back(name.data());
+  for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
+  args.push_back(nullptr);
+  for (const auto& cand : candidates)
+    if (fs::exists(cand)) {
+      execv(cand.c_str(), args.data());
+      std::fprintf(stderr, "error: cannot execute %s: %s\n", cand.c_str(), std::strerror(errno));
+      return kExitRunFailed;
+    }
+  execvp("amflow-train", args.data());
+  std::fprintf(stderr,
+               "error: `amflow train` needs amflow-train (built with the policy_diffusion plugin); "
+               "not found next to this binary or on PATH\n");
+  return kExitInvalid;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"amflow " AMFLOW_SDK_VERSION
                ": dataflow engine for aerial manipulation.\n"
                "Exit status: 0 success, 1 the run failed (a node faulted), 2 invalid input."};
+  if (argc >= 2 && std::string(argv[1]) == "train") return exec_train(argc, argv);
   app.require_subcommand(1);
   app.set_version_flag("--version", "amflow " AMFLOW_SDK_VERSION
                                     " (SDK ABI " AMFLOW_STRINGIFY(AMFLOW_SDK_ABI_VERSION) ")");
@@ -403,6 +489,19 @@ int main(int argc, char** argv) {
   report->add_option("dir", report_dir, "Run folder (with run.db) or comparison folder (with compare.json)")
       ->required()
       ->check(CLI::ExistingDirectory);
+  Common collect_c;
+  int collect_demos = 0, collect_max_runs = 0;
+  bool collect_verbose = false;
+  auto* collect = app.add_subcommand(
+      "collect", "Record demonstrations: run a recording pipeline on successive seeds");
+  collect_c.add(collect);
+  collect->add_option("--demos", collect_demos, "Demonstrations to save")
+      ->required()
+      ->check(CLI::PositiveNumber);
+  collect->add_option("--max-runs", collect_max_runs, "Give up after this many runs (default 2N + 10)");
+  collect->add_flag("-v,--verbose", collect_verbose, "Show nodes' info log lines");
+  app.add_subcommand("train", "Train a Diffusion Policy: amflow train CONFIG [--steps N] [--threads N] "
+                              "[--no-resume] (runs amflow-train; see docs/policy.md)");
   auto* plugins = app.add_subcommand("plugins", "List plugins, node types, ports and parameters");
   plugins->add_flag("--json", json, "Machine-readable output");
   plugins->add_option("--path", plugin_dirs, "Extra folder to search first (repeatable)");
@@ -433,6 +532,7 @@ int main(int argc, char** argv) {
       return rc;
     }
     if (*check) return cmd_check(check_c);
+    if (*collect) return cmd_collect(collect_c, collect_demos, collect_max_runs, collect_verbose);
     if (*graph) return cmd_graph(graph_c, graph_out);
     if (*plugins) return cmd_plugins(json, plugin_dirs);
   } catch (const ConfigurationError& e) {

@@ -1,14 +1,75 @@
-# Diffusion Policy: the algorithm core without libtorch (noise schedule, DDIM
-# sampler, the UMI relative representation). The network, training and the
-# inference node build on it.
-add_library(amflow_diffusion_core STATIC src/ddim.cpp src/relative_pose.cpp)
+# Diffusion Policy. Four pieces, so that libtorch stays in two files:
+#   amflow_diffusion_core   noise schedule, DDIM sampler, UMI relative representation (no torch)
+#   amflow_demo_dataset     HDF5 demonstration datasets (no torch)
+#   amflow_policy_torch     the networks, checkpoints, inference and training (torch_*.cpp)
+#   the plugin              diffusion_policy and demo_recorder nodes; amflow-train (the CLI's `train`)
+find_package(Torch REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C CXX)
+
+add_library(amflow_diffusion_core STATIC src/ddim.cpp src/relative_pose.cpp src/representation.cpp)
 add_library(amflow::diffusion_core ALIAS amflow_diffusion_core)
 target_include_directories(amflow_diffusion_core PUBLIC include)
 target_link_libraries(amflow_diffusion_core PUBLIC amflow::sdk)
 set_target_properties(amflow_diffusion_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+add_library(amflow_demo_dataset STATIC src/dataset_hdf5.cpp)
+target_include_directories(amflow_demo_dataset PUBLIC include)
+# The C++ API needs the C library too (hdf5_cpp does not pull it in here).
+target_link_libraries(amflow_demo_dataset PRIVATE hdf5::hdf5_cpp hdf5::hdf5)
+set_target_properties(amflow_demo_dataset PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_library(amflow_policy_torch STATIC src/torch_policy.cpp src/torch_train.cpp src/train_config.cpp)
+target_link_libraries(amflow_policy_torch PUBLIC amflow_diffusion_core amflow_demo_dataset
+  PRIVATE ${TORCH_LIBRARIES} yaml-cpp)
+# Torch's exported flags (-D_GLIBCXX_USE_CXX11_ABI=1 etc.) only where torch is included.
+target_compile_options(amflow_policy_torch PRIVATE -Wno-unused-parameter)
+set_target_properties(amflow_policy_torch PROPERTIES POSITION_INDEPENDENT_CODE ON
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+
+amflow_add_plugin(policy_diffusion SOURCES src/nodes/policy_nodes.cpp LINK amflow_policy_torch)
+target_link_options(amflow_policy_diffusion PRIVATE "LINKER:--exclude-libs,ALL")
+
+# `amflow train CONFIG` runs this (git-style): the engine stays torch-free.
+add_executable(amflow-train tools/amflow_train.cpp)
+target_link_libraries(amflow-train PRIVATE amflow_policy_torch)
+install(TARGETS amflow-train RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES checkpoints/handheld_indoor.pt DESTINATION ${AMFLOW_DATA_INSTALL_DIR}/policy_diffusion/checkpoints OPTIONAL)
+
 if(AMFLOW_BUILD_TESTS)
-  add_executable(test_policy_diffusion tests/test_ddim.cpp tests/test_relative_pose.cpp)
+  add_executable(test_policy_diffusion tests/test_ddim.cpp tests/test_relative_pose.cpp
+    tests/test_representation.cpp)
   target_link_libraries(test_policy_diffusion PRIVATE amflow_diffusion_core GTest::gtest_main)
   gtest_discover_tests(test_policy_diffusion TEST_PREFIX "policy_diffusion.")
+
+  add_executable(test_policy_dataset tests/test_dataset.cpp)
+  target_link_libraries(test_policy_dataset PRIVATE amflow_demo_dataset amflow_diffusion_core
+    hdf5::hdf5_cpp hdf5::hdf5 GTest::gtest_main)
+  gtest_discover_tests(test_policy_dataset TEST_PREFIX "policy_diffusion.")
+
+  add_executable(test_policy_model tests/test_model.cpp)
+  target_link_libraries(test_policy_model PRIVATE amflow_policy_torch GTest::gtest_main)
+  gtest_discover_tests(test_policy_model TEST_PREFIX "policy_diffusion." DISCOVERY_TIMEOUT 30)
+
+  # Not linked with libtorch (see tests/make_test_checkpoints.cpp).
+  add_executable(make_test_checkpoints tests/make_test_checkpoints.cpp)
+  target_link_libraries(make_test_checkpoints PRIVATE amflow_policy_torch)
+  add_executable(test_policy_node tests/test_policy_node.cpp)
+  target_include_directories(test_policy_node PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(test_policy_node PRIVATE amflow_framework amflow_demo_dataset amflow_diffusion_core
+    GTest::gtest_main)
+  add_dependencies(test_policy_node make_test_checkpoints)
+  target_compile_definitions(test_policy_node PRIVATE
+    AMFLOW_MAKE_TEST_CHECKPOINTS="$<TARGET_FILE:make_test_checkpoints>"
+    AMFLOW_TEST_PLUGIN_DIR="${CMAKE_BINARY_DIR}/tests/plugins"
+    AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}"
+    AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_policy_node amflow_policy_diffusion amflow_sim_mujoco amflow_task_peg)
+  gtest_discover_tests(test_policy_node TEST_PREFIX "policy_diffusion." DISCOVERY_TIMEOUT 30)
+endif()
+
+if(AMFLOW_BUILD_BENCHMARKS)
+  add_executable(bench_policy benchmarks/bench_policy.cpp)
+  target_link_libraries(bench_policy PRIVATE amflow_policy_torch benchmark::benchmark)
+  target_compile_definitions(bench_policy PRIVATE
+    AMFLOW_POLICY_DEFAULT_CHECKPOINT="${CMAKE_CURRENT_SOURCE_DIR}/checkpoints/handheld_indoor.pt")
 endif()

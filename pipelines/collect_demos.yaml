@@ -1,0 +1,33 @@
+# Handheld UMI demonstrations of peg-in-hole in the indoor lab (the paper's
+# training data): a scripted human-like demonstrator moves the handheld
+# device (the aerial end-effector's gripper, camera and stick, without the
+# drone); the hole and the initial gripper pose are randomised per seed.
+# Each successful run appends one /data/demo_<i> to the HDF5 dataset.
+#   amflow collect pipelines/collect_demos.yaml --demos 80 --seed 1000
+#   amflow collect pipelines/collect_demos.yaml --demos 5 --set nodes.recorder.params.file=/tmp/d.h5
+amflow: 1
+name: collect_demos
+description: scripted human-like demonstrations with the handheld UMI device, recorded to HDF5
+plugins: [sim_mujoco, task_peg, policy_diffusion]
+clock: { mode: sim, duration: 20.0, seed: 1000 }
+nodes:
+  sim:
+    type: handheld_sim
+    rate: 1000
+    params: { world: indoor, camera_rate: 10 }
+  demonstrator:
+    type: human_demonstrator
+    rate: 50
+  recorder:
+    type: demo_recorder
+    rate: 10
+    params: { file: data/demos_indoor.h5, tail: 1.0 }
+edges:
+  - sim.task              -> demonstrator.task
+  - sim.ee_pose           -> demonstrator.ee_pose
+  - demonstrator.ee_plan  -> sim.ee_plan
+  - sim.camera            -> recorder.camera
+  - sim.ee_pose           -> recorder.ee_pose
+  - sim.gripper           -> recorder.gripper
+  - demonstrator.ee_plan  -> recorder.action
+  - sim.task              -> recorder.task

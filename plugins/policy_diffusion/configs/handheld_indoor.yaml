@@ -1,0 +1,36 @@
+# Training config of the committed checkpoint checkpoints/handheld_indoor.pt.
+# Paths are relative to this file. Reproduce (from the repository root):
+#   amflow collect pipelines/collect_demos.yaml --demos 80 --seed 1000
+#   amflow train plugins/policy_diffusion/configs/handheld_indoor.yaml
+#   cp runs/train/handheld_indoor/policy.pt plugins/policy_diffusion/checkpoints/handheld_indoor.pt
+dataset: ../../../data/demos_indoor.h5
+output_dir: ../../../runs/train/handheld_indoor
+seed: 0
+max_demos: 80
+steps: 5000
+# The committed checkpoint stops here, on the way down the 5000-step cosine
+# schedule: what this shared 2-core machine could train in about an hour.
+# Remove (or raise) it to train further: resuming continues exactly.
+stop_at: 3000
+batch_size: 64
+lr: 5.0e-4
+weight_decay: 1.0e-6
+warmup_steps: 300
+ema_power: 0.75
+checkpoint_every: 250
+log_every: 10
+threads: 1   # 2 threads ran 3x slower while other builds loaded the machine (OpenMP spin-waits)
+resume: true
+model:
+  obs_horizon: 2
+  horizon: 16
+  action_steps: 8
+  image_size: [96, 96]
+  crop: 88
+  encoder_channels: [16, 32, 64, 64]
+  image_feature_dim: 64
+  down_dims: [64, 128, 256]
+  kernel_size: 5
+  n_groups: 8
+  step_embed_dim: 64
+  num_train_timesteps: 100

@@ -1,0 +1,242 @@
+#include <H5Cpp.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <stdexcept>
+
+#include "amflow/policy/dataset.hpp"
+
+namespace amflow::policy {
+namespace {
+
+constexpr const char* kFormat = "amflow.demos";
+constexpr int kFormatVersion = 1;
+constexpr const char* kFrames =
+    "world: z-up ENU, m; ee: gripper centre, x along the stick, z up; rot6d = first two columns "
+    "of world_R_ee (r11 r21 r31 r12 r22 r32); images RGB8 top row first";
+constexpr const char* kActionLayout = "pos_x pos_y pos_z rot6d_0..5 gripper_width (world frame)";
+
+bool exists(const H5::Group& g, const std::string& name) {
+  return H5Lexists(g.getId(), name.c_str(), H5P_DEFAULT) > 0;
+}
+
+template <class T>
+void write_scalar_attr(H5::H5Object& o, const std::string& name, const H5::PredType& type, T v) {
+  if (o.attrExists(name)) o.removeAttr(name);
+  o.createAttribute(name, type, H5::DataSpace(H5S_SCALAR)).write(type, &v);
+}
+
+void write_string_attr(H5::H5Object& o, const std::string& name, const std::string& v) {
+  if (o.attrExists(name)) o.removeAttr(name);
+  const H5::StrType t(H5::PredType::C_S1, H5T_VARIABLE);
+  o.createAttribute(name, t, H5::DataSpace(H5S_SCALAR)).write(t, v);
+}
+
+double read_double_attr(const H5::H5Object& o, const std::string& name) {
+  double v = 0;
+  o.openAttribute(name).read(H5::PredType::NATIVE_DOUBLE, &v);
+  return v;
+}
+
+std::int64_t read_int_attr(const H5::H5Object& o, const std::string& name) {
+  std::int64_t v = 0;
+  o.openAttribute(name).read(H5::PredType::NATIVE_INT64, &v);
+  return v;
+}
+
+std::string read_string_attr(const H5::H5Object& o, const std::string& name) {
+  const H5::Attribute a = o.openAttribute(name);
+  std::string v;
+  a.read(a.getStrType(), v);
+  return v;
+}
+
+template <class T>
+void write_array(H5::Group& g, const std::string& name, const H5::PredType& type,
+                 const std::vector<T>& v, std::vector<hsize_t> dims, bool compress = false) {
+  H5::DataSpace space(static_cast<int>(dims.size()), dims.data());
+  H5::DSetCreatPropList plist;
+  if (compress && dims[0] > 0) {
+    std::vector<hsize_t> chunk = dims;
+    chunk[0] = 1;  // one frame per chunk: a training batch reads scattered frames
+    plist.setChunk(static_cast<int>(chunk.size()), chunk.data());
+    plist.setDeflate(4);
+  }
+  g.createDataSet(name, type, space, plist).write(v.data(), type);
+}
+
+template <class T>
+std::vector<T> read_array(const H5::Group& g, const std::string& name, const H5::PredType& type,
+                          const std::vector<hsize_t>& expect, const std::string& where) {
+  if (!exists(g, name)) throw std::runtime_error("missing dataset " + where + "/" + name);
+  const H5::DataSet ds = g.openDataSet(name);
+  const H5::DataSpace sp = ds.getSpace();
+  const int nd = sp.getSimpleExtentNdims();
+  std::vector<hsize_t> dims(static_cast<std::size_t>(nd));
+  sp.getSimpleExtentDims(dims.data());
+  bool ok = dims.size() == expect.size();
+  for (std::size_t i = 0; ok && i < dims.size(); ++i) ok = expect[i] == 0 || dims[i] == expect[i];
+  if (!ok) {
+    auto str = [](const std::vector<hsize_t>& d) {
+      std::string s = "[";
+      for (std::size_t i = 0; i < d.size(); ++i)
+        s += (i ? ", " : "") + (d[i] == 0 ? std::string("*") : std::to_string(d[i]));
+      return s + "]";
+    };
+    throw std::runtime_error("dataset " + where + "/" + name + " has shape " + str(dims) +
+                             ", expected " + str(expect));
+  }
+  std::size_t n = 1;
+  for (hsize_t d : dims) n *= d;
+  std::vector<T> v(n);
+  if (n) ds.read(v.data(), type);
+  return v;
+}
+
+}  // namespace
+
+void Demo::check() const {
+  const std::size_t T = size();
+  auto need = [&](std::size_t got, std::size_t want, const char* what) {
+    if (got != want)
+      throw std::invalid_argument(std::string("demo: ") + what + " has " + std::to_string(got) +
+                                  " values, expected " + std::to_string(want) + " for " +
+                                  std::to_string(T) + " samples");
+  };
+  if (height <= 0 || width <= 0) throw std::invalid_argument("demo: image size not set");
+  need(rgb.size(), T * static_cast<std::size_t>(height * width * 3), "camera0_rgb");
+  need(eef_pos.size(), 3 * T, "eef_pos");
+  need(eef_rot6d.size(), 6 * T, "eef_rot6d");
+  need(timestamp.size(), T, "timestamp");
+  need(actions.size(), kActionDim * T, "actions");
+}
+
+std::string append_demo(const std::string& path, const Demo& demo, const DatasetInfo& info) {
+  demo.check();
+  H5::Exception::dontPrint();
+  try {
+    const bool fresh = !std::filesystem::exists(path);
+    H5::H5File file(path, fresh ? H5F_ACC_TRUNC : H5F_ACC_RDWR);
+    H5::Group data = exists(file, "data") ? file.openGroup("data") : file.createGroup("data");
+    std::int64_t n = 0, total = 0;
+    if (data.attrExists("num_demos")) {
+      n = read_int_attr(data, "num_demos");
+      total = read_int_attr(data, "total");
+      for (const char* key : {"obs_rate_hz", "action_rate_hz"}) {
+        const double file_rate = read_double_attr(data, key);
+        const double mine = std::string(key) == "obs_rate_hz" ? info.obs_rate_hz : info.action_rate_hz;
+        if (std::abs(file_rate - mine) > 1e-9)
+          throw std::runtime_error("/data attribute " + std::string(key) + " is " +
+                                   std::to_string(file_rate) + " Hz but this demo's is " +
+                                   std::to_string(mine) + " Hz");
+      }
+    } else {
+      write_string_attr(data, "format", kFormat);
+      write_scalar_attr(data, "format_version", H5::PredType::NATIVE_INT64,
+                        static_cast<std::int64_t>(kFormatVersion));
+      write_string_attr(data, "env", info.env);
+      write_scalar_attr(data, "obs_rate_hz", H5::PredType::NATIVE_DOUBLE, info.obs_rate_hz);
+      write_scalar_attr(data, "action_rate_hz", H5::PredType::NATIVE_DOUBLE, info.action_rate_hz);
+      write_string_attr(data, "frames", kFrames);
+      write_string_attr(data, "action_layout", kActionLayout);
+    }
+    const std::string name = "demo_" + std::to_string(n);
+    H5::Group g = data.createGroup(name);
+    H5::Group obs = g.createGroup("obs");
+    const auto T = static_cast<hsize_t>(demo.size());
+    write_array(obs, "camera0_rgb", H5::PredType::NATIVE_UINT8, demo.rgb,
+                {T, static_cast<hsize_t>(demo.height), static_cast<hsize_t>(demo.width), 3}, true);
+    write_array(obs, "eef_pos", H5::PredType::NATIVE_FLOAT, demo.eef_pos, {T, 3});
+    write_array(obs, "eef_rot6d", H5::PredType::NATIVE_FLOAT, demo.eef_rot6d, {T, 6});
+    write_array(obs, "gripper_width", H5::PredType::NATIVE_FLOAT, demo.gripper_width, {T, 1});
+    write_array(obs, "timestamp", H5::PredType::NATIVE_DOUBLE, demo.timestamp, {T});
+    write_array(g, "actions", H5::PredType::NATIVE_FLOAT, demo.actions, {T, kActionDim});
+    write_scalar_attr(g, "num_samples", H5::PredType::NATIVE_INT64, static_cast<std::int64_t>(T));
+    write_scalar_attr(g, "seed", H5::PredType::NATIVE_UINT64, demo.seed);
+    write_scalar_attr(g, "success", H5::PredType::NATIVE_INT64,
+                      static_cast<std::int64_t>(demo.success ? 1 : 0));
+    {
+      const hsize_t three = 3;
+      if (g.attrExists("hole_center")) g.removeAttr("hole_center");
+      g.createAttribute("hole_center", H5::PredType::NATIVE_DOUBLE, H5::DataSpace(1, &three))
+          .write(H5::PredType::NATIVE_DOUBLE, demo.hole_center);
+    }
+    write_scalar_attr(data, "num_demos", H5::PredType::NATIVE_INT64, n + 1);
+    write_scalar_attr(data, "total", H5::PredType::NATIVE_INT64,
+                      total + static_cast<std::int64_t>(T));
+    return name;
+  } catch (const H5::Exception& e) {
+    throw std::runtime_error("dataset '" + path + "': HDF5 error in " + e.getFuncName() + ": " +
+                             e.getDetailMsg());
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("dataset '" + path + "': " + e.what());
+  }
+}
+
+std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
+  if (!std::filesystem::exists(path))
+    throw std::runtime_error("dataset '" + path + "' does not exist");
+  H5::Exception::dontPrint();
+  try {
+    const H5::H5File file(path, H5F_ACC_RDONLY);
+    if (!exists(file, "data")) throw std::runtime_error("no /data group (not an amflow dataset)");
+    const H5::Group data = file.openGroup("data");
+    if (!data.attrExists("format") || read_string_attr(data, "format") != kFormat)
+      throw std::runtime_error("/data has no attribute format = '" + std::string(kFormat) + "'");
+    if (info) {
+      info->env = read_string_attr(data, "env");
+      info->obs_rate_hz = read_double_attr(data, "obs_rate_hz");
+      info->action_rate_hz = read_double_attr(data, "action_rate_hz");
+    }
+    const std::int64_t n = read_int_attr(data, "num_demos");
+    std::vector<Demo> demos;
+    demos.reserve(static_cast<std::size_t>(n));
+    for (std::int64_t i = 0; i < n; ++i) {
+      const std::string where = "/data/demo_" + std::to_string(i);
+      if (!exists(data, "demo_" + std::to_string(i))) throw std::runtime_error("missing group " + where);
+      const H5::Group g = data.openGroup("demo_" + std::to_string(i));
+      if (!exists(g, "obs")) throw std::runtime_error("missing group " + where + "/obs");
+      const H5::Group obs = g.openGroup("obs");
+      Demo d;
+      d.gripper_width =
+          read_array<float>(obs, "gripper_width", H5::PredType::NATIVE_FLOAT, {0, 1}, where + "/obs");
+      const auto T = static_cast<hsize_t>(d.gripper_width.size());
+      {
+        if (!exists(obs, "camera0_rgb")) throw std::runtime_error("missing dataset " + where + "/obs/camera0_rgb");
+        hsize_t dims[4] = {0, 0, 0, 0};
+        const H5::DataSpace sp = obs.openDataSet("camera0_rgb").getSpace();
+        if (sp.getSimpleExtentNdims() != 4)
+          throw std::runtime_error("dataset " + where + "/obs/camera0_rgb is not [T, H, W, 3]");
+        sp.getSimpleExtentDims(dims);
+        d.height = static_cast<int>(dims[1]);
+        d.width = static_cast<int>(dims[2]);
+        d.rgb = read_array<std::uint8_t>(obs, "camera0_rgb", H5::PredType::NATIVE_UINT8,
+                                         {T, dims[1], dims[2], 3}, where + "/obs");
+      }
+      d.eef_pos = read_array<float>(obs, "eef_pos", H5::PredType::NATIVE_FLOAT, {T, 3}, where + "/obs");
+      d.eef_rot6d =
+          read_array<float>(obs, "eef_rot6d", H5::PredType::NATIVE_FLOAT, {T, 6}, where + "/obs");
+      d.timestamp =
+          read_array<double>(obs, "timestamp", H5::PredType::NATIVE_DOUBLE, {T}, where + "/obs");
+      d.actions = read_array<float>(g, "actions", H5::PredType::NATIVE_FLOAT,
+                                    {T, static_cast<hsize_t>(kActionDim)}, where);
+      if (g.attrExists("seed")) {
+        std::uint64_t s = 0;
+        g.openAttribute("seed").read(H5::PredType::NATIVE_UINT64, &s);
+        d.seed = s;
+      }
+      if (g.attrExists("success")) d.success = read_int_attr(g, "success") != 0;
+      if (g.attrExists("hole_center"))
+        g.openAttribute("hole_center").read(H5::PredType::NATIVE_DOUBLE, d.hole_center);
+      demos.push_back(std::move(d));
+    }
+    return demos;
+  } catch (const H5::Exception& e) {
+    throw std::runtime_error("dataset '" + path + "': HDF5 error in " + e.getFuncName() + ": " +
+                             e.getDetailMsg());
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("dataset '" + path + "': " + e.what());
+  }
+}
+
+}  // namespace amflow::policy

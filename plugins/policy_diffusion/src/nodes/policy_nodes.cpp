@@ -1,0 +1,319 @@
+// The policy_diffusion plugin: the Diffusion Policy inference node and the
+// demonstration recorder. Neither includes libtorch (see policy_model.hpp).
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <optional>
+
+#include "amflow/math/plan_sampling.hpp"
+#include "amflow/math/rotation.hpp"
+#include "amflow/msgs/all.hpp"
+#include "amflow/plugin.hpp"
+#include "amflow/policy/dataset.hpp"
+#include "amflow/policy/policy_model.hpp"
+#include "amflow/policy/representation.hpp"
+
+namespace amflow::policy {
+namespace {
+
+Eigen::Isometry3d to_iso(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = q.normalized().toRotationMatrix();
+  T.translation() = p;
+  return T;
+}
+
+}  // namespace
+
+/// Diffusion Policy inference: observations in, an EE action chunk out.
+class DiffusionPolicyNode final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc(
+         "Visuomotor Diffusion Policy (ConditionalUnet1D + CNN image encoder, UMI relative "
+         "representation): from the last obs_horizon camera images, EE poses and gripper widths, "
+         "samples an action chunk with DDIM and publishes its first action_steps actions as an "
+         "EePlan stamped with the observation time (waypoint k at t_obs + k * action_dt), so a "
+         "consumer skips what the inference latency made stale. Give it `latency:` in the "
+         "pipeline to run it asynchronously (the controller never waits for it).")
+        .default_rate(10.0)
+        .input<msgs::Image>("camera", "egocentric RGB8 image")
+        .input<msgs::Pose>("ee_pose", "measured world_T_ee")
+        .input<msgs::Scalar>("gripper", "measured gripper width, m",
+                             InputOptions{.required = false})
+        .output<msgs::EePlan>("ee_plan", "EE action chunk (world frame)");
+    s.required_param<std::string>("checkpoint", "policy checkpoint (policy.pt from amflow train)");
+    s.param("ddim_steps", 8, "DDIM denoising steps per inference").range(1, 1000);
+    s.param("action_steps", 0, "actions published per chunk (0: the checkpoint's)").range(0, 1024);
+    s.param("image_width", 96, "width of the camera images this node receives").unit("px").range(8, 4096);
+    s.param("image_height", 96, "height of the camera images this node receives").unit("px").range(8, 4096);
+    s.param("gripper_width", 0.02, "gripper width assumed when `gripper` is not connected")
+        .unit("m")
+        .range(0.0, 0.2);
+  }
+
+  void configure() override {
+    camera_ = input<msgs::Image>("camera");
+    ee_ = input<msgs::Pose>("ee_pose");
+    gripper_ = input<msgs::Scalar>("gripper");
+    out_ = output<msgs::EePlan>("ee_plan");
+    const std::string path = context().resolve_path("checkpoint");
+    try {
+      model_ = DiffusionPolicyModel::load(path);
+    } catch (const std::exception& e) {
+      throw ConfigError("checkpoint", e.what());
+    }
+    const PolicyConfig& c = model_->config();
+    const std::string where = "checkpoint '" + path + "'";
+    if (c.action_dim != kPoseRowDim || c.lowdim_dim != kPoseRowDim)
+      throw ConfigError("checkpoint", where + " has action_dim " + std::to_string(c.action_dim) +
+                                          " and lowdim_dim " + std::to_string(c.lowdim_dim) +
+                                          "; diffusion_policy needs 10 and 10 (relative position 3, "
+                                          "rot6d 6, gripper width 1)");
+    const int w = param<int>("image_width"), h = param<int>("image_height");
+    if (w != c.image_width || h != c.image_height)
+      throw ConfigError("image_width", where + " was trained on " + std::to_string(c.image_width) +
+                                           "x" + std::to_string(c.image_height) +
+                                           " images but this node receives " + std::to_string(w) +
+                                           "x" + std::to_string(h) +
+                                           " (image_width x image_height): set the camera to the "
+                                           "checkpoint's size");
+    steps_ = param<int>("ddim_steps");
+    if (steps_ > c.num_train_timesteps)
+      throw ConfigError("ddim_steps", "ddim_steps = " + std::to_string(steps_) + " exceeds the " +
+                                          std::to_string(c.num_train_timesteps) +
+                                          " training timesteps of " + where);
+    n_out_ = param<int>("action_steps");
+    if (n_out_ == 0) n_out_ = c.action_steps;
+    if (n_out_ > c.horizon)
+      throw ConfigError("action_steps", "action_steps = " + std::to_string(n_out_) +
+                                            " exceeds the horizon " + std::to_string(c.horizon) +
+                                            " of " + where);
+    const double rate = context().rate();
+    if (rate > 0 && std::abs(rate * c.action_dt - 1.0) > 1e-6)
+      throw ConfigError("", "the node's rate (" + std::to_string(rate) + " Hz) must be the " +
+                                "observation rate " + std::to_string(1.0 / c.action_dt) +
+                                " Hz that " + where + " was trained at");
+    width_ = param<double>("gripper_width");
+    dt_ = Time::from_seconds(c.action_dt);
+    const auto oh = static_cast<std::size_t>(c.obs_horizon);
+    const auto img = static_cast<std::size_t>(3 * c.image_width * c.image_height);
+    hist_img_.assign(oh, std::vector<std::uint8_t>(img));
+    hist_pose_.assign(oh, Eigen::Isometry3d::Identity());
+    hist_width_.assign(oh, 0.0);
+    lowdim_.resize(oh * kPoseRowDim);
+    noise_.resize(static_cast<std::size_t>(c.horizon * c.action_dim));
+    actions_.resize(noise_.size());
+    img_ptrs_.resize(oh);
+  }
+
+  void step(Time) override {
+    const auto img = camera_.latest();
+    const auto ee = ee_.latest();
+    if (!img || !ee) return;
+    const PolicyConfig& c = model_->config();
+    if (img->width != c.image_width || img->height != c.image_height || img->channels != 3)
+      throw std::runtime_error("received a " + std::to_string(img->width) + "x" +
+                               std::to_string(img->height) + "x" + std::to_string(img->channels) +
+                               " image; the checkpoint needs " + std::to_string(c.image_width) +
+                               "x" + std::to_string(c.image_height) + " RGB8");
+    // Shift the history and append the newest observation; at the start the
+    // first one is repeated (as training clamps indices at 0).
+    const std::size_t oh = hist_img_.size();
+    const Eigen::Isometry3d pose = to_iso(ee->position, ee->orientation);
+    const auto g = gripper_.connected() ? gripper_.latest() : nullptr;
+    const double width = g ? g->value : width_;
+    if (n_seen_ == 0) {
+      for (std::size_t j = 0; j < oh; ++j) push(*img, pose, width, j);
+    } else {
+      std::rotate(hist_img_.begin(), hist_img_.begin() + 1, hist_img_.end());
+      std::rotate(hist_pose_.begin(), hist_pose_.begin() + 1, hist_pose_.end());
+      std::rotate(hist_width_.begin(), hist_width_.begin() + 1, hist_width_.end());
+      push(*img, pose, width, oh - 1);
+    }
+    ++n_seen_;
+    const Eigen::Isometry3d& current = hist_pose_.back();
+    for (std::size_t j = 0; j < oh; ++j) {
+      relative_row(current, hist_pose_[j], hist_width_[j], &lowdim_[j * kPoseRowDim]);
+      img_ptrs_[j] = hist_img_[j].data();
+    }
+    for (float& n : noise_) n = static_cast<float>(rng().normal());
+    const auto w0 = std::chrono::steady_clock::now();
+    model_->predict(img_ptrs_.data(), lowdim_.data(), noise_.data(), steps_, actions_.data());
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
+    sum_ms_ += ms;
+    max_ms_ = std::max(max_ms_, ms);
+    for (float a : actions_)
+      if (!std::isfinite(a)) {
+        ++nonfinite_;  // never publish NaN downstream: the consumer keeps the last plan
+        return;
+      }
+    auto plan = out_.loan();
+    plan->stamp = img->stamp;  // the observation time
+    plan->waypoints.resize(static_cast<std::size_t>(n_out_));
+    for (int k = 0; k < n_out_; ++k) {
+      auto& w = plan->waypoints[static_cast<std::size_t>(k)];
+      double gw = 0.0;
+      const Eigen::Isometry3d T = absolute_pose(current, &actions_[static_cast<std::size_t>(k * kPoseRowDim)], &gw);
+      w.t = Time{img->stamp.ns + k * dt_.ns};
+      w.position = T.translation();
+      w.orientation = Eigen::Quaterniond(T.linear());
+      w.gripper_width = std::max(0.0, gw);
+    }
+    out_.publish(std::move(plan));
+    ++published_;
+  }
+
+  void stop() override {
+    set_metric(name() + ".nonfinite_chunks", static_cast<double>(nonfinite_));
+    // Wall-clock timings go to the log, not to metrics.json (which must be
+    // identical for identical seeds).
+    if (n_seen_)
+      log().info("inference: ", n_seen_, " calls, mean ", sum_ms_ / static_cast<double>(n_seen_),
+                 " ms, max ", max_ms_, " ms (", steps_, " DDIM steps)");
+  }
+
+ private:
+  void push(const msgs::Image& img, const Eigen::Isometry3d& pose, double width, std::size_t j) {
+    std::copy(img.data.begin(), img.data.end(), hist_img_[j].begin());
+    hist_pose_[j] = pose;
+    hist_width_[j] = width;
+  }
+
+  Input<msgs::Image> camera_;
+  Input<msgs::Pose> ee_;
+  Input<msgs::Scalar> gripper_;
+  Output<msgs::EePlan> out_;
+  std::unique_ptr<DiffusionPolicyModel> model_;
+  int steps_ = 8, n_out_ = 8;
+  double width_ = 0.02;
+  Time dt_;
+  std::vector<std::vector<std::uint8_t>> hist_img_;
+  std::vector<Eigen::Isometry3d> hist_pose_;
+  std::vector<double> hist_width_;
+  std::vector<float> lowdim_, noise_, actions_;
+  std::vector<const std::uint8_t*> img_ptrs_;
+  std::uint64_t n_seen_ = 0, nonfinite_ = 0, published_ = 0;
+  double sum_ms_ = 0.0, max_ms_ = 0.0;
+};
+
+/// Records a demonstration into the HDF5 dataset at the end of the run.
+class DemoRecorder final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc(
+         "Records one demonstration per run into an HDF5 dataset (robomimic-like layout, see "
+         "docs/policy.md): at its rate, the camera image, EE pose and gripper width, and as the "
+         "action the demonstrator's commanded EE pose at the same instant. Appends "
+         "/data/demo_<i> when the run stops (only if the task succeeded, unless "
+         "only_successful is false) and sets the metric demo.saved (what `amflow collect` "
+         "counts).")
+        .default_rate(10.0)
+        .input<msgs::Image>("camera", "egocentric RGB8 image")
+        .input<msgs::Pose>("ee_pose", "measured world_T_ee")
+        .input<msgs::Scalar>("gripper", "measured gripper width, m", InputOptions{.required = false})
+        .input<msgs::EePlan>("action", "the demonstrator's commanded EE plan")
+        .input<msgs::TaskStatus>("task", "task state (success, hole)", InputOptions{.required = false});
+    s.required_param<std::string>("file", "HDF5 dataset to append to (relative: to the working folder)");
+    s.param("only_successful", true, "discard demonstrations that did not succeed");
+    s.param("tail", 1.0, "seconds recorded after the success first holds").unit("s").range(0.0, 60.0);
+    s.param("env", "amflow handheld UMI, world indoor", "env attribute of a new file");
+  }
+
+  void configure() override {
+    camera_ = input<msgs::Image>("camera");
+    ee_ = input<msgs::Pose>("ee_pose");
+    gripper_ = input<msgs::Scalar>("gripper");
+    action_ = input<msgs::EePlan>("action");
+    task_ = input<msgs::TaskStatus>("task");
+    file_ = param<std::string>("file");
+    if (file_.empty()) throw ConfigError("file", "file must name an HDF5 dataset");
+    only_ok_ = param<bool>("only_successful");
+    tail_ = Time::from_seconds(param<double>("tail"));
+    info_.env = param<std::string>("env");
+    if (context().rate() <= 0) throw ConfigError("", "demo_recorder needs a rate (the dataset's)");
+    info_.obs_rate_hz = info_.action_rate_hz = context().rate();
+    demo_.seed = context().seed();
+  }
+
+  void step(Time now) override {
+    const auto task = task_.latest();
+    if (task) {
+      for (int i = 0; i < 3; ++i) demo_.hole_center[i] = task->target_position(i);
+      if (task->success && !success_at_) success_at_ = now;
+    }
+    if (success_at_ && now > *success_at_ + tail_) return;
+    const auto img = camera_.latest();
+    const auto ee = ee_.latest();
+    const auto plan = action_.latest();
+    if (!img || !ee || !plan) return;
+    // The image must be of this instant (a camera at the recorder's rate).
+    const double half = 0.5 / context().rate();
+    if (std::abs((img->stamp - now).seconds()) > half) {
+      ++stale_;
+      return;
+    }
+    if (demo_.size() == 0) {
+      demo_.width = img->width;
+      demo_.height = img->height;
+    } else if (img->width != demo_.width || img->height != demo_.height) {
+      throw std::runtime_error("the camera image size changed during the demonstration");
+    }
+    const math::EeTarget a = math::sample_plan(*plan, now);
+    if (!a.valid) return;
+    demo_.rgb.insert(demo_.rgb.end(), img->data.begin(), img->data.end());
+    const Eigen::Matrix3d R = ee->orientation.normalized().toRotationMatrix();
+    const auto r6 = math::rotation_to_rot6d(R);
+    for (int i = 0; i < 3; ++i) demo_.eef_pos.push_back(static_cast<float>(ee->position(i)));
+    for (int i = 0; i < 6; ++i) demo_.eef_rot6d.push_back(static_cast<float>(r6(i)));
+    const auto g = gripper_.connected() ? gripper_.latest() : nullptr;
+    demo_.gripper_width.push_back(static_cast<float>(g ? g->value : a.gripper_width));
+    demo_.timestamp.push_back(now.seconds());
+    const auto ra6 = math::rotation_to_rot6d(a.orientation.toRotationMatrix());
+    for (int i = 0; i < 3; ++i) demo_.actions.push_back(static_cast<float>(a.position(i)));
+    for (int i = 0; i < 6; ++i) demo_.actions.push_back(static_cast<float>(ra6(i)));
+    demo_.actions.push_back(static_cast<float>(a.gripper_width));
+  }
+
+  void stop() override {
+    demo_.success = success_at_.has_value();
+    const bool keep = demo_.size() > 0 && (demo_.success || !only_ok_);
+    set_metric("demo.samples", static_cast<double>(demo_.size()));
+    set_metric("demo.success", demo_.success ? 1.0 : 0.0);
+    if (stale_) log().warn(stale_, " steps without an image of that instant were skipped");
+    if (!keep) {
+      set_metric("demo.saved", 0.0);
+      return;
+    }
+    try {
+      const std::string g = append_demo(file_, demo_, info_);
+      log().info("wrote ", demo_.size(), " samples to ", file_, " /data/", g);
+      set_metric("demo.saved", 1.0);
+    } catch (const std::exception& e) {
+      log().error("could not write the demonstration: ", e.what());
+      set_metric("demo.saved", 0.0);
+      set_metric("demo.write_failed", 1.0);
+    }
+  }
+
+ private:
+  Input<msgs::Image> camera_;
+  Input<msgs::Pose> ee_;
+  Input<msgs::Scalar> gripper_;
+  Input<msgs::EePlan> action_;
+  Input<msgs::TaskStatus> task_;
+  std::string file_;
+  bool only_ok_ = true;
+  Time tail_;
+  DatasetInfo info_;
+  Demo demo_;
+  std::optional<Time> success_at_;
+  std::uint64_t stale_ = 0;
+};
+
+}  // namespace amflow::policy
+
+AMFLOW_PLUGIN(policy_diffusion, "0.1.0",
+              amflow::node_type<amflow::policy::DiffusionPolicyNode>("diffusion_policy"),
+              amflow::node_type<amflow::policy::DemoRecorder>("demo_recorder"));

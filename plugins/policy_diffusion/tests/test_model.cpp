@@ -1,0 +1,258 @@
+// The network, its checkpoint and its training, through the torch-free API.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include "amflow/policy/trainer.hpp"
+#include "amflow/rng.hpp"
+
+using namespace amflow;
+using namespace amflow::policy;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path temp_dir(const std::string& name) {
+  const auto d = fs::temp_directory_path() / "amflow-tests" / ("policy_model." + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// A small network that trains in seconds.
+PolicyConfig tiny() {
+  PolicyConfig c;
+  c.horizon = 8;
+  c.action_steps = 4;
+  c.image_height = c.image_width = 16;
+  c.crop = 14;
+  c.encoder_channels = {4, 8, 8, 8};
+  c.image_feature_dim = 8;
+  c.down_dims = {32, 64};
+  c.kernel_size = 3;
+  c.n_groups = 4;
+  c.step_embed_dim = 16;
+  return c;
+}
+
+Normalizer unit_normalizer(int lowdim, int action) {
+  Normalizer n;
+  n.lowdim_scale.assign(static_cast<std::size_t>(lowdim), 1.0f);
+  n.lowdim_offset.assign(static_cast<std::size_t>(lowdim), 0.0f);
+  n.action_scale.assign(static_cast<std::size_t>(action), 1.0f);
+  n.action_offset.assign(static_cast<std::size_t>(action), 0.0f);
+  return n;
+}
+
+// Toy demos: a bright square whose column says which way the EE moves.
+std::vector<Demo> toy_demos(int n, int T) {
+  std::vector<Demo> demos;
+  Rng rng(3);
+  for (int d = 0; d < n; ++d) {
+    Demo m;
+    m.height = m.width = 16;
+    const double dir = d % 2 ? 1.0 : -1.0;
+    for (int k = 0; k < T; ++k) {
+      for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 16; ++x)
+          for (int ch = 0; ch < 3; ++ch) {
+            const bool sq = y >= 6 && y < 10 && (dir > 0 ? x >= 10 : x < 6);
+            m.rgb.push_back(static_cast<std::uint8_t>(sq ? 250 : 20 + rng.uniform_int(0, 10)));
+          }
+      const double y = dir * 0.01 * k;
+      for (double v : {0.1 * k, y, 1.0}) m.eef_pos.push_back(static_cast<float>(v));
+      for (float v : {1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) m.eef_rot6d.push_back(v);
+      m.gripper_width.push_back(0.02f);
+      m.timestamp.push_back(0.1 * k);
+      for (double v : {0.1 * k + 0.05, y + dir * 0.005, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.02})
+        m.actions.push_back(static_cast<float>(v));
+    }
+    demos.push_back(std::move(m));
+  }
+  return demos;
+}
+
+TrainConfig tiny_train(const fs::path& out, int steps) {
+  TrainConfig t;
+  t.model = tiny();
+  t.output_dir = out.string();
+  t.steps = steps;
+  t.batch_size = 32;
+  t.lr = 3e-3;
+  t.warmup_steps = 10;
+  t.log_every = 30;
+  t.checkpoint_every = 0;
+  t.seed = 1;
+  return t;
+}
+
+std::vector<float> predict(DiffusionPolicyModel& m, std::uint64_t noise_seed, int steps = 4) {
+  const PolicyConfig& c = m.config();
+  std::vector<std::uint8_t> img(static_cast<std::size_t>(3 * c.image_height * c.image_width), 90);
+  for (std::size_t i = 0; i < img.size(); i += 7) img[i] = 240;
+  const std::uint8_t* imgs[2] = {img.data(), img.data()};
+  std::vector<float> low(static_cast<std::size_t>(c.obs_horizon * c.lowdim_dim), 0.0f);
+  low[3] = low[7] = low[13] = low[17] = 1.0f;
+  Rng rng(noise_seed);
+  std::vector<float> noise(static_cast<std::size_t>(c.horizon * c.action_dim));
+  for (float& v : noise) v = static_cast<float>(rng.normal());
+  std::vector<float> out(noise.size());
+  m.predict(imgs, low.data(), noise.data(), steps, out.data());
+  return out;
+}
+
+std::string error_of(const std::string& path) {
+  try {
+    DiffusionPolicyModel::load(path);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+}  // namespace
+
+TEST(PolicyModel, OverfitsAToyDatasetInAFewSeconds) {
+  const auto dir = temp_dir("overfit");
+  const TrainSummary s = train(tiny_train(dir, 300), toy_demos(4, 12));
+  EXPECT_EQ(s.steps_done, 300);
+  EXPECT_GT(s.parameters, 1000u);
+  // DDPM noise-prediction loss starts near 1 (predicting zero) and must fall
+  // (measured: ~1.0 over the first 30 steps, ~0.38 over the last 30).
+  EXPECT_GT(s.first_loss, 0.8);
+  EXPECT_LT(s.last_loss, 0.6 * s.first_loss) << s.first_loss << " -> " << s.last_loss;
+  EXPECT_LT(s.last_loss, 0.55);
+  EXPECT_TRUE(fs::exists(dir / "policy.pt"));
+  EXPECT_TRUE(fs::exists(dir / "train_state.pt"));
+}
+
+TEST(PolicyModel, CheckpointRoundTripGivesIdenticalOutputs) {
+  const auto dir = temp_dir("roundtrip");
+  save_initial_checkpoint((dir / "a.pt").string(), tiny(), unit_normalizer(10, 10), 7);
+  auto a = DiffusionPolicyModel::load((dir / "a.pt").string());
+  a->save((dir / "b.pt").string());
+  auto b = DiffusionPolicyModel::load((dir / "b.pt").string());
+  const auto ya = predict(*a, 5), yb = predict(*b, 5);
+  EXPECT_EQ(ya, yb);  // bit for bit
+  // ... and the outputs do depend on the weights and on the noise.
+  save_initial_checkpoint((dir / "c.pt").string(), tiny(), unit_normalizer(10, 10), 8);
+  auto c = DiffusionPolicyModel::load((dir / "c.pt").string());
+  EXPECT_NE(predict(*c, 5), ya);
+  EXPECT_NE(predict(*a, 6), ya);
+}
+
+TEST(PolicyModel, DdimSamplesStayInsideTheNormaliserLimits) {
+  // clip_sample keeps the predicted x0 in [-1, 1] and the last DDIM step
+  // returns x0 (alpha_prev = 1): un-normalised, every action lies within
+  // the limits the normaliser was fitted to, even for untrained weights.
+  const auto dir = temp_dir("limits");
+  Normalizer n = unit_normalizer(10, 10);
+  std::vector<float> lo(10), hi(10);
+  for (int k = 0; k < 10; ++k) {
+    lo[static_cast<std::size_t>(k)] = -0.1f * (k + 1);
+    hi[static_cast<std::size_t>(k)] = 0.05f * (k + 1);
+  }
+  Normalizer::limits(lo, hi, n.action_scale, n.action_offset);
+  save_initial_checkpoint((dir / "p.pt").string(), tiny(), n, 3);
+  auto m = DiffusionPolicyModel::load((dir / "p.pt").string());
+  for (int steps : {1, 4, 8}) {
+    const auto y = predict(*m, 11, steps);
+    for (std::size_t i = 0; i < y.size(); ++i) {
+      const std::size_t k = i % 10;
+      EXPECT_GE(y[i], lo[k] - 1e-5f) << i;
+      EXPECT_LE(y[i], hi[k] + 1e-5f) << i;
+    }
+  }
+}
+
+TEST(PolicyModel, LimitsNormaliserMapsTheRangeToPlusMinusOne) {
+  std::vector<float> scale, offset;
+  Normalizer::limits({-2.0f, 0.5f, 3.0f}, {2.0f, 1.5f, 3.0f}, scale, offset);
+  EXPECT_NEAR(-2.0f * scale[0] + offset[0], -1.0f, 1e-6);
+  EXPECT_NEAR(2.0f * scale[0] + offset[0], 1.0f, 1e-6);
+  EXPECT_NEAR(1.5f * scale[1] + offset[1], 1.0f, 1e-6);
+  EXPECT_NEAR(3.0f * scale[2] + offset[2], 0.0f, 1e-6);  // constant dimension: to 0, scale 1
+  EXPECT_FLOAT_EQ(scale[2], 1.0f);
+}
+
+TEST(PolicyModel, ResumedTrainingMatchesAnUninterruptedOne) {
+  const auto demos = toy_demos(2, 10);
+  const auto d1 = temp_dir("straight"), d2 = temp_dir("resumed");
+  train(tiny_train(d1, 20), demos);
+  TrainConfig part = tiny_train(d2, 20);
+  part.stop_at = 10;
+  train(part, demos);
+  TrainConfig more = tiny_train(d2, 20);
+  const TrainSummary s = train(more, demos);
+  EXPECT_EQ(s.start_step, 10);
+  EXPECT_EQ(s.steps_done, 10);
+  auto a = DiffusionPolicyModel::load((d1 / "policy.pt").string());
+  auto b = DiffusionPolicyModel::load((d2 / "policy.pt").string());
+  EXPECT_EQ(predict(*a, 2), predict(*b, 2));
+}
+
+TEST(PolicyModel, MissingCheckpointIsNamed) {
+  EXPECT_TRUE(std::regex_search(error_of("/no/such/policy.pt"),
+                                std::regex("checkpoint '/no/such/policy.pt' does not exist")));
+}
+
+TEST(PolicyModel, GarbageFileIsNotACheckpoint) {
+  const auto p = temp_dir("garbage") / "policy.pt";
+  std::ofstream(p) << "not a checkpoint";
+  const std::string e = error_of(p.string());
+  EXPECT_TRUE(std::regex_search(e, std::regex("checkpoint '.*garbage/policy.pt' is not a libtorch archive"))) << e;
+}
+
+TEST(PolicyModel, WrongNormaliserSizeIsNamed) {
+  const auto p = temp_dir("badnorm") / "policy.pt";
+  save_initial_checkpoint(p.string(), tiny(), unit_normalizer(10, 7), 1);
+  const std::string e = error_of(p.string());
+  EXPECT_TRUE(std::regex_search(e, std::regex("checkpoint '.*badnorm/policy.pt': normaliser "
+                                              "'normalizer.action_scale' has shape \\[7\\] but the "
+                                              "config's action_dim is 10")))
+      << e;
+}
+
+TEST(PolicyModel, InvalidConfigIsRefusedWithTheField) {
+  PolicyConfig c = tiny();
+  c.horizon = 12;
+  std::string why;
+  EXPECT_FALSE(c.is_valid(&why));
+  EXPECT_TRUE(std::regex_search(why, std::regex("horizon must be a power of two"))) << why;
+  EXPECT_THROW(save_initial_checkpoint("/tmp/never.pt", c, unit_normalizer(10, 10), 1),
+               std::invalid_argument);
+}
+
+TEST(PolicyModel, ConfigTextRoundTrips) {
+  PolicyConfig c = tiny();
+  c.action_dt = 0.05;
+  const PolicyConfig d = PolicyConfig::from_text(c.to_text());
+  EXPECT_EQ(d.to_text(), c.to_text());
+  EXPECT_EQ(d.down_dims, c.down_dims);
+  EXPECT_THROW(PolicyConfig::from_text("horizon 16\nbogus 3\n"), std::runtime_error);
+}
+
+TEST(TrainConfig, UnknownKeyIsLocated) {
+  const auto dir = temp_dir("yaml");
+  std::ofstream(dir / "train.yaml") << "dataset: d.h5\noutput_dir: out\nstepz: 10\n";
+  try {
+    load_train_config((dir / "train.yaml").string());
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_TRUE(std::regex_search(e.what(), std::regex("train.yaml:3:1: stepz: unknown key; known: .*steps")))
+        << e.what();
+  }
+}
+
+TEST(TrainConfig, RelativePathsAreAgainstTheConfigFolder) {
+  const auto dir = temp_dir("yaml_paths");
+  std::ofstream(dir / "train.yaml") << "dataset: data/d.h5\noutput_dir: out\nsteps: 3\nmodel: { down_dims: [32, 64] }\n";
+  const TrainConfig c = load_train_config((dir / "train.yaml").string());
+  EXPECT_EQ(c.dataset, (dir / "data/d.h5").string());
+  EXPECT_EQ(c.output_dir, (dir / "out").string());
+  EXPECT_EQ(c.steps, 3);
+  EXPECT_EQ(c.model.down_dims, (std::vector<int>{32, 64}));
+}
