@@ -53,7 +53,8 @@ if(AMFLOW_BUILD_TESTS)
     tests/test_lidar.cpp
     tests/test_camera.cpp
     tests/test_determinism.cpp
-    tests/test_task.cpp)
+    tests/test_task.cpp
+    tests/test_handheld.cpp)
   target_sources(test_sim_mujoco PRIVATE tests/test_plugin_manifest.cpp)
   target_link_libraries(test_sim_mujoco PRIVATE amflow_sim_core GTest::gtest_main ${CMAKE_DL_LIBS})
   add_dependencies(test_sim_mujoco amflow_sim_mujoco)

@@ -9,7 +9,7 @@ amflow_add_plugin(task_peg SOURCES src/task_nodes.cpp
 target_link_options(amflow_task_peg PRIVATE "LINKER:--exclude-libs,ALL")
 
 if(AMFLOW_BUILD_TESTS)
-  add_executable(test_task_peg tests/test_scripted_insertion.cpp)
+  add_executable(test_task_peg tests/test_scripted_insertion.cpp tests/test_human_demo.cpp)
   target_link_libraries(test_task_peg PRIVATE amflow_task_peg_core GTest::gtest_main)
   gtest_discover_tests(test_task_peg TEST_PREFIX "task_peg.")
 endif()

@@ -79,9 +79,9 @@ HandheldSimulator::HandheldSimulator(const HandheldConfig& cfg)
   const std::string xml = build_handheld_xml(cfg, layout_, ee0_);
   m_ = compile_mjcf(xml, "the handheld scene assembled for world '" + cfg.scene.world + "'");
   d_.reset(mj_makeData(m_.get()));
-  detector_ = task::InsertionDetector(layout_.hole_center, layout_.hole_axis,
-                                      0.5 * cfg.scene.task.hole_diameter,
-                                      cfg.scene.task.success_depth);
+  detector_ =
+      task::InsertionDetector(layout_.hole_center, layout_.hole_axis,
+                              0.5 * cfg.scene.task.hole_diameter, cfg.scene.task.success_depth);
   const mjModel* m = m_.get();
   body_ = require_id(m, mjOBJ_BODY, "handheld");
   mocap_ = m->body_mocapid[require_id(m, mjOBJ_BODY, "hand_target")];
@@ -90,8 +90,7 @@ HandheldSimulator::HandheldSimulator(const HandheldConfig& cfg)
   finger_act_ = require_id(m, mjOBJ_ACTUATOR, "finger_left_servo");
   finger_qpos_ = m->jnt_qposadr[require_id(m, mjOBJ_JOINT, names::kFingerLeft)];
   dt_ns_ = static_cast<std::int64_t>(std::llround(m->opt.timestep * 1e9));
-  if (cfg.enable_camera)
-    camera_ = std::make_unique<CameraRenderer>(m, names::kCamera, cfg.camera);
+  if (cfg.enable_camera) camera_ = std::make_unique<CameraRenderer>(m, names::kCamera, cfg.camera);
   reset();
 }
 

@@ -217,7 +217,8 @@ std::string world_mjcf(const SceneConfig& cfg) {
     throw std::runtime_error("sim_mujoco: unknown world '" + cfg.world +
                              "' (valid worlds: " + valid + ")");
   }
-  const std::string world_path = (std::filesystem::path(models_dir(cfg)) / (cfg.world + ".xml")).string();
+  const std::string world_path =
+      (std::filesystem::path(models_dir(cfg)) / (cfg.world + ".xml")).string();
   return mujoco_inner(read_file(world_path), world_path);
 }
 

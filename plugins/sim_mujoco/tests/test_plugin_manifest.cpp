@@ -16,8 +16,9 @@ TEST(SimPlugin, ManifestDescribesTheMujocoSimNode) {
   EXPECT_EQ(m->magic, amflow::kManifestMagic);
   EXPECT_EQ(m->abi_version, AMFLOW_SDK_ABI_VERSION);
   EXPECT_STREQ(m->plugin_name, "sim_mujoco");
-  ASSERT_EQ(m->num_node_types, 1u);
+  ASSERT_EQ(m->num_node_types, 2u);
   EXPECT_STREQ(m->node_types[0].name, "mujoco_sim");
+  EXPECT_STREQ(m->node_types[1].name, "handheld_sim");
   amflow::NodeSpec spec;
   m->node_types[0].describe(spec);
   std::set<std::string> outs;
@@ -29,6 +30,14 @@ TEST(SimPlugin, ManifestDescribesTheMujocoSimNode) {
   EXPECT_FALSE(spec.inputs()[0].options.required);
   EXPECT_FALSE(spec.inputs()[0].options.feedthrough);
   EXPECT_EQ(spec.inputs()[0].type->name, "amflow.msgs.WholeBodyCommand");
+  amflow::NodeSpec hand;
+  m->node_types[1].describe(hand);
+  std::set<std::string> hand_outs;
+  for (const auto& p : hand.outputs()) hand_outs.insert(p.name);
+  EXPECT_EQ(hand_outs, (std::set<std::string>{"camera", "ee_pose", "gripper", "task"}));
+  ASSERT_EQ(hand.inputs().size(), 1u);
+  EXPECT_EQ(hand.inputs()[0].type->name, "amflow.msgs.EePlan");
+  EXPECT_FALSE(hand.inputs()[0].options.feedthrough);
   // Only the manifest is exported (hidden visibility).
   EXPECT_EQ(dlsym(h, "_ZN6amflow3sim9SimulatorC1ERKNS0_9SimConfigE"), nullptr);
   // Not dlclose'd: objects of a plugin may outlive it (GNU unique symbols).

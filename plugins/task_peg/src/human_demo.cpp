@@ -40,9 +40,9 @@ HumanDemonstration::HumanDemonstration(const HumanDemoParams& p, Rng& rng, doubl
   const double hold = rng.uniform(p.hold_min, p.hold_max);
   const double depth = rng.uniform(p.depth_min, p.depth_max);
   const double insert_speed = rng.uniform(p.insert_speed_min, p.insert_speed_max);
-  const Eigen::Vector3d aim_err = R * Eigen::Vector3d(rng.normal(0, p.aim_sigma_axial),
-                                                      rng.normal(0, p.aim_sigma),
-                                                      rng.normal(0, p.aim_sigma));
+  const Eigen::Vector3d aim_err =
+      R * Eigen::Vector3d(rng.normal(0, p.aim_sigma_axial), rng.normal(0, p.aim_sigma),
+                          rng.normal(0, p.aim_sigma));
   const Eigen::Vector3d aim_rot(rng.normal(0, p.aim_angle_sigma), rng.normal(0, p.aim_angle_sigma),
                                 rng.normal(0, p.aim_angle_sigma));
   const double bow = rng.uniform(0.0, p.bow_max);
@@ -82,7 +82,8 @@ Eigen::Isometry3d HumanDemonstration::nominal(double t) const {
     T.translation() += std::sin(M_PI * s) * bow_;
     return T;
   }
-  if (t < t_align_end_) return blend(aimed_, pre_, min_jerk((t - t_reach_end_) / (t_align_end_ - t_reach_end_)));
+  if (t < t_align_end_)
+    return blend(aimed_, pre_, min_jerk((t - t_reach_end_) / (t_align_end_ - t_reach_end_)));
   if (t < t_insert_start_) return pre_;
   if (t < t_insert_end_)
     return blend(pre_, final_, min_jerk((t - t_insert_start_) / (t_insert_end_ - t_insert_start_)));

@@ -16,20 +16,20 @@ namespace amflow::task {
 
 /// Uniform ranges [min, max] of the demonstrator's variability.
 struct HumanDemoParams {
-  double delay_min = 0.3, delay_max = 0.8;        ///< s before moving (reaction time)
+  double delay_min = 0.3, delay_max = 0.8;          ///< s before moving (reaction time)
   double standoff_min = 0.07, standoff_max = 0.13;  ///< m: tool tip in front of the face, aimed
-  double speed_min = 0.12, speed_max = 0.22;      ///< m/s mean reach speed
-  double min_reach_time = 1.5;                    ///< s: the reach never takes less
-  double bow_max = 0.06;                          ///< m: sideways bow of the reach at mid-way
-  double aim_sigma = 0.008;           ///< m: aiming error across the hole axis (each axis)
-  double aim_sigma_axial = 0.015;     ///< m: aiming error along the axis
-  double aim_angle_sigma = 0.05;      ///< rad: aiming error of the orientation (each axis)
-  double align_min = 0.6, align_max = 1.2;        ///< s: the visual correction
-  double hold_min = 0.2, hold_max = 0.6;          ///< s at the pre-insert pose
-  double depth_min = 0.04, depth_max = 0.06;      ///< m: final tip depth past the face
+  double speed_min = 0.12, speed_max = 0.22;        ///< m/s mean reach speed
+  double min_reach_time = 1.5;                      ///< s: the reach never takes less
+  double bow_max = 0.06;                            ///< m: sideways bow of the reach at mid-way
+  double aim_sigma = 0.008;                   ///< m: aiming error across the hole axis (each axis)
+  double aim_sigma_axial = 0.015;             ///< m: aiming error along the axis
+  double aim_angle_sigma = 0.05;              ///< rad: aiming error of the orientation (each axis)
+  double align_min = 0.6, align_max = 1.2;    ///< s: the visual correction
+  double hold_min = 0.2, hold_max = 0.6;      ///< s at the pre-insert pose
+  double depth_min = 0.04, depth_max = 0.06;  ///< m: final tip depth past the face
   double insert_speed_min = 0.03, insert_speed_max = 0.06;  ///< m/s mean push speed
-  double tremor = 0.0015;        ///< m: tremor amplitude per axis while reaching
-  double tremor_angle = 0.005;   ///< rad: angular tremor amplitude per axis
+  double tremor = 0.0015;            ///< m: tremor amplitude per axis while reaching
+  double tremor_angle = 0.005;       ///< rad: angular tremor amplitude per axis
   double tremor_insert_scale = 0.4;  ///< tremor factor while pushing (a steadier hand in contact)
 };
 

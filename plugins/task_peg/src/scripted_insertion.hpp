@@ -9,13 +9,13 @@
 namespace amflow::task {
 
 struct InsertionPathParams {
-  double standoff = 0.12;        ///< m: tool tip in front of the hole face at the pre-insert pose
-  double depth = 0.05;           ///< m: final tool-tip depth past the hole face
-  double approach_speed = 0.15;  ///< m/s, mean speed of the approach segment
-  double insert_speed = 0.03;    ///< m/s along the hole axis
+  double standoff = 0.12;          ///< m: tool tip in front of the hole face at the pre-insert pose
+  double depth = 0.05;             ///< m: final tool-tip depth past the hole face
+  double approach_speed = 0.15;    ///< m/s, mean speed of the approach segment
+  double insert_speed = 0.03;      ///< m/s along the hole axis
   double min_approach_time = 2.0;  ///< s: the approach never takes less
-  double hold_time = 1.0;        ///< s at the pre-insert pose before inserting
-  double start_delay = 0.5;      ///< s before moving
+  double hold_time = 1.0;          ///< s at the pre-insert pose before inserting
+  double start_delay = 0.5;        ///< s before moving
 };
 
 /// A time-parameterised EE path: min-jerk approach from the start pose to

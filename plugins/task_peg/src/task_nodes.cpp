@@ -80,8 +80,9 @@ class ScriptedInsertion final : public Node {
       const Eigen::Vector3d tool = T_ee.inverse() * task->tool_tip;
       path_.emplace(p_, now.seconds(), T_ee, tool,
                     to_iso(task->target_position, task->target_orientation));
-      log().info("scripted insertion: pre-insert at ", path_->pre_insert().translation().transpose(),
-                 ", ends at t = ", path_->end_time(), " s");
+      log().info("scripted insertion: pre-insert at ",
+                 path_->pre_insert().translation().transpose(), ", ends at t = ", path_->end_time(),
+                 " s");
     }
     auto plan = out_.loan();
     plan->stamp = now;
@@ -194,7 +195,8 @@ class TaskMetricsNode final : public Node {
         .input<msgs::Pose>("ee_pose", "measured (true) world_T_ee")
         .input<msgs::EePlan>("ee_reference", "the EE plan being followed")
         .input<msgs::BaseState>("base_state", "true base state (tilt)")
-        .input<msgs::TaskStatus>("task", "true task state (success)", InputOptions{.required = false})
+        .input<msgs::TaskStatus>("task", "true task state (success)",
+                                 InputOptions{.required = false})
         .output<msgs::Pose>("ee_target", "the plan sampled at this node's rate");
     s.param("arm_length", arm::default_arm().reach(),
             "L_arm normalising the EE error (default: the shared arm description's reach)")

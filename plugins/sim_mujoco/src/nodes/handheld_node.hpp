@@ -69,7 +69,8 @@ class HandheldSim final : public Node {
     try {
       sim_ = std::make_unique<HandheldSimulator>(c);
     } catch (const std::runtime_error& e) {
-      throw ConfigError(param<std::string>("models_dir").empty() ? "world" : "models_dir", e.what());
+      throw ConfigError(param<std::string>("models_dir").empty() ? "world" : "models_dir",
+                        e.what());
     }
     plan_ = input<msgs::EePlan>("ee_plan");
     camera_ = output<msgs::Image>("camera");

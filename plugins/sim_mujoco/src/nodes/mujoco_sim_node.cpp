@@ -31,9 +31,10 @@ class MujocoSim final : public Node {
     s.output<msgs::Image>("camera", "egocentric RGB8 image (OAK-1W-like, ~120 deg diagonal)");
     s.output<msgs::BaseState>("ground_truth", "true base state");
     s.output<msgs::Pose>("ee_pose", "true world_T_ee");
-    s.output<msgs::TaskStatus>("task",
-                               "true task state: success (latched), insertion depth, hole frame "
-                               "(x into the wall), stick tip; evaluation and scripted references only");
+    s.output<msgs::TaskStatus>(
+        "task",
+        "true task state: success (latched), insertion depth, hole frame "
+        "(x into the wall), stick tip; evaluation and scripted references only");
     std::vector<std::string> worlds = world_names();
     s.param("world", "indoor", "world to simulate").choices(worlds);
     s.param("models_dir", "", "folder with the MJCF files (empty: the built-in models)");
@@ -89,7 +90,8 @@ class MujocoSim final : public Node {
       sim_ = std::make_unique<Simulator>(c);
     } catch (const std::runtime_error& e) {
       // A model problem is the fault of the folder or the world chosen.
-      throw ConfigError(param<std::string>("models_dir").empty() ? "world" : "models_dir", e.what());
+      throw ConfigError(param<std::string>("models_dir").empty() ? "world" : "models_dir",
+                        e.what());
     }
     command_ = input<msgs::WholeBodyCommand>("command");
     imu_ = output<msgs::Imu>("imu");
