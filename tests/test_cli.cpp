@@ -125,7 +125,8 @@ TEST(Cli, PluginsJsonListsTypesPortsAndParams) {
 
 TEST(Cli, RunWithPlotsDrawsEveryRecordedSeries) {
   const auto out = amflow::test::temp_dir("runs");
-  const auto r = run("run " + kExample + " -q --plots --set clock.duration=1 --out " + out.string());
+  const auto r =
+      run("run " + kExample + " -q --plots --set clock.duration=1 --out " + out.string());
   ASSERT_EQ(r.status, 0) << r.output;
   std::set<std::string> pngs;
   for (const auto& e : std::filesystem::recursive_directory_iterator(out))
@@ -138,7 +139,8 @@ TEST(Cli, RunWithPlotsDrawsEveryRecordedSeries) {
 
 TEST(Cli, CompareWritesTablesAndPlots) {
   const auto out = amflow::test::temp_dir("cmp");
-  const auto r = run("compare " + kExample + " --seeds 2 -j 2 --set clock.duration=1 --out " + out.string());
+  const auto r =
+      run("compare " + kExample + " --seeds 2 -j 2 --set clock.duration=1 --out " + out.string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("## stiff − soft (paired by seed)"), std::string::npos) << r.output;
   int found = 0;

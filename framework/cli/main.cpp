@@ -6,8 +6,8 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
-#include <csignal>
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -109,9 +109,7 @@ int cmd_check(const Common& c) {
   const auto& g = l->graph;
   // Constructing and configuring every node is part of checking: it catches
   // what only the node can know (a missing model file, an infeasible bound).
-  {
-    Engine engine(g, EngineOptions{});
-  }
+  { Engine engine(g, EngineOptions{}); }
   std::printf("ok: pipeline '%s' (%s): %zu nodes, %zu edges, mode %s, %.3g s, seed %llu\n",
               l->cfg.name.c_str(), l->cfg.file.c_str(), g.nodes.size(), g.edges.size(),
               to_string(l->cfg.clock.mode), l->cfg.clock.duration,
@@ -242,12 +240,13 @@ int draw_plots(const fs::path& dir) {
     return kExitInvalid;
   }
   const char* py = std::getenv("AMFLOW_PYTHON");
-  const std::string cmd = std::string(py ? py : "/usr/bin/python3") + " '" + script.string() + "' '" +
-                          dir.string() + "'";
+  const std::string cmd = std::string(py ? py : "/usr/bin/python3") + " '" + script.string() +
+                          "' '" + dir.string() + "'";
   const int st = std::system(cmd.c_str());
   if (WIFEXITED(st) && WEXITSTATUS(st) == 2) return kExitInvalid;  // the script said why
   if (st != 0) {
-    std::fprintf(stderr, "error: plotting failed (%s); it needs Debian's python3-matplotlib\n", cmd.c_str());
+    std::fprintf(stderr, "error: plotting failed (%s); it needs Debian's python3-matplotlib\n",
+                 cmd.c_str());
     return kExitRunFailed;
   }
   return kExitOk;
@@ -389,8 +388,10 @@ int cmd_collect(const Common& c, int demos, int max_runs, bool verbose) {
       return kExitInvalid;
     }
     if (r.metrics.count("demo.write_failed")) {
-      std::fprintf(stderr, "error: seed %lld: the demonstration could not be written (see the log line above)\n",
-                   static_cast<long long>(ci.seed));
+      std::fprintf(
+          stderr,
+          "error: seed %lld: the demonstration could not be written (see the log line above)\n",
+          static_cast<long long>(ci.seed));
       return kExitRunFailed;
     }
     const bool ok = it->second > 0.5;
@@ -458,7 +459,8 @@ int main(int argc, char** argv) {
   run->add_option("--out", out_root, "Root folder of run folders")->capture_default_str();
   run->add_flag("-q,--quiet", quiet, "No progress and no summary");
   run->add_flag("-v,--verbose", verbose, "Show nodes' info log lines on the terminal");
-  run->add_flag("--plots", plots, "Draw plots/*.png into the run folder (needs python3-matplotlib)");
+  run->add_flag("--plots", plots,
+                "Draw plots/*.png into the run folder (needs python3-matplotlib)");
   run->add_option("--run-dir", run_dir,
                   "Write the run into exactly this folder (instead of OUT/NAME/TIME-seedN)");
   auto* check = app.add_subcommand(
@@ -485,8 +487,11 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   compare->add_option("--out", cmp_out, "Root folder of run folders")->capture_default_str();
   compare->add_flag("--no-plots", no_plots, "Skip the plots");
-  auto* report = app.add_subcommand("report", "Draw the plots of a run folder or a comparison folder");
-  report->add_option("dir", report_dir, "Run folder (with run.db) or comparison folder (with compare.json)")
+  auto* report =
+      app.add_subcommand("report", "Draw the plots of a run folder or a comparison folder");
+  report
+      ->add_option("dir", report_dir,
+                   "Run folder (with run.db) or comparison folder (with compare.json)")
       ->required()
       ->check(CLI::ExistingDirectory);
   Common collect_c;
@@ -498,10 +503,12 @@ int main(int argc, char** argv) {
   collect->add_option("--demos", collect_demos, "Demonstrations to save")
       ->required()
       ->check(CLI::PositiveNumber);
-  collect->add_option("--max-runs", collect_max_runs, "Give up after this many runs (default 2N + 10)");
+  collect->add_option("--max-runs", collect_max_runs,
+                      "Give up after this many runs (default 2N + 10)");
   collect->add_flag("-v,--verbose", collect_verbose, "Show nodes' info log lines");
-  app.add_subcommand("train", "Train a Diffusion Policy: amflow train CONFIG [--steps N] [--threads N] "
-                              "[--no-resume] (runs amflow-train; see docs/policy.md)");
+  app.add_subcommand("train",
+                     "Train a Diffusion Policy: amflow train CONFIG [--steps N] [--threads N] "
+                     "[--no-resume] (runs amflow-train; see docs/policy.md)");
   auto* plugins = app.add_subcommand("plugins", "List plugins, node types, ports and parameters");
   plugins->add_flag("--json", json, "Machine-readable output");
   plugins->add_option("--path", plugin_dirs, "Extra folder to search first (repeatable)");

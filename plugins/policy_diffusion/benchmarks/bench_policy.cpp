@@ -36,6 +36,7 @@ std::string checkpoint() {
 }
 
 void BM_PolicyInference(benchmark::State& state) {
+  DiffusionPolicyModel::set_num_threads(static_cast<int>(state.range(1)));
   auto m = DiffusionPolicyModel::load(checkpoint());
   const PolicyConfig& c = m->config();
   Rng rng(1);
@@ -52,7 +53,13 @@ void BM_PolicyInference(benchmark::State& state) {
   }
   state.counters["parameters"] = static_cast<double>(m->num_parameters());
 }
-BENCHMARK(BM_PolicyInference)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+// Args: DDIM steps, libtorch threads.
+BENCHMARK(BM_PolicyInference)
+    ->Args({8, 1})
+    ->Args({16, 1})
+    ->Args({8, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0);
 
 // Training steps of the production configuration on synthetic demos
 // (batch 64): items/s = training samples per second.
@@ -62,7 +69,8 @@ void BM_TrainThroughput(benchmark::State& state) {
   for (Demo& d : demos) {
     d.height = d.width = 96;
     for (int k = 0; k < 50; ++k) {
-      for (int i = 0; i < 96 * 96 * 3; ++i) d.rgb.push_back(static_cast<std::uint8_t>(rng.uniform_int(0, 255)));
+      for (int i = 0; i < 96 * 96 * 3; ++i)
+        d.rgb.push_back(static_cast<std::uint8_t>(rng.uniform_int(0, 255)));
       for (int i = 0; i < 3; ++i) d.eef_pos.push_back(static_cast<float>(rng.uniform()));
       for (float v : {1.f, 0.f, 0.f, 0.f, 1.f, 0.f}) d.eef_rot6d.push_back(v);
       d.gripper_width.push_back(0.02f);

@@ -124,7 +124,8 @@ std::string append_demo(const std::string& path, const Demo& demo, const Dataset
       total = read_int_attr(data, "total");
       for (const char* key : {"obs_rate_hz", "action_rate_hz"}) {
         const double file_rate = read_double_attr(data, key);
-        const double mine = std::string(key) == "obs_rate_hz" ? info.obs_rate_hz : info.action_rate_hz;
+        const double mine =
+            std::string(key) == "obs_rate_hz" ? info.obs_rate_hz : info.action_rate_hz;
         if (std::abs(file_rate - mine) > 1e-9)
           throw std::runtime_error("/data attribute " + std::string(key) + " is " +
                                    std::to_string(file_rate) + " Hz but this demo's is " +
@@ -193,16 +194,18 @@ std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
     demos.reserve(static_cast<std::size_t>(n));
     for (std::int64_t i = 0; i < n; ++i) {
       const std::string where = "/data/demo_" + std::to_string(i);
-      if (!exists(data, "demo_" + std::to_string(i))) throw std::runtime_error("missing group " + where);
+      if (!exists(data, "demo_" + std::to_string(i)))
+        throw std::runtime_error("missing group " + where);
       const H5::Group g = data.openGroup("demo_" + std::to_string(i));
       if (!exists(g, "obs")) throw std::runtime_error("missing group " + where + "/obs");
       const H5::Group obs = g.openGroup("obs");
       Demo d;
-      d.gripper_width =
-          read_array<float>(obs, "gripper_width", H5::PredType::NATIVE_FLOAT, {0, 1}, where + "/obs");
+      d.gripper_width = read_array<float>(obs, "gripper_width", H5::PredType::NATIVE_FLOAT, {0, 1},
+                                          where + "/obs");
       const auto T = static_cast<hsize_t>(d.gripper_width.size());
       {
-        if (!exists(obs, "camera0_rgb")) throw std::runtime_error("missing dataset " + where + "/obs/camera0_rgb");
+        if (!exists(obs, "camera0_rgb"))
+          throw std::runtime_error("missing dataset " + where + "/obs/camera0_rgb");
         hsize_t dims[4] = {0, 0, 0, 0};
         const H5::DataSpace sp = obs.openDataSet("camera0_rgb").getSpace();
         if (sp.getSimpleExtentNdims() != 4)
@@ -213,7 +216,8 @@ std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
         d.rgb = read_array<std::uint8_t>(obs, "camera0_rgb", H5::PredType::NATIVE_UINT8,
                                          {T, dims[1], dims[2], 3}, where + "/obs");
       }
-      d.eef_pos = read_array<float>(obs, "eef_pos", H5::PredType::NATIVE_FLOAT, {T, 3}, where + "/obs");
+      d.eef_pos =
+          read_array<float>(obs, "eef_pos", H5::PredType::NATIVE_FLOAT, {T, 3}, where + "/obs");
       d.eef_rot6d =
           read_array<float>(obs, "eef_rot6d", H5::PredType::NATIVE_FLOAT, {T, 6}, where + "/obs");
       d.timestamp =

@@ -19,7 +19,8 @@ NoiseSchedule::NoiseSchedule(const NoiseScheduleConfig& c) : c_(c) {
   alphas_cumprod_.resize(static_cast<std::size_t>(T));
   float acc = 1.0f;
   for (int i = 0; i < T; ++i) {
-    const double b = std::min(1.0 - abar(static_cast<double>(i + 1) / T) / abar(static_cast<double>(i) / T), c.max_beta);
+    const double b = std::min(
+        1.0 - abar(static_cast<double>(i + 1) / T) / abar(static_cast<double>(i) / T), c.max_beta);
     betas_[static_cast<std::size_t>(i)] = static_cast<float>(b);
     const float alpha = 1.0f - betas_[static_cast<std::size_t>(i)];
     acc *= alpha;  // float32 accumulation, as torch.cumprod on float32
@@ -27,7 +28,8 @@ NoiseSchedule::NoiseSchedule(const NoiseScheduleConfig& c) : c_(c) {
   }
 }
 
-void NoiseSchedule::add_noise(const float* x0, const float* noise, int t, float* x_t, std::size_t n) const {
+void NoiseSchedule::add_noise(const float* x0, const float* noise, int t, float* x_t,
+                              std::size_t n) const {
   const float ab = alphas_cumprod_.at(static_cast<std::size_t>(t));
   const float a = std::sqrt(ab), b = std::sqrt(1.0f - ab);
   for (std::size_t i = 0; i < n; ++i) x_t[i] = a * x0[i] + b * noise[i];
@@ -36,18 +38,20 @@ void NoiseSchedule::add_noise(const float* x0, const float* noise, int t, float*
 void DdimSampler::set_timesteps(int n) {
   const int T = s_.config().num_train_timesteps;
   if (n < 1 || n > T)
-    throw std::invalid_argument("DDIM steps must be in [1, " + std::to_string(T) + "], got " + std::to_string(n));
+    throw std::invalid_argument("DDIM steps must be in [1, " + std::to_string(T) + "], got " +
+                                std::to_string(n));
   step_ratio_ = T / n;
   timesteps_.resize(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) timesteps_[static_cast<std::size_t>(i)] = (n - 1 - i) * step_ratio_ + s_.config().steps_offset;
+  for (int i = 0; i < n; ++i)
+    timesteps_[static_cast<std::size_t>(i)] = (n - 1 - i) * step_ratio_ + s_.config().steps_offset;
 }
 
 void DdimSampler::step(const float* eps, int t, float* x, std::size_t n) const {
   const auto& ac = s_.alphas_cumprod();
   const int prev = t - step_ratio_;
   const float alpha_t = ac.at(static_cast<std::size_t>(t));
-  const float alpha_prev =
-      prev >= 0 ? ac[static_cast<std::size_t>(prev)] : (s_.config().set_alpha_to_one ? 1.0f : ac[0]);
+  const float alpha_prev = prev >= 0 ? ac[static_cast<std::size_t>(prev)]
+                                     : (s_.config().set_alpha_to_one ? 1.0f : ac[0]);
   const float beta_t = 1.0f - alpha_t;
   const float sa = std::sqrt(alpha_t), sb = std::sqrt(beta_t);
   const float sp = std::sqrt(alpha_prev), dir = std::sqrt(1.0f - alpha_prev);

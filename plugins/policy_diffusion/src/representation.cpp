@@ -52,7 +52,8 @@ void make_sample(const Demo& d, std::size_t i, int obs_horizon, int horizon, flo
   }
   for (int j = 0; j < horizon; ++j) {
     const std::size_t k = std::min(i + static_cast<std::size_t>(j), T - 1);
-    relative_row(current, demo_action_pose(d, k), d.actions[static_cast<std::size_t>(kActionDim) * k + 9],
+    relative_row(current, demo_action_pose(d, k),
+                 d.actions[static_cast<std::size_t>(kActionDim) * k + 9],
                  action_rows + kPoseRowDim * j);
   }
 }

@@ -21,8 +21,10 @@ struct Conv1dBlockImpl : torch::nn::Module {
   torch::nn::Conv1d conv{nullptr};
   torch::nn::GroupNorm norm{nullptr};
   Conv1dBlockImpl(int in, int out, int k, int groups) {
-    conv = register_module("conv", torch::nn::Conv1d(torch::nn::Conv1dOptions(in, out, k).padding(k / 2)));
-    norm = register_module("norm", torch::nn::GroupNorm(torch::nn::GroupNormOptions(groups_for(out, groups), out)));
+    conv = register_module("conv",
+                           torch::nn::Conv1d(torch::nn::Conv1dOptions(in, out, k).padding(k / 2)));
+    norm = register_module(
+        "norm", torch::nn::GroupNorm(torch::nn::GroupNormOptions(groups_for(out, groups), out)));
   }
   torch::Tensor forward(const torch::Tensor& x) { return torch::mish(norm(conv(x))); }
 };
@@ -40,7 +42,8 @@ struct CondResBlockImpl : torch::nn::Module {
     b0 = register_module("b0", Conv1dBlock(in, out, k, groups));
     b1 = register_module("b1", Conv1dBlock(out, out, k, groups));
     film = register_module("film", torch::nn::Linear(cond_dim, 2 * out));
-    if (in != out) skip = register_module("skip", torch::nn::Conv1d(torch::nn::Conv1dOptions(in, out, 1)));
+    if (in != out)
+      skip = register_module("skip", torch::nn::Conv1d(torch::nn::Conv1dOptions(in, out, 1)));
   }
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& cond) {
     torch::Tensor h = b0(x);
@@ -88,11 +91,15 @@ struct UnetImpl : torch::nn::Module {
     const int levels = static_cast<int>(c.down_dims.size());
     for (int i = 0; i < levels; ++i) {
       const std::string n = std::to_string(i);
-      down_a.push_back(register_module("down" + n + "a", CondResBlock(dims[i], dims[i + 1], cond, k, g)));
-      down_b.push_back(register_module("down" + n + "b", CondResBlock(dims[i + 1], dims[i + 1], cond, k, g)));
+      down_a.push_back(
+          register_module("down" + n + "a", CondResBlock(dims[i], dims[i + 1], cond, k, g)));
+      down_b.push_back(
+          register_module("down" + n + "b", CondResBlock(dims[i + 1], dims[i + 1], cond, k, g)));
       if (i + 1 < levels)
         downs.push_back(register_module(
-            "down" + n + "s", torch::nn::Conv1d(torch::nn::Conv1dOptions(dims[i + 1], dims[i + 1], 3).stride(2).padding(1))));
+            "down" + n + "s",
+            torch::nn::Conv1d(
+                torch::nn::Conv1dOptions(dims[i + 1], dims[i + 1], 3).stride(2).padding(1))));
     }
     const int md = dims.back();
     mid.push_back(register_module("mid0", CondResBlock(md, md, cond, k, g)));
@@ -101,15 +108,20 @@ struct UnetImpl : torch::nn::Module {
     // not concatenated, as in Diffusion Policy's ConditionalUnet1D).
     for (int i = levels - 1, j = 0; i >= 1; --i, ++j) {
       const std::string n = std::to_string(j);
-      up_a.push_back(register_module("up" + n + "a", CondResBlock(2 * dims[i + 1], dims[i], cond, k, g)));
+      up_a.push_back(
+          register_module("up" + n + "a", CondResBlock(2 * dims[i + 1], dims[i], cond, k, g)));
       up_b.push_back(register_module("up" + n + "b", CondResBlock(dims[i], dims[i], cond, k, g)));
       ups.push_back(register_module(
-          "up" + n + "s", torch::nn::ConvTranspose1d(torch::nn::ConvTranspose1dOptions(dims[i], dims[i], 4).stride(2).padding(1))));
+          "up" + n + "s",
+          torch::nn::ConvTranspose1d(
+              torch::nn::ConvTranspose1dOptions(dims[i], dims[i], 4).stride(2).padding(1))));
     }
     final_block = register_module("final_block", Conv1dBlock(dims[1], dims[1], k, g));
-    final_conv = register_module("final_conv", torch::nn::Conv1d(torch::nn::Conv1dOptions(dims[1], c.action_dim, 1)));
+    final_conv = register_module(
+        "final_conv", torch::nn::Conv1d(torch::nn::Conv1dOptions(dims[1], c.action_dim, 1)));
   }
-  torch::Tensor forward(const torch::Tensor& sample, const torch::Tensor& t, const torch::Tensor& global_cond) {
+  torch::Tensor forward(const torch::Tensor& sample, const torch::Tensor& t,
+                        const torch::Tensor& global_cond) {
     const torch::Tensor cond = torch::cat({step(t), global_cond}, 1);
     torch::Tensor x = sample.transpose(1, 2);
     std::vector<torch::Tensor> skips;
@@ -142,10 +154,12 @@ struct ImageEncoderImpl : torch::nn::Module {
     for (std::size_t i = 0; i < c.encoder_channels.size(); ++i) {
       const int ch = c.encoder_channels[i];
       const int stride = i < 3 ? 2 : 1;
-      convs.push_back(register_module("conv" + std::to_string(i),
-                                      torch::nn::Conv2d(torch::nn::Conv2dOptions(in, ch, 3).stride(stride).padding(1))));
-      norms.push_back(register_module("norm" + std::to_string(i),
-                                      torch::nn::GroupNorm(torch::nn::GroupNormOptions(groups_for(ch, c.n_groups), ch))));
+      convs.push_back(register_module(
+          "conv" + std::to_string(i),
+          torch::nn::Conv2d(torch::nn::Conv2dOptions(in, ch, 3).stride(stride).padding(1))));
+      norms.push_back(register_module(
+          "norm" + std::to_string(i),
+          torch::nn::GroupNorm(torch::nn::GroupNormOptions(groups_for(ch, c.n_groups), ch))));
       in = ch;
     }
     out = register_module("out", torch::nn::Linear(2 * in, c.image_feature_dim));
@@ -154,8 +168,10 @@ struct ImageEncoderImpl : torch::nn::Module {
     for (std::size_t i = 0; i < convs.size(); ++i) x = torch::mish(norms[i](convs[i](x)));
     const auto B = x.size(0), C = x.size(1), H = x.size(2), W = x.size(3);
     const torch::Tensor p = torch::softmax(x.reshape({B, C, H * W}), 2);
-    const torch::Tensor ys = torch::linspace(-1.0, 1.0, H).view({H, 1}).expand({H, W}).reshape({H * W});
-    const torch::Tensor xs = torch::linspace(-1.0, 1.0, W).view({1, W}).expand({H, W}).reshape({H * W});
+    const torch::Tensor ys =
+        torch::linspace(-1.0, 1.0, H).view({H, 1}).expand({H, W}).reshape({H * W});
+    const torch::Tensor xs =
+        torch::linspace(-1.0, 1.0, W).view({1, W}).expand({H, W}).reshape({H * W});
     const torch::Tensor kx = (p * xs).sum(2), ky = (p * ys).sum(2);
     return out(torch::cat({kx, ky}, 1));
   }
@@ -174,20 +190,24 @@ struct PolicyNetImpl : torch::nn::Module {
   // images: float [B, obs_horizon, 3, crop, crop]; lowdim: normalised [B, obs_horizon, lowdim_dim].
   torch::Tensor condition(const torch::Tensor& images, const torch::Tensor& lowdim) {
     const auto B = images.size(0);
-    const torch::Tensor f = encoder(images.reshape({B * cfg.obs_horizon, 3, images.size(3), images.size(4)}))
-                                .reshape({B, cfg.obs_horizon, cfg.image_feature_dim});
+    const torch::Tensor f =
+        encoder(images.reshape({B * cfg.obs_horizon, 3, images.size(3), images.size(4)}))
+            .reshape({B, cfg.obs_horizon, cfg.image_feature_dim});
     return torch::cat({f, lowdim}, 2).reshape({B, cfg.cond_dim()});
   }
 };
 TORCH_MODULE(PolicyNet);
 
 // Writes / reads the named parameters under a prefix.
-inline void write_params(torch::serialize::OutputArchive& a, torch::nn::Module& m, const std::string& prefix) {
+inline void write_params(torch::serialize::OutputArchive& a, torch::nn::Module& m,
+                         const std::string& prefix) {
   for (const auto& p : m.named_parameters()) a.write(prefix + p.key(), p.value());
 }
 
 inline torch::Tensor vec_tensor(const std::vector<float>& v) {
-  return torch::from_blob(const_cast<float*>(v.data()), {static_cast<long>(v.size())}, torch::kFloat32).clone();
+  return torch::from_blob(const_cast<float*>(v.data()), {static_cast<long>(v.size())},
+                          torch::kFloat32)
+      .clone();
 }
 inline std::vector<float> tensor_vec(const torch::Tensor& t) {
   const torch::Tensor c = t.contiguous().to(torch::kFloat32);

@@ -54,13 +54,13 @@ std::string ints(const std::vector<int>& v) {
 std::string PolicyConfig::to_text() const {
   std::ostringstream s;
   s.precision(17);
-  s << "obs_horizon " << obs_horizon << "\nhorizon " << horizon << "\naction_steps "
-    << action_steps << "\naction_dim " << action_dim << "\nlowdim_dim " << lowdim_dim
-    << "\nimage_height " << image_height << "\nimage_width " << image_width << "\ncrop " << crop
-    << "\nencoder_channels " << ints(encoder_channels) << "\nimage_feature_dim "
-    << image_feature_dim << "\ndown_dims " << ints(down_dims) << "\nkernel_size " << kernel_size
-    << "\nn_groups " << n_groups << "\nstep_embed_dim " << step_embed_dim
-    << "\nnum_train_timesteps " << num_train_timesteps << "\naction_dt " << action_dt << "\n";
+  s << "obs_horizon " << obs_horizon << "\nhorizon " << horizon << "\naction_steps " << action_steps
+    << "\naction_dim " << action_dim << "\nlowdim_dim " << lowdim_dim << "\nimage_height "
+    << image_height << "\nimage_width " << image_width << "\ncrop " << crop << "\nencoder_channels "
+    << ints(encoder_channels) << "\nimage_feature_dim " << image_feature_dim << "\ndown_dims "
+    << ints(down_dims) << "\nkernel_size " << kernel_size << "\nn_groups " << n_groups
+    << "\nstep_embed_dim " << step_embed_dim << "\nnum_train_timesteps " << num_train_timesteps
+    << "\naction_dt " << action_dt << "\n";
   return s.str();
 }
 
@@ -82,21 +82,36 @@ PolicyConfig PolicyConfig::from_text(const std::string& text) {
       int x;
       while (ls >> x) v.push_back(x);
     };
-    if (key == "obs_horizon") one_int(c.obs_horizon);
-    else if (key == "horizon") one_int(c.horizon);
-    else if (key == "action_steps") one_int(c.action_steps);
-    else if (key == "action_dim") one_int(c.action_dim);
-    else if (key == "lowdim_dim") one_int(c.lowdim_dim);
-    else if (key == "image_height") one_int(c.image_height);
-    else if (key == "image_width") one_int(c.image_width);
-    else if (key == "crop") one_int(c.crop);
-    else if (key == "encoder_channels") int_list(c.encoder_channels);
-    else if (key == "image_feature_dim") one_int(c.image_feature_dim);
-    else if (key == "down_dims") int_list(c.down_dims);
-    else if (key == "kernel_size") one_int(c.kernel_size);
-    else if (key == "n_groups") one_int(c.n_groups);
-    else if (key == "step_embed_dim") one_int(c.step_embed_dim);
-    else if (key == "num_train_timesteps") one_int(c.num_train_timesteps);
+    if (key == "obs_horizon")
+      one_int(c.obs_horizon);
+    else if (key == "horizon")
+      one_int(c.horizon);
+    else if (key == "action_steps")
+      one_int(c.action_steps);
+    else if (key == "action_dim")
+      one_int(c.action_dim);
+    else if (key == "lowdim_dim")
+      one_int(c.lowdim_dim);
+    else if (key == "image_height")
+      one_int(c.image_height);
+    else if (key == "image_width")
+      one_int(c.image_width);
+    else if (key == "crop")
+      one_int(c.crop);
+    else if (key == "encoder_channels")
+      int_list(c.encoder_channels);
+    else if (key == "image_feature_dim")
+      one_int(c.image_feature_dim);
+    else if (key == "down_dims")
+      int_list(c.down_dims);
+    else if (key == "kernel_size")
+      one_int(c.kernel_size);
+    else if (key == "n_groups")
+      one_int(c.n_groups);
+    else if (key == "step_embed_dim")
+      one_int(c.step_embed_dim);
+    else if (key == "num_train_timesteps")
+      one_int(c.num_train_timesteps);
     else if (key == "action_dt") {
       if (!(ls >> c.action_dt)) throw std::runtime_error("config key 'action_dt' is not a number");
     } else {
@@ -157,6 +172,8 @@ std::string shape_str(c10::IntArrayRef s) {
 std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
 }  // namespace
 
+void DiffusionPolicyModel::set_num_threads(int n) { at::set_num_threads(std::max(1, n)); }
+
 DiffusionPolicyModel::DiffusionPolicyModel() = default;
 DiffusionPolicyModel::~DiffusionPolicyModel() = default;
 const PolicyConfig& DiffusionPolicyModel::config() const { return impl_->cfg; }
@@ -181,9 +198,9 @@ std::unique_ptr<DiffusionPolicyModel> DiffusionPolicyModel::load(const std::stri
   }
   c10::IValue v;
   if (!a.try_read("format", v) || !v.isString() || v.toStringRef() != "amflow.diffusion_policy")
-    throw std::runtime_error(where + " is not an amflow diffusion-policy checkpoint (no format tag)");
-  if (!a.try_read("config", v) || !v.isString())
-    throw std::runtime_error(where + " has no config");
+    throw std::runtime_error(where +
+                             " is not an amflow diffusion-policy checkpoint (no format tag)");
+  if (!a.try_read("config", v) || !v.isString()) throw std::runtime_error(where + " has no config");
   PolicyConfig cfg;
   try {
     cfg = PolicyConfig::from_text(v.toStringRef());
@@ -199,11 +216,13 @@ std::unique_ptr<DiffusionPolicyModel> DiffusionPolicyModel::load(const std::stri
     torch::Tensor t;
     if (!a.try_read(key, t)) throw std::runtime_error(where + " has no normaliser '" + key + "'");
     if (t.dim() != 1 || t.size(0) != want)
-      throw std::runtime_error(where + ": normaliser '" + key + "' has shape " + shape_str(t.sizes()) +
-                               " but the config's " + dim_name + " is " + std::to_string(want));
+      throw std::runtime_error(where + ": normaliser '" + key + "' has shape " +
+                               shape_str(t.sizes()) + " but the config's " + dim_name + " is " +
+                               std::to_string(want));
     std::vector<float> r = nets::tensor_vec(t);
     for (float x : r)
-      if (!std::isfinite(x)) throw std::runtime_error(where + ": normaliser '" + key + "' is not finite");
+      if (!std::isfinite(x))
+        throw std::runtime_error(where + ": normaliser '" + key + "' is not finite");
     return r;
   };
   I.norm.lowdim_scale = read_norm("normalizer.lowdim_scale", cfg.lowdim_dim, "lowdim_dim");
@@ -211,7 +230,9 @@ std::unique_ptr<DiffusionPolicyModel> DiffusionPolicyModel::load(const std::stri
   I.norm.action_scale = read_norm("normalizer.action_scale", cfg.action_dim, "action_dim");
   I.norm.action_offset = read_norm("normalizer.action_offset", cfg.action_dim, "action_dim");
   for (float s : I.norm.action_scale)
-    if (!(s > 0)) throw std::runtime_error(where + ": normaliser 'normalizer.action_scale' has a non-positive entry");
+    if (!(s > 0))
+      throw std::runtime_error(where +
+                               ": normaliser 'normalizer.action_scale' has a non-positive entry");
   I.net = nets::PolicyNet(cfg);
   {
     torch::NoGradGuard ng;
@@ -263,7 +284,8 @@ void DiffusionPolicyModel::predict(const std::uint8_t* const* images, const floa
   for (int t : I.sampler.timesteps()) {
     const torch::Tensor xt = torch::from_blob(I.x.data(), {1, c.horizon, c.action_dim});
     const torch::Tensor eps =
-        I.net->unet(xt, torch::full({1}, static_cast<int64_t>(t), torch::kInt64), cond).contiguous();
+        I.net->unet(xt, torch::full({1}, static_cast<int64_t>(t), torch::kInt64), cond)
+            .contiguous();
     std::copy(eps.data_ptr<float>(), eps.data_ptr<float>() + eps.numel(), I.eps.begin());
     I.sampler.step(I.eps.data(), t, I.x.data(), I.x.size());
   }

@@ -32,7 +32,8 @@ Samples prepare(const std::vector<Demo>& demos, const PolicyConfig& c) {
     if (d.height != c.image_height || d.width != c.image_width)
       throw std::runtime_error("demo images are " + std::to_string(d.width) + "x" +
                                std::to_string(d.height) + " but the model config expects " +
-                               std::to_string(c.image_width) + "x" + std::to_string(c.image_height));
+                               std::to_string(c.image_width) + "x" +
+                               std::to_string(c.image_height));
     F += d.size();
   }
   if (F == 0) throw std::runtime_error("the dataset has no samples");
@@ -40,25 +41,30 @@ Samples prepare(const std::vector<Demo>& demos, const PolicyConfig& c) {
     throw std::runtime_error("the UMI representation has lowdim_dim = action_dim = 10");
   s.n = F;
   const int oh = c.obs_horizon, H = c.horizon, D = kPoseRowDim;
-  std::vector<float> lowdim(F * static_cast<std::size_t>(oh * D)), actions(F * static_cast<std::size_t>(H * D));
+  std::vector<float> lowdim(F * static_cast<std::size_t>(oh * D)),
+      actions(F * static_cast<std::size_t>(H * D));
   std::vector<std::int64_t> fidx(F * static_cast<std::size_t>(oh));
   s.frames = torch::empty({static_cast<long>(F), c.image_height, c.image_width, 3}, torch::kUInt8);
   std::size_t base = 0, k = 0;
   std::vector<std::size_t> fr(static_cast<std::size_t>(oh));
   for (const Demo& d : demos) {
-    std::memcpy(s.frames.data_ptr<std::uint8_t>() + base * static_cast<std::size_t>(c.image_height * c.image_width * 3),
+    std::memcpy(s.frames.data_ptr<std::uint8_t>() +
+                    base * static_cast<std::size_t>(c.image_height * c.image_width * 3),
                 d.rgb.data(), d.rgb.size());
     for (std::size_t i = 0; i < d.size(); ++i, ++k) {
       make_sample(d, i, oh, H, &lowdim[k * static_cast<std::size_t>(oh * D)],
                   &actions[k * static_cast<std::size_t>(H * D)], fr.data());
       for (int j = 0; j < oh; ++j)
-        fidx[k * static_cast<std::size_t>(oh) + static_cast<std::size_t>(j)] = static_cast<std::int64_t>(base + fr[static_cast<std::size_t>(j)]);
+        fidx[k * static_cast<std::size_t>(oh) + static_cast<std::size_t>(j)] =
+            static_cast<std::int64_t>(base + fr[static_cast<std::size_t>(j)]);
     }
     base += d.size();
   }
   s.frames = s.frames.permute({0, 3, 1, 2}).contiguous();
-  auto minmax = [&](const std::vector<float>& v, std::vector<float>& scale, std::vector<float>& offset) {
-    std::vector<float> lo(static_cast<std::size_t>(D), 1e30f), hi(static_cast<std::size_t>(D), -1e30f);
+  auto minmax = [&](const std::vector<float>& v, std::vector<float>& scale,
+                    std::vector<float>& offset) {
+    std::vector<float> lo(static_cast<std::size_t>(D), 1e30f),
+        hi(static_cast<std::size_t>(D), -1e30f);
     for (std::size_t i = 0; i < v.size(); ++i) {
       const std::size_t dim = i % static_cast<std::size_t>(D);
       lo[dim] = std::min(lo[dim], v[i]);
@@ -70,7 +76,8 @@ Samples prepare(const std::vector<Demo>& demos, const PolicyConfig& c) {
   minmax(actions, s.norm.action_scale, s.norm.action_offset);
   auto normalised = [&](const std::vector<float>& v, const std::vector<float>& scale,
                         const std::vector<float>& offset, long rows) {
-    const torch::Tensor t = torch::from_blob(const_cast<float*>(v.data()), {static_cast<long>(F), rows, D}).clone();
+    const torch::Tensor t =
+        torch::from_blob(const_cast<float*>(v.data()), {static_cast<long>(F), rows, D}).clone();
     return t * nets::vec_tensor(scale) + nets::vec_tensor(offset);
   };
   s.lowdim = normalised(lowdim, s.norm.lowdim_scale, s.norm.lowdim_offset, oh);
@@ -116,7 +123,8 @@ TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& given,
                    const std::function<void(const TrainProgress&)>& on_progress) {
   std::string why;
   if (!cfg.model.is_valid(&why)) throw std::runtime_error("model config: " + why);
-  if (cfg.steps < 1 || cfg.batch_size < 1) throw std::runtime_error("steps and batch_size must be >= 1");
+  if (cfg.steps < 1 || cfg.batch_size < 1)
+    throw std::runtime_error("steps and batch_size must be >= 1");
   at::set_num_threads(std::max(1, cfg.threads));
   std::vector<Demo> loaded;
   PolicyConfig mc = cfg.model;
@@ -133,8 +141,9 @@ TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& given,
   torch::manual_seed(Rng::derive_seed(cfg.seed, "train.init"));  // weight initialisation
   nets::PolicyNet net(mc), ema(mc);
   copy_params(*net, *ema);
-  torch::optim::AdamW opt(net->parameters(),
-                          torch::optim::AdamWOptions(cfg.lr).betas({0.95, 0.999}).weight_decay(cfg.weight_decay));
+  torch::optim::AdamW opt(
+      net->parameters(),
+      torch::optim::AdamWOptions(cfg.lr).betas({0.95, 0.999}).weight_decay(cfg.weight_decay));
   const NoiseSchedule schedule(NoiseScheduleConfig{.num_train_timesteps = mc.num_train_timesteps});
   const torch::Tensor abar = nets::vec_tensor(schedule.alphas_cumprod());
 
@@ -150,8 +159,9 @@ TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& given,
     c10::IValue v;
     a.read("config", v);
     if (v.toStringRef() != mc.to_text())
-      throw std::runtime_error("'" + state_path +
-                               "' was trained with another model config: delete it or set resume: false");
+      throw std::runtime_error(
+          "'" + state_path +
+          "' was trained with another model config: delete it or set resume: false");
     a.read("step", v);
     step = static_cast<int>(v.toInt());
     read_params(a, *net, "model.", state_path);
@@ -203,7 +213,8 @@ TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& given,
     std::vector<torch::Tensor> crops;
     crops.reserve(static_cast<std::size_t>(B * oh));
     for (int b = 0; b < B; ++b) {
-      const auto y = rng.uniform_int(0, max_y), x = rng.uniform_int(0, max_x);  // same crop for a sample's frames
+      const auto y = rng.uniform_int(0, max_y),
+                 x = rng.uniform_int(0, max_x);  // same crop for a sample's frames
       for (int j = 0; j < oh; ++j)
         crops.push_back(raw[b * oh + j].slice(1, y, y + crop).slice(2, x, x + crop));
     }
@@ -231,7 +242,9 @@ TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& given,
       for (std::size_t i = 0; i < src.size(); ++i) dst[i].mul_(d).add_(src[i], 1.0 - d);
     }
     const double l = loss.item<double>();
-    if (!std::isfinite(l)) throw std::runtime_error("training diverged at step " + std::to_string(step) + " (loss " + std::to_string(l) + ")");
+    if (!std::isfinite(l))
+      throw std::runtime_error("training diverged at step " + std::to_string(step) + " (loss " +
+                               std::to_string(l) + ")");
     window += l;
     ++window_n;
     const bool last = step + 1 == end;
@@ -240,7 +253,8 @@ TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& given,
       if (first_window) sum.first_loss = mean;
       first_window = false;
       sum.last_loss = mean;
-      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+      const double el =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
       if (on_progress) {
         TrainProgress p;
         p.step = step + 1;
@@ -255,7 +269,8 @@ TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& given,
       window = 0.0;
       window_n = 0;
     }
-    if ((cfg.checkpoint_every > 0 && (step + 1) % cfg.checkpoint_every == 0) || last) save(step + 1);
+    if ((cfg.checkpoint_every > 0 && (step + 1) % cfg.checkpoint_every == 0) || last)
+      save(step + 1);
   }
   if (sum.start_step >= end) save(step);
   sum.steps_done = step - sum.start_step;

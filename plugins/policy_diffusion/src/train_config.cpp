@@ -12,12 +12,14 @@ namespace {
 
 struct Reader {
   std::string file;
-  [[noreturn]] void fail(const YAML::Node& n, const std::string& key, const std::string& what) const {
+  [[noreturn]] void fail(const YAML::Node& n, const std::string& key,
+                         const std::string& what) const {
     const YAML::Mark m = n.Mark();
-    throw std::runtime_error(file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1) +
-                             ": " + key + ": " + what);
+    throw std::runtime_error(file + ":" + std::to_string(m.line + 1) + ":" +
+                             std::to_string(m.column + 1) + ": " + key + ": " + what);
   }
-  void check_keys(const YAML::Node& map, const std::set<std::string>& known, const std::string& ctx) const {
+  void check_keys(const YAML::Node& map, const std::set<std::string>& known,
+                  const std::string& ctx) const {
     for (const auto& kv : map) {
       const std::string k = kv.first.as<std::string>();
       if (!known.count(k)) {
@@ -28,7 +30,8 @@ struct Reader {
     }
   }
   template <class T>
-  void get(const YAML::Node& map, const std::string& key, T& out, const std::string& ctx = "") const {
+  void get(const YAML::Node& map, const std::string& key, T& out,
+           const std::string& ctx = "") const {
     const YAML::Node n = map[key];
     if (!n) return;
     try {
@@ -43,7 +46,8 @@ struct Reader {
 
 TrainConfig load_train_config(const std::string& path) {
   namespace fs = std::filesystem;
-  if (!fs::is_regular_file(path)) throw std::runtime_error("training config '" + path + "' does not exist");
+  if (!fs::is_regular_file(path))
+    throw std::runtime_error("training config '" + path + "' does not exist");
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);
@@ -60,7 +64,9 @@ TrainConfig load_train_config(const std::string& path) {
   TrainConfig c;
   c.source = path;
   const fs::path dir = fs::absolute(path).parent_path();
-  auto rel = [&](const std::string& p) { return fs::path(p).is_absolute() ? p : (dir / p).lexically_normal().string(); };
+  auto rel = [&](const std::string& p) {
+    return fs::path(p).is_absolute() ? p : (dir / p).lexically_normal().string();
+  };
   if (!root["dataset"]) r.fail(root, "dataset", "required (the HDF5 demonstrations)");
   if (!root["output_dir"]) r.fail(root, "output_dir", "required (where policy.pt goes)");
   c.dataset = rel(root["dataset"].as<std::string>());
@@ -85,9 +91,9 @@ TrainConfig load_train_config(const std::string& path) {
   if (c.threads < 1) r.fail(root["threads"], "threads", "must be >= 1");
   if (const YAML::Node m = root["model"]) {
     r.check_keys(m,
-                 {"obs_horizon", "horizon", "action_steps", "image_size", "crop", "encoder_channels",
-                  "image_feature_dim", "down_dims", "kernel_size", "n_groups", "step_embed_dim",
-                  "num_train_timesteps"},
+                 {"obs_horizon", "horizon", "action_steps", "image_size", "crop",
+                  "encoder_channels", "image_feature_dim", "down_dims", "kernel_size", "n_groups",
+                  "step_embed_dim", "num_train_timesteps"},
                  "model.");
     PolicyConfig& p = c.model;
     r.get(m, "obs_horizon", p.obs_horizon, "model.");

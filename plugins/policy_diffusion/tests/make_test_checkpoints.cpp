@@ -23,7 +23,8 @@ PolicyConfig small_config() {
 }
 Normalizer normalizer(int lowdim, int action) {
   Normalizer n;
-  std::vector<float> lo(static_cast<std::size_t>(action), -0.05f), hi(static_cast<std::size_t>(action), 0.05f);
+  std::vector<float> lo(static_cast<std::size_t>(action), -0.05f),
+      hi(static_cast<std::size_t>(action), 0.05f);
   Normalizer::limits(lo, hi, n.action_scale, n.action_offset);
   n.lowdim_scale.assign(static_cast<std::size_t>(lowdim), 1.0f);
   n.lowdim_offset.assign(static_cast<std::size_t>(lowdim), 0.0f);

@@ -27,7 +27,8 @@ Demo make_demo(int T, int h, int w, std::uint64_t seed) {
   d.success = seed % 2 == 0;
   d.hole_center[0] = 1.2;
   d.hole_center[1] = 0.1 * static_cast<double>(seed);
-  for (int k = 0; k < T * h * w * 3; ++k) d.rgb.push_back(static_cast<std::uint8_t>((k * 7 + seed) % 251));
+  for (int k = 0; k < T * h * w * 3; ++k)
+    d.rgb.push_back(static_cast<std::uint8_t>((k * 7 + seed) % 251));
   for (int k = 0; k < T; ++k) {
     for (int i = 0; i < 3; ++i) d.eef_pos.push_back(0.1f * k + i);
     for (int i = 0; i < 6; ++i) d.eef_rot6d.push_back(0.01f * k - i);
@@ -97,7 +98,9 @@ TEST(DemoDataset, MissingFileIsNamed) {
     read_demos("/nonexistent/demos.h5");
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
-    EXPECT_TRUE(std::regex_search(e.what(), std::regex("dataset '/nonexistent/demos.h5' does not exist"))) << e.what();
+    EXPECT_TRUE(
+        std::regex_search(e.what(), std::regex("dataset '/nonexistent/demos.h5' does not exist")))
+        << e.what();
   }
 }
 
@@ -112,7 +115,8 @@ TEST(DemoDataset, MissingArrayIsNamedWithItsPath) {
     read_demos(path);
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
-    EXPECT_TRUE(std::regex_search(e.what(), std::regex("dataset '.*broken.h5': missing dataset /data/demo_0/obs/eef_pos")))
+    EXPECT_TRUE(std::regex_search(
+        e.what(), std::regex("dataset '.*broken.h5': missing dataset /data/demo_0/obs/eef_pos")))
         << e.what();
   }
 }
@@ -134,6 +138,8 @@ TEST(DemoDataset, RateMismatchWithTheFileIsAnError) {
     append_demo(path, make_demo(2, 4, 4, 2), other);
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
-    EXPECT_TRUE(std::regex_search(e.what(), std::regex("obs_rate_hz is 10.0+ Hz but this demo's is 20.0+ Hz"))) << e.what();
+    EXPECT_TRUE(std::regex_search(
+        e.what(), std::regex("obs_rate_hz is 10.0+ Hz but this demo's is 20.0+ Hz")))
+        << e.what();
   }
 }

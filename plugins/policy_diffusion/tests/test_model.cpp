@@ -203,7 +203,9 @@ TEST(PolicyModel, GarbageFileIsNotACheckpoint) {
   const auto p = temp_dir("garbage") / "policy.pt";
   std::ofstream(p) << "not a checkpoint";
   const std::string e = error_of(p.string());
-  EXPECT_TRUE(std::regex_search(e, std::regex("checkpoint '.*garbage/policy.pt' is not a libtorch archive"))) << e;
+  EXPECT_TRUE(std::regex_search(
+      e, std::regex("checkpoint '.*garbage/policy.pt' is not a libtorch archive")))
+      << e;
 }
 
 TEST(PolicyModel, WrongNormaliserSizeIsNamed) {
@@ -242,14 +244,16 @@ TEST(TrainConfig, UnknownKeyIsLocated) {
     load_train_config((dir / "train.yaml").string());
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
-    EXPECT_TRUE(std::regex_search(e.what(), std::regex("train.yaml:3:1: stepz: unknown key; known: .*steps")))
+    EXPECT_TRUE(std::regex_search(e.what(),
+                                  std::regex("train.yaml:3:1: stepz: unknown key; known: .*steps")))
         << e.what();
   }
 }
 
 TEST(TrainConfig, RelativePathsAreAgainstTheConfigFolder) {
   const auto dir = temp_dir("yaml_paths");
-  std::ofstream(dir / "train.yaml") << "dataset: data/d.h5\noutput_dir: out\nsteps: 3\nmodel: { down_dims: [32, 64] }\n";
+  std::ofstream(dir / "train.yaml")
+      << "dataset: data/d.h5\noutput_dir: out\nsteps: 3\nmodel: { down_dims: [32, 64] }\n";
   const TrainConfig c = load_train_config((dir / "train.yaml").string());
   EXPECT_EQ(c.dataset, (dir / "data/d.h5").string());
   EXPECT_EQ(c.output_dir, (dir / "out").string());

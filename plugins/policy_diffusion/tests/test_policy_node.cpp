@@ -17,7 +17,8 @@ namespace {
 // The checkpoints, written by make_test_checkpoints in its own process (see there why).
 std::string checkpoint(const std::string& name) {
   static const std::filesystem::path dir = [] {
-    const auto d = std::filesystem::temp_directory_path() / "amflow-tests" / "policy_node_checkpoints";
+    const auto d =
+        std::filesystem::temp_directory_path() / "amflow-tests" / "policy_node_checkpoints";
     std::filesystem::create_directories(d);
     const std::string cmd = std::string(AMFLOW_MAKE_TEST_CHECKPOINTS) + " " + d.string();
     if (std::system(cmd.c_str()) != 0) ADD_FAILURE() << "failed: " << cmd;
@@ -56,7 +57,8 @@ clock: { duration: 20.0, seed: 1000 }
 nodes:
   sim: { type: handheld_sim, params: { camera_rate: 10 } }
   demonstrator: { type: human_demonstrator, rate: 50 }
-  recorder: { type: demo_recorder, rate: 10, params: { file: )" + file + R"( } }
+  recorder: { type: demo_recorder, rate: 10, params: { file: )" +
+                           file + R"( } }
 edges:
   - sim.task -> demonstrator.task
   - sim.ee_pose -> demonstrator.ee_pose
@@ -77,14 +79,15 @@ edges:
   EXPECT_TRUE(d.success);
   EXPECT_EQ(d.seed, 1000u);
   EXPECT_EQ(d.width, 96);
-  EXPECT_GT(d.size(), 40u);                          // several seconds at 10 Hz
+  EXPECT_GT(d.size(), 40u);  // several seconds at 10 Hz
   EXPECT_EQ(static_cast<double>(d.size()), r.metrics.at("demo.samples"));
   EXPECT_NEAR(d.timestamp[1] - d.timestamp[0], 0.1, 1e-9);
   // The device follows the hand: observed and commanded poses agree within
   // the grip's lag; and the demonstration ends inside the hole region.
   double worst = 0.0;
   for (std::size_t i = 0; i < d.size(); ++i)
-    worst = std::max(worst, (demo_obs_pose(d, i).translation() - demo_action_pose(d, i).translation()).norm());
+    worst = std::max(
+        worst, (demo_obs_pose(d, i).translation() - demo_action_pose(d, i).translation()).norm());
   EXPECT_LT(worst, 0.03);
   const Eigen::Vector3d last = demo_obs_pose(d, d.size() - 1).translation();
   EXPECT_NEAR(last.y(), d.hole_center[1], 0.03);
@@ -107,7 +110,7 @@ TEST(DiffusionPolicyNode, ClosesTheLoopOnTheHandheldDevice) {
   std::size_t plans = 0;
   for (const auto& s : l->recorder.series())
     if (s->topic == "policy.ee_plan") plans = s->rows();
-  EXPECT_EQ(plans, 10u);  // one chunk per 0.1 s (the last is released after the end)
+  EXPECT_EQ(plans, 2u);  // replan_every 6 at 10 Hz: chunks from the observations at 0 and 0.6 s
   for (const auto& n : r.nodes)
     if (n.name == "policy") {
       EXPECT_EQ(n.overruns, 0u);
@@ -141,7 +144,8 @@ TEST(DiffusionPolicyNode, WrongNormaliserIsAConfigError) {
 
 TEST(DiffusionPolicyNode, WrongImageSizeIsAConfigError) {
   const std::string ckpt = checkpoint("good.pt");
-  const std::string e = configure_error(policy_pipeline(ckpt, ", image_width: 64, image_height: 64"));
+  const std::string e =
+      configure_error(policy_pipeline(ckpt, ", image_width: 64, image_height: 64"));
   EXPECT_TRUE(std::regex_search(e, std::regex("nodes.policy.params.image_width: configure failed: "
                                               "checkpoint '.*good.pt' was trained on 96x96 images "
                                               "but this node receives 64x64")))
@@ -153,6 +157,7 @@ TEST(DiffusionPolicyNode, RateMustMatchTheTrainingRate) {
   std::string yaml = policy_pipeline(ckpt);
   yaml = std::regex_replace(yaml, std::regex("rate: 10, latency"), "rate: 20, latency");
   const std::string e = configure_error(yaml);
-  EXPECT_TRUE(std::regex_search(e, std::regex("the node's rate \\(20.0+ Hz\\) must be the observation rate 10.0+ Hz")))
+  EXPECT_TRUE(std::regex_search(
+      e, std::regex("the node's rate \\(20.0+ Hz\\) must be the observation rate 10.0+ Hz")))
       << e;
 }

@@ -17,5 +17,6 @@ TEST(RelativePose, RoundTripsAndIsIdentityAtTheCurrentPose) {
   EXPECT_TRUE(self.head<3>().isZero(1e-12));
   EXPECT_TRUE(math::rot6d_to_rotation(self.tail<6>()).isApprox(Eigen::Matrix3d::Identity(), 1e-12));
   // The relative position is expressed in the current EE frame.
-  EXPECT_TRUE(rel.head<3>().isApprox(cur.linear().transpose() * (p.translation() - cur.translation()), 1e-12));
+  EXPECT_TRUE(rel.head<3>().isApprox(
+      cur.linear().transpose() * (p.translation() - cur.translation()), 1e-12));
 }

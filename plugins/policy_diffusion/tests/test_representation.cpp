@@ -76,11 +76,11 @@ TEST(Representation, SampleWindowsClampAtBothEnds) {
   make_sample(d, 3, 2, 4, obs, act, frames);
   EXPECT_EQ(frames[0], 2u);
   EXPECT_EQ(frames[1], 3u);
-  EXPECT_NEAR(obs[0], -1.0, 1e-6);        // the previous pose is 1 m behind
-  EXPECT_NEAR(obs[9], 0.022, 1e-6);       // with its own gripper width
-  EXPECT_NEAR(act[0], 0.5, 1e-6);         // action 3 at x = 3.5, seen from x = 3
-  EXPECT_NEAR(act[10], 1.5, 1e-6);        // action 4
-  EXPECT_NEAR(act[20], 1.5, 1e-6);        // past the end: the last action held
+  EXPECT_NEAR(obs[0], -1.0, 1e-6);   // the previous pose is 1 m behind
+  EXPECT_NEAR(obs[9], 0.022, 1e-6);  // with its own gripper width
+  EXPECT_NEAR(act[0], 0.5, 1e-6);    // action 3 at x = 3.5, seen from x = 3
+  EXPECT_NEAR(act[10], 1.5, 1e-6);   // action 4
+  EXPECT_NEAR(act[20], 1.5, 1e-6);   // past the end: the last action held
   EXPECT_NEAR(act[30], 1.5, 1e-6);
   EXPECT_NEAR(act[39], 0.03, 1e-6);
 }

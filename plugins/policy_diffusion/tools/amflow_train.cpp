@@ -21,12 +21,13 @@ std::string hms(double s) {
 }
 
 int usage() {
-  std::fprintf(stderr,
-               "usage: amflow train CONFIG [--steps N] [--threads N] [--stop-at STEP] [--no-resume]\n"
-               "  Trains a Diffusion Policy on an HDF5 demonstration dataset (docs/policy.md).\n"
-               "  Writes OUTPUT_DIR/policy.pt (EMA weights + normaliser + config) and\n"
-               "  OUTPUT_DIR/train_state.pt (to resume) every checkpoint_every steps.\n"
-               "Exit status: 0 done, 1 training failed, 2 invalid input.\n");
+  std::fprintf(
+      stderr,
+      "usage: amflow train CONFIG [--steps N] [--threads N] [--stop-at STEP] [--no-resume]\n"
+      "  Trains a Diffusion Policy on an HDF5 demonstration dataset (docs/policy.md).\n"
+      "  Writes OUTPUT_DIR/policy.pt (EMA weights + normaliser + config) and\n"
+      "  OUTPUT_DIR/train_state.pt (to resume) every checkpoint_every steps.\n"
+      "Exit status: 0 done, 1 training failed, 2 invalid input.\n");
   return 2;
 }
 
@@ -91,17 +92,21 @@ int main(int argc, char** argv) {
       const int width = 24, fill = static_cast<int>(frac * width + 0.5);
       const double rate = p.samples_per_s / cfg.batch_size;  // steps/s
       const double eta = rate > 0 ? (p.total - p.step) / rate : 0.0;
-      std::fprintf(stderr, "%s  step %6d/%d [%s%s] %3.0f%%  loss %.5f  lr %.2e  %6.1f samples/s  %s, eta %s%s",
-                   tty ? "\r" : "", p.step, p.total, std::string(static_cast<std::size_t>(fill), '#').c_str(),
-                   std::string(static_cast<std::size_t>(width - fill), '.').c_str(), frac * 100.0, p.loss,
-                   p.lr, p.samples_per_s, hms(p.elapsed_s).c_str(), hms(eta).c_str(), tty ? " " : "\n");
+      std::fprintf(
+          stderr,
+          "%s  step %6d/%d [%s%s] %3.0f%%  loss %.5f  lr %.2e  %6.1f samples/s  %s, eta %s%s",
+          tty ? "\r" : "", p.step, p.total,
+          std::string(static_cast<std::size_t>(fill), '#').c_str(),
+          std::string(static_cast<std::size_t>(width - fill), '.').c_str(), frac * 100.0, p.loss,
+          p.lr, p.samples_per_s, hms(p.elapsed_s).c_str(), hms(eta).c_str(), tty ? " " : "\n");
       std::fflush(stderr);
     });
     if (tty) std::fprintf(stderr, "\n");
     const auto policy = std::filesystem::path(cfg.output_dir) / "policy.pt";
-    std::printf("trained %d steps (from step %d) in %s: %zu samples, %zu parameters, loss %.5f -> %.5f\n",
-                sum.steps_done, sum.start_step, hms(sum.seconds).c_str(), sum.samples, sum.parameters,
-                sum.first_loss, sum.last_loss);
+    std::printf(
+        "trained %d steps (from step %d) in %s: %zu samples, %zu parameters, loss %.5f -> %.5f\n",
+        sum.steps_done, sum.start_step, hms(sum.seconds).c_str(), sum.samples, sum.parameters,
+        sum.first_loss, sum.last_loss);
     std::printf("wrote %s (%.1f MB)\n", policy.c_str(),
                 static_cast<double>(std::filesystem::file_size(policy)) / 1e6);
   } catch (const std::exception& e) {

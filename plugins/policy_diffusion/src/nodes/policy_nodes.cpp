@@ -46,8 +46,19 @@ class DiffusionPolicyNode final : public Node {
     s.required_param<std::string>("checkpoint", "policy checkpoint (policy.pt from amflow train)");
     s.param("ddim_steps", 8, "DDIM denoising steps per inference").range(1, 1000);
     s.param("action_steps", 0, "actions published per chunk (0: the checkpoint's)").range(0, 1024);
-    s.param("image_width", 96, "width of the camera images this node receives").unit("px").range(8, 4096);
-    s.param("image_height", 96, "height of the camera images this node receives").unit("px").range(8, 4096);
+    s.param("image_width", 96, "width of the camera images this node receives")
+        .unit("px")
+        .range(8, 4096);
+    s.param("image_height", 96, "height of the camera images this node receives")
+        .unit("px")
+        .range(8, 4096);
+    s.param("replan_every", 6,
+            "run an inference every N activations (the observation history is still "
+            "updated at every one): the chunk is executed for about N / rate seconds, as "
+            "Diffusion Policy executes its action horizon, instead of being replaced by a "
+            "fresh sample every step")
+        .range(1, 1024);
+    s.param("threads", 1, "libtorch intra-op threads (process-wide)").range(1, 64);
     s.param("gripper_width", 0.02, "gripper width assumed when `gripper` is not connected")
         .unit("m")
         .range(0.0, 0.2);
@@ -58,6 +69,7 @@ class DiffusionPolicyNode final : public Node {
     ee_ = input<msgs::Pose>("ee_pose");
     gripper_ = input<msgs::Scalar>("gripper");
     out_ = output<msgs::EePlan>("ee_plan");
+    DiffusionPolicyModel::set_num_threads(param<int>("threads"));
     const std::string path = context().resolve_path("checkpoint");
     try {
       model_ = DiffusionPolicyModel::load(path);
@@ -67,10 +79,11 @@ class DiffusionPolicyNode final : public Node {
     const PolicyConfig& c = model_->config();
     const std::string where = "checkpoint '" + path + "'";
     if (c.action_dim != kPoseRowDim || c.lowdim_dim != kPoseRowDim)
-      throw ConfigError("checkpoint", where + " has action_dim " + std::to_string(c.action_dim) +
-                                          " and lowdim_dim " + std::to_string(c.lowdim_dim) +
-                                          "; diffusion_policy needs 10 and 10 (relative position 3, "
-                                          "rot6d 6, gripper width 1)");
+      throw ConfigError("checkpoint",
+                        where + " has action_dim " + std::to_string(c.action_dim) +
+                            " and lowdim_dim " + std::to_string(c.lowdim_dim) +
+                            "; diffusion_policy needs 10 and 10 (relative position 3, "
+                            "rot6d 6, gripper width 1)");
     const int w = param<int>("image_width"), h = param<int>("image_height");
     if (w != c.image_width || h != c.image_height)
       throw ConfigError("image_width", where + " was trained on " + std::to_string(c.image_width) +
@@ -84,6 +97,7 @@ class DiffusionPolicyNode final : public Node {
       throw ConfigError("ddim_steps", "ddim_steps = " + std::to_string(steps_) + " exceeds the " +
                                           std::to_string(c.num_train_timesteps) +
                                           " training timesteps of " + where);
+    replan_every_ = param<int>("replan_every");
     n_out_ = param<int>("action_steps");
     if (n_out_ == 0) n_out_ = c.action_steps;
     if (n_out_ > c.horizon)
@@ -133,6 +147,8 @@ class DiffusionPolicyNode final : public Node {
       push(*img, pose, width, oh - 1);
     }
     ++n_seen_;
+    if ((n_seen_ - 1) % static_cast<std::uint64_t>(replan_every_) != 0) return;
+    ++inferences_;
     const Eigen::Isometry3d& current = hist_pose_.back();
     for (std::size_t j = 0; j < oh; ++j) {
       relative_row(current, hist_pose_[j], hist_width_[j], &lowdim_[j * kPoseRowDim]);
@@ -141,7 +157,8 @@ class DiffusionPolicyNode final : public Node {
     for (float& n : noise_) n = static_cast<float>(rng().normal());
     const auto w0 = std::chrono::steady_clock::now();
     model_->predict(img_ptrs_.data(), lowdim_.data(), noise_.data(), steps_, actions_.data());
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
     sum_ms_ += ms;
     max_ms_ = std::max(max_ms_, ms);
     for (float a : actions_)
@@ -155,7 +172,8 @@ class DiffusionPolicyNode final : public Node {
     for (int k = 0; k < n_out_; ++k) {
       auto& w = plan->waypoints[static_cast<std::size_t>(k)];
       double gw = 0.0;
-      const Eigen::Isometry3d T = absolute_pose(current, &actions_[static_cast<std::size_t>(k * kPoseRowDim)], &gw);
+      const Eigen::Isometry3d T =
+          absolute_pose(current, &actions_[static_cast<std::size_t>(k * kPoseRowDim)], &gw);
       w.t = Time{img->stamp.ns + k * dt_.ns};
       w.position = T.translation();
       w.orientation = Eigen::Quaterniond(T.linear());
@@ -169,8 +187,9 @@ class DiffusionPolicyNode final : public Node {
     set_metric(name() + ".nonfinite_chunks", static_cast<double>(nonfinite_));
     // Wall-clock timings go to the log, not to metrics.json (which must be
     // identical for identical seeds).
-    if (n_seen_)
-      log().info("inference: ", n_seen_, " calls, mean ", sum_ms_ / static_cast<double>(n_seen_),
+    if (inferences_)
+      log().info("inference: ", inferences_, " calls, mean ",
+                 sum_ms_ / static_cast<double>(inferences_),
                  " ms, max ", max_ms_, " ms (", steps_, " DDIM steps)");
   }
 
@@ -186,7 +205,7 @@ class DiffusionPolicyNode final : public Node {
   Input<msgs::Scalar> gripper_;
   Output<msgs::EePlan> out_;
   std::unique_ptr<DiffusionPolicyModel> model_;
-  int steps_ = 8, n_out_ = 8;
+  int steps_ = 8, n_out_ = 8, replan_every_ = 6;
   double width_ = 0.02;
   Time dt_;
   std::vector<std::vector<std::uint8_t>> hist_img_;
@@ -194,7 +213,7 @@ class DiffusionPolicyNode final : public Node {
   std::vector<double> hist_width_;
   std::vector<float> lowdim_, noise_, actions_;
   std::vector<const std::uint8_t*> img_ptrs_;
-  std::uint64_t n_seen_ = 0, nonfinite_ = 0, published_ = 0;
+  std::uint64_t n_seen_ = 0, inferences_ = 0, nonfinite_ = 0, published_ = 0;
   double sum_ms_ = 0.0, max_ms_ = 0.0;
 };
 
@@ -212,12 +231,17 @@ class DemoRecorder final : public Node {
         .default_rate(10.0)
         .input<msgs::Image>("camera", "egocentric RGB8 image")
         .input<msgs::Pose>("ee_pose", "measured world_T_ee")
-        .input<msgs::Scalar>("gripper", "measured gripper width, m", InputOptions{.required = false})
+        .input<msgs::Scalar>("gripper", "measured gripper width, m",
+                             InputOptions{.required = false})
         .input<msgs::EePlan>("action", "the demonstrator's commanded EE plan")
-        .input<msgs::TaskStatus>("task", "task state (success, hole)", InputOptions{.required = false});
-    s.required_param<std::string>("file", "HDF5 dataset to append to (relative: to the working folder)");
+        .input<msgs::TaskStatus>("task", "task state (success, hole)",
+                                 InputOptions{.required = false});
+    s.required_param<std::string>("file",
+                                  "HDF5 dataset to append to (relative: to the working folder)");
     s.param("only_successful", true, "discard demonstrations that did not succeed");
-    s.param("tail", 1.0, "seconds recorded after the success first holds").unit("s").range(0.0, 60.0);
+    s.param("tail", 1.0, "seconds recorded after the success first holds")
+        .unit("s")
+        .range(0.0, 60.0);
     s.param("env", "amflow handheld UMI, world indoor", "env attribute of a new file");
   }
 

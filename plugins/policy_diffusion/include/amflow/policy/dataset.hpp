@@ -26,14 +26,14 @@ namespace amflow::policy {
 
 /// One demonstration, T samples at the dataset's rate.
 struct Demo {
-  int height = 0, width = 0;           ///< image size, pixels
-  std::vector<std::uint8_t> rgb;       ///< T * height * width * 3
-  std::vector<float> eef_pos;          ///< T * 3
-  std::vector<float> eef_rot6d;        ///< T * 6
-  std::vector<float> gripper_width;    ///< T
-  std::vector<double> timestamp;       ///< T
-  std::vector<float> actions;          ///< T * 10
-  std::uint64_t seed = 0;              ///< run seed that produced it
+  int height = 0, width = 0;         ///< image size, pixels
+  std::vector<std::uint8_t> rgb;     ///< T * height * width * 3
+  std::vector<float> eef_pos;        ///< T * 3
+  std::vector<float> eef_rot6d;      ///< T * 6
+  std::vector<float> gripper_width;  ///< T
+  std::vector<double> timestamp;     ///< T
+  std::vector<float> actions;        ///< T * 10
+  std::uint64_t seed = 0;            ///< run seed that produced it
   bool success = false;
   double hole_center[3] = {0, 0, 0};  ///< world, m (for analysis only; never an input)
   std::size_t size() const { return gripper_width.size(); }

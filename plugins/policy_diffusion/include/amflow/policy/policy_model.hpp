@@ -21,19 +21,19 @@ namespace amflow::policy {
 /// What a checkpoint was built for: architecture and representation. Stored
 /// in the checkpoint; a policy is only usable with inputs that match it.
 struct PolicyConfig {
-  int obs_horizon = 2;   ///< observation steps (oldest first)
-  int horizon = 16;      ///< predicted actions
-  int action_steps = 8;  ///< actions executed per inference
-  int action_dim = 10;   ///< pos (3), rot6d (6), gripper width (1), relative
-  int lowdim_dim = 10;   ///< same layout, per observation step
+  int obs_horizon = 2;                      ///< observation steps (oldest first)
+  int horizon = 16;                         ///< predicted actions
+  int action_steps = 8;                     ///< actions executed per inference
+  int action_dim = 10;                      ///< pos (3), rot6d (6), gripper width (1), relative
+  int lowdim_dim = 10;                      ///< same layout, per observation step
   int image_height = 96, image_width = 96;  ///< input image, pixels (RGB8)
   int crop = 88;                            ///< square crop fed to the encoder, pixels
-  std::vector<int> encoder_channels{32, 64, 128, 128};  ///< 3x3 convs; the first three stride 2
+  std::vector<int> encoder_channels{16, 32, 64, 64};  ///< 3x3 convs; the first three stride 2
   int image_feature_dim = 64;
   std::vector<int> down_dims{64, 128, 256};  ///< U-Net channels per level
   int kernel_size = 5;
-  int n_groups = 8;          ///< GroupNorm groups
-  int step_embed_dim = 64;   ///< diffusion-step embedding
+  int n_groups = 8;         ///< GroupNorm groups
+  int step_embed_dim = 64;  ///< diffusion-step embedding
   int num_train_timesteps = 100;
   double action_dt = 0.1;  ///< s between successive actions (the dataset's rate)
 
@@ -65,6 +65,11 @@ class DiffusionPolicyModel {
   /// weight of the wrong size.
   static std::unique_ptr<DiffusionPolicyModel> load(const std::string& path);
   ~DiffusionPolicyModel();
+  /// Intra-op threads of libtorch for this process (it is a process-wide
+  /// setting). One is the right choice beside a simulator and controllers:
+  /// with more, OpenMP's spin-waiting threads lose their time slices to the
+  /// other processes and one inference took ~8x longer on the 2-core machine.
+  static void set_num_threads(int n);
 
   const PolicyConfig& config() const;
   const Normalizer& normalizer() const;

@@ -46,7 +46,7 @@ TrainConfig load_train_config(const std::string& path);
 
 struct TrainProgress {
   int step = 0, total = 0;
-  double loss = 0.0;      ///< mean loss since the previous report
+  double loss = 0.0;  ///< mean loss since the previous report
   double lr = 0.0;
   double elapsed_s = 0.0;  ///< wall time of this process's training so far
   double samples_per_s = 0.0;
