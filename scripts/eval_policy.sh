@@ -20,7 +20,7 @@ for ((s = first; s < first + n; ++s)); do
   m="$dir/metrics.json"
   ins=$(grep -o '"sim.inserted": *[0-9.]*' "$m" | grep -o '[0-9.]*$' || echo 0)
   t=$(grep -o '"sim.insertion_time": *[-0-9.enul]*' "$m" | sed 's/.*: *//' || echo null)
-  [ "$ins" = "1" ] && ok=$((ok + 1))
+  [ "${ins%.0}" = "1" ] && ok=$((ok + 1))
   echo "seed $s: inserted $ins, insertion_time $t   ($ok/$((s - first + 1)))"
 done
 echo "success: $ok / $n"

@@ -8,10 +8,9 @@ output_dir: ../../../runs/train/handheld_indoor
 seed: 0
 max_demos: 80
 steps: 5000
-# The committed checkpoint stops here, on the way down the 5000-step cosine
-# schedule: what this shared 2-core machine could train in about an hour.
-# Remove (or raise) it to train further: resuming continues exactly.
-stop_at: 3000
+# stop_at: 3000 would stop on the way down this schedule (a first checkpoint
+# had 72% success there); the committed one ran all 5000 steps (82%). Raising
+# `steps` and resuming from train_state.pt trains further (on the stretched schedule).
 batch_size: 64
 lr: 5.0e-4
 weight_decay: 1.0e-6

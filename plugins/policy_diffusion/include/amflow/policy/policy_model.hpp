@@ -66,9 +66,10 @@ class DiffusionPolicyModel {
   static std::unique_ptr<DiffusionPolicyModel> load(const std::string& path);
   ~DiffusionPolicyModel();
   /// Intra-op threads of libtorch for this process (it is a process-wide
-  /// setting). One is the right choice beside a simulator and controllers:
-  /// with more, OpenMP's spin-waiting threads lose their time slices to the
-  /// other processes and one inference took ~8x longer on the 2-core machine.
+  /// setting). One is the right choice beside a simulator and controllers
+  /// on a loaded machine: with two, OpenMP's spin-waiting threads lost their
+  /// time slices to other processes (training ran 3x slower on the shared
+  /// 2-core machine; a closed-loop inference took ~190 ms instead of ~50).
   static void set_num_threads(int n);
 
   const PolicyConfig& config() const;
