@@ -189,8 +189,8 @@ class DiffusionPolicyNode final : public Node {
     // identical for identical seeds).
     if (inferences_)
       log().info("inference: ", inferences_, " calls, mean ",
-                 sum_ms_ / static_cast<double>(inferences_),
-                 " ms, max ", max_ms_, " ms (", steps_, " DDIM steps)");
+                 sum_ms_ / static_cast<double>(inferences_), " ms, max ", max_ms_, " ms (", steps_,
+                 " DDIM steps)");
   }
 
  private:
