@@ -125,7 +125,8 @@ TEST(Cli, PluginsJsonListsTypesPortsAndParams) {
 
 TEST(Cli, RunWithPlotsDrawsEveryRecordedSeries) {
   const auto out = amflow::test::temp_dir("runs");
-  const auto r = run("run " + kExample + " -q --plots --set clock.duration=1 --out " + out.string());
+  const auto r =
+      run("run " + kExample + " -q --plots --set clock.duration=1 --out " + out.string());
   ASSERT_EQ(r.status, 0) << r.output;
   std::set<std::string> pngs;
   for (const auto& e : std::filesystem::recursive_directory_iterator(out))
@@ -138,7 +139,8 @@ TEST(Cli, RunWithPlotsDrawsEveryRecordedSeries) {
 
 TEST(Cli, CompareWritesTablesAndPlots) {
   const auto out = amflow::test::temp_dir("cmp");
-  const auto r = run("compare " + kExample + " --seeds 2 -j 2 --set clock.duration=1 --out " + out.string());
+  const auto r =
+      run("compare " + kExample + " --seeds 2 -j 2 --set clock.duration=1 --out " + out.string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("## stiff − soft (paired by seed)"), std::string::npos) << r.output;
   int found = 0;
@@ -155,10 +157,29 @@ TEST(Cli, GraphPrintsDot) {
 }
 
 TEST(Cli, EverySubcommandHasHelp) {
-  for (const char* sub : {"run", "check", "graph", "plugins", "compare", "report"}) {
+  for (const char* sub : {"run", "check", "graph", "plugins", "compare", "report", "collect"}) {
     const auto r = run(std::string(sub) + " --help");
     EXPECT_EQ(r.status, 0) << sub;
     EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub;
   }
   EXPECT_EQ(run("frobnicate").status, 2);
+}
+
+TEST(Cli, CollectWithoutARecorderIsAnError) {
+  const auto r = run("collect " + kExample + " --demos 1");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("records no demonstrations: no node sets the metric demo.saved"),
+            std::string::npos)
+      << r.output;
+}
+
+TEST(Cli, TrainRunsAmflowTrain) {
+  auto r = run("train --help");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("usage: amflow train CONFIG"), std::string::npos) << r.output;
+  r = run("train /nonexistent/train.yaml");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("training config '/nonexistent/train.yaml' does not exist"),
+            std::string::npos)
+      << r.output;
 }

@@ -18,7 +18,8 @@ add_library(amflow_sim_core STATIC
   src/mocap.cpp
   src/lidar.cpp
   src/camera.cpp
-  src/simulator.cpp)
+  src/simulator.cpp
+  src/handheld.cpp)
 add_library(amflow::sim_core ALIAS amflow_sim_core)
 target_include_directories(amflow_sim_core PUBLIC include)
 target_link_libraries(amflow_sim_core PUBLIC amflow::sdk amflow::common_arm amflow::common_task mujoco::mujoco)
@@ -52,7 +53,8 @@ if(AMFLOW_BUILD_TESTS)
     tests/test_lidar.cpp
     tests/test_camera.cpp
     tests/test_determinism.cpp
-    tests/test_task.cpp)
+    tests/test_task.cpp
+    tests/test_handheld.cpp)
   target_sources(test_sim_mujoco PRIVATE tests/test_plugin_manifest.cpp)
   target_link_libraries(test_sim_mujoco PRIVATE amflow_sim_core GTest::gtest_main ${CMAKE_DL_LIBS})
   add_dependencies(test_sim_mujoco amflow_sim_mujoco)
