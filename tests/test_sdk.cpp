@@ -60,6 +60,17 @@ TEST(Rotation, EulerZyxMatchesAxisAngleProductAndRoundTrips) {
   EXPECT_TRUE(math::rotation_to_euler_zyx(R).isApprox(eta, 1e-12));
 }
 
+TEST(Rotation, ToIsometryMapsPointsLikeRotateThenTranslate) {
+  const Eigen::Vector3d p(0.3, -1.2, 2.0);
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, -0.5).normalized()));
+  // An unnormalised quaternion (x3) is the same rotation.
+  const Eigen::Quaterniond q3(3 * q.w(), 3 * q.x(), 3 * q.y(), 3 * q.z());
+  const Eigen::Isometry3d T = math::to_isometry(p, q3);
+  const Eigen::Vector3d x(0.5, 0.25, -1.0);
+  EXPECT_LT((T * x - (q.toRotationMatrix() * x + p)).norm(), 1e-12);
+  EXPECT_LT((T.linear().transpose() * T.linear() - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+}
+
 TEST(Rotation, Rot6dRoundTripsAndOrthonormalises) {
   const Eigen::Matrix3d R = math::euler_zyx_to_rotation({0.1, 0.7, -1.2});
   EXPECT_TRUE(math::rot6d_to_rotation(math::rotation_to_rot6d(R)).isApprox(R, 1e-14));

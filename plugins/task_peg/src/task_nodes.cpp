@@ -8,6 +8,7 @@
 
 #include "amflow/arm/arm_description.hpp"
 #include "amflow/math/plan_sampling.hpp"
+#include "amflow/math/rotation.hpp"
 #include "amflow/msgs/all.hpp"
 #include "amflow/plugin.hpp"
 #include "amflow/task/metrics.hpp"
@@ -15,15 +16,6 @@
 #include "scripted_insertion.hpp"
 
 namespace amflow::task {
-
-namespace {
-Eigen::Isometry3d to_iso(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = q.normalized().toRotationMatrix();
-  T.translation() = p;
-  return T;
-}
-}  // namespace
 
 /// Publishes EePlan chunks along the scripted approach-and-insert path.
 class ScriptedInsertion final : public Node {
@@ -75,11 +67,11 @@ class ScriptedInsertion final : public Node {
       const auto task = task_.latest();
       const auto ee = ee_.latest();
       if (!task || !ee) return;  // wait for the first ground truth
-      const Eigen::Isometry3d T_ee = to_iso(ee->position, ee->orientation);
+      const Eigen::Isometry3d T_ee = math::to_isometry(ee->position, ee->orientation);
       // The tool offset is measured, not typed in: tip in the EE frame.
       const Eigen::Vector3d tool = T_ee.inverse() * task->tool_tip;
       path_.emplace(p_, now.seconds(), T_ee, tool,
-                    to_iso(task->target_position, task->target_orientation));
+                    math::to_isometry(task->target_position, task->target_orientation));
       log().info("scripted insertion: pre-insert at ",
                  path_->pre_insert().translation().transpose(), ", ends at t = ", path_->end_time(),
                  " s");
@@ -149,10 +141,10 @@ class HumanDemonstrator final : public Node {
       const auto task = task_.latest();
       const auto ee = ee_.latest();
       if (!task || !ee) return;
-      const Eigen::Isometry3d T_ee = to_iso(ee->position, ee->orientation);
+      const Eigen::Isometry3d T_ee = math::to_isometry(ee->position, ee->orientation);
       const Eigen::Vector3d tool = T_ee.inverse() * task->tool_tip;
       demo_.emplace(p_, rng(), now.seconds(), T_ee, tool,
-                    to_iso(task->target_position, task->target_orientation));
+                    math::to_isometry(task->target_position, task->target_orientation));
       log().info("human demonstrator: aims at ", demo_->aimed_pose().translation().transpose(),
                  ", push ends at t = ", demo_->end_time(), " s");
     }

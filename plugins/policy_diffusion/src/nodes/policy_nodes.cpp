@@ -15,16 +15,6 @@
 #include "amflow/policy/representation.hpp"
 
 namespace amflow::policy {
-namespace {
-
-Eigen::Isometry3d to_iso(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = q.normalized().toRotationMatrix();
-  T.translation() = p;
-  return T;
-}
-
-}  // namespace
 
 /// Diffusion Policy inference: observations in, an EE action chunk out.
 class DiffusionPolicyNode final : public Node {
@@ -135,7 +125,7 @@ class DiffusionPolicyNode final : public Node {
     // Shift the history and append the newest observation; at the start the
     // first one is repeated (as training clamps indices at 0).
     const std::size_t oh = hist_img_.size();
-    const Eigen::Isometry3d pose = to_iso(ee->position, ee->orientation);
+    const Eigen::Isometry3d pose = math::to_isometry(ee->position, ee->orientation);
     const auto g = gripper_.connected() ? gripper_.latest() : nullptr;
     const double width = g ? g->value : width_;
     if (n_seen_ == 0) {

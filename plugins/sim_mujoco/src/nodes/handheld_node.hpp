@@ -77,13 +77,7 @@ class HandheldSim final : public Node {
     ee_ = output<msgs::Pose>("ee_pose");
     gripper_ = output<msgs::Scalar>("gripper");
     task_ = output<msgs::TaskStatus>("task");
-    const Eigen::Vector3d x = sim_->layout().hole_axis.normalized();
-    Eigen::Vector3d y = Eigen::Vector3d::UnitZ().cross(x);
-    if (y.norm() < 1e-9) y = Eigen::Vector3d::UnitY();
-    y.normalize();
-    Eigen::Matrix3d R;
-    R << x, y, x.cross(y);
-    hole_orientation_ = Eigen::Quaterniond(R);
+    hole_orientation_ = sim_->layout().hole_orientation();
     width_ = c.scene.task.stick_diameter;
   }
 

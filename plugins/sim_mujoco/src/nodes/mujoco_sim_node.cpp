@@ -102,14 +102,7 @@ class MujocoSim final : public Node {
     gt_ = output<msgs::BaseState>("ground_truth");
     ee_ = output<msgs::Pose>("ee_pose");
     task_ = output<msgs::TaskStatus>("task");
-    // The hole frame: x along the hole axis (into the wall), z as close to up as possible.
-    const Eigen::Vector3d x = sim_->layout().hole_axis.normalized();
-    Eigen::Vector3d y = Eigen::Vector3d::UnitZ().cross(x);
-    if (y.norm() < 1e-9) y = Eigen::Vector3d::UnitY();
-    y.normalize();
-    Eigen::Matrix3d R;
-    R << x, y, x.cross(y);
-    hole_orientation_ = Eigen::Quaterniond(R);
+    hole_orientation_ = sim_->layout().hole_orientation();
   }
 
   void step(Time now) override {

@@ -13,6 +13,14 @@
 
 namespace amflow::math {
 
+/// The rigid transform of a position and an orientation (normalised here).
+inline Eigen::Isometry3d to_isometry(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = q.normalized().toRotationMatrix();
+  T.translation() = p;
+  return T;
+}
+
 /// Skew-symmetric matrix: skew(a) * b == a.cross(b).
 inline Eigen::Matrix3d skew(const Eigen::Vector3d& a) {
   Eigen::Matrix3d s;

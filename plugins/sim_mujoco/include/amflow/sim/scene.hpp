@@ -7,6 +7,7 @@
 #include <mujoco/mujoco.h>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <memory>
 #include <string>
 #include <vector>
@@ -53,6 +54,18 @@ struct SceneLayout {
   Eigen::Vector3d base_position{0.0, 0.0, 1.45};  ///< initial base position, world, m
   Eigen::Vector3d base_eta{0.0, 0.0, 0.0};        ///< initial (roll, pitch, yaw), rad, ZYX
   std::vector<double> q_arm;                      ///< initial arm joints, rad
+
+  /// The hole frame: x along the hole axis (into the wall), z as close to up
+  /// as the axis allows. What task status messages report as the target.
+  Eigen::Quaterniond hole_orientation() const {
+    const Eigen::Vector3d x = hole_axis.normalized();
+    Eigen::Vector3d y = Eigen::Vector3d::UnitZ().cross(x);
+    if (y.norm() < 1e-9) y = Eigen::Vector3d::UnitY();
+    y.normalize();
+    Eigen::Matrix3d R;
+    R << x, y, x.cross(y);
+    return Eigen::Quaterniond(R);
+  }
 };
 
 /// Randomisation ranges (uniform), documented with their reasoning.
