@@ -17,6 +17,25 @@
 
 namespace amflow::task {
 
+namespace {
+/// An EePlan chunk of `horizon` waypoints dt apart from `now`, sampled from a
+/// path with at(t_seconds) -> Isometry3d (the scripted and the human paths).
+template <class Path>
+void sample_chunk(const Path& path, Time now, int horizon, Time dt, double width,
+                  msgs::EePlan& plan) {
+  plan.stamp = now;
+  plan.waypoints.resize(static_cast<std::size_t>(horizon));
+  for (int k = 0; k < horizon; ++k) {
+    auto& w = plan.waypoints[static_cast<std::size_t>(k)];
+    w.t = Time{now.ns + k * dt.ns};
+    const Eigen::Isometry3d T = path.at(w.t.seconds());
+    w.position = T.translation();
+    w.orientation = Eigen::Quaterniond(T.linear());
+    w.gripper_width = width;
+  }
+}
+}  // namespace
+
 /// Publishes EePlan chunks along the scripted approach-and-insert path.
 class ScriptedInsertion final : public Node {
  public:
@@ -77,16 +96,7 @@ class ScriptedInsertion final : public Node {
                  " s");
     }
     auto plan = out_.loan();
-    plan->stamp = now;
-    plan->waypoints.resize(static_cast<std::size_t>(horizon_));
-    for (int k = 0; k < horizon_; ++k) {
-      auto& w = plan->waypoints[static_cast<std::size_t>(k)];
-      w.t = Time{now.ns + k * dt_.ns};
-      const Eigen::Isometry3d T = path_->at(w.t.seconds());
-      w.position = T.translation();
-      w.orientation = Eigen::Quaterniond(T.linear());
-      w.gripper_width = width_;
-    }
+    sample_chunk(*path_, now, horizon_, dt_, width_, *plan);
     out_.publish(std::move(plan));
   }
 
@@ -149,16 +159,7 @@ class HumanDemonstrator final : public Node {
                  ", push ends at t = ", demo_->end_time(), " s");
     }
     auto plan = out_.loan();
-    plan->stamp = now;
-    plan->waypoints.resize(static_cast<std::size_t>(horizon_));
-    for (int k = 0; k < horizon_; ++k) {
-      auto& w = plan->waypoints[static_cast<std::size_t>(k)];
-      w.t = Time{now.ns + k * dt_.ns};
-      const Eigen::Isometry3d T = demo_->at(w.t.seconds());
-      w.position = T.translation();
-      w.orientation = Eigen::Quaterniond(T.linear());
-      w.gripper_width = width_;
-    }
+    sample_chunk(*demo_, now, horizon_, dt_, width_, *plan);
     out_.publish(std::move(plan));
   }
 

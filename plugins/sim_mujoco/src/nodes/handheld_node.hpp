@@ -10,6 +10,7 @@
 #include "amflow/msgs/all.hpp"
 #include "amflow/node.hpp"
 #include "amflow/sim/handheld.hpp"
+#include "task_status.hpp"
 
 namespace amflow::sim {
 
@@ -77,7 +78,6 @@ class HandheldSim final : public Node {
     ee_ = output<msgs::Pose>("ee_pose");
     gripper_ = output<msgs::Scalar>("gripper");
     task_ = output<msgs::TaskStatus>("task");
-    hole_orientation_ = sim_->layout().hole_orientation();
     width_ = c.scene.task.stick_diameter;
   }
 
@@ -117,19 +117,11 @@ class HandheldSim final : public Node {
  private:
   void publish_task(Time stamp) {
     auto t = task_.loan();
-    const Eigen::Vector3d tip = sim_->stick_tip();
-    t->stamp = stamp;
-    t->success = sim_->task().success();
-    t->progress = sim_->task().depth(tip);
-    t->lateral_error = sim_->task().radial(tip);
-    t->target_position = sim_->layout().hole_center;
-    t->target_orientation = hole_orientation_;
-    t->tool_tip = tip;
+    fill_task_status(*sim_, stamp, *t);
     task_.publish(std::move(t));
   }
 
   std::unique_ptr<HandheldSimulator> sim_;
-  Eigen::Quaterniond hole_orientation_ = Eigen::Quaterniond::Identity();
   double width_ = 0.02;
   std::optional<Time> inserted_at_;
   Input<msgs::EePlan> plan_;

@@ -9,6 +9,7 @@
 #include "amflow/plugin.hpp"
 #include "amflow/sim/simulator.hpp"
 #include "handheld_node.hpp"
+#include "task_status.hpp"
 
 namespace amflow::sim {
 
@@ -102,7 +103,6 @@ class MujocoSim final : public Node {
     gt_ = output<msgs::BaseState>("ground_truth");
     ee_ = output<msgs::Pose>("ee_pose");
     task_ = output<msgs::TaskStatus>("task");
-    hole_orientation_ = sim_->layout().hole_orientation();
   }
 
   void step(Time now) override {
@@ -130,19 +130,11 @@ class MujocoSim final : public Node {
  private:
   void publish_task(Time stamp) {
     auto t = task_.loan();
-    const Eigen::Vector3d tip = sim_->stick_tip();
-    t->stamp = stamp;
-    t->success = sim_->task().success();
-    t->progress = sim_->task().depth(tip);
-    t->lateral_error = sim_->task().radial(tip);
-    t->target_position = sim_->layout().hole_center;
-    t->target_orientation = hole_orientation_;
-    t->tool_tip = tip;
+    fill_task_status(*sim_, stamp, *t);
     task_.publish(std::move(t));
   }
 
   std::unique_ptr<Simulator> sim_;
-  Eigen::Quaterniond hole_orientation_ = Eigen::Quaterniond::Identity();
   Input<msgs::WholeBodyCommand> command_;
   Output<msgs::Imu> imu_;
   Output<msgs::PointCloud> lidar_;
