@@ -138,6 +138,7 @@ class BareContext final : public Context {
   std::uint64_t seed() const override { return 0; }
   void set_metric(std::string_view, double) override {}
   std::string resolve_path(std::string_view) const override { return ""; }
+  void end_run(std::string_view) override {}
   std::vector<std::unique_ptr<InputBase>> inputs;
   std::vector<std::unique_ptr<OutputBase>> outputs;
   Time now_;

@@ -101,6 +101,7 @@ class NodeContext final : public Context {
   std::uint64_t seed() const override;
   void set_metric(std::string_view key, double value) override;
   std::string resolve_path(std::string_view param_name) const override;
+  void end_run(std::string_view reason) override;
 
  private:
   Engine::Impl& eng_;
@@ -185,6 +186,10 @@ struct Engine::Impl {
   std::vector<std::shared_ptr<const void>> scratch;
   bool realtime = false;
   bool stop = false;
+  // Context::end_run: set by any node (async ones from their worker thread).
+  std::atomic<bool> end_requested{false};
+  std::mutex end_mutex;
+  std::string end_reason;
   RunResult result;
   Time end;
   std::chrono::steady_clock::time_point wall_start;
@@ -205,6 +210,12 @@ struct Engine::Impl {
 // ------------------------------------------------------------ context
 
 const std::string& NodeContext::node_name() const { return rt_.name; }
+void NodeContext::end_run(std::string_view reason) {
+  std::lock_guard lock(eng_.end_mutex);
+  if (eng_.end_requested.load()) return;
+  eng_.end_reason = rt_.name + ": " + std::string(reason);
+  eng_.end_requested.store(true);
+}
 double NodeContext::rate() const { return rt_.rate; }
 const ParamValue& NodeContext::param_value(std::string_view name) const {
   const auto it = rt_.res->params.find(name);
@@ -611,6 +622,14 @@ void Engine::Impl::run_loop() {
       opts.progress(t, end);
       next_progress = t + progress_step;
     }
+    if (end_requested.load() && !stop) {
+      std::lock_guard lock(end_mutex);
+      char when[32];
+      std::snprintf(when, sizeof when, "%.3f", t.seconds());
+      result.message = std::string("ended at t = ") + when + " s by " + end_reason;
+      result.ended_early = true;
+      return;
+    }
     t = next;
   }
   if (result.status == RunStatus::kCompleted) result.sim_time = end;
@@ -691,6 +710,7 @@ RunResult Engine::run() {
   }
   e.result.metrics["engine.faults"] = static_cast<double>(faults);
   e.result.metrics["engine.sim_time"] = e.result.sim_time.seconds();
+  e.result.metrics["engine.ended_early"] = e.result.ended_early ? 1.0 : 0.0;
   return e.result;
 }
 

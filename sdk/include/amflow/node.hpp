@@ -155,6 +155,11 @@ class Context {
   /// relative ones against the folder of the file that set the parameter,
   /// then against AMFLOW_DATA_PATH and the installed data folder.
   virtual std::string resolve_path(std::string_view param_name) const = 0;
+  /// Ends the run after the current tick, as completed: the episode reached
+  /// its natural end (the task is done, a goal reached). Nodes still get
+  /// stop(); metrics.json records the time and the reason. The first
+  /// request wins; later ones are ignored. Thread-safe.
+  virtual void end_run(std::string_view reason) = 0;
 };
 
 /// Base class of every node. Non-copyable; constructed by its plugin's factory.
@@ -186,6 +191,8 @@ class Node {
   Rng& rng() const { return ctx_->rng(); }
   Time now() const { return ctx_->now(); }
   void set_metric(std::string_view key, double value) const { ctx_->set_metric(key, value); }
+  /// See Context::end_run.
+  void end_run(std::string_view reason) const { ctx_->end_run(reason); }
 
   /// Typed parameter value. T must match the declared type (int may read an
   /// int parameter, double may read int or double).

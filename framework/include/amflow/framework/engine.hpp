@@ -36,7 +36,8 @@ struct NodeStats {
 
 struct RunResult {
   RunStatus status = RunStatus::kCompleted;
-  std::string message;  ///< why it stopped, if not completed
+  std::string message;  ///< why it stopped, if not completed (or which node ended it)
+  bool ended_early = false;  ///< completed before the duration: a node called end_run
   Time sim_time;        ///< time reached
   double wall_seconds = 0.0;
   std::vector<NodeStats> nodes;
