@@ -82,6 +82,11 @@ EeMjcf ee_mjcf(const TaskGeometry& task) {
   return {b.str(), a.str()};
 }
 
+namespace {
+// Palm back face (0.047 m behind the EE) plus the tube's end cap.
+constexpr double kWristClearance = 0.065;
+}  // namespace
+
 ArmMjcf arm_mjcf(const TaskGeometry& task) {
   const arm::ArmDescription& arm = arm::default_arm();
   const ServoParams servo;
@@ -114,8 +119,13 @@ ArmMjcf arm_mjcf(const TaskGeometry& task) {
     b << "<geom name=\"" << j.name
       << "_servo\" class=\"vehicle_visual\" type=\"box\" size=\"0.018 0.014 0.017\" "
          "material=\"carbon\" mass=\"0\"/>\n";
-    if (end.norm() > 1e-6)
-      b << "<geom name=\"" << j.name << "_tube\" type=\"capsule\" fromto=\"0 0 0 " << vec(end)
+    // The last tube stops behind the gripper palm (EE x = -0.047 m) so that
+    // the egocentric camera sees what the handheld device's sees: gripper,
+    // fingers and stick, no arm.
+    const Eigen::Vector3d tube_end =
+        i + 1 < arm.dof() ? end : Eigen::Vector3d(u * std::max(len - kWristClearance, 0.0));
+    if (tube_end.norm() > 1e-6)
+      b << "<geom name=\"" << j.name << "_tube\" type=\"capsule\" fromto=\"0 0 0 " << vec(tube_end)
         << "\" size=\"" << num(j.link_radius) << "\" material=\"aluminium\" mass=\"0\"/>\n";
     a << "<position name=\"" << j.name << "_servo\" joint=\"" << j.name << "\" kp=\""
       << num(servo.kp) << "\" ctrllimited=\"true\" ctrlrange=\"" << num(j.lower) << " "

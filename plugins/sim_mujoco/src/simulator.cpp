@@ -83,14 +83,32 @@ void Simulator::reset() {
   d->qpos[5] = q.y();
   d->qpos[6] = q.z();
   cmd_ = {};
-  cmd_.q_ref = layout_.q_arm;
   cmd_.gripper_width = cfg_.scene.task.stick_diameter;  // closed on the stick
-  q_ref_applied_ = layout_.q_arm;
-  settle_arm(layout_.q_arm);
+  // The arm starts at rest at layout_.q_arm: its servos hold references
+  // past it by their gravity sag (kp (q_ref - q) = gravity torque), as
+  // after a move there. The end-effector then starts exactly where the
+  // handheld device starts for the same seed (whole-body FK of q_arm).
+  {
+    for (int i = 0; i < n_arm_; ++i)
+      d->qpos[arm_qpos_ + i] = layout_.q_arm[static_cast<std::size_t>(i)];
+    mj_forward(m, d);
+    const double kp = ServoParams{}.kp;
+    cmd_.q_ref = layout_.q_arm;
+    for (int i = 0; i < n_arm_; ++i)
+      cmd_.q_ref[static_cast<std::size_t>(i)] += d->qfrc_bias[arm_dof_ + i] / kp;
+    for (int i = 0; i < n_arm_; ++i) d->ctrl[i] = cmd_.q_ref[static_cast<std::size_t>(i)];
+    q_ref_applied_ = cmd_.q_ref;
+    mj_forward(m, d);
+  }
   // Motors start at the hover thrusts: the vehicle is flying at t = 0.
   last_alloc_ = allocate_command();
   motors_.reset(last_alloc_.thrusts);
   time_ns_ = 0;
+  on_stand_ = cfg_.stand_time > 0.0;
+  commanded_ = false;
+  released_at_ = on_stand_ ? -1.0 : 0.0;
+  stand_p_ = layout_.base_position;
+  stand_R_ = q.toRotationMatrix();
   k_imu_ = k_mocap_ = k_joints_ = k_gt_ = k_camera_ = 0;
 }
 
@@ -137,6 +155,7 @@ void Simulator::set_command(const msgs::WholeBodyCommand& cmd) {
   cmd_.f = cmd.f;
   cmd_.tau = cmd.tau;
   cmd_.gripper_width = cmd.gripper_width;
+  commanded_ = true;
   if (static_cast<int>(cmd.q_ref.size()) == n_arm_)
     std::copy(cmd.q_ref.begin(), cmd.q_ref.end(), cmd_.q_ref.begin());
 }
@@ -183,6 +202,21 @@ void Simulator::apply_controls() {
   wind_->step(dt);
   const Eigen::Vector3d v_base(d->qvel[0], d->qvel[1], d->qvel[2]);
   f_w += wind_->drag_force(v_base);
+  if (on_stand_ && time().seconds() >= cfg_.stand_time && commanded_) {
+    on_stand_ = false;
+    released_at_ = time().seconds();
+  }
+  if (on_stand_) {
+    // The stand: a stiff spring-damper to the start pose (critically
+    // damped, ~0.5 mm under a 2 N gust) that takes whatever the rotors and
+    // the wind leave over.
+    const double M = total_mass(), k = 4000.0, c = 2.0 * std::sqrt(k * M);
+    const double kr = 300.0, cr = 20.0;
+    f_w += -k * (p_w - stand_p_) - c * v_base;
+    const Eigen::Vector3d w_body(d->qvel[3], d->qvel[4], d->qvel[5]);
+    const Eigen::AngleAxisd e(stand_R_.transpose() * R);
+    m_w += R * (-kr * e.angle() * e.axis() - cr * w_body);
+  }
   for (int i = 0; i < 3; ++i) {
     d->xfrc_applied[6 * base_body_ + i] = f_w(i);
     d->xfrc_applied[6 * base_body_ + 3 + i] = m_w(i);

@@ -21,7 +21,7 @@ Streams record(std::uint64_t seed) {
   Simulator sim(c);
   msgs::WholeBodyCommand cmd;
   cmd.f = Eigen::Vector3d(0.5, 0.2, 0.0);
-  cmd.q_ref = sim.layout().q_arm;
+  cmd.q_ref = sim.arm_reference();
   cmd.gripper_width = 0.02;
   sim.set_command(cmd);
   Streams s;

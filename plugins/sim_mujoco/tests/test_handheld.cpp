@@ -37,13 +37,16 @@ TEST(Handheld, SameHoleAndStartAsTheAerialVehicleForASeed) {
   HandheldSimulator hand(config(17));
   EXPECT_LT((aerial.layout().hole_center - hand.layout().hole_center).norm(), 1e-12);
   // The device starts at the EE pose of the vehicle's initial base pose and
-  // arm joint references; the aerial arm then sags under gravity (servo kp
-  // 30 N m/rad) by a few centimetres.
+  // arm joints, where the aerial arm rests too (its servo references hold
+  // the gravity sag): both cameras start with the same view.
   const Eigen::Isometry3d fk =
       arm::whole_body_fk(arm::default_arm(), aerial.layout().base_position,
                          aerial.layout().base_eta, aerial.layout().q_arm.data());
   EXPECT_LT((fk.translation() - hand.initial_ee().translation()).norm(), 1e-12);
-  EXPECT_LT((aerial.ee_pose().translation() - hand.initial_ee().translation()).norm(), 0.06);
+  EXPECT_LT((aerial.ee_pose().translation() - hand.initial_ee().translation()).norm(), 1e-3);
+  EXPECT_LT(Eigen::AngleAxisd(aerial.ee_pose().linear().transpose() * hand.initial_ee().linear())
+                .angle(),
+            1e-3);
   EXPECT_LT((hand.ee_pose().translation() - hand.initial_ee().translation()).norm(), 1e-9);
   HandheldSimulator other(config(18));
   EXPECT_GT((other.layout().hole_center - hand.layout().hole_center).norm(), 1e-3);

@@ -35,7 +35,7 @@ TEST(SimHover, CommandedForceGivesNewtonsAcceleration) {
   const double a = 0.5;  // m/s^2 along world x
   msgs::WholeBodyCommand cmd;
   cmd.f = Eigen::Vector3d(m * a, 0, 0);
-  cmd.q_ref = sim.layout().q_arm;
+  cmd.q_ref = sim.arm_reference();
   cmd.gripper_width = 0.02;
   sim.set_command(cmd);
   const double T = 0.5, tau = sim.allocation().params().motor_time_constant;
@@ -51,7 +51,7 @@ TEST(SimHover, CommandedForceGivesNewtonsAcceleration) {
 TEST(SimHover, ArmMotionDisturbsTheBase) {
   Simulator still(physics_only(2)), moving(physics_only(2));
   msgs::WholeBodyCommand cmd;
-  cmd.q_ref = moving.layout().q_arm;
+  cmd.q_ref = moving.arm_reference();
   cmd.q_ref[0] += 0.8;  // swing the yaw joint
   cmd.q_ref[1] -= 0.5;
   cmd.gripper_width = 0.02;
@@ -136,4 +136,42 @@ TEST(SimHover, SaturatedCommandStaysFiniteAndKeepsThrustLimits) {
   const mjModel* m = sim.model();
   const int j0 = mj_name2id(m, mjOBJ_JOINT, "shoulder_yaw");
   EXPECT_NEAR(sim.data()->qpos[m->jnt_qposadr[j0]], q0[0], 0.05);
+}
+
+TEST(SimHover, TheLaunchStandHoldsTheVehicleAtRestUntilTheFirstCommand) {
+  SimConfig c = physics_only(4);
+  c.scene.world = "outdoor_field";  // wind on: the stand must take it
+  c.stand_time = 0.3;
+  Simulator sim(c);
+  const auto s0 = sim.base_state();
+  EXPECT_TRUE(sim.on_stand());
+  Eigen::Vector3d f_mean = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (int i = 0; i < 600; ++i) {  // 0.6 s, past stand_time, no command yet
+    const auto& o = sim.step();
+    if (o.imu_new) {
+      f_mean += o.imu.linear_acceleration;
+      ++n;
+    }
+  }
+  const auto s1 = sim.base_state();
+  EXPECT_TRUE(sim.on_stand());  // still waiting for a command
+  EXPECT_LT(sim.released_at(), 0.0);
+  EXPECT_LT((s1.p - s0.p).norm(), 2e-3);
+  EXPECT_LT(s1.v.norm(), 5e-3);
+  // At rest the IMU's mean specific force is gravity in the body frame
+  // (up to its bias, a few mg): the alignment a LIO needs.
+  ASSERT_GT(n, 50);
+  f_mean /= n;
+  EXPECT_NEAR(f_mean.norm(), 9.81, 0.1);
+  // A command releases it: the wind then moves the hovering vehicle.
+  msgs::WholeBodyCommand cmd;
+  cmd.q_ref = sim.arm_reference();
+  cmd.gripper_width = 0.02;
+  sim.set_command(cmd);
+  sim.step();
+  EXPECT_FALSE(sim.on_stand());
+  EXPECT_NEAR(sim.released_at(), 0.6, 2e-3);
+  sim.run_for(2.0);
+  EXPECT_GT((sim.base_state().p - s1.p).norm(), 0.02);
 }

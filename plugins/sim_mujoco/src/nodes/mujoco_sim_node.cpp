@@ -51,6 +51,12 @@ class MujocoSim final : public Node {
     s.param("mocap_latency", 0.01, "motion-capture latency").unit("s").range(0, 1);
     s.param("wind", "auto", "wind: auto (outdoor only), on or off").choices({"auto", "on", "off"});
     s.param("randomize", true, "randomise hole, initial pose and arm pose from the run seed");
+    s.param("stand_time", 0.0,
+            "the vehicle rests on its launch stand this long at the start (pose held, IMU at "
+            "rest), and with a value > 0 until the first command too: an estimator can align "
+            "at rest before its controller takes over. 0: flying at t = 0")
+        .unit("s")
+        .range(0.0, 60.0);
   }
 
   void configure() override {
@@ -61,6 +67,7 @@ class MujocoSim final : public Node {
       c.scene.models_dir = context().resolve_path("models_dir");
     c.scene.timestep = param<double>("timestep");
     c.scene.randomize = param<bool>("randomize");
+    c.stand_time = param<double>("stand_time");
     c.sensors.enable_lidar = param<bool>("enable_lidar");
     c.sensors.enable_camera = param<bool>("enable_camera");
     c.sensors.camera.width = param<int>("camera_width");
@@ -125,6 +132,8 @@ class MujocoSim final : public Node {
 
   void stop() override {
     if (sim_) set_metric(name() + ".inserted", sim_->task().success() ? 1.0 : 0.0);
+    if (sim_ && param<double>("stand_time") > 0.0)
+      set_metric(name() + ".released_at", sim_->released_at());
   }
 
  private:

@@ -41,6 +41,12 @@ struct SimConfig {
   std::optional<WindParams> wind;
   /// Run seed: every random stream (layout, each sensor, wind) derives from it.
   std::uint64_t seed = 0;
+  /// Seconds the vehicle rests on its launch stand at the start (pose held
+  /// by a stiff spring-damper, motors at hover thrust: the IMU sees rest,
+  /// as before a take-off). With a value > 0 it is also held until the first
+  /// command arrives, so a controller that waits for its estimator (LIO's
+  /// static alignment) takes over a vehicle at rest. 0: flying at t = 0.
+  double stand_time = 0.0;
 };
 
 /// What the last step() produced. A flag is true if that message is new in
@@ -87,6 +93,10 @@ class Simulator {
   double timestep() const { return m_->opt.timestep; }
   const SensorOutputs& outputs() const { return out_; }
   const msgs::PointCloud& lidar_scan() const;
+  /// True while the vehicle is held on its launch stand (SimConfig::stand_time).
+  bool on_stand() const { return on_stand_; }
+  /// Time the vehicle left its stand, s (0 without a stand, < 0 while on it).
+  double released_at() const { return released_at_; }
   /// True state now.
   msgs::BaseState base_state() const;
   Eigen::Isometry3d ee_pose() const;
@@ -95,6 +105,9 @@ class Simulator {
   int dof() const { return n_arm_; }
 
   const SceneLayout& layout() const { return layout_; }
+  /// The arm servos' current references, rad (at start: layout().q_arm plus
+  /// the gravity sag, so that the joints rest at q_arm).
+  const std::vector<double>& arm_reference() const { return cmd_.q_ref; }
   const Allocation& allocation() const { return alloc_; }
   const MotorBank& motors() const { return motors_; }
   const Allocation::Result& last_allocation() const { return last_alloc_; }
@@ -134,6 +147,10 @@ class Simulator {
   std::int64_t time_ns_ = 0, dt_ns_ = 0;
   std::int64_t k_imu_ = 0, k_mocap_ = 0, k_joints_ = 0, k_gt_ = 0, k_camera_ = 0;
   int n_arm_ = 0;
+  bool on_stand_ = false, commanded_ = false;
+  double released_at_ = 0.0;
+  Eigen::Vector3d stand_p_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d stand_R_ = Eigen::Matrix3d::Identity();
   int base_body_ = -1, ee_site_ = -1, tip_site_ = -1, acc_adr_ = -1, gyro_adr_ = -1;
   int arm_qpos_ = -1, arm_dof_ = -1, finger_act_ = -1;
 };
