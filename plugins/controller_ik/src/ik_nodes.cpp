@@ -173,6 +173,8 @@ class IkController final : public PdNode {
     if (!st || !js || static_cast<int>(js->position.size()) != dof_) return;
     if (!st->p.allFinite() || !st->v.allFinite() || !st->eta.allFinite() || !st->omega.allFinite())
       return;
+    // Not started from an estimator that is still initialising (flagged unreliable).
+    if (!started_ && (st->flags & msgs::BaseState::kUnreliable)) return;
     if (!started_) {
       // Start from the measured arm: no jump in q_ref; hold here until a plan comes.
       std::array<double, kMaxDof> q{};

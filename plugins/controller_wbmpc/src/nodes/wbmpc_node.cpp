@@ -185,6 +185,13 @@ class WbmpcNode final : public Node {
       ++bad_inputs_;
       return;  // the estimator sent garbage: hold the last command downstream
     }
+    // An estimator that has not initialised yet (LIO's static alignment)
+    // flags its state unreliable: do not latch the hold pose or start the
+    // MPC from it; the vehicle keeps its hover command until it is ready.
+    if (!initialized_ && (state->flags & msgs::BaseState::kUnreliable)) {
+      ++waited_unreliable_;
+      return;
+    }
     update_servo_offset(now, x.segment<kNq>(kIdxQ));
     if (have_sent_) force_obs_->update(now.seconds(), state->v, f_sent_);
     if (!initialized_) {
@@ -256,6 +263,7 @@ class WbmpcNode final : public Node {
     set_metric(name() + ".qp_iterations_mean",
                steps_ ? static_cast<double>(qp_iterations_) / static_cast<double>(steps_) : 0.0);
     set_metric(name() + ".bad_inputs", static_cast<double>(bad_inputs_));
+    set_metric(name() + ".waited_for_estimator", static_cast<double>(waited_unreliable_));
   }
 
  private:
@@ -294,7 +302,7 @@ class WbmpcNode final : public Node {
   std::optional<ForceDisturbanceObserver> force_obs_;
   Eigen::Vector3d f_sent_ = Eigen::Vector3d::Zero(), f_max_ = Eigen::Vector3d::Constant(15.0);
   bool have_sent_ = false;
-  std::uint64_t steps_ = 0, qp_iterations_ = 0, bad_inputs_ = 0;
+  std::uint64_t steps_ = 0, qp_iterations_ = 0, bad_inputs_ = 0, waited_unreliable_ = 0;
 };
 
 }  // namespace amflow::wbmpc
