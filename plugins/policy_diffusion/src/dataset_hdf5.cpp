@@ -116,6 +116,15 @@ std::string append_demo(const std::string& path, const Demo& demo, const Dataset
   H5::Exception::dontPrint();
   try {
     const bool fresh = !std::filesystem::exists(path);
+    if (fresh) {
+      // A new dataset may name a folder that does not exist yet (data/ in a fresh clone).
+      const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+      std::error_code ec;
+      if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+      if (ec)
+        throw std::runtime_error("dataset '" + path + "': cannot create the folder '" +
+                                 parent.string() + "': " + ec.message());
+    }
     H5::H5File file(path, fresh ? H5F_ACC_TRUNC : H5F_ACC_RDWR);
     H5::Group data = exists(file, "data") ? file.openGroup("data") : file.createGroup("data");
     std::int64_t n = 0, total = 0;

@@ -224,6 +224,9 @@ inline void save_policy(const std::string& path, PolicyNetImpl& net, const Norma
   a.write("normalizer.lowdim_offset", vec_tensor(n.lowdim_offset));
   a.write("normalizer.action_scale", vec_tensor(n.action_scale));
   a.write("normalizer.action_offset", vec_tensor(n.action_offset));
+  std::vector<float> constant = n.action_constant;
+  constant.resize(n.action_scale.size(), 0.0f);
+  a.write("normalizer.action_constant", vec_tensor(constant));
   write_params(a, net, "model.");
   a.save_to(path);
 }

@@ -229,6 +229,21 @@ std::unique_ptr<DiffusionPolicyModel> DiffusionPolicyModel::load(const std::stri
   I.norm.lowdim_offset = read_norm("normalizer.lowdim_offset", cfg.lowdim_dim, "lowdim_dim");
   I.norm.action_scale = read_norm("normalizer.action_scale", cfg.action_dim, "action_dim");
   I.norm.action_offset = read_norm("normalizer.action_offset", cfg.action_dim, "action_dim");
+  {
+    torch::Tensor t;
+    if (a.try_read("normalizer.action_constant", t)) {
+      I.norm.action_constant = nets::tensor_vec(t);
+      if (static_cast<int>(I.norm.action_constant.size()) != cfg.action_dim)
+        throw std::runtime_error(where + ": normaliser 'normalizer.action_constant' has " +
+                                 std::to_string(I.norm.action_constant.size()) +
+                                 " values, but its config has action_dim " +
+                                 std::to_string(cfg.action_dim));
+    } else {  // written before the field: limits() gave constant dimensions scale 1
+      I.norm.action_constant.resize(I.norm.action_scale.size());
+      for (std::size_t k = 0; k < I.norm.action_scale.size(); ++k)
+        I.norm.action_constant[k] = I.norm.action_scale[k] == 1.0f ? 1.0f : 0.0f;
+    }
+  }
   for (float s : I.norm.action_scale)
     if (!(s > 0))
       throw std::runtime_error(where +
@@ -292,8 +307,13 @@ void DiffusionPolicyModel::predict(const std::uint8_t* const* images, const floa
   for (int h = 0; h < c.horizon; ++h)
     for (int k = 0; k < c.action_dim; ++k) {
       const std::size_t i = static_cast<std::size_t>(h * c.action_dim + k);
-      out[i] = (I.x[i] - I.norm.action_offset[static_cast<std::size_t>(k)]) /
-               I.norm.action_scale[static_cast<std::size_t>(k)];
+      // A dimension constant in the training data (Diffusion Policy's
+      // range_eps case of the limits normaliser) is that constant:
+      // the network has learnt nothing about it, and its sampling noise
+      // (e.g. a jittering gripper width) must not reach the robot.
+      const float scale = I.norm.action_scale[static_cast<std::size_t>(k)];
+      const float x = I.norm.action_constant[static_cast<std::size_t>(k)] != 0.0f ? 0.0f : I.x[i];
+      out[i] = (x - I.norm.action_offset[static_cast<std::size_t>(k)]) / scale;
     }
 }
 

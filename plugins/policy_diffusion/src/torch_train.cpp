@@ -62,7 +62,7 @@ Samples prepare(const std::vector<Demo>& demos, const PolicyConfig& c) {
   }
   s.frames = s.frames.permute({0, 3, 1, 2}).contiguous();
   auto minmax = [&](const std::vector<float>& v, std::vector<float>& scale,
-                    std::vector<float>& offset) {
+                    std::vector<float>& offset, std::vector<float>* constant) {
     std::vector<float> lo(static_cast<std::size_t>(D), 1e30f),
         hi(static_cast<std::size_t>(D), -1e30f);
     for (std::size_t i = 0; i < v.size(); ++i) {
@@ -71,9 +71,14 @@ Samples prepare(const std::vector<Demo>& demos, const PolicyConfig& c) {
       hi[dim] = std::max(hi[dim], v[i]);
     }
     Normalizer::limits(lo, hi, scale, offset);
+    if (constant) {
+      constant->assign(static_cast<std::size_t>(D), 0.0f);
+      for (std::size_t dim = 0; dim < lo.size(); ++dim)
+        if (static_cast<double>(hi[dim]) - lo[dim] < 1e-4) (*constant)[dim] = 1.0f;
+    }
   };
-  minmax(lowdim, s.norm.lowdim_scale, s.norm.lowdim_offset);
-  minmax(actions, s.norm.action_scale, s.norm.action_offset);
+  minmax(lowdim, s.norm.lowdim_scale, s.norm.lowdim_offset, nullptr);
+  minmax(actions, s.norm.action_scale, s.norm.action_offset, &s.norm.action_constant);
   auto normalised = [&](const std::vector<float>& v, const std::vector<float>& scale,
                         const std::vector<float>& offset, long rows) {
     const torch::Tensor t =

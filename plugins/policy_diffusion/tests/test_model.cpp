@@ -168,6 +168,29 @@ TEST(PolicyModel, DdimSamplesStayInsideTheNormaliserLimits) {
   }
 }
 
+TEST(PolicyModel, ADimensionConstantInTrainingIsThatConstantWhateverTheNoise) {
+  // The gripper width is 0.02 m in every demonstration: its samples must
+  // not jitter (the sampler's noise in that dimension was never trained out).
+  const auto dir = temp_dir("constant");
+  Normalizer n = unit_normalizer(10, 10);
+  std::vector<float> lo(10, -0.1f), hi(10, 0.1f);
+  lo[9] = hi[9] = 0.02f;
+  Normalizer::limits(lo, hi, n.action_scale, n.action_offset);
+  n.action_constant.assign(10, 0.0f);
+  n.action_constant[9] = 1.0f;
+  save_initial_checkpoint((dir / "k.pt").string(), tiny(), n, 4);
+  auto m = DiffusionPolicyModel::load((dir / "k.pt").string());
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const auto y = predict(*m, seed, 4);
+    bool others_move = false;
+    for (std::size_t i = 0; i < y.size(); ++i) {
+      if (i % 10 == 9) EXPECT_FLOAT_EQ(y[i], 0.02f) << i;
+      else others_move = others_move || std::abs(y[i]) > 1e-4f;
+    }
+    EXPECT_TRUE(others_move);
+  }
+}
+
 TEST(PolicyModel, LimitsNormaliserMapsTheRangeToPlusMinusOne) {
   std::vector<float> scale, offset;
   Normalizer::limits({-2.0f, 0.5f, 3.0f}, {2.0f, 1.5f, 3.0f}, scale, offset);

@@ -51,6 +51,10 @@ struct PolicyConfig {
 struct Normalizer {
   std::vector<float> lowdim_scale, lowdim_offset;  ///< lowdim_dim each
   std::vector<float> action_scale, action_offset;  ///< action_dim each
+  /// 1 for an action dimension that was constant in the training data (its
+  /// value is then -offset, whatever the network samples); empty: none.
+  /// Checkpoints from before this field: dimensions with scale exactly 1.
+  std::vector<float> action_constant;
   /// From per-dimension minima and maxima.
   static void limits(const std::vector<float>& lo, const std::vector<float>& hi,
                      std::vector<float>& scale, std::vector<float>& offset);
