@@ -72,6 +72,11 @@ class LioEstimator final : public Node {
     s.param("gravity", d.gravity, "gravity magnitude").unit("m/s^2").range(9.0, 10.5);
     s.param("align_gravity", d.align_gravity,
             "rotate the output about the initial position so the estimated gravity is -z");
+    s.param("init_accel_bias_std", d.init_accel_bias_std,
+            "accelerometer bias std at start (the turn-on bias); also the prior of the "
+            "gravity direction, which a horizontal bias looks like at rest")
+        .unit("m/s^2")
+        .range(1e-5, 1.0);
     s.param("init_samples", d.init.samples, "IMU samples at rest for the initialisation")
         .range(1, 10000);
     s.param("scan_leaf", d.scan_leaf, "downsampling voxel of each scan").unit("m").range(0.01, 5);
@@ -143,6 +148,7 @@ class LioEstimator final : public Node {
     o.gravity = param<double>("gravity");
     o.align_gravity = param<bool>("align_gravity");
     o.init.samples = param<int>("init_samples");
+    o.init_accel_bias_std = param<double>("init_accel_bias_std");
     o.scan_leaf = param<double>("scan_leaf");
     o.blind = param<double>("blind");
     o.max_range = param<double>("max_range");
