@@ -24,5 +24,6 @@ target_compile_definitions(amflow_framework PRIVATE
 add_executable(amflow cli/main.cpp)
 target_link_libraries(amflow PRIVATE amflow_framework CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(amflow PRIVATE AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-install(PROGRAMS ${PROJECT_SOURCE_DIR}/share/report.py DESTINATION ${AMFLOW_DATA_INSTALL_DIR})
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/share/report.py ${PROJECT_SOURCE_DIR}/share/paper_table.py
+  DESTINATION ${AMFLOW_DATA_INSTALL_DIR})
 install(TARGETS amflow RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

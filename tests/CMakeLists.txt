@@ -26,13 +26,17 @@ add_executable(test_engine
   test_cli.cpp
   test_compare.cpp
   test_shipped_pipelines.cpp)
+if(TARGET amflow_policy_diffusion)
+  target_sources(test_engine PRIVATE test_end_to_end.cpp)
+endif()
 target_link_libraries(test_engine PRIVATE amflow_framework GTest::gtest_main SQLite::SQLite3 nlohmann_json::nlohmann_json)
 target_compile_definitions(test_engine PRIVATE ${test_defs})
 add_dependencies(test_engine ${AMFLOW_TEST_PLUGINS} amflow amflow_basic amflow_sim_mujoco
   amflow_task_peg amflow_controller_wbmpc amflow_estimator_mocap)
 if(TARGET amflow_policy_diffusion)
   # The shipped policy pipelines and `amflow train` (amflow-train).
-  add_dependencies(test_engine amflow_policy_diffusion amflow-train)
+  add_dependencies(test_engine amflow_policy_diffusion amflow-train amflow_estimator_lio
+    amflow_controller_ik)
 endif()
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 60)
 

@@ -198,6 +198,11 @@ class TaskMetricsNode final : public Node {
     s.param("start_time", 0.0, "ignore samples before this time").unit("s").min(0.0);
     s.param("time_limit", 1e9, "a success after this time does not count").unit("s").min(0.0);
     s.param("prefix", "", "prefix of the metric names (two instances in one pipeline)");
+    s.param("end_after_success", -1.0,
+            "end the run this long after the insertion (the trial is over, as in the paper's "
+            "experiments); negative: run the pipeline's full duration")
+        .unit("s")
+        .min(-1.0);
   }
 
   void configure() override {
@@ -210,11 +215,17 @@ class TaskMetricsNode final : public Node {
     start_ = Time::from_seconds(param<double>("start_time"));
     limit_ = Time::from_seconds(param<double>("time_limit"));
     prefix_ = param<std::string>("prefix");
+    end_after_ = param<double>("end_after_success");
   }
 
   void step(Time now) override {
     if (const auto t = task_.latest(); t && t->success && !inserted_at_ && now <= limit_)
       inserted_at_ = t->stamp;
+    if (inserted_at_ && end_after_ >= 0.0 && !ended_ &&
+        now >= *inserted_at_ + Time::from_seconds(end_after_)) {
+      ended_ = true;
+      end_run("inserted at t = " + std::to_string(inserted_at_->seconds()) + " s");
+    }
     const auto ee = ee_.latest();
     const auto ref = ref_.latest();
     const auto base = base_.latest();
@@ -250,7 +261,61 @@ class TaskMetricsNode final : public Node {
   std::optional<Time> inserted_at_;
   Time start_, limit_;
   std::string prefix_;
-  double sum_err_ = 0.0;
+  double sum_err_ = 0.0, end_after_ = -1.0;
+  bool ended_ = false;
+};
+
+/// The EE pose as the aerial platform knows it: whole-body FK of the
+/// estimated base state and the joint encoders. What a policy sees on the
+/// drone in place of the handheld device's tracked pose.
+class EeForwardKinematics final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc(
+         "Estimated world_T_ee from the base state estimate (mocap or LIO) and the arm's joint "
+         "encoders, by the shared arm description's whole-body FK. Publishes nothing until both "
+         "inputs have arrived, and nothing for a non-finite state or joint vector of the wrong "
+         "size (counted in the metric `skipped`).")
+        .default_rate(100.0)
+        .input<msgs::BaseState>("state", "estimated base state (world frame)")
+        .input<msgs::JointState>("joints", "arm joint encoders")
+        .output<msgs::Pose>("ee_pose", "estimated world_T_ee, stamped with the state");
+  }
+
+  void configure() override {
+    state_ = input<msgs::BaseState>("state");
+    joints_ = input<msgs::JointState>("joints");
+    out_ = output<msgs::Pose>("ee_pose");
+  }
+
+  void step(Time /*now*/) override {
+    const auto x = state_.latest();
+    const auto q = joints_.latest();
+    if (!x || !q) return;
+    const auto& arm = arm::default_arm();
+    const bool ok = x->p.allFinite() && x->eta.allFinite() &&
+                    q->position.size() == static_cast<std::size_t>(arm.dof()) &&
+                    std::all_of(q->position.begin(), q->position.end(),
+                                [](double v) { return std::isfinite(v); });
+    if (!ok) {
+      ++skipped_;
+      return;
+    }
+    const Eigen::Isometry3d T = arm::whole_body_fk(arm, x->p, x->eta, q->position.data());
+    auto m = out_.loan();
+    m->stamp = x->stamp;
+    m->position = T.translation();
+    m->orientation = Eigen::Quaterniond(T.linear());
+    out_.publish(std::move(m));
+  }
+
+  void stop() override { set_metric("skipped", static_cast<double>(skipped_)); }
+
+ private:
+  Input<msgs::BaseState> state_;
+  Input<msgs::JointState> joints_;
+  Output<msgs::Pose> out_;
+  std::uint64_t skipped_ = 0;
 };
 
 }  // namespace amflow::task
@@ -258,4 +323,5 @@ class TaskMetricsNode final : public Node {
 AMFLOW_PLUGIN(task_peg, "0.1.0",
               amflow::node_type<amflow::task::ScriptedInsertion>("scripted_insertion"),
               amflow::node_type<amflow::task::HumanDemonstrator>("human_demonstrator"),
-              amflow::node_type<amflow::task::TaskMetricsNode>("task_metrics"));
+              amflow::node_type<amflow::task::TaskMetricsNode>("task_metrics"),
+              amflow::node_type<amflow::task::EeForwardKinematics>("ee_forward_kinematics"));

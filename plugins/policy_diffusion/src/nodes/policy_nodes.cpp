@@ -48,6 +48,12 @@ class DiffusionPolicyNode final : public Node {
             "Diffusion Policy executes its action horizon, instead of being replaced by a "
             "fresh sample every step")
         .range(1, 1024);
+    s.param("blend_time", 0.0,
+            "cross-fade from the previous chunk to a new one over this time from the new "
+            "chunk's start (linear in position and gripper, slerp in orientation), so that a "
+            "re-anchored chunk does not step the reference of a controller that lags; 0: replace")
+        .unit("s")
+        .range(0.0, 10.0);
     s.param("threads", 1, "libtorch intra-op threads (process-wide)").range(1, 64);
     s.param("gripper_width", 0.02, "gripper width assumed when `gripper` is not connected")
         .unit("m")
@@ -100,6 +106,7 @@ class DiffusionPolicyNode final : public Node {
                                 "observation rate " + std::to_string(1.0 / c.action_dt) +
                                 " Hz that " + where + " was trained at");
     width_ = param<double>("gripper_width");
+    blend_ = Time::from_seconds(param<double>("blend_time"));
     dt_ = Time::from_seconds(c.action_dt);
     const auto oh = static_cast<std::size_t>(c.obs_horizon);
     const auto img = static_cast<std::size_t>(3 * c.image_width * c.image_height);
@@ -168,6 +175,17 @@ class DiffusionPolicyNode final : public Node {
       w.position = T.translation();
       w.orientation = Eigen::Quaterniond(T.linear());
       w.gripper_width = std::max(0.0, gw);
+      if (have_prev_ && blend_.ns > 0 && w.t.ns - img->stamp.ns < blend_.ns) {
+        const math::EeTarget o = math::sample_plan(prev_, w.t);
+        const double a = static_cast<double>(w.t.ns - img->stamp.ns) / static_cast<double>(blend_.ns);
+        w.position = (1.0 - a) * o.position + a * w.position;
+        w.orientation = o.orientation.slerp(a, w.orientation.normalized());
+        w.gripper_width = (1.0 - a) * o.gripper_width + a * w.gripper_width;
+      }
+    }
+    if (blend_.ns > 0) {
+      prev_ = *plan;  // capacity kept after the first chunks
+      have_prev_ = true;
     }
     out_.publish(std::move(plan));
     ++published_;
@@ -197,7 +215,9 @@ class DiffusionPolicyNode final : public Node {
   std::unique_ptr<DiffusionPolicyModel> model_;
   int steps_ = 8, n_out_ = 8, replan_every_ = 6;
   double width_ = 0.02;
-  Time dt_;
+  Time dt_, blend_;
+  msgs::EePlan prev_;
+  bool have_prev_ = false;
   std::vector<std::vector<std::uint8_t>> hist_img_;
   std::vector<Eigen::Isometry3d> hist_pose_;
   std::vector<double> hist_width_;

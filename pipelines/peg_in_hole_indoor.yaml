@@ -1,0 +1,58 @@
+# amflow's main job, indoors (the paper's lab experiment): the Diffusion
+# Policy trained on handheld UMI demonstrations sees the egocentric camera
+# and the EE pose (motion capture + IMU estimate, through whole-body FK of
+# the joint encoders) and plans EE motions; the whole-body MPC makes the
+# hexarotor and its 4-DoF arm follow them until the stick is in the hole.
+#   amflow run pipelines/peg_in_hole_indoor.yaml --plots
+#   amflow compare pipelines/peg_in_hole_compare.yaml --variants mpc_mocap --seeds 50 -j 2
+amflow: 1
+name: peg_in_hole_indoor
+description: Diffusion Policy + whole-body MPC + motion capture, peg-in-hole indoors
+plugins: [sim_mujoco, estimator_mocap, task_peg, policy_diffusion, controller_wbmpc]
+clock: { mode: sim, duration: 20.0, seed: 1 }
+nodes:
+  sim:
+    type: mujoco_sim
+    rate: 1000
+    params: { world: indoor, enable_lidar: false, enable_camera: true, camera_rate: 10 }
+  estimator:
+    type: mocap_estimator
+    trigger: imu
+  ee_estimate:
+    type: ee_forward_kinematics
+    rate: 100
+  policy:
+    type: diffusion_policy
+    rate: 10
+    latency: 0.05
+    # blend_time: a new chunk cross-fades from the previous one over 0.3 s
+    # (it is anchored at the EE pose the MPC reached, which lags the plan).
+    params: { checkpoint: ../plugins/policy_diffusion/checkpoints/handheld_indoor.pt, ddim_steps: 8,
+              blend_time: 0.3 }
+  controller:
+    type: wbmpc
+    rate: 100
+    # The egocentric camera turns with the EE: hold its orientation 5x
+    # tighter than the default (the policy was trained on a steady hand).
+    params: { w_ee_orientation: [50, 50, 50] }
+  metrics:
+    type: task_metrics
+    rate: 100
+    params: { start_time: 0.5, time_limit: 20.0, end_after_success: 1.0 }
+edges:
+  - sim.imu              -> estimator.imu
+  - sim.mocap            -> estimator.mocap
+  - estimator.state      -> ee_estimate.state
+  - sim.joints           -> ee_estimate.joints
+  - sim.camera           -> policy.camera
+  - ee_estimate.ee_pose  -> policy.ee_pose
+  - estimator.state      -> controller.state
+  - sim.joints           -> controller.joints
+  - policy.ee_plan       -> controller.ee_reference
+  - controller.command   -> sim.command
+  - sim.ee_pose          -> metrics.ee_pose
+  - policy.ee_plan       -> metrics.ee_reference
+  - sim.ground_truth     -> metrics.base_state
+  - sim.task             -> metrics.task
+record: [sim.ground_truth, estimator.state, sim.ee_pose, ee_estimate.ee_pose, sim.task,
+         metrics.ee_target, policy.ee_plan, controller.command]
