@@ -13,7 +13,7 @@ nodes:
   sim:
     type: mujoco_sim
     rate: 1000
-    params: { world: outdoor_field, randomize: false, enable_camera: false }
+    params: { world: outdoor_field, randomize: false, enable_camera: false, stand_time: 1.0 }
   lio:
     type: lio_estimator
     trigger: imu
