@@ -6,6 +6,7 @@ maximum base tilt) for amflow run folders or `amflow compare` folders.
   share/paper_table.py COMPARE_DIR                one row per variant (N seeds):
                                                   success k/N with a 95% Wilson
                                                   interval, rho_ee and tilt mean +- sd
+                                                  (median)
 Reads metrics.json and the resolved pipeline.yaml of each run (the world of
 node `sim`, the types of nodes `estimator` and `controller`)."""
 import json
@@ -61,7 +62,10 @@ def mean_sd(xs):
     sd = math.sqrt(sum((x - mu) ** 2 for x in xs) / (len(xs) - 1)) if len(xs) > 1 else 0.0
     if len(xs) == 1:
         return "%.4f" % mu if mu < 1 else "%.2f" % mu
-    return "%.4f ± %.4f" % (mu, sd) if mu < 1 else "%.2f ± %.2f" % (mu, sd)
+    srt = sorted(xs)
+    med = 0.5 * (srt[(len(srt) - 1) // 2] + srt[len(srt) // 2])
+    fmt = "%.4f" if mu < 1 else "%.2f"
+    return (fmt + " ± " + fmt + " (median " + fmt + ")") % (mu, sd, med)
 
 
 HEAD = ("| Run | Environment | Estimator | Controller | Trials | Success | rho_ee | max tilt (deg) "
