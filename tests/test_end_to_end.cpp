@@ -60,7 +60,7 @@ void expect_healthy(const RunResult& r) {
   ASSERT_EQ(r.status, RunStatus::kCompleted) << r.message;
   EXPECT_EQ(r.metrics.at("engine.faults"), 0.0);
   EXPECT_EQ(r.metrics.at("policy.nonfinite_chunks"), 0.0);
-  EXPECT_EQ(r.metrics.at("skipped"), 0.0);  // ee_forward_kinematics always had a valid state
+  EXPECT_EQ(r.metrics.at("ee_estimate.skipped"), 0.0);  // ee_forward_kinematics always had a valid state
   EXPECT_LT(r.metrics.at("max_tilt_deg"), 10.0);
 }
 }  // namespace

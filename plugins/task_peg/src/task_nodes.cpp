@@ -275,7 +275,7 @@ class EeForwardKinematics final : public Node {
          "Estimated world_T_ee from the base state estimate (mocap or LIO) and the arm's joint "
          "encoders, by the shared arm description's whole-body FK. Publishes nothing until both "
          "inputs have arrived, and nothing for a non-finite state or joint vector of the wrong "
-         "size (counted in the metric `skipped`).")
+         "size (counted in the metric `<node>.skipped`).")
         .default_rate(100.0)
         .input<msgs::BaseState>("state", "estimated base state (world frame)")
         .input<msgs::JointState>("joints", "arm joint encoders")
@@ -309,7 +309,7 @@ class EeForwardKinematics final : public Node {
     out_.publish(std::move(m));
   }
 
-  void stop() override { set_metric("skipped", static_cast<double>(skipped_)); }
+  void stop() override { set_metric(name() + ".skipped", static_cast<double>(skipped_)); }
 
  private:
   Input<msgs::BaseState> state_;
