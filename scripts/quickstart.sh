@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The README's first command: install, build, and run amflow's main job,
-# peg-in-hole outdoors (Diffusion Policy + whole-body MPC + LIO, in wind),
-# then print the paper's table for that run.
+# peg-in-hole outdoors (Diffusion Policy + whole-body MPC + LIO, in wind).
+# `--plots` draws the run's plots and prints the paper's Table I for it.
 #   scripts/quickstart.sh [PIPELINE] [SEED]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,6 +13,4 @@ RUN_DIR=runs/quickstart/$(basename "$PIPELINE" .yaml)-seed$SEED
 echo
 echo "== amflow run $PIPELINE --seed $SEED"
 "$BUILD_DIR/bin/amflow" run "$PIPELINE" --seed "$SEED" --plots --run-dir "$RUN_DIR"
-echo
-echo "== the paper's Table I for this run (docs/results.md: 50 seeds each)"
-python3 share/paper_table.py "$RUN_DIR"
+echo "(docs/results.md: the same table over 50 seeds indoors and outdoors)"

@@ -261,7 +261,43 @@ def main():
         return 2
     for m in made:
         print(m)
+    table = paper_table(d)
+    if table:
+        print(table)
     return 0
+
+
+def paper_table(d):
+    """The paper's Table I (paper_table.py) when the runs carry the task's
+    metrics; also written to plots/paper_table.md."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    sys.path.insert(0, here)
+    try:
+        import paper_table as pt
+    except ImportError:
+        return None
+    runs = [d]
+    if os.path.exists(os.path.join(d, "compare.json")):
+        with open(os.path.join(d, "compare.json")) as f:
+            c = json.load(f)
+        runs = [os.path.join(d, v["runs"][0]["dir"]) for v in c["variants"] if v["runs"]]
+    for r in runs:
+        try:
+            m = pt.metrics(r)
+        except (OSError, ValueError):
+            return None
+        if not all(k in m for k in ("success", "norm_ee_error", "max_tilt_deg")):
+            return None
+    import io
+    import contextlib
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        pt.main([d])
+    text = buf.getvalue()
+    os.makedirs(os.path.join(d, "plots"), exist_ok=True)
+    with open(os.path.join(d, "plots", "paper_table.md"), "w") as f:
+        f.write(text)
+    return "\nthe paper's Table I (plots/paper_table.md):\n" + text.rstrip()
 
 
 if __name__ == "__main__":
