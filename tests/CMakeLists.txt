@@ -48,3 +48,10 @@ add_test(NAME example_thirdparty_plugin
     -DGENERATOR=${CMAKE_GENERATOR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_thirdparty_example.cmake)
 set_tests_properties(example_thirdparty_plugin PROPERTIES TIMEOUT 600)
+
+# The paper's-table script (share/paper_table.py) on synthetic run folders.
+find_program(AMFLOW_PYTHON3 python3)
+if(AMFLOW_PYTHON3)
+  add_test(NAME paper_table_script
+           COMMAND ${AMFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_paper_table.py)
+endif()
