@@ -7,18 +7,13 @@
 #include "amflow/math/rotation.hpp"
 #include "amflow/sim/scene.hpp"
 
+#include "mjcf_text.hpp"
+
 namespace amflow::sim {
 namespace {
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
-std::string vec(const Eigen::Vector3d& v) {
-  return num(v.x()) + " " + num(v.y()) + " " + num(v.z());
-}
+using mjcf::num;
+using mjcf::vec;
 std::string quat_from_rpy(const Eigen::Vector3d& rpy) {
   const Eigen::Quaterniond q(math::euler_zyx_to_rotation(rpy));
   return num(q.w()) + " " + num(q.x()) + " " + num(q.y()) + " " + num(q.z());

@@ -8,15 +8,12 @@
 #include "amflow/arm/arm_description.hpp"
 #include "amflow/rng.hpp"
 
+#include "mjcf_text.hpp"
+
 namespace amflow::sim {
 namespace {
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
+using mjcf::num;
 
 std::string pose_attrs(const Eigen::Isometry3d& T) {
   const Eigen::Quaterniond q(T.linear());

@@ -15,22 +15,16 @@
 #define AMFLOW_SIM_MODELS_DIR "models"
 #endif
 
+#include "mjcf_text.hpp"
+
 namespace amflow::sim {
 namespace {
 
 constexpr const char* kPlatformFile = "hexarotor.xml";
 constexpr const char* kTaskFile = "task_peg_in_hole.xml";
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(17);
-  s << v;
-  return s.str();
-}
-
-std::string vec3(const Eigen::Vector3d& v) {
-  return num(v.x()) + " " + num(v.y()) + " " + num(v.z());
-}
+using mjcf::num;
+using mjcf::vec;
 
 // (default_models_dir() is declared in scene.hpp.)
 std::string models_dir(const SceneConfig& cfg) {
@@ -252,7 +246,7 @@ std::string build_scene_xml(const SceneConfig& cfg, const SceneLayout& layout) {
   const HexarotorParams& hp = cfg.hexarotor;
   const ArmMjcf arm = arm_mjcf(cfg.task);
   replace_marker(platform, "<!--AMFLOW:BASE_INERTIAL-->",
-                 "<inertial pos=\"" + vec3(balanced_base_com(hp, kEeExtraMass)) + "\" mass=\"" +
+                 "<inertial pos=\"" + vec(balanced_base_com(hp, kEeExtraMass)) + "\" mass=\"" +
                      num(hp.base_mass) + "\" diaginertia=\"" + num(hp.base_inertia.x()) + " " +
                      num(hp.base_inertia.y()) + " " + num(hp.base_inertia.z()) + "\"/>",
                  platform_path);

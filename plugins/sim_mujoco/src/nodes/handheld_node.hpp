@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "amflow/math/plan_sampling.hpp"
+#include "amflow/math/rotation.hpp"
 #include "amflow/msgs/all.hpp"
 #include "amflow/node.hpp"
 #include "amflow/sim/handheld.hpp"
@@ -86,12 +87,9 @@ class HandheldSim final : public Node {
     while (sim_->time() <= now) {
       if (plan) {
         const math::EeTarget target = math::sample_plan(*plan, sim_->time());
-        if (target.valid) {
-          Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-          T.linear() = target.orientation.toRotationMatrix();
-          T.translation() = target.position;
-          sim_->set_target(T, target.gripper_width);
-        }
+        if (target.valid)
+          sim_->set_target(math::to_isometry(target.position, target.orientation),
+                           target.gripper_width);
       }
       const HandheldOutputs& o = sim_->step();
       if (!inserted_at_ && sim_->task().success()) inserted_at_ = sim_->time();
