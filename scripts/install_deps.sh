@@ -4,6 +4,12 @@
 # second run costs a dpkg query and nothing else.
 set -euo pipefail
 
+# libopenblas0-serial: libtorch's BLAS through Debian's alternatives. Without
+# it libtorch falls back to ATLAS's generic build, and one policy inference
+# takes twice as long (docs/benchmarks.md). The serial build, because the
+# engine gives libtorch one thread per node and a threaded BLAS would start
+# its own pool on every core.
+
 PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git
   libeigen3-dev libyaml-cpp-dev libboost-dev libboost-filesystem-dev
@@ -15,6 +21,7 @@ PACKAGES=(
   libopencv-dev
   libceres-dev
   libtorch-dev
+  libopenblas0-serial
   libhdf5-dev
   python3-matplotlib
 )
