@@ -1,12 +1,14 @@
 # Diffusion Policy. Four pieces, so that libtorch stays in two files:
-#   amflow_diffusion_core   noise schedule, DDIM sampler, UMI relative representation (no torch)
+#   amflow_diffusion_core   noise schedule, DDIM sampler, UMI relative representation,
+#                           colour augmentation (no torch)
 #   amflow_demo_dataset     HDF5 demonstration datasets (no torch)
 #   amflow_policy_torch     the networks, checkpoints, inference and training (torch_*.cpp)
 #   the plugin              diffusion_policy and demo_recorder nodes; amflow-train (the CLI's `train`)
 find_package(Torch REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
 
-add_library(amflow_diffusion_core STATIC src/ddim.cpp src/relative_pose.cpp src/representation.cpp)
+add_library(amflow_diffusion_core STATIC src/augment.cpp src/ddim.cpp src/relative_pose.cpp
+  src/representation.cpp)
 add_library(amflow::diffusion_core ALIAS amflow_diffusion_core)
 target_include_directories(amflow_diffusion_core PUBLIC include)
 target_link_libraries(amflow_diffusion_core PUBLIC amflow::sdk)
@@ -36,7 +38,7 @@ install(TARGETS amflow-train RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES checkpoints/handheld_indoor.pt DESTINATION ${AMFLOW_DATA_INSTALL_DIR}/policy_diffusion/checkpoints OPTIONAL)
 
 if(AMFLOW_BUILD_TESTS)
-  add_executable(test_policy_diffusion tests/test_ddim.cpp tests/test_relative_pose.cpp
+  add_executable(test_policy_diffusion tests/test_augment.cpp tests/test_ddim.cpp tests/test_relative_pose.cpp
     tests/test_representation.cpp)
   target_link_libraries(test_policy_diffusion PRIVATE amflow_diffusion_core GTest::gtest_main)
   gtest_discover_tests(test_policy_diffusion TEST_PREFIX "policy_diffusion.")

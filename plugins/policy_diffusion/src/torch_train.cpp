@@ -225,6 +225,18 @@ TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& given,
     }
     const torch::Tensor imgs =
         torch::stack(crops).to(torch::kFloat32).div_(255.0f).reshape({B, oh, 3, crop, crop});
+    if (cfg.color_jitter.enabled()) {
+      // Its own generator: switching the jitter on or off leaves the batches,
+      // crops and noise of every step as they were.
+      Rng jr(Rng::derive_seed(cfg.seed, "train.jitter." + std::to_string(step)));
+      float* px = imgs.data_ptr<float>();
+      for (int b = 0; b < B; ++b) {
+        const JitterFactors f = draw_jitter(cfg.color_jitter, [&] { return jr.uniform(); });
+        for (int j = 0; j < oh; ++j)
+          apply_color_jitter(px + static_cast<std::ptrdiff_t>(b * oh + j) * 3 * crop * crop, crop,
+                             crop, f);
+      }
+    }
     const torch::Tensor lowdim = S.lowdim.index_select(0, bi);
     const torch::Tensor x0 = S.actions.index_select(0, bi);
     const torch::Tensor noise = torch::randn(x0.sizes(), gen, torch::kFloat32);

@@ -59,7 +59,7 @@ TrainConfig load_train_config(const std::string& path) {
   r.check_keys(root,
                {"dataset", "output_dir", "seed", "steps", "batch_size", "lr", "weight_decay",
                 "warmup_steps", "ema_power", "ema_max_decay", "checkpoint_every", "log_every",
-                "threads", "max_demos", "resume", "stop_at", "model"},
+                "threads", "max_demos", "resume", "stop_at", "color_jitter", "model"},
                "");
   TrainConfig c;
   c.source = path;
@@ -89,6 +89,24 @@ TrainConfig load_train_config(const std::string& path) {
   if (c.batch_size < 1) r.fail(root["batch_size"], "batch_size", "must be >= 1");
   if (!(c.lr > 0)) r.fail(root["lr"], "lr", "must be > 0");
   if (c.threads < 1) r.fail(root["threads"], "threads", "must be >= 1");
+  if (const YAML::Node j = root["color_jitter"]) {
+    if (!j.IsMap())
+      r.fail(j, "color_jitter", "expected a mapping of brightness, contrast, saturation, hue");
+    r.check_keys(j, {"brightness", "contrast", "saturation", "hue"}, "color_jitter.");
+    ColorJitter& cj = c.color_jitter;
+    r.get(j, "brightness", cj.brightness, "color_jitter.");
+    r.get(j, "contrast", cj.contrast, "color_jitter.");
+    r.get(j, "saturation", cj.saturation, "color_jitter.");
+    r.get(j, "hue", cj.hue, "color_jitter.");
+    for (const char* k : {"brightness", "contrast", "saturation"}) {
+      const double v = j[k] ? j[k].as<double>() : 0.0;
+      if (!(v >= 0.0 && v <= 10.0))
+        r.fail(j[k], std::string("color_jitter.") + k,
+               "must be in [0, 10] (factors are drawn from [max(0, 1 - x), 1 + x])");
+    }
+    if (!(cj.hue >= 0.0 && cj.hue <= 0.5))
+      r.fail(j["hue"], "color_jitter.hue", "must be in [0, 0.5] (a fraction of a full turn)");
+  }
   if (const YAML::Node m = root["model"]) {
     r.check_keys(m,
                  {"obs_horizon", "horizon", "action_steps", "image_size", "crop",

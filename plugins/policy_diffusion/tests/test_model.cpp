@@ -283,3 +283,54 @@ TEST(TrainConfig, RelativePathsAreAgainstTheConfigFolder) {
   EXPECT_EQ(c.steps, 3);
   EXPECT_EQ(c.model.down_dims, (std::vector<int>{32, 64}));
 }
+
+TEST(TrainConfig, ColorJitterIsReadAndCheckedWithItsLocation) {
+  const auto dir = temp_dir("yaml_jitter");
+  std::ofstream(dir / "train.yaml") << "dataset: d.h5\noutput_dir: out\n"
+                                       "color_jitter: {brightness: 0.3, contrast: 0.4, "
+                                       "saturation: 0.5, hue: 0.08}\n";
+  const TrainConfig c = load_train_config((dir / "train.yaml").string());
+  EXPECT_DOUBLE_EQ(c.color_jitter.brightness, 0.3);
+  EXPECT_DOUBLE_EQ(c.color_jitter.contrast, 0.4);
+  EXPECT_DOUBLE_EQ(c.color_jitter.saturation, 0.5);
+  EXPECT_DOUBLE_EQ(c.color_jitter.hue, 0.08);
+  for (const auto& [text, pattern] : std::vector<std::pair<std::string, std::string>>{
+           {"color_jitter: {hue: 0.7}", "train.yaml:3:21: color_jitter.hue: must be in \\[0, 0.5\\]"},
+           {"color_jitter: {brightnes: 0.3}",
+            "train.yaml:3:16: color_jitter.brightnes: unknown key; known: brightness"},
+           {"color_jitter: {contrast: -1}", "color_jitter.contrast: must be in \\[0, 10\\]"},
+           {"color_jitter: 0.3", "train.yaml:3:15: color_jitter: expected a mapping"}}) {
+    std::ofstream(dir / "train.yaml") << "dataset: d.h5\noutput_dir: out\n" << text << "\n";
+    try {
+      load_train_config((dir / "train.yaml").string());
+      ADD_FAILURE() << "no error for " << text;
+    } catch (const std::runtime_error& e) {
+      EXPECT_TRUE(std::regex_search(e.what(), std::regex(pattern))) << e.what();
+    }
+  }
+}
+
+TEST(PolicyModel, ColorJitterChangesTheTrainingImagesOnlyWhenOn) {
+  const auto demos = toy_demos(2, 10);
+  const auto d0 = temp_dir("jitter_off"), d1 = temp_dir("jitter_zero"), d2 = temp_dir("jitter_on");
+  train(tiny_train(d0, 10), demos);
+  TrainConfig zero = tiny_train(d1, 10);
+  zero.color_jitter = ColorJitter{};  // explicitly off: the same run
+  train(zero, demos);
+  TrainConfig on = tiny_train(d2, 10);
+  on.color_jitter = ColorJitter{.brightness = 0.3, .contrast = 0.4, .saturation = 0.5, .hue = 0.08};
+  train(on, demos);
+  auto a = DiffusionPolicyModel::load((d0 / "policy.pt").string());
+  auto b = DiffusionPolicyModel::load((d1 / "policy.pt").string());
+  auto c = DiffusionPolicyModel::load((d2 / "policy.pt").string());
+  EXPECT_EQ(predict(*a, 2), predict(*b, 2));
+  EXPECT_NE(predict(*a, 2), predict(*c, 2));
+}
+
+TEST(PolicyModel, OverfitsTheToyDatasetWithColorJitterToo) {
+  const auto dir = temp_dir("overfit_jitter");
+  TrainConfig t = tiny_train(dir, 300);
+  t.color_jitter = ColorJitter{.brightness = 0.3, .contrast = 0.4, .saturation = 0.5, .hue = 0.08};
+  const TrainSummary s = train(t, toy_demos(4, 12));
+  EXPECT_LT(s.last_loss, 0.6 * s.first_loss) << s.first_loss << " -> " << s.last_loss;
+}

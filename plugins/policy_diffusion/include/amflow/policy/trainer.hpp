@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "amflow/policy/augment.hpp"
 #include "amflow/policy/dataset.hpp"
 #include "amflow/policy/policy_model.hpp"
 
@@ -22,6 +23,9 @@ struct TrainConfig {
   std::string output_dir;  ///< policy.pt (inference) and train_state.pt (resume) go here
   PolicyConfig model;
   int max_demos = 0;  ///< use the first N demos (0: all)
+  /// Colour augmentation of the training crops (one draw per sample, the
+  /// same for all its observation frames); all 0: none.
+  ColorJitter color_jitter;
   int steps = 4000;
   int batch_size = 64;
   double lr = 3e-4;
