@@ -34,12 +34,24 @@ void hsv_to_rgb(float h, float s, float v, float* r, float* g, float* b) {
   const float f = h6 - static_cast<float>(sector);
   const float p = v * (1.0f - s), q = v * (1.0f - s * f), t = v * (1.0f - s * (1.0f - f));
   switch (sector) {
-    case 0: *r = v, *g = t, *b = p; break;
-    case 1: *r = q, *g = v, *b = p; break;
-    case 2: *r = p, *g = v, *b = t; break;
-    case 3: *r = p, *g = q, *b = v; break;
-    case 4: *r = t, *g = p, *b = v; break;
-    default: *r = v, *g = p, *b = q; break;
+    case 0:
+      *r = v, *g = t, *b = p;
+      break;
+    case 1:
+      *r = q, *g = v, *b = p;
+      break;
+    case 2:
+      *r = p, *g = v, *b = t;
+      break;
+    case 3:
+      *r = p, *g = q, *b = v;
+      break;
+    case 4:
+      *r = t, *g = p, *b = v;
+      break;
+    default:
+      *r = v, *g = p, *b = q;
+      break;
   }
 }
 

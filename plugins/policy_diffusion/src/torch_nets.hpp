@@ -142,12 +142,17 @@ struct UnetImpl : torch::nn::Module {
 TORCH_MODULE(Unet);
 
 // Image encoder: 3x3 convs (stride 2, 2, 2, then 1) with GroupNorm and
-// Mish, then a spatial soft-argmax (expected x, y of each channel's
-// activation: where things are, which is what an insertion needs), then a
-// linear layer. Input: float [B, 3, crop, crop] in [0, 1].
+// Mish, then a spatial soft-argmax (expected x, y of each map's activation:
+// where things are, which is what an insertion needs), then a linear layer.
+// With `keypoints`, the maps are a 1x1 convolution of the last features and
+// the softmax has a learnt temperature (robomimic's SpatialSoftmax), so the
+// network can sharpen each keypoint; without, the maps are the last
+// features at temperature 1. Input: float [B, 3, crop, crop] in [0, 1].
 struct ImageEncoderImpl : torch::nn::Module {
   std::vector<torch::nn::Conv2d> convs;
   std::vector<torch::nn::GroupNorm> norms;
+  torch::nn::Conv2d keypoint{nullptr};
+  torch::Tensor temperature;
   torch::nn::Linear out{nullptr};
   explicit ImageEncoderImpl(const PolicyConfig& c) {
     int in = 3;
@@ -162,10 +167,17 @@ struct ImageEncoderImpl : torch::nn::Module {
           torch::nn::GroupNorm(torch::nn::GroupNormOptions(groups_for(ch, c.n_groups), ch))));
       in = ch;
     }
+    if (c.keypoints > 0) {
+      keypoint = register_module("keypoint",
+                                 torch::nn::Conv2d(torch::nn::Conv2dOptions(in, c.keypoints, 1)));
+      temperature = register_parameter("temperature", torch::ones({1}));
+      in = c.keypoints;
+    }
     out = register_module("out", torch::nn::Linear(2 * in, c.image_feature_dim));
   }
   torch::Tensor forward(torch::Tensor x) {
     for (std::size_t i = 0; i < convs.size(); ++i) x = torch::mish(norms[i](convs[i](x)));
+    if (keypoint) x = keypoint(x) / temperature;
     const auto B = x.size(0), C = x.size(1), H = x.size(2), W = x.size(3);
     const torch::Tensor p = torch::softmax(x.reshape({B, C, H * W}), 2);
     const torch::Tensor ys =

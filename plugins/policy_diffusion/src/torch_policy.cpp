@@ -31,6 +31,7 @@ bool PolicyConfig::is_valid(std::string* why) const {
   if (encoder_channels.empty()) return fail("encoder_channels must not be empty");
   for (int c : encoder_channels)
     if (c < 1) return fail("encoder_channels must be positive");
+  if (keypoints < 0) return fail("keypoints must be >= 0");
   if (down_dims.empty()) return fail("down_dims must not be empty");
   for (int c : down_dims)
     if (c < 1) return fail("down_dims must be positive");
@@ -61,6 +62,9 @@ std::string PolicyConfig::to_text() const {
     << ints(down_dims) << "\nkernel_size " << kernel_size << "\nn_groups " << n_groups
     << "\nstep_embed_dim " << step_embed_dim << "\nnum_train_timesteps " << num_train_timesteps
     << "\naction_dt " << action_dt << "\n";
+  // Written only when used, so that the text (and the resume check on it)
+  // of configs from before the field stays the same.
+  if (keypoints > 0) s << "keypoints " << keypoints << "\n";
   return s.str();
 }
 
@@ -100,6 +104,8 @@ PolicyConfig PolicyConfig::from_text(const std::string& text) {
       one_int(c.crop);
     else if (key == "encoder_channels")
       int_list(c.encoder_channels);
+    else if (key == "keypoints")
+      one_int(c.keypoints);
     else if (key == "image_feature_dim")
       one_int(c.image_feature_dim);
     else if (key == "down_dims")

@@ -110,8 +110,8 @@ TrainConfig load_train_config(const std::string& path) {
   if (const YAML::Node m = root["model"]) {
     r.check_keys(m,
                  {"obs_horizon", "horizon", "action_steps", "image_size", "crop",
-                  "encoder_channels", "image_feature_dim", "down_dims", "kernel_size", "n_groups",
-                  "step_embed_dim", "num_train_timesteps"},
+                  "encoder_channels", "keypoints", "image_feature_dim", "down_dims", "kernel_size",
+                  "n_groups", "step_embed_dim", "num_train_timesteps"},
                  "model.");
     PolicyConfig& p = c.model;
     r.get(m, "obs_horizon", p.obs_horizon, "model.");
@@ -126,6 +126,7 @@ TrainConfig load_train_config(const std::string& path) {
     }
     r.get(m, "crop", p.crop, "model.");
     r.get(m, "encoder_channels", p.encoder_channels, "model.");
+    r.get(m, "keypoints", p.keypoints, "model.");
     r.get(m, "image_feature_dim", p.image_feature_dim, "model.");
     r.get(m, "down_dims", p.down_dims, "model.");
     r.get(m, "kernel_size", p.kernel_size, "model.");

@@ -184,8 +184,10 @@ TEST(PolicyModel, ADimensionConstantInTrainingIsThatConstantWhateverTheNoise) {
     const auto y = predict(*m, seed, 4);
     bool others_move = false;
     for (std::size_t i = 0; i < y.size(); ++i) {
-      if (i % 10 == 9) EXPECT_FLOAT_EQ(y[i], 0.02f) << i;
-      else others_move = others_move || std::abs(y[i]) > 1e-4f;
+      if (i % 10 == 9)
+        EXPECT_FLOAT_EQ(y[i], 0.02f) << i;
+      else
+        others_move = others_move || std::abs(y[i]) > 1e-4f;
     }
     EXPECT_TRUE(others_move);
   }
@@ -295,7 +297,8 @@ TEST(TrainConfig, ColorJitterIsReadAndCheckedWithItsLocation) {
   EXPECT_DOUBLE_EQ(c.color_jitter.saturation, 0.5);
   EXPECT_DOUBLE_EQ(c.color_jitter.hue, 0.08);
   for (const auto& [text, pattern] : std::vector<std::pair<std::string, std::string>>{
-           {"color_jitter: {hue: 0.7}", "train.yaml:3:21: color_jitter.hue: must be in \\[0, 0.5\\]"},
+           {"color_jitter: {hue: 0.7}",
+            "train.yaml:3:21: color_jitter.hue: must be in \\[0, 0.5\\]"},
            {"color_jitter: {brightnes: 0.3}",
             "train.yaml:3:16: color_jitter.brightnes: unknown key; known: brightness"},
            {"color_jitter: {contrast: -1}", "color_jitter.contrast: must be in \\[0, 10\\]"},
@@ -333,4 +336,26 @@ TEST(PolicyModel, OverfitsTheToyDatasetWithColorJitterToo) {
   t.color_jitter = ColorJitter{.brightness = 0.3, .contrast = 0.4, .saturation = 0.5, .hue = 0.08};
   const TrainSummary s = train(t, toy_demos(4, 12));
   EXPECT_LT(s.last_loss, 0.6 * s.first_loss) << s.first_loss << " -> " << s.last_loss;
+}
+
+TEST(PolicyModel, KeypointEncoderTrainsRoundTripsAndKeepsOldConfigTexts) {
+  PolicyConfig c = tiny();
+  EXPECT_EQ(c.to_text().find("keypoints"), std::string::npos);  // old texts unchanged
+  c.keypoints = 6;
+  EXPECT_EQ(PolicyConfig::from_text(c.to_text()).keypoints, 6);
+  c.keypoints = -1;
+  std::string why;
+  EXPECT_FALSE(c.is_valid(&why));
+  EXPECT_TRUE(std::regex_search(why, std::regex("keypoints must be >= 0"))) << why;
+
+  const auto dir = temp_dir("keypoints");
+  TrainConfig t = tiny_train(dir, 300);
+  t.model.keypoints = 6;
+  const TrainSummary s = train(t, toy_demos(4, 12));
+  EXPECT_LT(s.last_loss, 0.6 * s.first_loss) << s.first_loss << " -> " << s.last_loss;
+  auto m = DiffusionPolicyModel::load((dir / "policy.pt").string());
+  EXPECT_EQ(m->config().keypoints, 6);
+  m->save((dir / "again.pt").string());
+  auto m2 = DiffusionPolicyModel::load((dir / "again.pt").string());
+  EXPECT_EQ(predict(*m, 5), predict(*m2, 5));
 }

@@ -29,6 +29,10 @@ struct PolicyConfig {
   int image_height = 96, image_width = 96;  ///< input image, pixels (RGB8)
   int crop = 88;                            ///< square crop fed to the encoder, pixels
   std::vector<int> encoder_channels{16, 32, 64, 64};  ///< 3x3 convs; the first three stride 2
+  /// Spatial soft-argmax on this many keypoint maps from a 1x1 convolution,
+  /// with a learnt softmax temperature (robomimic's SpatialSoftmax); 0: on
+  /// the last convolution's channels, temperature 1.
+  int keypoints = 0;
   int image_feature_dim = 64;
   std::vector<int> down_dims{64, 128, 256};  ///< U-Net channels per level
   int kernel_size = 5;
