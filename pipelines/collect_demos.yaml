@@ -29,5 +29,5 @@ edges:
   - sim.camera            -> recorder.camera
   - sim.ee_pose           -> recorder.ee_pose
   - sim.gripper           -> recorder.gripper
-  - demonstrator.ee_plan  -> recorder.action
+  - demonstrator.intended_plan -> recorder.action
   - sim.task              -> recorder.task

@@ -54,6 +54,14 @@ HumanDemonstration::HumanDemonstration(const HumanDemoParams& p, Rng& rng, doubl
   tremor_ = p.tremor / std::sqrt(3.0);
   tremor_angle_ = p.tremor_angle / std::sqrt(3.0);
   insert_scale_ = p.tremor_insert_scale;
+  if (p.wobble > 0.0 || p.wobble_angle > 0.0) {  // drawn last: without it, nothing changes
+    for (auto& f : wobble_freq_)
+      for (double& v : f) v = rng.uniform(0.2, 0.8);
+    for (auto& f : wobble_phase_)
+      for (double& v : f) v = rng.uniform(0.0, 2.0 * M_PI);
+    wobble_ = p.wobble / std::sqrt(3.0);
+    wobble_angle_ = p.wobble_angle / std::sqrt(3.0);
+  }
 
   pre_ = ee_for_tip(R, hole_frame.translation() - standoff * axis);
   final_ = ee_for_tip(R, hole_frame.translation() + depth * axis);
@@ -91,6 +99,26 @@ Eigen::Isometry3d HumanDemonstration::nominal(double t) const {
 }
 
 Eigen::Isometry3d HumanDemonstration::at(double t) const {
+  Eigen::Isometry3d T = intended(t);
+  if (wobble_ <= 0.0 && wobble_angle_ <= 0.0) return T;
+  // Grows over the first half second of the reach, full while reaching,
+  // fades out (raised cosine) over the visual correction, none after.
+  double w = std::clamp((t - t_reach_) / 0.5, 0.0, 1.0);
+  if (t >= t_align_end_)
+    w = 0.0;
+  else if (t > t_reach_end_)
+    w *= 0.5 * (1.0 + std::cos(M_PI * (t - t_reach_end_) / (t_align_end_ - t_reach_end_)));
+  if (w <= 0.0) return T;
+  Eigen::Matrix<double, 6, 1> n = Eigen::Matrix<double, 6, 1>::Zero();
+  for (int a = 0; a < 6; ++a)
+    for (int k = 0; k < 3; ++k)
+      n(a) += std::sin(2.0 * M_PI * wobble_freq_[a][k] * (t - t0_) + wobble_phase_[a][k]);
+  T.translation() += w * wobble_ * n.head<3>();
+  T.linear() = math::so3_exp(w * wobble_angle_ * n.tail<3>()) * T.linear();
+  return T;
+}
+
+Eigen::Isometry3d HumanDemonstration::intended(double t) const {
   Eigen::Isometry3d T = nominal(t);
   // Tremor fades in over the first half second (the hand at rest first) and
   // is smaller while pushing into the hole.

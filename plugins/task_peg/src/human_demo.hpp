@@ -31,6 +31,13 @@ struct HumanDemoParams {
   double tremor = 0.0015;            ///< m: tremor amplitude per axis while reaching
   double tremor_angle = 0.005;       ///< rad: angular tremor amplitude per axis
   double tremor_insert_scale = 0.4;  ///< tremor factor while pushing (a steadier hand in contact)
+  /// Unintended slow wander of the hand (0.2-0.8 Hz, three sinusoids per
+  /// axis) while reaching, fading out over the visual correction: the
+  /// device leaves the path the person means, and the person's intended
+  /// path (intended(), recorded as the action) brings it back -- corrective
+  /// labels, as DART's injected noise gives. 0: none (and no extra draws).
+  double wobble = 0.0;        ///< m, amplitude per axis
+  double wobble_angle = 0.0;  ///< rad, amplitude per axis
 };
 
 class HumanDemonstration {
@@ -44,8 +51,12 @@ class HumanDemonstration {
                      const Eigen::Isometry3d& ee_start, const Eigen::Vector3d& tool_offset,
                      const Eigen::Isometry3d& hole_frame);
 
-  /// The hand's world_T_ee at time t (s).
+  /// Where the hand moves the device at time t (s): the intended pose with
+  /// the wobble.
   Eigen::Isometry3d at(double t) const;
+  /// Where the person means the device to be at time t (s): nominal path
+  /// and tremor, without the wobble.
+  Eigen::Isometry3d intended(double t) const;
   /// When the push ends (the pose is held afterwards).
   double end_time() const { return t_insert_end_; }
   const Eigen::Isometry3d& aimed_pose() const { return aimed_; }
@@ -60,6 +71,8 @@ class HumanDemonstration {
   // Tremor: three sinusoids per axis (x, y, z, rx, ry, rz).
   std::array<std::array<double, 3>, 6> freq_{}, phase_{};
   double tremor_ = 0.0, tremor_angle_ = 0.0, insert_scale_ = 1.0;
+  std::array<std::array<double, 3>, 6> wobble_freq_{}, wobble_phase_{};
+  double wobble_ = 0.0, wobble_angle_ = 0.0;
 };
 
 }  // namespace amflow::task

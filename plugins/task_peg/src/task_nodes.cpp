@@ -124,7 +124,10 @@ class HumanDemonstrator final : public Node {
         .default_rate(50.0)
         .input<msgs::TaskStatus>("task", "true hole frame and tool tip (what the person sees)")
         .input<msgs::Pose>("ee_pose", "measured world_T_ee (start pose and tool offset)")
-        .output<msgs::EePlan>("ee_plan", "where the hand moves the device");
+        .output<msgs::EePlan>("ee_plan", "where the hand moves the device")
+        .output<msgs::EePlan>("intended_plan",
+                              "where the person means the device to be: ee_plan without the "
+                              "wobble (record this as the demonstration's action)");
     s.param("horizon", 10, "waypoints per chunk").range(1, 256);
     s.param("dt", 0.02, "time between waypoints").unit("s").range(0.001, 1.0);
     s.param("gripper_width", 0.02, "gripper width of every waypoint (closed on the stick)")
@@ -132,16 +135,28 @@ class HumanDemonstrator final : public Node {
         .range(0.0, 0.2);
     s.param("tremor", 0.0015, "hand tremor amplitude per axis").unit("m").range(0.0, 0.02);
     s.param("reach_speed_max", 0.22, "fastest mean reach speed").unit("m/s").range(0.05, 2.0);
+    s.param("wobble", 0.0,
+            "amplitude per axis of the hand's unintended slow wander (0.2-0.8 Hz) while reaching, "
+            "fading out over the visual correction; intended_plan leaves it out, so a recorder "
+            "fed by it learns to bring the device back (DART-style corrective labels)")
+        .unit("m")
+        .range(0.0, 0.05);
+    s.param("wobble_angle", 0.0, "the wobble's angular amplitude per axis")
+        .unit("rad")
+        .range(0.0, 0.2);
   }
 
   void configure() override {
     task_ = input<msgs::TaskStatus>("task");
     ee_ = input<msgs::Pose>("ee_pose");
     out_ = output<msgs::EePlan>("ee_plan");
+    intended_ = output<msgs::EePlan>("intended_plan");
     horizon_ = param<int>("horizon");
     dt_ = Time::from_seconds(param<double>("dt"));
     width_ = param<double>("gripper_width");
     p_.tremor = param<double>("tremor");
+    p_.wobble = param<double>("wobble");
+    p_.wobble_angle = param<double>("wobble_angle");
     p_.speed_max = param<double>("reach_speed_max");
     p_.speed_min = std::min(p_.speed_min, p_.speed_max);
   }
@@ -161,12 +176,21 @@ class HumanDemonstrator final : public Node {
     auto plan = out_.loan();
     sample_chunk(*demo_, now, horizon_, dt_, width_, *plan);
     out_.publish(std::move(plan));
+    if (intended_.connected()) {
+      struct Intended {
+        const HumanDemonstration& d;
+        Eigen::Isometry3d at(double t) const { return d.intended(t); }
+      };
+      auto meant = intended_.loan();
+      sample_chunk(Intended{*demo_}, now, horizon_, dt_, width_, *meant);
+      intended_.publish(std::move(meant));
+    }
   }
 
  private:
   Input<msgs::TaskStatus> task_;
   Input<msgs::Pose> ee_;
-  Output<msgs::EePlan> out_;
+  Output<msgs::EePlan> out_, intended_;
   HumanDemoParams p_;
   std::optional<HumanDemonstration> demo_;
   int horizon_ = 10;

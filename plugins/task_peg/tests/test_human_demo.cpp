@@ -85,3 +85,33 @@ TEST(HumanDemo, TremorIsSmallAndPresent) {
             3.0 * HumanDemoParams{}.tremor * std::sqrt(3.0));  // bounded by the sinusoids' sum
   EXPECT_GT(sum / n, 1e-4);
 }
+
+TEST(HumanDemo, WobbleLeavesTheIntendedPathWhileReachingAndIsGoneBeforeThePush) {
+  HumanDemoParams p;
+  p.wobble = 0.015;
+  p.wobble_angle = 0.02;
+  const auto plain = demo(6), wobbly = demo(6, p);
+  // Without wobble, the device goes where the person means; the wobble's
+  // draws come after every other one, so the intended path is unchanged.
+  for (double t = 1.0; t < plain.end_time() + 1.0; t += 0.05) {
+    EXPECT_EQ(plain.at(t).translation(), plain.intended(t).translation());
+    EXPECT_LT((wobbly.intended(t).translation() - plain.at(t).translation()).norm(), 1e-12);
+  }
+  // While reaching it wanders off by up to its three sinusoids' sum; the
+  // push (after the correction and the hold) is on the intended path.
+  double worst = 0.0, sum = 0.0;
+  int n = 0;
+  const double push_start = wobbly.end_time() - 2.0;  // the push lasts > 2 s at <= 6 cm/s
+  for (double t = 1.0; t < wobbly.end_time() + 1.0; t += 0.01) {
+    const double e = (wobbly.at(t).translation() - wobbly.intended(t).translation()).norm();
+    if (t >= push_start) {
+      EXPECT_EQ(e, 0.0) << "t = " << t;
+    } else {
+      worst = std::max(worst, e);
+      sum += e;
+      ++n;
+    }
+  }
+  EXPECT_LT(worst, std::sqrt(3.0) * p.wobble * std::sqrt(3.0));
+  EXPECT_GT(sum / n, 0.002);  // it does wander, by millimetres to centimetres
+}
