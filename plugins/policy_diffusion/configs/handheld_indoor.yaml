@@ -7,10 +7,11 @@ dataset: ../../../data/demos_indoor.h5
 output_dir: ../../../runs/train/handheld_indoor
 seed: 0
 max_demos: 80
-steps: 5000
-# stop_at: 3000 would stop on the way down this schedule (a first checkpoint
-# had 72% success there); the committed one ran all 5000 steps (82%). Raising
-# `steps` and resuming from train_state.pt trains further (on the stretched schedule).
+steps: 6000
+# The committed checkpoint ran all 6000 steps (54 min on one core of this
+# 2-core machine while two other trainings shared it). stop_at: N stops on the
+# way down this schedule; raising `steps` and resuming from train_state.pt
+# trains further (on the stretched schedule).
 batch_size: 64
 lr: 5.0e-4
 weight_decay: 1.0e-6
@@ -18,6 +19,9 @@ warmup_steps: 300
 ema_power: 0.75
 checkpoint_every: 250
 log_every: 10
+# UMI's colour augmentation (torchvision ColorJitter ranges): the outdoor
+# field is lit by a low warm sun, the lab by four even lamps.
+color_jitter: {brightness: 0.3, contrast: 0.4, saturation: 0.5, hue: 0.08}
 threads: 1   # 2 threads ran 3x slower while other builds loaded the machine (OpenMP spin-waits)
 resume: true
 model:
