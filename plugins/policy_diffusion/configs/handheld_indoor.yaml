@@ -8,7 +8,7 @@ output_dir: ../../../runs/train/handheld_indoor
 seed: 0
 max_demos: 80
 steps: 6000
-# The committed checkpoint ran all 6000 steps (54 min on one core of this
+# The committed checkpoint ran all 6000 steps (68 min on one core of this
 # 2-core machine while two other trainings shared it). stop_at: N stops on the
 # way down this schedule; raising `steps` and resuming from train_state.pt
 # trains further (on the stretched schedule).
@@ -31,6 +31,7 @@ model:
   image_size: [96, 96]
   crop: 88
   encoder_channels: [16, 32, 64, 64]
+  keypoints: 32   # robomimic-style keypoint maps with a learnt temperature
   image_feature_dim: 64
   down_dims: [64, 128, 256]
   kernel_size: 5
