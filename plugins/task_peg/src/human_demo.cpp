@@ -17,6 +17,18 @@ Eigen::Isometry3d blend(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, 
   return T;
 }
 
+// Moves T by three sinusoids per axis (x, y, z, rx, ry, rz) at time s since
+// the start: position amplitude `pos`, angle amplitude `ang` per sinusoid.
+void add_sinusoids(Eigen::Isometry3d& T, const std::array<std::array<double, 3>, 6>& freq,
+                   const std::array<std::array<double, 3>, 6>& phase, double s, double pos,
+                   double ang) {
+  Eigen::Matrix<double, 6, 1> n = Eigen::Matrix<double, 6, 1>::Zero();
+  for (int a = 0; a < 6; ++a)
+    for (int k = 0; k < 3; ++k) n(a) += std::sin(2.0 * M_PI * freq[a][k] * s + phase[a][k]);
+  T.translation() += pos * n.head<3>();
+  T.linear() = math::so3_exp(ang * n.tail<3>()) * T.linear();
+}
+
 }  // namespace
 
 HumanDemonstration::HumanDemonstration(const HumanDemoParams& p, Rng& rng, double t0,
@@ -108,13 +120,8 @@ Eigen::Isometry3d HumanDemonstration::at(double t) const {
     w = 0.0;
   else if (t > t_reach_end_)
     w *= 0.5 * (1.0 + std::cos(M_PI * (t - t_reach_end_) / (t_align_end_ - t_reach_end_)));
-  if (w <= 0.0) return T;
-  Eigen::Matrix<double, 6, 1> n = Eigen::Matrix<double, 6, 1>::Zero();
-  for (int a = 0; a < 6; ++a)
-    for (int k = 0; k < 3; ++k)
-      n(a) += std::sin(2.0 * M_PI * wobble_freq_[a][k] * (t - t0_) + wobble_phase_[a][k]);
-  T.translation() += w * wobble_ * n.head<3>();
-  T.linear() = math::so3_exp(w * wobble_angle_ * n.tail<3>()) * T.linear();
+  if (w > 0.0)
+    add_sinusoids(T, wobble_freq_, wobble_phase_, t - t0_, w * wobble_, w * wobble_angle_);
   return T;
 }
 
@@ -124,13 +131,7 @@ Eigen::Isometry3d HumanDemonstration::intended(double t) const {
   // is smaller while pushing into the hole.
   double scale = std::clamp((t - t0_) / 0.5, 0.0, 1.0);
   if (t >= t_insert_start_) scale *= insert_scale_;
-  if (scale <= 0) return T;
-  Eigen::Matrix<double, 6, 1> n = Eigen::Matrix<double, 6, 1>::Zero();
-  for (int a = 0; a < 6; ++a)
-    for (int k = 0; k < 3; ++k)
-      n(a) += std::sin(2.0 * M_PI * freq_[a][k] * (t - t0_) + phase_[a][k]);
-  T.translation() += scale * tremor_ * n.head<3>();
-  T.linear() = math::so3_exp(scale * tremor_angle_ * n.tail<3>()) * T.linear();
+  if (scale > 0) add_sinusoids(T, freq_, phase_, t - t0_, scale * tremor_, scale * tremor_angle_);
   return T;
 }
 
