@@ -98,12 +98,12 @@ TrainConfig load_train_config(const std::string& path) {
     r.get(j, "contrast", cj.contrast, "color_jitter.");
     r.get(j, "saturation", cj.saturation, "color_jitter.");
     r.get(j, "hue", cj.hue, "color_jitter.");
-    for (const char* k : {"brightness", "contrast", "saturation"}) {
-      const double v = j[k] ? j[k].as<double>() : 0.0;
+    for (const auto& [k, v] : {std::pair<const char*, double>{"brightness", cj.brightness},
+                               {"contrast", cj.contrast},
+                               {"saturation", cj.saturation}})
       if (!(v >= 0.0 && v <= 10.0))
         r.fail(j[k], std::string("color_jitter.") + k,
                "must be in [0, 10] (factors are drawn from [max(0, 1 - x), 1 + x])");
-    }
     if (!(cj.hue >= 0.0 && cj.hue <= 0.5))
       r.fail(j["hue"], "color_jitter.hue", "must be in [0, 0.5] (a fraction of a full turn)");
   }

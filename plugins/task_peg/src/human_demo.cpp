@@ -17,11 +17,21 @@ Eigen::Isometry3d blend(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, 
   return T;
 }
 
+using Sinusoids = std::array<std::array<double, 3>, 6>;
+
+// Three sinusoids per axis: frequencies uniform in [f_lo, f_hi] Hz (all
+// drawn first), then phases uniform in [0, 2 pi).
+void draw_sinusoids(Rng& rng, double f_lo, double f_hi, Sinusoids& freq, Sinusoids& phase) {
+  for (auto& f : freq)
+    for (double& v : f) v = rng.uniform(f_lo, f_hi);
+  for (auto& f : phase)
+    for (double& v : f) v = rng.uniform(0.0, 2.0 * M_PI);
+}
+
 // Moves T by three sinusoids per axis (x, y, z, rx, ry, rz) at time s since
 // the start: position amplitude `pos`, angle amplitude `ang` per sinusoid.
-void add_sinusoids(Eigen::Isometry3d& T, const std::array<std::array<double, 3>, 6>& freq,
-                   const std::array<std::array<double, 3>, 6>& phase, double s, double pos,
-                   double ang) {
+void add_sinusoids(Eigen::Isometry3d& T, const Sinusoids& freq, const Sinusoids& phase, double s,
+                   double pos, double ang) {
   Eigen::Matrix<double, 6, 1> n = Eigen::Matrix<double, 6, 1>::Zero();
   for (int a = 0; a < 6; ++a)
     for (int k = 0; k < 3; ++k) n(a) += std::sin(2.0 * M_PI * freq[a][k] * s + phase[a][k]);
@@ -59,18 +69,12 @@ HumanDemonstration::HumanDemonstration(const HumanDemoParams& p, Rng& rng, doubl
                                 rng.normal(0, p.aim_angle_sigma));
   const double bow = rng.uniform(0.0, p.bow_max);
   const double bow_dir = rng.uniform(0.0, 2.0 * M_PI);
-  for (auto& f : freq_)
-    for (double& v : f) v = rng.uniform(0.5, 3.0);
-  for (auto& f : phase_)
-    for (double& v : f) v = rng.uniform(0.0, 2.0 * M_PI);
+  draw_sinusoids(rng, 0.5, 3.0, freq_, phase_);
   tremor_ = p.tremor / std::sqrt(3.0);
   tremor_angle_ = p.tremor_angle / std::sqrt(3.0);
   insert_scale_ = p.tremor_insert_scale;
   if (p.wobble > 0.0 || p.wobble_angle > 0.0) {  // drawn last: without it, nothing changes
-    for (auto& f : wobble_freq_)
-      for (double& v : f) v = rng.uniform(0.2, 0.8);
-    for (auto& f : wobble_phase_)
-      for (double& v : f) v = rng.uniform(0.0, 2.0 * M_PI);
+    draw_sinusoids(rng, 0.2, 0.8, wobble_freq_, wobble_phase_);
     wobble_ = p.wobble / std::sqrt(3.0);
     wobble_angle_ = p.wobble_angle / std::sqrt(3.0);
   }
