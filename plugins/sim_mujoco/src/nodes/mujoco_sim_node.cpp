@@ -47,6 +47,13 @@ class MujocoSim final : public Node {
     s.param("camera_rate", 15.0, "camera frame rate").unit("Hz").range(0.1, 120);
     s.param("lidar_rate", 10.0, "LiDAR scan rate").unit("Hz").range(0.1, 50);
     s.param("imu_rate", 200.0, "IMU rate").unit("Hz").range(1, 1000);
+    s.param("imu_noise_scale", 1.0,
+            "scales the IMU's white noise and bias random walks (BMI088 values); 0: none")
+        .range(0.0, 100.0);
+    s.param("imu_bias_scale", 1.0,
+            "scales the IMU's turn-on biases (0.1 deg/s, 5 mg per axis); 0: none. Both 0: an "
+            "ideal IMU, to tell an estimator's own errors from its sensors'")
+        .range(0.0, 100.0);
     s.param("mocap_rate", 100.0, "motion-capture rate").unit("Hz").range(1, 1000);
     s.param("mocap_latency", 0.01, "motion-capture latency").unit("s").range(0, 1);
     s.param("wind", "auto", "wind: auto (outdoor only), on or off").choices({"auto", "on", "off"});
@@ -75,6 +82,16 @@ class MujocoSim final : public Node {
     c.sensors.camera.rate = param<double>("camera_rate");
     c.sensors.lidar.rate = param<double>("lidar_rate");
     c.sensors.imu.rate = param<double>("imu_rate");
+    {
+      ImuNoiseParams& n = c.sensors.imu;
+      const double k = param<double>("imu_noise_scale"), b = param<double>("imu_bias_scale");
+      n.gyro_noise_density *= k;
+      n.accel_noise_density *= k;
+      n.gyro_bias_random_walk *= k;
+      n.accel_bias_random_walk *= k;
+      n.gyro_turn_on_bias *= b;
+      n.accel_turn_on_bias *= b;
+    }
     c.sensors.mocap.rate = param<double>("mocap_rate");
     c.sensors.mocap.latency = param<double>("mocap_latency");
     const std::string wind = param<std::string>("wind");
