@@ -26,6 +26,7 @@ LioFilter::LioFilter(const LioOptions& o)
           "match.num_neighbours", "must be in [3, 8]");
   require(o.match.max_iterations >= 1, "match.max_iterations", "must be >= 1");
   require(o.match.point_noise > 0, "match.point_noise", "must be > 0 m");
+  require(o.match.plane_fit_noise >= 0, "match.plane_fit_noise", "must be >= 0");
   require(o.max_scan_points > 0, "max_scan_points", "must be > 0");
   imu_.reserve(1024);
   for (auto& s : scans_) {

@@ -102,9 +102,13 @@ class LioEstimator final : public Node {
     s.param("max_residual", d.match.max_residual, "point-to-plane outlier gate")
         .unit("m")
         .range(1e-3, 10);
-    s.param("point_noise", d.match.point_noise, "std of one point-to-plane residual")
+    s.param("point_noise", d.match.point_noise, "std of one point-to-plane residual on an exact plane")
         .unit("m")
         .range(1e-4, 1);
+    s.param("plane_fit_noise", d.match.plane_fit_noise,
+            "a residual's variance is point_noise^2 + this x its plane fit's mean squared "
+            "distance (curved patches count less); 0: all equal")
+        .range(0, 1000);
     s.param("max_iterations", d.match.max_iterations, "IEKF iterations per scan").range(1, 50);
     s.param("min_matched_points", d.match.min_matched_points,
             "fewer matched points: the scan is not used and the state is flagged unreliable")
@@ -161,6 +165,7 @@ class LioEstimator final : public Node {
     o.match.plane_threshold = param<double>("plane_threshold");
     o.match.max_residual = param<double>("max_residual");
     o.match.point_noise = param<double>("point_noise");
+    o.match.plane_fit_noise = param<double>("plane_fit_noise");
     o.match.max_iterations = param<int>("max_iterations");
     o.match.min_matched_points = param<int>("min_matched_points");
     o.match.degeneracy_threshold = param<double>("degeneracy_threshold");

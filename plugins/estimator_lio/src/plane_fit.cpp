@@ -22,6 +22,7 @@ Plane fit_plane(const Eigen::Vector3f* points, int count, double max_point_dista
   if (es.eigenvalues()(1) < 1e-6) return pl;
   pl.n = es.eigenvectors().col(0).normalized();
   pl.d = -pl.n.dot(c);
+  pl.mean_sq_distance = std::max(es.eigenvalues()(0), 0.0);
   for (int i = 0; i < count; ++i)
     pl.max_distance = std::max(pl.max_distance, std::abs(pl.distance(points[i].cast<double>())));
   pl.valid = pl.n.allFinite() && pl.max_distance <= max_point_distance;

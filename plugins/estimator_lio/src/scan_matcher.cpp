@@ -3,11 +3,17 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 
 #include "amflow/lio/plane_fit.hpp"
 
 namespace amflow::lio {
+
+double residual_weight(const Plane& plane, const MatchOptions& o) {
+  const double s2 = o.point_noise * o.point_noise;
+  return s2 / (s2 + o.plane_fit_noise * plane.mean_sq_distance);
+}
 
 int PointToPlane::linearize(const State& x, const std::vector<Eigen::Vector3f>& pts,
                             const VoxelMap& map, const MatchOptions& o, int cols,
@@ -32,6 +38,7 @@ int PointToPlane::linearize(const State& x, const std::vector<Eigen::Vector3f>& 
     if (!plane.valid) continue;
     const double r = plane.distance(p_W);
     if (std::abs(r) > o.max_residual) continue;
+    const double wi = residual_weight(plane, o);
     const Eigen::Vector3d p_I = x.R_IL * p_L + x.t_IL;
     const Eigen::Vector3d nb_I = x.R.transpose() * plane.n;  // normal in the IMU frame
     h.segment<3>(idx::kRot) = p_I.cross(nb_I);
@@ -40,8 +47,8 @@ int PointToPlane::linearize(const State& x, const std::vector<Eigen::Vector3f>& 
       h.segment<3>(idx::kExtRot) = p_L.cross(x.R_IL.transpose() * nb_I);
       h.segment<3>(idx::kExtPos) = nb_I;
     }
-    HtH.topLeftCorner(cols, cols).noalias() += h.head(cols) * h.head(cols).transpose();
-    Htr.head(cols) += h.head(cols) * r;
+    HtH.topLeftCorner(cols, cols).noalias() += wi * h.head(cols) * h.head(cols).transpose();
+    Htr.head(cols) += wi * h.head(cols) * r;
     info.noalias() += h.head<6>() * h.head<6>().transpose();
     r2 += r * r;
     range2 += p_I.squaredNorm();

@@ -120,4 +120,12 @@ TEST(LioFilter, RejectsInvalidOptionsByName) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("scan_leaf"), std::string::npos) << e.what();
   }
+  o = LioOptions{};
+  o.match.plane_fit_noise = -1.0;
+  try {
+    LioFilter f(o);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("plane_fit_noise"), std::string::npos) << e.what();
+  }
 }

@@ -1,6 +1,7 @@
 // The IEKF scan-to-map update on synthetic scenes with exact geometry: from
 // a prior 15 cm and 2 degrees off it converges to the true pose; over a bare
-// floor it flags the three unobservable directions as degenerate.
+// floor it flags the three unobservable directions as degenerate; a residual
+// counts less the worse its plane fits its neighbours.
 #include <gtest/gtest.h>
 
 #include "amflow/lio/registration.hpp"
@@ -98,4 +99,15 @@ TEST(Registration, SharesTheUpdateAndAlignsAScanFromFarther) {
   const RegistrationResult r = register_scan(map, scan, init, o);
   EXPECT_LT((r.map_T_scan.translation() - p_true).norm(), 0.005);
   EXPECT_LT(so3_log(R_true.transpose() * r.map_T_scan.linear()).norm() * 180 / M_PI, 0.05);
+}
+
+TEST(Iekf, ResidualWeightFallsWithThePlaneFitsSpread) {
+  MatchOptions o;  // point_noise 0.03 m
+  o.plane_fit_noise = 3.0;
+  Plane exact, rough;
+  rough.mean_sq_distance = 0.03 * 0.03;  // neighbours one point_noise off their plane
+  EXPECT_DOUBLE_EQ(residual_weight(exact, o), 1.0);
+  EXPECT_NEAR(residual_weight(rough, o), 1.0 / (1.0 + 3.0), 1e-12);
+  o.plane_fit_noise = 0.0;
+  EXPECT_DOUBLE_EQ(residual_weight(rough, o), 1.0);
 }

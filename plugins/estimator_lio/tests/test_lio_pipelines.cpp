@@ -1,7 +1,8 @@
 // The LIO node through the real loader and engine against the simulator's
 // ground truth: a hover (1 s relative error), a short flight around the
 // structures (drift, ATE), and a run out to the open field corner (flagged
-// degenerate, error bounded, no NaN). The full 2-minute flight is
+// degenerate, error bounded, no NaN), and a hover with an ideal IMU that
+// isolates the scan matching's own error. The full 2-minute flight is
 // pipelines/lio_outdoor_flight.yaml (numbers in docs/estimation.md).
 #include <gtest/gtest.h>
 
@@ -10,14 +11,18 @@
 using namespace amflow;
 
 namespace {
-std::string pipeline(double duration, const std::string& waypoints) {
+// `sim_params`, `lio_params`: extra "key: value" entries of those nodes.
+std::string pipeline(double duration, const std::string& waypoints,
+                     const std::string& sim_params = "", const std::string& lio_params = "") {
   return R"(amflow: 1
 plugins: [sim_mujoco, estimator_lio, controller_ik, eval_odometry]
 clock: { duration: )" +
          std::to_string(duration) + R"(, seed: 1 }
 nodes:
-  sim: { type: mujoco_sim, params: { world: outdoor_field, randomize: false, enable_camera: false } }
-  lio: { type: lio_estimator, trigger: imu }
+  sim: { type: mujoco_sim, params: { world: outdoor_field, randomize: false, enable_camera: false)" +
+         sim_params + R"( } }
+  lio: { type: lio_estimator, trigger: imu, params: { )" +
+         lio_params + R"( } }
   path:
     type: trajectory_generator
     params: { start_time: 3.0, dwell: 3.0, waypoints: [)" +
@@ -78,4 +83,24 @@ TEST(LioPipeline, FlagsTheOpenFieldAsDegenerateWithoutDiverging) {
   EXPECT_GT(m.at("distance_m"), 40.0);
   EXPECT_LT(m.at("ate_max_m"), 0.015 * m.at("distance_m"));
   EXPECT_LT(m.at("max_yaw_error_deg"), 1.0);
+}
+
+TEST(LioPipeline, WeightingResidualsByThePlaneFitHalvesTheScanMatchingError) {
+  // Ideal IMU (no noise, no bias), at rest on the stand for 1 s, then 19 s
+  // of hover: what is left is the scan matching's own error. Planes fitted
+  // across curved or broken patches (trunks, crowns, poles, edges) are off
+  // for the points matched to them; counting those residuals for less
+  // (plane_fit_noise) keeps the map from creeping (measured on seeds 1-3 of
+  // a 30 s hover: ATE 2.2-2.8 cm unweighted, 0.8-1.2 cm weighted).
+  auto hover = [](double plane_fit_noise) {
+    auto l = test::load_text(pipeline(20.0, "0.1, 0.0, 1.45, 0.0,  0.1, 0.0, 1.45, 0.0",
+                                      ", stand_time: 1.0, imu_noise_scale: 0.0, imu_bias_scale: 0.0",
+                                      "plane_fit_noise: " + std::to_string(plane_fit_noise)));
+    const RunResult r = l->run();
+    EXPECT_EQ(r.status, RunStatus::kCompleted) << r.message;
+    return r.metrics.at("ate_rmse_m");
+  };
+  const double plain = hover(0.0), weighted = hover(3.0);
+  EXPECT_GT(plain, 0.015) << "the unweighted matching should show its bias here";
+  EXPECT_LT(weighted, 0.6 * plain) << "plain " << plain;
 }

@@ -158,3 +158,15 @@ TEST(PlaneFit, RejectsPointsOffThePlaneAndCollinearPoints) {
   Eigen::Vector3f line[4] = {{0, 0, 0}, {1, 1, 1}, {2, 2, 2}, {3, 3, 3}};
   EXPECT_FALSE(fit_plane(line, 4, 0.1).valid);
 }
+
+TEST(PlaneFit, ReportsTheMeanSquaredDistanceOfItsPoints) {
+  // Corners of the unit square alternately 2 cm above and below z = 0: by
+  // symmetry the fit is z = 0 and every point is 2 cm from it.
+  const float e = 0.02f;
+  Eigen::Vector3f pts[4] = {{0, 0, e}, {1, 0, -e}, {0, 1, -e}, {1, 1, e}};
+  const Plane pl = fit_plane(pts, 4, 0.1);
+  ASSERT_TRUE(pl.valid);
+  EXPECT_NEAR(std::abs(pl.n.z()), 1.0, 1e-9);
+  EXPECT_NEAR(pl.mean_sq_distance, double(e) * e, 1e-9);
+  EXPECT_NEAR(pl.max_distance, e, 1e-7);
+}

@@ -12,6 +12,7 @@ struct Plane {
   Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
   double d = 0.0;
   double max_distance = 0.0;  ///< largest |n . x_i + d| over the fitted points, m
+  double mean_sq_distance = 0.0;  ///< mean of (n . x_i + d)^2 over the fitted points, m^2
   bool valid = false;
   double distance(const Eigen::Vector3d& x) const { return n.dot(x) + d; }
 };

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "amflow/lio/plane_fit.hpp"
 #include "amflow/lio/state.hpp"
 #include "amflow/lio/voxel_map.hpp"
 
@@ -17,7 +18,16 @@ struct MatchOptions {
   double max_neighbour_distance = 1.0;  ///< m, k-NN search radius
   double plane_threshold = 0.1;         ///< m, every neighbour within this of the plane
   double max_residual = 0.5;            ///< m, larger point-to-plane distances are outliers
-  double point_noise = 0.03;            ///< m, std of one residual
+  double point_noise = 0.03;            ///< m, std of one residual on an exact plane
+  /// Each residual's variance is point_noise^2 + plane_fit_noise * (the mean
+  /// squared distance of its neighbours from their fitted plane): a plane
+  /// fitted across a curved patch (a trunk, a pole, a crown) is biased for
+  /// a point elsewhere on that patch, and counts for less. 0 (default):
+  /// every matched point counts the same, as in FAST-LIO2. With an ideal IMU
+  /// 3 halves the hover error in the outdoor field; with the realistic one
+  /// it changed neither the flights nor the task measurably
+  /// (docs/estimation.md), so it is not on by default.
+  double plane_fit_noise = 0.0;
   int max_iterations = 4;
   double convergence = 1e-3;  ///< stop when every |dx| entry (rad, m, m/s) is below
   int min_matched_points = 50;
@@ -43,14 +53,21 @@ struct UpdateSummary {
   bool degenerate = false;
 };
 
+/// The weight (<= 1) of a point-to-plane residual relative to one on an
+/// exact plane: point_noise^2 / (point_noise^2 + plane_fit_noise *
+/// plane.mean_sq_distance). @note real-time safe.
+double residual_weight(const Plane& plane, const MatchOptions& o);
+
 /// Accumulates H^T H and H^T r of the point-to-plane residuals of LiDAR
 /// points `pts` (LiDAR frame) at the state x, without storing H.
 class PointToPlane {
  public:
   /// Returns the number of matched points. `HtH` and `Htr` are over the
   /// first `cols` error-state entries (6: pose; 12: pose and extrinsic),
-  /// unweighted; `sum_r2` the squared residual sum; `pose_info` J^T J of
-  /// the pose with the rotation columns scaled as in UpdateSummary.
+  /// each residual weighted by residual_weight() (not yet by 1 /
+  /// point_noise^2); `sum_r2` the unweighted squared residual sum;
+  /// `pose_info` J^T J of the pose, unweighted (matched unit normals), with
+  /// the rotation columns scaled as in UpdateSummary.
   /// @note real-time safe.
   int linearize(const State& x, const std::vector<Eigen::Vector3f>& pts, const VoxelMap& map,
                 const MatchOptions& o, int cols, Eigen::Matrix<double, 12, 12>& HtH,
