@@ -75,6 +75,10 @@ HandheldSimulator::HandheldSimulator(const HandheldConfig& cfg)
                             layout_.q_arm.data());
   const std::string xml = build_handheld_xml(cfg, layout_, ee0_);
   m_ = compile_mjcf(xml, "the handheld scene assembled for world '" + cfg.scene.world + "'");
+  {
+    Rng light_rng(Rng::derive_seed(cfg.seed, "sim.lighting"));
+    randomize_lighting(m_.get(), cfg.scene.lighting, light_rng);
+  }
   d_.reset(mj_makeData(m_.get()));
   detector_ =
       task::InsertionDetector(layout_.hole_center, layout_.hole_axis,

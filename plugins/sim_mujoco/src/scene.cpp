@@ -203,6 +203,41 @@ SceneLayout sample_layout(const SceneConfig& cfg, Rng& rng) {
   return l;
 }
 
+void randomize_lighting(mjModel* m, const LightingRanges& r, Rng& rng) {
+  if (!r.enabled || m == nullptr) return;
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  const double gain = rng.uniform(r.intensity_min, r.intensity_max);
+  const double t = rng.uniform(-r.tint, r.tint);
+  const double tint[3] = {1.0 + t, 1.0, 1.0 - t};
+  auto scale = [&](float* rgb, double k) {
+    for (int c = 0; c < 3; ++c)
+      rgb[c] = static_cast<float>(std::clamp(rgb[c] * k * gain * tint[c], 0.0, 1.0));
+  };
+  // The draws are made in a fixed order whatever the world, so a seed's
+  // lighting depends only on the seed and the world's number of lights.
+  const int key = m->nlight > 0 ? static_cast<int>(rng.uniform_int(0, m->nlight - 1)) : -1;
+  const double azimuth = rng.uniform(0.0, 360.0) * kDeg;
+  const double elevation =
+      rng.uniform(r.key_elevation_min_deg, r.key_elevation_max_deg) * kDeg;
+  const double key_gain = rng.uniform(1.0, r.key_gain_max);
+  const double ambient = rng.uniform(0.0, r.ambient_max);
+  for (int i = 0; i < m->nlight; ++i) {
+    const double other_gain = rng.uniform(r.other_gain_min, 1.0);
+    if (i == key) {
+      // The light shines *towards* dir: down from the drawn elevation.
+      m->light_dir[3 * i + 0] = static_cast<mjtNum>(-std::cos(elevation) * std::cos(azimuth));
+      m->light_dir[3 * i + 1] = static_cast<mjtNum>(-std::cos(elevation) * std::sin(azimuth));
+      m->light_dir[3 * i + 2] = static_cast<mjtNum>(-std::sin(elevation));
+      for (int c = 0; c < 3; ++c) m->light_dir0[3 * i + c] = m->light_dir[3 * i + c];
+      scale(m->light_diffuse + 3 * i, key_gain);
+      for (int c = 0; c < 3; ++c) m->light_ambient[3 * i + c] = static_cast<float>(ambient);
+    } else {
+      scale(m->light_diffuse + 3 * i, other_gain);
+    }
+  }
+  scale(m->vis.headlight.diffuse, rng.uniform(r.other_gain_min, 1.0));
+}
+
 std::string world_mjcf(const SceneConfig& cfg) {
   const auto& worlds = world_names();
   if (std::find(worlds.begin(), worlds.end(), cfg.world) == worlds.end()) {

@@ -47,6 +47,10 @@ Simulator::Simulator(const SimConfig& cfg)
       encoders_(cfg.sensors.encoders, stream(cfg, "sim.encoders")),
       detector_(layout_.hole_center, layout_.hole_axis, 0.5 * cfg.scene.task.hole_diameter,
                 cfg.scene.task.success_depth) {
+  {
+    Rng light_rng(stream(cfg, "sim.lighting"));
+    randomize_lighting(m_.get(), cfg.scene.lighting, light_rng);
+  }
   const mjModel* m = m_.get();
   base_body_ = require_id(m, mjOBJ_BODY, names::kBase);
   ee_site_ = require_id(m, mjOBJ_SITE, names::kEeSite);

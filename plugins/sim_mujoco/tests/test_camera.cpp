@@ -77,3 +77,34 @@ TEST(SimCamera, SimulatorPublishesFramesAtTheConfiguredRate) {
   for (int i = 0; i < 1000; ++i) frames += sim->step().camera_new ? 1 : 0;
   EXPECT_EQ(frames, 15);  // 15 Hz over 1 s
 }
+
+TEST(SimCamera, LightingRandomisationChangesTheImageNotTheScene) {
+  auto make_lit = [](bool randomized) -> std::unique_ptr<Simulator> {
+    SimConfig c;
+    c.seed = 1;
+    c.sensors.enable_lidar = false;
+    c.scene.lighting.enabled = randomized;
+    try {
+      return std::make_unique<Simulator>(c);
+    } catch (const std::runtime_error& e) {
+      if (std::string(e.what()).find("GL context") != std::string::npos) return nullptr;
+      throw;
+    }
+  };
+  auto plain = make_lit(false);
+  if (!plain) GTEST_SKIP() << "no OSMesa GL context can be created on this machine";
+  auto lit = make_lit(true), lit2 = make_lit(true);
+  const Eigen::Vector3d p(0.2, 0.0, 1.5);
+  const auto& q = plain->layout().q_arm;
+  msgs::Image a, b, b2;
+  for (auto* s : {plain.get(), lit.get(), lit2.get()})
+    s->set_kinematic_state(p, Eigen::Quaterniond::Identity(), q);
+  plain->camera()->render(plain->data(), Time{}, a);
+  lit->camera()->render(lit->data(), Time{}, b);
+  lit2->camera()->render(lit2->data(), Time{}, b2);
+  EXPECT_GT(mean_abs_diff(a, b), 2.0);    // another light: another image
+  EXPECT_EQ(mean_abs_diff(b, b2), 0.0);   // seeded: the same one again
+  EXPECT_GT(pixel_std(b), 5.0);           // still a lit scene, not a blank frame
+  // Only the lights changed: the layout (hole, start pose) is the seed's own.
+  EXPECT_EQ(lit->layout().hole_center, plain->layout().hole_center);
+}

@@ -2,9 +2,11 @@
 // the brief's design envelope, and bad inputs give located errors.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <vector>
 
 #include "amflow/arm/arm_description.hpp"
 #include "amflow/math/rotation.hpp"
@@ -132,4 +134,55 @@ TEST(SimScene, VehicleIsBalancedOverTheRotorCentreAtTheNominalArmPose) {
   // Within 1 mm: the gripper parts are lumped at the EE for the balance.
   EXPECT_NEAR(com.x(), 0.0, 1e-3);
   EXPECT_NEAR(com.y(), 0.0, 1e-3);
+}
+
+TEST(SimScene, LightingRandomisationIsSeededBoundedAndOffByDefault) {
+  const SceneConfig base = quiet_config().scene;
+  auto lights = [](const mjModel* m) {
+    std::vector<double> v;
+    for (int i = 0; i < 3 * m->nlight; ++i) {
+      v.push_back(m->light_dir[i]);
+      v.push_back(m->light_diffuse[i]);
+    }
+    for (int c = 0; c < 3; ++c) v.push_back(m->vis.headlight.diffuse[c]);
+    return v;
+  };
+  SimConfig off = quiet_config();
+  const std::vector<double> nominal = lights(Simulator(off).model());
+  off.seed = 99;
+  EXPECT_EQ(lights(Simulator(off).model()), nominal);  // off: the world's own lights
+  SimConfig on = quiet_config();
+  on.scene.lighting.enabled = true;
+  on.seed = 5;
+  const Simulator a(on), a2(on);
+  on.seed = 6;
+  const Simulator b(on);
+  EXPECT_EQ(lights(a.model()), lights(a2.model()));  // same seed, same lights
+  EXPECT_NE(lights(a.model()), lights(b.model()));
+  EXPECT_NE(lights(a.model()), nominal);
+  // Exactly one light was re-aimed per seed: the key, from above the
+  // horizon within the elevation range; every diffuse stays in [0, 1].
+  const LightingRanges& r = base.lighting;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    on.seed = seed;
+    const Simulator s(on);
+    const mjModel* m = s.model();
+    int reaimed = 0;
+    for (int i = 0; i < m->nlight; ++i) {
+      const Eigen::Vector3d d(m->light_dir[3 * i], m->light_dir[3 * i + 1], m->light_dir[3 * i + 2]);
+      const Eigen::Vector3d d0(nominal[6 * i], nominal[6 * i + 2], nominal[6 * i + 4]);
+      if ((d - d0).norm() > 1e-9) {
+        ++reaimed;
+        EXPECT_NEAR(d.norm(), 1.0, 1e-9);
+        const double elevation = std::asin(-d.z()) * 180.0 / M_PI;
+        EXPECT_GE(elevation, r.key_elevation_min_deg - 1e-9);
+        EXPECT_LE(elevation, r.key_elevation_max_deg + 1e-9);
+      }
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_GE(m->light_diffuse[3 * i + c], 0.0f);
+        EXPECT_LE(m->light_diffuse[3 * i + c], 1.0f);
+      }
+    }
+    EXPECT_EQ(reaimed, 1) << "seed " << seed;
+  }
 }

@@ -46,6 +46,9 @@ class HandheldSim final : public Node {
         .unit("s")
         .range(0.002, 1.0);
     s.param("randomize", true, "randomise the hole and the initial EE pose from the run seed");
+    s.param("light_randomization", false,
+            "randomise the lighting from the run seed (a key light from a random direction, "
+            "brightness, colour temperature): domain randomisation for vision policies");
   }
 
   void configure() override {
@@ -56,6 +59,7 @@ class HandheldSim final : public Node {
       c.scene.models_dir = context().resolve_path("models_dir");
     c.scene.timestep = param<double>("timestep");
     c.scene.randomize = param<bool>("randomize");
+    c.scene.lighting.enabled = param<bool>("light_randomization");
     c.enable_camera = param<bool>("enable_camera");
     c.camera.width = param<int>("camera_width");
     c.camera.height = param<int>("camera_height");

@@ -58,6 +58,9 @@ class MujocoSim final : public Node {
     s.param("mocap_latency", 0.01, "motion-capture latency").unit("s").range(0, 1);
     s.param("wind", "auto", "wind: auto (outdoor only), on or off").choices({"auto", "on", "off"});
     s.param("randomize", true, "randomise hole, initial pose and arm pose from the run seed");
+    s.param("light_randomization", false,
+            "randomise the lighting from the run seed (a key light from a random direction, "
+            "brightness, colour temperature): domain randomisation for vision policies");
     s.param("stand_time", 0.0,
             "the vehicle rests on its launch stand this long at the start (pose held, IMU at "
             "rest), and with a value > 0 until the first command too: an estimator can align "
@@ -74,6 +77,7 @@ class MujocoSim final : public Node {
       c.scene.models_dir = context().resolve_path("models_dir");
     c.scene.timestep = param<double>("timestep");
     c.scene.randomize = param<bool>("randomize");
+    c.scene.lighting.enabled = param<bool>("light_randomization");
     c.stand_time = param<double>("stand_time");
     c.sensors.enable_lidar = param<bool>("enable_lidar");
     c.sensors.enable_camera = param<bool>("enable_camera");

@@ -84,6 +84,33 @@ struct RandomizationRanges {
   double dq = 0.15;
 };
 
+/// Lighting randomisation, a domain randomisation for vision policies (off by
+/// default): per seed, one of the world's lights becomes the key light from a
+/// random direction, the others dim, and the whole scene's brightness and
+/// colour temperature change. Demonstrations recorded under it teach a policy
+/// that the rim's shading moves with the light (the outdoor field's single
+/// low sun is unlike the lab's four even lamps). Uniform ranges.
+struct LightingRanges {
+  bool enabled = false;
+  /// Every light's diffuse colour, the headlight's too, times one factor.
+  double intensity_min = 0.6, intensity_max = 1.4;
+  /// The key light's diffuse times U[1, key_gain_max]; every other light's
+  /// times U[other_gain_min, 1].
+  double key_gain_max = 2.0;
+  double other_gain_min = 0.2;
+  /// The key light's direction: elevation above the horizon (deg), any azimuth.
+  double key_elevation_min_deg = 15.0, key_elevation_max_deg = 75.0;
+  /// Colour temperature: red times (1 + t), blue times (1 - t), t in +/-tint.
+  double tint = 0.15;
+  /// The key light's ambient term, U[0, ambient_max] per channel (grey).
+  double ambient_max = 0.15;
+};
+
+/// Applies one draw of `r` from `rng` to `m`'s lights and headlight (a
+/// rendering change only: no body, geom or dynamics changes). Does nothing if
+/// !r.enabled.
+void randomize_lighting(mjModel* m, const LightingRanges& r, Rng& rng);
+
 /// What to assemble.
 struct SceneConfig {
   std::string world = "indoor";  ///< one of world_names()
@@ -93,6 +120,7 @@ struct SceneConfig {
   TaskGeometry task;
   RandomizationRanges ranges;
   bool randomize = true;    ///< false: the nominal layout
+  LightingRanges lighting;  ///< applied from the stream "sim.lighting"
   double timestep = 0.001;  ///< physics step, s
 };
 
