@@ -76,5 +76,31 @@ TEST(ForceObserver, OffStaysZero) {
   EXPECT_EQ(obs.estimate(), Eigen::Vector3d::Zero());
 }
 
+TEST(ForceObserver, PausedUpdatesKeepTheEstimateAndResumeFromFreshSamples) {
+  // While paused (a contact explains the motion) the estimate holds; on
+  // resuming, the first difference uses the last paused sample, not the one
+  // before the pause (which would see the whole pause's motion at once).
+  ForceDisturbanceObserver obs(2.0, 0.2, Eigen::Vector3d::Constant(10.0));
+  const Eigen::Vector3d d(1.0, 0.0, -0.5);
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  const double h = 0.01;
+  int k = 0;
+  // Sample k's velocity comes from the acceleration acting since sample k-1.
+  auto sample = [&](const Eigen::Vector3d& accel, bool integrate) {
+    if (k > 0) v += accel * h;
+    obs.update(k * h, v, Eigen::Vector3d::Zero(), integrate);
+    ++k;
+  };
+  while (k < 300) sample(d / 2.0, true);
+  const Eigen::Vector3d learnt = obs.estimate();
+  EXPECT_LT((learnt - d).norm(), 1e-6);
+  // Paused: the vehicle is pushed hard (10 m/s^2) and its force says nothing.
+  while (k < 400) sample(Eigen::Vector3d(10.0, 0, 0), false);
+  EXPECT_EQ(obs.estimate(), learnt);
+  // Resumed with the wind alone: the estimate stays at it.
+  while (k < 410) sample(d / 2.0, true);
+  EXPECT_LT((obs.estimate() - d).norm(), 1e-6);
+}
+
 }  // namespace
 }  // namespace amflow::wbmpc

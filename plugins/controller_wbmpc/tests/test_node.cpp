@@ -1,5 +1,7 @@
 // The wbmpc node through the real engine: closed loop with the simulator on
 // the scripted insertion, and configuration errors located at the parameter.
+#include <algorithm>
+#include <cmath>
 #include <regex>
 
 #include "test_support.hpp"
@@ -52,6 +54,69 @@ TEST(WbmpcNode, WithoutServoOffsetCompensationTheArmSagsBelowTheTarget) {
   auto l = test::load_text(pipeline("servo_offset_time_constant: 0", 11.0));
   const RunResult r = l->run();
   EXPECT_GT(r.metrics.at("mean_ee_error_m"), 0.01);
+}
+
+TEST(WbmpcNode, StartsFromTheSagTheServosHoldSoTheArmDoesNotDrop) {
+  // The simulator's arm starts at rest, its servos holding goals past the
+  // joints by their gravity sag, and reports those goals. Started from
+  // position - goal, the offset estimate sends the held goals at once; from
+  // 0 the arm drops by the sag until the observer has learnt it.
+  auto first_second = [](const std::string& params) {
+    std::string text = pipeline(params, 1.0);
+    text = std::regex_replace(text, std::regex("start_time: 0.5"), "start_time: 0.0");
+    auto l = test::load_text(text);
+    const RunResult r = l->run();
+    EXPECT_EQ(r.status, RunStatus::kCompleted) << r.message;
+    return r.metrics.at("mean_ee_error_m");
+  };
+  const double seeded = first_second("servo_offset_from_reference: true");
+  const double from_zero = first_second("servo_offset_from_reference: false");
+  EXPECT_LT(seeded, 0.5 * from_zero) << "seeded " << seeded << " m, from zero " << from_zero << " m";
+  EXPECT_LT(seeded, 0.01);
+}
+
+TEST(WbmpcNode, TheReferenceGovernorBoundsThePushIntoTheWall) {
+  // A plan that goes on pushing after the gripper has met the wall face (the
+  // scripted insertion 45 cm deep: the stick is shorter): without the
+  // governor the MPC pushes at its force limit and the wall's reaction on
+  // the stick, below the centre of mass, pitches the vehicle over its
+  // torque authority (21 deg measured, then thrown back); with it the push
+  // stays a few newtons and the vehicle level.
+  auto run = [](double max_ee_error, double* max_fx) {
+    std::string text = pipeline("max_ee_error: " + std::to_string(max_ee_error), 12.0);
+    text = std::regex_replace(text, std::regex("type: scripted_insertion"),
+                              "type: scripted_insertion, params: { depth: 0.45, insert_speed: 0.1 }");
+    text += "record: [sim.ground_truth, controller.command]\n";
+    auto l = test::load_text(text);
+    const RunResult r = l->run();
+    EXPECT_EQ(r.status, RunStatus::kCompleted) << r.message;
+    double tilt = 0.0;
+    *max_fx = 0.0;
+    for (const auto& series : l->recorder.series()) {
+      const auto col = [&](const char* name) {
+        for (std::size_t c = 0; c < series->columns.size(); ++c)
+          if (series->columns[c] == name) return c;
+        throw std::runtime_error(std::string("no column ") + name);
+      };
+      const std::size_t n = series->columns.size();
+      if (series->topic == "sim.ground_truth") {
+        const std::size_t cr = col("eta.x"), cp = col("eta.y");
+        for (std::size_t i = 0; i < series->rows(); ++i)
+          tilt = std::max(tilt, std::hypot(series->values[i * n + cr], series->values[i * n + cp]));
+      } else if (series->topic == "controller.command") {
+        const std::size_t cf = col("f.x");
+        for (std::size_t i = 0; i < series->rows(); ++i)
+          *max_fx = std::max(*max_fx, std::abs(series->values[i * n + cf]));
+      }
+    }
+    return tilt * 180.0 / M_PI;
+  };
+  double fx_free = 0, fx_governed = 0;
+  const double tilt_free = run(0.0, &fx_free);
+  const double tilt_governed = run(0.02, &fx_governed);
+  EXPECT_GT(tilt_free, 15.0);  // measured 21 deg, f.x at its 15 N limit
+  EXPECT_LT(tilt_governed, 10.0) << "free " << tilt_free << " deg";  // measured 7.0 deg
+  EXPECT_LT(fx_governed, 0.6 * fx_free);                             // 5.5 N against 15 N
 }
 
 TEST(WbmpcNode, TheForceObserverRemovesTheWindOffset) {

@@ -71,6 +71,7 @@ Simulator::Simulator(const SimConfig& cfg)
     camera_ = std::make_unique<CameraRenderer>(m, names::kCamera, cfg.sensors.camera);
   out_.joints.position.reserve(static_cast<std::size_t>(n_arm_));
   out_.joints.velocity.reserve(static_cast<std::size_t>(n_arm_));
+  out_.joints.reference.reserve(static_cast<std::size_t>(n_arm_));
   reset();
 }
 
@@ -288,6 +289,16 @@ void Simulator::sample_kinematic_sensors() {
   }
   if (due(t.ns, k_joints_, sc.encoders.rate)) {
     encoders_.sample(t, d->qpos + arm_qpos_, d->qvel + arm_dof_, n_arm_, out_.joints);
+    // The servos also report their goal positions (the register's counts):
+    // the commanded reference, clamped to the joint range.
+    const arm::ArmDescription& arm = arm::default_arm();
+    const double res = encoders_.resolution();
+    out_.joints.reference.resize(static_cast<std::size_t>(n_arm_));
+    for (int i = 0; i < n_arm_; ++i) {
+      const auto iu = static_cast<std::size_t>(i);
+      const double goal = std::clamp(cmd_.q_ref[iu], arm.joints[iu].lower, arm.joints[iu].upper);
+      out_.joints.reference[iu] = std::round(goal / res) * res;
+    }
     out_.joints_new = true;
   }
   if (due(t.ns, k_gt_, sc.ground_truth_rate)) {

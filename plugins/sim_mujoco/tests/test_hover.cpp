@@ -175,3 +175,31 @@ TEST(SimHover, TheLaunchStandHoldsTheVehicleAtRestUntilTheFirstCommand) {
   sim.run_for(2.0);
   EXPECT_GT((sim.base_state().p - s1.p).norm(), 0.02);
 }
+
+TEST(SimHover, JointsReportTheServoGoalsThatHoldTheSagAtRest) {
+  // At rest the servos hold goals past the joints by their gravity sag; the
+  // joints message carries both, so position - reference is the sag (the
+  // shoulder and elbow pitch carry the arm: tens of mrad, the yaw none).
+  Simulator sim(physics_only(3));
+  const msgs::JointState* joints = nullptr;
+  for (int i = 0; i < 20 && !joints; ++i) {
+    const auto& o = sim.step();
+    if (o.joints_new) joints = &o.joints;
+  }
+  ASSERT_NE(joints, nullptr);
+  ASSERT_EQ(joints->reference.size(), joints->position.size());
+  const double res = 2.0 * M_PI / 4096.0;  // both are in encoder counts
+  EXPECT_NEAR(joints->position[0] - joints->reference[0], 0.0, 2.0 * res);
+  EXPECT_GT(std::abs(joints->position[1] - joints->reference[1]), 0.02);
+  // The reference is the goal that was commanded, clamped to the joint range.
+  msgs::WholeBodyCommand cmd;
+  cmd.q_ref = {0.1, 0.2, 9.0, -0.1};  // elbow far past its 135 deg limit
+  cmd.gripper_width = 0.02;
+  sim.set_command(cmd);
+  for (int i = 0; i < 20; ++i) {
+    const auto& o = sim.step();
+    if (!o.joints_new) continue;
+    EXPECT_NEAR(o.joints.reference[0], 0.1, res);
+    EXPECT_NEAR(o.joints.reference[2], 135.0 * M_PI / 180.0, res);
+  }
+}

@@ -92,6 +92,11 @@ class WbmpcNode final : public Node {
             "offset (gravity sag) d, q_ss = q_ref + d, removed from the q_ref sent; 0 turns it off")
         .unit("s")
         .range(0.0, 100.0);
+    s.param("servo_offset_from_reference", true,
+            "start the servo-offset estimate at the offset the arm holds at its first sample, "
+            "position - reference (the servos' reported goal positions, when the joints carry "
+            "them): the arm then does not drop by its gravity sag when the controller takes "
+            "over; false: start at 0");
     s.param("force_disturbance_time_constant", 1.0,
             "offset-free translation: time constant of the estimate of the external force d on "
             "the base (wind, mass error), m v' = f + d, removed from the f sent; 0 turns it off")
@@ -102,6 +107,14 @@ class WbmpcNode final : public Node {
         .unit("N")
         .size(3)
         .min(0.0);
+    s.param("max_ee_error", 0.02,
+            "reference governor: when the plan's current EE position is farther than this from "
+            "the measured EE (the stick blocked by the wall, or a jump in the plan), the whole "
+            "horizon's plan is shifted toward the EE until it is this far, and the force "
+            "observer pauses (a contact force is not wind); bounds how hard the vehicle pushes "
+            "into what it touches. 0 turns it off")
+        .unit("m")
+        .range(0.0, 10.0);
     s.param("qp_max_iterations", d.qp.max_iterations, "interior-point iterations per RTI step")
         .range(1, 200);
     s.param("qp_tolerance", 1e-6, "QP residual tolerance").range(1e-12, 1.0);
@@ -167,8 +180,11 @@ class WbmpcNode final : public Node {
     if (!o.is_valid(&why)) throw ConfigError(why);
     mpc_ = std::make_unique<WholeBodyMpc>(o, arm);
     kin_ = std::make_unique<arm::WholeBodyKinematics>(arm);
+    targets_.assign(static_cast<std::size_t>(o.horizon + 1), math::EeTarget{});
     dt_ = Time::from_seconds(o.dt);
     offset_tau_ = param<double>("servo_offset_time_constant");
+    offset_from_reference_ = param<bool>("servo_offset_from_reference");
+    max_ee_error_ = param<double>("max_ee_error");
     k_q_ = o.model.k_q;
     f_max_ = o.u_upper.segment<3>(kIdxF);
     force_obs_.emplace(o.model.mass, param<double>("force_disturbance_time_constant"),
@@ -192,23 +208,32 @@ class WbmpcNode final : public Node {
       ++waited_unreliable_;
       return;
     }
-    update_servo_offset(now, x.segment<kNq>(kIdxQ));
-    if (have_sent_) force_obs_->update(now.seconds(), state->v, f_sent_);
+    // Stage k tracks the plan at now + k dt; without a plan, hold the EE
+    // where it was when the controller started.
+    arm::WholeBodyFkDerivatives fk;
+    kin_->evaluate(state->p, state->eta, joints->position.data(), &fk);
+    const auto plan = ref_.latest();
+    const bool clamped = sample_references(now, plan.get(), fk.position);
+    if (clamped) ++clamped_steps_;
+    update_servo_offset(now, x.segment<kNq>(kIdxQ), !clamped);
+    if (have_sent_) force_obs_->update(now.seconds(), state->v, f_sent_, !clamped);
     if (!initialized_) {
+      // At rest before the first command each servo holds its goal, sagged
+      // by the load: that is the offset d of q_ss = q_ref + d the observer
+      // would otherwise take ~3 time constants to learn, while the arm drops.
+      if (offset_tau_ > 0 && offset_from_reference_ && joints->reference.size() == static_cast<std::size_t>(kNq)) {
+        const Eigen::Matrix<double, kNq, 1> held = vec<4>(joints->reference);
+        if (held.allFinite())
+          offset_ = (x.segment<kNq>(kIdxQ) - held).cwiseMax(-kMaxServoOffset).cwiseMin(kMaxServoOffset);
+      }
       mpc_->initialize(x);
-      arm::WholeBodyFkDerivatives fk;
-      kin_->evaluate(state->p, state->eta, joints->position.data(), &fk);
       hold_position_ = fk.position;
       hold_rotation_ = fk.rotation;
       initialized_ = true;
     }
-    // Stage k tracks the plan at now + k dt; without a plan, hold the EE
-    // where it was when the controller started.
-    const auto plan = ref_.latest();
     double gripper = last_gripper_;
     for (int k = 0; k <= mpc_->horizon(); ++k) {
-      math::EeTarget t;
-      if (plan) t = math::sample_plan(*plan, Time{now.ns + k * dt_.ns});
+      const math::EeTarget& t = targets_[static_cast<std::size_t>(k)];
       if (t.valid) {
         mpc_->set_reference(k, t.position, t.orientation.toRotationMatrix());
         if (k == 0) gripper = t.gripper_width;
@@ -263,23 +288,45 @@ class WbmpcNode final : public Node {
     set_metric(name() + ".qp_iterations_mean",
                steps_ ? static_cast<double>(qp_iterations_) / static_cast<double>(steps_) : 0.0);
     set_metric(name() + ".bad_inputs", static_cast<double>(bad_inputs_));
+    set_metric(name() + ".reference_clamped_fraction",
+               steps_ ? static_cast<double>(clamped_steps_) / static_cast<double>(steps_) : 0.0);
     set_metric(name() + ".waited_for_estimator", static_cast<double>(waited_unreliable_));
   }
 
  private:
+  /// Samples the plan for every stage into targets_ (invalid: no plan yet).
+  /// Reference governor: if the current stage's target is farther than
+  /// max_ee_error_ from the measured EE position, shifts every stage's
+  /// position by the same vector so that it is exactly that far (the plan
+  /// keeps its shape and velocities). Returns whether it shifted.
+  bool sample_references(Time now, const msgs::EePlan* plan, const Eigen::Vector3d& ee) {
+    for (int k = 0; k <= mpc_->horizon(); ++k)
+      targets_[static_cast<std::size_t>(k)] =
+          plan ? math::sample_plan(*plan, Time{now.ns + k * dt_.ns}) : math::EeTarget{};
+    if (max_ee_error_ <= 0 || !targets_.front().valid) return false;
+    const Eigen::Vector3d e = targets_.front().position - ee;
+    const double n = e.norm();
+    if (!(n > max_ee_error_)) return false;
+    const Eigen::Vector3d shift = e * (1.0 - max_ee_error_ / n);
+    for (math::EeTarget& t : targets_)
+      if (t.valid) t.position -= shift;
+    return true;
+  }
+
+  /// A sag beyond 0.3 rad is a stuck or colliding joint, not a steady offset.
+  static constexpr double kMaxServoOffset = 0.3;
   /// Disturbance observer of the servo model q' = k_q (q_ref + d - q): each
   /// step's observed d (from the last q, the q_ref sent and the new q)
   /// through a first-order low-pass.
-  void update_servo_offset(Time now, const Eigen::Matrix<double, kNq, 1>& q) {
+  void update_servo_offset(Time now, const Eigen::Matrix<double, kNq, 1>& q, bool integrate) {
     if (offset_tau_ <= 0 || !have_sent_) return;
     const double h = (now - prev_t_).seconds();
-    if (h <= 0) return;
+    if (h <= 0 || !integrate) return;
     const double a = 1.0 - std::exp(-k_q_ * h);  // exact ZOH step of the servo
     const Eigen::Matrix<double, kNq, 1> d_obs = (q - prev_q_) / a - q_ref_sent_ + prev_q_;
     const double beta = 1.0 - std::exp(-h / offset_tau_);
     offset_ += beta * (d_obs - offset_);
-    // A sag beyond 0.3 rad is a stuck or colliding joint, not a steady offset.
-    offset_ = offset_.cwiseMax(-0.3).cwiseMin(0.3);
+    offset_ = offset_.cwiseMax(-kMaxServoOffset).cwiseMin(kMaxServoOffset);
   }
 
   Input<msgs::BaseState> state_;
@@ -295,6 +342,10 @@ class WbmpcNode final : public Node {
   Eigen::Matrix3d hold_rotation_ = Eigen::Matrix3d::Identity();
   double last_gripper_ = 0.02;
   double offset_tau_ = 0.5, k_q_ = 12.5;
+  bool offset_from_reference_ = true;
+  double max_ee_error_ = 0.02;
+  std::vector<math::EeTarget> targets_;  // one per stage, sized at configure
+  std::int64_t clamped_steps_ = 0;
   Eigen::Matrix<double, kNq, 1> offset_ = Eigen::Matrix<double, kNq, 1>::Zero();
   Eigen::Matrix<double, kNq, 1> q_ref_sent_ = Eigen::Matrix<double, kNq, 1>::Zero();
   Eigen::Matrix<double, kNq, 1> prev_q_ = Eigen::Matrix<double, kNq, 1>::Zero();

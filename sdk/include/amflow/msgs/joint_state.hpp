@@ -11,10 +11,16 @@ struct JointState {
   Time stamp;
   std::vector<double> position;  ///< rad (revolute) or m (prismatic)
   std::vector<double> velocity;  ///< rad/s or m/s; empty if not measured
+  /// The goal position each servo is holding, as a servo bus reports it
+  /// (Dynamixel's Goal Position); empty if not reported. Under load a
+  /// position servo settles off its goal, so position - reference is its
+  /// steady offset at rest.
+  std::vector<double> reference;
   template <class V>
   void visit(V& v) const {
     v("position", position);
     v("velocity", velocity);
+    v("reference", reference);
   }
 };
 

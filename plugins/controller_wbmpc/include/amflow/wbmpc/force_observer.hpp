@@ -27,9 +27,12 @@ class ForceDisturbanceObserver {
   /// One measurement: the velocity v (world) at time t (s) and the force f
   /// (world, gravity excluded) commanded from t on. The first call only
   /// remembers them. A non-finite input or a non-increasing time is ignored.
-  void update(double t, const Eigen::Vector3d& v, const Eigen::Vector3d& f) {
+  /// integrate = false records the sample but keeps the estimate (paused
+  /// while something else, a contact, explains the motion).
+  void update(double t, const Eigen::Vector3d& v, const Eigen::Vector3d& f,
+              bool integrate = true) {
     if (!enabled() || !std::isfinite(t) || !v.allFinite() || !f.allFinite()) return;
-    if (have_last_) {
+    if (have_last_ && integrate) {
       const double h = t - t_;
       if (h <= 0) return;
       const Eigen::Vector3d d_obs = mass_ * (v - v_) / h - f_;
