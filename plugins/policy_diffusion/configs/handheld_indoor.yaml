@@ -8,8 +8,10 @@ output_dir: ../../../runs/train/handheld_indoor
 seed: 0
 max_demos: 80
 steps: 6000
-# The committed checkpoint ran all 6000 steps (68 min on one core of this
-# 2-core machine while two other trainings shared it). stop_at: N stops on the
+# The committed checkpoint ran all 6000 steps (47.5 min on one core of this
+# 2-core machine while closed-loop evaluations used the other), on the
+# demonstrations of pipelines/collect_demos.yaml (randomised lighting, the
+# hand's wobble with corrective labels). stop_at: N stops on the
 # way down this schedule; raising `steps` and resuming from train_state.pt
 # trains further (on the stretched schedule).
 batch_size: 64
