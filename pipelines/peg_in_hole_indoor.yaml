@@ -34,7 +34,11 @@ nodes:
     rate: 100
     # The egocentric camera turns with the EE: hold its orientation 5x
     # tighter than the default (the policy was trained on a steady hand).
-    params: { w_ee_orientation: [50, 50, 50] }
+    # The 4-DoF arm has no wrist roll, so the EE's roll comes from the base:
+    # a 2.5x stiffer base attitude keeps the vehicle level (median maximum
+    # tilt 3.4 -> 2.5 deg outdoors, 3.5 -> 2.7 indoors, same successes on
+    # seeds 1-100, docs/results.md).
+    params: { w_ee_orientation: [50, 50, 50], w_attitude: [50, 50, 2] }
   metrics:
     type: task_metrics
     rate: 100
