@@ -19,16 +19,9 @@ fs::path pipeline(const std::string& name) {
   return fs::path(AMFLOW_SOURCE_DIR) / "pipelines" / name;
 }
 
-const Series& series(const Recorder& r, const std::string& topic) {
-  for (const auto& s : r.series())
-    if (s->topic == topic) return *s;
-  throw std::runtime_error("no series " + topic);
-}
-double at(const Series& s, std::size_t row, const std::string& col) {
-  for (std::size_t c = 0; c < s.columns.size(); ++c)
-    if (s.columns[c] == col) return s.values[row * s.columns.size() + c];
-  throw std::runtime_error("no column " + col + " in " + s.topic);
-}
+using test::at;
+using test::series;
+
 // Largest distance between two recorded positions at equal stamps.
 double max_position_gap(const Series& a, const Series& b, double after) {
   double worst = 0.0;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "amflow/framework/engine.hpp"
@@ -34,6 +35,21 @@ inline std::filesystem::path write_file(const std::filesystem::path& p, const st
   std::filesystem::create_directories(p.parent_path());
   std::ofstream(p) << text;
   return p;
+}
+
+/// The recorded series of `topic`. @throws std::runtime_error if none.
+inline const Series& series(const Recorder& r, const std::string& topic) {
+  for (const auto& s : r.series())
+    if (s->topic == topic) return *s;
+  throw std::runtime_error("no series " + topic);
+}
+
+/// The value of column `col` in row `row` of `s`. @throws std::runtime_error
+/// if the series has no such column.
+inline double at(const Series& s, std::size_t row, const std::string& col) {
+  for (std::size_t c = 0; c < s.columns.size(); ++c)
+    if (s.columns[c] == col) return s.values[row * s.columns.size() + c];
+  throw std::runtime_error("no column " + col + " in " + s.topic);
 }
 
 /// A loaded, resolved pipeline that can be run once.

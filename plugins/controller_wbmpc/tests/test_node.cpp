@@ -92,23 +92,12 @@ TEST(WbmpcNode, TheReferenceGovernorBoundsThePushIntoTheWall) {
     EXPECT_EQ(r.status, RunStatus::kCompleted) << r.message;
     double tilt = 0.0;
     *max_fx = 0.0;
-    for (const auto& series : l->recorder.series()) {
-      const auto col = [&](const char* name) {
-        for (std::size_t c = 0; c < series->columns.size(); ++c)
-          if (series->columns[c] == name) return c;
-        throw std::runtime_error(std::string("no column ") + name);
-      };
-      const std::size_t n = series->columns.size();
-      if (series->topic == "sim.ground_truth") {
-        const std::size_t cr = col("eta.x"), cp = col("eta.y");
-        for (std::size_t i = 0; i < series->rows(); ++i)
-          tilt = std::max(tilt, std::hypot(series->values[i * n + cr], series->values[i * n + cp]));
-      } else if (series->topic == "controller.command") {
-        const std::size_t cf = col("f.x");
-        for (std::size_t i = 0; i < series->rows(); ++i)
-          *max_fx = std::max(*max_fx, std::abs(series->values[i * n + cf]));
-      }
-    }
+    const Series& gt = test::series(l->recorder, "sim.ground_truth");
+    for (std::size_t i = 0; i < gt.rows(); ++i)
+      tilt = std::max(tilt, std::hypot(test::at(gt, i, "eta.x"), test::at(gt, i, "eta.y")));
+    const Series& cmd = test::series(l->recorder, "controller.command");
+    for (std::size_t i = 0; i < cmd.rows(); ++i)
+      *max_fx = std::max(*max_fx, std::abs(test::at(cmd, i, "f.x")));
     return tilt * 180.0 / M_PI;
   };
   double fx_free = 0, fx_governed = 0;

@@ -217,8 +217,7 @@ void randomize_lighting(mjModel* m, const LightingRanges& r, Rng& rng) {
   // lighting depends only on the seed and the world's number of lights.
   const int key = m->nlight > 0 ? static_cast<int>(rng.uniform_int(0, m->nlight - 1)) : -1;
   const double azimuth = rng.uniform(0.0, 360.0) * kDeg;
-  const double elevation =
-      rng.uniform(r.key_elevation_min_deg, r.key_elevation_max_deg) * kDeg;
+  const double elevation = rng.uniform(r.key_elevation_min_deg, r.key_elevation_max_deg) * kDeg;
   const double key_gain = rng.uniform(1.0, r.key_gain_max);
   const double ambient = rng.uniform(0.0, r.ambient_max);
   for (int i = 0; i < m->nlight; ++i) {

@@ -102,9 +102,9 @@ TEST(SimCamera, LightingRandomisationChangesTheImageNotTheScene) {
   plain->camera()->render(plain->data(), Time{}, a);
   lit->camera()->render(lit->data(), Time{}, b);
   lit2->camera()->render(lit2->data(), Time{}, b2);
-  EXPECT_GT(mean_abs_diff(a, b), 2.0);    // another light: another image
-  EXPECT_EQ(mean_abs_diff(b, b2), 0.0);   // seeded: the same one again
-  EXPECT_GT(pixel_std(b), 5.0);           // still a lit scene, not a blank frame
+  EXPECT_GT(mean_abs_diff(a, b), 2.0);   // another light: another image
+  EXPECT_EQ(mean_abs_diff(b, b2), 0.0);  // seeded: the same one again
+  EXPECT_GT(pixel_std(b), 5.0);          // still a lit scene, not a blank frame
   // Only the lights changed: the layout (hole, start pose) is the seed's own.
   EXPECT_EQ(lit->layout().hole_center, plain->layout().hole_center);
 }

@@ -169,7 +169,8 @@ TEST(SimScene, LightingRandomisationIsSeededBoundedAndOffByDefault) {
     const mjModel* m = s.model();
     int reaimed = 0;
     for (int i = 0; i < m->nlight; ++i) {
-      const Eigen::Vector3d d(m->light_dir[3 * i], m->light_dir[3 * i + 1], m->light_dir[3 * i + 2]);
+      const Eigen::Vector3d d(m->light_dir[3 * i], m->light_dir[3 * i + 1],
+                              m->light_dir[3 * i + 2]);
       const Eigen::Vector3d d0(nominal[6 * i], nominal[6 * i + 2], nominal[6 * i + 4]);
       if ((d - d0).norm() > 1e-9) {
         ++reaimed;

@@ -221,10 +221,12 @@ class WbmpcNode final : public Node {
       // At rest before the first command each servo holds its goal, sagged
       // by the load: that is the offset d of q_ss = q_ref + d the observer
       // would otherwise take ~3 time constants to learn, while the arm drops.
-      if (offset_tau_ > 0 && offset_from_reference_ && joints->reference.size() == static_cast<std::size_t>(kNq)) {
+      if (offset_tau_ > 0 && offset_from_reference_ &&
+          joints->reference.size() == static_cast<std::size_t>(kNq)) {
         const Eigen::Matrix<double, kNq, 1> held = vec<4>(joints->reference);
         if (held.allFinite())
-          offset_ = (x.segment<kNq>(kIdxQ) - held).cwiseMax(-kMaxServoOffset).cwiseMin(kMaxServoOffset);
+          offset_ =
+              (x.segment<kNq>(kIdxQ) - held).cwiseMax(-kMaxServoOffset).cwiseMin(kMaxServoOffset);
       }
       mpc_->initialize(x);
       hold_position_ = fk.position;
