@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "amflow/lio/plane_fit.hpp"
+#include "amflow/math/rotation.hpp"
 
 namespace amflow::lio {
 
@@ -97,7 +98,9 @@ UpdateSummary iekf_update(State& x, Covariance& P, const std::vector<Eigen::Vect
     const Eigen::Matrix<double, kDim, 1> Kr = PM.leftCols(k) * (w * Htr.head(k));
     const ErrorVector dxj = xj.minus(prior);
     const ErrorVector dx = -Kr - dxj + KH.leftCols(k) * dxj.head(k);
-    xj = xj.plus(dx);
+    // dx, like dxj, lives in the prior's tangent space: apply the sum there
+    // (xj [+] dx would read the gravity part in xj's tangent basis).
+    xj = prior.plus(dxj + dx);
     sum.applied = true;
     if (dx.cwiseAbs().maxCoeff() < o.convergence) {
       sum.converged = true;
@@ -115,6 +118,16 @@ UpdateSummary iekf_update(State& x, Covariance& P, const std::vector<Eigen::Vect
   }
   x = xj;
   P = P0 - KH.leftCols(k) * P0.topRows(k);
+  // P is written in the prior's tangent space; carry the gravity rows to the
+  // tangent plane at the new g (the rotation that moved g, in the new basis).
+  const Eigen::Vector2d dg = xj.minus(prior).segment<2>(idx::kGrav);
+  if (dg.squaredNorm() > 0.0) {
+    const Eigen::Matrix2d T =
+        s2_basis(xj.g).transpose() * math::so3_exp(s2_basis(prior.g) * dg) * s2_basis(prior.g);
+    Covariance Tf = Covariance::Identity();
+    Tf.block<2, 2>(idx::kGrav, idx::kGrav) = T;
+    P = Tf * P * Tf.transpose();
+  }
   P = 0.5 * (P + P.transpose());
   return sum;
 }

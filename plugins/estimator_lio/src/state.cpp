@@ -12,14 +12,28 @@ using math::so3_log;
 
 Eigen::Matrix<double, 3, 2> s2_basis(const Eigen::Vector3d& g) {
   const Eigen::Vector3d u = g.normalized();
-  // The world axis least aligned with g seeds the basis; the choice only
-  // switches far from the usual g ~ -z, and never for a fixed g.
+  Eigen::Matrix<double, 3, 2> B;
+  // On the lower hemisphere, where gravity lives: the world's x and y axes
+  // carried by the smallest rotation that takes -z to u. The basis is then a
+  // smooth function of g around -z, so the filter's covariance, written in
+  // this basis, keeps its meaning when an update moves g a little. (A basis
+  // seeded by "the world axis least aligned with g" switches by 90 degrees
+  // whenever |g_x| and |g_y| swap order, which they do near -z all the time,
+  // silently rotating the gravity rows of the covariance.)
+  const double c = -u.z();  // cos of the angle between -z and u
+  if (c > -0.5) {
+    // R = I + [v]x + [v]x^2 / (1 + c), v = (-z) x u = (u_y, -u_x, 0).
+    const Eigen::Vector3d v(u.y(), -u.x(), 0.0);
+    const Eigen::Matrix3d V = skew(v);
+    const Eigen::Matrix3d R = Eigen::Matrix3d::Identity() + V + V * V / (1.0 + c);
+    B << R.col(0), R.col(1);
+    return B;
+  }
+  // Upper hemisphere (never gravity): the world axis least aligned with u.
   Eigen::Index k = 0;
   u.cwiseAbs().minCoeff(&k);
   const Eigen::Vector3d a = u.cross(Eigen::Vector3d::Unit(k)).normalized();
-  const Eigen::Vector3d b = u.cross(a);
-  Eigen::Matrix<double, 3, 2> B;
-  B << a, b;
+  B << a, u.cross(a);
   return B;
 }
 

@@ -2,6 +2,7 @@
 // the gravity norm, the tangent basis is orthonormal and perpendicular to g.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "amflow/lio/state.hpp"
@@ -77,4 +78,26 @@ TEST(LioState, S2PlusJacobianMatchesFiniteDifferences) {
     const Eigen::Vector3d fd = (s2_plus(g, d) - s2_plus(g, -d)) / (2 * h);
     EXPECT_LT((fd - J.col(i)).norm(), 1e-6);
   }
+}
+
+TEST(LioState, TheGravityBasisIsSmoothAroundDown) {
+  // Two gravity directions 0.01 degrees apart whose |x| and |y| components
+  // swap order: their tangent bases must be as close as the directions are
+  // (a basis that jumps would rotate the covariance's gravity rows).
+  const Eigen::Vector3d g1 = 9.81 * Eigen::Vector3d(1e-4, -2e-4, -1).normalized();
+  const Eigen::Vector3d g2 = 9.81 * Eigen::Vector3d(2e-4, -1e-4, -1).normalized();
+  EXPECT_LT((s2_basis(g1) - s2_basis(g2)).norm(), 1e-3);
+  // At -z it is the world's x and y axes.
+  const auto B = s2_basis(Eigen::Vector3d(0, 0, -9.81));
+  EXPECT_LT((B.col(0) - Eigen::Vector3d::UnitX()).norm(), 1e-12);
+  EXPECT_LT((B.col(1) - Eigen::Vector3d::UnitY()).norm(), 1e-12);
+  // And tangent and orthonormal over the whole lower hemisphere up to 85 deg.
+  for (double th = 0.0; th < 1.48; th += 0.1)
+    for (double ph = 0.0; ph < 6.3; ph += 0.5) {
+      const Eigen::Vector3d g(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph),
+                              -std::cos(th));
+      const auto b = s2_basis(g);
+      EXPECT_LT((b.transpose() * b - Eigen::Matrix2d::Identity()).norm(), 1e-12);
+      EXPECT_LT((g.transpose() * b).norm(), 1e-12);
+    }
 }
