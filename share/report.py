@@ -7,7 +7,8 @@ the paper's Fig. 4, when an `*.ee_target` and an `*ee_pose` series are
 recorded; the base tilt sqrt(roll^2 + pitch^2) of every BaseState series; a
 histogram of every `*.solve_time` series; the trajectories of every
 BaseState series overlaid (top view and height), e.g. an estimate against
-ground truth. Comparison folder (has
+ground truth; and each estimate's position and tilt error against the
+ground truth over time (paired by stamp). Comparison folder (has
 compare.json): the metrics per variant with 95% intervals, and the run plots
 of the first seed of each variant overlaid.
 """
@@ -193,6 +194,58 @@ def plot_trajectories(runs, out_dir):
     return path
 
 
+def _body_z(roll, pitch, yaw):
+    """The body z axis in the world, of ZYX angles."""
+    x, y = math.cos(roll) * math.sin(pitch), -math.sin(roll)
+    return (math.cos(yaw) * x - math.sin(yaw) * y, math.sin(yaw) * x + math.cos(yaw) * y,
+            math.cos(roll) * math.cos(pitch))
+
+
+def plot_estimate_errors(runs, out_dir):
+    """|p_est - p_gt| and the angle between the estimated and true body z axes over time."""
+    fig, (ax_p, ax_t) = plt.subplots(2, 1, figsize=(8, 4.6), sharex=True)
+    drawn = False
+    for k, (label, series) in enumerate(runs):
+        gt = next((c for t, (typ, c) in series.items() if typ == "amflow.msgs.BaseState" and "ground_truth" in t), None)
+        if gt is None or not gt["t"]:
+            continue
+        for topic, (typ, c) in series.items():
+            # Estimates: BaseState series other than the truth and the references.
+            if typ != "amflow.msgs.BaseState" or "ground_truth" in topic or "reference" in topic or not c["t"]:
+                continue
+            ts, ep, et = [], [], []
+            j = 0
+            for i, t in enumerate(c["t"]):
+                while j + 1 < len(gt["t"]) and abs(gt["t"][j + 1] - t) <= abs(gt["t"][j] - t):
+                    j += 1
+                dp = math.dist((c["p.x"][i], c["p.y"][i], c["p.z"][i]), (gt["p.x"][j], gt["p.y"][j], gt["p.z"][j]))
+                a = _body_z(c["eta.x"][i], c["eta.y"][i], c["eta.z"][i])
+                b = _body_z(gt["eta.x"][j], gt["eta.y"][j], gt["eta.z"][j])
+                dot = max(-1.0, min(1.0, sum(x * y for x, y in zip(a, b))))
+                ts.append(t)
+                ep.append(100.0 * dp)
+                et.append(math.degrees(math.acos(dot)))
+            name = ("%s %s" % (label, topic)).strip()
+            ax_p.plot(ts, ep, color="C%d" % k, lw=1, label=name)
+            ax_t.plot(ts, et, color="C%d" % k, lw=1, label=name)
+            drawn = True
+    if not drawn:
+        plt.close(fig)
+        return None
+    ax_p.set_ylabel("position error [cm]")
+    ax_t.set_ylabel("roll/pitch error [deg]")
+    ax_t.set_xlabel("t [s]")
+    for ax in (ax_p, ax_t):
+        ax.grid(alpha=0.3)
+    ax_p.legend(fontsize=7)
+    fig.suptitle("estimate against ground truth", fontsize=10)
+    fig.tight_layout()
+    path = os.path.join(out_dir, "estimate_errors.png")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def report_run(run_dir):
     out = os.path.join(run_dir, "plots")
     os.makedirs(out, exist_ok=True)
@@ -200,7 +253,8 @@ def report_run(run_dir):
     made = [plot_series(t, typ, c, out) for t, (typ, c) in series.items()]
     runs = [("", series)]
     made += [plot_ee_tracking(runs, out, "EE tracking: reference dashed, measured solid"),
-             plot_tilt(runs, out), plot_solve_times(runs, out), plot_trajectories(runs, out)]
+             plot_tilt(runs, out), plot_solve_times(runs, out), plot_trajectories(runs, out),
+             plot_estimate_errors(runs, out)]
     return [m for m in made if m]
 
 

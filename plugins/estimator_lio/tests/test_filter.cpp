@@ -16,6 +16,7 @@ namespace {
 struct Truth {
   Eigen::Vector3d p0{0.5, 0.5, 1.5};
   double yaw_amp = 0.6;  // rad
+  double spin = 0.0;     // rad/s of steady yaw on top of the swing
   double s(double t) const { return t < 1.0 ? 0.0 : t - 1.0; }
   Eigen::Vector3d p(double t) const {
     const double u = s(t), e = 1.0 - std::exp(-u);  // eases in from rest
@@ -24,21 +25,31 @@ struct Truth {
   }
   double yaw(double t) const {
     const double u = s(t);
-    return (1.0 - std::exp(-u)) * yaw_amp * std::sin(0.4 * u);
+    return (1.0 - std::exp(-u)) * (yaw_amp * std::sin(0.4 * u) + spin * u);
   }
   Eigen::Matrix3d R(double t) const { return amflow::math::euler_zyx_to_rotation({0, 0, yaw(t)}); }
 };
 
 struct FlightResult {
   double max_p = 0, max_att = 0, final_p = 0;
+  double tilt_after_init = 0, final_tilt = 0;  // rad: angle between true and estimated body z
+  Eigen::Vector3d final_ba = Eigen::Vector3d::Zero();
   std::uint64_t gaps = 0;
   bool unreliable_in_gap = false, reliable_at_end = false;
 };
 
-FlightResult fly(double duration, bool with_gap) {
-  const Truth tr;
+struct FlightSetup {
+  double spin = 0.0;  // Truth::spin
+  Eigen::Vector3d ba{0.03, -0.02, 0.04};
+  double init_accel_bias_std = LioOptions{}.init_accel_bias_std;
+};
+
+FlightResult fly(double duration, bool with_gap, const FlightSetup& setup = {}) {
+  Truth tr;
+  tr.spin = setup.spin;
   const test::Scene scene;
   LioOptions o;
+  o.init_accel_bias_std = setup.init_accel_bias_std;
   o.initial_position = tr.p0;
   o.R_IL = amflow::math::euler_zyx_to_rotation({M_PI, 0, 0});
   o.t_IL = {0, 0, -0.12};
@@ -46,7 +57,7 @@ FlightResult fly(double duration, bool with_gap) {
   LioFilter f(o);
   std::mt19937 rng(9);
   std::normal_distribution<double> n(0, 1);
-  const Eigen::Vector3d bg(0.002, -0.001, 0.0015), ba(0.03, -0.02, 0.04);
+  const Eigen::Vector3d bg(0.002, -0.001, 0.0015), ba = setup.ba;
   const double h = 1e-4;  // numerical derivatives of the analytic truth
   FlightResult run;
   std::vector<Eigen::Vector3f> pts;
@@ -88,6 +99,12 @@ FlightResult fly(double duration, bool with_gap) {
       run.final_p = e;
       run.max_att = std::max(run.max_att, so3_log(R.transpose() * f.output().R).norm());
     }
+    if (f.initialized()) {
+      const double tilt = std::acos(std::min(1.0, R.col(2).dot(f.output().R.col(2))));
+      if (run.tilt_after_init == 0.0) run.tilt_after_init = tilt;
+      run.final_tilt = tilt;
+      run.final_ba = f.state().ba;
+    }
   }
   run.gaps = f.health().imu_gaps;
   run.reliable_at_end = !f.unreliable();
@@ -101,6 +118,23 @@ TEST(LioFilter, TracksASyntheticFlightWithANoisyBiasedImu) {
   EXPECT_LT(r.max_att * 180 / M_PI, 0.3);
   EXPECT_TRUE(r.reliable_at_end);
   EXPECT_EQ(r.gaps, 0u);
+}
+
+TEST(LioFilter, YawMotionSeparatesTheAccelerometerBiasFromTheTilt) {
+  // A horizontal accelerometer bias of 6.4 mg reads as a 0.37 deg tilt at
+  // rest; two turns of yaw make it observable, and a consistent filter (its
+  // prior set to the bias's size) must then find both the bias and the
+  // true vertical.
+  FlightSetup setup;
+  setup.spin = 1.0;
+  setup.ba = {0.05, -0.04, 0.02};
+  setup.init_accel_bias_std = 0.05;
+  const FlightResult r = fly(14.0, false, setup);
+  const double deg = 180 / M_PI;
+  EXPECT_GT(r.tilt_after_init * deg, 0.3);  // what the static alignment can know
+  EXPECT_LT(r.final_tilt * deg, 0.05);
+  EXPECT_LT((r.final_ba.head<2>() - setup.ba.head<2>()).norm(), 0.01);
+  EXPECT_LT(r.max_p, 0.05);
 }
 
 TEST(LioFilter, FlagsAnImuGapAndRecovers) {

@@ -59,10 +59,9 @@ TEST(LioPipeline, HoversWithMillimetreOneSecondErrorAndFlightDriftsLittle) {
   // Targets: 1 s relative error while hovering <= 1 cm (RMS), final drift <= 0.3 %.
   EXPECT_LT(m.at("hover_1s_error_rms_m"), 0.01);
   EXPECT_LT(m.at("final_drift_percent"), 0.3);
-  // ATE: the 5 cm target is not met on this seed (the initial tilt from the
-  // accelerometer's turn-on bias, unobservable at rest, tilts the map; see
-  // docs/estimation.md). This bound guards the measured level (~9 cm), not the target.
-  EXPECT_LT(m.at("ate_rmse_m"), 0.12);
+  // ATE <= 5 cm (measured 2.9 cm; ~9 cm before the gravity basis was made
+  // smooth, docs/estimation.md).
+  EXPECT_LT(m.at("ate_rmse_m"), 0.05);
 }
 
 TEST(LioPipeline, FlagsTheOpenFieldAsDegenerateWithoutDiverging) {

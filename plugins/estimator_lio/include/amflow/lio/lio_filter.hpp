@@ -39,13 +39,12 @@ struct LioOptions {
   double init_attitude_std = 1e-3, init_yaw_std = 1e-3, init_position_std = 1e-3;
   double init_velocity_std = 0.05, init_gyro_bias_std = 2e-3;
   /// Accelerometer bias std at start; it also sets the prior of the gravity
-  /// direction (a horizontal bias and a tilt look the same at rest). 0.01
-  /// m/s^2 (1 mg), below the simulated IMU's 5 mg turn-on bias on purpose:
-  /// a looser prior lets weak or biased LiDAR directions move gravity and
-  /// bias while hovering, where they are unobservable, and the acceleration
-  /// error that makes drifts the estimate (docs/estimation.md: outdoor
-  /// peg-in-hole 49 -> 71 of 100 seeds, flights as good or better).
-  double init_accel_bias_std = 0.01;
+  /// direction (a horizontal bias and a tilt look the same at rest). 0.03
+  /// m/s^2 (3 mg), a little below the simulated IMU's 5 mg turn-on bias:
+  /// the task hovers without turning, where the pair stays unobservable,
+  /// and a looser prior lets weakly constrained LiDAR directions move it
+  /// (docs/estimation.md: outdoor peg-in-hole and flights for 0.01-0.05).
+  double init_accel_bias_std = 0.03;
   double init_extrinsic_rot_std = 0.01, init_extrinsic_pos_std = 0.01;
   double max_imu_gap = 0.05;    ///< s; a longer gap is flagged (propagation continues)
   double max_scan_wait = 0.15;  ///< s the filter waits for a scan covering buffered IMU

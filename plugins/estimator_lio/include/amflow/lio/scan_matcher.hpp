@@ -22,12 +22,11 @@ struct MatchOptions {
   /// Each residual's variance is point_noise^2 + plane_fit_noise * (the mean
   /// squared distance of its neighbours from their fitted plane): a plane
   /// fitted across a curved patch (a trunk, a pole, a crown) is biased for
-  /// a point elsewhere on that patch, and counts for less. 0 (default):
-  /// every matched point counts the same, as in FAST-LIO2. With an ideal IMU
-  /// 3 halves the hover error in the outdoor field; with the realistic one
-  /// it changed neither the flights nor the task measurably
-  /// (docs/estimation.md), so it is not on by default.
-  double plane_fit_noise = 0.0;
+  /// a point elsewhere on that patch, and counts for less. 0: every matched
+  /// point counts the same, as in FAST-LIO2. 3 (default) halves the hover
+  /// error with an ideal IMU and the flights' ATE with the realistic one
+  /// (docs/estimation.md).
+  double plane_fit_noise = 3.0;
   int max_iterations = 4;
   double convergence = 1e-3;  ///< stop when every |dx| entry (rad, m, m/s) is below
   int min_matched_points = 50;
