@@ -14,7 +14,10 @@ nodes:
   sim:
     type: mujoco_sim
     rate: 1000
-    params: { world: indoor, enable_lidar: false, enable_camera: true, camera_rate: 10 }
+    # The vehicle waits on its launch stand until the MPC's first command
+    # (stand_time, as outdoors, where the LIO aligns with gravity there).
+    params: { world: indoor, enable_lidar: false, enable_camera: true, camera_rate: 10,
+              stand_time: 0.2 }
   estimator:
     type: mocap_estimator
     trigger: imu
