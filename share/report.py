@@ -38,6 +38,15 @@ def load_series(db_path):
     return out
 
 
+def _save(fig, out_dir, name):
+    """Lays out, writes out_dir/name and closes the figure; returns the path."""
+    fig.tight_layout()
+    path = os.path.join(out_dir, name)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def groups(columns):
     """Field groups: 'p.x','p.y','p.z' -> 'p'; 'q_ref[0]'... -> 'q_ref'."""
     g = {}
@@ -68,11 +77,7 @@ def plot_series(topic, typ, cols, out_dir):
             ax.legend(fontsize=7, loc="upper right", ncol=min(4, len(fields)))
     axes[-1, 0].set_xlabel("t [s]")
     fig.suptitle("%s (%s)" % (topic, typ), fontsize=10)
-    fig.tight_layout()
-    path = os.path.join(out_dir, "series_%s.png" % safe(topic))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, out_dir, "series_%s.png" % safe(topic))
 
 
 def find_pair(series):
@@ -104,11 +109,7 @@ def plot_ee_tracking(runs, out_dir, title):
     axes[0].legend(fontsize=7, loc="best")
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    path = os.path.join(out_dir, "ee_tracking.png")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, out_dir, "ee_tracking.png")
 
 
 def plot_tilt(runs, out_dir):
@@ -131,11 +132,7 @@ def plot_tilt(runs, out_dir):
     ax.set_xlabel("t [s]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    path = os.path.join(out_dir, "base_tilt.png")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, out_dir, "base_tilt.png")
 
 
 def plot_solve_times(runs, out_dir):
@@ -154,11 +151,7 @@ def plot_solve_times(runs, out_dir):
     ax.set_ylabel("steps")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = os.path.join(out_dir, "solve_times.png")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, out_dir, "solve_times.png")
 
 
 def plot_trajectories(runs, out_dir):
@@ -187,11 +180,7 @@ def plot_trajectories(runs, out_dir):
     ax_z.set_ylabel("z [m]")
     ax_z.grid(alpha=0.3)
     fig.suptitle("base trajectories (ground truth dashed)", fontsize=10)
-    fig.tight_layout()
-    path = os.path.join(out_dir, "trajectories.png")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, out_dir, "trajectories.png")
 
 
 def _body_z(roll, pitch, yaw):
@@ -239,11 +228,7 @@ def plot_estimate_errors(runs, out_dir):
         ax.grid(alpha=0.3)
     ax_p.legend(fontsize=7)
     fig.suptitle("estimate against ground truth", fontsize=10)
-    fig.tight_layout()
-    path = os.path.join(out_dir, "estimate_errors.png")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, out_dir, "estimate_errors.png")
 
 
 def report_run(run_dir):
@@ -284,11 +269,7 @@ def report_compare(cmp_dir):
             ax.set_title(key, fontsize=9)
             ax.grid(alpha=0.3, axis="x")
         fig.suptitle("%s: mean and 95%% interval over %d seeds" % (cmp["name"], len(cmp["seeds"])), fontsize=10)
-        fig.tight_layout()
-        path = os.path.join(out, "metrics.png")
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        made.append(path)
+        made.append(_save(fig, out, "metrics.png"))
     runs = []
     for v in variants:
         first = v["runs"][0]["dir"]
