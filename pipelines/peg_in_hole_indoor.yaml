@@ -30,7 +30,10 @@ nodes:
     latency: 0.05
     # blend_time: a new chunk cross-fades from the previous one over 0.3 s
     # (it is anchored at the EE pose the MPC reached, which lags the plan).
-    params: { checkpoint: ../plugins/policy_diffusion/checkpoints/handheld_indoor.pt, ddim_steps: 8,
+    # ddim_steps 16 instead of 8: lower tilt and EE error, and more
+    # insertions, in both worlds on seeds 1-100 (docs/results.md), for twice
+    # the inference time.
+    params: { checkpoint: ../plugins/policy_diffusion/checkpoints/handheld_indoor.pt, ddim_steps: 16,
               blend_time: 0.3 }
   controller:
     type: wbmpc
