@@ -76,8 +76,8 @@ TEST(EndToEnd, IndoorPolicyMpcMocapApproachesTheHoleAndFkMatchesMujoco) {
 }
 
 TEST(EndToEnd, OutdoorLioAlignsAtRestThenTheSamePolicyAndMpcFly) {
-  // Seed 3 (chosen when seed 2 tipped the vehicle over within 4 s; with the
-  // LIO's 1 mg bias prior seed 2 inserts too, docs/results.md).
+  // Seed 3 (chosen when seed 2 tipped the vehicle over within 4 s with an
+  // early LIO; seed 2 inserts since, docs/results.md).
   auto l = load("peg_in_hole_outdoor.yaml", 4.0, "", 3);
   const RunResult r = l->run();
   expect_healthy(r);
