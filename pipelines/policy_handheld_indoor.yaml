@@ -18,7 +18,8 @@ nodes:
     type: diffusion_policy
     rate: 10
     latency: 0.05
-    params: { checkpoint: ../plugins/policy_diffusion/checkpoints/handheld_indoor.pt, ddim_steps: 8 }
+    # 16 DDIM steps, as on the aerial platform (8: the same 49/50, docs/policy.md).
+    params: { checkpoint: ../plugins/policy_diffusion/checkpoints/handheld_indoor.pt, ddim_steps: 16 }
 edges:
   - sim.camera     -> policy.camera
   - sim.ee_pose    -> policy.ee_pose
