@@ -68,13 +68,11 @@ constexpr double kSeconds = 10.0;  // 10,000 ticks per run
 fs::path pipeline_file() {
   const fs::path p = fs::temp_directory_path() / "amflow-bench-chain.yaml";
   std::ofstream f(p);
-  f << "amflow: 1\nplugins: [basic]\nclock: { duration: " << kSeconds << " }\nnodes:\n";
+  f << "amflow: 2\nplugins: [basic]\nclock: { duration: " << kSeconds << " }\nnodes:\n";
   f << "  n0: { type: signal_generator, rate: 1000, params: { waveform: constant } }\n";
   for (int i = 1; i < kNodes; ++i)
-    f << "  n" << i << ": { type: gain, rate: 1000, params: { k: 1.0001 } }\n";
-  f << "edges:\n";
-  for (int i = 1; i < kNodes; ++i)
-    f << "  - n" << (i - 1) << (i == 1 ? ".signal" : ".out") << " -> n" << i << ".in\n";
+    f << "  n" << i << ": { type: gain, rate: 1000, params: { k: 1.0001 }, inputs: { in: n" << (i - 1)
+      << (i == 1 ? ".signal" : ".out") << " } }\n";
   return p;
 }
 

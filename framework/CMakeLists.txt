@@ -4,7 +4,12 @@ add_library(amflow_framework STATIC
   src/diagnostics.cpp
   src/yaml_tree.cpp
   src/pipeline.cpp
+  src/pipeline_layers.cpp
+  src/pipeline_schema.cpp
   src/graph.cpp
+  src/graph_params.cpp
+  src/graph_order.cpp
+  src/graph_output.cpp
   src/plugin_registry.cpp
   src/engine.cpp
   src/recorder.cpp

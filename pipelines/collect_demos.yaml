@@ -12,7 +12,7 @@
 # controller (docs/policy.md).
 #   amflow collect pipelines/collect_demos.yaml --demos 80 --seed 1000
 #   amflow collect pipelines/collect_demos.yaml --demos 5 --set nodes.recorder.params.file=/tmp/d.h5
-amflow: 1
+amflow: 2
 name: collect_demos
 description: scripted human-like demonstrations with the handheld UMI device, recorded to HDF5
 plugins: [sim_mujoco, task_peg, policy_diffusion]
@@ -20,22 +20,21 @@ clock: { mode: sim, duration: 20.0, seed: 1000 }
 nodes:
   sim:
     type: handheld_sim
+    inputs: { ee_plan: demonstrator.ee_plan }
     rate: 1000
     params: { world: indoor, camera_rate: 10, light_randomization: true }
   demonstrator:
     type: human_demonstrator
+    inputs: { task: sim.task, ee_pose: sim.ee_pose }
     rate: 50
     params: { wobble: 0.015, wobble_angle: 0.02 }
   recorder:
     type: demo_recorder
+    inputs:
+      camera: sim.camera
+      ee_pose: sim.ee_pose
+      gripper: sim.gripper
+      action: demonstrator.intended_plan
+      task: sim.task
     rate: 10
     params: { file: data/demos_indoor.h5, tail: 1.0 }
-edges:
-  - sim.task              -> demonstrator.task
-  - sim.ee_pose           -> demonstrator.ee_pose
-  - demonstrator.ee_plan  -> sim.ee_plan
-  - sim.camera            -> recorder.camera
-  - sim.ee_pose           -> recorder.ee_pose
-  - sim.gripper           -> recorder.gripper
-  - demonstrator.intended_plan -> recorder.action
-  - sim.task              -> recorder.task

@@ -3,7 +3,7 @@
 #   amflow compare pipelines/compare_mpc_ik.yaml --variants mpc,ik --seeds 20 -j 2
 #   amflow compare pipelines/compare_mpc_ik.yaml --variants mpc_outdoor,ik_outdoor --seeds 20 -j 2
 # The controllers share their ports: a variant changes one line (the type).
-amflow: 1
+amflow: 2
 name: compare_mpc_ik
 include: [track_indoor.yaml]
 plugins: [sim_mujoco, estimator_mocap, task_peg, controller_wbmpc, controller_ik]

@@ -4,7 +4,7 @@
 # back. The estimate must be flagged kDegenerate out there, never silently
 # wrong, and recover on return.
 #   amflow run pipelines/lio_open_field.yaml --plots
-amflow: 1
+amflow: 2
 name: lio_open_field
 description: LIO degeneracy over open ground (feature-poor field corner) and back
 plugins: [sim_mujoco, estimator_lio, controller_ik, eval_odometry]
@@ -12,10 +12,12 @@ clock: { mode: sim, duration: 75.0, seed: 1 }
 nodes:
   sim:
     type: mujoco_sim
+    inputs: { command: hold.command }
     rate: 1000
     params: { world: outdoor_field, randomize: false, enable_camera: false, stand_time: 1.0 }
   lio:
     type: lio_estimator
+    inputs: { imu: sim.imu, lidar: sim.lidar }
     trigger: imu
     params: { initial_position: [0.1, 0.0, 1.45], initial_yaw: 0.0 }
   path:
@@ -32,19 +34,13 @@ nodes:
                   0.1, -2.5, 1.5, 0.0]
   hold:
     type: base_hold
+    inputs: { state: sim.ground_truth, reference: path.reference }
     rate: 200
     params: { target: [0.1, 0.0, 1.45], yaw: 0.0 }
   metrics:
     type: trajectory_metrics
+    inputs: { estimate: lio.state, ground_truth: sim.ground_truth }
     trigger: estimate
     params: { start_time: 1.0 }
-edges:
-  - sim.imu -> lio.imu
-  - sim.lidar -> lio.lidar
-  - sim.ground_truth -> hold.state
-  - path.reference -> hold.reference
-  - hold.command -> sim.command
-  - lio.state -> metrics.estimate
-  - sim.ground_truth -> metrics.ground_truth
 record: [sim.ground_truth, lio.state, lio.matched_points, lio.degeneracy, lio.solve_time,
          metrics.position_error, path.reference]

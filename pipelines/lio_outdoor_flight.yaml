@@ -7,7 +7,7 @@
 #   amflow run pipelines/lio_outdoor_flight.yaml --plots
 # metrics.json: ate_rmse_m, final_drift_percent, rpe_mean_m, max_roll_pitch_error_deg,
 # hover_1s_error_rms_m, degenerate_samples (docs/estimation.md has the numbers).
-amflow: 1
+amflow: 2
 name: lio_outdoor_flight
 description: LIO against ground truth on a 2-minute, ~100 m flight in the outdoor field
 plugins: [sim_mujoco, estimator_lio, controller_ik, eval_odometry]
@@ -15,11 +15,13 @@ clock: { mode: sim, duration: 125.0, seed: 1 }
 nodes:
   sim:
     type: mujoco_sim
+    inputs: { command: hold.command }
     rate: 1000
     # randomize false: the start pose is (0.1, 0, 1.45), yaw 0 (the LIO's initial pose).
     params: { world: outdoor_field, randomize: false, enable_camera: false, stand_time: 1.0 }
   lio:
     type: lio_estimator
+    inputs: { imu: sim.imu, lidar: sim.lidar }
     trigger: imu
     params: { initial_position: [0.1, 0.0, 1.45], initial_yaw: 0.0 }
   path:
@@ -47,19 +49,13 @@ nodes:
                   0.1, 0.0, 1.45, 12.566]
   hold:
     type: base_hold
+    inputs: { state: sim.ground_truth, reference: path.reference }
     rate: 200
     params: { target: [0.1, 0.0, 1.45], yaw: 0.0 }
   metrics:
     type: trajectory_metrics
+    inputs: { estimate: lio.state, ground_truth: sim.ground_truth }
     trigger: estimate
     params: { start_time: 1.0 }
-edges:
-  - sim.imu -> lio.imu
-  - sim.lidar -> lio.lidar
-  - sim.ground_truth -> hold.state
-  - path.reference -> hold.reference
-  - hold.command -> sim.command
-  - lio.state -> metrics.estimate
-  - sim.ground_truth -> metrics.ground_truth
 record: [sim.ground_truth, lio.state, lio.matched_points, lio.degeneracy, lio.solve_time,
          metrics.position_error, path.reference]

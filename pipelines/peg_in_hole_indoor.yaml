@@ -5,7 +5,7 @@
 # hexarotor and its 4-DoF arm follow them until the stick is in the hole.
 #   amflow run pipelines/peg_in_hole_indoor.yaml --plots
 #   amflow compare pipelines/peg_in_hole_compare.yaml --variants mpc_mocap --seeds 50 -j 2
-amflow: 1
+amflow: 2
 name: peg_in_hole_indoor
 description: Diffusion Policy + whole-body MPC + motion capture, peg-in-hole indoors
 plugins: [sim_mujoco, estimator_mocap, task_peg, policy_diffusion, controller_wbmpc]
@@ -13,6 +13,7 @@ clock: { mode: sim, duration: 20.0, seed: 1 }
 nodes:
   sim:
     type: mujoco_sim
+    inputs: { command: controller.command }
     rate: 1000
     # The vehicle waits on its launch stand until the MPC's first command
     # (stand_time, as outdoors, where the LIO aligns with gravity there).
@@ -20,12 +21,15 @@ nodes:
               stand_time: 0.2 }
   estimator:
     type: mocap_estimator
+    inputs: { imu: sim.imu, mocap: sim.mocap }
     trigger: imu
   ee_estimate:
     type: ee_forward_kinematics
+    inputs: { state: estimator.state, joints: sim.joints }
     rate: 100
   policy:
     type: diffusion_policy
+    inputs: { camera: sim.camera, ee_pose: ee_estimate.ee_pose }
     rate: 10
     latency: 0.05
     # blend_time: a new chunk cross-fades from the previous one over 0.3 s
@@ -37,6 +41,7 @@ nodes:
               blend_time: 0.3 }
   controller:
     type: wbmpc
+    inputs: { state: estimator.state, joints: sim.joints, ee_reference: policy.ee_plan }
     rate: 100
     # The egocentric camera turns with the EE: hold its orientation 5x
     # tighter than the default (the policy was trained on a steady hand).
@@ -47,22 +52,12 @@ nodes:
     params: { w_ee_orientation: [50, 50, 50], w_attitude: [50, 50, 2] }
   metrics:
     type: task_metrics
+    inputs:
+      ee_pose: sim.ee_pose
+      ee_reference: policy.ee_plan
+      base_state: sim.ground_truth
+      task: sim.task
     rate: 100
     params: { start_time: 0.5, time_limit: 20.0, end_after_success: 1.0 }
-edges:
-  - sim.imu              -> estimator.imu
-  - sim.mocap            -> estimator.mocap
-  - estimator.state      -> ee_estimate.state
-  - sim.joints           -> ee_estimate.joints
-  - sim.camera           -> policy.camera
-  - ee_estimate.ee_pose  -> policy.ee_pose
-  - estimator.state      -> controller.state
-  - sim.joints           -> controller.joints
-  - policy.ee_plan       -> controller.ee_reference
-  - controller.command   -> sim.command
-  - sim.ee_pose          -> metrics.ee_pose
-  - policy.ee_plan       -> metrics.ee_reference
-  - sim.ground_truth     -> metrics.base_state
-  - sim.task             -> metrics.task
 record: [sim.ground_truth, estimator.state, sim.ee_pose, ee_estimate.ee_pose, sim.task,
          metrics.ee_target, policy.ee_plan, controller.command]

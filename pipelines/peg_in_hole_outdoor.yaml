@@ -4,35 +4,20 @@
 # of motion capture. This is what ./scripts/quickstart.sh runs.
 #   amflow run pipelines/peg_in_hole_outdoor.yaml --plots
 #   amflow compare pipelines/peg_in_hole_compare.yaml --variants mpc_lio --seeds 50 -j 2
-# The LIO's world frame is fixed at the start by `initial_pose` (a surveyed
-# take-off spot; here the first motion-capture sample stands in for it).
-amflow: 1
+# Everything else (the policy, the MPC, the metrics and the wiring between
+# them) comes from the indoor pipeline. The mocap estimator's `mocap` input
+# is not an input of the LIO, so it is dropped with a note (`amflow check`).
+amflow: 2
 name: peg_in_hole_outdoor
 description: Diffusion Policy + whole-body MPC + LiDAR-inertial odometry, peg-in-hole outdoors in wind
 include: [peg_in_hole_indoor.yaml]
-plugins: [sim_mujoco, estimator_lio, task_peg, policy_diffusion, controller_wbmpc]
+plugins: [estimator_lio]
 nodes:
-  sim:
-    # The vehicle waits on its launch stand until the MPC's first command,
-    # which comes once the LIO has aligned with gravity at rest (~0.5 s).
-    params: { world: outdoor_field, enable_lidar: true, stand_time: 0.2 }
+  # The vehicle waits on its launch stand until the MPC's first command,
+  # which comes once the LIO has aligned with gravity at rest (~0.5 s).
+  sim: { params: { world: outdoor_field, enable_lidar: true } }
   estimator:
     type: lio_estimator
-    trigger: imu
-    params: {}
-edges:
-  - sim.imu              -> estimator.imu
-  - sim.lidar            -> estimator.lidar
-  - sim.mocap            -> estimator.initial_pose
-  - estimator.state      -> ee_estimate.state
-  - sim.joints           -> ee_estimate.joints
-  - sim.camera           -> policy.camera
-  - ee_estimate.ee_pose  -> policy.ee_pose
-  - estimator.state      -> controller.state
-  - sim.joints           -> controller.joints
-  - policy.ee_plan       -> controller.ee_reference
-  - controller.command   -> sim.command
-  - sim.ee_pose          -> metrics.ee_pose
-  - policy.ee_plan       -> metrics.ee_reference
-  - sim.ground_truth     -> metrics.base_state
-  - sim.task             -> metrics.task
+    # The LIO's world frame is fixed at the start by `initial_pose` (a
+    # surveyed take-off spot; here the first motion-capture sample stands in).
+    inputs: { imu: sim.imu, lidar: sim.lidar, initial_pose: sim.mocap }

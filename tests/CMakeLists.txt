@@ -25,7 +25,8 @@ add_executable(test_engine
   test_sdk.cpp
   test_cli.cpp
   test_compare.cpp
-  test_shipped_pipelines.cpp)
+  test_shipped_pipelines.cpp
+  test_wiring.cpp)
 if(TARGET amflow_policy_diffusion)
   target_sources(test_engine PRIVATE test_end_to_end.cpp)
 endif()

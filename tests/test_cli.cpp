@@ -100,7 +100,7 @@ TEST(Cli, TwoRunsWithTheSameSeedWriteIdenticalResults) {
 TEST(Cli, FaultingRunExitsWith1NamingTheNode) {
   const auto out = amflow::test::temp_dir("runs");
   const auto file = amflow::test::write_file(out / "flaky.yaml",
-                                             "amflow: 1\nplugins: [broken_step_throws]\n"
+                                             "amflow: 2\nplugins: [broken_step_throws]\n"
                                              "nodes:\n  motor: { type: flaky }\n");
   const auto r = run("run " + file.string() + " --out " + out.string());
   EXPECT_EQ(r.status, 1) << r.output;

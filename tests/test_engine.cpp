@@ -11,7 +11,7 @@
 using namespace amflow;
 
 namespace {
-const char* kHeader = "amflow: 1\nplugins: [testkit, basic]\n";
+const char* kHeader = "amflow: 2\nplugins: [testkit, basic]\n";
 std::string pipeline(const std::string& clock, const std::string& body) {
   return std::string(kHeader) + "clock: " + clock + "\n" + body;
 }
@@ -24,9 +24,8 @@ TEST(SimExecutor, MultiRateScheduleRunsEachNodeAtItsRate) {
   a: { type: counter, rate: 1000 }
   b: { type: counter, rate: 30 }
   c: { type: counter, rate: 7 }
-  sa: { type: sink, rate: 1000 }
-  sb: { type: sink, trigger: in }
-edges: [a.out -> sa.in, b.out -> sb.in]
+  sa: { type: sink, rate: 1000, inputs: { in: a.out } }
+  sb: { type: sink, trigger: in, inputs: { in: b.out } }
 )"));
   const RunResult r = l->run();
   ASSERT_EQ(r.status, RunStatus::kCompleted);
@@ -40,11 +39,10 @@ edges: [a.out -> sa.in, b.out -> sb.in]
 TEST(SimExecutor, FeedthroughChainDeliversWithinTheSameTick) {
   // Declared in reverse order on purpose: the engine must order them.
   auto l = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
-  dst: { type: sink, rate: 10 }
-  r2: { type: relay, rate: 10 }
-  r1: { type: relay, rate: 10 }
+  dst: { type: sink, rate: 10, inputs: { in: r2.out } }
+  r2: { type: relay, rate: 10, inputs: { in: r1.out } }
+  r1: { type: relay, rate: 10, inputs: { in: src.out } }
   src: { type: counter, rate: 10 }
-edges: [src.out -> r1.in, r1.out -> r2.in, r2.out -> dst.in]
 )"));
   const RunResult r = l->run();
   EXPECT_EQ(r.metrics.at("dst.count"), 10.0);
@@ -58,9 +56,8 @@ edges: [src.out -> r1.in, r1.out -> r2.in, r2.out -> dst.in]
 TEST(SimExecutor, NonFeedthroughInputSeesThePreviousTick) {
   auto l = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
   src: { type: counter, rate: 10 }
-  d: { type: delay, rate: 10 }
-  dst: { type: sink, rate: 10 }
-edges: [src.out -> d.in, d.out -> dst.in]
+  d: { type: delay, rate: 10, inputs: { in: src.out } }
+  dst: { type: sink, rate: 10, inputs: { in: d.out } }
 )"));
   const RunResult r = l->run();
   // delay publishes (previous input + 1): 0, then 0+1, 1+1, ... 8+1 at the 10th step.
@@ -71,9 +68,8 @@ TEST(SimExecutor, ModelledLatencyDelaysOutputsExactlyAndSkipsBusyActivations) {
   auto l = test::load_text(pipeline("{ duration: 2.0 }", R"(nodes:
   policy: { type: counter, rate: 10, latency: 0.05 }
   slow: { type: counter, rate: 10, latency: 0.25 }
-  dst: { type: sink, trigger: in }
-  dst2: { type: sink, trigger: in }
-edges: [policy.out -> dst.in, slow.out -> dst2.in]
+  dst: { type: sink, trigger: in, inputs: { in: policy.out } }
+  dst2: { type: sink, trigger: in, inputs: { in: slow.out } }
 )"));
   const RunResult r = l->run();
   ASSERT_EQ(r.status, RunStatus::kCompleted);
@@ -91,9 +87,8 @@ edges: [policy.out -> dst.in, slow.out -> dst2.in]
 TEST(SimExecutor, SameSeedGivesIdenticalBytesDifferentSeedDoesNot) {
   const std::string yaml = pipeline("{ duration: 1.0, seed: 11 }", R"(nodes:
   n: { type: noise, rate: 100 }
-  dst: { type: sink, rate: 100 }
+  dst: { type: sink, rate: 100, inputs: { in: n.out } }
   gen: { type: signal_generator, rate: 50, params: { noise_std: 0.3 } }
-edges: [n.out -> dst.in]
 record: [n.out, gen.signal]
 )");
   auto a = test::load_text(yaml);
@@ -116,9 +111,8 @@ record: [n.out, gen.signal]
 TEST(SimExecutor, AddingANodeDoesNotChangeAnotherNodesRandomStream) {
   const std::string base = pipeline("{ duration: 0.5, seed: 5 }", R"(nodes:
   n: { type: noise, rate: 100 }
-  dst: { type: sink, rate: 100 }
+  dst: { type: sink, rate: 100, inputs: { in: n.out } }
 EXTRA
-edges: [n.out -> dst.in]
 )");
   auto a = test::load_text(std::regex_replace(base, std::regex("EXTRA\n"), ""));
   auto b = test::load_text(
@@ -129,8 +123,7 @@ edges: [n.out -> dst.in]
 TEST(Faults, StopPolicyEndsTheRunWithTheNodesName) {
   auto l = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
   t: { type: thrower, rate: 10, params: { throw_at_step: 3 } }
-  dst: { type: sink, rate: 10 }
-edges: [t.out -> dst.in]
+  dst: { type: sink, rate: 10, inputs: { in: t.out } }
 )"));
   const RunResult r = l->run();
   EXPECT_EQ(r.status, RunStatus::kFaulted);
@@ -145,8 +138,7 @@ edges: [t.out -> dst.in]
 TEST(Faults, HoldLastKeepsRunningAndDropsOnlyTheFailedStepsOutput) {
   auto l = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
   t: { type: thrower, rate: 10, on_fault: hold_last, params: { throw_at_step: 3 } }
-  dst: { type: sink, rate: 10 }
-edges: [t.out -> dst.in]
+  dst: { type: sink, rate: 10, inputs: { in: t.out } }
 )"));
   const RunResult r = l->run();
   EXPECT_EQ(r.status, RunStatus::kCompleted);
@@ -158,8 +150,7 @@ edges: [t.out -> dst.in]
 TEST(Faults, DisablePolicyStopsSteppingTheNode) {
   auto l = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
   t: { type: thrower, rate: 10, on_fault: disable, params: { throw_at_step: 4, keep_throwing: true } }
-  dst: { type: sink, rate: 10 }
-edges: [t.out -> dst.in]
+  dst: { type: sink, rate: 10, inputs: { in: t.out } }
 )"));
   const RunResult r = l->run();
   EXPECT_EQ(r.status, RunStatus::kCompleted);
@@ -171,8 +162,7 @@ edges: [t.out -> dst.in]
 TEST(Faults, NonFiniteCommandNeverReachesItsConsumer) {
   auto l = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
   ctrl: { type: nan_command, rate: 100, on_fault: hold_last, params: { nan_at_step: 5 } }
-  drv: { type: command_sink, rate: 100 }
-edges: [ctrl.command -> drv.command]
+  drv: { type: command_sink, rate: 100, inputs: { command: ctrl.command } }
 )"));
   const RunResult r = l->run();
   EXPECT_EQ(r.status, RunStatus::kCompleted);
@@ -181,8 +171,7 @@ edges: [ctrl.command -> drv.command]
   EXPECT_EQ(r.metrics.at("engine.faults.ctrl"), 1.0);
   auto s = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
   ctrl: { type: nan_command, rate: 100, params: { nan_at_step: 5 } }
-  drv: { type: command_sink, rate: 100 }
-edges: [ctrl.command -> drv.command]
+  drv: { type: command_sink, rate: 100, inputs: { command: ctrl.command } }
 )"));
   const RunResult rs = s->run();
   EXPECT_EQ(rs.status, RunStatus::kFaulted);
@@ -195,8 +184,7 @@ edges: [ctrl.command -> drv.command]
 TEST(Inputs, QueueKeepsOrderAndCountsDrops) {
   auto l = test::load_text(pipeline("{ duration: 1.0 }", R"(nodes:
   src: { type: counter, rate: 100 }
-  q: { type: queue_sink, rate: 10 }
-edges: [src.out -> q.in]
+  q: { type: queue_sink, rate: 10, inputs: { in: src.out } }
 )"));
   const RunResult r = l->run();
   // t = 0: 1 message popped. Each of the 9 later consumer steps finds 10 new
@@ -210,9 +198,8 @@ edges: [src.out -> q.in]
 TEST(Metrics, SameKeyFromTwoNodesIsReported) {
   auto l = test::load_text(pipeline("{ duration: 0.2 }", R"(nodes:
   src: { type: counter, rate: 10 }
-  m1: { type: tracking_metrics, rate: 10 }
-  m2: { type: tracking_metrics, rate: 10 }
-edges: [src.out -> m1.reference, src.out -> m1.measured, src.out -> m2.reference, src.out -> m2.measured]
+  m1: { type: tracking_metrics, rate: 10, inputs: { reference: src.out, measured: src.out } }
+  m2: { type: tracking_metrics, rate: 10, inputs: { reference: src.out, measured: src.out } }
 )"));
   const RunResult r = l->run();
   ASSERT_EQ(r.metric_conflicts.size(), 3u);
@@ -223,8 +210,7 @@ TEST(RealtimeExecutor, PacesToTheWallClockAndCountsDeadlineMisses) {
   auto l = test::load_text(pipeline("{ mode: realtime, duration: 0.3 }", R"(nodes:
   slow: { type: busy, rate: 100, params: { busy_seconds: 0.02 } }
   src: { type: counter, rate: 100 }
-  dst: { type: sink, rate: 100 }
-edges: [src.out -> dst.in]
+  dst: { type: sink, rate: 100, inputs: { in: src.out } }
 )"));
   const auto w0 = std::chrono::steady_clock::now();
   const RunResult r = l->run();
@@ -240,8 +226,7 @@ edges: [src.out -> dst.in]
 TEST(RealtimeExecutor, AsyncNodeRunsOnItsOwnThreadAndSkipsWhileBusy) {
   auto l = test::load_text(pipeline("{ mode: realtime, duration: 0.4 }", R"(nodes:
   policy: { type: busy, rate: 100, latency: 0.001, params: { busy_seconds: 0.05 } }
-  dst: { type: sink, trigger: in }
-edges: [policy.out -> dst.in]
+  dst: { type: sink, trigger: in, inputs: { in: policy.out } }
 )"));
   const RunResult r = l->run();
   ASSERT_EQ(r.status, RunStatus::kCompleted);
@@ -255,8 +240,7 @@ TEST(RunDirectory, WritesMetricsPipelineAndSeriesToSqlite) {
   auto l = test::load_text(pipeline("{ duration: 0.5, seed: 2 }", R"(name: rd
 nodes:
   src: { type: counter, rate: 10 }
-  dst: { type: sink, rate: 10 }
-edges: [src.out -> dst.in]
+  dst: { type: sink, rate: 10, inputs: { in: src.out } }
 record: [src.out]
 )"));
   RunDirectory dir(out, l->cfg);
@@ -290,9 +274,8 @@ TEST(PlantThroughEngine, MassUnderConstantForceMatchesClosedForm) {
   // m x'' = F - c x' from rest: x(t) = F/c (t - (1 - e^{-a t})/a), a = c/m.
   auto l = test::load_text(pipeline("{ duration: 2.0 }", R"(nodes:
   f: { type: signal_generator, rate: 1000, params: { waveform: constant, amplitude: 3.0 } }
-  plant: { type: mass_plant, rate: 250, params: { mass: 2.0, damping: 0.8 } }
-  probe: { type: gain, trigger: in }
-edges: [f.signal -> plant.force, plant.position -> probe.in]
+  plant: { type: mass_plant, rate: 250, params: { mass: 2.0, damping: 0.8 }, inputs: { force: f.signal } }
+  probe: { type: gain, trigger: in, inputs: { in: plant.position } }
 record: [probe.out]
 )"));
   l->run();

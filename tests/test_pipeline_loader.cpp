@@ -73,29 +73,27 @@ TEST(ApplySet, IndexesListsAndRejectsBadIndices) {
 }
 
 TEST(Vars, WholeScalarKeepsTypeAndPartialInterpolates) {
-  auto l = test::load_text(R"(amflow: 1
+  auto l = test::load_text(R"(amflow: 2
 plugins: [testkit, basic]
 vars: { r: 25, shape: step, suffix: x }
 clock: { duration: 0.2 }
 nodes:
   src: { type: counter, rate: ${r} }
   gen: { type: signal_generator, rate: 10, params: { waveform: "${shape}" } }
-  dst: { type: sink, rate: ${r} }
-edges: [src.out -> dst.in]
+  dst: { type: sink, rate: ${r}, inputs: { in: src.out } }
 )");
   EXPECT_DOUBLE_EQ(*l->cfg.nodes[0].rate, 25.0);
   EXPECT_EQ(std::get<std::string>(l->graph.nodes[1].params.at("waveform")), "step");
 }
 
 TEST(Overrides, SetBeatsVariantBeatsFileAndVarsCanBeSet) {
-  const std::string yaml = R"(amflow: 1
+  const std::string yaml = R"(amflow: 2
 plugins: [testkit]
 vars: { r: 10 }
 clock: { duration: 0.5 }
 nodes:
   src: { type: counter, rate: ${r}, params: { start: 1 } }
-  dst: { type: sink, rate: 10 }
-edges: [src.out -> dst.in]
+  dst: { type: sink, rate: 10, inputs: { in: src.out } }
 variants:
   big: { nodes.src.params.start: 100 }
 )";
@@ -119,7 +117,7 @@ TEST(Overrides, MalformedSetIsAnError) {
   const std::string msg = config_error_of([] {
     LoadOptions o;
     o.sets = {"nodes.src.rate"};
-    test::load_text("amflow: 1\nnodes: {}\n", o);
+    test::load_text("amflow: 2\nnodes: {}\n", o);
   });
   EXPECT_TRUE(std::regex_search(msg, std::regex("--set nodes.src.rate: error: expected KEY=VALUE")))
       << msg;
@@ -155,7 +153,7 @@ TEST(Suggestions, EditDistanceAndDidYouMean) {
 }
 
 TEST(ResolvedDocument, FillsEveryDefaultAndReloadsToTheSameGraph) {
-  auto l = test::load_text(R"(amflow: 1
+  auto l = test::load_text(R"(amflow: 2
 plugins: [basic]
 clock: { duration: 0.5, seed: 9 }
 nodes:

@@ -98,7 +98,7 @@ TEST(PluginLoader, MissingPluginListsSearchedPathsAndSuggests) {
 
 TEST(PluginLoader, ConstructorThrowIsContainedAndNamed) {
   auto l = test::load_text(
-      "amflow: 1\nplugins: [broken_ctor_throws]\nnodes:\n  dev: { type: needs_hardware }\n");
+      "amflow: 2\nplugins: [broken_ctor_throws]\nnodes:\n  dev: { type: needs_hardware }\n");
   const std::string msg = test::config_error_of([&] { Engine e(l->graph, {}); });
   EXPECT_MATCH(
       msg,
@@ -108,7 +108,7 @@ TEST(PluginLoader, ConstructorThrowIsContainedAndNamed) {
 
 TEST(PluginLoader, StepThrowStopsTheRunNamingTheNode) {
   auto l = test::load_text(
-      "amflow: 1\nplugins: [broken_step_throws]\nclock: { duration: 2.0 }\nnodes:\n  motor: { "
+      "amflow: 2\nplugins: [broken_step_throws]\nclock: { duration: 2.0 }\nnodes:\n  motor: { "
       "type: flaky }\n");
   const RunResult r = l->run();
   EXPECT_EQ(r.status, RunStatus::kFaulted);

@@ -67,12 +67,19 @@ struct Loaded {
   }
 };
 
+/// Reads, loads and resolves in one pass (as `amflow check` does).
 inline std::unique_ptr<Loaded> load_file(const std::filesystem::path& file,
-                                         const LoadOptions& opts = {}) {
+                                         const LoadOptions& opts = {},
+                                         bool check_variants = false) {
+  PrepareOptions po;
+  po.plugin_dirs = plugin_dirs();
+  po.check_variants = check_variants;
+  auto p = prepare_pipeline(file, opts, po);
   auto l = std::make_unique<Loaded>();
-  l->cfg = load_pipeline(file, opts);
-  l->registry = std::make_unique<PluginRegistry>(plugin_dirs());
-  l->graph = resolve_graph(l->cfg, *l->registry);
+  l->cfg = std::move(p->cfg);
+  l->registry = std::move(p->registry);
+  l->graph = std::move(p->graph);
+  l->graph.pipeline = &l->cfg;  // moved with cfg
   return l;
 }
 

@@ -79,19 +79,15 @@ struct Common {
   }
 };
 
-struct Loaded {
-  PipelineConfig cfg;
-  std::unique_ptr<PluginRegistry> registry;
-  ResolvedGraph graph;
-};
-
-std::unique_ptr<Loaded> load(const Common& c) {
-  auto l = std::make_unique<Loaded>();
-  l->cfg = load_pipeline(c.pipeline, c.options());
-  l->registry = std::make_unique<PluginRegistry>(
-      PluginRegistry::default_search_path(l->cfg.file.parent_path()));
-  l->graph = resolve_graph(l->cfg, *l->registry);
-  return l;
+// Reads, loads and resolves; every phase's errors are reported together.
+std::unique_ptr<PreparedPipeline> load(const Common& c, bool check_variants = false) {
+  PrepareOptions po;
+  po.check_variants = check_variants;
+  auto p = prepare_pipeline(c.pipeline, c.options(), po);
+  for (const auto& n : p->graph.notes)
+    std::fprintf(stderr, "%s: note: %s: %s\n", n.loc.str().c_str(), n.key_path.c_str(),
+                 n.message.c_str());
+  return p;
 }
 
 std::string human_seconds(double s) {
@@ -106,12 +102,12 @@ std::string human_seconds(double s) {
 }
 
 int cmd_check(const Common& c) {
-  auto l = load(c);
+  auto l = load(c, /*check_variants=*/true);
   const auto& g = l->graph;
   // Constructing and configuring every node is part of checking: it catches
   // what only the node can know (a missing model file, an infeasible bound).
   { Engine engine(g, EngineOptions{}); }
-  std::printf("ok: pipeline '%s' (%s): %zu nodes, %zu edges, mode %s, %.3g s, seed %llu\n",
+  std::printf("ok: pipeline '%s' (%s): %zu nodes, %zu inputs connected, mode %s, %.3g s, seed %llu\n",
               l->cfg.name.c_str(), l->cfg.file.c_str(), g.nodes.size(), g.edges.size(),
               to_string(l->cfg.clock.mode), l->cfg.clock.duration,
               static_cast<unsigned long long>(l->cfg.clock.seed));

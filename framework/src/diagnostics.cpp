@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <numeric>
+#include <tuple>
 
 namespace amflow {
 
@@ -34,6 +35,23 @@ std::string summarise(const std::vector<Diagnostic>& d) {
 
 ConfigurationError::ConfigurationError(std::vector<Diagnostic> d)
     : std::runtime_error(summarise(d)), diags_(std::move(d)) {}
+
+std::vector<Diagnostic> sorted_diagnostics(std::vector<Diagnostic> d) {
+  auto key = [](const Diagnostic& x) {
+    const std::string f = x.loc.file ? *x.loc.file : std::string();
+    const bool cmdline = f.empty() || f.rfind("--", 0) == 0;
+    return std::make_tuple(cmdline, f, x.loc.line, x.loc.column);
+  };
+  std::stable_sort(d.begin(), d.end(),
+                   [&](const Diagnostic& a, const Diagnostic& b) { return key(a) < key(b); });
+  d.erase(std::unique(d.begin(), d.end(),
+                      [&](const Diagnostic& a, const Diagnostic& b) {
+                        return key(a) == key(b) && a.message == b.message &&
+                               a.key_path == b.key_path;
+                      }),
+          d.end());
+  return d;
+}
 
 // Optimal string alignment distance: Levenshtein plus adjacent
 // transpositions, the commonest typo ("egdes" for "edges").

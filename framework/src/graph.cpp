@@ -1,10 +1,13 @@
+// Resolution of a pipeline against its plugins: node types, parameters,
+// activation, inputs, recorded outputs; then the execution order. Each step
+// collects its errors and skips what an earlier error already explains.
 #include "amflow/framework/graph.hpp"
 
 #include <algorithm>
-#include <cmath>
-#include <functional>
+#include <map>
 #include <set>
-#include <sstream>
+
+#include "graph_internal.hpp"
 
 namespace amflow {
 
@@ -14,461 +17,392 @@ int ResolvedGraph::find_node(const std::string& name) const {
   return -1;
 }
 
+using detail::bare_names;
+using detail::port_index;
+using detail::port_names;
+
 namespace {
 
-std::string fmt_double(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  std::string s = os.str();
-  // Keep it visibly a float in YAML ("2" would read back as an int).
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
+bool same_loc(const Loc& a, const Loc& b) {
+  if (a.line != b.line || a.column != b.column) return false;
+  if (!a.file || !b.file) return a.file == b.file;
+  return a.file == b.file || *a.file == *b.file;
 }
 
-std::string range_text(const ParamSpec& s) {
-  const bool lo = std::isfinite(s.min), hi = std::isfinite(s.max);
-  if (lo && hi) return "[" + fmt_double(s.min) + ", " + fmt_double(s.max) + "]";
-  if (lo) return ">= " + fmt_double(s.min);
-  if (hi) return "<= " + fmt_double(s.max);
-  return "";
-}
-
-void check_range(const ParamSpec& s, double v, const YNode& n, const std::string& path) {
-  if (v < s.min || v > s.max)
-    throw ConfigurationError(n.loc(), path,
-                             "value " + fmt_double(v) + " is out of range " + range_text(s) +
-                                 (s.unit.empty() ? "" : " " + s.unit));
-}
-
-int port_index(const std::vector<PortSpec>& ports, const std::string& name) {
-  for (std::size_t i = 0; i < ports.size(); ++i)
-    if (ports[i].name == name) return static_cast<int>(i);
-  return -1;
-}
-
-std::vector<std::string> port_names(const std::vector<PortSpec>& ports) {
-  std::vector<std::string> n;
-  for (const auto& p : ports) n.push_back(p.name + " (" + std::string(p.type->name) + ")");
-  return n;
-}
-std::vector<std::string> bare_names(const std::vector<PortSpec>& ports) {
-  std::vector<std::string> n;
-  for (const auto& p : ports) n.push_back(p.name);
-  return n;
-}
-
-}  // namespace
-
-std::string param_to_string(const ParamValue& v) {
-  struct V {
-    std::string operator()(bool b) const { return b ? "true" : "false"; }
-    std::string operator()(std::int64_t i) const { return std::to_string(i); }
-    std::string operator()(double d) const { return fmt_double(d); }
-    std::string operator()(const std::string& s) const { return s; }
-    std::string operator()(const std::vector<double>& l) const {
-      std::string s = "[";
-      for (std::size_t i = 0; i < l.size(); ++i) s += (i ? ", " : "") + fmt_double(l[i]);
-      return s + "]";
-    }
-  };
-  return std::visit(V{}, v);
-}
-
-ParamValue convert_param(const ParamSpec& s, const YNode& n, const std::string& path) {
-  switch (s.type) {
-    case ParamType::kBool:
-      return yaml_bool(n, path);
-    case ParamType::kInt: {
-      const auto v = yaml_int(n, path);
-      check_range(s, static_cast<double>(v), n, path);
-      return v;
-    }
-    case ParamType::kDouble: {
-      const double v = yaml_double(n, path);
-      check_range(s, v, n, path);
-      return v;
-    }
-    case ParamType::kString: {
-      const std::string& v = yaml_string(n, path);
-      if (!s.choices.empty() && std::find(s.choices.begin(), s.choices.end(), v) == s.choices.end())
-        throw ConfigurationError(n.loc(), path,
-                                 "'" + v + "' is not a valid choice" + did_you_mean(v, s.choices) +
-                                     "; valid: " + join(s.choices));
-      return v;
-    }
-    case ParamType::kDoubleList: {
-      if (!n.is_seq())
-        throw ConfigurationError(n.loc(), path, "expected a list of numbers, got " + n.describe());
-      std::vector<double> out;
-      for (std::size_t i = 0; i < n.items().size(); ++i) {
-        const std::string ip = path + "[" + std::to_string(i) + "]";
-        const double v = yaml_double(n.items()[i], ip);
-        check_range(s, v, n.items()[i], ip);
-        out.push_back(v);
-      }
-      if (s.list_size >= 0 && static_cast<std::int64_t>(out.size()) != s.list_size)
-        throw ConfigurationError(n.loc(), path,
-                                 "expected " + std::to_string(s.list_size) + " numbers, got " +
-                                     std::to_string(out.size()));
-      return out;
-    }
+/// The type change a node's entry was inherited through, if the entry still
+/// holds the value it had before the change (no later layer set it again).
+const TypeChange* inherited_through(const PipelineConfig& cfg, const std::string& node,
+                                    const std::string& section, const std::string& key,
+                                    const Loc& value_loc) {
+  for (auto it = cfg.type_changes.rbegin(); it != cfg.type_changes.rend(); ++it) {
+    if (it->node != node) continue;
+    for (const auto& e : it->inherited)
+      if (e.section == section && e.key == key && same_loc(e.loc, value_loc)) return &*it;
   }
-  return {};
+  return nullptr;
 }
 
-ResolvedGraph resolve_graph(const PipelineConfig& cfg, PluginRegistry& registry) {
-  std::vector<Diagnostic> diags;
-  auto collect = [&](auto&& f) {
-    try {
-      f();
-    } catch (const ConfigurationError& e) {
-      diags.insert(diags.end(), e.diagnostics().begin(), e.diagnostics().end());
-    }
-  };
+Diagnostic drop_note(const TypeChange& c, const std::string& path, const std::string& what,
+                     const Loc& loc) {
+  // A variant's name carries its location, a --set is its own; a file's
+  // layer gets the place of the new type.
+  const bool located = c.layer.rfind("variant", 0) == 0 || c.layer.rfind("--set", 0) == 0;
+  return {loc, path,
+          what + " of '" + c.old_type + "' dropped: " + c.layer +
+              (located ? "" : " (" + c.loc.str() + ")") + " changed the node's type to '" +
+              c.new_type + "', which does not declare it"};
+}
 
-  bool plugin_failed = false;
-  for (const auto& [name, loc] : cfg.plugins) {
-    try {
-      registry.load(name, cfg.file.parent_path());
-    } catch (const PluginError& e) {
-      diags.push_back({loc, "plugins", e.what()});
-      plugin_failed = true;
-    }
-  }
-
+struct Resolver {
+  const PipelineConfig& cfg;
+  const PluginRegistry& registry;
+  std::vector<Diagnostic>& diags;
+  bool plugins_failed;
   ResolvedGraph g;
-  g.pipeline = &cfg;
-  for (const auto& n : cfg.nodes) {
-    ResolvedNode r;
-    r.config = &n;
-    const std::string base = "nodes." + n.name;
+
+  void error(const Loc& loc, const std::string& path, const std::string& msg) {
+    diags.push_back({loc, path, msg});
+  }
+
+  void node_type(ResolvedNode& r) {
+    const NodeConfig& n = *r.config;
+    if (!n.valid) return;
     r.type = registry.find_type(n.type);
-    if (!r.type) {
-      // After a plugin failed to load, unknown types are its consequence.
-      if (!n.type.empty() && !plugin_failed) {
-        const auto known = registry.type_names();
-        diags.push_back({n.type_loc, base + ".type",
-                         "unknown node type '" + n.type + "'" + did_you_mean(n.type, known) +
-                             "; known: " + (known.empty() ? "(none)" : join(known)) +
-                             " (node types come from the plugins listed under 'plugins:')"});
-      }
-      g.nodes.push_back(std::move(r));
-      continue;
-    }
+    // After a plugin failed to load, unknown types are its consequence.
+    if (r.type || n.type.empty() || plugins_failed) return;
+    const auto known = registry.type_names();
+    error(n.type_loc, "nodes." + n.name + ".type",
+          "unknown node type '" + n.type + "'" + did_you_mean(n.type, known) +
+              "; known: " + (known.empty() ? "(none)" : join(known)) +
+              " (node types come from the plugins under 'plugins:' and on the search path)");
+  }
+
+  void params(ResolvedNode& r) {
+    const NodeConfig& n = *r.config;
     const NodeSpec& spec = r.type->spec;
-    // Parameters: unknown names are errors; every declared one gets a value.
+    const std::string base = "nodes." + n.name;
     std::vector<std::string> known;
     for (const auto& p : spec.params()) known.push_back(p.name);
     for (const auto& e : n.params.entries()) {
-      const ParamSpec* ps = nullptr;
-      for (const auto& p : spec.params())
-        if (p.name == e.key) ps = &p;
       const std::string path = base + ".params." + e.key;
-      if (!ps) {
-        diags.push_back({e.key_loc, path,
-                         "unknown parameter '" + e.key + "' for node type '" + n.type + "'" +
-                             did_you_mean(e.key, known) +
-                             "; valid: " + (known.empty() ? "(none)" : join(known))});
+      if (cfg.already_reported(path)) continue;
+      const auto ps = std::find_if(spec.params().begin(), spec.params().end(),
+                                   [&](const ParamSpec& p) { return p.name == e.key; });
+      if (ps == spec.params().end()) {
+        if (const TypeChange* c = inherited_through(cfg, n.name, "params", e.key, e.value.loc())) {
+          g.notes.push_back(drop_note(*c, path, "parameter '" + e.key + "'", e.value.loc()));
+          continue;
+        }
+        error(e.key_loc, path,
+              "unknown parameter '" + e.key + "' for node type '" + n.type + "'" +
+                  did_you_mean(e.key, known) +
+                  "; valid: " + (known.empty() ? "(none)" : join(known)));
         continue;
       }
-      collect([&] {
+      detail::collect(diags, [&] {
         r.params[e.key] = convert_param(*ps, e.value, path);
         r.param_locs[e.key] = e.value.loc();
       });
     }
     for (const auto& p : spec.params()) {
       if (r.params.count(p.name) || n.params.find(p.name)) continue;
+      if (cfg.already_reported(base + ".params." + p.name)) continue;
       if (p.default_value)
         r.params[p.name] = *p.default_value;
       else
-        diags.push_back(
-            {n.loc, base + ".params." + p.name,
-             "missing required parameter '" + p.name + "' (" + to_string(p.type) + "): " + p.doc});
+        error(n.loc, base + ".params." + p.name,
+              "missing required parameter '" + p.name + "' (" + to_string(p.type) + "): " + p.doc);
     }
-    // Activation.
+  }
+
+  void activation(ResolvedNode& r) {
+    const NodeConfig& n = *r.config;
+    const NodeSpec& spec = r.type->spec;
+    const std::string base = "nodes." + n.name;
     if (!n.trigger.empty()) {
       r.trigger_input = port_index(spec.inputs(), n.trigger);
       if (r.trigger_input < 0)
-        diags.push_back({n.trigger_loc, base + ".trigger",
-                         "trigger '" + n.trigger + "' is not an input of '" + n.type + "'" +
-                             did_you_mean(n.trigger, bare_names(spec.inputs())) + "; inputs: " +
-                             (spec.inputs().empty() ? "(none)" : join(bare_names(spec.inputs())))});
-      if (n.rate)
-        diags.push_back({n.rate_loc, base + ".rate", "give either 'rate' or 'trigger', not both"});
+        error(n.trigger_loc, base + ".trigger",
+              "trigger '" + n.trigger + "' is not an input of '" + n.type + "'" +
+                  did_you_mean(n.trigger, bare_names(spec.inputs())) + "; inputs: " +
+                  (spec.inputs().empty() ? "(none)" : join(bare_names(spec.inputs()))));
+      if (n.rate) error(n.rate_loc, base + ".rate", "give either 'rate' or 'trigger', not both");
     } else if (n.rate) {
       r.rate = *n.rate;
     } else if (spec.default_rate() > 0) {
       r.rate = spec.default_rate();
-    } else {
-      diags.push_back(
-          {n.loc, base,
-           "node '" + n.name + "' needs a 'rate' (Hz) or a 'trigger' (one of its inputs)"});
+    } else if (!cfg.already_reported(base + ".rate")) {
+      error(n.loc, base,
+            "node '" + n.name + "' needs a 'rate' (Hz) or a 'trigger' (one of its inputs)");
     }
-    if (n.latency >= cfg.clock.duration)
-      diags.push_back(
-          {n.latency_loc, base + ".latency", "latency must be shorter than the run's duration"});
-    g.nodes.push_back(std::move(r));
+    if (n.latency >= cfg.clock.duration && !cfg.already_reported("clock.duration"))
+      error(n.latency_loc, base + ".latency", "latency must be shorter than the run's duration");
   }
 
-  // Edges.
-  std::map<std::pair<int, int>, const EdgeConfig*> fed;
-  for (const auto& e : cfg.edges) {
-    ResolvedEdge re;
-    re.config = &e;
-    re.from_node = g.find_node(e.from_node);
-    re.to_node = g.find_node(e.to_node);
-    bool ok = true;
-    for (auto [idx, nm] :
-         {std::pair{re.from_node, e.from_node}, std::pair{re.to_node, e.to_node}}) {
-      if (idx < 0) {
-        diags.push_back({e.loc, "edges",
-                         "edge '" + e.text() + "': no node named '" + nm + "'" +
-                             did_you_mean(nm, cfg.node_names()) +
-                             "; nodes: " + join(cfg.node_names())});
-        ok = false;
-      } else if (!g.nodes[static_cast<std::size_t>(idx)].type) {
-        ok = false;  // already reported
+  /// The producer of an input: its node index, or -1 (reported unless it
+  /// is the consequence of an earlier error).
+  int producer(const NodeConfig& n, const InputConfig& in, const std::string& path) {
+    const int idx = g.find_node(in.from_node);
+    if (idx >= 0) return g.nodes[idx].type ? idx : -1;  // a broken producer is reported already
+    const std::string what =
+        "input '" + n.name + "." + in.port + "' takes '" + in.from_node + "." + in.from_port + "'";
+    if (const NodeRemoval* rm = cfg.removal_of(in.from_node)) {
+      error(in.loc, path,
+            what + ", but " + rm->layer + " removed node '" + in.from_node + "' (" + rm->loc.str() +
+                "); connect the input to another node or disconnect it (" + in.port + ": null)");
+      return -1;
+    }
+    error(in.loc, path,
+          what + ": no node named '" + in.from_node + "'" +
+              did_you_mean(in.from_node, cfg.node_names()) + "; nodes: " + join(cfg.node_names()));
+    return -1;
+  }
+
+  void inputs(std::map<std::pair<int, int>, const EdgeConfig*>& fed) {
+    std::size_t k = 0;  // cfg.edges lists the nodes' inputs in order
+    for (std::size_t i = 0; i < g.nodes.size(); ++i) {
+      const NodeConfig& n = *g.nodes[i].config;
+      for (const auto& in : n.inputs) {
+        const EdgeConfig& e = cfg.edges[k++];
+        const std::string path = "nodes." + n.name + ".inputs." + in.port;
+        const ResolvedNode& to = g.nodes[i];
+        if (cfg.already_reported(path)) continue;
+        const int from = producer(n, in, path);
+        if (from < 0 || !to.type) continue;
+        input(static_cast<int>(i), from, in, e, path, fed);
       }
     }
-    if (!ok) continue;
-    const NodeSpec& fs = g.nodes[static_cast<std::size_t>(re.from_node)].type->spec;
-    const NodeSpec& ts = g.nodes[static_cast<std::size_t>(re.to_node)].type->spec;
-    re.from_port = port_index(fs.outputs(), e.from_port);
-    re.to_port = port_index(ts.inputs(), e.to_port);
-    if (re.from_port < 0) {
-      diags.push_back(
-          {e.loc, "edges",
-           "edge '" + e.text() + "': node '" + e.from_node + "' (" +
-               g.nodes[re.from_node].config->type + ") has no output '" + e.from_port + "'" +
-               did_you_mean(e.from_port, bare_names(fs.outputs())) +
-               "; outputs: " + (fs.outputs().empty() ? "(none)" : join(port_names(fs.outputs())))});
-      ok = false;
-    }
+  }
+
+  void input(int to_idx, int from_idx, const InputConfig& in, const EdgeConfig& e,
+             const std::string& path, std::map<std::pair<int, int>, const EdgeConfig*>& fed) {
+    const ResolvedNode& to = g.nodes[to_idx];
+    const ResolvedNode& from = g.nodes[from_idx];
+    const NodeSpec& ts = to.type->spec;
+    const NodeSpec& fs = from.type->spec;
+    ResolvedEdge re{from_idx, port_index(fs.outputs(), in.from_port), to_idx,
+                    port_index(ts.inputs(), in.port), &e};
     if (re.to_port < 0) {
-      diags.push_back({e.loc, "edges",
-                       "edge '" + e.text() + "': node '" + e.to_node + "' (" +
-                           g.nodes[re.to_node].config->type + ") has no input '" + e.to_port + "'" +
-                           did_you_mean(e.to_port, bare_names(ts.inputs())) + "; inputs: " +
-                           (ts.inputs().empty() ? "(none)" : join(port_names(ts.inputs())))});
-      ok = false;
+      if (const TypeChange* c =
+              inherited_through(cfg, to.config->name, "inputs", in.port, in.loc)) {
+        g.notes.push_back(drop_note(*c, path, "input '" + in.port + "'", in.loc));
+        return;
+      }
+      error(in.key_loc, path,
+            "node '" + to.config->name + "' (" + to.config->type + ") has no input '" + in.port +
+                "'" + did_you_mean(in.port, bare_names(ts.inputs())) +
+                "; inputs: " + (ts.inputs().empty() ? "(none)" : join(port_names(ts.inputs()))));
+      return;
     }
-    if (!ok) continue;
+    if (re.from_port < 0) {
+      error(in.loc, path,
+            "input '" + to.config->name + "." + in.port + "' takes '" + e.from_node + "." +
+                e.from_port + "', but node '" + e.from_node + "' (" + from.config->type +
+                ") has no output '" + e.from_port + "'" +
+                did_you_mean(e.from_port, bare_names(fs.outputs())) +
+                "; outputs: " + (fs.outputs().empty() ? "(none)" : join(port_names(fs.outputs()))));
+      return;
+    }
     const MessageType* ft = fs.outputs()[re.from_port].type;
     const MessageType* tt = ts.inputs()[re.to_port].type;
     if (ft->name != tt->name) {
-      diags.push_back({e.loc, "edges",
-                       "edge '" + e.text() + "': type mismatch: output '" + e.from_node + "." +
-                           e.from_port + "' sends " + std::string(ft->name) + " but input '" +
-                           e.to_node + "." + e.to_port + "' expects " + std::string(tt->name)});
-      continue;
+      error(in.loc, path,
+            "type mismatch: output '" + e.from_node + "." + e.from_port + "' sends " +
+                std::string(ft->name) + " but input '" + e.to_node + "." + e.to_port +
+                "' expects " + std::string(tt->name));
+      return;
     }
     if (ft->size != tt->size) {
-      diags.push_back({e.loc, "edges",
-                       "edge '" + e.text() + "': both ends use " + std::string(ft->name) +
-                           " but with different layouts (" + std::to_string(ft->size) + " vs " +
-                           std::to_string(tt->size) +
-                           " bytes): the plugins were built against different SDK versions"});
-      continue;
+      error(in.loc, path,
+            "both ends use " + std::string(ft->name) + " but with different layouts (" +
+                std::to_string(ft->size) + " vs " + std::to_string(tt->size) +
+                " bytes): the plugins were built against different SDK versions");
+      return;
     }
-    const auto key = std::make_pair(re.to_node, re.to_port);
-    if (const auto it = fed.find(key); it != fed.end()) {
-      diags.push_back({e.loc, "edges",
-                       "input '" + e.to_node + "." + e.to_port + "' is connected twice: by '" +
-                           it->second->text() + "' (" + it->second->loc.str() + ") and by '" +
-                           e.text() + "'; an input takes one edge"});
-      continue;
-    }
-    fed[key] = &e;
+    fed[{re.to_node, re.to_port}] = &e;
     g.edges.push_back(re);
   }
-  for (std::size_t i = 0; i < g.nodes.size(); ++i) {
-    const auto& r = g.nodes[i];
-    if (!r.type) continue;
-    const auto& ins = r.type->spec.inputs();
-    for (std::size_t p = 0; p < ins.size(); ++p) {
-      if (ins[p].options.required && !fed.count({static_cast<int>(i), static_cast<int>(p)}))
-        diags.push_back({r.config->loc, "nodes." + r.config->name,
-                         "required input '" + r.config->name + "." + ins[p].name + "' (" +
-                             std::string(ins[p].type->name) +
-                             ") is not connected; add an edge 'producer.output -> " +
-                             r.config->name + "." + ins[p].name + "'"});
+
+  void required_inputs(const std::map<std::pair<int, int>, const EdgeConfig*>& fed) {
+    for (std::size_t i = 0; i < g.nodes.size(); ++i) {
+      const auto& r = g.nodes[i];
+      if (!r.type) continue;
+      const auto& ins = r.type->spec.inputs();
+      for (std::size_t p = 0; p < ins.size(); ++p) {
+        const std::string path = "nodes." + r.config->name + ".inputs." + ins[p].name;
+        if (!ins[p].options.required || fed.count({static_cast<int>(i), static_cast<int>(p)}))
+          continue;
+        // Written but in error (reported above): not "unconnected" as well.
+        const bool written =
+            std::any_of(r.config->inputs.begin(), r.config->inputs.end(),
+                        [&](const InputConfig& c) { return c.port == ins[p].name; });
+        if (written || cfg.already_reported(path)) continue;
+        error(r.config->loc, path,
+              "required input '" + r.config->name + "." + ins[p].name + "' (" +
+                  std::string(ins[p].type->name) + ") is not connected; add '" + ins[p].name +
+                  ": producer.output' under nodes." + r.config->name + ".inputs");
+      }
     }
   }
 
-  // Record.
-  for (const auto& rc : cfg.record) {
-    const int ni = g.find_node(rc.node);
-    if (ni < 0) {
-      diags.push_back(
-          {rc.loc, "record",
-           "no node named '" + rc.node + "'" + did_you_mean(rc.node, cfg.node_names())});
-      continue;
+  void record() {
+    for (const auto& rc : cfg.record) {
+      const int ni = g.find_node(rc.node);
+      if (ni < 0) {
+        const NodeRemoval* rm = cfg.removal_of(rc.node);
+        error(rc.loc, "record",
+              "no node named '" + rc.node + "'" +
+                  (rm ? " (" + rm->layer + " removed it, " + rm->loc.str() + ")"
+                      : did_you_mean(rc.node, cfg.node_names())));
+        continue;
+      }
+      if (!g.nodes[ni].type) continue;
+      const auto& outs = g.nodes[ni].type->spec.outputs();
+      const int pi = port_index(outs, rc.port);
+      if (pi < 0) {
+        error(rc.loc, "record",
+              "node '" + rc.node + "' has no output '" + rc.port + "'" +
+                  did_you_mean(rc.port, bare_names(outs)) +
+                  "; outputs: " + (outs.empty() ? "(none)" : join(bare_names(outs))));
+        continue;
+      }
+      g.record.push_back({ni, pi, rc.node + "." + rc.port});
     }
-    if (!g.nodes[ni].type) continue;
-    const auto& outs = g.nodes[ni].type->spec.outputs();
-    const int pi = port_index(outs, rc.port);
-    if (pi < 0) {
-      diags.push_back({rc.loc, "record",
-                       "node '" + rc.node + "' has no output '" + rc.port + "'" +
-                           did_you_mean(rc.port, bare_names(outs)) +
-                           "; outputs: " + (outs.empty() ? "(none)" : join(bare_names(outs)))});
-      continue;
-    }
-    g.record.push_back({ni, pi, rc.node + "." + rc.port});
   }
-  if (!diags.empty()) throw ConfigurationError(diags);
 
-  // Execution order and algebraic loops, over feedthrough edges only.
-  const std::size_t n = g.nodes.size();
-  std::vector<std::vector<std::pair<int, const ResolvedEdge*>>> adj(n);
-  std::vector<int> indeg(n, 0);
-  for (const auto& e : g.edges) {
-    const auto& in = g.nodes[e.to_node].type->spec.inputs()[e.to_port];
-    if (!in.options.feedthrough || e.from_node == e.to_node) {
-      if (e.from_node == e.to_node && in.options.feedthrough) {
-        throw ConfigurationError(
-            e.config->loc, "edges",
-            "algebraic loop: '" + e.config->text() + "' feeds a node's own feedthrough input");
+  ResolvedGraph run() {
+    g.pipeline = &cfg;
+    for (const auto& n : cfg.nodes) {
+      ResolvedNode r;
+      r.config = &n;
+      node_type(r);
+      if (r.type) {
+        params(r);
+        activation(r);
       }
-      continue;
+      g.nodes.push_back(std::move(r));
     }
-    adj[e.from_node].push_back({e.to_node, &e});
-    ++indeg[e.to_node];
+    std::map<std::pair<int, int>, const EdgeConfig*> fed;
+    inputs(fed);
+    required_inputs(fed);
+    record();
+    return std::move(g);
   }
-  std::vector<bool> done(n, false);
-  for (std::size_t k = 0; k < n; ++k) {
-    int pick = -1;
-    for (std::size_t i = 0; i < n; ++i)
-      if (!done[i] && indeg[i] == 0) {
-        pick = static_cast<int>(i);
-        break;
+};
+
+}  // namespace
+
+bool load_plugins(const PipelineConfig& cfg, PluginRegistry& registry,
+                  std::vector<Diagnostic>& diags, std::vector<Diagnostic>* notes) {
+  bool ok = true;
+  for (const auto& [name, loc] : cfg.plugins) {
+    try {
+      registry.load(name, cfg.file.parent_path());
+    } catch (const PluginError& e) {
+      diags.push_back({loc, "plugins", e.what()});
+      ok = false;
+    }
+  }
+  if (!ok) return false;
+  // A node type that no listed plugin provides is looked for in the other
+  // plugins on the search path (a variant or --set that swaps a node for
+  // one of another plugin need not also edit `plugins:`), and said so.
+  std::map<std::string, const NodeConfig*> missing;
+  for (const auto& n : cfg.nodes)
+    if (n.valid && !n.type.empty() && !registry.find_type(n.type)) missing.emplace(n.type, &n);
+  for (const auto& name : registry.available()) {
+    if (missing.empty()) break;
+    const bool loaded = std::any_of(registry.plugins().begin(), registry.plugins().end(),
+                                    [&](const auto& p) { return p->name == name; });
+    if (loaded) continue;
+    try {
+      const auto plugin = registry.load(name);
+      for (const auto& t : plugin->node_types) {
+        const auto it = missing.find(t);
+        if (it == missing.end()) continue;
+        if (notes)
+          notes->push_back({it->second->type_loc, "nodes." + it->second->name + ".type",
+                            "node type '" + t + "' comes from plugin '" + plugin->name +
+                                "', which 'plugins:' does not list; loaded it from " +
+                                plugin->path.string()});
+        missing.erase(it);
       }
-    if (pick < 0) break;
-    done[pick] = true;
-    g.order.push_back(pick);
-    for (auto [to, e] : adj[pick]) --indeg[to];
+    } catch (const PluginError&) {
+      // Not usable here; had it been listed, its own error would be reported.
+    }
   }
-  if (g.order.size() != n) {
-    // Find one cycle among the remaining nodes and print it.
-    std::vector<int> state(n, 0), parent_edge_node(n, -1);
-    std::vector<const ResolvedEdge*> via(n, nullptr);
-    std::vector<const ResolvedEdge*> cycle;
-    std::function<bool(int)> dfs = [&](int u) {
-      state[u] = 1;
-      for (auto [v, e] : adj[u]) {
-        if (done[v]) continue;
-        if (state[v] == 1) {
-          cycle.push_back(e);
-          for (int w = u; w != v; w = parent_edge_node[w]) cycle.push_back(via[w]);
-          std::reverse(cycle.begin(), cycle.end());
-          return true;
-        }
-        if (state[v] == 0) {
-          parent_edge_node[v] = u;
-          via[v] = e;
-          if (dfs(v)) return true;
-        }
-      }
-      state[u] = 2;
-      return false;
-    };
-    for (std::size_t i = 0; i < n && cycle.empty(); ++i)
-      if (!done[i] && state[i] == 0) dfs(static_cast<int>(i));
-    std::string path;
-    for (const auto* e : cycle)
-      path += "\n    " + e->config->text() + "   (" + e->config->loc.str() + ")";
-    throw ConfigurationError(
-        cycle.empty() ? Loc{} : cycle.front()->config->loc, "edges",
-        "algebraic loop: these edges all feed direct-feedthrough inputs, so no node "
-        "can run first:" +
-            path +
-            "\n  break it with a node whose input is not feedthrough (a delay, or a "
-            "simulator's command input)");
-  }
+  return true;
+}
+
+ResolvedGraph resolve_graph(const PipelineConfig& cfg, const PluginRegistry& registry,
+                            std::vector<Diagnostic>& diags, bool plugins_failed) {
+  const std::size_t before = diags.size();
+  ResolvedGraph g = Resolver{cfg, registry, diags, plugins_failed, {}}.run();
+  // The order needs a complete graph; an algebraic loop is an error too.
+  if (diags.size() == before) detail::collect(diags, [&] { detail::order_nodes(g); });
   return g;
 }
 
-YNode resolved_document(const ResolvedGraph& g) {
-  const PipelineConfig& c = *g.pipeline;
-  const Loc none;
-  auto S = [&](const std::string& s) { return YNode::scalar(s, none); };
-  YNode doc = YNode::map(none);
-  doc.set("amflow", none, S("1"));
-  doc.set("name", none, S(c.name));
-  if (!c.description.empty()) doc.set("description", none, S(c.description));
-  if (!c.variant.empty()) doc.set("variant", none, S(c.variant));
-  YNode plugins = YNode::seq(none);
-  for (const auto& p : c.plugins) plugins.items().push_back(S(p.first));
-  doc.set("plugins", none, plugins);
-  YNode clock = YNode::map(none);
-  clock.set("mode", none, S(to_string(c.clock.mode)));
-  clock.set("duration", none, S(fmt_double(c.clock.duration)));
-  clock.set("seed", none, S(std::to_string(c.clock.seed)));
-  doc.set("clock", none, clock);
-  YNode nodes = YNode::map(none);
-  for (const auto& r : g.nodes) {
-    YNode n = YNode::map(none);
-    n.set("type", none, S(r.config->type));
-    if (r.trigger_input >= 0)
-      n.set("trigger", none, S(r.config->trigger));
-    else
-      n.set("rate", none, S(fmt_double(r.rate)));
-    if (r.config->latency > 0) n.set("latency", none, S(fmt_double(r.config->latency)));
-    n.set("on_fault", none, S(to_string(r.config->on_fault)));
-    YNode params = YNode::map(none);
-    for (const auto& spec : r.type->spec.params()) {
-      const std::string& k = spec.name;
-      const ParamValue& v = r.params.at(k);
-      if (const auto* l = std::get_if<std::vector<double>>(&v)) {
-        YNode s = YNode::seq(none);
-        for (double d : *l) s.items().push_back(S(fmt_double(d)));
-        params.set(k, none, s);
-      } else if (const auto* str = std::get_if<std::string>(&v)) {
-        params.set(k, none, YNode::scalar(*str, none, true));
-      } else {
-        params.set(k, none, S(param_to_string(v)));
-      }
-    }
-    n.set("params", none, params);
-    nodes.set(r.config->name, none, n);
-  }
-  doc.set("nodes", none, nodes);
-  YNode edges = YNode::seq(none);
-  for (const auto& e : g.edges) edges.items().push_back(S(e.config->text()));
-  doc.set("edges", none, edges);
-  if (!g.record.empty()) {
-    YNode rec = YNode::seq(none);
-    for (const auto& r : g.record) rec.items().push_back(S(r.topic));
-    doc.set("record", none, rec);
-  }
-  return doc;
+ResolvedGraph resolve_graph(const PipelineConfig& cfg, PluginRegistry& registry) {
+  std::vector<Diagnostic> diags;
+  const bool ok = load_plugins(cfg, registry, diags);
+  ResolvedGraph g = resolve_graph(cfg, registry, diags, !ok);
+  if (!diags.empty()) throw ConfigurationError(sorted_diagnostics(std::move(diags)));
+  return g;
 }
 
-std::string to_dot(const ResolvedGraph& g) {
-  std::ostringstream os;
-  os << "digraph \"" << g.pipeline->name
-     << "\" {\n  rankdir=LR;\n  node [shape=record, fontname=\"Helvetica\"];\n";
-  for (const auto& r : g.nodes) {
-    const auto& s = r.type->spec;
-    os << "  \"" << r.config->name << "\" [label=\"{{";
-    for (std::size_t i = 0; i < s.inputs().size(); ++i)
-      os << (i ? "|" : "") << "<i_" << s.inputs()[i].name << "> " << s.inputs()[i].name;
-    os << "}|" << r.config->name << "\\n(" << r.config->type << ", "
-       << (r.trigger_input >= 0 ? "on " + r.config->trigger : fmt_double(r.rate) + " Hz") << ")|{";
-    for (std::size_t i = 0; i < s.outputs().size(); ++i)
-      os << (i ? "|" : "") << "<o_" << s.outputs()[i].name << "> " << s.outputs()[i].name;
-    os << "}}\"];\n";
+namespace {
+
+// One pass over the phases, all errors collected: read, load the plugins,
+// resolve.
+void prepare_into(const std::filesystem::path& file, const LoadOptions& opts,
+                  PluginRegistry& registry, PipelineConfig& cfg, ResolvedGraph& graph,
+                  std::vector<Diagnostic>& diags) {
+  cfg = read_pipeline(file, opts, diags);
+  if (cfg.tree.is_null()) return;  // the file itself could not be read
+  std::vector<Diagnostic> notes;
+  const bool ok = load_plugins(cfg, registry, diags, &notes);
+  graph = resolve_graph(cfg, registry, diags, !ok);
+  graph.notes.insert(graph.notes.begin(), notes.begin(), notes.end());
+  graph.notes = sorted_diagnostics(std::move(graph.notes));
+}
+
+std::string diag_key(const Diagnostic& d) { return d.loc.str() + "|" + d.message; }
+
+}  // namespace
+
+std::unique_ptr<PreparedPipeline> prepare_pipeline(const std::filesystem::path& file,
+                                                   const LoadOptions& opts,
+                                                   const PrepareOptions& popts) {
+  auto p = std::make_unique<PreparedPipeline>();
+  std::vector<std::filesystem::path> dirs = popts.plugin_dirs;
+  if (dirs.empty()) {
+    std::error_code ec;
+    const auto canon = std::filesystem::weakly_canonical(file, ec);
+    dirs = PluginRegistry::default_search_path((canon.empty() ? file : canon).parent_path());
   }
-  for (const auto& e : g.edges) {
-    const auto& in = g.nodes[e.to_node].type->spec.inputs()[e.to_port];
-    const auto& out = g.nodes[e.from_node].type->spec.outputs()[e.from_port];
-    os << "  \"" << e.config->from_node << "\":o_" << e.config->from_port << " -> \""
-       << e.config->to_node << "\":i_" << e.config->to_port << " [label=\"" << out.type->name
-       << "\"" << (in.options.feedthrough ? "" : ", style=dashed") << "];\n";
+  p->registry = std::make_unique<PluginRegistry>(std::move(dirs));
+  std::vector<Diagnostic> diags;
+  prepare_into(file, opts, *p->registry, p->cfg, p->graph, diags);
+  if (popts.check_variants && opts.variant.empty()) {
+    std::set<std::string> base;
+    for (const auto& d : diags) base.insert(diag_key(d));
+    for (const auto& v : p->cfg.variants) {
+      PipelineConfig vc;
+      ResolvedGraph vg;
+      std::vector<Diagnostic> vd;
+      LoadOptions vo = opts;
+      vo.variant = v.name;
+      prepare_into(file, vo, *p->registry, vc, vg, vd);
+      for (auto& d : vd)
+        if (!base.count(diag_key(d))) {
+          d.message = "with variant '" + v.name + "': " + d.message;
+          diags.push_back(std::move(d));
+        }
+    }
   }
-  os << "}\n";
-  return os.str();
+  if (!diags.empty()) throw ConfigurationError(sorted_diagnostics(std::move(diags)));
+  return p;
 }
 
 }  // namespace amflow

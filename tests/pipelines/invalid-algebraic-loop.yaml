@@ -1,13 +1,9 @@
-# expect-error: invalid-algebraic-loop.yaml:11:5 algebraic loop: .*\n    a.out -> b.in .*\n    b.out -> a.in
-amflow: 1
+# expect-error: invalid-algebraic-loop.yaml:8:45 algebraic loop: .*\n    a.out -> b.in .*\n    b.out -> a.in
+amflow: 2
 plugins: [testkit]
 clock: { duration: 1.0 }
 nodes:
   src: { type: counter, rate: 10 }
-  a: { type: relay, rate: 10 }
-  b: { type: relay, rate: 10 }
-  dst: { type: sink, rate: 10 }
-edges:
-  - a.out -> b.in
-  - b.out -> a.in
-  - b.out -> dst.in
+  a: { type: relay, rate: 10, inputs: { in: b.out } }
+  b: { type: relay, rate: 10, inputs: { in: a.out } }
+  dst: { type: sink, rate: 10, inputs: { in: b.out } }

@@ -1,5 +1,5 @@
 # expect-error: invalid-clock.yaml:4:16 clock.mode: unknown mode 'fast'; valid: sim, realtime
-amflow: 1
+amflow: 2
 plugins: [testkit]
 clock: { mode: fast, duration: 1.0 }
 nodes:

@@ -1,5 +1,5 @@
 # expect-error: invalid-configure-error.yaml:6:43 nodes.n.params.fail: configure failed: this node was told to fail \(fail: true\)
-amflow: 1
+amflow: 2
 plugins: [testkit]
 clock: { duration: 1.0 }
 nodes:

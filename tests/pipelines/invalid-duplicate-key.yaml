@@ -1,5 +1,5 @@
 # expect-error: invalid-duplicate-key.yaml:7:3 src: duplicate key 'src' in the same mapping
-amflow: 1
+amflow: 2
 plugins: [testkit]
 clock: { duration: 1.0 }
 nodes:

@@ -1,5 +1,5 @@
 # expect-error: include-cycle-b.yaml:3:11 include: include cycle: invalid-include-cycle.yaml -> include-cycle-b.yaml -> invalid-include-cycle.yaml
-amflow: 1
+amflow: 2
 include: [common/include-cycle-b.yaml]
 plugins: [testkit]
 nodes:

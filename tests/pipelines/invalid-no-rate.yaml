@@ -1,5 +1,5 @@
 # expect-error: invalid-no-rate.yaml:6:3 node 'src' needs a 'rate' \(Hz\) or a 'trigger' \(one of its inputs\)
-amflow: 1
+amflow: 2
 plugins: [testkit]
 clock: { duration: 1.0 }
 nodes:

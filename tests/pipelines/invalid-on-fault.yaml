@@ -1,5 +1,5 @@
 # expect-error: invalid-on-fault.yaml:6:45 nodes.src.on_fault: unknown policy 'ignore'; valid: stop, hold_last, disable
-amflow: 1
+amflow: 2
 plugins: [testkit]
 clock: { duration: 1.0 }
 nodes:

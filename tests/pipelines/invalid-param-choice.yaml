@@ -1,5 +1,5 @@
 # expect-error: invalid-param-choice.yaml:6:54 nodes.ref.params.waveform: 'sinus' is not a valid choice; did you mean 'sine'\?; valid: sine, square, step, constant
-amflow: 1
+amflow: 2
 plugins: [basic]
 clock: { duration: 1.0 }
 nodes:

@@ -1,5 +1,5 @@
 # expect-error: invalid-unknown-var.yaml:7:31 nodes.src.rate: unknown variable '\$\{ctrl_rat\}'; did you mean 'ctrl_rate'\?; defined: ctrl_rate
-amflow: 1
+amflow: 2
 plugins: [testkit]
 vars: { ctrl_rate: 100 }
 clock: { duration: 1.0 }

@@ -1,5 +1,5 @@
 # expect-error: invalid-yaml-syntax.yaml:6:6 invalid YAML: end of map flow not found
-amflow: 1
+amflow: 2
 plugins: [testkit]
 nodes:
   src: { type: counter, rate: 10

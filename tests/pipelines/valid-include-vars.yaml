@@ -1,5 +1,5 @@
 # Includes a base file, overrides one of its nodes and uses variables.
-amflow: 1
+amflow: 2
 name: include_vars
 include: [common/base.yaml]
 vars: { fast: 50, start_at: 7 }

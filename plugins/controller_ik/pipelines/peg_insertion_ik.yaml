@@ -3,7 +3,7 @@
 # (same ports) to compare.
 #   amflow run plugins/controller_ik/pipelines/peg_insertion_ik.yaml --seed 3
 #   amflow run plugins/controller_ik/pipelines/peg_insertion_ik.yaml --set nodes.sim.params.world=outdoor_field
-amflow: 1
+amflow: 2
 name: peg_insertion_ik
 description: scripted peg-in-hole with ik_controller (ground-truth state)
 plugins: [sim_mujoco, task_peg, controller_ik]
@@ -11,20 +11,17 @@ clock: { mode: sim, duration: 12.0, seed: 1 }
 nodes:
   sim:
     type: mujoco_sim
+    inputs: { command: ctrl.command }
     rate: 1000
     params: { world: indoor, enable_lidar: false, enable_camera: false }
-  plan: { type: scripted_insertion, rate: 10 }
-  ctrl: { type: ik_controller, rate: 200 }
-  eval: { type: task_metrics, rate: 100 }
-edges:
-  - sim.ground_truth -> ctrl.state
-  - sim.joints -> ctrl.joints
-  - plan.ee_plan -> ctrl.ee_reference
-  - ctrl.command -> sim.command
-  - sim.task -> plan.task
-  - sim.ee_pose -> plan.ee_pose
-  - sim.ee_pose -> eval.ee_pose
-  - plan.ee_plan -> eval.ee_reference
-  - sim.ground_truth -> eval.base_state
-  - sim.task -> eval.task
+  plan: { type: scripted_insertion, rate: 10, inputs: { task: sim.task, ee_pose: sim.ee_pose } }
+  ctrl:
+    type: ik_controller
+    rate: 200
+    inputs: { state: sim.ground_truth, joints: sim.joints, ee_reference: plan.ee_plan }
+  eval:
+    type: task_metrics
+    rate: 100
+    inputs: { ee_pose: sim.ee_pose, ee_reference: plan.ee_plan, base_state: sim.ground_truth,
+              task: sim.task }
 record: [sim.ground_truth, sim.ee_pose, ctrl.command, eval.ee_target]

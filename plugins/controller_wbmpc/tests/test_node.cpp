@@ -11,27 +11,26 @@ using namespace amflow;
 namespace {
 std::string pipeline(const std::string& controller_params, double duration,
                      const std::string& world = "indoor") {
-  return R"(amflow: 1
+  return R"(amflow: 2
 plugins: [sim_mujoco, task_peg, controller_wbmpc]
 clock: { duration: )" +
          std::to_string(duration) + R"(, seed: 4 }
 nodes:
-  sim: { type: mujoco_sim, params: { world: )" + world + R"(, enable_lidar: false, enable_camera: false } }
-  reference: { type: scripted_insertion }
-  controller: { type: wbmpc, params: { )" +
-         controller_params + R"( } }
-  metrics: { type: task_metrics, params: { start_time: 0.5 } }
-edges:
-  - sim.task -> reference.task
-  - sim.ee_pose -> reference.ee_pose
-  - sim.ground_truth -> controller.state
-  - sim.joints -> controller.joints
-  - reference.ee_plan -> controller.ee_reference
-  - controller.command -> sim.command
-  - sim.ee_pose -> metrics.ee_pose
-  - reference.ee_plan -> metrics.ee_reference
-  - sim.ground_truth -> metrics.base_state
-  - sim.task -> metrics.task
+  sim:
+    type: mujoco_sim
+    inputs: { command: controller.command }
+    params: { world: )" + world + R"(, enable_lidar: false, enable_camera: false }
+  reference: { type: scripted_insertion, inputs: { task: sim.task, ee_pose: sim.ee_pose } }
+  controller:
+    type: wbmpc
+    inputs: { state: sim.ground_truth, joints: sim.joints, ee_reference: reference.ee_plan }
+    params: { )" +
+         controller_params + R"( }
+  metrics:
+    type: task_metrics
+    inputs: { ee_pose: sim.ee_pose, ee_reference: reference.ee_plan, base_state: sim.ground_truth,
+              task: sim.task }
+    params: { start_time: 0.5 }
 )";
 }
 }  // namespace
@@ -129,7 +128,7 @@ TEST(WbmpcNode, RejectsBadParametersAtTheirLocation) {
     auto l = test::load_text(pipeline("q0: [0, 3.0, -0.6, 0.3]", 1.0));
     Engine e(l->graph, {});
   });
-  EXPECT_TRUE(std::regex_search(q0, std::regex("pipeline.yaml:7:44: error: nodes.controller.params.q0: configure failed: "
+  EXPECT_TRUE(std::regex_search(q0, std::regex("pipeline.yaml:13:19: error: nodes.controller.params.q0: configure failed: "
                                                "q0\\[1\\] = 3.0+ rad is outside joint 'shoulder_pitch' limits")))
       << q0;
   const std::string dt = test::config_error_of([] { test::load_text(pipeline("dt: 0", 1.0)); });

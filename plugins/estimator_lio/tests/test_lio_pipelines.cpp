@@ -14,29 +14,31 @@ namespace {
 // `sim_params`, `lio_params`: extra "key: value" entries of those nodes.
 std::string pipeline(double duration, const std::string& waypoints,
                      const std::string& sim_params = "", const std::string& lio_params = "") {
-  return R"(amflow: 1
+  return R"(amflow: 2
 plugins: [sim_mujoco, estimator_lio, controller_ik, eval_odometry]
 clock: { duration: )" +
          std::to_string(duration) + R"(, seed: 1 }
 nodes:
-  sim: { type: mujoco_sim, params: { world: outdoor_field, randomize: false, enable_camera: false)" +
-         sim_params + R"( } }
-  lio: { type: lio_estimator, trigger: imu, params: { )" +
-         lio_params + R"( } }
+  sim:
+    type: mujoco_sim
+    inputs: { command: hold.command }
+    params: { world: outdoor_field, randomize: false, enable_camera: false)" +
+         sim_params + R"( }
+  lio:
+    type: lio_estimator
+    trigger: imu
+    inputs: { imu: sim.imu, lidar: sim.lidar }
+    params: { )" +
+         lio_params + R"( }
   path:
     type: trajectory_generator
     params: { start_time: 3.0, dwell: 3.0, waypoints: [)" +
          waypoints + R"(] }
-  hold: { type: base_hold }
-  metrics: { type: trajectory_metrics, trigger: estimate }
-edges:
-  - sim.imu -> lio.imu
-  - sim.lidar -> lio.lidar
-  - sim.ground_truth -> hold.state
-  - path.reference -> hold.reference
-  - hold.command -> sim.command
-  - lio.state -> metrics.estimate
-  - sim.ground_truth -> metrics.ground_truth
+  hold: { type: base_hold, inputs: { state: sim.ground_truth, reference: path.reference } }
+  metrics:
+    type: trajectory_metrics
+    trigger: estimate
+    inputs: { estimate: lio.state, ground_truth: sim.ground_truth }
 )";
 }
 }  // namespace

@@ -56,23 +56,14 @@ TEST(MocapImuFilter, TracksASinusoidWithBiasedNoisyImuAndLateMocap) {
 }
 
 TEST(MocapEstimatorNode, FollowsTheSimulatorsGroundTruth) {
-  auto l = test::load_text(R"(amflow: 1
+  auto l = test::load_text(R"(amflow: 2
 plugins: [sim_mujoco, estimator_mocap, task_peg, controller_wbmpc]
 clock: { duration: 6.0, seed: 3 }
 nodes:
-  sim: { type: mujoco_sim, params: { enable_lidar: false, enable_camera: false } }
-  est: { type: mocap_estimator, trigger: imu }
-  reference: { type: scripted_insertion }
-  controller: { type: wbmpc }
-edges:
-  - sim.imu -> est.imu
-  - sim.mocap -> est.mocap
-  - sim.task -> reference.task
-  - sim.ee_pose -> reference.ee_pose
-  - est.state -> controller.state
-  - sim.joints -> controller.joints
-  - reference.ee_plan -> controller.ee_reference
-  - controller.command -> sim.command
+  sim: { type: mujoco_sim, params: { enable_lidar: false, enable_camera: false }, inputs: { command: controller.command } }
+  est: { type: mocap_estimator, trigger: imu, inputs: { imu: sim.imu, mocap: sim.mocap } }
+  reference: { type: scripted_insertion, inputs: { task: sim.task, ee_pose: sim.ee_pose } }
+  controller: { type: wbmpc, inputs: { state: est.state, joints: sim.joints, ee_reference: reference.ee_plan } }
 record: [est.state, sim.ground_truth]
 )");
   const RunResult r = l->run();

@@ -28,14 +28,17 @@ std::string checkpoint(const std::string& name) {
 }
 
 std::string policy_pipeline(const std::string& ckpt, const std::string& extra = "") {
-  return "amflow: 1\nplugins: [sim_mujoco, policy_diffusion]\nclock: { duration: 1.0, seed: 4 }\n"
+  return "amflow: 2\nplugins: [sim_mujoco, policy_diffusion]\nclock: { duration: 1.0, seed: 4 }\n"
          "nodes:\n"
-         "  sim: { type: handheld_sim, params: { camera_rate: 10 } }\n"
-         "  policy: { type: diffusion_policy, rate: 10, latency: 0.05, params: { checkpoint: " +
+         "  sim: { type: handheld_sim, params: { camera_rate: 10 }, inputs: { ee_plan: policy.ee_plan } }\n"
+         "  policy:\n"
+         "    type: diffusion_policy\n"
+         "    rate: 10\n"
+         "    latency: 0.05\n"
+         "    inputs: { camera: sim.camera, ee_pose: sim.ee_pose, gripper: sim.gripper }\n"
+         "    params: { checkpoint: " +
          ckpt + extra +
-         " } }\n"
-         "edges:\n  - sim.camera -> policy.camera\n  - sim.ee_pose -> policy.ee_pose\n"
-         "  - sim.gripper -> policy.gripper\n  - policy.ee_plan -> sim.ee_plan\n"
+         " }\n"
          "record: [policy.ee_plan, sim.ee_pose]\n";
 }
 
@@ -51,23 +54,19 @@ std::string configure_error(const std::string& yaml) {
 TEST(DemoPipeline, RecordsASuccessfulHumanLikeDemonstration) {
   const auto dir = test::temp_dir("data");
   const std::string file = (dir / "demos.h5").string();
-  auto l = test::load_text(R"(amflow: 1
+  auto l = test::load_text(R"(amflow: 2
 plugins: [sim_mujoco, task_peg, policy_diffusion]
 clock: { duration: 20.0, seed: 1000 }
 nodes:
-  sim: { type: handheld_sim, params: { camera_rate: 10 } }
-  demonstrator: { type: human_demonstrator, rate: 50 }
-  recorder: { type: demo_recorder, rate: 10, params: { file: )" +
-                           file + R"( } }
-edges:
-  - sim.task -> demonstrator.task
-  - sim.ee_pose -> demonstrator.ee_pose
-  - demonstrator.ee_plan -> sim.ee_plan
-  - sim.camera -> recorder.camera
-  - sim.ee_pose -> recorder.ee_pose
-  - sim.gripper -> recorder.gripper
-  - demonstrator.ee_plan -> recorder.action
-  - sim.task -> recorder.task
+  sim: { type: handheld_sim, params: { camera_rate: 10 }, inputs: { ee_plan: demonstrator.ee_plan } }
+  demonstrator: { type: human_demonstrator, rate: 50, inputs: { task: sim.task, ee_pose: sim.ee_pose } }
+  recorder:
+    type: demo_recorder
+    rate: 10
+    inputs: { camera: sim.camera, ee_pose: sim.ee_pose, gripper: sim.gripper,
+              action: demonstrator.ee_plan, task: sim.task }
+    params: { file: )" +
+                           file + R"( }
 )");
   const RunResult r = l->run();
   ASSERT_EQ(r.status, RunStatus::kCompleted) << r.message;
@@ -155,7 +154,7 @@ TEST(DiffusionPolicyNode, WrongImageSizeIsAConfigError) {
 TEST(DiffusionPolicyNode, RateMustMatchTheTrainingRate) {
   const std::string ckpt = checkpoint("good.pt");
   std::string yaml = policy_pipeline(ckpt);
-  yaml = std::regex_replace(yaml, std::regex("rate: 10, latency"), "rate: 20, latency");
+  yaml = std::regex_replace(yaml, std::regex("rate: 10\\n"), "rate: 20\n");
   const std::string e = configure_error(yaml);
   EXPECT_TRUE(std::regex_search(
       e, std::regex("the node's rate \\(20.0+ Hz\\) must be the observation rate 10.0+ Hz")))

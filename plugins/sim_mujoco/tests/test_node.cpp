@@ -7,7 +7,7 @@
 using namespace amflow;
 
 TEST(MujocoSimNode, PublishesEverySensorAtItsRate) {
-  auto l = test::load_text(R"(amflow: 1
+  auto l = test::load_text(R"(amflow: 2
 plugins: [sim_mujoco]
 clock: { duration: 1.0, seed: 2 }
 nodes:
@@ -35,7 +35,7 @@ record: [sim.imu, sim.mocap, sim.lidar, sim.camera, sim.ground_truth, sim.joints
 
 TEST(MujocoSimNode, RejectsASensorRateThePhysicsCannotServe) {
   const std::string msg = test::config_error_of([] {
-    auto l = test::load_text(R"(amflow: 1
+    auto l = test::load_text(R"(amflow: 2
 plugins: [sim_mujoco]
 nodes:
   sim: { type: mujoco_sim, params: { timestep: 0.005, imu_rate: 400 } }
@@ -49,7 +49,7 @@ nodes:
 
 TEST(MujocoSimNode, UnknownWorldListsTheValidOnes) {
   const std::string msg = test::config_error_of([] {
-    test::load_text("amflow: 1\nplugins: [sim_mujoco]\nnodes:\n  sim: { type: mujoco_sim, params: { world: outdor_field } }\n");
+    test::load_text("amflow: 2\nplugins: [sim_mujoco]\nnodes:\n  sim: { type: mujoco_sim, params: { world: outdor_field } }\n");
   });
   EXPECT_TRUE(std::regex_search(msg, std::regex("nodes.sim.params.world: 'outdor_field' is not a valid choice; did you "
                                                 "mean 'outdoor_field'\\?; valid: indoor, outdoor_field")))
@@ -59,7 +59,7 @@ TEST(MujocoSimNode, UnknownWorldListsTheValidOnes) {
 TEST(MujocoSimNode, MissingModelFileIsNamed) {
   const auto dir = test::temp_dir("models");
   const std::string msg = test::config_error_of([&] {
-    auto l = test::load_text("amflow: 1\nplugins: [sim_mujoco]\nnodes:\n  sim: { type: mujoco_sim, params: { models_dir: " +
+    auto l = test::load_text("amflow: 2\nplugins: [sim_mujoco]\nnodes:\n  sim: { type: mujoco_sim, params: { models_dir: " +
                              dir.string() + " } }\n");
     Engine e(l->graph, {});
   });

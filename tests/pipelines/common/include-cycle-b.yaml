@@ -1,3 +1,3 @@
 # Includes the file that includes it (see invalid-include-cycle.yaml).
-amflow: 1
+amflow: 2
 include: [../invalid-include-cycle.yaml]

@@ -44,6 +44,10 @@ class ConfigurationError : public std::runtime_error {
   std::vector<Diagnostic> diags_;
 };
 
+/// Sorted for reading: by file, line and column (command-line origins such
+/// as "--set ..." after the files), duplicates removed.
+std::vector<Diagnostic> sorted_diagnostics(std::vector<Diagnostic> d);
+
 /// Levenshtein distance (for "did you mean").
 std::size_t edit_distance(std::string_view a, std::string_view b);
 

@@ -5,7 +5,9 @@
 /// order fixed, algebraic loops rejected. Everything is checked here, before
 /// any node is constructed.
 
+#include <filesystem>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -41,12 +43,54 @@ struct ResolvedGraph {
   /// Node indices in execution order: a node runs after every node that
   /// feeds one of its feedthrough inputs. Ties keep the pipeline's order.
   std::vector<int> order;
+  /// What resolution dropped on purpose: parameters and inputs a node
+  /// inherited from its previous type that its new type does not declare.
+  std::vector<Diagnostic> notes;
   int find_node(const std::string& name) const;
 };
 
-/// Loads the pipeline's plugins into `registry` and resolves the graph.
-/// @throws ConfigurationError with every diagnostic found.
+/// Loads the plugins the pipeline lists into `registry` (the only step with
+/// side effects), appending a diagnostic per plugin that fails; then, for a
+/// node type no listed plugin provides, the other plugins on the search path
+/// until one does, with a note in `notes`. Returns false if a listed plugin
+/// failed.
+bool load_plugins(const PipelineConfig& cfg, PluginRegistry& registry,
+                  std::vector<Diagnostic>& diags, std::vector<Diagnostic>* notes = nullptr);
+
+/// Resolves the graph against already loaded plugins, without side
+/// effects, appending every diagnostic. Definitions the loader marked as
+/// broken, and whatever refers to them, are skipped (no knock-on errors);
+/// after a plugin failed, unknown node types are taken as its consequence.
+ResolvedGraph resolve_graph(const PipelineConfig& cfg, const PluginRegistry& registry,
+                            std::vector<Diagnostic>& diags, bool plugins_failed = false);
+
+/// load_plugins + resolve_graph. @throws ConfigurationError with every
+/// diagnostic found, sorted by file and line.
 ResolvedGraph resolve_graph(const PipelineConfig& cfg, PluginRegistry& registry);
+
+/// A pipeline read, its plugins loaded and its graph resolved.
+struct PreparedPipeline {
+  PipelineConfig cfg;
+  std::unique_ptr<PluginRegistry> registry;
+  ResolvedGraph graph;  ///< points into cfg and registry
+};
+
+/// Options of prepare_pipeline().
+struct PrepareOptions {
+  /// With no variant chosen, also resolve every variant of the pipeline and
+  /// add its own errors (those the base pipeline does not have), naming it.
+  bool check_variants = false;
+  /// Plugin folders; empty: PluginRegistry::default_search_path() of the
+  /// pipeline's folder.
+  std::vector<std::filesystem::path> plugin_dirs;
+};
+
+/// Reads, loads and resolves in one pass, so that the errors of every phase
+/// are reported together. @throws ConfigurationError with every diagnostic
+/// found, sorted by file and line.
+std::unique_ptr<PreparedPipeline> prepare_pipeline(const std::filesystem::path& file,
+                                                   const LoadOptions& opts,
+                                                   const PrepareOptions& popts = {});
 
 /// Validates one parameter value against its declaration (exposed for tests).
 ParamValue convert_param(const ParamSpec& spec, const YNode& value, const std::string& key_path);

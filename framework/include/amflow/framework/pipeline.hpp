@@ -1,11 +1,14 @@
 #pragma once
 /// @file
-/// Pipeline files (schema version 1): loading with includes, variants,
-/// --set overrides and ${vars}, then schema checks. See docs/pipelines.md.
+/// Pipeline files (schema version 2): loading with includes, variants,
+/// --set overrides and ${vars}, then schema checks. Each node names where
+/// its inputs come from (`inputs: {imu: sim.imu}`), so every layer merges
+/// per node and per input. See docs/pipelines.md.
 
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -31,6 +34,15 @@ struct ClockConfig {
   Loc loc;
 };
 
+/// One input of a node: the output it takes its messages from.
+struct InputConfig {
+  std::string port;       ///< the node's input name
+  Loc key_loc;            ///< of the input's key
+  std::string from_node;  ///< producer node
+  std::string from_port;  ///< producer output
+  Loc loc;                ///< of the "node.output" value
+};
+
 struct NodeConfig {
   std::string name;
   Loc loc;  ///< of the node's key
@@ -43,9 +55,14 @@ struct NodeConfig {
   FaultPolicy on_fault = FaultPolicy::kStop;
   double latency = 0.0;  ///< s; > 0 makes the node asynchronous
   Loc latency_loc;
-  YNode params;  ///< mapping (possibly empty)
+  YNode params;                     ///< mapping (possibly empty)
+  std::vector<InputConfig> inputs;  ///< connected inputs, as written
+  /// False when the node's definition has an error already reported (no
+  /// type, say): resolution skips it and everything that refers to it.
+  bool valid = true;
 };
 
+/// An edge, derived from a node's `inputs:` (the engine's view).
 struct EdgeConfig {
   std::string from_node, from_port, to_node, to_port;
   Loc loc;
@@ -56,6 +73,28 @@ struct EdgeConfig {
 
 struct RecordConfig {
   std::string node, port;
+  Loc loc;
+};
+
+/// A later layer (an including file, a variant, a --set) that gave a node
+/// another type. What the node had before (parameters, inputs) and the new
+/// type does not declare is not passed on: resolution drops it with a note.
+struct TypeChange {
+  std::string node, old_type, new_type;
+  std::string layer;  ///< "variant 'ik_lio'", "file outdoor.yaml", "--set ..."
+  Loc loc;            ///< where the new type was set
+  struct Entry {
+    std::string section;  ///< "params" or "inputs"
+    std::string key;
+    Loc loc;  ///< of the value, as inherited (a later re-set changes it)
+  };
+  std::vector<Entry> inherited;
+};
+
+/// A node removed by a later layer (`nodes.NAME: null`).
+struct NodeRemoval {
+  std::string node;
+  std::string layer;
   Loc loc;
 };
 
@@ -79,8 +118,18 @@ struct PipelineConfig {
   std::vector<EdgeConfig> edges;
   std::vector<RecordConfig> record;
   std::vector<VariantConfig> variants;
-  std::string variant;  ///< the applied variant, or ""
-  YNode tree;           ///< the merged, substituted document
+  std::string variant;                   ///< the applied variant, or ""
+  YNode tree;                            ///< the merged, substituted document
+  std::vector<TypeChange> type_changes;  ///< in the order the layers applied
+  std::vector<NodeRemoval> removals;     ///< nodes removed and not re-added
+  /// Key paths whose errors were already reported (resolution does not
+  /// report their knock-on errors).
+  std::set<std::string> reported;
+
+  /// The removal of node `n`, if a layer removed it.
+  const NodeRemoval* removal_of(const std::string& n) const;
+  /// Whether `path` or one of its parents has an error already.
+  bool already_reported(const std::string& path) const;
 
   const NodeConfig* find_node(const std::string& n) const;
   std::vector<std::string> node_names() const;
@@ -94,8 +143,18 @@ struct LoadOptions {
 };
 
 /// Loads and checks a pipeline. @throws ConfigurationError with every
-/// diagnostic found.
+/// diagnostic found, sorted by file and line.
 PipelineConfig load_pipeline(const std::filesystem::path& file, const LoadOptions& opts = {});
+
+/// Loads a pipeline as far as it can, appending every diagnostic to
+/// `diags` instead of throwing, so that later phases (plugins, types,
+/// inputs) can report their own independent errors in the same pass.
+/// Definitions with errors are marked (NodeConfig::valid, `reported`).
+PipelineConfig read_pipeline(const std::filesystem::path& file, const LoadOptions& opts,
+                             std::vector<Diagnostic>& diags);
+
+/// The schema version this amflow reads.
+inline constexpr int kPipelineSchemaVersion = 2;
 
 /// Applies one "a.b.c=value" override to a document (exposed for tests).
 void apply_set(YNode& root, const std::string& path, YNode value, const Loc& loc);

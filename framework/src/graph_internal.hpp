@@ -1,0 +1,25 @@
+#pragma once
+// Internal pieces of graph resolution (not installed).
+
+#include <string>
+#include <vector>
+
+#include "amflow/framework/graph.hpp"
+#include "pipeline_internal.hpp"
+
+namespace amflow::detail {
+
+/// Shortest text that reads back as the same double, visibly a float.
+std::string fmt_double(double v);
+/// Index of the port called `name`, or -1.
+int port_index(const std::vector<PortSpec>& ports, const std::string& name);
+/// "name (type)" of each port, for error messages.
+std::vector<std::string> port_names(const std::vector<PortSpec>& ports);
+/// The ports' names.
+std::vector<std::string> bare_names(const std::vector<PortSpec>& ports);
+/// Fixes g.order (a node after every node that feeds one of its
+/// feedthrough inputs; ties keep the pipeline's order). @throws
+/// ConfigurationError on an algebraic loop, printing one cycle.
+void order_nodes(ResolvedGraph& g);
+
+}  // namespace amflow::detail

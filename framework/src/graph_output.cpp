@@ -1,0 +1,95 @@
+// The resolved pipeline as YAML (the run folder's pipeline.yaml) and as
+// Graphviz DOT (`amflow graph`).
+#include <sstream>
+
+#include "graph_internal.hpp"
+
+namespace amflow {
+
+using detail::fmt_double;
+
+YNode resolved_document(const ResolvedGraph& g) {
+  const PipelineConfig& c = *g.pipeline;
+  const Loc none;
+  auto S = [&](const std::string& s) { return YNode::scalar(s, none); };
+  YNode doc = YNode::map(none);
+  doc.set("amflow", none, S(std::to_string(kPipelineSchemaVersion)));
+  doc.set("name", none, S(c.name));
+  if (!c.description.empty()) doc.set("description", none, S(c.description));
+  if (!c.variant.empty()) doc.set("variant", none, S(c.variant));
+  YNode plugins = YNode::seq(none);
+  for (const auto& p : c.plugins) plugins.items().push_back(S(p.first));
+  doc.set("plugins", none, plugins);
+  YNode clock = YNode::map(none);
+  clock.set("mode", none, S(to_string(c.clock.mode)));
+  clock.set("duration", none, S(fmt_double(c.clock.duration)));
+  clock.set("seed", none, S(std::to_string(c.clock.seed)));
+  doc.set("clock", none, clock);
+  YNode nodes = YNode::map(none);
+  for (const auto& r : g.nodes) {
+    YNode n = YNode::map(none);
+    n.set("type", none, S(r.config->type));
+    if (r.trigger_input >= 0)
+      n.set("trigger", none, S(r.config->trigger));
+    else
+      n.set("rate", none, S(fmt_double(r.rate)));
+    if (r.config->latency > 0) n.set("latency", none, S(fmt_double(r.config->latency)));
+    n.set("on_fault", none, S(to_string(r.config->on_fault)));
+    YNode inputs = YNode::map(none);
+    for (const auto& e : g.edges)
+      if (g.nodes[e.to_node].config == r.config)
+        inputs.set(e.config->to_port, none, S(e.config->from_node + "." + e.config->from_port));
+    if (!inputs.entries().empty()) n.set("inputs", none, inputs);
+    YNode params = YNode::map(none);
+    for (const auto& spec : r.type->spec.params()) {
+      const std::string& k = spec.name;
+      const ParamValue& v = r.params.at(k);
+      if (const auto* l = std::get_if<std::vector<double>>(&v)) {
+        YNode s = YNode::seq(none);
+        for (double d : *l) s.items().push_back(S(fmt_double(d)));
+        params.set(k, none, s);
+      } else if (const auto* str = std::get_if<std::string>(&v)) {
+        params.set(k, none, YNode::scalar(*str, none, true));
+      } else {
+        params.set(k, none, S(param_to_string(v)));
+      }
+    }
+    n.set("params", none, params);
+    nodes.set(r.config->name, none, n);
+  }
+  doc.set("nodes", none, nodes);
+  if (!g.record.empty()) {
+    YNode rec = YNode::seq(none);
+    for (const auto& r : g.record) rec.items().push_back(S(r.topic));
+    doc.set("record", none, rec);
+  }
+  return doc;
+}
+
+std::string to_dot(const ResolvedGraph& g) {
+  std::ostringstream os;
+  os << "digraph \"" << g.pipeline->name
+     << "\" {\n  rankdir=LR;\n  node [shape=record, fontname=\"Helvetica\"];\n";
+  for (const auto& r : g.nodes) {
+    const auto& s = r.type->spec;
+    os << "  \"" << r.config->name << "\" [label=\"{{";
+    for (std::size_t i = 0; i < s.inputs().size(); ++i)
+      os << (i ? "|" : "") << "<i_" << s.inputs()[i].name << "> " << s.inputs()[i].name;
+    os << "}|" << r.config->name << "\\n(" << r.config->type << ", "
+       << (r.trigger_input >= 0 ? "on " + r.config->trigger : fmt_double(r.rate) + " Hz") << ")|{";
+    for (std::size_t i = 0; i < s.outputs().size(); ++i)
+      os << (i ? "|" : "") << "<o_" << s.outputs()[i].name << "> " << s.outputs()[i].name;
+    os << "}}\"];\n";
+  }
+  for (const auto& e : g.edges) {
+    const auto& in = g.nodes[e.to_node].type->spec.inputs()[e.to_port];
+    const auto& out = g.nodes[e.from_node].type->spec.outputs()[e.from_port];
+    os << "  \"" << e.config->from_node << "\":o_" << e.config->from_port << " -> \""
+       << e.config->to_node << "\":i_" << e.config->to_port << " [label=\"" << out.type->name
+       << "\"" << (in.options.feedthrough ? "" : ", style=dashed") << "];\n";
+  }
+  os << "}\n";
+  return os.str();
+}
+
+}  // namespace amflow
