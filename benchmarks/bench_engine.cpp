@@ -12,6 +12,7 @@
 #include "amflow/framework/graph.hpp"
 #include "amflow/framework/pipeline.hpp"
 #include "amflow/framework/plugin_registry.hpp"
+#include "amflow/framework/ports_impl.hpp"
 #include "amflow/msgs/scalar.hpp"
 
 namespace fs = std::filesystem;
@@ -22,8 +23,8 @@ namespace {
 // ---------------------------------------------------------------- edges
 
 void BM_EdgeDelivery(benchmark::State& state) {
-  OutputBase out("out", message_type<msgs::Scalar>());
-  InputBase in("in", message_type<msgs::Scalar>(), {});
+  OutputPortImpl out("out", message_type<msgs::Scalar>());
+  InputPortImpl in("in", message_type<msgs::Scalar>(), {});
   out.connect(&in);
   Output<msgs::Scalar> h(&out);
   double v = 0;
@@ -32,7 +33,7 @@ void BM_EdgeDelivery(benchmark::State& state) {
     m->value = v;
     v += 1;
     h.publish(std::move(m));
-    benchmark::DoNotOptimize(in.latest_erased());
+    benchmark::DoNotOptimize(in.latest());
   }
   state.counters["deliveries/s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
@@ -41,8 +42,8 @@ BENCHMARK(BM_EdgeDelivery);
 
 // The engine's path: held while the step runs, then delivered.
 void BM_EdgeDeliveryHeld(benchmark::State& state) {
-  OutputBase out("out", message_type<msgs::Scalar>());
-  InputBase in("in", message_type<msgs::Scalar>(), {});
+  OutputPortImpl out("out", message_type<msgs::Scalar>());
+  InputPortImpl in("in", message_type<msgs::Scalar>(), {});
   out.connect(&in);
   out.set_deferred(true);
   Output<msgs::Scalar> h(&out);
@@ -55,7 +56,7 @@ void BM_EdgeDeliveryHeld(benchmark::State& state) {
     scratch.clear();
     out.take_pending(scratch);
     for (auto& x : scratch) out.deliver_now(x);
-    benchmark::DoNotOptimize(in.latest_erased());
+    benchmark::DoNotOptimize(in.latest());
   }
 }
 BENCHMARK(BM_EdgeDeliveryHeld);
@@ -113,21 +114,21 @@ class BareContext final : public Context {
   BareContext(const NodeTypeEntry& t, std::string name) : type_(t), name_(std::move(name)) {
     for (const auto& p : t.spec.params()) params_[p.name] = *p.default_value;
     for (const auto& in : t.spec.inputs())
-      inputs.push_back(std::make_unique<InputBase>(in.name, *in.type, in.options));
+      inputs.push_back(std::make_unique<InputPortImpl>(in.name, *in.type, in.options));
     for (const auto& out : t.spec.outputs())
-      outputs.push_back(std::make_unique<OutputBase>(out.name, *out.type));
+      outputs.push_back(std::make_unique<OutputPortImpl>(out.name, *out.type));
   }
   const std::string& node_name() const override { return name_; }
   double rate() const override { return 1000.0; }
   const ParamValue& param_value(std::string_view n) const override {
     return params_.find(n)->second;
   }
-  InputBase& input_port(std::string_view n, const MessageType&) override {
+  InputPort& input_port(std::string_view n, const MessageType&) override {
     for (auto& i : inputs)
       if (i->name() == n) return *i;
     throw std::runtime_error("no input");
   }
-  OutputBase& output_port(std::string_view n, const MessageType&) override {
+  OutputPort& output_port(std::string_view n, const MessageType&) override {
     for (auto& o : outputs)
       if (o->name() == n) return *o;
     throw std::runtime_error("no output");
@@ -139,8 +140,8 @@ class BareContext final : public Context {
   void set_metric(std::string_view, double) override {}
   std::string resolve_path(std::string_view) const override { return ""; }
   void end_run(std::string_view) override {}
-  std::vector<std::unique_ptr<InputBase>> inputs;
-  std::vector<std::unique_ptr<OutputBase>> outputs;
+  std::vector<std::unique_ptr<InputPortImpl>> inputs;
+  std::vector<std::unique_ptr<OutputPortImpl>> outputs;
   Time now_;
 
  private:

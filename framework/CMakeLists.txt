@@ -7,6 +7,7 @@ add_library(amflow_framework STATIC
   src/graph.cpp
   src/plugin_registry.cpp
   src/engine.cpp
+  src/ports_impl.cpp
   src/recorder.cpp
   src/run_dir.cpp
   src/stats.cpp

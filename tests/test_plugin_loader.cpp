@@ -45,7 +45,7 @@ TEST(PluginLoader, RejectsWrongAbiNamingBothVersionsWithoutCallingIt) {
   // in the message instead of the ABI text.
   EXPECT_MATCH(
       load_error("broken_wrong_abi"),
-      "built against amflow SDK ABI version 999, but this amflow uses ABI version 2: rebuild");
+      "built against amflow SDK ABI version 999, but this amflow uses ABI version 3: rebuild");
 }
 
 TEST(PluginLoader, RejectsOtherCompilerOrStandardLibrary) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "amflow/framework/ports_impl.hpp"
 #include "amflow/framework/recorder.hpp"
 #include "amflow/math/rotation.hpp"
 #include "amflow/msgs/all.hpp"
@@ -115,8 +116,8 @@ TEST(Messages, FlattenToNamedColumns) {
 }
 
 TEST(Ports, PoolNeverReusesAMessageSomeoneStillHolds) {
-  OutputBase out("o", message_type<msgs::Scalar>());
-  InputBase in("i", message_type<msgs::Scalar>(), {});
+  OutputPortImpl out("o", message_type<msgs::Scalar>());
+  InputPortImpl in("i", message_type<msgs::Scalar>(), {});
   out.connect(&in);
   Output<msgs::Scalar> h(&out);
   auto a = h.loan();
@@ -134,9 +135,49 @@ TEST(Ports, PoolNeverReusesAMessageSomeoneStillHolds) {
   EXPECT_EQ(Input<msgs::Scalar>(&in).latest()->value, 2.0);
 }
 
+TEST(Ports, QueueKeepsTheLastNAndCountsDrops) {
+  OutputPortImpl out("o", message_type<msgs::Scalar>());
+  InputPortImpl in("i", message_type<msgs::Scalar>(), InputOptions{true, true, 2});
+  out.connect(&in);
+  Output<msgs::Scalar> h(&out);
+  Input<msgs::Scalar> r(&in);
+  for (int i = 1; i <= 3; ++i) {
+    msgs::Scalar m;
+    m.value = i;
+    h.publish(m);
+  }
+  EXPECT_EQ(r.received(), 3u);
+  EXPECT_EQ(r.dropped(), 1u);
+  EXPECT_EQ(r.queued(), 2u);
+  EXPECT_EQ(r.pop()->value, 2.0);
+  EXPECT_EQ(r.pop()->value, 3.0);
+  EXPECT_EQ(r.pop(), nullptr);
+  EXPECT_EQ(r.latest()->value, 3.0);
+  EXPECT_TRUE(r.updated());
+  in.mark_seen();
+  EXPECT_FALSE(r.updated());
+}
+
+TEST(Ports, HeldOutputsWaitForTheEngine) {
+  OutputPortImpl out("o", message_type<msgs::Scalar>());
+  InputPortImpl in("i", message_type<msgs::Scalar>(), {});
+  out.connect(&in);
+  out.set_deferred(true);
+  Output<msgs::Scalar> h(&out);
+  EXPECT_TRUE(h.connected());
+  h.publish(msgs::Scalar{});
+  EXPECT_EQ(in.received(), 0u);
+  out.flush(false);  // a faulted step: dropped
+  EXPECT_EQ(in.received(), 0u);
+  h.publish(msgs::Scalar{});
+  out.flush(true);
+  EXPECT_EQ(in.received(), 1u);
+  EXPECT_EQ(out.published(), 2u);
+}
+
 TEST(Ports, GuardRejectsNonFiniteCommands) {
-  OutputBase out("command", message_type<msgs::WholeBodyCommand>());
-  InputBase in("i", message_type<msgs::WholeBodyCommand>(), {});
+  OutputPortImpl out("command", message_type<msgs::WholeBodyCommand>());
+  InputPortImpl in("i", message_type<msgs::WholeBodyCommand>(), {});
   out.connect(&in);
   Output<msgs::WholeBodyCommand> h(&out);
   msgs::WholeBodyCommand c;

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <thread>
 
+#include "amflow/framework/ports_impl.hpp"
 #include "amflow/framework/recorder.hpp"
 
 #if defined(__x86_64__) || defined(__i386__)
@@ -93,8 +94,8 @@ class NodeContext final : public Context {
   const std::string& node_name() const override;
   double rate() const override;
   const ParamValue& param_value(std::string_view name) const override;
-  InputBase& input_port(std::string_view name, const MessageType& type) override;
-  OutputBase& output_port(std::string_view name, const MessageType& type) override;
+  InputPort& input_port(std::string_view name, const MessageType& type) override;
+  OutputPort& output_port(std::string_view name, const MessageType& type) override;
   Time now() const override;
   Logger& log() override;
   Rng& rng() override;
@@ -133,8 +134,8 @@ struct NodeRuntime {
   std::shared_ptr<LoadedPlugin> plugin;
   const ResolvedNode* res = nullptr;
   std::string name;
-  std::vector<std::unique_ptr<InputBase>> inputs;
-  std::vector<std::unique_ptr<OutputBase>> outputs;
+  std::vector<std::unique_ptr<InputPortImpl>> inputs;
+  std::vector<std::unique_ptr<OutputPortImpl>> outputs;
   std::vector<std::uint64_t> rejected_seen;
   Time now;
   std::unique_ptr<NodeContext> ctx;
@@ -171,7 +172,7 @@ struct NodeRuntime {
 struct Release {
   Time t;
   std::uint64_t seq;
-  OutputBase* out;
+  OutputPortImpl* out;
   std::shared_ptr<const void> msg;
 };
 
@@ -225,7 +226,7 @@ const ParamValue& NodeContext::param_value(std::string_view name) const {
                                              "' that its describe() does not declare");
   return it->second;
 }
-InputBase& NodeContext::input_port(std::string_view name, const MessageType& type) {
+InputPort& NodeContext::input_port(std::string_view name, const MessageType& type) {
   for (auto& in : rt_.inputs) {
     if (in->name() == name) {
       if (in->type().name != type.name)
@@ -238,7 +239,7 @@ InputBase& NodeContext::input_port(std::string_view name, const MessageType& typ
   throw ConfigError("", "input '" + std::string(name) + "' is not declared by node type '" +
                             rt_.res->config->type + "'");
 }
-OutputBase& NodeContext::output_port(std::string_view name, const MessageType& type) {
+OutputPort& NodeContext::output_port(std::string_view name, const MessageType& type) {
   for (auto& out : rt_.outputs) {
     if (out->name() == name) {
       if (out->type().name != type.name)
@@ -320,7 +321,7 @@ void Engine::Impl::build() {
     rt->stats.name = rt->name;
     rt->stats.type = r.config->type;
     for (const auto& in : r.type->spec.inputs())
-      rt->inputs.push_back(std::make_unique<InputBase>(in.name, *in.type, in.options));
+      rt->inputs.push_back(std::make_unique<InputPortImpl>(in.name, *in.type, in.options));
     // Outputs are held until the step returns when the node is
     // asynchronous (they appear after its latency) or may keep running
     // after a fault (a step that faults half-way then publishes nothing).
@@ -328,7 +329,7 @@ void Engine::Impl::build() {
     // reads them, so they go straight to the inputs: no cost.
     rt->deferred = rt->async || rt->policy != FaultPolicy::kStop;
     for (const auto& out : r.type->spec.outputs()) {
-      rt->outputs.push_back(std::make_unique<OutputBase>(out.name, *out.type));
+      rt->outputs.push_back(std::make_unique<OutputPortImpl>(out.name, *out.type));
       rt->outputs.back()->set_deferred(rt->deferred);
     }
     rt->rejected_seen.assign(rt->outputs.size(), 0);

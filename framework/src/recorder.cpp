@@ -57,10 +57,10 @@ std::vector<std::string> field_columns(const MessageType& type, const void* msg)
   return s.names;
 }
 
-class Recorder::Tap final : public InputBase {
+class Recorder::Tap final : public InputPortImpl {
  public:
   Tap(Series& s, const MessageType& type)
-      : InputBase("record:" + s.topic, type, InputOptions{false, false, 0}), s_(s) {}
+      : InputPortImpl("record:" + s.topic, type, InputOptions{false, false, 0}), s_(s) {}
   void deliver(std::shared_ptr<const void>&& msg) override {
     if (s_.t.empty() && s_.columns.empty()) s_.columns = field_columns(type(), msg.get());
     const std::size_t start = s_.values.size();
@@ -77,7 +77,7 @@ class Recorder::Tap final : public InputBase {
   Series& s_;
 };
 
-InputBase& Recorder::add(const std::string& topic, const MessageType& type) {
+InputPortImpl& Recorder::add(const std::string& topic, const MessageType& type) {
   auto s = std::make_unique<Series>();
   s->topic = topic;
   s->type = std::string(type.name);

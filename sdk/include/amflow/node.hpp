@@ -137,10 +137,10 @@ class Context {
   /// The validated value of a declared parameter. @throws ConfigError if
   /// `name` was not declared.
   virtual const ParamValue& param_value(std::string_view name) const = 0;
-  /// The engine's port objects. @throws ConfigError if not declared or of
-  /// another message type.
-  virtual InputBase& input_port(std::string_view name, const MessageType& type) = 0;
-  virtual OutputBase& output_port(std::string_view name, const MessageType& type) = 0;
+  /// The framework's port objects, seen through the SDK's port interfaces.
+  /// @throws ConfigError if not declared or of another message type.
+  virtual InputPort& input_port(std::string_view name, const MessageType& type) = 0;
+  virtual OutputPort& output_port(std::string_view name, const MessageType& type) = 0;
   /// Current time: sim time in `sim` mode, time since start in `realtime`.
   virtual Time now() const = 0;
   virtual Logger& log() = 0;

@@ -1,15 +1,19 @@
 #pragma once
 /// @file
-/// Typed input and output ports. The engine owns the port objects (InputBase,
-/// OutputBase) and wires them; a node holds typed handles (Input<T>,
-/// Output<T>) obtained in configure().
+/// Typed input and output ports.
+///
+/// The plugin boundary: the SDK declares two small abstract interfaces,
+/// InputPort and OutputPort, with only what a node uses. The framework owns
+/// the port objects that implement them (the delivery policy: latest value,
+/// bounded queue, held outputs, locking, the finite guard) and wires them;
+/// a node holds typed handles (Input<T>, Output<T>) obtained in configure(),
+/// which call through the interfaces. Changing how the framework delivers
+/// messages therefore never requires rebuilding a plugin.
 
 #include <cassert>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "amflow/message.hpp"
@@ -31,187 +35,55 @@ struct InputOptions {
   std::size_t queue = 0;
 };
 
-/// An input port (engine-owned). Keeps the latest message and, optionally, a
-/// bounded queue. @note deliver() and the readers are real-time safe: no
-/// allocation once constructed.
-class InputBase {
+/// An input port as a node sees it (implemented by the framework). Keeps the
+/// latest message and, optionally, a bounded queue. @note the readers are
+/// real-time safe: no allocation.
+class InputPort {
  public:
-  InputBase(std::string name, const MessageType& type, InputOptions opts)
-      : name_(std::move(name)), type_(&type), opts_(opts), ring_(opts.queue) {}
-  InputBase(const InputBase&) = delete;
-  InputBase& operator=(const InputBase&) = delete;
-  virtual ~InputBase() = default;
-
-  const std::string& name() const { return name_; }
-  const MessageType& type() const { return *type_; }
-  const InputOptions& options() const { return opts_; }
-
-  /// Stores a message (called by the connected output).
-  void deliver(const std::shared_ptr<const void>& msg) {
-    deliver(std::shared_ptr<const void>(msg));
-  }
-  /// Stores a message, taking over the caller's reference.
-  virtual void deliver(std::shared_ptr<const void>&& msg) {
-    std::unique_lock lock = maybe_lock();
-    if (!ring_.empty()) push_queue(msg);
-    latest_ = std::move(msg);
-    ++seq_;
-  }
-
- private:
-  void push_queue(const std::shared_ptr<const void>& msg) {
-    if (count_ == ring_.size()) {
-      head_ = (head_ + 1) % ring_.size();
-      --count_;
-      ++dropped_;
-    }
-    ring_[(head_ + count_) % ring_.size()] = msg;
-    ++count_;
-  }
-
- public:
+  virtual const std::string& name() const = 0;
+  virtual const MessageType& type() const = 0;
+  virtual const InputOptions& options() const = 0;
   /// Latest message, or null if none arrived yet.
-  std::shared_ptr<const void> latest_erased() const {
-    std::unique_lock lock = maybe_lock();
-    return latest_;
-  }
+  virtual std::shared_ptr<const void> latest() const = 0;
   /// Oldest queued message (queue mode), or null if the queue is empty.
-  std::shared_ptr<const void> pop_erased() {
-    std::unique_lock lock = maybe_lock();
-    if (count_ == 0) return nullptr;
-    std::shared_ptr<const void> m = std::move(ring_[head_]);
-    head_ = (head_ + 1) % ring_.size();
-    --count_;
-    return m;
-  }
+  virtual std::shared_ptr<const void> pop() = 0;
   /// Number of queued messages (queue mode).
-  std::size_t queued() const {
-    std::unique_lock lock = maybe_lock();
-    return count_;
-  }
+  virtual std::size_t queued() const = 0;
   /// True if a message arrived since the node's previous step.
-  bool updated() const { return seq_ != seen_; }
+  virtual bool updated() const = 0;
   /// Messages received so far.
-  std::uint64_t received() const { return seq_; }
+  virtual std::uint64_t received() const = 0;
   /// Messages dropped from a full queue.
-  std::uint64_t dropped() const { return dropped_; }
+  virtual std::uint64_t dropped() const = 0;
   /// Whether an edge feeds this input.
-  bool connected() const { return connected_; }
+  virtual bool connected() const = 0;
 
-  // Engine interface.
-  void set_connected(bool c) { connected_ = c; }
-  void mark_seen() { seen_ = seq_; }
-  /// Guards the port with a mutex (inputs of nodes running on worker threads).
-  void enable_locking() { mutex_ = std::make_unique<std::mutex>(); }
-
- private:
-  std::unique_lock<std::mutex> maybe_lock() const {
-    return mutex_ ? std::unique_lock<std::mutex>(*mutex_) : std::unique_lock<std::mutex>();
-  }
-  std::string name_;
-  const MessageType* type_;
-  InputOptions opts_;
-  std::shared_ptr<const void> latest_;
-  std::vector<std::shared_ptr<const void>> ring_;
-  std::size_t head_ = 0, count_ = 0;
-  std::uint64_t seq_ = 0, seen_ = 0, dropped_ = 0;
-  bool connected_ = false;
-  mutable std::unique_ptr<std::mutex> mutex_;
+ protected:
+  InputPort() = default;
+  InputPort(const InputPort&) = delete;
+  InputPort& operator=(const InputPort&) = delete;
+  ~InputPort() = default;  // the framework owns and destroys port objects
 };
 
-/// An output port (engine-owned): fans a message out to the connected inputs.
-class OutputBase {
+/// An output port as a node sees it (implemented by the framework).
+class OutputPort {
  public:
-  OutputBase(std::string name, const MessageType& type) : name_(std::move(name)), type_(&type) {}
-  OutputBase(const OutputBase&) = delete;
-  OutputBase& operator=(const OutputBase&) = delete;
-  virtual ~OutputBase() = default;
+  virtual const std::string& name() const = 0;
+  virtual const MessageType& type() const = 0;
+  /// Sends a message (of this port's type) to the connected inputs, or holds
+  /// it for the framework to deliver later (modelled compute latency). A
+  /// message of a guarded type (commands) with a non-finite field is not
+  /// sent: the framework counts it, reports it as the node's fault, and
+  /// false is returned. @note real-time safe.
+  virtual bool publish(std::shared_ptr<const void> msg) = 0;
+  /// Whether anything (an edge or the recorder) receives this output.
+  virtual bool connected() const = 0;
 
-  const std::string& name() const { return name_; }
-  const MessageType& type() const { return *type_; }
-
-  /// Sends a message to every connected input (or holds it, for a node whose
-  /// outputs the engine delays to model compute latency). A message of a
-  /// guarded type (commands) with a non-finite field is not sent: it is
-  /// counted, remembered for the engine's fault report, and false returned.
-  bool publish_erased(std::shared_ptr<const void> msg) {
-    if (type_->guard_finite) {
-      detail::FiniteCheck check;
-      type_->visit(msg.get(), check);
-      if (!check.ok) {
-        ++rejected_;
-        rejected_field_ = check.bad_field;
-        rejected_index_ = check.bad_index;
-        return false;
-      }
-    }
-    ++published_;
-    if (deferred_) {
-      if (locking_) {
-        std::lock_guard lock(pending_mutex_);
-        pending_.push_back(std::move(msg));
-      } else {
-        pending_.push_back(std::move(msg));
-      }
-      return true;
-    }
-    deliver_now(msg);
-    return true;
-  }
-
-  /// Delivers to the connected inputs immediately (engine use).
-  void deliver_now(const std::shared_ptr<const void>& msg) {
-    for (InputBase* in : subscribers_) in->deliver(msg);
-  }
-
-  std::uint64_t published() const { return published_; }
-  std::uint64_t rejected() const { return rejected_; }
-  std::string_view rejected_field() const { return rejected_field_; }
-  std::size_t rejected_index() const { return rejected_index_; }
-
-  // Engine interface.
-  void connect(InputBase* in) { subscribers_.push_back(in); }
-  const std::vector<InputBase*>& subscribers() const { return subscribers_; }
-  void set_deferred(bool d) {
-    deferred_ = d;
-    pending_.reserve(16);
-  }
-  /// Guards the held messages with a mutex (outputs of nodes that run on a
-  /// worker thread).
-  void enable_locking() { locking_ = true; }
-  /// Moves held messages into `out` (appends).
-  void take_pending(std::vector<std::shared_ptr<const void>>& out) {
-    std::unique_lock lock(pending_mutex_, std::defer_lock);
-    if (locking_) lock.lock();
-    for (auto& m : pending_) out.push_back(std::move(m));
-    pending_.clear();
-  }
-  /// Delivers (or, if `deliver` is false, drops) the held messages.
-  void flush(bool deliver) {
-    std::unique_lock lock(pending_mutex_, std::defer_lock);
-    if (locking_) lock.lock();
-    if (deliver && !subscribers_.empty()) {
-      const std::size_t last = subscribers_.size() - 1;
-      for (auto& m : pending_) {
-        for (std::size_t i = 0; i < last; ++i) subscribers_[i]->deliver(m);
-        subscribers_[last]->deliver(std::move(m));  // saves a reference-count round trip
-      }
-    }
-    pending_.clear();
-  }
-  void clear_rejected() { rejected_field_ = {}; }
-
- private:
-  std::string name_;
-  const MessageType* type_;
-  std::vector<InputBase*> subscribers_;
-  bool deferred_ = false;
-  bool locking_ = false;
-  std::mutex pending_mutex_;
-  std::vector<std::shared_ptr<const void>> pending_;
-  std::uint64_t published_ = 0, rejected_ = 0;
-  std::string_view rejected_field_;
-  std::size_t rejected_index_ = 0;
+ protected:
+  OutputPort() = default;
+  OutputPort(const OutputPort&) = delete;
+  OutputPort& operator=(const OutputPort&) = delete;
+  ~OutputPort() = default;  // the framework owns and destroys port objects
 };
 
 /// A node's typed handle on one of its inputs.
@@ -219,27 +91,27 @@ template <class T>
 class Input {
  public:
   Input() = default;
-  explicit Input(InputBase* base) : base_(base) {}
+  explicit Input(InputPort* port) : port_(port) {}
   /// Latest message, or null if none arrived yet. @note real-time safe.
   std::shared_ptr<const T> latest() const {
-    return std::static_pointer_cast<const T>(base().latest_erased());
+    return std::static_pointer_cast<const T>(port().latest());
   }
   /// Oldest queued message (needs InputOptions::queue > 0), or null.
-  std::shared_ptr<const T> pop() { return std::static_pointer_cast<const T>(base().pop_erased()); }
-  std::size_t queued() const { return base().queued(); }
+  std::shared_ptr<const T> pop() { return std::static_pointer_cast<const T>(port().pop()); }
+  std::size_t queued() const { return port().queued(); }
   /// True if a message arrived since this node's previous step.
-  bool updated() const { return base().updated(); }
-  bool connected() const { return base().connected(); }
-  std::uint64_t received() const { return base().received(); }
-  std::uint64_t dropped() const { return base().dropped(); }
-  bool valid() const { return base_ != nullptr; }
+  bool updated() const { return port().updated(); }
+  bool connected() const { return port().connected(); }
+  std::uint64_t received() const { return port().received(); }
+  std::uint64_t dropped() const { return port().dropped(); }
+  bool valid() const { return port_ != nullptr; }
 
  private:
-  InputBase& base() const {
-    assert(base_ && "Input used before configure() bound it");
-    return *base_;
+  InputPort& port() const {
+    assert(port_ && "Input used before configure() bound it");
+    return *port_;
   }
-  InputBase* base_ = nullptr;
+  InputPort* port_ = nullptr;
 };
 
 /// A node's typed handle on one of its outputs, with a small pool of messages
@@ -250,7 +122,7 @@ class Output {
  public:
   static constexpr std::size_t kPoolSize = 16;
   Output() = default;
-  explicit Output(OutputBase* base) : base_(base) { pool_.reserve(kPoolSize); }
+  explicit Output(OutputPort* port) : port_(port) { pool_.reserve(kPoolSize); }
 
   /// A message to fill and publish. Its fields hold whatever the previous use
   /// left (capacity of vectors included): overwrite all of them.
@@ -266,8 +138,8 @@ class Output {
   }
   /// Publishes a message. Returns false if it was refused (non-finite command).
   bool publish(std::shared_ptr<const T> msg) {
-    assert(base_ && "Output used before configure() bound it");
-    return base_->publish_erased(std::static_pointer_cast<const void>(std::move(msg)));
+    assert(port_ && "Output used before configure() bound it");
+    return port_->publish(std::static_pointer_cast<const void>(std::move(msg)));
   }
   /// Copies `msg` into a loaned message and publishes it.
   bool publish(const T& msg) {
@@ -275,11 +147,11 @@ class Output {
     *m = msg;
     return publish(std::shared_ptr<const T>(std::move(m)));
   }
-  bool connected() const { return base_ && !base_->subscribers().empty(); }
-  bool valid() const { return base_ != nullptr; }
+  bool connected() const { return port_ && port_->connected(); }
+  bool valid() const { return port_ != nullptr; }
 
  private:
-  OutputBase* base_ = nullptr;
+  OutputPort* port_ = nullptr;
   std::vector<std::shared_ptr<T>> pool_;
 };
 

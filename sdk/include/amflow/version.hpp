@@ -7,7 +7,7 @@
 /// Bumped whenever a change to the SDK headers changes the layout or meaning
 /// of anything that crosses the plugin boundary (Node, ports, messages,
 /// manifest). The loader refuses a plugin whose ABI version differs.
-#define AMFLOW_SDK_ABI_VERSION 2u
+#define AMFLOW_SDK_ABI_VERSION 3u
 
 /// Human-readable SDK version (semantic versioning).
 #define AMFLOW_SDK_VERSION "0.1.0"

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "amflow/framework/ports_impl.hpp"
 #include "amflow/message.hpp"
-#include "amflow/ports.hpp"
 
 namespace amflow {
 
@@ -25,13 +25,13 @@ struct Series {
 class Recorder {
  public:
   /// Creates the input port that records `topic`; connect it to the output.
-  InputBase& add(const std::string& topic, const MessageType& type);
+  InputPortImpl& add(const std::string& topic, const MessageType& type);
   const std::vector<std::unique_ptr<Series>>& series() const { return series_; }
 
  private:
   class Tap;
   std::vector<std::unique_ptr<Series>> series_;
-  std::vector<std::unique_ptr<InputBase>> taps_;
+  std::vector<std::unique_ptr<InputPortImpl>> taps_;
 };
 
 /// Column names of a message's fields: "p.x", "q_ref[2]", ... (exposed for tests).
