@@ -1,7 +1,9 @@
 // Each deliberately broken plugin is rejected by the real loader with a
 // message that says what is wrong; healthy plugins are indexed.
+#include <cstdio>
 #include <regex>
 
+#include "amflow/msgs/ee_plan.hpp"
 #include "test_support.hpp"
 
 using namespace amflow;
@@ -72,6 +74,34 @@ TEST(PluginLoader, QuotesDlerrorForFileThatIsNotASharedObject) {
   }
 }
 
+TEST(PluginLoader, RejectsMessageLayoutOtherThanTheFrameworksNamingBothFingerprints) {
+  // Same type name and sizeof as amflow.msgs.EePlan; the waypoint differs.
+  const std::string msg = load_error("broken_plan_layout");
+  EXPECT_MATCH(msg,
+               "plugin 'broken_plan_layout' \\(.*amflow_broken_plan_layout.so\\): node type "
+               "'old_planner' output 'plan' uses message type amflow.msgs.EePlan with layout "
+               "fingerprint 0x[0-9a-f]{16}, but the amflow framework \\(SDK [0-9.]+, ABI 3.*\\) "
+               "defines amflow.msgs.EePlan with layout fingerprint 0x[0-9a-f]{16}: .*rebuild the "
+               "plugin against this SDK");
+  char hex[24];
+  std::snprintf(hex, sizeof hex, "0x%016llx",
+                static_cast<unsigned long long>(message_type<msgs::EePlan>().fingerprint));
+  EXPECT_NE(msg.find(std::string("defines amflow.msgs.EePlan with layout fingerprint ") + hex),
+            std::string::npos)
+      << msg;
+  PluginRegistry reg(test::plugin_dirs());
+  EXPECT_THROW(reg.load("broken_plan_layout"), PluginError);
+  EXPECT_EQ(reg.find_type("old_planner"), nullptr);
+}
+
+TEST(PluginLoader, AcceptsPluginsWhoseMessagesMatchTheFramework) {
+  PluginRegistry reg(test::plugin_dirs());
+  EXPECT_NO_THROW(reg.load("testkit"));
+  EXPECT_NO_THROW(reg.load("basic"));
+  const auto& types = framework_message_types();
+  EXPECT_EQ(types.size(), 10u);
+}
+
 TEST(PluginLoader, RejectsDuplicateTypeWithinPlugin) {
   EXPECT_MATCH(load_error("broken_duplicate_type"), "declares node type 'dup' twice");
 }
@@ -123,6 +153,7 @@ TEST(PluginLoader, LoadAllFindsEveryPluginAndReportsBrokenOnes) {
   const auto errors = reg.load_all();
   EXPECT_NE(reg.find_type("signal_generator"), nullptr);
   EXPECT_NE(reg.find_type("counter"), nullptr);
-  // no manifest, wrong ABI, wrong compiler, missing symbol, duplicate type, clashing type
-  EXPECT_EQ(errors.size(), 6u) << ::testing::PrintToString(errors);
+  // no manifest, wrong ABI, wrong compiler, missing symbol, duplicate type, message layout,
+  // clashing type
+  EXPECT_EQ(errors.size(), 7u) << ::testing::PrintToString(errors);
 }

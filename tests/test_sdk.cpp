@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numeric>
+#include <set>
 
 #include "amflow/framework/ports_impl.hpp"
 #include "amflow/framework/recorder.hpp"
@@ -190,6 +191,113 @@ TEST(Ports, GuardRejectsNonFiniteCommands) {
   c.q_ref[1] = 0;
   EXPECT_TRUE(h.publish(c));
   EXPECT_EQ(in.received(), 1u);
+}
+
+// Two definitions of a message with the same type name and the same sizeof,
+// whose nested vector element differs (a field moved): what a plugin built
+// against an older SDK would bring.
+namespace layout_a {
+struct Waypoint {
+  Time t;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  double gripper_width = 0.0;
+  template <class L>
+  static void layout(L& l) {
+    l("t", &Waypoint::t);
+    l("position", &Waypoint::position);
+    l("gripper_width", &Waypoint::gripper_width);
+  }
+};
+struct Plan {
+  static constexpr std::string_view kTypeName = "test.Plan";
+  Time stamp;
+  std::vector<Waypoint> waypoints;
+  template <class L>
+  static void layout(L& l) {
+    l("stamp", &Plan::stamp);
+    l("waypoints", &Plan::waypoints);
+  }
+  template <class V>
+  void visit(V&) const {}
+};
+}  // namespace layout_a
+namespace layout_b {
+struct Waypoint {
+  Time t;
+  double gripper_width = 0.0;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  template <class L>
+  static void layout(L& l) {
+    l("t", &Waypoint::t);
+    l("gripper_width", &Waypoint::gripper_width);
+    l("position", &Waypoint::position);
+  }
+};
+struct Plan {
+  static constexpr std::string_view kTypeName = "test.Plan";
+  Time stamp;
+  std::vector<Waypoint> waypoints;
+  template <class L>
+  static void layout(L& l) {
+    l("stamp", &Plan::stamp);
+    l("waypoints", &Plan::waypoints);
+  }
+  template <class V>
+  void visit(V&) const {}
+};
+}  // namespace layout_b
+namespace layout_c {  // layout_a again, under other C++ names
+struct Wp {
+  Time t;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  double gripper_width = 0.0;
+  template <class L>
+  static void layout(L& l) {
+    l("t", &Wp::t);
+    l("position", &Wp::position);
+    l("gripper_width", &Wp::gripper_width);
+  }
+};
+struct Plan {
+  static constexpr std::string_view kTypeName = "test.Plan";
+  Time stamp;
+  std::vector<Wp> waypoints;
+  template <class L>
+  static void layout(L& l) {
+    l("stamp", &Plan::stamp);
+    l("waypoints", &Plan::waypoints);
+  }
+  template <class V>
+  void visit(V&) const {}
+};
+}  // namespace layout_c
+
+TEST(Messages, FingerprintSeesANestedElementLayoutThatSizeofMisses) {
+  static_assert(sizeof(layout_a::Plan) == sizeof(layout_b::Plan));
+  static_assert(sizeof(layout_a::Waypoint) == sizeof(layout_b::Waypoint));
+  const auto& a = message_type<layout_a::Plan>();
+  const auto& b = message_type<layout_b::Plan>();
+  EXPECT_EQ(a.name, b.name);
+  EXPECT_EQ(a.size, b.size);
+  EXPECT_NE(a.fingerprint, b.fingerprint);
+  // The fingerprint depends on the layout, not on the C++ names of the types.
+  EXPECT_EQ(a.fingerprint, message_type<layout_c::Plan>().fingerprint);
+}
+
+TEST(Messages, StandardTypesHaveDistinctStableFingerprints) {
+  const std::vector<const MessageType*> all = {
+      &message_type<msgs::BaseState>(),  &message_type<msgs::EePlan>(),
+      &message_type<msgs::Image>(),      &message_type<msgs::Imu>(),
+      &message_type<msgs::JointState>(), &message_type<msgs::PointCloud>(),
+      &message_type<msgs::Pose>(),       &message_type<msgs::Scalar>(),
+      &message_type<msgs::TaskStatus>(), &message_type<msgs::WholeBodyCommand>()};
+  std::set<std::uint64_t> seen;
+  for (const auto* t : all) {
+    EXPECT_NE(t->fingerprint, 0u) << t->name;
+    EXPECT_TRUE(seen.insert(t->fingerprint).second) << t->name;
+    EXPECT_EQ(t->size > 0, true);
+  }
+  EXPECT_EQ(layout_fingerprint<msgs::Scalar>(), message_type<msgs::Scalar>().fingerprint);
 }
 
 #include "amflow/math/plan_sampling.hpp"

@@ -263,7 +263,7 @@ ResolvedGraph resolve_graph(const PipelineConfig& cfg, PluginRegistry& registry)
                            e.to_node + "." + e.to_port + "' expects " + std::string(tt->name)});
       continue;
     }
-    if (ft->size != tt->size) {
+    if (ft->fingerprint != tt->fingerprint) {
       diags.push_back({e.loc, "edges",
                        "edge '" + e.text() + "': both ends use " + std::string(ft->name) +
                            " but with different layouts (" + std::to_string(ft->size) + " vs " +

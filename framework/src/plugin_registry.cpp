@@ -2,11 +2,13 @@
 
 #include <boost/dll/runtime_symbol_info.hpp>
 #include <boost/dll/shared_library.hpp>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <set>
 
 #include "amflow/framework/diagnostics.hpp"
+#include "amflow/msgs/all.hpp"
 
 namespace fs = std::filesystem;
 
@@ -33,9 +35,37 @@ bool is_plugin_file(const fs::path& p) {
   return f.rfind("amflow_", 0) == 0 && p.extension() == ".so";
 }
 
+std::string hex(std::uint64_t v) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "0x%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+std::string framework_identity() {
+  std::error_code ec;
+  const fs::path exe = boost::dll::program_location(ec);
+  return "the amflow framework (SDK " AMFLOW_SDK_VERSION ", ABI " +
+         std::to_string(AMFLOW_SDK_ABI_VERSION) + (ec ? std::string() : ", in " + exe.string()) +
+         ")";
+}
+
 }  // namespace
 
-PluginRegistry::PluginRegistry(std::vector<fs::path> search_dirs) : dirs_(std::move(search_dirs)) {}
+const std::vector<const MessageType*>& framework_message_types() {
+  static const std::vector<const MessageType*> types = {
+      &message_type<msgs::BaseState>(),  &message_type<msgs::EePlan>(),
+      &message_type<msgs::Image>(),      &message_type<msgs::Imu>(),
+      &message_type<msgs::JointState>(), &message_type<msgs::PointCloud>(),
+      &message_type<msgs::Pose>(),       &message_type<msgs::Scalar>(),
+      &message_type<msgs::TaskStatus>(), &message_type<msgs::WholeBodyCommand>()};
+  return types;
+}
+
+PluginRegistry::PluginRegistry(std::vector<fs::path> search_dirs) : dirs_(std::move(search_dirs)) {
+  const std::string me = framework_identity();
+  for (const MessageType* t : framework_message_types())
+    message_types_.emplace(std::string(t->name), MessageOrigin{t->fingerprint, me});
+}
 
 std::vector<fs::path> PluginRegistry::default_search_path(const fs::path& pipeline_dir) {
   std::vector<fs::path> dirs;
@@ -213,12 +243,49 @@ std::shared_ptr<LoadedPlugin> PluginRegistry::load_file(const fs::path& file) {
                           "' twice");
     mine.emplace(tname, std::move(e));
   }
+  check_message_layouts(mine, *plugin);
   for (auto& [n, e] : mine) {
     plugin->node_types.push_back(n);
     types_.emplace(n, std::move(e));
   }
   plugins_.push_back(plugin);
   return plugin;
+}
+
+// Every port's message type must have the layout that the framework (for
+// amflow.msgs.*) or the first plugin that used the name was compiled with:
+// shared_ptr<const void> carries no layout, so a mismatch would be read as
+// garbage, silently. Registers this plugin's new names once all pass.
+void PluginRegistry::check_message_layouts(const std::map<std::string, NodeTypeEntry>& types,
+                                           const LoadedPlugin& plugin) {
+  const std::string me = "plugin '" + plugin.name + "' (" + plugin.path.string() + ")";
+  std::map<std::string, MessageOrigin, std::less<>> added;
+  const auto check = [&](const std::string& tname, const PortSpec& port, const char* kind) {
+    const MessageType& t = *port.type;
+    const MessageOrigin* first = nullptr;
+    if (const auto it = message_types_.find(t.name); it != message_types_.end())
+      first = &it->second;
+    else if (const auto a = added.find(t.name); a != added.end())
+      first = &a->second;
+    if (!first) {
+      added.emplace(std::string(t.name), MessageOrigin{t.fingerprint, me});
+      return;
+    }
+    if (first->fingerprint == t.fingerprint) return;
+    const std::string name(t.name);
+    throw PluginError(me + ": node type '" + tname + "' " + kind + " '" + port.name +
+                      "' uses message type " + name + " with layout fingerprint " +
+                      hex(t.fingerprint) + ", but " + first->who + " defines " + name +
+                      " with layout fingerprint " + hex(first->fingerprint) +
+                      ": the plugin was built against another definition of " + name +
+                      " (another SDK version or a modified header); rebuild the plugin "
+                      "against this SDK");
+  };
+  for (const auto& [tname, e] : types) {
+    for (const auto& in : e.spec.inputs()) check(tname, in, "input");
+    for (const auto& out : e.spec.outputs()) check(tname, out, "output");
+  }
+  for (auto& [n, o] : added) message_types_.emplace(n, std::move(o));
 }
 
 const NodeTypeEntry* PluginRegistry::find_type(const std::string& type) const {

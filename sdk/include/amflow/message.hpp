@@ -1,11 +1,20 @@
 #pragma once
 /// @file
-/// What makes a struct a message: a stable type name and a field visitor.
+/// What makes a struct a message: a stable type name, its layout and a field
+/// visitor.
 ///
 /// A message type `T` is a plain struct with
 ///  - `static constexpr std::string_view kTypeName` (e.g. "amflow.msgs.Imu"),
 ///    used to check connections across plugin boundaries;
 ///  - a member `Time stamp`;
+///  - `template <class L> static void layout(L& l)` that calls
+///    `l("name", &T::member)` once for *every* data member, in declaration
+///    order. From it message_type<T>() computes a 64-bit layout fingerprint
+///    (field names, field types, offsets, sizeof and alignment, recursing
+///    into the element type of a `std::vector<E>`, which needs a `layout` of
+///    its own). The loader compares fingerprints across plugins and with the
+///    framework, so a plugin built against another definition of a message is
+///    refused at load instead of reading garbage;
 ///  - `template <class V> void visit(V& v) const` that calls `v(name, field)`
 ///    for each numeric field worth recording (see FieldSink);
 ///  - optionally `static constexpr bool kGuardFinite = true` for commands: the
@@ -14,8 +23,11 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <string>
 #include <string_view>
 #include <type_traits>
 #include <vector>
@@ -94,21 +106,161 @@ struct FiniteCheck final : FieldSink {
 
 }  // namespace detail
 
+namespace detail {
+
+// ------------------------------------------------------------ fingerprints
+
+/// FNV-1a 64 over bytes; the building block of layout fingerprints.
+inline constexpr std::uint64_t kFnvOffset = 0xcbf29ce484222325ull;
+inline constexpr std::uint64_t fnv1a(std::uint64_t h, std::string_view s) {
+  for (const char c : s) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 0x100000001b3ull;
+  }
+  return h;
+}
+inline constexpr std::uint64_t fnv1a(std::uint64_t h, std::uint64_t v) {
+  for (int i = 0; i < 8; ++i) {
+    h ^= (v >> (8 * i)) & 0xffu;
+    h *= 0x100000001b3ull;
+  }
+  return h;
+}
+
+template <class T>
+concept HasLayout = requires(int& l) {
+  T::layout(l);
+};
+
+template <class>
+inline constexpr bool kAlwaysFalse = false;
+
+template <class T>
+struct IsStdVector : std::false_type {};
+template <class E, class A>
+struct IsStdVector<std::vector<E, A>> : std::true_type {};
+template <class T>
+struct IsStdArray : std::false_type {};
+template <class E, std::size_t N>
+struct IsStdArray<std::array<E, N>> : std::true_type {};
+template <class T>
+struct IsEigenMatrix : std::false_type {};
+template <class S, int R, int C, int O, int MR, int MC>
+struct IsEigenMatrix<Eigen::Matrix<S, R, C, O, MR, MC>> : std::true_type {};
+template <class T>
+struct IsEigenQuaternion : std::false_type {};
+template <class S, int O>
+struct IsEigenQuaternion<Eigen::Quaternion<S, O>> : std::true_type {};
+
+template <class T>
+std::uint64_t struct_fingerprint();
+
+/// The fingerprint of a field type: its kind, size and alignment, and the
+/// fingerprint of what it contains (element types, nested message structs).
+template <class F>
+std::uint64_t field_type_fingerprint() {
+  std::uint64_t h = fnv1a(kFnvOffset, std::uint64_t{sizeof(F)});
+  h = fnv1a(h, std::uint64_t{alignof(F)});
+  if constexpr (std::is_same_v<F, bool>) {
+    return fnv1a(h, "bool");
+  } else if constexpr (std::is_floating_point_v<F>) {
+    return fnv1a(h, "float");
+  } else if constexpr (std::is_integral_v<F>) {
+    return fnv1a(h, std::is_signed_v<F> ? "int" : "uint");
+  } else if constexpr (std::is_enum_v<F>) {
+    return fnv1a(fnv1a(h, "enum"), field_type_fingerprint<std::underlying_type_t<F>>());
+  } else if constexpr (std::is_same_v<F, Time>) {
+    return fnv1a(fnv1a(h, "Time"), field_type_fingerprint<decltype(Time::ns)>());
+  } else if constexpr (IsEigenMatrix<F>::value) {
+    h = fnv1a(fnv1a(h, "Eigen::Matrix"), field_type_fingerprint<typename F::Scalar>());
+    h = fnv1a(h, static_cast<std::uint64_t>(F::RowsAtCompileTime));
+    h = fnv1a(h, static_cast<std::uint64_t>(F::ColsAtCompileTime));
+    return fnv1a(h, static_cast<std::uint64_t>(F::Options));
+  } else if constexpr (IsEigenQuaternion<F>::value) {
+    return fnv1a(fnv1a(h, "Eigen::Quaternion"), field_type_fingerprint<typename F::Scalar>());
+  } else if constexpr (IsStdVector<F>::value) {
+    return fnv1a(fnv1a(h, "std::vector"), field_type_fingerprint<typename F::value_type>());
+  } else if constexpr (IsStdArray<F>::value) {
+    h = fnv1a(fnv1a(h, "std::array"), field_type_fingerprint<typename F::value_type>());
+    return fnv1a(h, std::uint64_t{std::tuple_size_v<F>});
+  } else if constexpr (std::is_same_v<F, std::string>) {
+    return fnv1a(h, "std::string");
+  } else if constexpr (HasLayout<F>) {
+    return fnv1a(fnv1a(h, "struct"), struct_fingerprint<F>());
+  } else {
+    static_assert(kAlwaysFalse<F>,
+                  "amflow: a message field has a type the layout fingerprint does not know: use "
+                  "scalars, enums, Time, fixed Eigen matrices/quaternions, std::vector, "
+                  "std::array, std::string, or a struct with its own `template <class L> static "
+                  "void layout(L& l)`");
+    return h;
+  }
+}
+
+/// Feeds the `l("name", &T::member)` calls of T::layout into a hash.
+template <class T>
+struct LayoutHasher {
+  const T* probe;
+  std::uint64_t h = kFnvOffset;
+  std::uint64_t fields = 0;
+  template <class F>
+  void operator()(std::string_view name, F T::*member) {
+    const auto offset = static_cast<std::uint64_t>(
+        reinterpret_cast<const unsigned char*>(&(probe->*member)) -
+        reinterpret_cast<const unsigned char*>(probe));
+    h = fnv1a(h, name);
+    h = fnv1a(h, offset);
+    h = fnv1a(h, field_type_fingerprint<F>());
+    ++fields;
+  }
+};
+
+/// The fingerprint of a struct with a `layout`: every field's name, offset
+/// and type, then the struct's sizeof and alignment.
+template <class T>
+std::uint64_t struct_fingerprint() {
+  static_assert(HasLayout<T>,
+                "amflow: this message type (or an element type of one of its vectors) has no "
+                "layout description: add `template <class L> static void layout(L& l) { "
+                "l(\"stamp\", &T::stamp); ... }` naming every data member in order");
+  static_assert(std::is_default_constructible_v<T>,
+                "amflow: a message type must be default-constructible");
+  const T probe{};
+  LayoutHasher<T> l{&probe};
+  T::layout(l);
+  std::uint64_t h = fnv1a(l.h, l.fields);
+  h = fnv1a(h, std::uint64_t{sizeof(T)});
+  return fnv1a(h, std::uint64_t{alignof(T)});
+}
+
+}  // namespace detail
+
 /// Type-erased description of a message type, shared by ports and the engine.
 struct MessageType {
-  std::string_view name;  ///< stable type name, e.g. "amflow.msgs.Imu"
-  std::size_t size;       ///< sizeof(T): a cheap layout check across plugins
-  bool guard_finite;      ///< refuse non-finite values (commands)
+  std::string_view name;     ///< stable type name, e.g. "amflow.msgs.Imu"
+  std::size_t size;          ///< sizeof(T)
+  std::uint64_t fingerprint;  ///< layout fingerprint (see detail::struct_fingerprint)
+  bool guard_finite;         ///< refuse non-finite values (commands)
   /// Flattens a message (which must be of this type) into `sink`.
   void (*visit)(const void* msg, FieldSink& sink);
   /// The message's stamp.
   Time (*stamp)(const void* msg);
 };
 
+/// The layout fingerprint of message type `T` (computed once per binary).
+template <class T>
+std::uint64_t layout_fingerprint() {
+  static const std::uint64_t fp = detail::fnv1a(detail::struct_fingerprint<T>(), T::kTypeName);
+  return fp;
+}
+
 /// The MessageType of `T`; one instance per type and per binary.
 template <class T>
 const MessageType& message_type() {
-  static const MessageType info{T::kTypeName, sizeof(T), detail::guard_finite<T>(),
+  static const MessageType info{T::kTypeName,
+                                sizeof(T),
+                                layout_fingerprint<T>(),
+                                detail::guard_finite<T>(),
                                 [](const void* m, FieldSink& s) {
                                   detail::FieldVisitor v{s};
                                   static_cast<const T*>(m)->visit(v);

@@ -2,6 +2,7 @@
 /// @file
 /// Finds, loads and checks plugins; indexes their node types.
 
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -73,10 +74,23 @@ class PluginRegistry {
   std::vector<std::string> available() const;
 
  private:
+  /// Who defined a message type name first, and with which layout.
+  struct MessageOrigin {
+    std::uint64_t fingerprint = 0;
+    std::string who;  ///< "the amflow framework (...)" or "plugin 'x' (file)"
+  };
   std::shared_ptr<LoadedPlugin> load_file(const std::filesystem::path& file);
+  void check_message_layouts(const std::map<std::string, NodeTypeEntry>& types,
+                             const LoadedPlugin& plugin);
   std::vector<std::filesystem::path> dirs_;
   std::vector<std::shared_ptr<LoadedPlugin>> plugins_;
   std::map<std::string, NodeTypeEntry> types_;
+  std::map<std::string, MessageOrigin, std::less<>> message_types_;
 };
+
+/// The message types the framework itself was compiled with (amflow.msgs.*).
+/// A plugin whose port uses one of these names with another layout
+/// fingerprint is refused at load.
+const std::vector<const MessageType*>& framework_message_types();
 
 }  // namespace amflow

@@ -21,6 +21,15 @@ struct BaseState {
   Eigen::Vector3d eta = Eigen::Vector3d::Zero();
   Eigen::Vector3d omega = Eigen::Vector3d::Zero();  ///< angular velocity in body frame, rad/s
   std::uint32_t flags = 0;
+  template <class L>
+  static void layout(L& l) {
+    l("stamp", &BaseState::stamp);
+    l("p", &BaseState::p);
+    l("v", &BaseState::v);
+    l("eta", &BaseState::eta);
+    l("omega", &BaseState::omega);
+    l("flags", &BaseState::flags);
+  }
   template <class V>
   void visit(V& v_) const {
     v_("p", p);

@@ -11,6 +11,13 @@ struct EeWaypoint {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();               ///< EE in world, m
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  ///< world_R_ee
   double gripper_width = 0.0;                                       ///< m
+  template <class L>
+  static void layout(L& l) {
+    l("t", &EeWaypoint::t);
+    l("position", &EeWaypoint::position);
+    l("orientation", &EeWaypoint::orientation);
+    l("gripper_width", &EeWaypoint::gripper_width);
+  }
 };
 
 /// A timestamped chunk of end-effector targets (a policy's action chunk).
@@ -23,6 +30,11 @@ struct EePlan {
   static constexpr bool kGuardFinite = true;
   Time stamp;
   std::vector<EeWaypoint> waypoints;
+  template <class L>
+  static void layout(L& l) {
+    l("stamp", &EePlan::stamp);
+    l("waypoints", &EePlan::waypoints);
+  }
   template <class V>
   void visit(V& v) const {
     v("num_waypoints", waypoints.size());

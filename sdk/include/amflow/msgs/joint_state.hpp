@@ -16,6 +16,13 @@ struct JointState {
   /// position servo settles off its goal, so position - reference is its
   /// steady offset at rest.
   std::vector<double> reference;
+  template <class L>
+  static void layout(L& l) {
+    l("stamp", &JointState::stamp);
+    l("position", &JointState::position);
+    l("velocity", &JointState::velocity);
+    l("reference", &JointState::reference);
+  }
   template <class V>
   void visit(V& v) const {
     v("position", position);

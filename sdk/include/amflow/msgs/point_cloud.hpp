@@ -12,6 +12,15 @@ struct Point {
   float intensity = 0;        ///< sensor units (reflectivity, 0..255 for Livox)
   float time_offset = 0;      ///< s after the scan's stamp (>= 0): per-point time
   std::uint8_t line = 0;      ///< laser line / channel that measured it
+  template <class L>
+  static void layout(L& l) {
+    l("x", &Point::x);
+    l("y", &Point::y);
+    l("z", &Point::z);
+    l("intensity", &Point::intensity);
+    l("time_offset", &Point::time_offset);
+    l("line", &Point::line);
+  }
 };
 
 /// A LiDAR scan. `stamp` is the time of the scan's first point; each point's
@@ -22,6 +31,12 @@ struct PointCloud {
   Time stamp;
   double duration = 0.0;  ///< s covered by the scan (last offset)
   std::vector<Point> points;
+  template <class L>
+  static void layout(L& l) {
+    l("stamp", &PointCloud::stamp);
+    l("duration", &PointCloud::duration);
+    l("points", &PointCloud::points);
+  }
   template <class V>
   void visit(V& v) const {
     v("num_points", points.size());

@@ -10,6 +10,12 @@ struct Pose {
   Time stamp;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();               ///< m
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  ///< parent_R_child
+  template <class L>
+  static void layout(L& l) {
+    l("stamp", &Pose::stamp);
+    l("position", &Pose::position);
+    l("orientation", &Pose::orientation);
+  }
   template <class V>
   void visit(V& v) const {
     v("position", position);

@@ -21,6 +21,16 @@ struct TaskStatus {
   Eigen::Quaterniond target_orientation = Eigen::Quaterniond::Identity();
   /// Tool tip (stick tip) in world, m.
   Eigen::Vector3d tool_tip = Eigen::Vector3d::Zero();
+  template <class L>
+  static void layout(L& l) {
+    l("stamp", &TaskStatus::stamp);
+    l("success", &TaskStatus::success);
+    l("progress", &TaskStatus::progress);
+    l("lateral_error", &TaskStatus::lateral_error);
+    l("target_position", &TaskStatus::target_position);
+    l("target_orientation", &TaskStatus::target_orientation);
+    l("tool_tip", &TaskStatus::tool_tip);
+  }
   template <class V>
   void visit(V& v) const {
     v("success", success);

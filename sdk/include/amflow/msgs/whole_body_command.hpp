@@ -18,6 +18,14 @@ struct WholeBodyCommand {
   Eigen::Vector3d tau = Eigen::Vector3d::Zero();  ///< torque in body frame, N m
   std::vector<double> q_ref;                      ///< arm joint references, rad
   double gripper_width = 0.0;                     ///< commanded gripper opening, m
+  template <class L>
+  static void layout(L& l) {
+    l("stamp", &WholeBodyCommand::stamp);
+    l("f", &WholeBodyCommand::f);
+    l("tau", &WholeBodyCommand::tau);
+    l("q_ref", &WholeBodyCommand::q_ref);
+    l("gripper_width", &WholeBodyCommand::gripper_width);
+  }
   template <class V>
   void visit(V& v) const {
     v("f", f);
