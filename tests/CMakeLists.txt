@@ -41,6 +41,12 @@ if(TARGET amflow_policy_diffusion)
 endif()
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 60)
 
+# The SDK's binary-interface record (sdk/abi.txt): fails when a header under
+# sdk/include/amflow/ changes without AMFLOW_SDK_ABI_VERSION changing.
+add_executable(sdk_abi_check sdk_abi_check.cpp)
+target_include_directories(sdk_abi_check PRIVATE ${PROJECT_SOURCE_DIR}/sdk/include)
+add_test(NAME sdk_abi_record COMMAND sdk_abi_check ${PROJECT_SOURCE_DIR})
+
 # The out-of-tree plugin example, built against a temporary install of amflow.
 add_test(NAME example_thirdparty_plugin
   COMMAND ${CMAKE_COMMAND}

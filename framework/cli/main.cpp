@@ -446,8 +446,8 @@ int main(int argc, char** argv) {
                "Exit status: 0 success, 1 the run failed (a node faulted), 2 invalid input."};
   if (argc >= 2 && std::string(argv[1]) == "train") return exec_train(argc, argv);
   app.require_subcommand(1);
-  app.set_version_flag("--version", "amflow " AMFLOW_SDK_VERSION
-                                    " (SDK ABI " AMFLOW_STRINGIFY(AMFLOW_SDK_ABI_VERSION) ")");
+  app.set_version_flag("--version", "amflow " AMFLOW_SDK_VERSION " (SDK ABI " +
+                                        std::to_string(AMFLOW_SDK_ABI_VERSION) + ")");
 
   Common run_c, check_c, graph_c;
   std::string out_root = "runs", graph_out, run_dir;

@@ -6,7 +6,10 @@
 
 /// Bumped whenever a change to the SDK headers changes the layout or meaning
 /// of anything that crosses the plugin boundary (Node, ports, messages,
-/// manifest). The loader refuses a plugin whose ABI version differs.
+/// manifest). The loader refuses a plugin whose ABI version differs. The
+/// test `sdk_abi_record` fails when a header under sdk/include/amflow/
+/// changes (comments and whitespace aside) without this number changing:
+/// bump it, then run scripts/update_sdk_abi.sh to update sdk/abi.txt.
 #define AMFLOW_SDK_ABI_VERSION 3u
 
 /// Human-readable SDK version (semantic versioning).
