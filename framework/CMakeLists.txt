@@ -7,6 +7,11 @@ add_library(amflow_framework STATIC
   src/graph.cpp
   src/plugin_registry.cpp
   src/engine.cpp
+  src/node_context.cpp
+  src/stepping.cpp
+  src/sim_executor.cpp
+  src/realtime_executor.cpp
+  src/run_record.cpp
   src/ports_impl.cpp
   src/recorder.cpp
   src/run_dir.cpp
@@ -17,10 +22,10 @@ target_include_directories(amflow_framework PUBLIC include)
 target_link_libraries(amflow_framework
   PUBLIC amflow::sdk yaml-cpp Threads::Threads
   PRIVATE Boost::headers SQLite::SQLite3 nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+# No AMFLOW_SOURCE_DIR: an installed engine never looks into the source tree.
 target_compile_definitions(amflow_framework PRIVATE
   BOOST_DLL_USE_STD_FS
-  AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}"
-  AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}")
 
 add_executable(amflow cli/main.cpp)
 target_link_libraries(amflow PRIVATE amflow_framework CLI11::CLI11 nlohmann_json::nlohmann_json)

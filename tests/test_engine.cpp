@@ -307,3 +307,38 @@ record: [probe.out]
     EXPECT_NEAR(s.values[i], x, 1e-9) << "t = " << s.t[i];
   }
 }
+
+TEST(ResolvePath, SearchesThePipelinesFolderThenDataPathNeverTheSourceTree) {
+  // A path that exists relative to the source tree only: an installed amflow
+  // must not find it there.
+  const std::string rel = "pipelines/examples/pid_mass.yaml";
+  ASSERT_TRUE(std::filesystem::exists(std::filesystem::path(AMFLOW_SOURCE_DIR) / rel));
+  const std::string yaml =
+      "amflow: 1\nplugins: [testkit]\nnodes:\n  p: { type: path_probe, params: { file: " + rel +
+      " } }\n";
+  unsetenv("AMFLOW_DATA_PATH");
+  auto l = test::load_text(yaml);
+  const auto dir = l->cfg.file.parent_path();
+  std::string msg = test::config_error_of([&] { Engine e(l->graph, {}); });
+  EXPECT_NE(msg.find("resolved to '" + (dir / rel).lexically_normal().string() + "'"),
+            std::string::npos)
+      << msg;
+  // Next to the pipeline file, it is found there.
+  test::write_file(dir / "local.txt", "x\n");
+  auto l2 = test::load_file(test::write_file(
+      dir / "p2.yaml",
+      "amflow: 1\nplugins: [testkit]\nnodes:\n  p: { type: path_probe, params: { file: "
+      "local.txt } }\n"));
+  msg = test::config_error_of([&] { Engine e(l2->graph, {}); });
+  EXPECT_NE(msg.find("resolved to '" + (dir / "local.txt").string() + "'"), std::string::npos)
+      << msg;
+  // Through AMFLOW_DATA_PATH.
+  setenv("AMFLOW_DATA_PATH", AMFLOW_SOURCE_DIR, 1);
+  msg = test::config_error_of([&] { Engine e(l->graph, {}); });
+  unsetenv("AMFLOW_DATA_PATH");
+  EXPECT_NE(msg.find("resolved to '" +
+                     (std::filesystem::path(AMFLOW_SOURCE_DIR) / rel).lexically_normal().string() +
+                     "'"),
+            std::string::npos)
+      << msg;
+}

@@ -319,6 +319,20 @@ class ConfigFail final : public Node {
   void step(Time) override {}
 };
 
+/// Reports where Context::resolve_path finds its `file` parameter, as its
+/// configure error (for the path resolution tests).
+class PathProbe final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc("Fails configure() with the resolved path of `file`.").default_rate(1);
+    s.param("file", "", "a relative path");
+  }
+  void configure() override {
+    throw ConfigError("file", "resolved to '" + context().resolve_path("file") + "'");
+  }
+  void step(Time) override {}
+};
+
 }  // namespace amflow::testkit
 
 AMFLOW_PLUGIN(testkit, "1.0.0", amflow::node_type<amflow::testkit::Counter>("counter"),
@@ -334,4 +348,5 @@ AMFLOW_PLUGIN(testkit, "1.0.0", amflow::node_type<amflow::testkit::Counter>("cou
               amflow::node_type<amflow::testkit::CommandSink>("command_sink"),
               amflow::node_type<amflow::testkit::Thrower>("thrower"),
               amflow::node_type<amflow::testkit::Busy>("busy"),
-              amflow::node_type<amflow::testkit::ConfigFail>("config_fail"));
+              amflow::node_type<amflow::testkit::ConfigFail>("config_fail"),
+              amflow::node_type<amflow::testkit::PathProbe>("path_probe"));

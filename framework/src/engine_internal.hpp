@@ -1,0 +1,255 @@
+#pragma once
+// Engine internals shared by the engine's source files (not installed):
+//   engine.cpp             build and wiring, run orchestration
+//   node_context.cpp       the Context a node sees, and its logger
+//   stepping.cpp           stepping code both executors share
+//   sim_executor.cpp       the deterministic sim-time executor
+//   realtime_executor.cpp  the wall-clock executor and its worker threads
+//   run_record.cpp         step timing, metrics and NodeStats at the end
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "amflow/framework/engine.hpp"
+#include "amflow/framework/ports_impl.hpp"
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <x86intrin.h>
+#endif
+
+namespace amflow {
+
+struct NodeRuntime;
+
+// Step timing on every step of every node must cost little next to a
+// trivial step: a cycle counter where there is one (a few ns; a VM's
+// clock_gettime can cost 30+ ns), converted to seconds at the end.
+inline std::uint64_t cycles() {
+#if defined(__x86_64__) || defined(__i386__)
+  return __rdtsc();
+#else
+  return static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+#endif
+}
+
+// ------------------------------------------------------------ node_context.cpp
+
+/// The engine's Context for one node.
+class NodeContext final : public Context {
+ public:
+  NodeContext(Engine::Impl& eng, NodeRuntime& rt) : eng_(eng), rt_(rt) {}
+  const std::string& node_name() const override;
+  double rate() const override;
+  const ParamValue& param_value(std::string_view name) const override;
+  InputPort& input_port(std::string_view name, const MessageType& type) override;
+  OutputPort& output_port(std::string_view name, const MessageType& type) override;
+  Time now() const override;
+  Logger& log() override;
+  Rng& rng() override;
+  std::uint64_t seed() const override;
+  void set_metric(std::string_view key, double value) override;
+  std::string resolve_path(std::string_view param_name) const override;
+  void end_run(std::string_view reason) override;
+
+ private:
+  Engine::Impl& eng_;
+  NodeRuntime& rt_;
+};
+
+/// A node's log: "[time] [node] level: text" to the run's log sink, and to
+/// the terminal from the sink's level up.
+class NodeLogger final : public Logger {
+ public:
+  NodeLogger(const LogSink& sink, const std::string& name, const Time& now)
+      : sink_(sink), name_(name), now_(now) {}
+  void write(LogLevel level, std::string_view text) override;
+  LogLevel level() const override { return LogLevel::kDebug; }
+
+ private:
+  const LogSink& sink_;
+  const std::string& name_;
+  const Time& now_;
+  static inline std::mutex mutex_;
+};
+
+// ------------------------------------------------------------ the run's state
+
+/// One node instance and everything the executors keep about it.
+struct NodeRuntime {
+  // Declared first so that it is destroyed last: the node's code lives in it.
+  std::shared_ptr<LoadedPlugin> plugin;
+  const ResolvedNode* res = nullptr;
+  std::string name;
+  std::vector<std::unique_ptr<InputPortImpl>> inputs;
+  std::vector<std::unique_ptr<OutputPortImpl>> outputs;
+  std::vector<std::uint64_t> rejected_seen;
+  Time now;
+  std::unique_ptr<NodeContext> ctx;
+  std::unique_ptr<NodeLogger> logger;
+  Rng rng;
+  std::map<std::string, double> metrics;
+  bool periodic = false;
+  double rate = 0.0;
+  std::int64_t period_ns = 0;  ///< exact period if 1e9 / rate is an integer, else 0
+  std::int64_t k = 0;
+  Time next;
+  int trigger = -1;
+  bool async = false;
+  Time latency;
+  Time busy_until;
+  FaultPolicy policy = FaultPolicy::kStop;
+  bool deferred = false;  ///< outputs held until the step returns
+  bool disabled = false;
+  NodeStats stats;
+  // Step timing (see step_node): cycles summed over the timed steps.
+  std::uint64_t timed_cycles = 0, timed_steps = 0, max_cycles = 0;
+  bool time_every_step = false;
+  std::unique_ptr<Node> node;  // destroyed before the plugin (declared after it)
+
+  // Realtime worker of an asynchronous node.
+  std::thread worker;
+  std::mutex m;
+  std::condition_variable cv;
+  bool job = false, job_done = false, quit = false;
+  Time job_time;
+  std::string job_error;
+};
+
+struct Engine::Impl {
+  const ResolvedGraph& graph;
+  EngineOptions opts;
+  std::vector<std::unique_ptr<NodeRuntime>> nodes;  // graph order
+  std::vector<NodeRuntime*> order;                  // execution order
+  std::vector<NodeRuntime*> triggered;              // triggered nodes, execution order
+  bool realtime = false;
+  bool stop = false;
+  // Context::end_run: set by any node (async ones from their worker thread).
+  std::atomic<bool> end_requested{false};
+  std::mutex end_mutex;
+  std::string end_reason;
+  RunResult result;
+  Time end;
+  std::chrono::steady_clock::time_point wall_start;
+
+  Impl(const ResolvedGraph& g, EngineOptions o) : graph(g), opts(std::move(o)) {}
+
+  // engine.cpp
+  void build();
+  std::unique_ptr<NodeRuntime> make_runtime(const ResolvedNode& r) const;
+  void create_node(NodeRuntime& rt, std::vector<Diagnostic>& diags) const;
+  void wire();
+  void configure_node(NodeRuntime& rt, std::vector<Diagnostic>& diags);
+  void start_nodes();
+  void stop_nodes();
+};
+
+// ------------------------------------------------------------ stepping.cpp
+
+/// Records a fault of `rt` at `t` and applies its policy (stop the run, hold
+/// its last outputs, or disable it).
+void fault(Engine::Impl& e, NodeRuntime& rt, Time t, const std::string& what);
+
+/// Runs one step of `rt` at `t` on this thread, timing it (every step, or
+/// one in 16 for short steps). Returns false, with `error` set, if it threw.
+bool step_node(NodeRuntime& rt, Time t, std::string& error);
+
+/// After a step: the fault it raised (`error`, or null), the non-finite
+/// messages its outputs refused, its inputs marked seen. Returns whether
+/// the step's held outputs may be delivered.
+bool settle_step(Engine::Impl& e, NodeRuntime& rt, Time t, const std::string* error);
+
+/// Delivers (or, after a faulted step, drops) the messages `rt` held.
+void flush_outputs(NodeRuntime& rt, bool deliver);
+
+/// The earliest activation time of the periodic nodes.
+Time first_activation(const Engine::Impl& e);
+
+/// Polls opts.interrupted every 256 ticks; true (status set) if it fired.
+bool interrupted(Engine::Impl& e, std::uint64_t tick, Time t);
+
+/// Calls opts.progress every ~0.5% of the run.
+class ProgressReport {
+ public:
+  explicit ProgressReport(const Engine::Impl& e)
+      : step_{std::max<std::int64_t>(1, e.end.ns / 200)} {}
+  void at(const Engine::Impl& e, Time t) {
+    if (e.opts.progress && t >= next_) {
+      e.opts.progress(t, e.end);
+      next_ = t + step_;
+    }
+  }
+
+ private:
+  Time step_;
+  Time next_;
+};
+
+/// True (result set) if a node asked to end the run (Context::end_run).
+bool end_requested_at(Engine::Impl& e, Time t);
+
+/// One tick at `t`: runs the periodic nodes due now and the triggered nodes
+/// whose trigger input received, in execution order, then the triggered
+/// nodes fed by nodes later in the order (through non-feedthrough inputs)
+/// until quiet. `x` is the executor: x.activate(rt, t) runs a node,
+/// x.after_periodic(rt) follows a periodic activation once the node's next
+/// activation time is set. Returns the next activation time.
+template <class Executor>
+Time run_tick(Engine::Impl& e, Time t, Executor& x) {
+  Time next{INT64_MAX};
+  for (NodeRuntime* rt : e.order) {
+    if (rt->disabled || e.stop) continue;
+    if (rt->periodic) {
+      if (rt->next == t) {
+        x.activate(*rt, t);
+        ++rt->k;
+        rt->next =
+            rt->period_ns ? Time{rt->next.ns + rt->period_ns} : activation_time(rt->k, rt->rate);
+        x.after_periodic(*rt);
+      }
+      if (!rt->disabled) next = std::min(next, rt->next);
+    } else if (rt->inputs[rt->trigger]->updated()) {
+      x.activate(*rt, t);
+    }
+  }
+  for (std::size_t pass = 0; pass < e.triggered.size() && !e.stop; ++pass) {
+    bool any = false;
+    for (NodeRuntime* rt : e.triggered) {
+      if (!rt->disabled && rt->inputs[rt->trigger]->updated()) {
+        x.activate(*rt, t);
+        any = true;
+      }
+    }
+    if (!any) break;
+  }
+  return next;
+}
+
+// ------------------------------------------------------------ executors
+
+/// sim_executor.cpp: runs the graph in sim time, as fast as it goes.
+void run_sim(Engine::Impl& e);
+
+/// realtime_executor.cpp: runs the graph against the wall clock, each
+/// asynchronous node on a worker thread of its own.
+void run_realtime(Engine::Impl& e);
+/// Ends and joins the worker threads (also on destruction after a throw).
+void stop_workers(Engine::Impl& e);
+
+// ------------------------------------------------------------ run_record.cpp
+
+/// Converts the cycle counts of the timed steps into NodeStats seconds.
+void fold_step_timing(Engine::Impl& e, std::uint64_t cycles_start);
+
+/// The run's metrics (the nodes' own, then engine.*) and per-node stats.
+void assemble_run_record(Engine::Impl& e);
+
+}  // namespace amflow

@@ -1,0 +1,146 @@
+// The Context a node sees (parameters, ports, time, randomness, metrics,
+// paths, end_run) and its logger.
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+
+#include "engine_internal.hpp"
+
+namespace fs = std::filesystem;
+
+namespace amflow {
+
+namespace {
+
+const char* level_name(LogLevel l) {
+  switch (l) {
+    case LogLevel::kDebug:
+      return "debug";
+    case LogLevel::kInfo:
+      return "info";
+    case LogLevel::kWarn:
+      return "warn";
+    case LogLevel::kError:
+      return "error";
+  }
+  return "?";
+}
+
+std::string format_time(Time t) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%10.4f", t.seconds());
+  return buf;
+}
+
+/// Where a relative path given in a parameter may live, in order: the folder
+/// of the file that set the parameter (the working directory for --set),
+/// each AMFLOW_DATA_PATH entry, the install prefix's share/amflow (the
+/// prefix derived from the plugin's location, <prefix>/lib/amflow/plugins).
+/// Never the source tree amflow was compiled in.
+std::vector<fs::path> path_candidates(const NodeRuntime& rt, std::string_view param_name,
+                                      const fs::path& p) {
+  std::vector<fs::path> candidates;
+  const auto lit = rt.res->param_locs.find(param_name);
+  if (lit != rt.res->param_locs.end() && lit->second.file &&
+      lit->second.file->rfind("--set", 0) != 0)
+    candidates.push_back(fs::path(*lit->second.file).parent_path() / p);
+  else
+    candidates.push_back(fs::current_path() / p);
+  if (const char* env = std::getenv("AMFLOW_DATA_PATH")) {
+    std::stringstream ss(env);
+    std::string part;
+    while (std::getline(ss, part, ':'))
+      if (!part.empty()) candidates.push_back(fs::path(part) / p);
+  }
+  const fs::path prefix = rt.plugin->path.parent_path().parent_path().parent_path().parent_path();
+  candidates.push_back(prefix / "share" / "amflow" / p);
+  return candidates;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------ logger
+
+void NodeLogger::write(LogLevel level, std::string_view text) {
+  std::string line = "[" + format_time(now_) + "] [" + name_ + "] " + level_name(level) + ": ";
+  line += text;
+  std::lock_guard lock(mutex_);
+  if (sink_.write) sink_.write(line);
+  if (level >= sink_.terminal_level) std::fprintf(stderr, "%s\n", line.c_str());
+}
+
+// ------------------------------------------------------------ context
+
+const std::string& NodeContext::node_name() const { return rt_.name; }
+
+void NodeContext::end_run(std::string_view reason) {
+  std::lock_guard lock(eng_.end_mutex);
+  if (eng_.end_requested.load()) return;
+  eng_.end_reason = rt_.name + ": " + std::string(reason);
+  eng_.end_requested.store(true);
+}
+
+double NodeContext::rate() const { return rt_.rate; }
+
+const ParamValue& NodeContext::param_value(std::string_view name) const {
+  const auto it = rt_.res->params.find(name);
+  if (it == rt_.res->params.end())
+    throw ConfigError(std::string(name), "node type '" + rt_.res->config->type +
+                                             "' reads parameter '" + std::string(name) +
+                                             "' that its describe() does not declare");
+  return it->second;
+}
+
+InputPort& NodeContext::input_port(std::string_view name, const MessageType& type) {
+  for (auto& in : rt_.inputs) {
+    if (in->name() == name) {
+      if (in->type().name != type.name)
+        throw ConfigError("", "input '" + std::string(name) + "' is declared as " +
+                                  std::string(in->type().name) + " but bound as " +
+                                  std::string(type.name));
+      return *in;
+    }
+  }
+  throw ConfigError("", "input '" + std::string(name) + "' is not declared by node type '" +
+                            rt_.res->config->type + "'");
+}
+
+OutputPort& NodeContext::output_port(std::string_view name, const MessageType& type) {
+  for (auto& out : rt_.outputs) {
+    if (out->name() == name) {
+      if (out->type().name != type.name)
+        throw ConfigError("", "output '" + std::string(name) + "' is declared as " +
+                                  std::string(out->type().name) + " but bound as " +
+                                  std::string(type.name));
+      return *out;
+    }
+  }
+  throw ConfigError("", "output '" + std::string(name) + "' is not declared by node type '" +
+                            rt_.res->config->type + "'");
+}
+
+Time NodeContext::now() const { return rt_.now; }
+Logger& NodeContext::log() { return *rt_.logger; }
+Rng& NodeContext::rng() { return rt_.rng; }
+std::uint64_t NodeContext::seed() const { return eng_.graph.pipeline->clock.seed; }
+
+void NodeContext::set_metric(std::string_view key, double value) {
+  rt_.metrics[std::string(key)] = value;
+}
+
+std::string NodeContext::resolve_path(std::string_view param_name) const {
+  const auto& v = param_value(param_name);
+  const auto* s = std::get_if<std::string>(&v);
+  if (!s)
+    throw ConfigError(std::string(param_name),
+                      "parameter '" + std::string(param_name) + "' is not a path");
+  const fs::path p = *s;
+  if (p.empty() || p.is_absolute()) return p.string();
+  const std::vector<fs::path> candidates = path_candidates(rt_, param_name, p);
+  for (const auto& c : candidates)
+    if (fs::exists(c)) return c.lexically_normal().string();
+  return candidates.front().lexically_normal().string();
+}
+
+}  // namespace amflow

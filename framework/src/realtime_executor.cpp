@@ -1,0 +1,145 @@
+// The realtime executor: ticks wait for their wall-clock time; each
+// asynchronous node steps on a worker thread of its own, and its outputs
+// are delivered when the main loop finds the step done.
+#include "engine_internal.hpp"
+
+namespace amflow {
+
+namespace {
+
+class RealtimeExecutor {
+ public:
+  explicit RealtimeExecutor(Engine::Impl& e) : e_(e) {}
+
+  void run() {
+    for (auto& rt : e_.nodes)
+      if (rt->async) start_worker(*rt);
+    loop();
+    stop_workers(e_);
+    poll_workers();
+  }
+
+  // run_tick's executor interface.
+  void activate(NodeRuntime& rt, Time t) {
+    if (rt.async) {
+      hand_to_worker(rt, t);
+      return;
+    }
+    std::string error;
+    const bool threw = !step_node(rt, t, error);
+    finish(rt, t, threw ? &error : nullptr);
+  }
+  void after_periodic(NodeRuntime& rt) {
+    if (!rt.async && std::chrono::steady_clock::now() > wall_time(rt.next))
+      ++rt.stats.deadline_misses;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point wall_time(Time t) const {
+    return e_.wall_start + std::chrono::nanoseconds(t.ns);
+  }
+
+  void loop() {
+    ProgressReport progress(e_);
+    Time t = first_activation(e_);
+    for (std::uint64_t tick = 0; !e_.stop; ++tick) {
+      if (t >= e_.end) break;
+      if (interrupted(e_, tick, t)) break;
+      std::this_thread::sleep_until(wall_time(t));
+      poll_workers();
+      e_.result.sim_time = t;
+      const Time next = run_tick(e_, t, *this);
+      progress.at(e_, t);
+      if (end_requested_at(e_, t)) return;
+      t = next;
+    }
+    if (e_.result.status == RunStatus::kCompleted) e_.result.sim_time = e_.end;
+  }
+
+  void finish(NodeRuntime& rt, Time t, const std::string* error) {
+    const bool ok = settle_step(e_, rt, t, error);
+    if (rt.deferred) flush_outputs(rt, ok);
+  }
+
+  /// Starts an asynchronous node's step on its worker, unless the previous
+  /// one is still running (an overrun).
+  void hand_to_worker(NodeRuntime& rt, Time t) {
+    if (t < rt.busy_until || rt.job) {
+      ++rt.stats.overruns;
+      return;
+    }
+    rt.busy_until = t + rt.latency;
+    {
+      std::lock_guard lock(rt.m);
+      rt.job = true;
+      rt.job_done = false;
+      rt.job_time = t;
+    }
+    rt.cv.notify_one();
+  }
+
+  void start_worker(NodeRuntime& rt) {
+    rt.worker = std::thread([&rt] {
+      std::unique_lock lock(rt.m);
+      while (true) {
+        rt.cv.wait(lock, [&] { return rt.quit || (rt.job && !rt.job_done); });
+        if (rt.quit) return;
+        const Time t = rt.job_time;
+        lock.unlock();
+        rt.now = t;
+        std::string error;
+        const auto w0 = std::chrono::steady_clock::now();
+        try {
+          rt.node->step(t);
+        } catch (const std::exception& e) {
+          error = std::string("step threw: ") + e.what();
+        } catch (...) {
+          error = "step threw a non-standard exception";
+        }
+        const double dt =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+        lock.lock();
+        rt.stats.exec_seconds += dt;
+        rt.stats.max_step_seconds = std::max(rt.stats.max_step_seconds, dt);
+        rt.job_error = error;
+        rt.job_done = true;
+      }
+    });
+  }
+
+  /// Settles the steps the workers have finished.
+  void poll_workers() {
+    for (auto& p : e_.nodes) {
+      NodeRuntime& rt = *p;
+      if (!rt.async || !rt.worker.joinable()) continue;
+      std::unique_lock lock(rt.m);
+      if (!rt.job || !rt.job_done) continue;
+      rt.job = false;
+      const std::string error = rt.job_error;
+      const Time t = rt.job_time;
+      lock.unlock();
+      ++rt.stats.steps;
+      finish(rt, t, error.empty() ? nullptr : &error);
+    }
+  }
+
+  Engine::Impl& e_;
+};
+
+}  // namespace
+
+void run_realtime(Engine::Impl& e) { RealtimeExecutor(e).run(); }
+
+void stop_workers(Engine::Impl& e) {
+  for (auto& p : e.nodes) {
+    if (!p->worker.joinable()) continue;
+    {
+      std::lock_guard lock(p->m);
+      p->quit = true;
+    }
+    p->cv.notify_one();
+    p->worker.join();
+  }
+}
+
+}  // namespace amflow

@@ -1,0 +1,92 @@
+// What a run leaves: step timing in seconds, the metrics (the nodes' own,
+// then the engine's) and the per-node statistics.
+#include "engine_internal.hpp"
+
+namespace amflow {
+
+const char* to_string(RunStatus s) {
+  switch (s) {
+    case RunStatus::kCompleted:
+      return "completed";
+    case RunStatus::kFaulted:
+      return "faulted";
+    case RunStatus::kInterrupted:
+      return "interrupted";
+  }
+  return "?";
+}
+
+namespace {
+
+/// Cycles per second: measured over the run when it lasted long enough,
+/// else from a one-off 2 ms calibration per process.
+double cycles_per_second(std::chrono::steady_clock::time_point w0, std::uint64_t c0) {
+  const auto w1 = std::chrono::steady_clock::now();
+  const std::uint64_t c1 = cycles();
+  if (w1 - w0 >= std::chrono::milliseconds(20))
+    return static_cast<double>(c1 - c0) / std::chrono::duration<double>(w1 - w0).count();
+  static const double calibrated = [] {
+    const auto a = std::chrono::steady_clock::now();
+    const std::uint64_t ca = cycles();
+    auto b = a;
+    while (b - a < std::chrono::milliseconds(2)) b = std::chrono::steady_clock::now();
+    return static_cast<double>(cycles() - ca) / std::chrono::duration<double>(b - a).count();
+  }();
+  return calibrated;
+}
+
+/// Moves one node's own metrics into the result; a key already set by
+/// another node is a conflict, and the first node keeps it.
+void collect_node_metrics(Engine::Impl& e, const NodeRuntime& rt,
+                          std::map<std::string, std::string>& owner) {
+  for (const auto& [k, v] : rt.metrics) {
+    if (const auto it = owner.find(k); it != owner.end()) {
+      e.result.metric_conflicts.push_back("metric '" + k + "' set by both '" + it->second +
+                                          "' and '" + rt.name + "'");
+      continue;
+    }
+    owner[k] = rt.name;
+    e.result.metrics[k] = v;
+  }
+}
+
+/// The engine's per-node metrics and the node's NodeStats.
+void collect_node_stats(Engine::Impl& e, const NodeRuntime& rt) {
+  if (rt.stats.faults)
+    e.result.metrics["engine.faults." + rt.name] = static_cast<double>(rt.stats.faults);
+  if (rt.stats.overruns)
+    e.result.metrics["engine.overruns." + rt.name] = static_cast<double>(rt.stats.overruns);
+  if (e.realtime)
+    e.result.metrics["engine.deadline_misses." + rt.name] =
+        static_cast<double>(rt.stats.deadline_misses);
+  e.result.nodes.push_back(rt.stats);
+}
+
+}  // namespace
+
+void fold_step_timing(Engine::Impl& e, std::uint64_t cycles_start) {
+  const double hz = cycles_per_second(e.wall_start, cycles_start);
+  for (auto& rt : e.nodes) {
+    if (rt->timed_steps)
+      rt->stats.exec_seconds +=
+          static_cast<double>(rt->timed_cycles) / hz *
+          (static_cast<double>(rt->stats.steps) / static_cast<double>(rt->timed_steps));
+    rt->stats.max_step_seconds =
+        std::max(rt->stats.max_step_seconds, static_cast<double>(rt->max_cycles) / hz);
+  }
+}
+
+void assemble_run_record(Engine::Impl& e) {
+  std::map<std::string, std::string> owner;
+  std::uint64_t faults = 0;
+  for (const auto& rt : e.nodes) {
+    collect_node_metrics(e, *rt, owner);
+    faults += rt->stats.faults;
+    collect_node_stats(e, *rt);
+  }
+  e.result.metrics["engine.faults"] = static_cast<double>(faults);
+  e.result.metrics["engine.sim_time"] = e.result.sim_time.seconds();
+  e.result.metrics["engine.ended_early"] = e.result.ended_early ? 1.0 : 0.0;
+}
+
+}  // namespace amflow

@@ -1,0 +1,110 @@
+// Stepping code both executors share: running one step, settling its
+// faults and refused messages, the tick's bookkeeping.
+#include <cstdio>
+
+#include "engine_internal.hpp"
+
+namespace amflow {
+
+void fault(Engine::Impl& e, NodeRuntime& rt, Time t, const std::string& what) {
+  ++rt.stats.faults;
+  rt.logger->write(LogLevel::kError,
+                   "fault (policy " + std::string(to_string(rt.policy)) + "): " + what);
+  switch (rt.policy) {
+    case FaultPolicy::kStop:
+      if (!e.stop) {
+        e.stop = true;
+        e.result.status = RunStatus::kFaulted;
+        e.result.message = "node '" + rt.name + "' (" + rt.res->config->type +
+                           ") failed at t = " + std::to_string(t.seconds()) + " s: " + what;
+      }
+      break;
+    case FaultPolicy::kHoldLast:
+      break;
+    case FaultPolicy::kDisable:
+      rt.disabled = true;
+      rt.stats.disabled = true;
+      break;
+  }
+}
+
+bool step_node(NodeRuntime& rt, Time t, std::string& error) {
+  rt.now = t;
+  // Reading the cycle counter costs ~17 ns in a VM: more than a trivial
+  // node's step. Nodes time every step when their steps are long (the
+  // first 16 decide: mean above ~1 us) or in realtime mode, else one step
+  // in 16; exec time is extrapolated, the max is over the timed steps.
+  const bool timed = rt.time_every_step || (rt.stats.steps & 15u) == 0;
+  const std::uint64_t c0 = timed ? cycles() : 0;
+  try {
+    rt.node->step(t);
+  } catch (const std::exception& ex) {
+    error = std::string("step threw: ") + ex.what();
+    ++rt.stats.steps;
+    return false;
+  } catch (...) {
+    error = "step threw a non-standard exception";
+    ++rt.stats.steps;
+    return false;
+  }
+  if (timed) {
+    const std::uint64_t dc = cycles() - c0;
+    rt.timed_cycles += dc;
+    ++rt.timed_steps;
+    rt.max_cycles = std::max(rt.max_cycles, dc);
+    if (rt.timed_steps == 2 && !rt.time_every_step)
+      rt.time_every_step = rt.timed_cycles / rt.timed_steps > 3000;  // ~1 us at 3 GHz
+  }
+  ++rt.stats.steps;
+  return true;
+}
+
+bool settle_step(Engine::Impl& e, NodeRuntime& rt, Time t, const std::string* error) {
+  bool ok = error == nullptr;
+  if (!ok) fault(e, rt, t, *error);
+  for (std::size_t i = 0; i < rt.outputs.size(); ++i) {
+    auto& out = *rt.outputs[i];
+    if (out.rejected() == rt.rejected_seen[i]) [[likely]]
+      continue;
+    rt.rejected_seen[i] = out.rejected();
+    if (ok)
+      fault(e, rt, t,
+            "published a non-finite value on output '" + out.name() + "' (" +
+                std::string(out.type().name) + ", field '" + std::string(out.rejected_field()) +
+                "' component " + std::to_string(out.rejected_index()) +
+                "); the message was not delivered");
+    ok = false;
+  }
+  for (auto& in : rt.inputs) in->mark_seen();
+  return ok;
+}
+
+void flush_outputs(NodeRuntime& rt, bool deliver) {
+  for (auto& out : rt.outputs) out->flush(deliver);  // a faulted step publishes nothing
+}
+
+Time first_activation(const Engine::Impl& e) {
+  Time t{INT64_MAX};
+  for (const NodeRuntime* rt : e.order)
+    if (rt->periodic) t = std::min(t, rt->next);
+  return t;
+}
+
+bool interrupted(Engine::Impl& e, std::uint64_t tick, Time t) {
+  if ((tick & 255u) != 0 || !e.opts.interrupted || !e.opts.interrupted()) return false;
+  e.result.status = RunStatus::kInterrupted;
+  e.result.message = "interrupted at t = " + std::to_string(t.seconds()) + " s";
+  return true;
+}
+
+bool end_requested_at(Engine::Impl& e, Time t) {
+  if (!e.end_requested.load() || e.stop) return false;
+  std::lock_guard lock(e.end_mutex);
+  char when[32];
+  std::snprintf(when, sizeof when, "%.3f", t.seconds());
+  e.result.message = std::string("ended at t = ") + when + " s by " + e.end_reason;
+  e.result.ended_early = true;
+  return true;
+}
+
+}  // namespace amflow
