@@ -134,8 +134,8 @@ int main(int argc, char** argv) {
     if (key == "headers") ls >> recorded_hash;
   }
   if (recorded_version != version) {
-    std::cerr << "ABI version changed: AMFLOW_SDK_ABI_VERSION is " << version << " but "
-              << kRecord << " records " << recorded_version
+    std::cerr << "ABI version changed: AMFLOW_SDK_ABI_VERSION is " << version << " but " << kRecord
+              << " records " << recorded_version
               << ": update the record with scripts/update_sdk_abi.sh\n";
     return 1;
   }
@@ -146,7 +146,6 @@ int main(int argc, char** argv) {
                  "change truly cannot affect a built plugin, run the script alone)\n";
     return 1;
   }
-  std::cout << "SDK ABI record up to date: abi_version " << version << ", headers " << hash
-            << "\n";
+  std::cout << "SDK ABI record up to date: abi_version " << version << ", headers " << hash << "\n";
   return 0;
 }

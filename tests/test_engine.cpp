@@ -336,9 +336,9 @@ TEST(ResolvePath, SearchesThePipelinesFolderThenDataPathNeverTheSourceTree) {
   setenv("AMFLOW_DATA_PATH", AMFLOW_SOURCE_DIR, 1);
   msg = test::config_error_of([&] { Engine e(l->graph, {}); });
   unsetenv("AMFLOW_DATA_PATH");
-  EXPECT_NE(msg.find("resolved to '" +
-                     (std::filesystem::path(AMFLOW_SOURCE_DIR) / rel).lexically_normal().string() +
-                     "'"),
-            std::string::npos)
+  EXPECT_NE(
+      msg.find("resolved to '" +
+               (std::filesystem::path(AMFLOW_SOURCE_DIR) / rel).lexically_normal().string() + "'"),
+      std::string::npos)
       << msg;
 }

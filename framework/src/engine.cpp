@@ -56,8 +56,8 @@ std::unique_ptr<NodeRuntime> Engine::Impl::make_runtime(const ResolvedNode& r) c
 /// Constructs the node instance with its plugin's factory.
 void Engine::Impl::create_node(NodeRuntime& rt, std::vector<Diagnostic>& diags) const {
   const auto& r = *rt.res;
-  const std::string where = "node '" + rt.name + "' (type '" + r.config->type +
-                            "' from plugin '" + r.type->plugin->name + "')";
+  const std::string where = "node '" + rt.name + "' (type '" + r.config->type + "' from plugin '" +
+                            r.type->plugin->name + "')";
   try {
     rt.node.reset(r.type->info->create());
     if (!rt.node) throw std::runtime_error("the factory returned null");
