@@ -2,7 +2,8 @@
 # pipeline fixtures.
 set(AMFLOW_TEST_PLUGIN_DIR "${CMAKE_BINARY_DIR}/tests/plugins")
 foreach(p testkit broken_no_manifest broken_wrong_abi broken_wrong_compiler broken_ctor_throws
-          broken_step_throws broken_duplicate_type broken_missing_symbol clashing_type)
+          broken_step_throws broken_duplicate_type broken_missing_symbol broken_plan_layout
+          clashing_type)
   add_library(amflow_${p} MODULE plugins/${p}.cpp)
   target_link_libraries(amflow_${p} PRIVATE amflow::sdk)
   set_target_properties(amflow_${p} PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden
@@ -40,6 +41,12 @@ if(TARGET amflow_policy_diffusion)
     amflow_controller_ik)
 endif()
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 60)
+
+# The SDK's binary-interface record (sdk/abi.txt): fails when a header under
+# sdk/include/amflow/ changes without AMFLOW_SDK_ABI_VERSION changing.
+add_executable(sdk_abi_check sdk_abi_check.cpp)
+target_include_directories(sdk_abi_check PRIVATE ${PROJECT_SOURCE_DIR}/sdk/include)
+add_test(NAME sdk_abi_record COMMAND sdk_abi_check ${PROJECT_SOURCE_DIR})
 
 # The out-of-tree plugin example, built against a temporary install of amflow.
 add_test(NAME example_thirdparty_plugin

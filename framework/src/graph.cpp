@@ -4,6 +4,7 @@
 #include "amflow/framework/graph.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <map>
 #include <set>
 
@@ -212,11 +213,13 @@ struct Resolver {
                 "' expects " + std::string(tt->name));
       return;
     }
-    if (ft->size != tt->size) {
+    if (ft->fingerprint != tt->fingerprint) {
+      char fa[32], fb[32];
+      std::snprintf(fa, sizeof fa, "0x%016llx", static_cast<unsigned long long>(ft->fingerprint));
+      std::snprintf(fb, sizeof fb, "0x%016llx", static_cast<unsigned long long>(tt->fingerprint));
       error(in.loc, path,
-            "both ends use " + std::string(ft->name) + " but with different layouts (" +
-                std::to_string(ft->size) + " vs " + std::to_string(tt->size) +
-                " bytes): the plugins were built against different SDK versions");
+            "both ends use " + std::string(ft->name) + " but with different layouts (fingerprints " +
+                fa + " and " + fb + "): the plugins were built against different SDK versions");
       return;
     }
     fed[{re.to_node, re.to_port}] = &e;
