@@ -16,14 +16,19 @@ target_include_directories(amflow_framework PUBLIC include)
 target_link_libraries(amflow_framework
   PUBLIC amflow::sdk yaml-cpp Threads::Threads
   PRIVATE Boost::headers SQLite::SQLite3 nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
-target_compile_definitions(amflow_framework PRIVATE
-  BOOST_DLL_USE_STD_FS
-  AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}"
-  AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# No build or source folder is compiled in: plugins and data are found
+# relative to the executable (<exe>/../lib/amflow/plugins, <exe>/../share/amflow),
+# and the build tree mirrors that layout.
+target_compile_definitions(amflow_framework PRIVATE BOOST_DLL_USE_STD_FS)
 
 add_executable(amflow cli/main.cpp)
 target_link_libraries(amflow PRIVATE amflow_framework CLI11::CLI11 nlohmann_json::nlohmann_json)
-target_compile_definitions(amflow PRIVATE AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-install(PROGRAMS ${PROJECT_SOURCE_DIR}/share/report.py ${PROJECT_SOURCE_DIR}/share/paper_table.py
-  DESTINATION ${AMFLOW_DATA_INSTALL_DIR})
+# The scripts the CLI runs, in build/share/amflow as in <prefix>/share/amflow
+# (copied again whenever they change).
+set(AMFLOW_SCRIPTS report.py paper_table.py)
+foreach(f IN LISTS AMFLOW_SCRIPTS)
+  configure_file(${PROJECT_SOURCE_DIR}/share/${f} ${CMAKE_BINARY_DIR}/${AMFLOW_DATA_INSTALL_DIR}/${f}
+    COPYONLY)
+  install(PROGRAMS ${PROJECT_SOURCE_DIR}/share/${f} DESTINATION ${AMFLOW_DATA_INSTALL_DIR})
+endforeach()
 install(TARGETS amflow RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -225,21 +225,20 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
   return r.status == RunStatus::kCompleted ? kExitOk : kExitRunFailed;
 }
 
-// Plots are drawn by share/report.py with Debian's matplotlib: the script
-// sits in the source tree or in <prefix>/share/amflow.
-int draw_plots(const fs::path& dir) {
-  std::vector<fs::path> candidates = {AMFLOW_SOURCE_DIR "/share/report.py"};
+// The data folder: <exe>/../share/amflow, in the build tree (which copies
+// share/*.py there) as in an install prefix.
+fs::path data_dir() {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share" / "amflow" / "report.py");
-  fs::path script;
-  for (const auto& c : candidates)
-    if (fs::exists(c)) {
-      script = c;
-      break;
-    }
-  if (script.empty()) {
-    std::fprintf(stderr, "error: report.py not found (looked in %s)\n", candidates.front().c_str());
+  if (ec) return {};
+  return exe.parent_path().parent_path() / "share" / "amflow";
+}
+
+// Plots are drawn by report.py (in the data folder) with Debian's matplotlib.
+int draw_plots(const fs::path& dir) {
+  const fs::path script = data_dir() / "report.py";
+  if (!fs::exists(script)) {
+    std::fprintf(stderr, "error: report.py not found (looked for %s)\n", script.c_str());
     return kExitInvalid;
   }
   const char* py = std::getenv("AMFLOW_PYTHON");
@@ -273,14 +272,18 @@ nlohmann::json param_json(const ParamSpec& p) {
 }
 
 int cmd_plugins(bool json, const std::vector<std::string>& extra) {
-  auto dirs = PluginRegistry::default_search_path({});
-  dirs.insert(dirs.begin(), extra.begin(), extra.end());
+  std::vector<SearchDir> search;
+  for (const auto& e : extra) search.push_back({e, "--path"});
+  for (auto& d : PluginRegistry::explain_search_path({})) search.push_back(std::move(d));
+  std::vector<fs::path> dirs;
+  for (const auto& d : search) dirs.push_back(d.path);
   PluginRegistry reg(dirs);
   const auto errors = reg.load_all();
   if (json) {
     nlohmann::json j;
     j["search_path"] = nlohmann::json::array();
     for (const auto& d : reg.search_dirs()) j["search_path"].push_back(d.string());
+    j["data_dir"] = data_dir().string();
     j["plugins"] = nlohmann::json::array();
     for (const auto& p : reg.plugins()) {
       nlohmann::json pj;
@@ -317,8 +320,11 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
     return kExitOk;
   }
   std::printf("search path:\n");
-  for (const auto& d : reg.search_dirs())
-    std::printf("  %s%s\n", d.c_str(), fs::exists(d) ? "" : "  (missing)");
+  for (const auto& d : search)
+    std::printf("  %s  (%s)%s\n", d.path.c_str(), d.origin.c_str(),
+                fs::exists(d.path) ? "" : "  (missing)");
+  std::printf("data folder:\n  %s%s\n", data_dir().c_str(),
+              fs::exists(data_dir()) ? "" : "  (missing)");
   for (const auto& p : reg.plugins()) {
     std::printf("\nplugin %s %s  (%s)\n", p->name.c_str(), p->version.c_str(), p->path.c_str());
     for (const auto& t : p->node_types) {

@@ -37,9 +37,9 @@ bool is_plugin_file(const fs::path& p) {
 
 PluginRegistry::PluginRegistry(std::vector<fs::path> search_dirs) : dirs_(std::move(search_dirs)) {}
 
-std::vector<fs::path> PluginRegistry::default_search_path(const fs::path& pipeline_dir) {
-  std::vector<fs::path> dirs;
-  if (!pipeline_dir.empty()) dirs.push_back(pipeline_dir);
+std::vector<SearchDir> PluginRegistry::explain_search_path(const fs::path& pipeline_dir) {
+  std::vector<SearchDir> dirs;
+  if (!pipeline_dir.empty()) dirs.push_back({pipeline_dir, "the pipeline's folder"});
   if (const char* env = std::getenv("AMFLOW_PLUGIN_PATH")) {
     std::string s = env;
     std::size_t pos = 0;
@@ -47,25 +47,32 @@ std::vector<fs::path> PluginRegistry::default_search_path(const fs::path& pipeli
       const auto next = s.find(':', pos);
       const std::string part =
           s.substr(pos, next == std::string::npos ? std::string::npos : next - pos);
-      if (!part.empty()) dirs.emplace_back(part);
+      if (!part.empty()) dirs.push_back({part, "AMFLOW_PLUGIN_PATH"});
       if (next == std::string::npos) break;
       pos = next + 1;
     }
   }
-#ifdef AMFLOW_BUILD_PLUGIN_DIR
-  dirs.emplace_back(AMFLOW_BUILD_PLUGIN_DIR);
-#endif
+  // The install prefix, relative to the executable: <prefix>/bin/amflow ->
+  // <prefix>/lib/amflow/plugins. The build tree has the same layout.
   std::error_code ec;
   const fs::path exe = boost::dll::program_location(ec);
-  if (!ec) dirs.push_back(exe.parent_path().parent_path() / "lib" / "amflow" / "plugins");
+  if (!ec)
+    dirs.push_back({exe.parent_path().parent_path() / "lib" / "amflow" / "plugins",
+                    "the install prefix (<exe>/../lib/amflow/plugins)"});
   // De-duplicate, keeping the first occurrence.
-  std::vector<fs::path> unique;
+  std::vector<SearchDir> unique;
   std::set<std::string> seen;
   for (auto& d : dirs) {
-    const std::string key = fs::weakly_canonical(d, ec).string();
-    if (seen.insert(key.empty() ? d.string() : key).second) unique.push_back(d);
+    const std::string key = fs::weakly_canonical(d.path, ec).string();
+    if (seen.insert(key.empty() ? d.path.string() : key).second) unique.push_back(std::move(d));
   }
   return unique;
+}
+
+std::vector<fs::path> PluginRegistry::default_search_path(const fs::path& pipeline_dir) {
+  std::vector<fs::path> dirs;
+  for (auto& d : explain_search_path(pipeline_dir)) dirs.push_back(std::move(d.path));
+  return dirs;
 }
 
 std::vector<std::string> PluginRegistry::available() const {

@@ -41,17 +41,27 @@ struct LoadedPlugin {
   std::shared_ptr<void> library;  ///< the boost::dll::shared_library
 };
 
+/// One folder of the plugin search path and why it is there.
+struct SearchDir {
+  std::filesystem::path path;
+  std::string origin;  ///< "the pipeline's folder", "AMFLOW_PLUGIN_PATH", "the install prefix ..."
+};
+
 /// The plugins of one engine instance.
 class PluginRegistry {
  public:
   /// `search_dirs` in order of preference.
   explicit PluginRegistry(std::vector<std::filesystem::path> search_dirs);
 
-  /// The default search path: `pipeline_dir` (if not empty), then each entry
-  /// of AMFLOW_PLUGIN_PATH, then the build tree this engine was built in,
-  /// then the install prefix (relative to the executable).
+  /// The default search path, in order: `pipeline_dir` (if not empty), each
+  /// entry of AMFLOW_PLUGIN_PATH (':'-separated), then the install prefix
+  /// relative to the running executable, `<exe>/../lib/amflow/plugins` (the
+  /// build tree has the same layout: build/bin, build/lib/amflow/plugins).
+  /// Nothing else: no folder is compiled in. Duplicates are dropped.
   static std::vector<std::filesystem::path> default_search_path(
       const std::filesystem::path& pipeline_dir);
+  /// The same folders, each with the reason it is searched (`amflow plugins`).
+  static std::vector<SearchDir> explain_search_path(const std::filesystem::path& pipeline_dir);
 
   /// Loads a plugin by name (file amflow_<name>.so in the search path) or by
   /// path (contains '/' or ends in .so; relative to `base_dir`). Loading the
