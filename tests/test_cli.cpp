@@ -165,10 +165,28 @@ TEST(Cli, EverySubcommandHasHelp) {
   EXPECT_EQ(run("frobnicate").status, 2);
 }
 
+TEST(Cli, SeedsAreUnsigned64BitIntegers) {
+  auto r = run("check " + kExample + " --seed -3");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--seed: seeds are integers from 0 to 18446744073709551615 (2^64-1), "
+                          "not '-3'"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("e+308"), std::string::npos) << r.output;
+  EXPECT_EQ(run("check " + kExample + " --seed 1.5").status, 2);
+  EXPECT_EQ(run("check " + kExample + " --seed 18446744073709551616").status, 2);
+  r = run("check " + kExample + " --seed 18446744073709551615");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("seed 18446744073709551615"), std::string::npos) << r.output;
+  r = run("compare " + kExample + " --seed -1");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("not '-1'"), std::string::npos) << r.output;
+}
+
 TEST(Cli, CollectWithoutARecorderIsAnError) {
   const auto r = run("collect " + kExample + " --demos 1");
   EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("records no demonstrations: no node sets the metric demo.saved"),
+  EXPECT_NE(r.output.find("records nothing to collect: no node sets the metric collect.saved"),
             std::string::npos)
       << r.output;
 }

@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <charconv>
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
@@ -56,25 +57,39 @@ int report_config_error(const ConfigurationError& e) {
   return kExitInvalid;
 }
 
+// Seeds are unsigned 64-bit integers (clock.seed, Rng): anything else is an
+// error that says so, before CLI11 converts the text.
+const CLI::Validator kSeedValidator(
+    [](std::string& s) -> std::string {
+      std::uint64_t v = 0;
+      const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+      if (s.empty() || ec != std::errc() || end != s.data() + s.size())
+        return "seeds are integers from 0 to 18446744073709551615 (2^64-1), not '" + s + "'";
+      return {};
+    },
+    "0..2^64-1", "seed");
+
 struct Common {
   std::string pipeline;
   std::vector<std::string> sets;
   std::string variant;
-  std::int64_t seed = -1;
+  std::optional<std::uint64_t> seed;
   void add(CLI::App* app) {
     app->add_option("pipeline", pipeline, "Pipeline YAML file")->required();
     app->add_option(
         "--set", sets,
         "Override a key: KEY.PATH=VALUE (repeatable), e.g. nodes.controller.params.horizon=30");
     app->add_option("--variant", variant, "Apply a variant from the pipeline's 'variants:'");
-    app->add_option("--seed", seed, "Run seed (overrides clock.seed)")
-        ->check(CLI::NonNegativeNumber);
+    app->add_option_function<std::uint64_t>(
+           "--seed", [this](const std::uint64_t& v) { seed = v; },
+           "Run seed (overrides clock.seed)")
+        ->check(kSeedValidator);
   }
   LoadOptions options() const {
     LoadOptions o;
     o.sets = sets;
     o.variant = variant;
-    if (seed >= 0) o.seed = static_cast<std::uint64_t>(seed);
+    o.seed = seed;
     return o;
   }
 };
@@ -362,7 +377,14 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
 }
 
 // Runs the pipeline on successive seeds until `demos` runs have saved a
-// demonstration (a node sets the metric demo.saved to 1: demo_recorder).
+// demonstration. The convention (docs/plugins.md, "Recording for amflow
+// collect"): a recording node sets the metric collect.saved to 1 (kept) or 0
+// (discarded); optionally collect.samples (shown) and collect.failed (set
+// when it could not write: the collection stops).
+constexpr const char* kCollectSaved = "collect.saved";
+constexpr const char* kCollectSamples = "collect.samples";
+constexpr const char* kCollectFailed = "collect.failed";
+
 int cmd_collect(const Common& c, int demos, int max_runs, bool verbose) {
   std::uint64_t seed = 0;
   {
@@ -374,7 +396,8 @@ int cmd_collect(const Common& c, int demos, int max_runs, bool verbose) {
   const auto wall0 = std::chrono::steady_clock::now();
   while (saved < demos && runs < max_runs) {
     Common ci = c;
-    ci.seed = static_cast<std::int64_t>(seed + static_cast<std::uint64_t>(runs));
+    ci.seed = seed + static_cast<std::uint64_t>(runs);
+    const auto run_seed = static_cast<unsigned long long>(*ci.seed);
     auto l = load(ci);
     EngineOptions eo;
     eo.log.terminal_level = verbose ? LogLevel::kInfo : LogLevel::kWarn;
@@ -384,30 +407,30 @@ int cmd_collect(const Common& c, int demos, int max_runs, bool verbose) {
     const RunResult r = engine.run();
     ++runs;
     if (r.status != RunStatus::kCompleted) {
-      std::fprintf(stderr, "error: seed %lld: run %s: %s\n", static_cast<long long>(ci.seed),
-                   to_string(r.status), r.message.c_str());
+      std::fprintf(stderr, "error: seed %llu: run %s: %s\n", run_seed, to_string(r.status),
+                   r.message.c_str());
       return kExitRunFailed;
     }
-    const auto it = r.metrics.find("demo.saved");
+    const auto it = r.metrics.find(kCollectSaved);
     if (it == r.metrics.end()) {
       std::fprintf(stderr,
-                   "error: pipeline '%s' records no demonstrations: no node sets the metric "
-                   "demo.saved (add a demo_recorder node)\n",
-                   c.pipeline.c_str());
+                   "error: pipeline '%s' records nothing to collect: no node sets the metric "
+                   "%s (add a recording node, e.g. a recorder plugin's; see docs/plugins.md)\n",
+                   c.pipeline.c_str(), kCollectSaved);
       return kExitInvalid;
     }
-    if (r.metrics.count("demo.write_failed")) {
-      std::fprintf(
-          stderr,
-          "error: seed %lld: the demonstration could not be written (see the log line above)\n",
-          static_cast<long long>(ci.seed));
+    if (const auto f = r.metrics.find(kCollectFailed); f != r.metrics.end() && f->second != 0) {
+      std::fprintf(stderr,
+                   "error: seed %llu: the recording could not be written (see the log line "
+                   "above)\n",
+                   run_seed);
       return kExitRunFailed;
     }
     const bool ok = it->second > 0.5;
     saved += ok ? 1 : 0;
-    const auto samples = r.metrics.find("demo.samples");
-    std::printf("seed %5lld: %s (%g samples, %.2f s wall)   demos %d/%d\n",
-                static_cast<long long>(ci.seed), ok ? "saved    " : "discarded",
+    const auto samples = r.metrics.find(kCollectSamples);
+    std::printf("seed %5llu: %s (%g samples, %.2f s wall)   demos %d/%d\n", run_seed,
+                ok ? "saved    " : "discarded",
                 samples == r.metrics.end() ? 0.0 : samples->second, r.wall_seconds, saved, demos);
     std::fflush(stdout);
   }
@@ -490,7 +513,11 @@ int main(int argc, char** argv) {
   compare->add_option("--seeds", cmp.seeds, "Number of paired seeds")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  compare->add_option("--seed", cmp.first_seed, "First seed (default: the pipeline's clock.seed)");
+  compare
+      ->add_option_function<std::uint64_t>(
+          "--seed", [&cmp](const std::uint64_t& v) { cmp.first_seed = v; },
+          "First seed (default: the pipeline's clock.seed)")
+      ->check(kSeedValidator);
   compare->add_option("-j,--jobs", cmp.jobs, "Runs in parallel")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
@@ -507,7 +534,9 @@ int main(int argc, char** argv) {
   int collect_demos = 0, collect_max_runs = 0;
   bool collect_verbose = false;
   auto* collect = app.add_subcommand(
-      "collect", "Record demonstrations: run a recording pipeline on successive seeds");
+      "collect",
+      "Record demonstrations: run a recording pipeline on successive seeds until N runs "
+      "were kept (a node sets the metric collect.saved; docs/plugins.md)");
   collect_c.add(collect);
   collect->add_option("--demos", collect_demos, "Demonstrations to save")
       ->required()

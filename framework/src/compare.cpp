@@ -184,8 +184,7 @@ Plan plan_comparison(const CompareOptions& opts) {
   p.variants = select_variants(opts, p.base);
   check_variants_resolve(opts, p.variants);
   if (opts.seeds < 1) throw ConfigurationError(cli_loc("--seeds"), "", "need at least one seed");
-  p.seed0 =
-      opts.first_seed >= 0 ? static_cast<std::uint64_t>(opts.first_seed) : p.base.clock.seed;
+  p.seed0 = opts.first_seed ? *opts.first_seed : p.base.clock.seed;
   p.nseeds = static_cast<std::size_t>(opts.seeds);
   p.dir = make_compare_dir(opts.out_root, p.base.name);
   for (int s = 0; s < opts.seeds; ++s)

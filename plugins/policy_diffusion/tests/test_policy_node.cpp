@@ -72,7 +72,7 @@ edges:
   const RunResult r = l->run();
   ASSERT_EQ(r.status, RunStatus::kCompleted) << r.message;
   EXPECT_EQ(r.metrics.at("sim.inserted"), 1.0);
-  EXPECT_EQ(r.metrics.at("demo.saved"), 1.0);
+  EXPECT_EQ(r.metrics.at("collect.saved"), 1.0);
   const auto demos = read_demos(file);
   ASSERT_EQ(demos.size(), 1u);
   const Demo& d = demos[0];
@@ -80,7 +80,7 @@ edges:
   EXPECT_EQ(d.seed, 1000u);
   EXPECT_EQ(d.width, 96);
   EXPECT_GT(d.size(), 40u);  // several seconds at 10 Hz
-  EXPECT_EQ(static_cast<double>(d.size()), r.metrics.at("demo.samples"));
+  EXPECT_EQ(static_cast<double>(d.size()), r.metrics.at("collect.samples"));
   EXPECT_NEAR(d.timestamp[1] - d.timestamp[0], 0.1, 1e-9);
   // The device follows the hand: observed and commanded poses agree within
   // the grip's lag; and the demonstration ends inside the hole region.

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,7 +24,7 @@ struct CompareOptions {
   std::vector<std::string> only;   ///< pipeline variants to use (empty: all)
   std::vector<std::string> adhoc;  ///< "name:key=value,key=value"
   int seeds = 10;
-  std::int64_t first_seed = -1;  ///< -1: the pipeline's clock.seed
+  std::optional<std::uint64_t> first_seed;  ///< none: the pipeline's clock.seed
   int jobs = 1;
   std::filesystem::path out_root = "runs";
   std::filesystem::path exe;  ///< the amflow executable to run

@@ -236,8 +236,9 @@ class DemoRecorder final : public Node {
          "docs/policy.md): at its rate, the camera image, EE pose and gripper width, and as the "
          "action the demonstrator's commanded EE pose at the same instant. Appends "
          "/data/demo_<i> when the run stops (only if the task succeeded, unless "
-         "only_successful is false) and sets the metric demo.saved (what `amflow collect` "
-         "counts).")
+         "only_successful is false). Sets the metrics of `amflow collect`'s convention: "
+         "collect.saved (1 kept, 0 discarded), collect.samples, and collect.failed when the "
+         "file could not be written; and demo.success.")
         .default_rate(10.0)
         .input<msgs::Image>("camera", "egocentric RGB8 image")
         .input<msgs::Pose>("ee_pose", "measured world_T_ee")
@@ -313,21 +314,21 @@ class DemoRecorder final : public Node {
   void stop() override {
     demo_.success = success_at_.has_value();
     const bool keep = demo_.size() > 0 && (demo_.success || !only_ok_);
-    set_metric("demo.samples", static_cast<double>(demo_.size()));
+    set_metric("collect.samples", static_cast<double>(demo_.size()));
     set_metric("demo.success", demo_.success ? 1.0 : 0.0);
     if (stale_) log().warn(stale_, " steps without an image of that instant were skipped");
     if (!keep) {
-      set_metric("demo.saved", 0.0);
+      set_metric("collect.saved", 0.0);
       return;
     }
     try {
       const std::string g = append_demo(file_, demo_, info_);
       log().info("wrote ", demo_.size(), " samples to ", file_, " /data/", g);
-      set_metric("demo.saved", 1.0);
+      set_metric("collect.saved", 1.0);
     } catch (const std::exception& e) {
       log().error("could not write the demonstration: ", e.what());
-      set_metric("demo.saved", 0.0);
-      set_metric("demo.write_failed", 1.0);
+      set_metric("collect.saved", 0.0);
+      set_metric("collect.failed", 1.0);
     }
   }
 
