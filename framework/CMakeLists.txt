@@ -10,7 +10,8 @@ add_library(amflow_framework STATIC
   src/recorder.cpp
   src/run_dir.cpp
   src/stats.cpp
-  src/compare.cpp)
+  src/compare.cpp
+  src/commands.cpp)
 add_library(amflow::framework ALIAS amflow_framework)
 target_include_directories(amflow_framework PUBLIC include)
 target_link_libraries(amflow_framework

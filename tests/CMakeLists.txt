@@ -34,9 +34,9 @@ target_compile_definitions(test_engine PRIVATE ${test_defs})
 add_dependencies(test_engine ${AMFLOW_TEST_PLUGINS} amflow amflow_basic amflow_sim_mujoco
   amflow_task_peg amflow_controller_wbmpc amflow_estimator_mocap)
 if(TARGET amflow_policy_diffusion)
-  # The shipped policy pipelines and `amflow train` (amflow-train).
-  add_dependencies(test_engine amflow_policy_diffusion amflow-train amflow_estimator_lio
-    amflow_controller_ik)
+  # The shipped policy pipelines and `amflow train` (the plugin's command).
+  add_dependencies(test_engine amflow_policy_diffusion amflow_estimator_lio amflow_controller_ik)
+  target_compile_definitions(test_engine PRIVATE AMFLOW_TEST_HAVE_POLICY)
 endif()
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 60)
 

@@ -162,7 +162,62 @@ TEST(Cli, EverySubcommandHasHelp) {
     EXPECT_EQ(r.status, 0) << sub;
     EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub;
   }
-  EXPECT_EQ(run("frobnicate").status, 2);
+  const auto r = run("frobnicate");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("unknown command 'frobnicate'"), std::string::npos) << r.output;
+}
+
+TEST(Cli, UnknownCommandIsNamedWithASuggestionAndTheCommandsThereAre) {
+  auto r = run("bogus");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("unknown command 'bogus'\n"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("commands: run, check, graph"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("testkit-echo (testkit)"), std::string::npos) << r.output;
+  r = run("chekc pipeline.yaml");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("unknown command 'chekc'; did you mean 'check'?"), std::string::npos)
+      << r.output;
+  r = run("testkit-ehco");
+  EXPECT_NE(r.output.find("did you mean 'testkit-echo'?"), std::string::npos) << r.output;
+}
+
+TEST(Cli, PluginContributedCommandRunsWithItsArguments) {
+  auto r = run("testkit-echo a 'b c' --flag");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("testkit-echo: argc=4 argv0='amflow testkit-echo' [a] [b c] [--flag]"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(run("testkit-echo --fail").status, 3);  // its exit status is amflow's
+  r = run("testkit-echo --throw");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("command 'testkit-echo' of plugin 'testkit' failed: told to throw"),
+            std::string::npos)
+      << r.output;
+}
+
+TEST(Cli, HelpListsPluginContributedCommandsWithTheirPlugin) {
+  const auto r = run("--help");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("Commands from plugins"), std::string::npos) << r.output;
+  EXPECT_TRUE(std::regex_search(
+      r.output, std::regex("testkit-echo +Print the arguments \\(a test command\\) \\[plugin testkit\\]")))
+      << r.output;
+#ifdef AMFLOW_TEST_HAVE_POLICY
+  EXPECT_TRUE(std::regex_search(r.output, std::regex("\n  train +.*\\[plugin policy_diffusion\\]")))
+      << r.output;
+#endif
+}
+
+TEST(Cli, PluginsShowsTheSearchPathAndWhyEachFolderIsOnIt) {
+  const auto r = run("plugins");
+  EXPECT_NE(r.output.find(std::string(AMFLOW_TEST_PLUGIN_DIR) + "  (AMFLOW_PLUGIN_PATH)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("(the install prefix (<exe>/../lib/amflow/plugins))"), std::string::npos)
+      << r.output;
+#ifdef AMFLOW_TEST_HAVE_POLICY
+  EXPECT_NE(r.output.find("command amflow train"), std::string::npos) << r.output;
+#endif
 }
 
 TEST(Cli, SeedsAreUnsigned64BitIntegers) {
@@ -191,10 +246,22 @@ TEST(Cli, CollectWithoutARecorderIsAnError) {
       << r.output;
 }
 
-TEST(Cli, TrainRunsAmflowTrain) {
+// `train` is the policy plugin's command, not a built-in.
+TEST(Cli, TrainIsThePolicyPluginsCommand) {
+#ifndef AMFLOW_TEST_HAVE_POLICY
+  GTEST_SKIP() << "the policy_diffusion plugin is not built";
+#endif
   auto r = run("train --help");
   EXPECT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("usage: amflow train CONFIG"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("Usage: amflow train [OPTIONS] CONFIG"), std::string::npos) << r.output;
+  r = run("train /nonexistent/train.yaml --steps abc");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--steps: must be an integer from 1 to 2147483647, not 'abc'"),
+            std::string::npos)
+      << r.output;
+  r = run("train /nonexistent/train.yaml --threads 0");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--threads"), std::string::npos) << r.output;
   r = run("train /nonexistent/train.yaml");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("training config '/nonexistent/train.yaml' does not exist"),

@@ -1,6 +1,6 @@
-// The `amflow` command: run, check, graph, plugins, compare, report, collect, and
-// train (which runs the policy plugin's amflow-train, git-style, so that the
-// engine never links libtorch).
+// The `amflow` command: run, check, graph, plugins, compare, report, collect,
+// and the commands plugins contribute (sdk: amflow/command.hpp), which
+// `amflow <name>` finds in the plugin search path and runs.
 #include <algorithm>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -16,6 +16,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "amflow/framework/commands.hpp"
 #include "amflow/framework/compare.hpp"
 #include "amflow/framework/engine.hpp"
 #include "amflow/framework/graph.hpp"
@@ -293,7 +294,15 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
   std::vector<fs::path> dirs;
   for (const auto& d : search) dirs.push_back(d.path);
   PluginRegistry reg(dirs);
-  const auto errors = reg.load_all();
+  auto errors = reg.load_all();
+  std::map<const LoadedPlugin*, std::vector<PluginCommand>> commands;
+  for (const auto& p : reg.plugins()) {
+    try {
+      commands[p.get()] = plugin_commands(p);
+    } catch (const PluginError& e) {
+      errors.push_back(e.what());
+    }
+  }
   if (json) {
     nlohmann::json j;
     j["search_path"] = nlohmann::json::array();
@@ -305,6 +314,9 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
       pj["name"] = p->name;
       pj["version"] = p->version;
       pj["path"] = p->path.string();
+      pj["commands"] = nlohmann::json::array();
+      for (const auto& c : commands[p.get()])
+        pj["commands"].push_back({{"name", c.name}, {"help", c.help}});
       pj["node_types"] = nlohmann::json::array();
       for (const auto& t : p->node_types) {
         const auto* e = reg.find_type(t);
@@ -342,6 +354,8 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
               fs::exists(data_dir()) ? "" : "  (missing)");
   for (const auto& p : reg.plugins()) {
     std::printf("\nplugin %s %s  (%s)\n", p->name.c_str(), p->version.c_str(), p->path.c_str());
+    for (const auto& c : commands[p.get()])
+      std::printf("  command amflow %s\n    %s\n", c.name.c_str(), c.help.c_str());
     for (const auto& t : p->node_types) {
       const auto* e = reg.find_type(t);
       std::printf("  node type %s", t.c_str());
@@ -442,28 +456,58 @@ int cmd_collect(const Common& c, int demos, int max_runs, bool verbose) {
   return saved >= demos ? kExitOk : kExitRunFailed;
 }
 
-// `amflow train ...` executes amflow-train from the folder of this binary
-// (the build tree or <prefix>/bin), else from PATH.
-int exec_train(int argc, char** argv) {
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  std::vector<std::string> candidates;
-  if (!ec) candidates.push_back((exe.parent_path() / "amflow-train").string());
-  std::vector<char*> args;
-  std::string name = "amflow-train";
-  args.push_back(name.data());
-  for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
-  args.push_back(nullptr);
-  for (const auto& cand : candidates)
-    if (fs::exists(cand)) {
-      execv(cand.c_str(), args.data());
-      std::fprintf(stderr, "error: cannot execute %s: %s\n", cand.c_str(), std::strerror(errno));
-      return kExitRunFailed;
+// The commands plugins contribute, from the default search path (every
+// plugin there is loaded; their node types are not used). Plugins that fail
+// to load contribute nothing; `amflow plugins` reports them.
+CommandCatalog contributed_commands() {
+  return find_commands(PluginRegistry::default_search_path({}));
+}
+
+bool is_builtin(const CLI::App& app, const std::string& name) {
+  for (const auto* sub : app.get_subcommands({}))
+    if (sub->get_name() == name) return true;
+  return false;
+}
+
+// For `amflow --help`: the contributed commands, with their plugin.
+std::string contributed_help(const CLI::App& app) {
+  const auto catalog = contributed_commands();
+  std::vector<const PluginCommand*> shown;
+  std::size_t width = 0;
+  for (const auto& cmd : catalog.commands)
+    if (!is_builtin(app, cmd.name)) {
+      shown.push_back(&cmd);
+      width = std::max(width, cmd.name.size());
     }
-  execvp("amflow-train", args.data());
-  std::fprintf(stderr,
-               "error: `amflow train` needs amflow-train (built with the policy_diffusion plugin); "
-               "not found next to this binary or on PATH\n");
+  if (shown.empty()) return "Commands from plugins: none found (see `amflow plugins`)";
+  std::string s = "Commands from plugins (amflow NAME --help for their options):";
+  for (const auto* cmd : shown)
+    s += "\n  " + cmd->name + std::string(width - cmd->name.size() + 2, ' ') + cmd->help +
+         " [plugin " + cmd->plugin->name + "]";
+  return s;
+}
+
+// `amflow NAME ...` where NAME is no built-in: a plugin's command, or an
+// error naming NAME with the commands there are.
+int run_contributed(const CLI::App& app, int argc, char** argv) {
+  const std::string name = argv[1];
+  const auto catalog = contributed_commands();
+  if (const auto* cmd = catalog.find(name)) {
+    std::fflush(stdout);
+    return run_command(*cmd, std::vector<std::string>(argv + 2, argv + argc));
+  }
+  std::vector<std::string> names, shown;  // "train", "train (policy_diffusion)"
+  for (const auto* sub : app.get_subcommands({})) {
+    names.push_back(sub->get_name());
+    shown.push_back(sub->get_name());
+  }
+  for (const auto& cmd : catalog.commands)
+    if (!is_builtin(app, cmd.name)) {
+      names.push_back(cmd.name);
+      shown.push_back(cmd.name + " (" + cmd.plugin->name + ")");
+    }
+  std::fprintf(stderr, "error: unknown command '%s'%s\n  commands: %s\n  (amflow --help)\n",
+               name.c_str(), did_you_mean(name, names).c_str(), join(shown).c_str());
   return kExitInvalid;
 }
 
@@ -473,8 +517,8 @@ int main(int argc, char** argv) {
   CLI::App app{"amflow " AMFLOW_SDK_VERSION
                ": dataflow engine for aerial manipulation.\n"
                "Exit status: 0 success, 1 the run failed (a node faulted), 2 invalid input."};
-  if (argc >= 2 && std::string(argv[1]) == "train") return exec_train(argc, argv);
   app.require_subcommand(1);
+  app.footer([&app] { return contributed_help(app); });
   app.set_version_flag("--version", "amflow " AMFLOW_SDK_VERSION
                                     " (SDK ABI " AMFLOW_STRINGIFY(AMFLOW_SDK_ABI_VERSION) ")");
 
@@ -544,13 +588,19 @@ int main(int argc, char** argv) {
   collect->add_option("--max-runs", collect_max_runs,
                       "Give up after this many runs (default 2N + 10)");
   collect->add_flag("-v,--verbose", collect_verbose, "Show nodes' info log lines");
-  app.add_subcommand("train",
-                     "Train a Diffusion Policy: amflow train CONFIG [--steps N] [--threads N] "
-                     "[--no-resume] (runs amflow-train; see docs/policy.md)");
   auto* plugins = app.add_subcommand("plugins", "List plugins, node types, ports and parameters");
   plugins->add_flag("--json", json, "Machine-readable output");
   plugins->add_option("--path", plugin_dirs, "Extra folder to search first (repeatable)");
 
+  // A first argument that is no option and no built-in names a plugin's command.
+  if (argc >= 2 && argv[1][0] != '-' && !is_builtin(app, argv[1])) {
+    try {
+      return run_contributed(app, argc, argv);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return kExitInvalid;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

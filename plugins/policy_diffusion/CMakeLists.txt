@@ -3,7 +3,8 @@
 #                           colour augmentation (no torch)
 #   amflow_demo_dataset     HDF5 demonstration datasets (no torch)
 #   amflow_policy_torch     the networks, checkpoints, inference and training (torch_*.cpp)
-#   the plugin              diffusion_policy and demo_recorder nodes; amflow-train (the CLI's `train`)
+#   the plugin              diffusion_policy and demo_recorder nodes, and the command
+#                           `amflow train` it contributes to the CLI (src/commands/)
 find_package(Torch REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
 
@@ -28,13 +29,11 @@ target_compile_options(amflow_policy_torch PRIVATE -Wno-unused-parameter)
 set_target_properties(amflow_policy_torch PROPERTIES POSITION_INDEPENDENT_CODE ON
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
-amflow_add_plugin(policy_diffusion SOURCES src/nodes/policy_nodes.cpp LINK amflow_policy_torch)
+# `amflow train` is a command of the plugin: amflow loads the plugin and calls
+# it, so the amflow executable itself never links libtorch.
+amflow_add_plugin(policy_diffusion SOURCES src/nodes/policy_nodes.cpp src/commands/train_command.cpp
+  LINK amflow_policy_torch CLI11::CLI11)
 target_link_options(amflow_policy_diffusion PRIVATE "LINKER:--exclude-libs,ALL")
-
-# `amflow train CONFIG` runs this (git-style): the engine stays torch-free.
-add_executable(amflow-train tools/amflow_train.cpp)
-target_link_libraries(amflow-train PRIVATE amflow_policy_torch)
-install(TARGETS amflow-train RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES checkpoints/handheld_indoor.pt DESTINATION ${AMFLOW_DATA_INSTALL_DIR}/policy_diffusion/checkpoints OPTIONAL)
 
 if(AMFLOW_BUILD_TESTS)

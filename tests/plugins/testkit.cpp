@@ -1,10 +1,15 @@
 // Nodes for engine tests: deterministic sources, sinks that report what
 // they saw as metrics, feedthrough and non-feedthrough relays, a node that
-// publishes a non-finite command, and nodes that fail on purpose.
+// publishes a non-finite command, and nodes that fail on purpose; and a
+// command contributed to the CLI (`amflow testkit-echo`).
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <limits>
+#include <stdexcept>
 
+#include "amflow/command.hpp"
 #include "amflow/sdk.hpp"
 
 namespace amflow::testkit {
@@ -319,7 +324,24 @@ class ConfigFail final : public Node {
   void step(Time) override {}
 };
 
+/// The command `amflow testkit-echo ARGS...`: prints its argv; exits with 3
+/// if one argument is "--fail", and throws if one is "--throw".
+int echo_command(int argc, char** argv) {
+  std::printf("testkit-echo: argc=%d argv0='%s'", argc, argv[0]);
+  int status = 0;
+  for (int i = 1; i < argc; ++i) {
+    std::printf(" [%s]", argv[i]);
+    if (std::strcmp(argv[i], "--fail") == 0) status = 3;
+    if (std::strcmp(argv[i], "--throw") == 0) throw std::runtime_error("told to throw");
+  }
+  std::printf("\n");
+  return status;
+}
+
 }  // namespace amflow::testkit
+
+AMFLOW_PLUGIN_COMMANDS(amflow::command("testkit-echo", "Print the arguments (a test command)",
+                                       &amflow::testkit::echo_command));
 
 AMFLOW_PLUGIN(testkit, "1.0.0", amflow::node_type<amflow::testkit::Counter>("counter"),
               amflow::node_type<amflow::testkit::Noise>("noise"),

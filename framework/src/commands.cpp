@@ -1,0 +1,106 @@
+#include "amflow/framework/commands.hpp"
+
+#include <algorithm>
+#include <boost/dll/shared_library.hpp>
+#include <cstdio>
+#include <exception>
+#include <set>
+
+namespace fs = std::filesystem;
+
+namespace amflow {
+
+namespace {
+
+constexpr const char* kCommandsSymbol = "amflow_plugin_commands";
+
+bool valid_name(const std::string& n) {
+  if (n.empty() || n.front() == '-') return false;
+  for (char c : n)
+    if (!((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_')) return false;
+  return true;
+}
+
+}  // namespace
+
+std::vector<PluginCommand> plugin_commands(const std::shared_ptr<LoadedPlugin>& plugin) {
+  std::vector<PluginCommand> out;
+  const auto lib = std::static_pointer_cast<boost::dll::shared_library>(plugin->library);
+  if (!lib || !lib->has(kCommandsSymbol)) return out;
+  const auto& t = lib->get<const CommandTable>(kCommandsSymbol);
+  const std::string where = "plugin '" + plugin->path.string() + "'";
+  if (t.magic != kCommandTableMagic)
+    throw PluginError(where + ": corrupt command table (bad magic number)");
+  if (t.version != kCommandTableVersion)
+    throw PluginError(where + " has a command table of version " + std::to_string(t.version) +
+                      ", but this amflow reads version " + std::to_string(kCommandTableVersion) +
+                      ": rebuild the plugin against this SDK");
+  std::set<std::string> seen;
+  for (std::uint32_t i = 0; i < t.num_commands; ++i) {
+    const CommandInfo& c = t.commands[i];
+    if (!c.name || !c.main)
+      throw PluginError(where + ": command #" + std::to_string(i) + " is incomplete");
+    const std::string name = c.name;
+    if (!valid_name(name))
+      throw PluginError(where + ": command name '" + name +
+                        "' is not lower case letters, digits, '-' and '_'");
+    if (!seen.insert(name).second)
+      throw PluginError(where + " declares command '" + name + "' twice");
+    out.push_back({name, c.help ? c.help : "", &c, plugin});
+  }
+  return out;
+}
+
+const PluginCommand* CommandCatalog::find(const std::string& name) const {
+  for (const auto& c : commands)
+    if (c.name == name) return &c;
+  return nullptr;
+}
+
+CommandCatalog find_commands(const std::vector<fs::path>& search_dirs) {
+  CommandCatalog cat;
+  std::set<std::string> done;
+  for (const auto& d : search_dirs) {
+    std::error_code ec;
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(d, ec)) {
+      const std::string f = e.path().filename().string();
+      if (f.rfind("amflow_", 0) == 0 && e.path().extension() == ".so") files.push_back(e.path());
+    }
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      if (!done.insert(f.filename().string()).second) continue;  // an earlier folder's wins
+      try {
+        // A registry of its own: the LoadedPlugin keeps the library loaded.
+        PluginRegistry reg({});
+        for (auto& c : plugin_commands(reg.load(f.string())))
+          if (!cat.find(c.name)) cat.commands.push_back(std::move(c));
+      } catch (const PluginError& e) {
+        cat.errors.push_back(e.what());
+      }
+    }
+  }
+  return cat;
+}
+
+int run_command(const PluginCommand& command, const std::vector<std::string>& args) {
+  std::vector<std::string> storage;
+  storage.reserve(args.size() + 1);
+  storage.push_back("amflow " + command.name);
+  storage.insert(storage.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& s : storage) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  try {
+    return command.info->main(static_cast<int>(storage.size()), argv.data());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: command '%s' of plugin '%s' failed: %s\n", command.name.c_str(),
+                 command.plugin->name.c_str(), e.what());
+  } catch (...) {
+    std::fprintf(stderr, "error: command '%s' of plugin '%s' threw a non-standard exception\n",
+                 command.name.c_str(), command.plugin->name.c_str());
+  }
+  return 1;
+}
+
+}  // namespace amflow
