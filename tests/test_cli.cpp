@@ -200,7 +200,8 @@ TEST(Cli, HelpListsPluginContributedCommandsWithTheirPlugin) {
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("Commands from plugins"), std::string::npos) << r.output;
   EXPECT_TRUE(std::regex_search(
-      r.output, std::regex("testkit-echo +Print the arguments \\(a test command\\) \\[plugin testkit\\]")))
+      r.output,
+      std::regex("testkit-echo +Print the arguments \\(a test command\\) \\[plugin testkit\\]")))
       << r.output;
 #ifdef AMFLOW_TEST_HAVE_POLICY
   EXPECT_TRUE(std::regex_search(r.output, std::regex("\n  train +.*\\[plugin policy_diffusion\\]")))

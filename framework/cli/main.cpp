@@ -1,14 +1,14 @@
 // The `amflow` command: run, check, graph, plugins, compare, report, collect,
 // and the commands plugins contribute (sdk: amflow/command.hpp), which
 // `amflow <name>` finds in the plugin search path and runs.
-#include <algorithm>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
-#include <charconv>
 #include <cerrno>
+#include <charconv>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -444,8 +444,8 @@ int cmd_collect(const Common& c, int demos, int max_runs, bool verbose) {
     saved += ok ? 1 : 0;
     const auto samples = r.metrics.find(kCollectSamples);
     std::printf("seed %5llu: %s (%g samples, %.2f s wall)   demos %d/%d\n", run_seed,
-                ok ? "saved    " : "discarded",
-                samples == r.metrics.end() ? 0.0 : samples->second, r.wall_seconds, saved, demos);
+                ok ? "saved    " : "discarded", samples == r.metrics.end() ? 0.0 : samples->second,
+                r.wall_seconds, saved, demos);
     std::fflush(stdout);
   }
   const double wall =
@@ -496,7 +496,7 @@ int run_contributed(const CLI::App& app, int argc, char** argv) {
     std::fflush(stdout);
     return run_command(*cmd, std::vector<std::string>(argv + 2, argv + argc));
   }
-  std::vector<std::string> names, shown;  // "train", "train (policy_diffusion)"
+  std::vector<std::string> names, shown;  // "echo", "echo (some_plugin)"
   for (const auto* sub : app.get_subcommands({})) {
     names.push_back(sub->get_name());
     shown.push_back(sub->get_name());

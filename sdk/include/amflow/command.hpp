@@ -62,13 +62,13 @@ constexpr CommandInfo command(const char* name, const char* help,
 /// Exports the plugin's commands. Use at most once per plugin, at namespace
 /// scope, in addition to AMFLOW_PLUGIN.
 /// @param ... one amflow::command("name", "help", &function) per command
-#define AMFLOW_PLUGIN_COMMANDS(...)                                                   \
-  namespace {                                                                         \
-  constexpr ::amflow::CommandInfo amflow_plugin_command_infos_[] = {__VA_ARGS__};     \
-  }                                                                                   \
-  extern "C" AMFLOW_EXPORT const ::amflow::CommandTable amflow_plugin_commands;       \
-  extern "C" AMFLOW_EXPORT const ::amflow::CommandTable amflow_plugin_commands = {    \
-      ::amflow::kCommandTableMagic, ::amflow::kCommandTableVersion,                   \
-      static_cast<std::uint32_t>(sizeof(amflow_plugin_command_infos_) /               \
-                                 sizeof(amflow_plugin_command_infos_[0])),            \
+#define AMFLOW_PLUGIN_COMMANDS(...)                                                \
+  namespace {                                                                      \
+  constexpr ::amflow::CommandInfo amflow_plugin_command_infos_[] = {__VA_ARGS__};  \
+  }                                                                                \
+  extern "C" AMFLOW_EXPORT const ::amflow::CommandTable amflow_plugin_commands;    \
+  extern "C" AMFLOW_EXPORT const ::amflow::CommandTable amflow_plugin_commands = { \
+      ::amflow::kCommandTableMagic, ::amflow::kCommandTableVersion,                \
+      static_cast<std::uint32_t>(sizeof(amflow_plugin_command_infos_) /            \
+                                 sizeof(amflow_plugin_command_infos_[0])),         \
       amflow_plugin_command_infos_}

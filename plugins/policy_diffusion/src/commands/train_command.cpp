@@ -39,8 +39,7 @@ CLI::Validator positive_int() {
           if (end == s.size() && v >= 1 && v <= INT_MAX) return {};
         } catch (const std::exception&) {
         }
-        return "must be an integer from 1 to " + std::to_string(INT_MAX) +
-               ", not '" + s + "'";
+        return "must be an integer from 1 to " + std::to_string(INT_MAX) + ", not '" + s + "'";
       },
       "1..2^31-1", "positive int");
 }
