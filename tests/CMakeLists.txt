@@ -2,7 +2,8 @@
 # pipeline fixtures.
 set(AMFLOW_TEST_PLUGIN_DIR "${CMAKE_BINARY_DIR}/tests/plugins")
 foreach(p testkit broken_no_manifest broken_wrong_abi broken_wrong_compiler broken_ctor_throws
-          broken_step_throws broken_duplicate_type broken_missing_symbol clashing_type)
+          broken_step_throws broken_duplicate_type broken_missing_symbol clashing_type
+          broken_command_table)
   add_library(amflow_${p} MODULE plugins/${p}.cpp)
   target_link_libraries(amflow_${p} PRIVATE amflow::sdk)
   set_target_properties(amflow_${p} PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden

@@ -1,7 +1,9 @@
 // Each deliberately broken plugin is rejected by the real loader with a
 // message that says what is wrong; healthy plugins are indexed.
+#include <algorithm>
 #include <regex>
 
+#include "amflow/framework/commands.hpp"
 #include "test_support.hpp"
 
 using namespace amflow;
@@ -125,4 +127,35 @@ TEST(PluginLoader, LoadAllFindsEveryPluginAndReportsBrokenOnes) {
   EXPECT_NE(reg.find_type("counter"), nullptr);
   // no manifest, wrong ABI, wrong compiler, missing symbol, duplicate type, clashing type
   EXPECT_EQ(errors.size(), 6u) << ::testing::PrintToString(errors);
+}
+
+TEST(PluginLoader, ReadsContributedCommandsWithoutRunningThem) {
+  PluginRegistry reg(test::plugin_dirs());
+  const auto cmds = plugin_commands(reg.load("testkit"));
+  ASSERT_EQ(cmds.size(), 1u);
+  EXPECT_EQ(cmds[0].name, "testkit-echo");
+  EXPECT_EQ(cmds[0].help, "Print the arguments (a test command)");
+  EXPECT_EQ(cmds[0].plugin->name, "testkit");
+  EXPECT_TRUE(plugin_commands(reg.load("basic")).empty());  // no table: no commands
+}
+
+TEST(PluginLoader, RejectsACommandTableOfAnotherLayoutVersion) {
+  PluginRegistry reg(test::plugin_dirs());
+  const auto p = reg.load("broken_command_table");  // its node type is fine
+  EXPECT_NE(reg.find_type("command_table_idle"), nullptr);
+  try {
+    plugin_commands(p);
+    ADD_FAILURE() << "accepted";
+  } catch (const PluginError& e) {
+    EXPECT_MATCH(std::string(e.what()),
+                 "broken_command_table.so' has a command table of version 99, but this amflow "
+                 "reads version 1: rebuild the plugin against this SDK");
+  }
+  // Finding commands goes on past it.
+  const auto cat = find_commands(test::plugin_dirs());
+  EXPECT_NE(cat.find("testkit-echo"), nullptr);
+  EXPECT_EQ(cat.find("future-command"), nullptr);
+  EXPECT_TRUE(std::any_of(cat.errors.begin(), cat.errors.end(), [](const std::string& e) {
+    return e.find("command table of version 99") != std::string::npos;
+  })) << ::testing::PrintToString(cat.errors);
 }
