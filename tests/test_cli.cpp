@@ -239,6 +239,23 @@ TEST(Cli, SeedsAreUnsigned64BitIntegers) {
   EXPECT_NE(r.output.find("not '-1'"), std::string::npos) << r.output;
 }
 
+TEST(Cli, CountsAreIntegersFromOne) {
+  auto r = run("compare " + kExample + " --seeds 0");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--seeds: must be an integer from 1 to 2147483647, not '0'"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("1797693"), std::string::npos) << r.output;
+  r = run("compare " + kExample + " -j abc");
+  EXPECT_NE(r.output.find("--jobs: must be an integer from 1 to 2147483647, not 'abc'"),
+            std::string::npos)
+      << r.output;
+  r = run("collect " + kExample + " --demos -2");
+  EXPECT_NE(r.output.find("--demos: must be an integer from 1 to 2147483647, not '-2'"),
+            std::string::npos)
+      << r.output;
+}
+
 TEST(Cli, CollectWithoutARecorderIsAnError) {
   const auto r = run("collect " + kExample + " --demos 1");
   EXPECT_EQ(r.status, 2) << r.output;

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cerrno>
 #include <charconv>
+#include <climits>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -69,6 +70,18 @@ const CLI::Validator kSeedValidator(
       return {};
     },
     "0..2^64-1", "seed");
+
+// Counts (--seeds, --jobs, --demos) are ints from 1: CLI::PositiveNumber
+// would print its range as 0 to 1.8e308 with 300 digits.
+const CLI::Validator kCountValidator(
+    [](std::string& s) -> std::string {
+      int v = 0;
+      const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+      if (s.empty() || ec != std::errc() || end != s.data() + s.size() || v < 1)
+        return "must be an integer from 1 to " + std::to_string(INT_MAX) + ", not '" + s + "'";
+      return {};
+    },
+    "1..2^31-1", "count");
 
 struct Common {
   std::string pipeline;
@@ -556,7 +569,7 @@ int main(int argc, char** argv) {
   compare->add_option("--set", cmp.sets, "Override for every variant: KEY.PATH=VALUE (repeatable)");
   compare->add_option("--seeds", cmp.seeds, "Number of paired seeds")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kCountValidator);
   compare
       ->add_option_function<std::uint64_t>(
           "--seed", [&cmp](const std::uint64_t& v) { cmp.first_seed = v; },
@@ -564,7 +577,7 @@ int main(int argc, char** argv) {
       ->check(kSeedValidator);
   compare->add_option("-j,--jobs", cmp.jobs, "Runs in parallel")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kCountValidator);
   compare->add_option("--out", cmp_out, "Root folder of run folders")->capture_default_str();
   compare->add_flag("--no-plots", no_plots, "Skip the plots");
   auto* report =
@@ -584,7 +597,7 @@ int main(int argc, char** argv) {
   collect_c.add(collect);
   collect->add_option("--demos", collect_demos, "Demonstrations to save")
       ->required()
-      ->check(CLI::PositiveNumber);
+      ->check(kCountValidator);
   collect->add_option("--max-runs", collect_max_runs,
                       "Give up after this many runs (default 2N + 10)");
   collect->add_flag("-v,--verbose", collect_verbose, "Show nodes' info log lines");
