@@ -3,7 +3,7 @@
 set(AMFLOW_TEST_PLUGIN_DIR "${CMAKE_BINARY_DIR}/tests/plugins")
 foreach(p testkit broken_no_manifest broken_wrong_abi broken_wrong_compiler broken_ctor_throws
           broken_step_throws broken_duplicate_type broken_missing_symbol broken_plan_layout
-          clashing_type)
+          clashing_type broken_command_table)
   add_library(amflow_${p} MODULE plugins/${p}.cpp)
   target_link_libraries(amflow_${p} PRIVATE amflow::sdk)
   set_target_properties(amflow_${p} PROPERTIES PREFIX "" CXX_VISIBILITY_PRESET hidden
@@ -36,9 +36,9 @@ target_compile_definitions(test_engine PRIVATE ${test_defs})
 add_dependencies(test_engine ${AMFLOW_TEST_PLUGINS} amflow amflow_basic amflow_sim_mujoco
   amflow_task_peg amflow_controller_wbmpc amflow_estimator_mocap)
 if(TARGET amflow_policy_diffusion)
-  # The shipped policy pipelines and `amflow train` (amflow-train).
-  add_dependencies(test_engine amflow_policy_diffusion amflow-train amflow_estimator_lio
-    amflow_controller_ik)
+  # The shipped policy pipelines and `amflow train` (the plugin's command).
+  add_dependencies(test_engine amflow_policy_diffusion amflow_estimator_lio amflow_controller_ik)
+  target_compile_definitions(test_engine PRIVATE AMFLOW_TEST_HAVE_POLICY)
 endif()
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 60)
 

@@ -1,13 +1,15 @@
-// The `amflow` command: run, check, graph, plugins, compare, report, collect, and
-// train (which runs the policy plugin's amflow-train, git-style, so that the
-// engine never links libtorch).
-#include <algorithm>
+// The `amflow` command: run, check, graph, plugins, compare, report, collect,
+// and the commands plugins contribute (sdk: amflow/command.hpp), which
+// `amflow <name>` finds in the plugin search path and runs.
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <charconv>
+#include <climits>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -15,6 +17,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "amflow/framework/commands.hpp"
 #include "amflow/framework/compare.hpp"
 #include "amflow/framework/engine.hpp"
 #include "amflow/framework/graph.hpp"
@@ -56,25 +59,51 @@ int report_config_error(const ConfigurationError& e) {
   return kExitInvalid;
 }
 
+// Seeds are unsigned 64-bit integers (clock.seed, Rng): anything else is an
+// error that says so, before CLI11 converts the text.
+const CLI::Validator kSeedValidator(
+    [](std::string& s) -> std::string {
+      std::uint64_t v = 0;
+      const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+      if (s.empty() || ec != std::errc() || end != s.data() + s.size())
+        return "seeds are integers from 0 to 18446744073709551615 (2^64-1), not '" + s + "'";
+      return {};
+    },
+    "0..2^64-1", "seed");
+
+// Counts (--seeds, --jobs, --demos) are ints from 1: CLI::PositiveNumber
+// would print its range as 0 to 1.8e308 with 300 digits.
+const CLI::Validator kCountValidator(
+    [](std::string& s) -> std::string {
+      int v = 0;
+      const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+      if (s.empty() || ec != std::errc() || end != s.data() + s.size() || v < 1)
+        return "must be an integer from 1 to " + std::to_string(INT_MAX) + ", not '" + s + "'";
+      return {};
+    },
+    "1..2^31-1", "count");
+
 struct Common {
   std::string pipeline;
   std::vector<std::string> sets;
   std::string variant;
-  std::int64_t seed = -1;
+  std::optional<std::uint64_t> seed;
   void add(CLI::App* app) {
     app->add_option("pipeline", pipeline, "Pipeline YAML file")->required();
     app->add_option(
         "--set", sets,
         "Override a key: KEY.PATH=VALUE (repeatable), e.g. nodes.controller.params.horizon=30");
     app->add_option("--variant", variant, "Apply a variant from the pipeline's 'variants:'");
-    app->add_option("--seed", seed, "Run seed (overrides clock.seed)")
-        ->check(CLI::NonNegativeNumber);
+    app->add_option_function<std::uint64_t>(
+           "--seed", [this](const std::uint64_t& v) { seed = v; },
+           "Run seed (overrides clock.seed)")
+        ->check(kSeedValidator);
   }
   LoadOptions options() const {
     LoadOptions o;
     o.sets = sets;
     o.variant = variant;
-    if (seed >= 0) o.seed = static_cast<std::uint64_t>(seed);
+    o.seed = seed;
     return o;
   }
 };
@@ -221,21 +250,20 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
   return r.status == RunStatus::kCompleted ? kExitOk : kExitRunFailed;
 }
 
-// Plots are drawn by share/report.py with Debian's matplotlib: the script
-// sits in the source tree or in <prefix>/share/amflow.
-int draw_plots(const fs::path& dir) {
-  std::vector<fs::path> candidates = {AMFLOW_SOURCE_DIR "/share/report.py"};
+// The data folder: <exe>/../share/amflow, in the build tree (which copies
+// share/*.py there) as in an install prefix.
+fs::path data_dir() {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share" / "amflow" / "report.py");
-  fs::path script;
-  for (const auto& c : candidates)
-    if (fs::exists(c)) {
-      script = c;
-      break;
-    }
-  if (script.empty()) {
-    std::fprintf(stderr, "error: report.py not found (looked in %s)\n", candidates.front().c_str());
+  if (ec) return {};
+  return exe.parent_path().parent_path() / "share" / "amflow";
+}
+
+// Plots are drawn by report.py (in the data folder) with Debian's matplotlib.
+int draw_plots(const fs::path& dir) {
+  const fs::path script = data_dir() / "report.py";
+  if (!fs::exists(script)) {
+    std::fprintf(stderr, "error: report.py not found (looked for %s)\n", script.c_str());
     return kExitInvalid;
   }
   const char* py = std::getenv("AMFLOW_PYTHON");
@@ -269,20 +297,35 @@ nlohmann::json param_json(const ParamSpec& p) {
 }
 
 int cmd_plugins(bool json, const std::vector<std::string>& extra) {
-  auto dirs = PluginRegistry::default_search_path({});
-  dirs.insert(dirs.begin(), extra.begin(), extra.end());
+  std::vector<SearchDir> search;
+  for (const auto& e : extra) search.push_back({e, "--path"});
+  for (auto& d : PluginRegistry::explain_search_path({})) search.push_back(std::move(d));
+  std::vector<fs::path> dirs;
+  for (const auto& d : search) dirs.push_back(d.path);
   PluginRegistry reg(dirs);
-  const auto errors = reg.load_all();
+  auto errors = reg.load_all();
+  std::map<const LoadedPlugin*, std::vector<PluginCommand>> commands;
+  for (const auto& p : reg.plugins()) {
+    try {
+      commands[p.get()] = plugin_commands(p);
+    } catch (const PluginError& e) {
+      errors.push_back(e.what());
+    }
+  }
   if (json) {
     nlohmann::json j;
     j["search_path"] = nlohmann::json::array();
     for (const auto& d : reg.search_dirs()) j["search_path"].push_back(d.string());
+    j["data_dir"] = data_dir().string();
     j["plugins"] = nlohmann::json::array();
     for (const auto& p : reg.plugins()) {
       nlohmann::json pj;
       pj["name"] = p->name;
       pj["version"] = p->version;
       pj["path"] = p->path.string();
+      pj["commands"] = nlohmann::json::array();
+      for (const auto& c : commands[p.get()])
+        pj["commands"].push_back({{"name", c.name}, {"help", c.help}});
       pj["node_types"] = nlohmann::json::array();
       for (const auto& t : p->node_types) {
         const auto* e = reg.find_type(t);
@@ -313,10 +356,15 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
     return kExitOk;
   }
   std::printf("search path:\n");
-  for (const auto& d : reg.search_dirs())
-    std::printf("  %s%s\n", d.c_str(), fs::exists(d) ? "" : "  (missing)");
+  for (const auto& d : search)
+    std::printf("  %s  (%s)%s\n", d.path.c_str(), d.origin.c_str(),
+                fs::exists(d.path) ? "" : "  (missing)");
+  std::printf("data folder:\n  %s%s\n", data_dir().c_str(),
+              fs::exists(data_dir()) ? "" : "  (missing)");
   for (const auto& p : reg.plugins()) {
     std::printf("\nplugin %s %s  (%s)\n", p->name.c_str(), p->version.c_str(), p->path.c_str());
+    for (const auto& c : commands[p.get()])
+      std::printf("  command amflow %s\n    %s\n", c.name.c_str(), c.help.c_str());
     for (const auto& t : p->node_types) {
       const auto* e = reg.find_type(t);
       std::printf("  node type %s", t.c_str());
@@ -352,7 +400,14 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
 }
 
 // Runs the pipeline on successive seeds until `demos` runs have saved a
-// demonstration (a node sets the metric demo.saved to 1: demo_recorder).
+// demonstration. The convention (docs/plugins.md, "Recording for amflow
+// collect"): a recording node sets the metric collect.saved to 1 (kept) or 0
+// (discarded); optionally collect.samples (shown) and collect.failed (set
+// when it could not write: the collection stops).
+constexpr const char* kCollectSaved = "collect.saved";
+constexpr const char* kCollectSamples = "collect.samples";
+constexpr const char* kCollectFailed = "collect.failed";
+
 int cmd_collect(const Common& c, int demos, int max_runs, bool verbose) {
   std::uint64_t seed = 0;
   {
@@ -364,7 +419,8 @@ int cmd_collect(const Common& c, int demos, int max_runs, bool verbose) {
   const auto wall0 = std::chrono::steady_clock::now();
   while (saved < demos && runs < max_runs) {
     Common ci = c;
-    ci.seed = static_cast<std::int64_t>(seed + static_cast<std::uint64_t>(runs));
+    ci.seed = seed + static_cast<std::uint64_t>(runs);
+    const auto run_seed = static_cast<unsigned long long>(*ci.seed);
     auto l = load(ci);
     EngineOptions eo;
     eo.log.terminal_level = verbose ? LogLevel::kInfo : LogLevel::kWarn;
@@ -374,31 +430,31 @@ int cmd_collect(const Common& c, int demos, int max_runs, bool verbose) {
     const RunResult r = engine.run();
     ++runs;
     if (r.status != RunStatus::kCompleted) {
-      std::fprintf(stderr, "error: seed %lld: run %s: %s\n", static_cast<long long>(ci.seed),
-                   to_string(r.status), r.message.c_str());
+      std::fprintf(stderr, "error: seed %llu: run %s: %s\n", run_seed, to_string(r.status),
+                   r.message.c_str());
       return kExitRunFailed;
     }
-    const auto it = r.metrics.find("demo.saved");
+    const auto it = r.metrics.find(kCollectSaved);
     if (it == r.metrics.end()) {
       std::fprintf(stderr,
-                   "error: pipeline '%s' records no demonstrations: no node sets the metric "
-                   "demo.saved (add a demo_recorder node)\n",
-                   c.pipeline.c_str());
+                   "error: pipeline '%s' records nothing to collect: no node sets the metric "
+                   "%s (add a recording node, e.g. a recorder plugin's; see docs/plugins.md)\n",
+                   c.pipeline.c_str(), kCollectSaved);
       return kExitInvalid;
     }
-    if (r.metrics.count("demo.write_failed")) {
-      std::fprintf(
-          stderr,
-          "error: seed %lld: the demonstration could not be written (see the log line above)\n",
-          static_cast<long long>(ci.seed));
+    if (const auto f = r.metrics.find(kCollectFailed); f != r.metrics.end() && f->second != 0) {
+      std::fprintf(stderr,
+                   "error: seed %llu: the recording could not be written (see the log line "
+                   "above)\n",
+                   run_seed);
       return kExitRunFailed;
     }
     const bool ok = it->second > 0.5;
     saved += ok ? 1 : 0;
-    const auto samples = r.metrics.find("demo.samples");
-    std::printf("seed %5lld: %s (%g samples, %.2f s wall)   demos %d/%d\n",
-                static_cast<long long>(ci.seed), ok ? "saved    " : "discarded",
-                samples == r.metrics.end() ? 0.0 : samples->second, r.wall_seconds, saved, demos);
+    const auto samples = r.metrics.find(kCollectSamples);
+    std::printf("seed %5llu: %s (%g samples, %.2f s wall)   demos %d/%d\n", run_seed,
+                ok ? "saved    " : "discarded", samples == r.metrics.end() ? 0.0 : samples->second,
+                r.wall_seconds, saved, demos);
     std::fflush(stdout);
   }
   const double wall =
@@ -409,28 +465,58 @@ int cmd_collect(const Common& c, int demos, int max_runs, bool verbose) {
   return saved >= demos ? kExitOk : kExitRunFailed;
 }
 
-// `amflow train ...` executes amflow-train from the folder of this binary
-// (the build tree or <prefix>/bin), else from PATH.
-int exec_train(int argc, char** argv) {
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  std::vector<std::string> candidates;
-  if (!ec) candidates.push_back((exe.parent_path() / "amflow-train").string());
-  std::vector<char*> args;
-  std::string name = "amflow-train";
-  args.push_back(name.data());
-  for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
-  args.push_back(nullptr);
-  for (const auto& cand : candidates)
-    if (fs::exists(cand)) {
-      execv(cand.c_str(), args.data());
-      std::fprintf(stderr, "error: cannot execute %s: %s\n", cand.c_str(), std::strerror(errno));
-      return kExitRunFailed;
+// The commands plugins contribute, from the default search path (every
+// plugin there is loaded; their node types are not used). Plugins that fail
+// to load contribute nothing; `amflow plugins` reports them.
+CommandCatalog contributed_commands() {
+  return find_commands(PluginRegistry::default_search_path({}));
+}
+
+bool is_builtin(const CLI::App& app, const std::string& name) {
+  for (const auto* sub : app.get_subcommands({}))
+    if (sub->get_name() == name) return true;
+  return false;
+}
+
+// For `amflow --help`: the contributed commands, with their plugin.
+std::string contributed_help(const CLI::App& app) {
+  const auto catalog = contributed_commands();
+  std::vector<const PluginCommand*> shown;
+  std::size_t width = 0;
+  for (const auto& cmd : catalog.commands)
+    if (!is_builtin(app, cmd.name)) {
+      shown.push_back(&cmd);
+      width = std::max(width, cmd.name.size());
     }
-  execvp("amflow-train", args.data());
-  std::fprintf(stderr,
-               "error: `amflow train` needs amflow-train (built with the policy_diffusion plugin); "
-               "not found next to this binary or on PATH\n");
+  if (shown.empty()) return "Commands from plugins: none found (see `amflow plugins`)";
+  std::string s = "Commands from plugins (amflow NAME --help for their options):";
+  for (const auto* cmd : shown)
+    s += "\n  " + cmd->name + std::string(width - cmd->name.size() + 2, ' ') + cmd->help +
+         " [plugin " + cmd->plugin->name + "]";
+  return s;
+}
+
+// `amflow NAME ...` where NAME is no built-in: a plugin's command, or an
+// error naming NAME with the commands there are.
+int run_contributed(const CLI::App& app, int argc, char** argv) {
+  const std::string name = argv[1];
+  const auto catalog = contributed_commands();
+  if (const auto* cmd = catalog.find(name)) {
+    std::fflush(stdout);
+    return run_command(*cmd, std::vector<std::string>(argv + 2, argv + argc));
+  }
+  std::vector<std::string> names, shown;  // "echo", "echo (some_plugin)"
+  for (const auto* sub : app.get_subcommands({})) {
+    names.push_back(sub->get_name());
+    shown.push_back(sub->get_name());
+  }
+  for (const auto& cmd : catalog.commands)
+    if (!is_builtin(app, cmd.name)) {
+      names.push_back(cmd.name);
+      shown.push_back(cmd.name + " (" + cmd.plugin->name + ")");
+    }
+  std::fprintf(stderr, "error: unknown command '%s'%s\n  commands: %s\n  (amflow --help)\n",
+               name.c_str(), did_you_mean(name, names).c_str(), join(shown).c_str());
   return kExitInvalid;
 }
 
@@ -440,8 +526,8 @@ int main(int argc, char** argv) {
   CLI::App app{"amflow " AMFLOW_SDK_VERSION
                ": dataflow engine for aerial manipulation.\n"
                "Exit status: 0 success, 1 the run failed (a node faulted), 2 invalid input."};
-  if (argc >= 2 && std::string(argv[1]) == "train") return exec_train(argc, argv);
   app.require_subcommand(1);
+  app.footer([&app] { return contributed_help(app); });
   app.set_version_flag("--version", "amflow " AMFLOW_SDK_VERSION " (SDK ABI " +
                                         std::to_string(AMFLOW_SDK_ABI_VERSION) + ")");
 
@@ -479,11 +565,15 @@ int main(int argc, char** argv) {
   compare->add_option("--set", cmp.sets, "Override for every variant: KEY.PATH=VALUE (repeatable)");
   compare->add_option("--seeds", cmp.seeds, "Number of paired seeds")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  compare->add_option("--seed", cmp.first_seed, "First seed (default: the pipeline's clock.seed)");
+      ->check(kCountValidator);
+  compare
+      ->add_option_function<std::uint64_t>(
+          "--seed", [&cmp](const std::uint64_t& v) { cmp.first_seed = v; },
+          "First seed (default: the pipeline's clock.seed)")
+      ->check(kSeedValidator);
   compare->add_option("-j,--jobs", cmp.jobs, "Runs in parallel")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(kCountValidator);
   compare->add_option("--out", cmp_out, "Root folder of run folders")->capture_default_str();
   compare->add_flag("--no-plots", no_plots, "Skip the plots");
   auto* report =
@@ -497,21 +587,29 @@ int main(int argc, char** argv) {
   int collect_demos = 0, collect_max_runs = 0;
   bool collect_verbose = false;
   auto* collect = app.add_subcommand(
-      "collect", "Record demonstrations: run a recording pipeline on successive seeds");
+      "collect",
+      "Record demonstrations: run a recording pipeline on successive seeds until N runs "
+      "were kept (a node sets the metric collect.saved; docs/plugins.md)");
   collect_c.add(collect);
   collect->add_option("--demos", collect_demos, "Demonstrations to save")
       ->required()
-      ->check(CLI::PositiveNumber);
+      ->check(kCountValidator);
   collect->add_option("--max-runs", collect_max_runs,
                       "Give up after this many runs (default 2N + 10)");
   collect->add_flag("-v,--verbose", collect_verbose, "Show nodes' info log lines");
-  app.add_subcommand("train",
-                     "Train a Diffusion Policy: amflow train CONFIG [--steps N] [--threads N] "
-                     "[--no-resume] (runs amflow-train; see docs/policy.md)");
   auto* plugins = app.add_subcommand("plugins", "List plugins, node types, ports and parameters");
   plugins->add_flag("--json", json, "Machine-readable output");
   plugins->add_option("--path", plugin_dirs, "Extra folder to search first (repeatable)");
 
+  // A first argument that is no option and no built-in names a plugin's command.
+  if (argc >= 2 && argv[1][0] != '-' && !is_builtin(app, argv[1])) {
+    try {
+      return run_contributed(app, argc, argv);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return kExitInvalid;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
