@@ -24,11 +24,6 @@ void InputPortImpl::push_queue(const std::shared_ptr<const void>& msg) {
   ++count_;
 }
 
-std::shared_ptr<const void> InputPortImpl::latest() const {
-  std::unique_lock lock = maybe_lock();
-  return latest_;
-}
-
 std::shared_ptr<const void> InputPortImpl::pop() {
   std::unique_lock lock = maybe_lock();
   if (count_ == 0) return nullptr;
@@ -79,13 +74,6 @@ bool OutputPortImpl::publish(std::shared_ptr<const void> msg) {
 void OutputPortImpl::set_deferred(bool d) {
   deferred_ = d;
   pending_.reserve(16);
-}
-
-void OutputPortImpl::take_pending(std::vector<std::shared_ptr<const void>>& out) {
-  std::unique_lock lock(pending_mutex_, std::defer_lock);
-  if (locking_) lock.lock();
-  for (auto& m : pending_) out.push_back(std::move(m));
-  pending_.clear();
 }
 
 void OutputPortImpl::flush(bool deliver) {

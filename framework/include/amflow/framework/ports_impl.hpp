@@ -28,7 +28,10 @@ class InputPortImpl : public InputPort {
   const std::string& name() const final { return name_; }
   const MessageType& type() const final { return *type_; }
   const InputOptions& options() const final { return opts_; }
-  std::shared_ptr<const void> latest() const final;
+  std::shared_ptr<const void> latest() const final {
+    std::unique_lock lock = maybe_lock();
+    return latest_;
+  }
   std::shared_ptr<const void> pop() final;
   std::size_t queued() const final;
   bool updated() const final { return seq_ != seen_; }
@@ -100,7 +103,12 @@ class OutputPortImpl final : public OutputPort {
   /// worker thread).
   void enable_locking() { locking_ = true; }
   /// Moves held messages into `out` (appends).
-  void take_pending(std::vector<std::shared_ptr<const void>>& out);
+  void take_pending(std::vector<std::shared_ptr<const void>>& out) {
+    std::unique_lock lock(pending_mutex_, std::defer_lock);
+    if (locking_) lock.lock();
+    for (auto& m : pending_) out.push_back(std::move(m));
+    pending_.clear();
+  }
   /// Delivers (or, if `deliver` is false, drops) the held messages.
   void flush(bool deliver);
 
