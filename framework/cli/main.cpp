@@ -108,14 +108,21 @@ struct Common {
   }
 };
 
+std::string note_text(const Diagnostic& n) {
+  return n.loc.str() + ": note: " + n.key_path + ": " + n.message;
+}
+
 // Reads, loads and resolves; every phase's errors are reported together.
-std::unique_ptr<PreparedPipeline> load(const Common& c, bool check_variants = false) {
+// The notes (what a type change dropped, plugins found on the search path)
+// go to the terminal when `show_notes` (check, or run -v); run writes them
+// to its log.txt in any case.
+std::unique_ptr<PreparedPipeline> load(const Common& c, bool check_variants = false,
+                                       bool show_notes = true) {
   PrepareOptions po;
   po.check_variants = check_variants;
   auto p = prepare_pipeline(c.pipeline, c.options(), po);
-  for (const auto& n : p->graph.notes)
-    std::fprintf(stderr, "%s: note: %s: %s\n", n.loc.str().c_str(), n.key_path.c_str(),
-                 n.message.c_str());
+  if (show_notes)
+    for (const auto& n : p->graph.notes) std::fprintf(stderr, "%s\n", note_text(n).c_str());
   return p;
 }
 
@@ -173,7 +180,7 @@ int draw_plots(const fs::path& dir);
 
 int cmd_run(const Common& c, const std::string& out_root, const std::string& run_dir, bool quiet,
             bool verbose, bool plots) {
-  auto l = load(c);
+  auto l = load(c, /*check_variants=*/false, /*show_notes=*/verbose);
   RunDirectory dir = run_dir.empty() ? RunDirectory(out_root, l->cfg) : RunDirectory::at(run_dir);
   Recorder recorder;
   const bool tty = isatty(STDERR_FILENO) && !quiet;
@@ -208,6 +215,7 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
                l->cfg.file.string() + (l->cfg.variant.empty() ? "" : " variant " + l->cfg.variant) +
                ", seed " + std::to_string(l->cfg.clock.seed) + ", " + to_string(l->cfg.clock.mode) +
                " mode, " + std::to_string(l->cfg.clock.duration) + " s");
+  for (const auto& n : l->graph.notes) dir.log_line(note_text(n));
   std::signal(SIGINT, [](int) { g_interrupted = true; });
   Engine engine(l->graph, std::move(eo));
   RunResult r = engine.run();
@@ -421,7 +429,7 @@ int cmd_collect(const Common& c, int demos, int max_runs, bool verbose) {
     Common ci = c;
     ci.seed = seed + static_cast<std::uint64_t>(runs);
     const auto run_seed = static_cast<unsigned long long>(*ci.seed);
-    auto l = load(ci);
+    auto l = load(ci, false, false);
     EngineOptions eo;
     eo.log.terminal_level = verbose ? LogLevel::kInfo : LogLevel::kWarn;
     eo.interrupted = [] { return g_interrupted.load(); };
