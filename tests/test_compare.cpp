@@ -1,9 +1,13 @@
-// Statistics against closed forms and published tables, and `amflow compare`
-// end to end.
+// Statistics against closed forms, published tables and hand computation
+// (SciPy in tests/scripts/test_stats_scipy.py), and `amflow compare` end to end.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
+#include <csignal>
+#include <iterator>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "amflow/framework/compare.hpp"
@@ -11,14 +15,6 @@
 #include "test_support.hpp"
 
 using namespace amflow;
-
-TEST(Stats, IncompleteBetaMatchesBinomialSum) {
-  // I_x(a, n - a + 1) = P(Binomial(n, x) >= a): for a = 2, b = 3, n = 4.
-  for (double x : {0.1, 0.5, 0.8}) {
-    const double exact = 6 * x * x * (1 - x) * (1 - x) + 4 * x * x * x * (1 - x) + x * x * x * x;
-    EXPECT_NEAR(stats::incomplete_beta(2, 3, x), exact, 1e-13) << x;
-  }
-}
 
 TEST(Stats, StudentTCdfMatchesClosedFormsForOneAndTwoDof) {
   for (double t : {-3.0, -0.4, 0.0, 1.3, 6.0}) {
@@ -54,6 +50,96 @@ TEST(Stats, SummaryAndPairedTest) {
   stats::wilson_interval(8, 10, &lo, &hi);
   EXPECT_NEAR(lo, 0.4902, 1e-4);
   EXPECT_NEAR(hi, 0.9433, 1e-4);
+}
+
+TEST(Stats, ExactMcNemarIsTheBinomialTestOfTheDiscordantPairs) {
+  // b = 1, c = 6: P(X <= 1) = (1 + 7) / 2^7, doubled.
+  EXPECT_NEAR(stats::mcnemar_exact_p(1, 6), 16.0 / 128.0, 1e-15);
+  EXPECT_NEAR(stats::mcnemar_exact_p(6, 1), 16.0 / 128.0, 1e-15);
+  EXPECT_DOUBLE_EQ(stats::mcnemar_exact_p(3, 3), 1.0);  // 2 * 42/64 capped at 1
+  EXPECT_DOUBLE_EQ(stats::mcnemar_exact_p(0, 0), 1.0);
+  EXPECT_NEAR(stats::mcnemar_exact_p(0, 10), 2.0 / 1024.0, 1e-15);
+  // Per-seed successes: concordant seeds do not count.
+  const std::vector<double> a = {1, 1, 0, 1, 0, 0, 0, 0, 1, 0, NAN};
+  const std::vector<double> b = {1, 0, 1, 1, 1, 1, 1, 1, 0, 0, 1};
+  const auto m = stats::mcnemar_exact(a, b);
+  EXPECT_EQ(m.n, 10u);
+  EXPECT_EQ(m.b, 2u);
+  EXPECT_EQ(m.c, 5u);
+  EXPECT_DOUBLE_EQ(m.p_value, stats::mcnemar_exact_p(2, 5));
+  EXPECT_NEAR(m.p_value, 2.0 * (1 + 7 + 21) / 128.0, 1e-15);
+}
+
+TEST(Stats, WilcoxonExactAndNormalApproximation) {
+  // Exact: all 5 differences positive, W+ = 15, P = 1/32 each side.
+  auto w = stats::wilcoxon_signed_rank({0, 0, 0, 0, 0}, {1, 2, 3, 4, 5});
+  EXPECT_TRUE(w.exact);
+  EXPECT_DOUBLE_EQ(w.statistic, 0);
+  EXPECT_NEAR(w.p_value, 2.0 / 32.0, 1e-15);
+  // One negative (rank 1): W- = 1; P(W+ >= 14) = P(W+ <= 1) = 2/32.
+  w = stats::wilcoxon_signed_rank({0, 0, 0, 0, 0}, {-1, 2, 3, 4, 5});
+  EXPECT_DOUBLE_EQ(w.w_minus, 1);
+  EXPECT_NEAR(w.p_value, 4.0 / 32.0, 1e-15);
+  // Ties and a zero: differences 1, 1, -1, 2, 0 -> zero dropped, ranks 2, 2,
+  // 2, 4; W+ = 8, W- = 2, mean 5, variance (4*5*9 - (27 - 3)/2) / 24 = 7,
+  // z = (2 - 5 + 0.5) / sqrt(7).
+  w = stats::wilcoxon_signed_rank({0, 0, 0, 0, 0}, {1, 1, -1, 2, 0});
+  EXPECT_FALSE(w.exact);
+  EXPECT_EQ(w.zeros, 1u);
+  EXPECT_DOUBLE_EQ(w.w_plus, 8);
+  EXPECT_DOUBLE_EQ(w.w_minus, 2);
+  EXPECT_NEAR(w.z, -2.5 / std::sqrt(7.0), 1e-12);
+  EXPECT_NEAR(w.p_value, std::erfc(2.5 / std::sqrt(7.0) / std::sqrt(2.0)), 1e-12);
+}
+
+TEST(Stats, HolmOnATextbookExample) {
+  // Holm (1979): sorted 0.005, 0.01, 0.03, 0.04 times 4, 3, 2, 1 ->
+  // 0.02, 0.03, 0.06, 0.04 -> monotone 0.02, 0.03, 0.06, 0.06.
+  const auto h = stats::holm_adjust({0.01, 0.04, 0.03, NAN, 0.005});
+  ASSERT_EQ(h.size(), 5u);
+  EXPECT_NEAR(h[0], 0.03, 1e-15);
+  EXPECT_NEAR(h[1], 0.06, 1e-15);
+  EXPECT_NEAR(h[2], 0.06, 1e-15);
+  EXPECT_TRUE(std::isnan(h[3]));  // no test: not in the family
+  EXPECT_NEAR(h[4], 0.02, 1e-15);
+  EXPECT_DOUBLE_EQ(stats::holm_adjust({0.5, 0.9})[1], 1.0);  // capped
+}
+
+TEST(Stats, BootstrapIsSeededAndCoversTheMean) {
+  std::vector<double> d;
+  for (int i = 0; i < 50; ++i) d.push_back(i);
+  const auto ci = stats::bootstrap_mean_ci(d);
+  const auto again = stats::bootstrap_mean_ci(d);
+  EXPECT_EQ(ci.low, again.low);
+  EXPECT_EQ(ci.high, again.high);
+  // Close to mean ± 1.96 se: se = sqrt((50^2 - 1) / 12 / 50) = 2.04 (plug-in sd).
+  EXPECT_NEAR(ci.low, 24.5 - 1.96 * 2.04, 0.4);
+  EXPECT_NEAR(ci.high, 24.5 + 1.96 * 2.04, 0.4);
+  const auto other = stats::bootstrap_mean_ci(d, 1);
+  EXPECT_NE(ci.low, other.low);
+  const auto flat = stats::bootstrap_mean_ci({0.5, 0.5, 0.5});
+  EXPECT_DOUBLE_EQ(flat.low, 0.5);
+  EXPECT_DOUBLE_EQ(flat.high, 0.5);
+}
+
+TEST(Stats, SeedsForEightyPercentPower) {
+  // G*Power's paired t-test (two-sided alpha 0.05, power 0.8): dz = 0.5 ->
+  // 34 pairs, dz = 0.8 -> 15 pairs, dz = 0.3 -> 90 pairs.
+  EXPECT_EQ(stats::seeds_for_power_paired_t(0.5, 1.0), 34);
+  EXPECT_EQ(stats::seeds_for_power_paired_t(-0.8, 1.0), 15);
+  EXPECT_EQ(stats::seeds_for_power_paired_t(0.3, 1.0), 90);
+  EXPECT_TRUE(std::isnan(stats::seeds_for_power_paired_t(0.0, 1.0)));
+  // Connor (1987) by hand: p10 = 0.1, p01 = 0.3: psi = 0.4, delta = 0.2,
+  // (1.95996 * sqrt(0.4) + 0.84162 * sqrt(0.36))^2 / 0.04 = 76.09 -> 77.
+  EXPECT_EQ(stats::seeds_for_power_mcnemar(0.1, 0.3), 77);
+  EXPECT_TRUE(std::isnan(stats::seeds_for_power_mcnemar(0.2, 0.2)));
+}
+
+TEST(Stats, ConstantDifferenceHasNoTest) {
+  const auto t = stats::paired_t_test({1, 2, 3}, {1.5, 2.5, 3.5});
+  EXPECT_TRUE(std::isnan(t.p_value));
+  EXPECT_TRUE(stats::is_constant(stats::paired_differences({1, 2, 3}, {1.5, 2.5, 3.5})));
+  EXPECT_FALSE(stats::is_constant({0.5, 0.5000001}));
 }
 
 TEST(Compare, AdhocVariantSyntax) {
@@ -103,3 +189,4 @@ TEST(Compare, NeedsTwoVariants) {
   });
   EXPECT_NE(msg.find("a comparison needs at least two variants"), std::string::npos) << msg;
 }
+
