@@ -16,7 +16,8 @@ set(test_defs
   AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}"
   AMFLOW_TEST_PIPELINE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/pipelines"
   AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  AMFLOW_EXE="$<TARGET_FILE:amflow>")
+  AMFLOW_EXE="$<TARGET_FILE:amflow>"
+  AMFLOW_FAKE_RUN="${CMAKE_CURRENT_SOURCE_DIR}/scripts/fake_amflow_run.sh")
 
 add_executable(test_engine
   test_pipeline_fixtures.cpp
@@ -63,3 +64,4 @@ if(AMFLOW_PYTHON3)
   add_test(NAME paper_table_script
            COMMAND ${AMFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_paper_table.py)
 endif()
+

@@ -149,6 +149,18 @@ TEST(Cli, CompareWritesTablesAndPlots) {
   EXPECT_EQ(found, 2);
 }
 
+TEST(Cli, CompareOfSeedIndependentRunsSaysThereIsNoRandomnessToTest) {
+  // pid_mass has no noise: soft and stiff differ by the same amount on every
+  // seed, which is no evidence of anything a p-value could measure.
+  const auto out = amflow::test::temp_dir("cmp");
+  const auto r = run("compare " + kExample + " --variants soft,stiff --seeds 3 -j 2 --out " +
+                     out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("on every seed: no randomness to test"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find(" * |"), std::string::npos) << r.output;  // no star anywhere
+  EXPECT_EQ(r.output.find("t(2)"), std::string::npos) << r.output;   // no t-test of rms_error
+}
+
 TEST(Cli, GraphPrintsDot) {
   const auto r = run("graph " + kExample);
   EXPECT_EQ(r.status, 0);

@@ -190,3 +190,128 @@ TEST(Compare, NeedsTwoVariants) {
   EXPECT_NE(msg.find("a comparison needs at least two variants"), std::string::npos) << msg;
 }
 
+namespace {
+
+nlohmann::json compare_json(const std::filesystem::path& folder) {
+  std::ifstream f(folder / "compare.json");
+  return nlohmann::json::parse(f);
+}
+
+std::string read_text(const std::filesystem::path& p) {
+  std::ifstream f(p);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+}  // namespace
+
+TEST(Compare, SeedIndependentDifferencesGetNoTestAndNoStar) {
+  // pid_mass without noise does not depend on the seed: soft and stiff differ
+  // by the same amount on every seed, and a copy of soft is identical to it.
+  const auto out = test::temp_dir("cmp");
+  CompareOptions o;
+  o.pipeline = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/examples/pid_mass.yaml";
+  o.sets = {"clock.duration=3"};  // the metrics start at 2 s
+  o.only = {"soft", "stiff"};
+  o.adhoc = {"soft_again:nodes.pid.params.kp=15.0,nodes.pid.params.kd=4.0"};
+  o.seeds = 3;
+  o.jobs = 2;
+  o.out_root = out;
+  o.exe = AMFLOW_EXE;
+  o.progress = false;
+  std::filesystem::path folder;
+  ASSERT_EQ(run_compare(o, &folder), 0);
+  const auto j = compare_json(folder);
+  const auto& stiff = j["paired"][0]["metrics"]["rms_error"];
+  EXPECT_EQ(stiff["test"], "none");
+  EXPECT_TRUE(stiff["p_value"].is_null());
+  EXPECT_FALSE(stiff["significant"].get<bool>());
+  EXPECT_NE(stiff["no_test"].get<std::string>().find("on every seed: no randomness to test"),
+            std::string::npos);
+  const auto& same = j["paired"][1]["metrics"]["rms_error"];
+  EXPECT_EQ(same["no_test"], "identical on every seed");
+  EXPECT_TRUE(same["p_value"].is_null());
+  for (const auto& pair : j["paired"])
+    for (const auto& [k, m] : pair["metrics"].items()) EXPECT_FALSE(m["significant"].get<bool>()) << k;
+  const std::string md = read_text(folder / "compare.md");
+  EXPECT_NE(md.find("no randomness to test"), std::string::npos) << md;
+  EXPECT_NE(md.find("identical on every seed"), std::string::npos) << md;
+  EXPECT_EQ(md.find(" * |"), std::string::npos) << md;
+}
+
+TEST(Compare, FailedRunsCountAsFailuresAndAreListed) {
+  // A stand-in for `amflow run` with set outcomes: soft seed 7 writes no
+  // metrics.json, stiff seed 8 crashes; the rest write success and error.
+  const auto out = test::temp_dir("cmp");
+  const auto table = out / "runs.txt";
+  std::ofstream(table) << "soft 1 0 {\"success\":1,\"error\":1.0}\n"
+                          "soft 2 0 {\"success\":1,\"error\":1.2}\n"
+                          "soft 3 0 {\"success\":1,\"error\":0.9}\n"
+                          "soft 4 0 {\"success\":1,\"error\":1.1}\n"
+                          "soft 5 0 {\"success\":1,\"error\":1.3}\n"
+                          "soft 6 0 {\"success\":1,\"error\":1.0}\n"
+                          "soft 7 0 -\n"
+                          "soft 8 0 {\"success\":1,\"error\":1.05}\n"
+                          "stiff 1 0 {\"success\":0,\"error\":0.8}\n"
+                          "stiff 2 0 {\"success\":0,\"error\":1.0}\n"
+                          "stiff 3 0 {\"success\":1,\"error\":0.85}\n"
+                          "stiff 4 0 {\"success\":0,\"error\":0.7}\n"
+                          "stiff 5 0 {\"success\":0,\"error\":1.0}\n"
+                          "stiff 6 0 {\"success\":1,\"error\":0.95}\n"
+                          "stiff 7 0 {\"success\":1,\"error\":0.9}\n"
+                          "stiff 8 segv -\n";
+  ::setenv("AMFLOW_FAKE_TABLE", table.c_str(), 1);
+  CompareOptions o;
+  o.pipeline = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/examples/pid_mass.yaml";
+  o.only = {"soft", "stiff"};
+  o.seeds = 8;
+  o.first_seed = 1;
+  o.jobs = 2;
+  o.out_root = out;
+  o.exe = AMFLOW_FAKE_RUN;
+  o.progress = false;
+  std::filesystem::path folder;
+  EXPECT_EQ(run_compare(o, &folder), 1);
+  ::unsetenv("AMFLOW_FAKE_TABLE");
+  const auto j = compare_json(folder);
+  const auto& soft = j["variants"][0]["metrics"]["success"];
+  const auto& stiff = j["variants"][1]["metrics"]["success"];
+  EXPECT_EQ(soft["rate"]["k"], 7);
+  EXPECT_EQ(soft["rate"]["n"], 8);  // the run without metrics.json is a failure, not dropped
+  EXPECT_EQ(stiff["rate"]["k"], 3);
+  EXPECT_EQ(stiff["rate"]["n"], 8);
+  EXPECT_EQ(soft["values"][6], 0.0);
+  EXPECT_EQ(stiff["values"][7], 0.0);
+  // McNemar on the per-seed successes: seeds 1, 2, 4, 5, 8 soft only; 7
+  // stiff only -> the exact binomial test of 5 against 1.
+  const auto& s = j["paired"][0]["metrics"]["success"];
+  EXPECT_EQ(s["test"], "mcnemar_exact");
+  EXPECT_EQ(s["mcnemar"]["baseline_only"], 5);
+  EXPECT_EQ(s["mcnemar"]["variant_only"], 1);
+  EXPECT_DOUBLE_EQ(s["p_value"].get<double>(), stats::mcnemar_exact_p(5, 1));
+  EXPECT_NEAR(s["p_value"].get<double>(), 14.0 / 64.0, 1e-15);
+  EXPECT_EQ(s["n"], 8);
+  // The continuous metric keeps only the seeds both runs measured.
+  const auto& e = j["paired"][0]["metrics"]["error"];
+  EXPECT_EQ(e["test"], "paired_t");
+  EXPECT_EQ(e["n"], 6);
+  EXPECT_TRUE(e["wilcoxon"]["p_value"].is_number());
+  // Holm across the two tested metrics.
+  const double p1 = s["p_value"], p2 = e["p_value"];
+  EXPECT_NEAR(std::max(s["p_holm"].get<double>(), e["p_holm"].get<double>()),
+              std::min(1.0, std::max(2 * std::min(p1, p2), std::max(p1, p2))), 1e-15);
+  // The failed runs, by variant and seed, with their status and output.
+  ASSERT_EQ(j["failed_runs"].size(), 2u);
+  std::map<std::string, nlohmann::json> failed;
+  for (const auto& f : j["failed_runs"]) failed[f["variant"].get<std::string>()] = f;
+  EXPECT_EQ(failed["soft"]["seed"], 7);
+  EXPECT_EQ(failed["soft"]["exit_status"], 0);
+  EXPECT_FALSE(failed["soft"]["metrics_json"].get<bool>());
+  EXPECT_EQ(failed["stiff"]["seed"], 8);
+  EXPECT_EQ(failed["stiff"]["exit_status"], 128 + SIGSEGV);
+  EXPECT_EQ(failed["stiff"]["output_tail"].back(), "fake run: about to crash");
+  const std::string md = read_text(folder / "compare.md");
+  EXPECT_NE(md.find("## Failed runs"), std::string::npos) << md;
+  EXPECT_NE(md.find("`stiff` seed 8: exit status 139, no metrics.json"), std::string::npos) << md;
+  EXPECT_NE(md.find("`soft` seed 7: exit status 0, no metrics.json"), std::string::npos) << md;
+  EXPECT_NE(md.find("exact McNemar, 5 vs 1 discordant"), std::string::npos) << md;
+}

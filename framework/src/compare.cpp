@@ -78,15 +78,6 @@ std::string fmt(double v, int prec = 4) {
   return b;
 }
 
-bool is_binary(const std::vector<double>& v) {
-  bool any = false;
-  for (double x : v) {
-    if (!std::isfinite(x)) continue;
-    if (x != 0.0 && x != 1.0) return false;
-    any = true;
-  }
-  return any;
-}
 
 }  // namespace
 
@@ -289,23 +280,45 @@ std::size_t run_pool(const CompareOptions& opts, const std::vector<CompareVarian
 /// wrote no value), and the metric names in table order.
 struct Metrics {
   std::vector<std::map<std::string, std::vector<double>>> values;
-  std::vector<std::string> order;  ///< metrics first, the engine's bookkeeping last
+  std::vector<std::string> order;    ///< metrics first, the engine's bookkeeping last
+  std::vector<bool> wrote;           ///< per job: a readable metrics.json
+  std::vector<std::size_t> failed;   ///< jobs that failed: exit status != 0 or no metrics.json
+  std::set<std::string> binary_task;  ///< 0/1 task metrics, failed runs counted as 0
 };
+
+/// The last `keep` non-empty lines of a run's output.txt.
+std::vector<std::string> output_tail(const fs::path& file, std::size_t keep = 6) {
+  std::ifstream f(file);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(f, line);) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    if (line.size() > 240) line = line.substr(0, 240) + "...";
+    lines.push_back(line);
+  }
+  if (lines.size() > keep) lines.erase(lines.begin(), lines.end() - static_cast<long>(keep));
+  return lines;
+}
 
 Metrics collect_metrics(const Plan& plan) {
   const auto& jobs = plan.jobs;
   std::vector<nlohmann::json> per_job(jobs.size(), nlohmann::json::object());
   std::set<std::string> keys;
+  Metrics m;
+  m.wrote.assign(jobs.size(), false);
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     std::ifstream f(jobs[i].dir / "metrics.json");
     try {
-      if (f) f >> per_job[i];
+      if (f) {
+        f >> per_job[i];
+        m.wrote[i] = per_job[i].is_object();
+      }
     } catch (const nlohmann::json::exception&) {
       per_job[i] = nlohmann::json::object();  // a run that died mid-write counts as no values
     }
+    if (!per_job[i].is_object()) per_job[i] = nlohmann::json::object();
     for (auto it = per_job[i].begin(); it != per_job[i].end(); ++it) keys.insert(it.key());
+    if (jobs[i].status != 0 || !m.wrote[i]) m.failed.push_back(i);
   }
-  Metrics m;
   m.values.resize(plan.variants.size());
   for (auto& v : m.values)
     for (const auto& k : keys) v[k].assign(plan.nseeds, std::nan(""));
@@ -314,6 +327,17 @@ Metrics collect_metrics(const Plan& plan) {
     for (auto it = per_job[i].begin(); it != per_job[i].end(); ++it)
       if (it->is_number()) m.values[jobs[i].variant][it.key()][s] = it->get<double>();
   }
+  // A failed run is a failure of the task: 0 for every 0/1 task metric (0/1
+  // in all the runs that wrote it), at its seed, so the pairing is kept.
+  for (const auto& k : keys) {
+    if (k.rfind("engine.", 0) == 0) continue;
+    std::vector<double> all;
+    for (const auto& v : m.values) all.insert(all.end(), v.at(k).begin(), v.at(k).end());
+    if (!stats::is_binary(all)) continue;
+    m.binary_task.insert(k);
+    for (std::size_t i : m.failed)
+      m.values[jobs[i].variant][k][static_cast<std::size_t>(jobs[i].seed - plan.seed0)] = 0.0;
+  }
   for (const auto& k : keys)
     if (k.rfind("engine.", 0) != 0) m.order.push_back(k);
   for (const auto& k : keys)
@@ -321,23 +345,114 @@ Metrics collect_metrics(const Plan& plan) {
   return m;
 }
 
+// ------------------------------------------------------------ testing
+
+/// One metric of one comparison (a variant against the baseline): the
+/// paired differences, the test that fits them, and its numbers.
+struct MetricTest {
+  std::string key;
+  bool binary = false;  ///< every value of both variants is 0 or 1
+  std::size_t n = 0;    ///< paired seeds (both values finite)
+  stats::Summary diff;
+  stats::Interval boot;
+  enum class Kind { kNone, kPairedT, kMcNemar } kind = Kind::kNone;
+  std::string why_not;  ///< kNone: why there is no test, in words
+  stats::PairedTest t;
+  stats::Wilcoxon w;
+  stats::McNemar mc;
+  double p = std::nan(""), p_holm = std::nan(""), w_holm = std::nan("");
+  double seeds80 = std::nan("");
+};
+
+constexpr double kAlpha = 0.05;
+
+std::vector<MetricTest> test_pair(const Metrics& m, std::size_t v) {
+  std::vector<MetricTest> out;
+  for (const auto& k : m.order) {
+    const auto& a = m.values[0].at(k);
+    const auto& b = m.values[v].at(k);
+    MetricTest r;
+    r.key = k;
+    std::vector<double> both = a;
+    both.insert(both.end(), b.begin(), b.end());
+    r.binary = stats::is_binary(both);
+    const auto d = stats::paired_differences(a, b);
+    r.n = d.size();
+    r.diff = stats::summarize(d);
+    r.boot = stats::bootstrap_mean_ci(d);
+    r.t = stats::paired_t_test(a, b);
+    r.w = stats::wilcoxon_signed_rank(a, b);
+    r.mc = stats::mcnemar_exact(a, b);
+    if (r.n < 2) {
+      r.why_not = "fewer than two paired seeds: nothing to test";
+    } else if (stats::is_constant(d) && d.front() == 0.0) {
+      r.why_not = "identical on every seed";
+    } else if (stats::is_constant(d)) {
+      r.why_not = "the same difference (" + std::string(d.front() > 0 ? "+" : "") +
+                  fmt(d.front()) + ") on every seed: no randomness to test";
+    } else if (r.binary) {
+      r.kind = MetricTest::Kind::kMcNemar;
+      r.p = r.mc.p_value;
+      const double nn = static_cast<double>(r.mc.n);
+      r.seeds80 = stats::seeds_for_power_mcnemar(static_cast<double>(r.mc.b) / nn,
+                                                 static_cast<double>(r.mc.c) / nn, kAlpha, 0.8);
+    } else {
+      r.kind = MetricTest::Kind::kPairedT;
+      r.p = r.t.p_value;
+      r.seeds80 = stats::seeds_for_power_paired_t(r.diff.mean, r.diff.std, kAlpha, 0.8);
+    }
+    out.push_back(std::move(r));
+  }
+  // Holm across the metrics of this comparison that have a test.
+  std::vector<double> p, pw;
+  for (const auto& r : out) {
+    p.push_back(r.p);
+    pw.push_back(r.kind == MetricTest::Kind::kPairedT ? r.w.p_value : std::nan(""));
+  }
+  const auto ph = stats::holm_adjust(p), pwh = stats::holm_adjust(pw);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    out[i].p_holm = ph[i];
+    out[i].w_holm = pwh[i];
+  }
+  return out;
+}
+
+const char* test_name(const MetricTest& r) {
+  switch (r.kind) {
+    case MetricTest::Kind::kPairedT:
+      return "paired_t";
+    case MetricTest::Kind::kMcNemar:
+      return "mcnemar_exact";
+    case MetricTest::Kind::kNone:
+      break;
+  }
+  return "none";
+}
+
 // ------------------------------------------------------------ summarizing
+
+nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
 nlohmann::ordered_json summary_json(const stats::Summary& s) {
   nlohmann::ordered_json j;
   j["n"] = s.n;
-  j["mean"] = std::isfinite(s.mean) ? nlohmann::json(s.mean) : nlohmann::json();
-  j["std"] = std::isfinite(s.std) ? nlohmann::json(s.std) : nlohmann::json();
-  j["ci95"] = {std::isfinite(s.ci_low) ? nlohmann::json(s.ci_low) : nlohmann::json(),
-               std::isfinite(s.ci_high) ? nlohmann::json(s.ci_high) : nlohmann::json()};
-  j["min"] = std::isfinite(s.min) ? nlohmann::json(s.min) : nlohmann::json();
-  j["max"] = std::isfinite(s.max) ? nlohmann::json(s.max) : nlohmann::json();
+  j["mean"] = num(s.mean);
+  j["std"] = num(s.std);
+  j["ci95"] = {num(s.ci_low), num(s.ci_high)};
+  j["min"] = num(s.min);
+  j["max"] = num(s.max);
   return j;
 }
 
 /// A 0/1 metric (not the engine's) is reported as a rate too.
 bool is_rate(const std::string& key, const std::vector<double>& v) {
-  return is_binary(v) && key.rfind("engine.", 0) != 0;
+  return stats::is_binary(v) && key.rfind("engine.", 0) != 0;
+}
+
+std::size_t ones_of(const std::vector<double>& v) {
+  std::size_t k = 0;
+  for (double x : v) k += x == 1.0;
+  return k;
 }
 
 /// One variant's entry of compare.json: its overrides, runs and metrics.
@@ -347,28 +462,28 @@ nlohmann::ordered_json variant_json(const Plan& plan, const Metrics& m, std::siz
   vj["overrides"] = plan.variants[v].from_pipeline ? nlohmann::json("pipeline variant")
                                                    : nlohmann::json(plan.variants[v].sets);
   vj["runs"] = nlohmann::json::array();
-  for (const auto& j : plan.jobs)
+  for (std::size_t i = 0; i < plan.jobs.size(); ++i) {
+    const auto& j = plan.jobs[i];
     if (j.variant == v)
       vj["runs"].push_back({{"seed", j.seed},
                             {"exit_status", j.status},
-                            {"dir", fs::relative(j.dir, plan.dir).string()}});
+                            {"dir", fs::relative(j.dir, plan.dir).string()},
+                            {"metrics_json", static_cast<bool>(m.wrote[i])},
+                            {"failed", j.status != 0 || !m.wrote[i]}});
+  }
   nlohmann::ordered_json mj;
   for (const auto& k : m.order) {
     const auto& values = m.values[v].at(k);
     auto sj = summary_json(stats::summarize(values));
     nlohmann::json vals = nlohmann::json::array();
-    for (double x : values) vals.push_back(std::isfinite(x) ? nlohmann::json(x) : nlohmann::json());
+    for (double x : values) vals.push_back(num(x));
     sj["values"] = vals;
     if (is_rate(k, values)) {
-      std::size_t ones = 0, n = 0;
-      for (double x : values)
-        if (std::isfinite(x)) {
-          ++n;
-          ones += x == 1.0;
-        }
+      const std::size_t n = stats::summarize(values).n, ones = ones_of(values);
       double lo, hi;
       stats::wilson_interval(ones, n, &lo, &hi);
       sj["rate"] = {{"k", ones}, {"n", n}, {"wilson95", {lo, hi}}};
+      if (m.binary_task.count(k)) sj["failed_runs_counted_as_0"] = true;
     }
     mj[k] = sj;
   }
@@ -376,9 +491,58 @@ nlohmann::ordered_json variant_json(const Plan& plan, const Metrics& m, std::siz
   return vj;
 }
 
-/// compare.json: per-variant summaries, and paired differences against the
-/// first variant (the baseline).
-nlohmann::ordered_json comparison_json(const Plan& plan, const Metrics& m) {
+nlohmann::ordered_json metric_test_json(const MetricTest& r) {
+  auto sj = summary_json(r.diff);  // of variant - baseline
+  sj["t"] = num(r.kind == MetricTest::Kind::kPairedT ? r.t.t : std::nan(""));
+  sj["p_value"] = num(r.p);  // of the test in "test"; null when there is none
+  sj["test"] = test_name(r);
+  if (r.kind == MetricTest::Kind::kNone) sj["no_test"] = r.why_not;
+  sj["p_holm"] = num(r.p_holm);
+  sj["significant"] = std::isfinite(r.p_holm) && r.p_holm < kAlpha;
+  sj["bootstrap95"] = {num(r.boot.low), num(r.boot.high)};
+  sj["bootstrap"] = {{"method", "percentile"},
+                     {"resamples", stats::kBootstrapResamples},
+                     {"seed", stats::kBootstrapSeed}};
+  if (r.kind == MetricTest::Kind::kPairedT)
+    sj["paired_t"] = {{"t", num(r.t.t)}, {"dof", r.t.dof}, {"p_value", num(r.t.p_value)}};
+  if (r.kind == MetricTest::Kind::kPairedT)
+    sj["wilcoxon"] = {{"n", r.w.n},
+                      {"zeros_dropped", r.w.zeros},
+                      {"w_plus", r.w.w_plus},
+                      {"w_minus", r.w.w_minus},
+                      {"statistic", r.w.statistic},
+                      {"method", r.w.exact ? "exact" : "normal (tie and continuity corrected)"},
+                      {"z", num(r.w.z)},
+                      {"p_value", num(r.w.p_value)},
+                      {"p_holm", num(r.w_holm)}};
+  if (r.binary)
+    sj["mcnemar"] = {{"n", r.mc.n},
+                     {"baseline_only", r.mc.b},
+                     {"variant_only", r.mc.c},
+                     {"p_value", num(r.kind == MetricTest::Kind::kMcNemar ? r.mc.p_value
+                                                                          : std::nan(""))}};
+  sj["seeds_for_80_power"] = num(r.seeds80);
+  return sj;
+}
+
+nlohmann::ordered_json failed_runs_json(const Plan& plan, const Metrics& m) {
+  auto out = nlohmann::ordered_json::array();
+  for (std::size_t i : m.failed) {
+    const auto& j = plan.jobs[i];
+    out.push_back({{"variant", plan.variants[j.variant].name},
+                   {"seed", j.seed},
+                   {"exit_status", j.status},
+                   {"metrics_json", static_cast<bool>(m.wrote[i])},
+                   {"output", fs::relative(j.dir / "output.txt", plan.dir).string()},
+                   {"output_tail", output_tail(j.dir / "output.txt")}});
+  }
+  return out;
+}
+
+/// compare.json: per-variant summaries, the failed runs, and the paired
+/// tests against the first variant (the baseline).
+nlohmann::ordered_json comparison_json(const Plan& plan, const Metrics& m,
+                                       const std::vector<std::vector<MetricTest>>& tests) {
   nlohmann::ordered_json out;
   out["pipeline"] = plan.base.file.string();
   out["name"] = plan.base.name;
@@ -387,35 +551,56 @@ nlohmann::ordered_json comparison_json(const Plan& plan, const Metrics& m) {
   out["variants"] = nlohmann::json::array();
   for (std::size_t v = 0; v < plan.variants.size(); ++v)
     out["variants"].push_back(variant_json(plan, m, v));
+  out["failed_runs"] = failed_runs_json(plan, m);
+  out["statistics"] = {
+      {"alpha", kAlpha},
+      {"binary", "exact McNemar: p = min(1, 2 P(X <= min(b, c))), X ~ Bin(b + c, 1/2)"},
+      {"continuous", "paired t-test; Wilcoxon signed-rank alongside"},
+      {"multiple_comparisons", "Holm across the tested metrics of each paired comparison"},
+      {"power", "80% power, two-sided alpha 0.05: paired t n = ((z_.975 + z_.8) sd/mean)^2 + "
+                "z_.975^2/2; McNemar (Connor 1987) n = (z_.975 sqrt(psi) + z_.8 sqrt(psi - "
+                "delta^2))^2 / delta^2"},
+      {"docs", "docs/controllers.md#statistics"}};
   out["paired"] = nlohmann::json::array();
   for (std::size_t v = 1; v < plan.variants.size(); ++v) {
     nlohmann::ordered_json pj;
     pj["baseline"] = plan.variants[0].name;
     pj["variant"] = plan.variants[v].name;
     nlohmann::ordered_json mj;
-    for (const auto& k : m.order) {
-      const auto t = stats::paired_t_test(m.values[0].at(k), m.values[v].at(k));
-      auto sj = summary_json(t.diff);
-      sj["t"] = std::isfinite(t.t) ? nlohmann::json(t.t) : nlohmann::json();
-      sj["p_value"] = t.p_value;
-      mj[k] = sj;
-    }
+    for (const auto& r : tests[v - 1]) mj[r.key] = metric_test_json(r);
     pj["metrics"] = mj;
     out["paired"].push_back(pj);
   }
   return out;
 }
 
-/// compare.md: the table of every variant's metrics, then one paired table
-/// per variant against the baseline.
-std::string comparison_markdown(const Plan& plan, const Metrics& m, std::size_t failed) {
+/// A variant's cell: k/n [Wilson] for a 0/1 task metric, else mean ± sd.
+std::string value_cell(const std::string& k, const std::vector<double>& values) {
+  const auto s = stats::summarize(values);
+  std::ostringstream c;
+  if (is_rate(k, values)) {
+    double lo, hi;
+    stats::wilson_interval(ones_of(values), s.n, &lo, &hi);
+    c << ones_of(values) << "/" << s.n << " [" << fmt(lo, 2) << ", " << fmt(hi, 2) << "]";
+  } else {
+    c << fmt(s.mean) << " ± " << fmt(s.std, 2);
+  }
+  return c.str();
+}
+
+std::string signed_fmt(double v) { return (v > 0 ? "+" : "") + fmt(v); }
+
+/// compare.md: the table of every variant's metrics, one results table per
+/// variant against the baseline, and the failed runs.
+std::string comparison_markdown(const Plan& plan, const Metrics& m,
+                                const std::vector<std::vector<MetricTest>>& tests) {
   const auto& variants = plan.variants;
   const std::size_t nseeds = plan.nseeds;
   std::ostringstream md;
   md << "# Comparison: " << plan.base.name << "\n\n"
      << "Pipeline `" << plan.base.file.string() << "`, " << variants.size() << " variants x "
      << nseeds << " paired seeds (" << plan.seed0 << " to " << plan.seed0 + nseeds - 1 << "), "
-     << failed << " failed runs.\n\n";
+     << m.failed.size() << " failed runs.\n\n";
   md << "| metric |";
   for (const auto& v : variants) md << " " << v.name << " |";
   md << "\n| --- |";
@@ -426,33 +611,80 @@ std::string comparison_markdown(const Plan& plan, const Metrics& m, std::size_t 
     for (std::size_t v = 0; v < variants.size(); ++v) {
       const auto& values = m.values[v].at(k);
       const auto s = stats::summarize(values);
-      if (is_rate(k, values)) {
-        std::size_t ones = 0;
-        for (double x : values) ones += x == 1.0;
-        double lo, hi;
-        stats::wilson_interval(ones, s.n, &lo, &hi);
-        md << " " << ones << "/" << s.n << " [" << fmt(lo, 2) << ", " << fmt(hi, 2) << "] |";
-      } else {
+      if (is_rate(k, values))
+        md << " " << value_cell(k, values) << " |";
+      else
         md << " " << fmt(s.mean) << " ± " << fmt(s.std, 2) << " [" << fmt(s.ci_low) << ", "
            << fmt(s.ci_high) << "] |";
-      }
     }
     md << "\n";
   }
-  md << "\nCells: mean ± sample std [95% t confidence interval of the mean]; for 0/1 metrics, "
-        "successes/runs [95% Wilson interval].\n";
+  md << "\nCells: mean ± sample std [95% t confidence interval of the mean]; for 0/1 task "
+        "metrics, successes/runs [95% Wilson interval]";
+  if (!m.binary_task.empty()) md << ", a failed run counting as a failure";
+  md << ".\n";
   for (std::size_t v = 1; v < variants.size(); ++v) {
-    md << "\n## " << variants[v].name << " − " << variants[0].name << " (paired by seed)\n\n"
-       << "| metric | mean difference | 95% CI | t | p (two-sided) |\n| --- | --- | --- | --- | "
-          "--- |\n";
-    for (const auto& k : m.order) {
-      const auto t = stats::paired_t_test(m.values[0].at(k), m.values[v].at(k));
-      if (t.n < 2) continue;
-      md << "| " << k << " | " << fmt(t.diff.mean) << " | [" << fmt(t.diff.ci_low) << ", "
-         << fmt(t.diff.ci_high) << "] | " << fmt(t.t, 3) << " | " << fmt(t.p_value, 3)
-         << (t.p_value < 0.05 ? " *" : "") << " |\n";
+    const auto& a = variants[0].name;
+    const auto& b = variants[v].name;
+    md << "\n## " << b << " − " << a << " (paired by seed)\n\n"
+       << "| metric | " << a << " | " << b << " | " << b << " − " << a
+       << " [95% bootstrap CI] | test | p | Holm p | Wilcoxon p | seeds for 80% power |\n"
+       << "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+    for (const auto& r : tests[v - 1]) {
+      md << "| " << r.key << " | " << value_cell(r.key, m.values[0].at(r.key)) << " | "
+         << value_cell(r.key, m.values[v].at(r.key)) << " | " << signed_fmt(r.diff.mean);
+      if (r.n >= 2) md << " [" << fmt(r.boot.low) << ", " << fmt(r.boot.high) << "]";
+      md << " | ";
+      switch (r.kind) {
+        case MetricTest::Kind::kNone:
+          md << r.why_not << " | — | — | — | n/a |\n";
+          continue;
+        case MetricTest::Kind::kPairedT:
+          md << "paired t, t(" << r.t.dof << ") = " << fmt(r.t.t, 3);
+          break;
+        case MetricTest::Kind::kMcNemar:
+          md << "exact McNemar, " << r.mc.b << " vs " << r.mc.c << " discordant";
+          break;
+      }
+      md << " | " << fmt(r.p, 3) << " | " << fmt(r.p_holm, 3) << (r.p_holm < kAlpha ? " *" : "")
+         << " | ";
+      if (r.kind == MetricTest::Kind::kPairedT)
+        md << fmt(r.w.p_value, 3) << " (" << (r.w.exact ? "exact" : "normal approx.") << ")";
+      else
+        md << "—";
+      md << " | " << (std::isfinite(r.seeds80) ? fmt(r.seeds80, 6) : "n/a") << " |\n";
     }
-    md << "\n`*`: significant at the 5% level (paired t-test over " << nseeds << " seeds).\n";
+    md << "\nDifferences are " << b << " minus " << a
+       << " on the same seed, mean over the seeds [95% percentile bootstrap interval, "
+       << stats::kBootstrapResamples << " resamples, seed " << stats::kBootstrapSeed
+       << "]. Test: exact McNemar for 0/1 metrics (discordant seeds: " << a << " only vs " << b
+       << " only), the paired t-test otherwise, with the Wilcoxon signed-rank test alongside "
+          "(no normality assumed). p is two-sided; Holm p is adjusted across the tested metrics "
+          "of this table; `*`: Holm p < 0.05. Seeds for 80% power: the paired seeds a new "
+          "comparison needs to detect this difference at two-sided α = 0.05 "
+          "(docs/controllers.md, Statistics).\n";
+  }
+  if (!m.failed.empty()) {
+    md << "\n## Failed runs\n\n";
+    if (!m.binary_task.empty()) {
+      md << "Counted as failures (0) in";
+      for (const auto& k : m.binary_task) md << " `" << k << "`";
+      md << "; missing in the other metrics.\n\n";
+    }
+    for (std::size_t i : m.failed) {
+      const auto& j = plan.jobs[i];
+      md << "- `" << variants[j.variant].name << "` seed " << j.seed << ": exit status "
+         << j.status << (m.wrote[i] ? "" : ", no metrics.json") << " (`"
+         << fs::relative(j.dir / "output.txt", plan.dir).string() << "`)";
+      const auto tail = output_tail(j.dir / "output.txt");
+      if (tail.empty()) {
+        md << ", no output\n";
+      } else {
+        md << ", last lines:\n\n  ```\n";
+        for (const auto& l : tail) md << "  " << l << "\n";
+        md << "  ```\n";
+      }
+    }
   }
   return md.str();
 }
@@ -462,11 +694,14 @@ std::string comparison_markdown(const Plan& plan, const Metrics& m, std::size_t 
 int run_compare(const CompareOptions& opts, fs::path* folder) {
   Plan plan = plan_comparison(opts);  // everything validated before the first run
   if (folder) *folder = plan.dir;
-  const std::size_t failed = run_pool(opts, plan.variants, plan.jobs);
+  run_pool(opts, plan.variants, plan.jobs);
   const Metrics metrics = collect_metrics(plan);
-  std::ofstream(plan.dir / "compare.json") << comparison_json(plan, metrics).dump(2) << "\n";
-  std::ofstream(plan.dir / "compare.md") << comparison_markdown(plan, metrics, failed);
-  return failed ? 1 : 0;
+  std::vector<std::vector<MetricTest>> tests;
+  for (std::size_t v = 1; v < plan.variants.size(); ++v) tests.push_back(test_pair(metrics, v));
+  std::ofstream(plan.dir / "compare.json") << comparison_json(plan, metrics, tests).dump(2)
+                                           << "\n";
+  std::ofstream(plan.dir / "compare.md") << comparison_markdown(plan, metrics, tests);
+  return metrics.failed.empty() ? 0 : 1;
 }
 
 }  // namespace amflow

@@ -267,8 +267,8 @@ void wilson_interval(std::size_t k, std::size_t n, double* low, double* high) {
   const double den = 1 + z * z / nn;
   const double centre = (p + z * z / (2 * nn)) / den;
   const double half = z * std::sqrt(p * (1 - p) / nn + z * z / (4 * nn * nn)) / den;
-  *low = std::max(0.0, centre - half);
-  *high = std::min(1.0, centre + half);
+  *low = k == 0 ? 0.0 : std::max(0.0, centre - half);  // exact ends, not rounding residue
+  *high = k == n ? 1.0 : std::min(1.0, centre + half);
 }
 
 }  // namespace amflow::stats
