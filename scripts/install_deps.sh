@@ -24,6 +24,7 @@ PACKAGES=(
   libopenblas0-serial
   libhdf5-dev
   python3-matplotlib
+  python3-scipy
 )
 
 missing=()

@@ -65,3 +65,14 @@ if(AMFLOW_PYTHON3)
            COMMAND ${AMFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_paper_table.py)
 endif()
 
+# The paired tests against SciPy (python3-scipy): Debian's interpreter, since
+# a python3 earlier on PATH may lack SciPy; skipped (77) where SciPy is absent.
+add_executable(stats_reference stats_reference.cpp)
+target_link_libraries(stats_reference PRIVATE amflow_framework nlohmann_json::nlohmann_json)
+find_program(AMFLOW_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(AMFLOW_SYSTEM_PYTHON3)
+  add_test(NAME Stats.scipy_reference
+           COMMAND ${AMFLOW_SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_stats_scipy.py
+                   $<TARGET_FILE:stats_reference>)
+  set_tests_properties(Stats.scipy_reference PROPERTIES SKIP_RETURN_CODE 77)
+endif()
