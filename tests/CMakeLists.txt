@@ -16,7 +16,8 @@ set(test_defs
   AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}"
   AMFLOW_TEST_PIPELINE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/pipelines"
   AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  AMFLOW_EXE="$<TARGET_FILE:amflow>")
+  AMFLOW_EXE="$<TARGET_FILE:amflow>"
+  AMFLOW_FAKE_RUN="${CMAKE_CURRENT_SOURCE_DIR}/scripts/fake_amflow_run.sh")
 
 add_executable(test_engine
   test_pipeline_fixtures.cpp
@@ -62,4 +63,16 @@ find_program(AMFLOW_PYTHON3 python3)
 if(AMFLOW_PYTHON3)
   add_test(NAME paper_table_script
            COMMAND ${AMFLOW_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_paper_table.py)
+endif()
+
+# The paired tests against SciPy (python3-scipy): Debian's interpreter, since
+# a python3 earlier on PATH may lack SciPy; skipped (77) where SciPy is absent.
+add_executable(stats_reference stats_reference.cpp)
+target_link_libraries(stats_reference PRIVATE amflow_framework nlohmann_json::nlohmann_json)
+find_program(AMFLOW_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(AMFLOW_SYSTEM_PYTHON3)
+  add_test(NAME Stats.scipy_reference
+           COMMAND ${AMFLOW_SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_stats_scipy.py
+                   $<TARGET_FILE:stats_reference>)
+  set_tests_properties(Stats.scipy_reference PROPERTIES SKIP_RETURN_CODE 77)
 endif()
