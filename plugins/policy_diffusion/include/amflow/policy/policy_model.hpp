@@ -67,7 +67,7 @@ struct Normalizer {
 /// A trained policy for inference. Not thread-safe; one per node.
 class DiffusionPolicyModel {
  public:
-  /// Loads a checkpoint written by amflow-train (or save_checkpoint).
+  /// Loads a checkpoint written by `amflow train` (or save_checkpoint).
   /// @throws std::runtime_error naming `path` and what is wrong: missing
   /// file, not a policy checkpoint, an invalid config, a normaliser or a
   /// weight of the wrong size.
