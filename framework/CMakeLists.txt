@@ -22,6 +22,9 @@ add_library(amflow_framework STATIC
   src/run_dir.cpp
   src/stats.cpp
   src/compare.cpp
+  src/compare_exec.cpp
+  src/compare_slurm.cpp
+  src/compare_report.cpp
   src/commands.cpp)
 add_library(amflow::framework ALIAS amflow_framework)
 target_include_directories(amflow_framework PUBLIC include)

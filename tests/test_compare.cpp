@@ -6,6 +6,11 @@
 #include <cstdlib>
 #include <fstream>
 #include <csignal>
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -158,7 +163,7 @@ TEST(Compare, RunsPairedSeedsInParallelAndFindsTheBetterVariant) {
   o.adhoc = {"gentle:nodes.pid.params.kp=10,nodes.pid.params.kd=3"};
   o.only = {"stiff"};
   o.seeds = 4;
-  o.jobs = 2;
+  o.exec.jobs = 2;
   o.out_root = out;
   o.exe = AMFLOW_EXE;
   o.progress = false;
@@ -214,7 +219,7 @@ TEST(Compare, SeedIndependentDifferencesGetNoTestAndNoStar) {
   o.only = {"soft", "stiff"};
   o.adhoc = {"soft_again:nodes.pid.params.kp=15.0,nodes.pid.params.kd=4.0"};
   o.seeds = 3;
-  o.jobs = 2;
+  o.exec.jobs = 2;
   o.out_root = out;
   o.exe = AMFLOW_EXE;
   o.progress = false;
@@ -265,7 +270,7 @@ TEST(Compare, FailedRunsCountAsFailuresAndAreListed) {
   o.only = {"soft", "stiff"};
   o.seeds = 8;
   o.first_seed = 1;
-  o.jobs = 2;
+  o.exec.jobs = 2;
   o.out_root = out;
   o.exe = AMFLOW_FAKE_RUN;
   o.progress = false;
@@ -314,4 +319,305 @@ TEST(Compare, FailedRunsCountAsFailuresAndAreListed) {
   EXPECT_NE(md.find("`stiff` seed 8: exit status 139, no metrics.json"), std::string::npos) << md;
   EXPECT_NE(md.find("`soft` seed 7: exit status 0, no metrics.json"), std::string::npos) << md;
   EXPECT_NE(md.find("exact McNemar, 5 vs 1 discordant"), std::string::npos) << md;
+}
+
+TEST(Compare, GridIsTheProductOfItsAxesNamedByShortestSuffixes) {
+  const auto g = grid_variants({"nodes.pid.params.kp=10,20", "nodes.pid.params.kd=[1,2],3"});
+  ASSERT_EQ(g.size(), 4u);
+  EXPECT_EQ(g[0].name, "kp=10+kd=_1_2_");  // a folder name: [ ] , become _
+  EXPECT_EQ(g[1].name, "kp=10+kd=3");
+  EXPECT_EQ(g[3].name, "kp=20+kd=3");
+  EXPECT_EQ(g[2].sets, (std::vector<std::string>{"nodes.pid.params.kp=20", "nodes.pid.params.kd=[1,2]"}));
+  // Two axes ending alike are told apart by a longer suffix.
+  const auto h = grid_variants({"nodes.a.params.gain=1", "nodes.b.params.gain=2,3"});
+  ASSERT_EQ(h.size(), 2u);
+  EXPECT_EQ(h[1].name, "a.params.gain=1+b.params.gain=3");
+  EXPECT_THROW(grid_variants({"nodes.pid.params.kp"}), ConfigurationError);
+  EXPECT_THROW(grid_variants({"nodes.pid.params.kp=1,1"}), ConfigurationError);
+  EXPECT_THROW(grid_variants({"k=1", "k=2"}), ConfigurationError);
+}
+
+namespace {
+
+CompareOptions pid_options(const std::filesystem::path& out) {
+  CompareOptions o;
+  o.pipeline = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/examples/pid_mass.yaml";
+  o.sets = {"clock.duration=3", "nodes.reference.params.noise_std=0.05"};
+  o.only = {"soft", "stiff"};
+  o.seeds = 6;
+  o.first_seed = 1;
+  o.exec.jobs = 2;
+  o.out_root = out;
+  o.exe = AMFLOW_EXE;
+  o.progress = false;
+  return o;
+}
+
+/// The arguments of `amflow compare` for pid_options().
+std::vector<std::string> pid_cli(const std::filesystem::path& dir) {
+  return {AMFLOW_EXE, "compare", std::string(AMFLOW_SOURCE_DIR) + "/pipelines/examples/pid_mass.yaml",
+          "--set", "clock.duration=3", "--set", "nodes.reference.params.noise_std=0.05",
+          "--variants", "soft,stiff", "--seeds", "6", "--seed", "1", "-j", "1", "--no-plots",
+          "--dir", dir.string()};
+}
+
+pid_t spawn(const std::vector<std::string>& args, const std::filesystem::path& output) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = ::open(output.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    std::vector<char*> argv;
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+std::size_t count_status_files(const std::filesystem::path& dir) {
+  std::size_t n = 0;
+  if (!std::filesystem::exists(dir)) return 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    n += e.path().filename() == "status.json";
+  return n;
+}
+
+/// Processes whose command line mentions `needle`.
+int processes_mentioning(const std::string& needle) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator("/proc")) {
+    std::ifstream f(e.path() / "cmdline");
+    std::string cmd((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    if (cmd.find(needle) != std::string::npos) ++n;
+  }
+  return n;
+}
+
+}  // namespace
+
+TEST(Compare, KilledHalfwayAndResumedEndsLikeOneRunStraightThrough) {
+  const auto out = test::temp_dir("cmp");
+  // Straight through.
+  auto o = pid_options(out);
+  o.dir = out / "straight";
+  ASSERT_EQ(run_compare(o, nullptr), 0);
+  // Killed (SIGKILL: no chance to clean up) once a third of the runs ended.
+  const auto dir = out / "killed";
+  const pid_t pid = spawn(pid_cli(dir), out / "killed.txt");
+  ASSERT_GT(pid, 0);
+  for (int i = 0; i < 600 && count_status_files(dir) < 4; ++i) usleep(20000);
+  kill(pid, SIGKILL);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  const std::size_t ended = count_status_files(dir);
+  ASSERT_GE(ended, 4u);
+  ASSERT_LT(ended, 12u) << "the comparison finished before it was killed";
+  EXPECT_FALSE(std::filesystem::exists(dir / "compare.json"));
+  // Its runs died with it (none left writing into the folder).
+  usleep(200000);
+  EXPECT_EQ(processes_mentioning(dir.string() + "/"), 0);
+  // Resumed by naming the folder: only what was missing runs.
+  CompareOptions r;
+  r.pipeline = dir;
+  r.exe = AMFLOW_EXE;
+  r.exec.jobs = 2;
+  r.progress = false;
+  ASSERT_EQ(run_compare(r, nullptr), 0);
+  EXPECT_EQ(count_status_files(dir), 12u);
+  EXPECT_EQ(read_text(dir / "compare.json"), read_text(o.dir / "compare.json"));
+  EXPECT_EQ(read_text(dir / "compare.md"), read_text(o.dir / "compare.md"));
+  // A finished comparison resumed runs nothing and writes the same summary.
+  ASSERT_EQ(run_compare(r, nullptr), 0);
+  EXPECT_EQ(read_text(dir / "compare.json"), read_text(o.dir / "compare.json"));
+}
+
+TEST(Compare, GrowsBySeedsAndRerunsFailuresOnRequest) {
+  const auto out = test::temp_dir("cmp");
+  const auto table = out / "runs.txt", log = out / "log.txt";
+  const auto write_table = [&](const char* soft3) {
+    std::ofstream t(table);
+    for (int s = 1; s <= 6; ++s) {
+      t << "soft " << s << " " << (s == 3 ? soft3 : "0 {\"success\":1,\"error\":1.0" + std::to_string(s) + "}")
+        << "\n";
+      t << "stiff " << s << " 0 {\"success\":" << (s % 2) << ",\"error\":0.9" << s << "}\n";
+    }
+  };
+  write_table("1 -");
+  ::setenv("AMFLOW_FAKE_TABLE", table.c_str(), 1);
+  ::setenv("AMFLOW_FAKE_LOG", log.c_str(), 1);
+  CompareOptions o;
+  o.pipeline = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/examples/pid_mass.yaml";
+  o.only = {"soft", "stiff"};
+  o.seeds = 4;
+  o.first_seed = 1;
+  o.dir = out / "c";
+  o.exe = AMFLOW_FAKE_RUN;
+  o.progress = false;
+  EXPECT_EQ(run_compare(o, nullptr), 1);  // soft seed 3 failed
+  EXPECT_EQ(compare_json(o.dir)["failed_runs"].size(), 1u);
+  // Grow to 6 seeds: only seeds 5 and 6 run; the failure is kept.
+  std::filesystem::remove(log);
+  CompareOptions g;
+  g.pipeline = o.dir;
+  g.seeds = 6;
+  g.exe = AMFLOW_FAKE_RUN;
+  g.progress = false;
+  EXPECT_EQ(run_compare(g, nullptr), 1);
+  EXPECT_EQ(read_text(log), "soft 5\nstiff 5\nsoft 6\nstiff 6\n");
+  auto j = compare_json(o.dir);
+  EXPECT_EQ(j["seeds"].size(), 6u);
+  EXPECT_EQ(j["variants"][0]["metrics"]["success"]["rate"]["n"], 6);
+  EXPECT_EQ(j["failed_runs"][0]["seed"], 3);
+  // The failure was transient: --rerun-failed runs it, and only it, again.
+  write_table("0 {\"success\":1,\"error\":1.03}");
+  std::filesystem::remove(log);
+  g.seeds.reset();
+  g.rerun_failed = true;
+  EXPECT_EQ(run_compare(g, nullptr), 0);
+  EXPECT_EQ(read_text(log), "soft 3\n");
+  j = compare_json(o.dir);
+  EXPECT_TRUE(j["failed_runs"].empty());
+  EXPECT_EQ(j["variants"][0]["metrics"]["success"]["rate"]["k"], 6);
+  ::unsetenv("AMFLOW_FAKE_TABLE");
+  ::unsetenv("AMFLOW_FAKE_LOG");
+}
+
+TEST(Compare, AFolderOfAnotherComparisonOrBuildIsRefusedAndNothingMerged) {
+  const auto out = test::temp_dir("cmp");
+  auto o = pid_options(out);
+  o.seeds = 2;
+  o.dir = out / "c";
+  ASSERT_EQ(run_compare(o, nullptr), 0);
+  const std::string before = read_text(o.dir / "compare.json");
+  const auto error_of = [](CompareOptions x) {
+    return test::config_error_of([&] { run_compare(x, nullptr); });
+  };
+  // Other variants, other overrides, another pipeline, into the same folder.
+  auto v = o;
+  v.only = {"soft"};
+  v.adhoc = {"gentle:nodes.pid.params.kp=10"};
+  EXPECT_NE(error_of(v).find("the folder compares soft, stiff"), std::string::npos) << error_of(v);
+  auto s = o;
+  s.sets = {"clock.duration=4"};
+  EXPECT_NE(error_of(s).find("with --set clock.duration=3"), std::string::npos) << error_of(s);
+  auto p = o;
+  p.pipeline = std::string(AMFLOW_TEST_PIPELINE_DIR) + "/valid-minimal.yaml";
+  EXPECT_NE(error_of(p).find("the folder compares"), std::string::npos) << error_of(p);
+  // Fewer seeds, a moved first seed, variants given with a folder.
+  CompareOptions r;
+  r.pipeline = o.dir;
+  r.exe = AMFLOW_EXE;
+  r.progress = false;
+  auto fewer = r;
+  fewer.seeds = 1;
+  EXPECT_NE(error_of(fewer).find("would drop runs"), std::string::npos) << error_of(fewer);
+  auto moved = r;
+  moved.first_seed = 5;
+  EXPECT_NE(error_of(moved).find("its seeds can grow"), std::string::npos) << error_of(moved);
+  auto extra = r;
+  extra.grid = {"nodes.pid.params.kp=1,2"};
+  EXPECT_NE(error_of(extra).find("fixes the variants"), std::string::npos) << error_of(extra);
+  // Another amflow build.
+  auto plan = nlohmann::json::parse(read_text(o.dir / "plan.json"));
+  plan["amflow"]["version"] = "0.0.1";
+  std::ofstream(o.dir / "plan.json") << plan.dump(2);
+  const std::string other = error_of(r);
+  EXPECT_NE(other.find("the comparison was started by amflow 0.0.1"), std::string::npos) << other;
+  EXPECT_NE(other.find("--allow-other-build"), std::string::npos) << other;
+  // Not a comparison folder at all.
+  CompareOptions none = r;
+  none.pipeline = out;
+  EXPECT_NE(error_of(none).find("not a comparison folder"), std::string::npos) << error_of(none);
+  EXPECT_EQ(read_text(o.dir / "compare.json"), before);  // nothing was merged
+}
+
+TEST(Compare, AGridKeyThatDoesNotExistIsNamedAsTheGridGaveIt) {
+  const auto out = test::temp_dir("cmp");
+  auto o = pid_options(out);
+  o.only.clear();
+  o.grid = {"nodes.pid.params.kpp=10,20"};
+  const std::string msg = test::config_error_of([&] { run_compare(o, nullptr); });
+  EXPECT_NE(msg.find("--grid nodes.pid.params.kpp=10,20"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("kpp"), std::string::npos) << msg;
+  EXPECT_FALSE(std::filesystem::exists(out / "pid_mass"));  // nothing ran, no folder
+}
+
+TEST(Compare, AGridRunsEveryPointOnTheSameSeeds) {
+  const auto out = test::temp_dir("cmp");
+  auto o = pid_options(out);
+  o.only.clear();
+  o.grid = {"nodes.pid.params.kp=15,150", "nodes.pid.params.kd=4,25"};
+  o.seeds = 2;
+  o.dir = out / "g";
+  ASSERT_EQ(run_compare(o, nullptr), 0);
+  const auto j = compare_json(o.dir);
+  ASSERT_EQ(j["variants"].size(), 4u);
+  EXPECT_EQ(j["variants"][0]["name"], "kp=15+kd=4");
+  EXPECT_EQ(j["variants"][3]["name"], "kp=150+kd=25");
+  // The grid point kp=150, kd=25 is the pipeline's 'stiff': the same numbers.
+  auto s = pid_options(out);
+  s.seeds = 2;
+  s.dir = out / "s";
+  ASSERT_EQ(run_compare(s, nullptr), 0);
+  EXPECT_EQ(j["variants"][3]["metrics"]["rms_error"]["values"],
+            compare_json(s.dir)["variants"][1]["metrics"]["rms_error"]["values"]);
+}
+
+TEST(Compare, ARunOverItsTimeLimitIsAListedFailure) {
+  const auto out = test::temp_dir("cmp");
+  const auto table = out / "runs.txt";
+  std::ofstream(table) << "soft 1 0 {\"success\":1}\nstiff 1 0 {\"success\":1}\n"
+                          "soft 2 0 {\"success\":1}\nstiff 2 hang {\"success\":1}\n";
+  ::setenv("AMFLOW_FAKE_TABLE", table.c_str(), 1);
+  CompareOptions o;
+  o.pipeline = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/examples/pid_mass.yaml";
+  o.only = {"soft", "stiff"};
+  o.seeds = 2;
+  o.first_seed = 1;
+  o.exec.jobs = 2;
+  o.exec.timeout_s = 1.0;
+  o.dir = out / "c";
+  o.exe = AMFLOW_FAKE_RUN;
+  o.progress = false;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(run_compare(o, nullptr), 1);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(30));  // not the 60 s hang
+  ::unsetenv("AMFLOW_FAKE_TABLE");
+  const auto j = compare_json(o.dir);
+  ASSERT_EQ(j["failed_runs"].size(), 1u);
+  EXPECT_EQ(j["failed_runs"][0]["seed"], 2);
+  EXPECT_TRUE(j["failed_runs"][0]["timed_out"].get<bool>());
+  EXPECT_EQ(j["failed_runs"][0]["exit_status"], 128 + SIGTERM);
+  EXPECT_EQ(j["variants"][1]["metrics"]["success"]["rate"]["k"], 1);  // counted as a failure
+  EXPECT_NE(read_text(o.dir / "compare.md").find("`stiff` seed 2: timed out"), std::string::npos);
+}
+
+TEST(Compare, APipelineThatChangedSinceTheStartIsRefused) {
+  const auto out = test::temp_dir("cmp");
+  const auto copy = out / "pid_mass.yaml";
+  std::filesystem::copy_file(std::string(AMFLOW_SOURCE_DIR) + "/pipelines/examples/pid_mass.yaml",
+                             copy);
+  std::ofstream(out / "plugins.txt");  // (the copy finds its plugins on the default path)
+  auto o = pid_options(out);
+  o.pipeline = copy;
+  o.seeds = 1;
+  o.dir = out / "c";
+  ASSERT_EQ(run_compare(o, nullptr), 0);
+  std::string text = read_text(copy);
+  const auto at = text.find("damping: 0.5");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 12, "damping: 0.6");
+  std::ofstream(copy) << text;
+  CompareOptions r;
+  r.pipeline = o.dir;
+  r.seeds = 2;
+  r.exe = AMFLOW_EXE;
+  r.progress = false;
+  const std::string msg = test::config_error_of([&] { run_compare(r, nullptr); });
+  EXPECT_NE(msg.find("variant 'soft' of " + copy.string() + " resolves differently"),
+            std::string::npos)
+      << msg;
+  EXPECT_EQ(nlohmann::json::parse(read_text(o.dir / "plan.json"))["seeds"], 1);  // not grown
 }

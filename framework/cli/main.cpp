@@ -564,26 +564,62 @@ int main(int argc, char** argv) {
   graph->add_option("-o,--output", graph_out, "Write to a file instead of stdout");
   auto* compare = app.add_subcommand(
       "compare", "Run variants of a pipeline on the same seeds and compare their metrics");
-  std::string cmp_pipeline, cmp_out = "runs";
-  compare->add_option("pipeline", cmp_pipeline, "Pipeline YAML file")->required();
+  std::string cmp_pipeline, cmp_out = "runs", cmp_dir, cmp_executor = "local";
+  compare
+      ->add_option("pipeline", cmp_pipeline,
+                   "Pipeline YAML file, or a comparison folder to finish or grow")
+      ->required();
   compare->add_option("--variants", cmp_only_csv, "Pipeline variants to compare (default: all)")
       ->delimiter(',');
   compare->add_option("--variant", cmp.adhoc,
                       "Ad-hoc variant NAME:KEY=VALUE[,KEY=VALUE...] (repeatable)");
+  compare->add_option("--grid", cmp.grid,
+                      "Grid axis KEY=V1,V2,... (repeatable): the variants are the product of "
+                      "the axes (crossed with --variants when given)");
   compare->add_option("--set", cmp.sets, "Override for every variant: KEY.PATH=VALUE (repeatable)");
-  compare->add_option("--seeds", cmp.seeds, "Number of paired seeds")
-      ->capture_default_str()
+  compare
+      ->add_option_function<int>(
+          "--seeds", [&cmp](const int& n) { cmp.seeds = n; },
+          "Paired seeds (default 10); on a comparison folder, grows it to this many")
       ->check(kCountValidator);
   compare
       ->add_option_function<std::uint64_t>(
           "--seed", [&cmp](const std::uint64_t& v) { cmp.first_seed = v; },
           "First seed (default: the pipeline's clock.seed)")
       ->check(kSeedValidator);
-  compare->add_option("-j,--jobs", cmp.jobs, "Runs in parallel")
+  compare->add_option("--dir", cmp_dir,
+                      "The comparison's folder: made if new, finished or grown if it holds "
+                      "this comparison (default: OUT/NAME/compare-TIME)");
+  compare->add_flag("--rerun-failed", cmp.rerun_failed,
+                    "Run the comparison's failed runs again");
+  compare->add_flag("--allow-other-build", cmp.allow_other_build,
+                    "Add runs of this amflow build to a comparison another build started");
+  compare->add_option("-j,--jobs", cmp.exec.jobs, "Runs in parallel (local executor)")
       ->capture_default_str()
       ->check(kCountValidator);
-  compare->add_option("--out", cmp_out, "Root folder of run folders")->capture_default_str();
+  compare
+      ->add_option("--timeout", cmp.exec.timeout_s,
+                   "Time limit of one run in seconds (0: none); a run over it is a failure")
+      ->check(CLI::NonNegativeNumber);
+  compare->add_option("--executor", cmp_executor, "Where the runs run")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"local", "slurm"}));
+  compare->add_option("--partition", cmp.exec.partition, "Slurm partition (default: the cluster's)");
+  compare->add_option("--array-limit", cmp.exec.array_limit,
+                      "Slurm: at most this many runs at once (0: no limit)")
+      ->check(CLI::NonNegativeNumber);
+  compare->add_option("--sbatch-arg", cmp.exec.sbatch_args,
+                      "Further sbatch option, as it is (repeatable), e.g. --sbatch-arg=--qos=low")
+      ->allow_extra_args(false);
+  compare->add_option("--out", cmp_out, "Root folder of new comparison folders")
+      ->capture_default_str();
   compare->add_flag("--no-plots", no_plots, "Skip the plots");
+  std::string task_file;
+  std::size_t task_index = 0;
+  auto* task = app.add_subcommand("compare-task", "One run of a comparison (a Slurm array task)");
+  task->group("");  // internal: written into the array's batch script
+  task->add_option("tasks", task_file)->required();
+  task->add_option("index", task_index)->required();
   auto* report =
       app.add_subcommand("report", "Draw the plots of a run folder or a comparison folder");
   report
@@ -627,15 +663,20 @@ int main(int argc, char** argv) {
   try {
     if (*run) return cmd_run(run_c, out_root, run_dir, quiet, verbose, plots);
     if (*report) return draw_plots(report_dir);
+    if (*task) return run_compare_task(task_file, task_index);
     if (*compare) {
       cmp.pipeline = cmp_pipeline;
       cmp.only = cmp_only_csv;
       cmp.out_root = cmp_out;
+      cmp.dir = cmp_dir;
+      cmp.exec.kind = cmp_executor == "slurm" ? ExecutorOptions::Kind::kSlurm
+                                              : ExecutorOptions::Kind::kLocal;
       std::error_code ec;
       cmp.exe = fs::read_symlink("/proc/self/exe", ec);
       if (ec) cmp.exe = argv[0];
       fs::path folder;
       const int rc = run_compare(cmp, &folder);
+      if (rc == 130) return rc;  // interrupted: it said how to continue
       std::ifstream md(folder / "compare.md");
       std::cout << md.rdbuf() << "\nwrote " << (folder / "compare.json").string()
                 << " and compare.md\n";

@@ -1,40 +1,39 @@
+// `amflow compare`, planning: which variants on which seeds, in which
+// folder; plan.json, and resuming or growing a comparison from it.
 #include "amflow/framework/compare.hpp"
 
 #include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
+#include <sys/file.h>
 #include <unistd.h>
 
-#include <chrono>
-#include <cmath>
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
-#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <iomanip>
-#include <map>
-#include <nlohmann/json.hpp>
-#include <set>
 #include <sstream>
 
-#include "amflow/framework/diagnostics.hpp"
 #include "amflow/framework/graph.hpp"
 #include "amflow/framework/pipeline.hpp"
-#include "amflow/framework/plugin_registry.hpp"
-#include "amflow/framework/stats.hpp"
-
-extern char** environ;
-
-namespace fs = std::filesystem;
+#include "amflow/framework/yaml_tree.hpp"
+#include "amflow/version.hpp"
+#include "compare_internal.hpp"
 
 namespace amflow {
 
-namespace {
+using cmp::cli_loc;
+namespace fs = std::filesystem;
+
+namespace cmp {
 
 Loc cli_loc(const std::string& what) {
   return Loc{std::make_shared<const std::string>(what), 0, 0};
 }
+
+}  // namespace cmp
+
+namespace {
 
 std::vector<std::string> split_top_level(const std::string& s, char sep) {
   std::vector<std::string> out;
@@ -54,14 +53,6 @@ std::vector<std::string> split_top_level(const std::string& s, char sep) {
   return out;
 }
 
-struct Job {
-  std::size_t variant;
-  std::uint64_t seed;
-  fs::path dir;
-  int status = -1;
-  double seconds = 0;
-};
-
 std::string stamp_now() {
   const std::time_t now = std::time(nullptr);
   std::tm tm{};
@@ -71,13 +62,26 @@ std::string stamp_now() {
   return os.str();
 }
 
-std::string fmt(double v, int prec = 4) {
-  if (!std::isfinite(v)) return "n/a";
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*g", prec, v);
-  return b;
+/// A variant name is a folder name: letters, digits and ._=+- only.
+std::string folder_safe(std::string s) {
+  for (char& c : s)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '.' && c != '_' && c != '=' &&
+        c != '+' && c != '-')
+      c = '_';
+  return s;
 }
 
+/// 64-bit FNV-1a as 16 hex digits: identifies a resolved pipeline's text.
+std::string text_digest(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char b[17];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+  return b;
+}
 
 }  // namespace
 
@@ -89,7 +93,10 @@ CompareVariant parse_adhoc_variant(const std::string& spec) {
         "expected NAME:KEY=VALUE[,KEY=VALUE...], e.g. ik:nodes.controller.type=ik_controller");
   CompareVariant v;
   v.name = spec.substr(0, colon);
-  v.from_pipeline = false;
+  if (folder_safe(v.name) != v.name)
+    throw ConfigurationError(cli_loc("--variant " + spec), "",
+                             "variant name '" + v.name +
+                                 "' names a folder: use letters, digits and . _ = + - only");
   for (const auto& kv : split_top_level(spec.substr(colon + 1), ',')) {
     if (kv.find('=') == std::string::npos || kv.front() == '=')
       throw ConfigurationError(cli_loc("--variant " + spec), "",
@@ -99,38 +106,130 @@ CompareVariant parse_adhoc_variant(const std::string& spec) {
   return v;
 }
 
+std::vector<CompareVariant> grid_variants(const std::vector<std::string>& specs) {
+  struct Axis {
+    std::string key;
+    std::vector<std::string> parts;  // the key's dotted components
+    std::vector<std::string> values;
+    std::string label;
+  };
+  std::vector<Axis> axes;
+  for (const auto& spec : specs) {
+    const auto eq = spec.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size())
+      throw ConfigurationError(cli_loc("--grid " + spec), "",
+                               "expected KEY=V1,V2,..., e.g. nodes.controller.params.horizon=10,20");
+    Axis a;
+    a.key = spec.substr(0, eq);
+    a.values = split_top_level(spec.substr(eq + 1), ',');
+    for (const auto& v : a.values)
+      if (v.empty())
+        throw ConfigurationError(cli_loc("--grid " + spec), "", "an empty value in the list");
+    std::set<std::string> seen;
+    for (const auto& v : a.values)
+      if (!seen.insert(v).second)
+        throw ConfigurationError(cli_loc("--grid " + spec), "", "value '" + v + "' given twice");
+    for (const auto& ax : axes)
+      if (ax.key == a.key)
+        throw ConfigurationError(cli_loc("--grid " + spec), "",
+                                 "key '" + a.key + "' is already a grid axis");
+    std::stringstream ss(a.key);
+    for (std::string part; std::getline(ss, part, '.');) a.parts.push_back(part);
+    axes.push_back(std::move(a));
+  }
+  // Each axis is labelled by the shortest suffix of its key no other axis shares.
+  for (auto& a : axes) {
+    for (std::size_t n = 1; n <= a.parts.size(); ++n) {
+      std::string label;
+      for (std::size_t i = a.parts.size() - n; i < a.parts.size(); ++i)
+        label += (label.empty() ? "" : ".") + a.parts[i];
+      bool unique = true;
+      for (const auto& b : axes) {
+        if (&b == &a || b.parts.size() < n) continue;
+        std::string other;
+        for (std::size_t i = b.parts.size() - n; i < b.parts.size(); ++i)
+          other += (other.empty() ? "" : ".") + b.parts[i];
+        unique = unique && other != label;
+      }
+      a.label = label;
+      if (unique) break;
+    }
+  }
+  std::vector<CompareVariant> out(1);
+  for (const auto& a : axes) {
+    std::vector<CompareVariant> next;
+    for (const auto& v : out)
+      for (const auto& value : a.values) {
+        CompareVariant w = v;
+        w.name += (w.name.empty() ? "" : "+") + folder_safe(a.label + "=" + value);
+        w.sets.push_back(a.key + "=" + value);
+        next.push_back(std::move(w));
+      }
+    out = std::move(next);
+  }
+  return axes.empty() ? std::vector<CompareVariant>{} : out;
+}
+
+namespace cmp {
+
+std::vector<std::string> run_argv(const fs::path& exe, const Plan& plan, const Job& j) {
+  const auto& v = plan.variants[j.variant];
+  std::vector<std::string> args = {exe.string(), "run",       plan.pipeline, "--quiet",
+                                   "--seed",     std::to_string(j.seed), "--run-dir",
+                                   j.dir.string()};
+  if (!v.pipeline_variant.empty()) args.insert(args.end(), {"--variant", v.pipeline_variant});
+  for (const auto& s : plan.sets) args.insert(args.end(), {"--set", s});
+  for (const auto& s : v.sets) args.insert(args.end(), {"--set", s});
+  return args;
+}
+
+}  // namespace cmp
+
 namespace {
 
-// ------------------------------------------------------------ planning
+using cmp::Job;
+using cmp::Plan;
 
-/// What a comparison runs: the variants, the paired seeds, the folder, and
-/// one job per (seed, variant).
-struct Plan {
-  PipelineConfig base;
-  std::vector<CompareVariant> variants;
-  std::uint64_t seed0 = 0;
-  std::size_t nseeds = 0;
-  fs::path dir;
-  std::vector<Job> jobs;
-};
+/// The amflow build that makes the runs: a comparison is finished by the
+/// build that started it.
+nlohmann::ordered_json current_build() {
+  nlohmann::ordered_json b;
+  b["version"] = AMFLOW_SDK_VERSION;
+  b["sdk_abi"] = AMFLOW_SDK_ABI_VERSION;
+  return b;
+}
+
+std::string build_text(const nlohmann::ordered_json& b) {
+  std::string s = "amflow " + b.value("version", std::string("?"));
+  if (b.contains("commit") && b["commit"].is_string())
+    s += " (commit " + b["commit"].get<std::string>().substr(0, 12) +
+         (b.value("dirty", false) ? ", dirty" : "") + ")";
+  return s;
+}
 
 /// The variants to compare: the pipeline's (all, or those of --variants),
-/// then the ad-hoc ones. @throws ConfigurationError for an unknown or
-/// repeated name, or fewer than two.
+/// crossed with the grid, then the ad-hoc ones. @throws ConfigurationError
+/// for an unknown or repeated name, or fewer than two.
 std::vector<CompareVariant> select_variants(const CompareOptions& opts,
                                             const PipelineConfig& base) {
-  std::vector<CompareVariant> variants;
   std::vector<std::string> known;
   for (const auto& v : base.variants) known.push_back(v.name);
-  if (opts.only.empty() && opts.adhoc.empty()) {
-    for (const auto& n : known) variants.push_back({n, true, {}});
-  }
-  for (const auto& n : opts.only) {
+  for (const auto& n : opts.only)
     if (std::find(known.begin(), known.end(), n) == known.end())
       throw ConfigurationError(cli_loc("--variants"), "",
                                "unknown variant '" + n + "'" + did_you_mean(n, known) +
                                    "; defined: " + (known.empty() ? "(none)" : join(known)));
-    variants.push_back({n, true, {}});
+  std::vector<CompareVariant> variants;
+  std::vector<std::string> bases = opts.only;
+  const auto grid = grid_variants(opts.grid);
+  if (bases.empty() && opts.adhoc.empty() && grid.empty()) bases = known;
+  if (!grid.empty()) {
+    if (bases.empty()) bases.push_back("");
+    for (const auto& b : bases)
+      for (const auto& g : grid)
+        variants.push_back({b.empty() ? g.name : b + "+" + g.name, b, g.sets});
+  } else {
+    for (const auto& b : bases) variants.push_back({b, b, {}});
   }
   for (const auto& spec : opts.adhoc) variants.push_back(parse_adhoc_variant(spec));
   if (variants.size() < 2)
@@ -138,7 +237,8 @@ std::vector<CompareVariant> select_variants(const CompareOptions& opts,
                              "a comparison needs at least two variants; the pipeline defines " +
                                  std::to_string(known.size()) +
                                  (known.empty() ? "" : " (" + join(known) + ")") +
-                                 "; add some with --variant NAME:KEY=VALUE,...");
+                                 "; add some with --variant NAME:KEY=VALUE,... or --grid "
+                                 "KEY=V1,V2,...");
   std::set<std::string> names;
   for (const auto& v : variants)
     if (!names.insert(v.name).second)
@@ -146,562 +246,347 @@ std::vector<CompareVariant> select_variants(const CompareOptions& opts,
   return variants;
 }
 
-/// Each variant's pipeline must load and resolve; every variant's errors
-/// are reported together. @throws ConfigurationError
-void check_variants_resolve(const CompareOptions& opts,
-                            const std::vector<CompareVariant>& variants) {
+/// Each variant's pipeline must load and resolve (every variant's errors
+/// are reported together); returns the digest of each resolved pipeline.
+/// @throws ConfigurationError
+std::vector<std::string> resolve_variants(const std::string& pipeline,
+                                          const std::vector<std::string>& sets,
+                                          const std::vector<CompareVariant>& variants,
+                                          std::uint64_t seed0, const CompareOptions& opts) {
   std::vector<Diagnostic> diags;
+  std::vector<std::string> digests;
   for (const auto& v : variants) {
-    LoadOptions lo{opts.sets, v.from_pipeline ? v.name : "", std::nullopt};
+    LoadOptions lo{sets, v.pipeline_variant, seed0};
     for (const auto& s : v.sets) lo.sets.push_back(s);
     try {
-      prepare_pipeline(opts.pipeline, lo);
+      const auto p = prepare_pipeline(pipeline, lo);
+      digests.push_back(text_digest(to_yaml(resolved_document(p->graph))));
     } catch (const ConfigurationError& e) {
       for (auto d : e.diagnostics()) {
+        // A grid value's override is named as the grid gave it.
+        for (const auto& g : opts.grid) {
+          const auto key = g.substr(0, g.find('='));
+          if (d.loc.file && d.loc.file->rfind("--set " + key + "=", 0) == 0)
+            d.loc.file = std::make_shared<const std::string>("--grid " + g);
+        }
         d.message = "variant '" + v.name + "': " + d.message;
         diags.push_back(std::move(d));
       }
+      digests.push_back("");
     }
   }
   if (!diags.empty()) throw ConfigurationError(sorted_diagnostics(std::move(diags)));
+  return digests;
 }
 
-/// A new folder <out_root>/<name>/compare-<time>[-i].
-fs::path make_compare_dir(const fs::path& out_root, const std::string& name) {
-  fs::path dir = out_root / name / ("compare-" + stamp_now());
-  for (int i = 2; fs::exists(dir); ++i)
-    dir = out_root / name / ("compare-" + stamp_now() + "-" + std::to_string(i));
-  fs::create_directories(dir);
-  return dir;
-}
-
-/// Validates everything before the first run, then creates the folder and
-/// lists the jobs. Paired design: every variant runs every seed.
-Plan plan_comparison(const CompareOptions& opts) {
-  Plan p;
-  p.base = load_pipeline(opts.pipeline, LoadOptions{opts.sets, "", std::nullopt});
-  p.variants = select_variants(opts, p.base);
-  check_variants_resolve(opts, p.variants);
-  if (opts.seeds < 1) throw ConfigurationError(cli_loc("--seeds"), "", "need at least one seed");
-  p.seed0 = opts.first_seed ? *opts.first_seed : p.base.clock.seed;
-  p.nseeds = static_cast<std::size_t>(opts.seeds);
-  p.dir = make_compare_dir(opts.out_root, p.base.name);
-  for (int s = 0; s < opts.seeds; ++s)
+void list_jobs(Plan& p) {
+  p.jobs.clear();
+  for (std::size_t s = 0; s < p.nseeds; ++s)
     for (std::size_t v = 0; v < p.variants.size(); ++v) {
       Job j;
       j.variant = v;
-      j.seed = p.seed0 + static_cast<std::uint64_t>(s);
+      j.seed = p.seed0 + s;
       j.dir = p.dir / p.variants[v].name / ("seed" + std::to_string(j.seed));
       p.jobs.push_back(j);
     }
-  return p;
 }
 
-// ------------------------------------------------------------ running
-
-/// Starts `amflow run` for one job, its output into <job dir>/output.txt.
-pid_t launch_run(const CompareOptions& opts, const CompareVariant& v, const Job& j) {
-  fs::create_directories(j.dir);
-  std::vector<std::string> args = {opts.exe.string(), "run",         opts.pipeline.string(),
-                                   "--quiet",         "--seed",      std::to_string(j.seed),
-                                   "--run-dir",       j.dir.string()};
-  if (v.from_pipeline) {
-    args.push_back("--variant");
-    args.push_back(v.name);
-  }
-  for (const auto& s : opts.sets) args.insert(args.end(), {"--set", s});
-  for (const auto& s : v.sets) args.insert(args.end(), {"--set", s});
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  const std::string out = (j.dir / "output.txt").string();
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                   0644);
-  posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
-  posix_spawn_file_actions_addopen(&fa, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, args[0].c_str(), &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) throw std::runtime_error("cannot start " + args[0] + ": " + std::strerror(rc));
-  return pid;
-}
-
-/// Runs the jobs, at most opts.jobs at a time, filling in their exit status
-/// and wall time; returns how many failed. A run that rejects its input (exit
-/// status 2) stops the pool. @throws ConfigurationError then
-std::size_t run_pool(const CompareOptions& opts, const std::vector<CompareVariant>& variants,
-                     std::vector<Job>& jobs) {
-  const bool tty = opts.progress && isatty(STDERR_FILENO);
-  std::map<pid_t, std::pair<std::size_t, std::chrono::steady_clock::time_point>> running;
-  std::size_t next = 0, done = 0, failed = 0;
-  const int jobs_max = std::max(1, opts.jobs);
-  while (done < jobs.size()) {
-    while (next < jobs.size() && static_cast<int>(running.size()) < jobs_max) {
-      const std::size_t i = next++;
-      const pid_t pid = launch_run(opts, variants[jobs[i].variant], jobs[i]);
-      running[pid] = {i, std::chrono::steady_clock::now()};
-    }
-    int st = 0;
-    const pid_t pid = waitpid(-1, &st, 0);
-    if (pid < 0) break;
-    const auto it = running.find(pid);
-    if (it == running.end()) continue;
-    Job& j = jobs[it->second.first];
-    j.status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
-    j.seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - it->second.second).count();
-    running.erase(it);
-    ++done;
-    if (j.status != 0) ++failed;
-    if (opts.progress) {
-      std::fprintf(stderr, "%s  [%3zu/%zu] %-6s %-12s seed %-6llu %6.1f s%s", tty ? "\r" : "", done,
-                   jobs.size(), j.status == 0 ? "ok" : "FAILED", variants[j.variant].name.c_str(),
-                   static_cast<unsigned long long>(j.seed), j.seconds, tty ? "" : "\n");
-      if (j.status != 0 && tty)
-        std::fprintf(stderr, "\n    see %s\n", (j.dir / "output.txt").c_str());
-      std::fflush(stderr);
-    }
-    if (j.status == 2) {
-      for (auto& [p, _] : running) kill(p, SIGTERM);
-      throw ConfigurationError(
-          cli_loc((j.dir / "output.txt").string()), "",
-          "run of variant '" + variants[j.variant].name + "' rejected its input; see that file");
-    }
-  }
-  if (tty) std::fprintf(stderr, "\n");
-  return failed;
-}
-
-// ------------------------------------------------------------ collecting
-
-/// The runs' metrics: values[variant][metric][seed index] (NaN where a run
-/// wrote no value), and the metric names in table order.
-struct Metrics {
-  std::vector<std::map<std::string, std::vector<double>>> values;
-  std::vector<std::string> order;    ///< metrics first, the engine's bookkeeping last
-  std::vector<bool> wrote;           ///< per job: a readable metrics.json
-  std::vector<std::size_t> failed;   ///< jobs that failed: exit status != 0 or no metrics.json
-  std::set<std::string> binary_task;  ///< 0/1 task metrics, failed runs counted as 0
-};
-
-/// The last `keep` non-empty lines of a run's output.txt.
-std::vector<std::string> output_tail(const fs::path& file, std::size_t keep = 6) {
-  std::ifstream f(file);
-  std::vector<std::string> lines;
-  for (std::string line; std::getline(f, line);) {
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    if (line.size() > 240) line = line.substr(0, 240) + "...";
-    lines.push_back(line);
-  }
-  if (lines.size() > keep) lines.erase(lines.begin(), lines.end() - static_cast<long>(keep));
-  return lines;
-}
-
-Metrics collect_metrics(const Plan& plan) {
-  const auto& jobs = plan.jobs;
-  std::vector<nlohmann::json> per_job(jobs.size(), nlohmann::json::object());
-  std::set<std::string> keys;
-  Metrics m;
-  m.wrote.assign(jobs.size(), false);
-  for (std::size_t i = 0; i < jobs.size(); ++i) {
-    std::ifstream f(jobs[i].dir / "metrics.json");
-    try {
-      if (f) {
-        f >> per_job[i];
-        m.wrote[i] = per_job[i].is_object();
-      }
-    } catch (const nlohmann::json::exception&) {
-      per_job[i] = nlohmann::json::object();  // a run that died mid-write counts as no values
-    }
-    if (!per_job[i].is_object()) per_job[i] = nlohmann::json::object();
-    for (auto it = per_job[i].begin(); it != per_job[i].end(); ++it) keys.insert(it.key());
-    if (jobs[i].status != 0 || !m.wrote[i]) m.failed.push_back(i);
-  }
-  m.values.resize(plan.variants.size());
-  for (auto& v : m.values)
-    for (const auto& k : keys) v[k].assign(plan.nseeds, std::nan(""));
-  for (std::size_t i = 0; i < jobs.size(); ++i) {
-    const std::size_t s = static_cast<std::size_t>(jobs[i].seed - plan.seed0);
-    for (auto it = per_job[i].begin(); it != per_job[i].end(); ++it)
-      if (it->is_number()) m.values[jobs[i].variant][it.key()][s] = it->get<double>();
-  }
-  // A failed run is a failure of the task: 0 for every 0/1 task metric (0/1
-  // in all the runs that wrote it), at its seed, so the pairing is kept.
-  for (const auto& k : keys) {
-    if (k.rfind("engine.", 0) == 0) continue;
-    std::vector<double> all;
-    for (const auto& v : m.values) all.insert(all.end(), v.at(k).begin(), v.at(k).end());
-    if (!stats::is_binary(all)) continue;
-    m.binary_task.insert(k);
-    for (std::size_t i : m.failed)
-      m.values[jobs[i].variant][k][static_cast<std::size_t>(jobs[i].seed - plan.seed0)] = 0.0;
-  }
-  for (const auto& k : keys)
-    if (k.rfind("engine.", 0) != 0) m.order.push_back(k);
-  for (const auto& k : keys)
-    if (k.rfind("engine.", 0) == 0) m.order.push_back(k);
-  return m;
-}
-
-// ------------------------------------------------------------ testing
-
-/// One metric of one comparison (a variant against the baseline): the
-/// paired differences, the test that fits them, and its numbers.
-struct MetricTest {
-  std::string key;
-  bool binary = false;  ///< every value of both variants is 0 or 1
-  std::size_t n = 0;    ///< paired seeds (both values finite)
-  stats::Summary diff;
-  stats::Interval boot;
-  enum class Kind { kNone, kPairedT, kMcNemar } kind = Kind::kNone;
-  std::string why_not;  ///< kNone: why there is no test, in words
-  stats::PairedTest t;
-  stats::Wilcoxon w;
-  stats::McNemar mc;
-  double p = std::nan(""), p_holm = std::nan(""), w_holm = std::nan("");
-  double seeds80 = std::nan("");
-};
-
-constexpr double kAlpha = 0.05;
-
-std::vector<MetricTest> test_pair(const Metrics& m, std::size_t v) {
-  std::vector<MetricTest> out;
-  for (const auto& k : m.order) {
-    const auto& a = m.values[0].at(k);
-    const auto& b = m.values[v].at(k);
-    MetricTest r;
-    r.key = k;
-    std::vector<double> both = a;
-    both.insert(both.end(), b.begin(), b.end());
-    r.binary = stats::is_binary(both);
-    const auto d = stats::paired_differences(a, b);
-    r.n = d.size();
-    r.diff = stats::summarize(d);
-    r.boot = stats::bootstrap_mean_ci(d);
-    r.t = stats::paired_t_test(a, b);
-    r.w = stats::wilcoxon_signed_rank(a, b);
-    r.mc = stats::mcnemar_exact(a, b);
-    if (r.n < 2) {
-      r.why_not = "fewer than two paired seeds: nothing to test";
-    } else if (stats::is_constant(d) && d.front() == 0.0) {
-      r.why_not = "identical on every seed";
-    } else if (stats::is_constant(d)) {
-      r.why_not = "the same difference (" + std::string(d.front() > 0 ? "+" : "") +
-                  fmt(d.front()) + ") on every seed: no randomness to test";
-    } else if (r.binary) {
-      r.kind = MetricTest::Kind::kMcNemar;
-      r.p = r.mc.p_value;
-      const double nn = static_cast<double>(r.mc.n);
-      r.seeds80 = stats::seeds_for_power_mcnemar(static_cast<double>(r.mc.b) / nn,
-                                                 static_cast<double>(r.mc.c) / nn, kAlpha, 0.8);
-    } else {
-      r.kind = MetricTest::Kind::kPairedT;
-      r.p = r.t.p_value;
-      r.seeds80 = stats::seeds_for_power_paired_t(r.diff.mean, r.diff.std, kAlpha, 0.8);
-    }
-    out.push_back(std::move(r));
-  }
-  // Holm across the metrics of this comparison that have a test.
-  std::vector<double> p, pw;
-  for (const auto& r : out) {
-    p.push_back(r.p);
-    pw.push_back(r.kind == MetricTest::Kind::kPairedT ? r.w.p_value : std::nan(""));
-  }
-  const auto ph = stats::holm_adjust(p), pwh = stats::holm_adjust(pw);
-  for (std::size_t i = 0; i < out.size(); ++i) {
-    out[i].p_holm = ph[i];
-    out[i].w_holm = pwh[i];
-  }
-  return out;
-}
-
-const char* test_name(const MetricTest& r) {
-  switch (r.kind) {
-    case MetricTest::Kind::kPairedT:
-      return "paired_t";
-    case MetricTest::Kind::kMcNemar:
-      return "mcnemar_exact";
-    case MetricTest::Kind::kNone:
-      break;
-  }
-  return "none";
-}
-
-// ------------------------------------------------------------ summarizing
-
-nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
-
-nlohmann::ordered_json summary_json(const stats::Summary& s) {
+nlohmann::ordered_json plan_json(const Plan& p) {
   nlohmann::ordered_json j;
-  j["n"] = s.n;
-  j["mean"] = num(s.mean);
-  j["std"] = num(s.std);
-  j["ci95"] = {num(s.ci_low), num(s.ci_high)};
-  j["min"] = num(s.min);
-  j["max"] = num(s.max);
+  j["format"] = "amflow comparison";
+  j["format_version"] = 1;
+  j["amflow"] = p.build;
+  j["pipeline"] = p.pipeline;
+  j["name"] = p.name;
+  j["sets"] = p.sets;
+  j["variants"] = nlohmann::json::array();
+  for (std::size_t v = 0; v < p.variants.size(); ++v)
+    j["variants"].push_back({{"name", p.variants[v].name},
+                             {"pipeline_variant", p.variants[v].pipeline_variant},
+                             {"sets", p.variants[v].sets},
+                             {"resolved", p.digests[v]}});
+  j["first_seed"] = p.seed0;
+  j["seeds"] = p.nseeds;
   return j;
 }
 
-/// A 0/1 metric (not the engine's) is reported as a rate too.
-bool is_rate(const std::string& key, const std::vector<double>& v) {
-  return stats::is_binary(v) && key.rfind("engine.", 0) != 0;
+void write_plan(const Plan& p) {
+  const fs::path tmp = p.dir / ".plan.json.tmp";
+  std::ofstream(tmp) << plan_json(p).dump(2) << "\n";
+  fs::rename(tmp, cmp::plan_file(p.dir));
 }
 
-std::size_t ones_of(const std::vector<double>& v) {
-  std::size_t k = 0;
-  for (double x : v) k += x == 1.0;
-  return k;
-}
-
-/// One variant's entry of compare.json: its overrides, runs and metrics.
-nlohmann::ordered_json variant_json(const Plan& plan, const Metrics& m, std::size_t v) {
-  nlohmann::ordered_json vj;
-  vj["name"] = plan.variants[v].name;
-  vj["overrides"] = plan.variants[v].from_pipeline ? nlohmann::json("pipeline variant")
-                                                   : nlohmann::json(plan.variants[v].sets);
-  vj["runs"] = nlohmann::json::array();
-  for (std::size_t i = 0; i < plan.jobs.size(); ++i) {
-    const auto& j = plan.jobs[i];
-    if (j.variant == v)
-      vj["runs"].push_back({{"seed", j.seed},
-                            {"exit_status", j.status},
-                            {"dir", fs::relative(j.dir, plan.dir).string()},
-                            {"metrics_json", static_cast<bool>(m.wrote[i])},
-                            {"failed", j.status != 0 || !m.wrote[i]}});
+/// Reads plan.json. @throws ConfigurationError naming the file and key
+Plan read_plan(const fs::path& dir) {
+  const fs::path file = cmp::plan_file(dir);
+  const Loc at = cli_loc(file.string());
+  nlohmann::json j;
+  try {
+    std::ifstream f(file);
+    j = nlohmann::json::parse(f);
+  } catch (const nlohmann::json::exception& e) {
+    throw ConfigurationError(at, "", std::string("not a comparison's plan: ") + e.what());
   }
-  nlohmann::ordered_json mj;
-  for (const auto& k : m.order) {
-    const auto& values = m.values[v].at(k);
-    auto sj = summary_json(stats::summarize(values));
-    nlohmann::json vals = nlohmann::json::array();
-    for (double x : values) vals.push_back(num(x));
-    sj["values"] = vals;
-    if (is_rate(k, values)) {
-      const std::size_t n = stats::summarize(values).n, ones = ones_of(values);
-      double lo, hi;
-      stats::wilson_interval(ones, n, &lo, &hi);
-      sj["rate"] = {{"k", ones}, {"n", n}, {"wilson95", {lo, hi}}};
-      if (m.binary_task.count(k)) sj["failed_runs_counted_as_0"] = true;
+  if (!j.is_object() || j.value("format", "") != "amflow comparison")
+    throw ConfigurationError(at, "format", "not a comparison's plan (no format: amflow comparison)");
+  if (j.value("format_version", 0) != 1)
+    throw ConfigurationError(at, "format_version",
+                             "format version " + j.value("format_version", nlohmann::json()).dump() +
+                                 "; this amflow reads version 1");
+  Plan p;
+  p.dir = dir;
+  try {
+    p.build = j.at("amflow");
+    p.pipeline = j.at("pipeline").get<std::string>();
+    p.name = j.at("name").get<std::string>();
+    p.sets = j.at("sets").get<std::vector<std::string>>();
+    for (const auto& v : j.at("variants")) {
+      p.variants.push_back({v.at("name").get<std::string>(),
+                            v.at("pipeline_variant").get<std::string>(),
+                            v.at("sets").get<std::vector<std::string>>()});
+      p.digests.push_back(v.at("resolved").get<std::string>());
     }
-    mj[k] = sj;
+    p.seed0 = j.at("first_seed").get<std::uint64_t>();
+    p.nseeds = j.at("seeds").get<std::size_t>();
+  } catch (const nlohmann::json::exception& e) {
+    throw ConfigurationError(at, "", std::string("incomplete comparison plan: ") + e.what());
   }
-  vj["metrics"] = mj;
-  return vj;
+  return p;
 }
 
-nlohmann::ordered_json metric_test_json(const MetricTest& r) {
-  auto sj = summary_json(r.diff);  // of variant - baseline
-  sj["t"] = num(r.kind == MetricTest::Kind::kPairedT ? r.t.t : std::nan(""));
-  sj["p_value"] = num(r.p);  // of the test in "test"; null when there is none
-  sj["test"] = test_name(r);
-  if (r.kind == MetricTest::Kind::kNone) sj["no_test"] = r.why_not;
-  sj["p_holm"] = num(r.p_holm);
-  sj["significant"] = std::isfinite(r.p_holm) && r.p_holm < kAlpha;
-  sj["bootstrap95"] = {num(r.boot.low), num(r.boot.high)};
-  sj["bootstrap"] = {{"method", "percentile"},
-                     {"resamples", stats::kBootstrapResamples},
-                     {"seed", stats::kBootstrapSeed}};
-  if (r.kind == MetricTest::Kind::kPairedT)
-    sj["paired_t"] = {{"t", num(r.t.t)}, {"dof", r.t.dof}, {"p_value", num(r.t.p_value)}};
-  if (r.kind == MetricTest::Kind::kPairedT)
-    sj["wilcoxon"] = {{"n", r.w.n},
-                      {"zeros_dropped", r.w.zeros},
-                      {"w_plus", r.w.w_plus},
-                      {"w_minus", r.w.w_minus},
-                      {"statistic", r.w.statistic},
-                      {"method", r.w.exact ? "exact" : "normal (tie and continuity corrected)"},
-                      {"z", num(r.w.z)},
-                      {"p_value", num(r.w.p_value)},
-                      {"p_holm", num(r.w_holm)}};
-  if (r.binary)
-    sj["mcnemar"] = {{"n", r.mc.n},
-                     {"baseline_only", r.mc.b},
-                     {"variant_only", r.mc.c},
-                     {"p_value", num(r.kind == MetricTest::Kind::kMcNemar ? r.mc.p_value
-                                                                          : std::nan(""))}};
-  sj["seeds_for_80_power"] = num(r.seeds80);
-  return sj;
+bool same_variants(const std::vector<CompareVariant>& a, const std::vector<CompareVariant>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i].name != b[i].name || a[i].pipeline_variant != b[i].pipeline_variant ||
+        a[i].sets != b[i].sets)
+      return false;
+  return true;
 }
 
-nlohmann::ordered_json failed_runs_json(const Plan& plan, const Metrics& m) {
-  auto out = nlohmann::ordered_json::array();
-  for (std::size_t i : m.failed) {
-    const auto& j = plan.jobs[i];
-    out.push_back({{"variant", plan.variants[j.variant].name},
-                   {"seed", j.seed},
-                   {"exit_status", j.status},
-                   {"metrics_json", static_cast<bool>(m.wrote[i])},
-                   {"output", fs::relative(j.dir / "output.txt", plan.dir).string()},
-                   {"output_tail", output_tail(j.dir / "output.txt")}});
-  }
-  return out;
+std::string variant_names(const std::vector<CompareVariant>& v) {
+  std::vector<std::string> n;
+  for (const auto& x : v) n.push_back(x.name);
+  return join(n);
 }
 
-/// compare.json: per-variant summaries, the failed runs, and the paired
-/// tests against the first variant (the baseline).
-nlohmann::ordered_json comparison_json(const Plan& plan, const Metrics& m,
-                                       const std::vector<std::vector<MetricTest>>& tests) {
-  nlohmann::ordered_json out;
-  out["pipeline"] = plan.base.file.string();
-  out["name"] = plan.base.name;
-  out["seeds"] = nlohmann::json::array();
-  for (std::size_t s = 0; s < plan.nseeds; ++s) out["seeds"].push_back(plan.seed0 + s);
-  out["variants"] = nlohmann::json::array();
-  for (std::size_t v = 0; v < plan.variants.size(); ++v)
-    out["variants"].push_back(variant_json(plan, m, v));
-  out["failed_runs"] = failed_runs_json(plan, m);
-  out["statistics"] = {
-      {"alpha", kAlpha},
-      {"binary", "exact McNemar: p = min(1, 2 P(X <= min(b, c))), X ~ Bin(b + c, 1/2)"},
-      {"continuous", "paired t-test; Wilcoxon signed-rank alongside"},
-      {"multiple_comparisons", "Holm across the tested metrics of each paired comparison"},
-      {"power", "80% power, two-sided alpha 0.05: paired t n = ((z_.975 + z_.8) sd/mean)^2 + "
-                "z_.975^2/2; McNemar (Connor 1987) n = (z_.975 sqrt(psi) + z_.8 sqrt(psi - "
-                "delta^2))^2 / delta^2"},
-      {"docs", "docs/controllers.md#statistics"}};
-  out["paired"] = nlohmann::json::array();
-  for (std::size_t v = 1; v < plan.variants.size(); ++v) {
-    nlohmann::ordered_json pj;
-    pj["baseline"] = plan.variants[0].name;
-    pj["variant"] = plan.variants[v].name;
-    nlohmann::ordered_json mj;
-    for (const auto& r : tests[v - 1]) mj[r.key] = metric_test_json(r);
-    pj["metrics"] = mj;
-    out["paired"].push_back(pj);
-  }
-  return out;
+bool asks_for_variants(const CompareOptions& o) {
+  return !o.only.empty() || !o.adhoc.empty() || !o.grid.empty();
 }
 
-/// A variant's cell: k/n [Wilson] for a 0/1 task metric, else mean ± sd.
-std::string value_cell(const std::string& k, const std::vector<double>& values) {
-  const auto s = stats::summarize(values);
-  std::ostringstream c;
-  if (is_rate(k, values)) {
-    double lo, hi;
-    stats::wilson_interval(ones_of(values), s.n, &lo, &hi);
-    c << ones_of(values) << "/" << s.n << " [" << fmt(lo, 2) << ", " << fmt(hi, 2) << "]";
+/// A new comparison: everything validated before the folder is made.
+Plan plan_new(const CompareOptions& opts) {
+  Plan p;
+  const PipelineConfig base = load_pipeline(opts.pipeline, LoadOptions{opts.sets, "", std::nullopt});
+  p.pipeline = opts.pipeline.string();
+  p.name = base.name;
+  p.sets = opts.sets;
+  p.variants = select_variants(opts, base);
+  const int seeds = opts.seeds.value_or(10);
+  if (seeds < 1) throw ConfigurationError(cli_loc("--seeds"), "", "need at least one seed");
+  p.seed0 = opts.first_seed.value_or(base.clock.seed);
+  p.nseeds = static_cast<std::size_t>(seeds);
+  p.digests = resolve_variants(p.pipeline, p.sets, p.variants, p.seed0, opts);
+  p.build = current_build();
+  if (!opts.dir.empty()) {
+    p.dir = opts.dir;
   } else {
-    c << fmt(s.mean) << " ± " << fmt(s.std, 2);
+    p.dir = opts.out_root / p.name / ("compare-" + stamp_now());
+    for (int i = 2; fs::exists(p.dir); ++i)
+      p.dir = opts.out_root / p.name / ("compare-" + stamp_now() + "-" + std::to_string(i));
   }
-  return c.str();
+  if (fs::exists(p.dir) && !fs::is_empty(p.dir))
+    throw ConfigurationError(cli_loc(p.dir.string()), "",
+                             "the folder exists, is not empty and holds no plan.json: not a "
+                             "comparison of amflow's; name an empty or new folder");
+  return p;
 }
 
-std::string signed_fmt(double v) { return (v > 0 ? "+" : "") + fmt(v); }
-
-/// compare.md: the table of every variant's metrics, one results table per
-/// variant against the baseline, and the failed runs.
-std::string comparison_markdown(const Plan& plan, const Metrics& m,
-                                const std::vector<std::vector<MetricTest>>& tests) {
-  const auto& variants = plan.variants;
-  const std::size_t nseeds = plan.nseeds;
-  std::ostringstream md;
-  md << "# Comparison: " << plan.base.name << "\n\n"
-     << "Pipeline `" << plan.base.file.string() << "`, " << variants.size() << " variants x "
-     << nseeds << " paired seeds (" << plan.seed0 << " to " << plan.seed0 + nseeds - 1 << "), "
-     << m.failed.size() << " failed runs.\n\n";
-  md << "| metric |";
-  for (const auto& v : variants) md << " " << v.name << " |";
-  md << "\n| --- |";
-  for (std::size_t v = 0; v < variants.size(); ++v) md << " --- |";
-  md << "\n";
-  for (const auto& k : m.order) {
-    md << "| " << k << " |";
-    for (std::size_t v = 0; v < variants.size(); ++v) {
-      const auto& values = m.values[v].at(k);
-      const auto s = stats::summarize(values);
-      if (is_rate(k, values))
-        md << " " << value_cell(k, values) << " |";
-      else
-        md << " " << fmt(s.mean) << " ± " << fmt(s.std, 2) << " [" << fmt(s.ci_low) << ", "
-           << fmt(s.ci_high) << "] |";
-    }
-    md << "\n";
+/// An existing comparison: its plan, checked against this build, the
+/// pipeline as it resolves now, and what the command line asks for.
+Plan plan_resume(const CompareOptions& opts, const fs::path& dir, bool pipeline_given) {
+  Plan p = read_plan(dir);
+  const std::string where = cmp::plan_file(dir).string();
+  const auto now = current_build();
+  auto started_by = p.build;
+  started_by.erase("later_builds");
+  const bool same_build = nlohmann::json(now) == nlohmann::json(started_by);
+  if (!same_build && !opts.allow_other_build)
+    throw ConfigurationError(
+        cli_loc(where), "amflow",
+        "the comparison was started by " + build_text(started_by) + "; this is " + build_text(now) +
+            ": runs of two builds are not merged. Start a new folder, or pass "
+            "--allow-other-build to add this build's runs (each run's provenance is kept)");
+  if (pipeline_given) {
+    if (fs::weakly_canonical(opts.pipeline) != fs::weakly_canonical(p.pipeline))
+      throw ConfigurationError(cli_loc(where), "pipeline",
+                               "the folder compares " + p.pipeline + ", not " +
+                                   opts.pipeline.string() + "; name another folder");
+  } else if (asks_for_variants(opts) || !opts.sets.empty()) {
+    throw ConfigurationError(cli_loc(dir.string()), "",
+                             "the folder's plan.json fixes the variants and overrides; resume "
+                             "without --variants, --variant, --grid or --set (or give the "
+                             "pipeline and --dir to check them)");
   }
-  md << "\nCells: mean ± sample std [95% t confidence interval of the mean]; for 0/1 task "
-        "metrics, successes/runs [95% Wilson interval]";
-  if (!m.binary_task.empty()) md << ", a failed run counting as a failure";
-  md << ".\n";
-  for (std::size_t v = 1; v < variants.size(); ++v) {
-    const auto& a = variants[0].name;
-    const auto& b = variants[v].name;
-    md << "\n## " << b << " − " << a << " (paired by seed)\n\n"
-       << "| metric | " << a << " | " << b << " | " << b << " − " << a
-       << " [95% bootstrap CI] | test | p | Holm p | Wilcoxon p | seeds for 80% power |\n"
-       << "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
-    for (const auto& r : tests[v - 1]) {
-      md << "| " << r.key << " | " << value_cell(r.key, m.values[0].at(r.key)) << " | "
-         << value_cell(r.key, m.values[v].at(r.key)) << " | " << signed_fmt(r.diff.mean);
-      if (r.n >= 2) md << " [" << fmt(r.boot.low) << ", " << fmt(r.boot.high) << "]";
-      md << " | ";
-      switch (r.kind) {
-        case MetricTest::Kind::kNone:
-          md << r.why_not << " | — | — | — | n/a |\n";
-          continue;
-        case MetricTest::Kind::kPairedT:
-          md << "paired t, t(" << r.t.dof << ") = " << fmt(r.t.t, 3);
-          break;
-        case MetricTest::Kind::kMcNemar:
-          md << "exact McNemar, " << r.mc.b << " vs " << r.mc.c << " discordant";
-          break;
-      }
-      md << " | " << fmt(r.p, 3) << " | " << fmt(r.p_holm, 3) << (r.p_holm < kAlpha ? " *" : "")
-         << " | ";
-      if (r.kind == MetricTest::Kind::kPairedT)
-        md << fmt(r.w.p_value, 3) << " (" << (r.w.exact ? "exact" : "normal approx.") << ")";
-      else
-        md << "—";
-      md << " | " << (std::isfinite(r.seeds80) ? fmt(r.seeds80, 6) : "n/a") << " |\n";
-    }
-    md << "\nDifferences are " << b << " minus " << a
-       << " on the same seed, mean over the seeds [95% percentile bootstrap interval, "
-       << stats::kBootstrapResamples << " resamples, seed " << stats::kBootstrapSeed
-       << "]. Test: exact McNemar for 0/1 metrics (discordant seeds: " << a << " only vs " << b
-       << " only), the paired t-test otherwise, with the Wilcoxon signed-rank test alongside "
-          "(no normality assumed). p is two-sided; Holm p is adjusted across the tested metrics "
-          "of this table; `*`: Holm p < 0.05. Seeds for 80% power: the paired seeds a new "
-          "comparison needs to detect this difference at two-sided α = 0.05 "
-          "(docs/controllers.md, Statistics).\n";
+  if (pipeline_given) {
+    const PipelineConfig base =
+        load_pipeline(opts.pipeline, LoadOptions{opts.sets, "", std::nullopt});
+    const auto asked = select_variants(opts, base);
+    if (!same_variants(asked, p.variants) || opts.sets != p.sets)
+      throw ConfigurationError(cli_loc(where), "variants",
+                               "the folder compares " + variant_names(p.variants) +
+                                   (p.sets.empty() ? "" : " with --set " + join(p.sets)) +
+                                   "; this command asks for " + variant_names(asked) +
+                                   (opts.sets.empty() ? "" : " with --set " + join(opts.sets)) +
+                                   ": name another folder for another comparison");
   }
-  if (!m.failed.empty()) {
-    md << "\n## Failed runs\n\n";
-    if (!m.binary_task.empty()) {
-      md << "Counted as failures (0) in";
-      for (const auto& k : m.binary_task) md << " `" << k << "`";
-      md << "; missing in the other metrics.\n\n";
-    }
-    for (std::size_t i : m.failed) {
-      const auto& j = plan.jobs[i];
-      md << "- `" << variants[j.variant].name << "` seed " << j.seed << ": exit status "
-         << j.status << (m.wrote[i] ? "" : ", no metrics.json") << " (`"
-         << fs::relative(j.dir / "output.txt", plan.dir).string() << "`)";
-      const auto tail = output_tail(j.dir / "output.txt");
-      if (tail.empty()) {
-        md << ", no output\n";
-      } else {
-        md << ", last lines:\n\n  ```\n";
-        for (const auto& l : tail) md << "  " << l << "\n";
-        md << "  ```\n";
-      }
-    }
+  if (opts.first_seed && *opts.first_seed != p.seed0)
+    throw ConfigurationError(cli_loc("--seed"), "",
+                             "the comparison starts at seed " + std::to_string(p.seed0) +
+                                 "; its seeds can grow (--seeds), not move");
+  if (opts.seeds) {
+    if (*opts.seeds < static_cast<int>(p.nseeds))
+      throw ConfigurationError(cli_loc("--seeds"), "",
+                               "the comparison has " + std::to_string(p.nseeds) +
+                                   " seeds; --seeds " + std::to_string(*opts.seeds) +
+                                   " would drop runs (a comparison only grows)");
+    p.nseeds = static_cast<std::size_t>(*opts.seeds);
   }
-  return md.str();
+  const auto digests = resolve_variants(p.pipeline, p.sets, p.variants, p.seed0, opts);
+  for (std::size_t v = 0; v < p.variants.size(); ++v)
+    if (digests[v] != p.digests[v])
+      throw ConfigurationError(
+          cli_loc(where), "variants",
+          "variant '" + p.variants[v].name + "' of " + p.pipeline +
+              " resolves differently from when the comparison started (the pipeline, a file it "
+              "includes, or a plugin's parameters changed): its new runs would not be the same "
+              "experiment; start a new folder");
+  if (!same_build) {  // --allow-other-build: the plan lists every build that added runs
+    auto& others = p.build["later_builds"];
+    bool listed = false;
+    for (const auto& b : others) listed = listed || nlohmann::json(b) == nlohmann::json(now);
+    if (!listed) others.push_back(now);
+  }
+  return p;
 }
+
+/// Holds the folder's lock for the comparison's lifetime.
+class FolderLock {
+ public:
+  explicit FolderLock(const fs::path& dir) {
+    fd_ = ::open((dir / ".lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0 || flock(fd_, LOCK_EX | LOCK_NB) != 0)
+      throw ConfigurationError(cli_loc(dir.string()), "",
+                               "another amflow compare is running on this folder");
+  }
+  ~FolderLock() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+extern "C" void on_stop_signal(int) { cmp::g_interrupted = true; }
+
+/// SIGINT, SIGTERM and SIGHUP set g_interrupted while it lives (no
+/// SA_RESTART: waits return early).
+class StopSignals {
+ public:
+  StopSignals() {
+    cmp::g_interrupted = false;
+    struct sigaction sa{};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &sa, &old_[i]);
+  }
+  ~StopSignals() {
+    for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &old_[i], nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  static constexpr int kSignals[3] = {SIGINT, SIGTERM, SIGHUP};
+  struct sigaction old_[3];
+};
 
 }  // namespace
 
 int run_compare(const CompareOptions& opts, fs::path* folder) {
-  Plan plan = plan_comparison(opts);  // everything validated before the first run
+  // Resume when pointed at a comparison folder (or --dir holds one).
+  fs::path existing;
+  if (fs::is_directory(opts.pipeline))
+    existing = opts.pipeline;
+  else if (!opts.dir.empty() && fs::exists(cmp::plan_file(opts.dir)))
+    existing = opts.dir;
+  if (!existing.empty() && !fs::exists(cmp::plan_file(existing)))
+    throw ConfigurationError(cli_loc(existing.string()), "",
+                             "not a comparison folder (no plan.json); give a pipeline file to "
+                             "start one");
+  const bool resume = !existing.empty();
+  if (resume && !opts.dir.empty() && fs::is_directory(opts.pipeline))
+    throw ConfigurationError(cli_loc("--dir"), "",
+                             "give either a comparison folder or --dir, not both");
+  Plan plan = resume ? plan_resume(opts, existing, !fs::is_directory(opts.pipeline))
+                     : plan_new(opts);  // everything validated before the first run
+  fs::create_directories(plan.dir);
+  FolderLock lock(plan.dir);
   if (folder) *folder = plan.dir;
-  run_pool(opts, plan.variants, plan.jobs);
-  const Metrics metrics = collect_metrics(plan);
-  std::vector<std::vector<MetricTest>> tests;
-  for (std::size_t v = 1; v < plan.variants.size(); ++v) tests.push_back(test_pair(metrics, v));
-  std::ofstream(plan.dir / "compare.json") << comparison_json(plan, metrics, tests).dump(2)
-                                           << "\n";
-  std::ofstream(plan.dir / "compare.md") << comparison_markdown(plan, metrics, tests);
-  return metrics.failed.empty() ? 0 : 1;
+  write_plan(plan);
+  list_jobs(plan);
+
+  // What is left: runs without a status, and failures on request.
+  std::vector<std::size_t> todo;
+  std::size_t kept_failures = 0;
+  for (std::size_t i = 0; i < plan.jobs.size(); ++i) {
+    Job& j = plan.jobs[i];
+    const bool ended = cmp::read_status(j);
+    const bool failed =
+        ended && (j.status != 0 || !fs::exists(j.dir / "metrics.json"));
+    if (!ended || (failed && opts.rerun_failed)) {
+      std::error_code ec;
+      fs::remove_all(j.dir, ec);  // what an interrupted run left
+      Job fresh;
+      fresh.variant = j.variant;
+      fresh.seed = j.seed;
+      fresh.dir = j.dir;
+      j = fresh;
+      todo.push_back(i);
+    } else if (failed) {
+      ++kept_failures;
+    }
+  }
+  if (opts.progress && resume)
+    std::fprintf(stderr, "%s: %zu of %zu runs done, %zu to run%s\n", plan.dir.c_str(),
+                 plan.jobs.size() - todo.size(), plan.jobs.size(), todo.size(),
+                 kept_failures ? (" (" + std::to_string(kept_failures) +
+                                  " failed runs kept; --rerun-failed runs them again)")
+                                     .c_str()
+                               : "");
+  bool finished = true;
+  if (!todo.empty()) {
+    StopSignals signals;
+    finished = opts.exec.kind == ExecutorOptions::Kind::kSlurm
+                   ? cmp::execute_slurm(opts, plan, todo)
+                   : cmp::execute_local(opts, plan, todo);
+  }
+  if (!finished) {
+    std::size_t done = 0;
+    for (auto& j : plan.jobs) done += cmp::read_status(j);
+    std::fprintf(stderr,
+                 "interrupted: %zu of %zu runs finished and kept; continue with\n"
+                 "  amflow compare %s\n",
+                 done, plan.jobs.size(), plan.dir.c_str());
+    return 130;
+  }
+  for (auto& j : plan.jobs)
+    if (!cmp::read_status(j)) {
+      j.status = -1;
+      j.lost = "no status.json: the run never reported";
+    }
+  return cmp::write_summary(plan) == 0 ? 0 : 1;
 }
 
 }  // namespace amflow
