@@ -9,6 +9,10 @@ set -euo pipefail
 # takes twice as long (docs/benchmarks.md). The serial build, because the
 # engine gives libtorch one thread per node and a threaded BLAS would start
 # its own pool on every core.
+#
+# slurm-wlm (slurmctld, slurmd, slurm-client: sbatch, squeue, scancel,
+# scontrol, sinfo, srun) and munge: the one-node cluster the Slurm executor's
+# tests start and stop (scripts/slurm_cluster.sh, docs/slurm.md).
 
 PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git
@@ -25,6 +29,7 @@ PACKAGES=(
   libhdf5-dev
   python3-matplotlib
   python3-scipy
+  slurm-wlm munge
 )
 
 missing=()
