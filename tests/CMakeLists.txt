@@ -76,3 +76,29 @@ if(AMFLOW_SYSTEM_PYTHON3)
                    $<TARGET_FILE:stats_reference>)
   set_tests_properties(Stats.scipy_reference PROPERTIES SKIP_RETURN_CODE 77)
 endif()
+
+# A real one-node Slurm cluster (scripts/slurm_cluster.sh, docs/slurm.md) for
+# the tests that talk to Slurm: started once before them and stopped after,
+# in its own folder and on its own ports, so other build folders' clusters and
+# ctest -j do not collide with it. Where the daemons cannot run (not root, no
+# passwordless sudo) start and the tests exit 77: skipped.
+set(AMFLOW_SLURM_DIR "${CMAKE_BINARY_DIR}/slurm-cluster")
+add_test(NAME slurm_cluster_start
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm_cluster.sh start ${AMFLOW_SLURM_DIR})
+add_test(NAME slurm_cluster_stop
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm_cluster.sh stop ${AMFLOW_SLURM_DIR})
+set_tests_properties(slurm_cluster_start PROPERTIES FIXTURES_SETUP slurm TIMEOUT 90
+                     SKIP_RETURN_CODE 77 LABELS slurm)
+set_tests_properties(slurm_cluster_stop PROPERTIES FIXTURES_CLEANUP slurm TIMEOUT 90
+                     SKIP_RETURN_CODE 77 LABELS slurm)
+set(slurm_test_env "SLURM_CONF=${AMFLOW_SLURM_DIR}/slurm.conf")
+add_test(NAME Slurm.job_array_smoke
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/slurm_job_array_smoke.sh)
+set_tests_properties(Slurm.job_array_smoke PROPERTIES FIXTURES_REQUIRED slurm TIMEOUT 120
+                     ENVIRONMENT "${slurm_test_env}" SKIP_RETURN_CODE 77 LABELS slurm)
+# 60-95 s: Slurm's time limits are whole minutes, checked every 30 s. Label
+# slow, so that `ctest -LE slow` leaves it out.
+add_test(NAME Slurm.time_limit
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/slurm_time_limit.sh)
+set_tests_properties(Slurm.time_limit PROPERTIES FIXTURES_REQUIRED slurm TIMEOUT 200
+                     ENVIRONMENT "${slurm_test_env}" SKIP_RETURN_CODE 77 LABELS "slurm;slow")
