@@ -38,12 +38,11 @@ std::string format_time(Time t) {
 /// each AMFLOW_DATA_PATH entry, the install prefix's share/amflow (the
 /// prefix derived from the plugin's location, <prefix>/lib/amflow/plugins).
 /// Never the source tree amflow was compiled in.
-std::vector<fs::path> path_candidates(const NodeRuntime& rt, std::string_view param_name,
+std::vector<fs::path> path_candidates(const ResolvedNode& res, std::string_view param_name,
                                       const fs::path& p) {
   std::vector<fs::path> candidates;
-  const auto lit = rt.res->param_locs.find(param_name);
-  if (lit != rt.res->param_locs.end() && lit->second.file &&
-      lit->second.file->rfind("--set", 0) != 0)
+  const auto lit = res.param_locs.find(param_name);
+  if (lit != res.param_locs.end() && lit->second.file && lit->second.file->rfind("--set", 0) != 0)
     candidates.push_back(fs::path(*lit->second.file).parent_path() / p);
   else
     candidates.push_back(fs::current_path() / p);
@@ -53,7 +52,8 @@ std::vector<fs::path> path_candidates(const NodeRuntime& rt, std::string_view pa
     while (std::getline(ss, part, ':'))
       if (!part.empty()) candidates.push_back(fs::path(part) / p);
   }
-  const fs::path prefix = rt.plugin->path.parent_path().parent_path().parent_path().parent_path();
+  const fs::path prefix =
+      res.type->plugin->path.parent_path().parent_path().parent_path().parent_path();
   candidates.push_back(prefix / "share" / "amflow" / p);
   return candidates;
 }
@@ -129,18 +129,23 @@ void NodeContext::set_metric(std::string_view key, double value) {
   rt_.metrics[std::string(key)] = value;
 }
 
+std::string resolve_param_path(const ResolvedNode& node, std::string_view param_name,
+                               const std::string& value) {
+  const fs::path p = value;
+  if (p.empty() || p.is_absolute()) return p.string();
+  const std::vector<fs::path> candidates = path_candidates(node, param_name, p);
+  for (const auto& c : candidates)
+    if (fs::exists(c)) return c.lexically_normal().string();
+  return candidates.front().lexically_normal().string();
+}
+
 std::string NodeContext::resolve_path(std::string_view param_name) const {
   const auto& v = param_value(param_name);
   const auto* s = std::get_if<std::string>(&v);
   if (!s)
     throw ConfigError(std::string(param_name),
                       "parameter '" + std::string(param_name) + "' is not a path");
-  const fs::path p = *s;
-  if (p.empty() || p.is_absolute()) return p.string();
-  const std::vector<fs::path> candidates = path_candidates(rt_, param_name, p);
-  for (const auto& c : candidates)
-    if (fs::exists(c)) return c.lexically_normal().string();
-  return candidates.front().lexically_normal().string();
+  return resolve_param_path(*rt_.res, param_name, *s);
 }
 
 }  // namespace amflow

@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "amflow/framework/pipeline.hpp"
@@ -91,6 +92,15 @@ struct PrepareOptions {
 std::unique_ptr<PreparedPipeline> prepare_pipeline(const std::filesystem::path& file,
                                                    const LoadOptions& opts,
                                                    const PrepareOptions& popts = {});
+
+/// Where a node finds the file that its string parameter `param_name` (of
+/// value `value`) names: what Context::resolve_path returns. Absolute paths
+/// as they are; relative ones against the folder of the file that set the
+/// parameter (the working directory for --set), then each AMFLOW_DATA_PATH
+/// entry, then the install prefix's share/amflow; the first that exists, else
+/// the first candidate.
+std::string resolve_param_path(const ResolvedNode& node, std::string_view param_name,
+                               const std::string& value);
 
 /// Validates one parameter value against its declaration (exposed for tests).
 ParamValue convert_param(const ParamSpec& spec, const YNode& value, const std::string& key_path);
