@@ -42,6 +42,7 @@ find_package(Boost 1.74 REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of plugins and checkpoints
 find_package(Threads REQUIRED)
 if(AMFLOW_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -1,5 +1,23 @@
 # The engine: pipelines, plugin loading, executors, run records.
 
+# The build's identity (version, commit, dirty flag, compiler, build type),
+# written at build time, not configure time: a commit or an edit since the
+# last cmake run is seen. The file is rewritten only when its text changes.
+find_package(Git QUIET)
+set(AMFLOW_BUILD_INFO_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/build_info.cpp)
+add_custom_target(amflow_build_info
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DOUTPUT=${AMFLOW_BUILD_INFO_CPP}
+    -DTEMPLATE=${PROJECT_SOURCE_DIR}/cmake/build_info.cpp.in
+    -DVERSION=${amflow_VERSION}
+    "-DCOMPILER=${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+    -DBUILD_TYPE=$<CONFIG>
+    -DGIT_EXECUTABLE=${GIT_EXECUTABLE}
+    -P ${PROJECT_SOURCE_DIR}/cmake/amflow_build_info.cmake
+  BYPRODUCTS ${AMFLOW_BUILD_INFO_CPP}
+  VERBATIM)
+
 add_library(amflow_framework STATIC
   src/diagnostics.cpp
   src/yaml_tree.cpp
@@ -22,12 +40,16 @@ add_library(amflow_framework STATIC
   src/run_dir.cpp
   src/stats.cpp
   src/compare.cpp
-  src/commands.cpp)
+  src/commands.cpp
+  src/provenance.cpp
+  ${AMFLOW_BUILD_INFO_CPP})
+add_dependencies(amflow_framework amflow_build_info)
 add_library(amflow::framework ALIAS amflow_framework)
 target_include_directories(amflow_framework PUBLIC include)
 target_link_libraries(amflow_framework
   PUBLIC amflow::sdk yaml-cpp Threads::Threads
-  PRIVATE Boost::headers SQLite::SQLite3 nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+    nlohmann_json::nlohmann_json  # provenance.hpp returns nlohmann::ordered_json
+  PRIVATE Boost::headers SQLite::SQLite3 OpenSSL::Crypto ${CMAKE_DL_LIBS})
 # No build or source folder is compiled in: plugins and data are found
 # relative to the executable (<exe>/../lib/amflow/plugins, <exe>/../share/amflow),
 # and the build tree mirrors that layout.

@@ -15,6 +15,7 @@ PACKAGES=(
   libeigen3-dev libyaml-cpp-dev libboost-dev libboost-filesystem-dev
   libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   libsqlite3-dev sqlite3
+  libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libmujoco-dev libosmesa6-dev
   libpcl-dev

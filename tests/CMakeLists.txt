@@ -16,6 +16,7 @@ set(test_defs
   AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}"
   AMFLOW_TEST_PIPELINE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/pipelines"
   AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  AMFLOW_PROJECT_VERSION="${amflow_VERSION}"
   AMFLOW_EXE="$<TARGET_FILE:amflow>"
   AMFLOW_FAKE_RUN="${CMAKE_CURRENT_SOURCE_DIR}/scripts/fake_amflow_run.sh")
 
@@ -27,6 +28,7 @@ add_executable(test_engine
   test_sdk.cpp
   test_cli.cpp
   test_compare.cpp
+  test_provenance.cpp
   test_shipped_pipelines.cpp
   test_wiring.cpp)
 if(TARGET amflow_policy_diffusion)
@@ -48,6 +50,15 @@ gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 60)
 add_executable(sdk_abi_check sdk_abi_check.cpp)
 target_include_directories(sdk_abi_check PRIVATE ${PROJECT_SOURCE_DIR}/sdk/include)
 add_test(NAME sdk_abi_record COMMAND sdk_abi_check ${PROJECT_SOURCE_DIR})
+
+# The build-identity script (cmake/amflow_build_info.cmake): the commit of a
+# checkout, "unknown" outside one, and no rewrite when nothing changed.
+find_package(Git QUIET)
+add_test(NAME build_info_script
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/build-info-test
+    -DGIT_EXECUTABLE=${GIT_EXECUTABLE}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/build_info_script.cmake)
 
 # The out-of-tree plugin example, built against a temporary install of amflow.
 add_test(NAME example_thirdparty_plugin

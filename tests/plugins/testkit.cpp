@@ -325,15 +325,18 @@ class ConfigFail final : public Node {
 };
 
 /// Reports where Context::resolve_path finds its `file` parameter, as its
-/// configure error (for the path resolution tests).
+/// configure error (for the path resolution tests); with `fail: false` it
+/// only names a file (for the provenance tests).
 class PathProbe final : public Node {
  public:
   static void describe(NodeSpec& s) {
     s.doc("Fails configure() with the resolved path of `file`.").default_rate(1);
     s.param("file", "", "a relative path");
+    s.param("fail", true, "fail configure() with the resolved path (false: do nothing)");
   }
   void configure() override {
-    throw ConfigError("file", "resolved to '" + context().resolve_path("file") + "'");
+    if (param<bool>("fail"))
+      throw ConfigError("file", "resolved to '" + context().resolve_path("file") + "'");
   }
   void step(Time) override {}
 };
