@@ -2,6 +2,7 @@
 // parsing against fixtures, the build's commit against git, and what
 // `amflow run` writes (provenance.json and run.db's provenance table).
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <array>
 #include <cstdio>
@@ -166,6 +167,12 @@ TEST(Provenance, BuildInfoIsTheSourceTreesHead) {
   }
   EXPECT_EQ(b.commit, head) << "built from another commit: rebuild";
   EXPECT_TRUE(b.dirty.has_value());
+  // `amflow --version` says the same.
+  const std::string v = shell(AMFLOW_EXE " --version");
+  EXPECT_TRUE(
+      std::regex_search(v, std::regex("^amflow " + b.version + " \\(commit " + head.substr(0, 12) +
+                                      (*b.dirty ? ", dirty" : "") + "\\)\n")))
+      << v;
 }
 
 TEST(Provenance, VersionLineSaysUnknownOutsideAGitCheckout) {
@@ -212,6 +219,120 @@ TEST(Provenance, FlattenGivesDottedKeysAndSpaceSeparatedLists) {
                                            {"cpu.vector_extensions", "avx fma"},
                                            {"files.policy.checkpoint.sha256", "00ff"}};
   EXPECT_EQ(flatten_provenance(j), want);
+}
+
+namespace {
+
+std::map<std::string, std::optional<std::string>> provenance_table(const fs::path& db_file) {
+  sqlite3* db = nullptr;
+  EXPECT_EQ(sqlite3_open_v2(db_file.c_str(), &db, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  sqlite3_stmt* s = nullptr;
+  EXPECT_EQ(sqlite3_prepare_v2(db, "SELECT key, value FROM provenance", -1, &s, nullptr), SQLITE_OK)
+      << sqlite3_errmsg(db);
+  std::map<std::string, std::optional<std::string>> out;
+  while (s && sqlite3_step(s) == SQLITE_ROW) {
+    const auto* k = reinterpret_cast<const char*>(sqlite3_column_text(s, 0));
+    const auto* v = reinterpret_cast<const char*>(sqlite3_column_text(s, 1));
+    out[k] = v ? std::optional<std::string>(v) : std::nullopt;
+  }
+  sqlite3_finalize(s);
+  sqlite3_close(db);
+  return out;
+}
+
+int run_amflow(const std::string& args, std::string* output) {
+  int st = 0;
+  *output =
+      shell("AMFLOW_PLUGIN_PATH=" AMFLOW_TEST_PLUGIN_DIR " " AMFLOW_EXE " " + args + " 2>&1", &st);
+  return st;
+}
+
+}  // namespace
+
+TEST(Provenance, RunWritesProvenanceJsonAndTheRunDbTable) {
+  const auto dir = test::temp_dir("run");
+  test::write_file(dir / "weights.bin", "not really a checkpoint\n");
+  fs::create_directories(dir / "a_folder");
+  const auto pipeline = test::write_file(dir / "pipeline.yaml", R"(amflow: 2
+name: provenance
+plugins: [testkit]
+clock: { duration: 0.5 }
+nodes:
+  src: { type: counter, rate: 10 }
+  dst: { type: sink, rate: 10, inputs: { in: src.out } }
+  probe: { type: path_probe, params: { file: weights.bin, fail: false } }
+  folder: { type: path_probe, params: { file: a_folder, fail: false } }
+  missing: { type: path_probe, params: { file: missing.bin, fail: false } }
+)");
+  std::string out;
+  ASSERT_EQ(run_amflow("run " + pipeline.string() + " -q --run-dir " + (dir / "r").string(), &out),
+            0)
+      << out;
+  const auto j = read_provenance(dir / "r");
+  ASSERT_TRUE(j.has_value());
+  // The top-level keys in their fixed order.
+  std::vector<std::string> keys;
+  for (const auto& [k, v] : j->items()) keys.push_back(k);
+  EXPECT_EQ(keys, (std::vector<std::string>{"amflow", "plugins", "files", "cpu", "blas", "host"}));
+
+  // Only the plugin the run loaded, hashed as sha256sum hashes it.
+  const fs::path so = fs::canonical(fs::path(AMFLOW_TEST_PLUGIN_DIR) / "amflow_testkit.so");
+  ASSERT_EQ(j->at("plugins").size(), 1u) << j->at("plugins").dump(2);
+  const auto& tk = j->at("plugins").at("testkit");
+  EXPECT_EQ(tk.at("version"), "1.0.0");
+  EXPECT_EQ(tk.at("path"), so.string());
+  EXPECT_EQ(tk.at("size"), fs::file_size(so));
+  EXPECT_EQ(tk.at("sha256"), sha256sum(so));
+
+  // The parameter naming a regular file, and none for a folder or a missing file.
+  ASSERT_EQ(j->at("files").size(), 1u) << j->at("files").dump(2);
+  const auto& wf = j->at("files").at("probe").at("file");
+  EXPECT_EQ(wf.at("path"), (dir / "weights.bin").string());
+  EXPECT_EQ(wf.at("sha256"), sha256sum(dir / "weights.bin"));
+  EXPECT_EQ(wf.at("size"), 24);
+
+  EXPECT_EQ(j->at("amflow").at("commit"), build_info().commit);
+  EXPECT_EQ(j->at("cpu").at("logical_cpus"), detect_cpu().logical_cpus);
+  // testkit brings no BLAS.
+  EXPECT_EQ(j->at("blas").at("library"), "none loaded");
+
+  // run.db holds the same values under dotted keys.
+  const auto table = provenance_table(dir / "r" / "run.db");
+  EXPECT_EQ(table.at("plugins.testkit.sha256"), sha256sum(so));
+  EXPECT_EQ(table.at("files.probe.file.sha256"), sha256sum(dir / "weights.bin"));
+  EXPECT_EQ(table.at("amflow.commit"), build_info().commit);
+  std::string ext;
+  for (const auto& e : detect_cpu().vector_extensions) ext += (ext.empty() ? "" : " ") + e;
+  EXPECT_EQ(table.at("cpu.vector_extensions"), ext);
+  EXPECT_EQ(table.at("blas.library"), "none loaded");
+  const auto rows = flatten_provenance(*j);
+  EXPECT_EQ(table.size(), rows.size());
+  for (const auto& [k, v] : rows) EXPECT_EQ(table.at(k), v) << k;
+
+  // No time in it: a second run of the same build gives the same bytes.
+  ASSERT_EQ(run_amflow("run " + pipeline.string() + " -q --run-dir " + (dir / "r2").string(), &out),
+            0)
+      << out;
+  EXPECT_EQ(*read_provenance(dir / "r2"), *j);
+}
+
+TEST(Provenance, ARunThatFailsToConfigureStillHasItsProvenance) {
+  const auto dir = test::temp_dir("run");
+  test::write_file(dir / "weights.bin", "x");
+  const auto pipeline = test::write_file(dir / "pipeline.yaml", R"(amflow: 2
+name: provenance_fault
+plugins: [testkit]
+nodes:
+  probe: { type: path_probe, params: { file: weights.bin } }
+)");
+  std::string out;
+  EXPECT_NE(run_amflow("run " + pipeline.string() + " -q --run-dir " + (dir / "r").string(), &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("resolved to"), std::string::npos) << out;
+  const auto j = read_provenance(dir / "r");
+  ASSERT_TRUE(j.has_value());
+  EXPECT_EQ(j->at("files").at("probe").at("file").at("sha256"), sha256sum(dir / "weights.bin"));
 }
 
 TEST(Provenance, ReadProvenanceOfAFolderWithoutOneIsEmptyAndOfBadJsonThrows) {

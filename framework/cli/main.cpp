@@ -23,6 +23,7 @@
 #include "amflow/framework/graph.hpp"
 #include "amflow/framework/pipeline.hpp"
 #include "amflow/framework/plugin_registry.hpp"
+#include "amflow/framework/provenance.hpp"
 #include "amflow/framework/recorder.hpp"
 #include "amflow/framework/run_dir.hpp"
 #include "amflow/version.hpp"
@@ -211,15 +212,25 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
     };
   }
   dir.write_pipeline(l->graph);
-  dir.log_line("amflow " AMFLOW_SDK_VERSION ": running '" + l->cfg.name + "' from " +
-               l->cfg.file.string() + (l->cfg.variant.empty() ? "" : " variant " + l->cfg.variant) +
-               ", seed " + std::to_string(l->cfg.clock.seed) + ", " + to_string(l->cfg.clock.mode) +
-               " mode, " + std::to_string(l->cfg.clock.duration) + " s");
+  // Provenance before anything runs, so that a run that faults (or a node
+  // that throws while it is built) still says what produced it.
+  Provenance prov = collect_provenance(l->graph, *l->registry);
+  dir.write_provenance(prov);
+  dir.log_line(version_line() + ": running '" + l->cfg.name + "' from " + l->cfg.file.string() +
+               (l->cfg.variant.empty() ? "" : " variant " + l->cfg.variant) + ", seed " +
+               std::to_string(l->cfg.clock.seed) + ", " + to_string(l->cfg.clock.mode) + " mode, " +
+               std::to_string(l->cfg.clock.duration) + " s");
   for (const auto& n : l->graph.notes) dir.log_line(note_text(n));
   std::signal(SIGINT, [](int) { g_interrupted = true; });
   Engine engine(l->graph, std::move(eo));
   RunResult r = engine.run();
   if (tty) std::fprintf(stderr, "\n");
+  // A node may have loaded a BLAS of its own since (the policy's libtorch
+  // brings its BLAS when its plugin loads, but another plugin may dlopen one).
+  if (BlasInfo blas = detect_blas(); blas.loaded != prov.blas.loaded) {
+    prov.blas = std::move(blas);
+    dir.write_provenance(prov);
+  }
   dir.log_line(std::string("run ") + to_string(r.status) + " at t = " +
                std::to_string(r.sim_time.seconds()) + " s after " + std::to_string(r.wall_seconds) +
                " s wall" + (r.message.empty() ? "" : ": " + r.message));
@@ -536,8 +547,11 @@ int main(int argc, char** argv) {
                "Exit status: 0 success, 1 the run failed (a node faulted), 2 invalid input."};
   app.require_subcommand(1);
   app.footer([&app] { return contributed_help(app); });
-  app.set_version_flag("--version", "amflow " AMFLOW_SDK_VERSION " (SDK ABI " +
-                                        std::to_string(AMFLOW_SDK_ABI_VERSION) + ")");
+  const BuildInfo& build = build_info();
+  app.set_version_flag("--version",
+                       version_line(build) + "\n  SDK " AMFLOW_SDK_VERSION ", ABI " +
+                           std::to_string(AMFLOW_SDK_ABI_VERSION) + "; " + build.compiler + ", " +
+                           (build.build_type.empty() ? "no build type" : build.build_type));
 
   Common run_c, check_c, graph_c;
   std::string out_root = "runs", graph_out, run_dir;

@@ -108,6 +108,19 @@ void RunDirectory::write_pipeline(const ResolvedGraph& g) {
   out << to_yaml(resolved_document(g));
 }
 
+void RunDirectory::write_provenance(const Provenance& p) {
+  const std::string text = provenance_text(p);
+  const fs::path file = path_ / "provenance.json", tmp = path_ / "provenance.json.tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    out.close();
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  fs::rename(tmp, file);
+  provenance_ = flatten_provenance(provenance_json(p));
+}
+
 std::string metrics_json(const RunResult& r) {
   nlohmann::ordered_json j = nlohmann::ordered_json::object();
   for (const auto& [k, v] : r.metrics) {
@@ -120,7 +133,8 @@ std::string metrics_json(const RunResult& r) {
 }
 
 void write_run_database(const fs::path& file, const ResolvedGraph& g, const RunResult& r,
-                        const Recorder& rec, const std::map<std::string, std::string>& info) {
+                        const Recorder& rec, const std::map<std::string, std::string>& info,
+                        const std::vector<ProvenanceRow>& provenance) {
   fs::remove(file);
   Db db(file);
   db.exec("PRAGMA journal_mode=OFF; PRAGMA synchronous=OFF; BEGIN;");
@@ -136,11 +150,24 @@ void write_run_database(const fs::path& file, const ResolvedGraph& g, const RunR
   db.exec(
       "CREATE TABLE series (topic TEXT PRIMARY KEY, type TEXT, table_name TEXT, rows INTEGER, "
       "columns TEXT)");
+  db.exec("CREATE TABLE provenance (key TEXT PRIMARY KEY, value TEXT)");
   {
     sqlite3_stmt* s = db.prepare("INSERT INTO run VALUES (?, ?)");
     for (const auto& [k, v] : info) {
       sqlite3_bind_text(s, 1, k.c_str(), -1, SQLITE_TRANSIENT);
       sqlite3_bind_text(s, 2, v.c_str(), -1, SQLITE_TRANSIENT);
+      db.step(s);
+    }
+    sqlite3_finalize(s);
+  }
+  {
+    sqlite3_stmt* s = db.prepare("INSERT INTO provenance VALUES (?, ?)");
+    for (const auto& [k, v] : provenance) {
+      sqlite3_bind_text(s, 1, k.c_str(), -1, SQLITE_TRANSIENT);
+      if (v)
+        sqlite3_bind_text(s, 2, v->c_str(), -1, SQLITE_TRANSIENT);
+      else
+        sqlite3_bind_null(s, 2);
       db.step(s);
     }
     sqlite3_finalize(s);
@@ -243,7 +270,7 @@ void RunDirectory::write_results(const ResolvedGraph& g, const RunResult& r, con
   info["started_utc"] = started_;
   info["amflow_version"] = AMFLOW_SDK_VERSION;
   info["sdk_abi"] = std::to_string(AMFLOW_SDK_ABI_VERSION);
-  write_run_database(path_ / "run.db", g, r, rec, info);
+  write_run_database(path_ / "run.db", g, r, rec, info, provenance_);
 }
 
 }  // namespace amflow
