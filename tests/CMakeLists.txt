@@ -103,6 +103,14 @@ set_tests_properties(slurm_cluster_start PROPERTIES FIXTURES_SETUP slurm TIMEOUT
 set_tests_properties(slurm_cluster_stop PROPERTIES FIXTURES_CLEANUP slurm TIMEOUT 90
                      SKIP_RETURN_CODE 77 LABELS slurm)
 set(slurm_test_env "SLURM_CONF=${AMFLOW_SLURM_DIR}/slurm.conf")
+# amflow compare --executor slurm on that cluster.
+add_executable(test_compare_slurm test_compare_slurm.cpp)
+target_link_libraries(test_compare_slurm PRIVATE amflow_framework GTest::gtest_main nlohmann_json::nlohmann_json)
+target_compile_definitions(test_compare_slurm PRIVATE ${test_defs})
+add_dependencies(test_compare_slurm amflow amflow_basic)
+gtest_discover_tests(test_compare_slurm DISCOVERY_TIMEOUT 60
+  PROPERTIES FIXTURES_REQUIRED slurm ENVIRONMENT "${slurm_test_env}" LABELS slurm TIMEOUT 300
+             SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 add_test(NAME Slurm.job_array_smoke
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/slurm_job_array_smoke.sh)
 set_tests_properties(Slurm.job_array_smoke PROPERTIES FIXTURES_REQUIRED slurm TIMEOUT 120

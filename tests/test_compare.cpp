@@ -621,3 +621,17 @@ TEST(Compare, APipelineThatChangedSinceTheStartIsRefused) {
       << msg;
   EXPECT_EQ(nlohmann::json::parse(read_text(o.dir / "plan.json"))["seeds"], 1);  // not grown
 }
+
+TEST(Compare, SlurmWithoutSbatchOnThePathIsAClearError) {
+  const auto out = test::temp_dir("cmp");
+  auto o = pid_options(out);
+  o.seeds = 1;
+  o.dir = out / "c";
+  o.exec.kind = ExecutorOptions::Kind::kSlurm;
+  const std::string path = std::getenv("PATH");
+  ::setenv("PATH", "/nonexistent", 1);
+  const std::string msg = test::config_error_of([&] { run_compare(o, nullptr); });
+  ::setenv("PATH", path.c_str(), 1);
+  EXPECT_NE(msg.find("no sbatch on the PATH (/nonexistent)"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("--executor local"), std::string::npos) << msg;
+}

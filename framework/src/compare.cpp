@@ -16,6 +16,7 @@
 
 #include "amflow/framework/graph.hpp"
 #include "amflow/framework/pipeline.hpp"
+#include "amflow/framework/provenance.hpp"
 #include "amflow/framework/yaml_tree.hpp"
 #include "amflow/version.hpp"
 #include "compare_internal.hpp"
@@ -193,8 +194,13 @@ using cmp::Plan;
 /// The amflow build that makes the runs: a comparison is finished by the
 /// build that started it.
 nlohmann::ordered_json current_build() {
+  const BuildInfo& i = build_info();
   nlohmann::ordered_json b;
-  b["version"] = AMFLOW_SDK_VERSION;
+  b["version"] = i.version;
+  b["commit"] = i.commit;
+  b["dirty"] = i.dirty ? nlohmann::json(*i.dirty) : nlohmann::json();
+  b["compiler"] = i.compiler;
+  b["build_type"] = i.build_type;
   b["sdk_abi"] = AMFLOW_SDK_ABI_VERSION;
   return b;
 }
@@ -203,7 +209,7 @@ std::string build_text(const nlohmann::ordered_json& b) {
   std::string s = "amflow " + b.value("version", std::string("?"));
   if (b.contains("commit") && b["commit"].is_string())
     s += " (commit " + b["commit"].get<std::string>().substr(0, 12) +
-         (b.value("dirty", false) ? ", dirty" : "") + ")";
+         (b.value("dirty", nlohmann::json()) == nlohmann::json(true) ? ", dirty" : "") + ")";
   return s;
 }
 

@@ -1,10 +1,13 @@
 // `amflow compare`, summarising: the runs' metrics (from their folders),
 // the paired test that fits each metric, compare.json and compare.md.
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 
+#include "amflow/framework/provenance.hpp"
 #include "amflow/framework/stats.hpp"
 #include "compare_internal.hpp"
 
@@ -199,6 +202,120 @@ std::size_t ones_of(const std::vector<double>& v) {
   return k;
 }
 
+/// What made a variant's runs: their provenance.json without the host, one
+/// entry per distinct provenance with the seeds it made (one entry when
+/// one build on one class of machine made them all), and the hosts.
+nlohmann::ordered_json variant_provenance(const Plan& plan, std::size_t v) {
+  std::vector<std::pair<nlohmann::ordered_json, std::vector<std::uint64_t>>> groups;
+  std::set<std::string> hosts;
+  std::vector<std::uint64_t> without;
+  for (const auto& j : plan.jobs) {
+    if (j.variant != v) continue;
+    std::optional<nlohmann::ordered_json> p;
+    try {
+      p = read_provenance(j.dir);
+    } catch (const std::exception&) {
+    }
+    if (!p) {
+      without.push_back(j.seed);
+      continue;
+    }
+    if (p->contains("host") && (*p)["host"].contains("hostname"))
+      hosts.insert((*p)["host"]["hostname"].get<std::string>());
+    p->erase("host");
+    auto it = std::find_if(groups.begin(), groups.end(),
+                           [&](const auto& g) { return g.first == *p; });
+    if (it == groups.end()) {
+      groups.push_back({*p, {}});
+      it = groups.end() - 1;
+    }
+    it->second.push_back(j.seed);
+  }
+  nlohmann::ordered_json out;
+  out["builds_and_machines"] = groups.size();
+  out["hosts"] = hosts;
+  out["runs"] = nlohmann::json::array();
+  for (const auto& [p, seeds] : groups) {
+    nlohmann::ordered_json g = p;
+    g["seeds"] = seeds.size() == plan.nseeds ? nlohmann::json("all") : nlohmann::json(seeds);
+    out["runs"].push_back(g);
+  }
+  if (!without.empty()) out["seeds_without_provenance"] = without;
+  return out;
+}
+
+std::string short_hash(const nlohmann::ordered_json& j, const char* key) {
+  const auto it = j.find(key);
+  return it != j.end() && it->is_string() ? it->get<std::string>().substr(0, 12) : "?";
+}
+
+const nlohmann::ordered_json& member(const nlohmann::ordered_json& j, const char* key) {
+  static const nlohmann::ordered_json empty = nlohmann::ordered_json::object();
+  const auto it = j.find(key);
+  return it != j.end() && it->is_object() ? *it : empty;
+}
+
+/// compare.md's provenance: the build and machine, then what each variant loaded.
+void provenance_markdown(std::ostringstream& md, const Plan& plan) {
+  md << "\n## Provenance\n\n";
+  std::vector<nlohmann::ordered_json> per;
+  for (std::size_t v = 0; v < plan.variants.size(); ++v) per.push_back(variant_provenance(plan, v));
+  const nlohmann::ordered_json* first = nullptr;
+  for (const auto& p : per)
+    if (!p["runs"].empty()) {
+      first = &p["runs"][0];
+      break;
+    }
+  if (!first) {
+    md << "No run wrote a provenance.json (runs of an amflow before provenance).\n";
+    return;
+  }
+  const auto& a = member(*first, "amflow");
+  md << "- amflow " << a.value("version", "?") << ", commit " << short_hash(a, "commit")
+     << (a.value("dirty", nlohmann::ordered_json()) == true ? " (dirty)" : "") << ", "
+     << a.value("compiler", "?") << " " << a.value("build_type", "") << "\n";
+  const auto& c = member(*first, "cpu");
+  std::vector<std::string> ext = c.value("vector_extensions", std::vector<std::string>{});
+  md << "- CPU: " << c.value("model", "?") << " (" << c.value("arch", "?") << ", "
+     << c.value("logical_cpus", 0) << " logical CPUs; " << join(ext, " ") << ")\n";
+  const auto& b = member(*first, "blas");
+  md << "- BLAS: " << b.value("library", "?");
+  if (!b.value("openblas_config", std::string()).empty())
+    md << " (" << b.value("openblas_config", std::string()) << ")";
+  md << "\n";
+  std::set<std::string> hosts;
+  for (const auto& p : per)
+    for (const auto& h : p["hosts"]) hosts.insert(h.get<std::string>());
+  md << "- hosts: " << join(std::vector<std::string>(hosts.begin(), hosts.end())) << "\n";
+  for (std::size_t v = 0; v < plan.variants.size(); ++v) {
+    const auto& p = per[v];
+    md << "- `" << plan.variants[v].name << "`";
+    if (p["runs"].empty()) {
+      md << ": no provenance\n";
+      continue;
+    }
+    const auto& r = p["runs"][0];
+    std::vector<std::string> plugins, files;
+    for (const auto& [name, pl] : member(r, "plugins").items())
+      plugins.push_back(name + " " + pl.value("version", "?") + " " + short_hash(pl, "sha256"));
+    for (const auto& [node, params] : member(r, "files").items())
+      for (const auto& [param, f] : params.items())
+        files.push_back(node + "." + param + " = " +
+                        fs::path(f.value("path", "?")).filename().string() + " " +
+                        short_hash(f, "sha256"));
+    md << ": plugins " << join(plugins);
+    if (!files.empty()) md << "; files " << join(files);
+    if (p["builds_and_machines"].get<std::size_t>() > 1)
+      md << ". **Its runs come from " << p["builds_and_machines"].get<std::size_t>()
+         << " different builds or machine classes** (compare.json lists which seeds each made)";
+    if (p.contains("seeds_without_provenance"))
+      md << ". " << p["seeds_without_provenance"].size() << " runs wrote no provenance";
+    md << "\n";
+  }
+  md << "\nSHA-256 prefixes; the full hashes and paths are in compare.json "
+        "(`variants[].provenance`) and each run's provenance.json.\n";
+}
+
 /// One variant's entry of compare.json: its overrides, runs and metrics.
 nlohmann::ordered_json variant_json(const Plan& plan, const Metrics& m, std::size_t v) {
   nlohmann::ordered_json vj;
@@ -237,6 +354,7 @@ nlohmann::ordered_json variant_json(const Plan& plan, const Metrics& m, std::siz
     mj[k] = sj;
   }
   vj["metrics"] = mj;
+  vj["provenance"] = variant_provenance(plan, v);
   return vj;
 }
 
@@ -417,6 +535,7 @@ std::string comparison_markdown(const Plan& plan, const Metrics& m,
           "comparison needs to detect this difference at two-sided α = 0.05 "
           "(docs/controllers.md, Statistics).\n";
   }
+  provenance_markdown(md, plan);
   if (!m.failed.empty()) {
     md << "\n## Failed runs\n\n"
        << "Run them again with `amflow compare " << plan.dir.string()

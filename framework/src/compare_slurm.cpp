@@ -190,7 +190,8 @@ bool execute_slurm(const CompareOptions& opts, Plan& plan, const std::vector<std
       script << "#SBATCH --time=" << static_cast<long>(std::ceil(opts.exec.timeout_s / 60.0))
              << "\n";
     if (!opts.exec.partition.empty()) script << "#SBATCH --partition=" << opts.exec.partition << "\n";
-    script << "exec " << sh_quote(exe.string()) << " compare-task " << sh_quote(tasks_file.string())
+    const fs::path runner = opts.exec.task_exe.empty() ? exe : fs::absolute(opts.exec.task_exe);
+    script << "exec " << sh_quote(runner.string()) << " compare-task " << sh_quote(tasks_file.string())
            << " \"$SLURM_ARRAY_TASK_ID\"\n";
     const fs::path script_file = sdir / ("array-" + tag + ".sh");
     std::ofstream(script_file) << script.str();

@@ -34,6 +34,9 @@ struct ExecutorOptions {
   std::string partition;     ///< Slurm --partition (empty: the cluster's default)
   std::vector<std::string> sbatch_args;  ///< further sbatch options, passed as they are
   double poll_s = 2.0;       ///< Slurm: how often the queue is read
+  /// Slurm: the amflow executable whose `compare-task` runs each array task
+  /// (empty: CompareOptions::exe); it must be at that path on the nodes.
+  std::filesystem::path task_exe;
 };
 
 struct CompareOptions {
