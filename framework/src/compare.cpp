@@ -383,7 +383,8 @@ bool asks_for_variants(const CompareOptions& o) {
 Plan plan_new(const CompareOptions& opts) {
   Plan p;
   const PipelineConfig base = load_pipeline(opts.pipeline, LoadOptions{opts.sets, "", std::nullopt});
-  p.pipeline = opts.pipeline.string();
+  // Absolute: the folder is resumed from anywhere (and on Slurm's nodes).
+  p.pipeline = fs::weakly_canonical(fs::absolute(opts.pipeline)).string();
   p.name = base.name;
   p.sets = opts.sets;
   p.variants = select_variants(opts, base);
