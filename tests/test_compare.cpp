@@ -1,16 +1,15 @@
 // Statistics against closed forms, published tables and hand computation
 // (SciPy in tests/scripts/test_stats_scipy.py), and `amflow compare` end to end.
-#include <gtest/gtest.h>
-
-#include <cmath>
-#include <cstdlib>
-#include <fstream>
-#include <csignal>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdlib>
+#include <fstream>
 #include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -236,7 +235,8 @@ TEST(Compare, SeedIndependentDifferencesGetNoTestAndNoStar) {
   EXPECT_EQ(same["no_test"], "identical on every seed");
   EXPECT_TRUE(same["p_value"].is_null());
   for (const auto& pair : j["paired"])
-    for (const auto& [k, m] : pair["metrics"].items()) EXPECT_FALSE(m["significant"].get<bool>()) << k;
+    for (const auto& [k, m] : pair["metrics"].items())
+      EXPECT_FALSE(m["significant"].get<bool>()) << k;
   const std::string md = read_text(folder / "compare.md");
   EXPECT_NE(md.find("no randomness to test"), std::string::npos) << md;
   EXPECT_NE(md.find("identical on every seed"), std::string::npos) << md;
@@ -327,7 +327,8 @@ TEST(Compare, GridIsTheProductOfItsAxesNamedByShortestSuffixes) {
   EXPECT_EQ(g[0].name, "kp=10+kd=_1_2_");  // a folder name: [ ] , become _
   EXPECT_EQ(g[1].name, "kp=10+kd=3");
   EXPECT_EQ(g[3].name, "kp=20+kd=3");
-  EXPECT_EQ(g[2].sets, (std::vector<std::string>{"nodes.pid.params.kp=20", "nodes.pid.params.kd=[1,2]"}));
+  EXPECT_EQ(g[2].sets,
+            (std::vector<std::string>{"nodes.pid.params.kp=20", "nodes.pid.params.kd=[1,2]"}));
   // Two axes ending alike are told apart by a longer suffix.
   const auto h = grid_variants({"nodes.a.params.gain=1", "nodes.b.params.gain=2,3"});
   ASSERT_EQ(h.size(), 2u);
@@ -355,10 +356,24 @@ CompareOptions pid_options(const std::filesystem::path& out) {
 
 /// The arguments of `amflow compare` for pid_options().
 std::vector<std::string> pid_cli(const std::filesystem::path& dir) {
-  return {AMFLOW_EXE, "compare", std::string(AMFLOW_SOURCE_DIR) + "/pipelines/examples/pid_mass.yaml",
-          "--set", "clock.duration=3", "--set", "nodes.reference.params.noise_std=0.05",
-          "--variants", "soft,stiff", "--seeds", "6", "--seed", "1", "-j", "1", "--no-plots",
-          "--dir", dir.string()};
+  return {AMFLOW_EXE,
+          "compare",
+          std::string(AMFLOW_SOURCE_DIR) + "/pipelines/examples/pid_mass.yaml",
+          "--set",
+          "clock.duration=3",
+          "--set",
+          "nodes.reference.params.noise_std=0.05",
+          "--variants",
+          "soft,stiff",
+          "--seeds",
+          "6",
+          "--seed",
+          "1",
+          "-j",
+          "1",
+          "--no-plots",
+          "--dir",
+          dir.string()};
 }
 
 pid_t spawn(const std::vector<std::string>& args, const std::filesystem::path& output) {
@@ -439,8 +454,8 @@ TEST(Compare, GrowsBySeedsAndRerunsFailuresOnRequest) {
   const auto write_table = [&](const char* soft3) {
     std::ofstream t(table);
     for (int s = 1; s <= 6; ++s) {
-      t << "soft " << s << " " << (s == 3 ? soft3 : "0 {\"success\":1,\"error\":1.0" + std::to_string(s) + "}")
-        << "\n";
+      t << "soft " << s << " "
+        << (s == 3 ? soft3 : "0 {\"success\":1,\"error\":1.0" + std::to_string(s) + "}") << "\n";
       t << "stiff " << s << " 0 {\"success\":" << (s % 2) << ",\"error\":0.9" << s << "}\n";
     }
   };

@@ -95,9 +95,9 @@ CompareVariant parse_adhoc_variant(const std::string& spec) {
   CompareVariant v;
   v.name = spec.substr(0, colon);
   if (folder_safe(v.name) != v.name)
-    throw ConfigurationError(cli_loc("--variant " + spec), "",
-                             "variant name '" + v.name +
-                                 "' names a folder: use letters, digits and . _ = + - only");
+    throw ConfigurationError(
+        cli_loc("--variant " + spec), "",
+        "variant name '" + v.name + "' names a folder: use letters, digits and . _ = + - only");
   for (const auto& kv : split_top_level(spec.substr(colon + 1), ',')) {
     if (kv.find('=') == std::string::npos || kv.front() == '=')
       throw ConfigurationError(cli_loc("--variant " + spec), "",
@@ -118,8 +118,9 @@ std::vector<CompareVariant> grid_variants(const std::vector<std::string>& specs)
   for (const auto& spec : specs) {
     const auto eq = spec.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size())
-      throw ConfigurationError(cli_loc("--grid " + spec), "",
-                               "expected KEY=V1,V2,..., e.g. nodes.controller.params.horizon=10,20");
+      throw ConfigurationError(
+          cli_loc("--grid " + spec), "",
+          "expected KEY=V1,V2,..., e.g. nodes.controller.params.horizon=10,20");
     Axis a;
     a.key = spec.substr(0, eq);
     a.values = split_top_level(spec.substr(eq + 1), ',');
@@ -175,9 +176,9 @@ namespace cmp {
 
 std::vector<std::string> run_argv(const fs::path& exe, const Plan& plan, const Job& j) {
   const auto& v = plan.variants[j.variant];
-  std::vector<std::string> args = {exe.string(), "run",       plan.pipeline, "--quiet",
-                                   "--seed",     std::to_string(j.seed), "--run-dir",
-                                   j.dir.string()};
+  std::vector<std::string> args = {exe.string(), "run",         plan.pipeline,
+                                   "--quiet",    "--seed",      std::to_string(j.seed),
+                                   "--run-dir",  j.dir.string()};
   if (!v.pipeline_variant.empty()) args.insert(args.end(), {"--variant", v.pipeline_variant});
   for (const auto& s : plan.sets) args.insert(args.end(), {"--set", s});
   for (const auto& s : v.sets) args.insert(args.end(), {"--set", s});
@@ -334,10 +335,12 @@ Plan read_plan(const fs::path& dir) {
     throw ConfigurationError(at, "", std::string("not a comparison's plan: ") + e.what());
   }
   if (!j.is_object() || j.value("format", "") != "amflow comparison")
-    throw ConfigurationError(at, "format", "not a comparison's plan (no format: amflow comparison)");
+    throw ConfigurationError(at, "format",
+                             "not a comparison's plan (no format: amflow comparison)");
   if (j.value("format_version", 0) != 1)
     throw ConfigurationError(at, "format_version",
-                             "format version " + j.value("format_version", nlohmann::json()).dump() +
+                             "format version " +
+                                 j.value("format_version", nlohmann::json()).dump() +
                                  "; this amflow reads version 1");
   Plan p;
   p.dir = dir;
@@ -382,7 +385,8 @@ bool asks_for_variants(const CompareOptions& o) {
 /// A new comparison: everything validated before the folder is made.
 Plan plan_new(const CompareOptions& opts) {
   Plan p;
-  const PipelineConfig base = load_pipeline(opts.pipeline, LoadOptions{opts.sets, "", std::nullopt});
+  const PipelineConfig base =
+      load_pipeline(opts.pipeline, LoadOptions{opts.sets, "", std::nullopt});
   // Absolute: the folder is resumed from anywhere (and on Slurm's nodes).
   p.pipeline = fs::weakly_canonical(fs::absolute(opts.pipeline)).string();
   p.name = base.name;
@@ -503,7 +507,7 @@ class StopSignals {
  public:
   StopSignals() {
     cmp::g_interrupted = false;
-    struct sigaction sa{};
+    struct sigaction sa {};
     sa.sa_handler = on_stop_signal;
     sigemptyset(&sa.sa_mask);
     for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &sa, &old_[i]);
@@ -550,8 +554,7 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
   for (std::size_t i = 0; i < plan.jobs.size(); ++i) {
     Job& j = plan.jobs[i];
     const bool ended = cmp::read_status(j);
-    const bool failed =
-        ended && (j.status != 0 || !fs::exists(j.dir / "metrics.json"));
+    const bool failed = ended && (j.status != 0 || !fs::exists(j.dir / "metrics.json"));
     if (!ended || (failed && opts.rerun_failed)) {
       std::error_code ec;
       fs::remove_all(j.dir, ec);  // what an interrupted run left

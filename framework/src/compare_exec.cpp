@@ -66,10 +66,10 @@ pid_t spawn_run(const std::vector<std::string>& argv, const fs::path& output) {
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(std::string("cannot fork: ") + std::strerror(errno));
   if (pid == 0) {
-    setpgid(0, 0);                   // its own group: a terminal's Ctrl-C reaches us only
+    setpgid(0, 0);                     // its own group: a terminal's Ctrl-C reaches us only
     prctl(PR_SET_PDEATHSIG, SIGKILL);  // a killed comparison leaves no run behind
     if (getppid() != parent) _exit(127);
-    struct sigaction dfl{};
+    struct sigaction dfl {};
     dfl.sa_handler = SIG_DFL;
     for (int s : {SIGINT, SIGTERM, SIGHUP, SIGPIPE}) sigaction(s, &dfl, nullptr);
     sigset_t none;
@@ -186,15 +186,17 @@ bool execute_local(const CompareOptions& opts, Plan& plan, const std::vector<std
                                "run of variant '" + plan.variants[j.variant].name +
                                    "' rejected its input; see that file");
     }
-    if (s.timed_out)
-      s.extra["timeout_s"] = limit;
+    if (s.timed_out) s.extra["timeout_s"] = limit;
     write_status(status_file(j), s);
     read_status(j);
     ++done;
     if (opts.progress) {
       const bool failed = j.status != 0 || !fs::exists(j.dir / "metrics.json");
-      std::fprintf(stderr, "%s  [%3zu/%zu] %-9s %-12s seed %-6llu %6.1f s%s", tty ? "\r" : "",
-                   done, todo.size(), s.timed_out ? "TIMED OUT" : failed ? "FAILED" : "ok",
+      std::fprintf(stderr, "%s  [%3zu/%zu] %-9s %-12s seed %-6llu %6.1f s%s", tty ? "\r" : "", done,
+                   todo.size(),
+                   s.timed_out ? "TIMED OUT"
+                   : failed    ? "FAILED"
+                               : "ok",
                    plan.variants[j.variant].name.c_str(), static_cast<unsigned long long>(j.seed),
                    s.seconds, tty ? "" : "\n");
       if (failed && tty) std::fprintf(stderr, "\n    see %s\n", output_file(j).c_str());

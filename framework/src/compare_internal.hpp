@@ -31,7 +31,7 @@ struct Job {
   bool has_status = false;  ///< status.json read (the run ended, one way or another)
   int status = -1;          ///< exit status; 128 + signal for a killed run
   bool timed_out = false;
-  std::string lost;         ///< the executor lost the run: why, in words
+  std::string lost;  ///< the executor lost the run: why, in words
 };
 
 /// What a comparison runs: plan.json, plus the jobs.

@@ -2,9 +2,9 @@
 // the paired test that fits each metric, compare.json and compare.md.
 #include <algorithm>
 #include <cmath>
-#include <optional>
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "amflow/framework/provenance.hpp"
@@ -40,9 +40,9 @@ namespace {
 /// wrote no value), and the metric names in table order.
 struct Metrics {
   std::vector<std::map<std::string, std::vector<double>>> values;
-  std::vector<std::string> order;    ///< metrics first, the engine's bookkeeping last
-  std::vector<bool> wrote;           ///< per job: a readable metrics.json
-  std::vector<std::size_t> failed;   ///< jobs that failed: exit status != 0 or no metrics.json
+  std::vector<std::string> order;     ///< metrics first, the engine's bookkeeping last
+  std::vector<bool> wrote;            ///< per job: a readable metrics.json
+  std::vector<std::size_t> failed;    ///< jobs that failed: exit status != 0 or no metrics.json
   std::set<std::string> binary_task;  ///< 0/1 task metrics, failed runs counted as 0
 };
 
@@ -135,8 +135,8 @@ std::vector<MetricTest> test_pair(const Metrics& m, std::size_t v) {
     } else if (stats::is_constant(d) && d.front() == 0.0) {
       r.why_not = "identical on every seed";
     } else if (stats::is_constant(d)) {
-      r.why_not = "the same difference (" + std::string(d.front() > 0 ? "+" : "") +
-                  fmt(d.front()) + ") on every seed: no randomness to test";
+      r.why_not = "the same difference (" + std::string(d.front() > 0 ? "+" : "") + fmt(d.front()) +
+                  ") on every seed: no randomness to test";
     } else if (r.binary) {
       r.kind = MetricTest::Kind::kMcNemar;
       r.p = r.mc.p_value;
@@ -223,8 +223,8 @@ nlohmann::ordered_json variant_provenance(const Plan& plan, std::size_t v) {
     if (p->contains("host") && (*p)["host"].contains("hostname"))
       hosts.insert((*p)["host"]["hostname"].get<std::string>());
     p->erase("host");
-    auto it = std::find_if(groups.begin(), groups.end(),
-                           [&](const auto& g) { return g.first == *p; });
+    auto it =
+        std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == *p; });
     if (it == groups.end()) {
       groups.push_back({*p, {}});
       it = groups.end() - 1;
@@ -321,8 +321,8 @@ nlohmann::ordered_json variant_json(const Plan& plan, const Metrics& m, std::siz
   nlohmann::ordered_json vj;
   vj["name"] = plan.variants[v].name;
   vj["pipeline_variant"] = plan.variants[v].pipeline_variant.empty()
-                              ? nlohmann::json()
-                              : nlohmann::json(plan.variants[v].pipeline_variant);
+                               ? nlohmann::json()
+                               : nlohmann::json(plan.variants[v].pipeline_variant);
   vj["overrides"] = plan.variants[v].sets;
   vj["runs"] = nlohmann::json::array();
   for (std::size_t i = 0; i < plan.jobs.size(); ++i) {
@@ -383,11 +383,11 @@ nlohmann::ordered_json metric_test_json(const MetricTest& r) {
                       {"p_value", num(r.w.p_value)},
                       {"p_holm", num(r.w_holm)}};
   if (r.binary)
-    sj["mcnemar"] = {{"n", r.mc.n},
-                     {"baseline_only", r.mc.b},
-                     {"variant_only", r.mc.c},
-                     {"p_value", num(r.kind == MetricTest::Kind::kMcNemar ? r.mc.p_value
-                                                                          : std::nan(""))}};
+    sj["mcnemar"] = {
+        {"n", r.mc.n},
+        {"baseline_only", r.mc.b},
+        {"variant_only", r.mc.c},
+        {"p_value", num(r.kind == MetricTest::Kind::kMcNemar ? r.mc.p_value : std::nan(""))}};
   sj["seeds_for_80_power"] = num(r.seeds80);
   return sj;
 }
@@ -428,9 +428,10 @@ nlohmann::ordered_json comparison_json(const Plan& plan, const Metrics& m,
       {"binary", "exact McNemar: p = min(1, 2 P(X <= min(b, c))), X ~ Bin(b + c, 1/2)"},
       {"continuous", "paired t-test; Wilcoxon signed-rank alongside"},
       {"multiple_comparisons", "Holm across the tested metrics of each paired comparison"},
-      {"power", "80% power, two-sided alpha 0.05: paired t n = ((z_.975 + z_.8) sd/mean)^2 + "
-                "z_.975^2/2; McNemar (Connor 1987) n = (z_.975 sqrt(psi) + z_.8 sqrt(psi - "
-                "delta^2))^2 / delta^2"},
+      {"power",
+       "80% power, two-sided alpha 0.05: paired t n = ((z_.975 + z_.8) sd/mean)^2 + "
+       "z_.975^2/2; McNemar (Connor 1987) n = (z_.975 sqrt(psi) + z_.8 sqrt(psi - "
+       "delta^2))^2 / delta^2"},
       {"docs", "docs/controllers.md#statistics"}};
   out["paired"] = nlohmann::json::array();
   for (std::size_t v = 1; v < plan.variants.size(); ++v) {
@@ -469,8 +470,8 @@ std::string comparison_markdown(const Plan& plan, const Metrics& m,
   const std::size_t nseeds = plan.nseeds;
   std::ostringstream md;
   md << "# Comparison: " << plan.name << "\n\n"
-     << "Pipeline `" << plan.pipeline << "`, " << variants.size() << " variants x "
-     << nseeds << " paired seeds (" << plan.seed0 << " to " << plan.seed0 + nseeds - 1 << "), "
+     << "Pipeline `" << plan.pipeline << "`, " << variants.size() << " variants x " << nseeds
+     << " paired seeds (" << plan.seed0 << " to " << plan.seed0 + nseeds - 1 << "), "
      << m.failed.size() << " failed runs.\n\n";
   md << "| metric |";
   for (const auto& v : variants) md << " " << v.name << " |";
@@ -538,8 +539,7 @@ std::string comparison_markdown(const Plan& plan, const Metrics& m,
   provenance_markdown(md, plan);
   if (!m.failed.empty()) {
     md << "\n## Failed runs\n\n"
-       << "Run them again with `amflow compare " << plan.dir.string()
-       << " --rerun-failed`.\n\n";
+       << "Run them again with `amflow compare " << plan.dir.string() << " --rerun-failed`.\n\n";
     if (!m.binary_task.empty()) {
       md << "Counted as failures (0) in";
       for (const auto& k : m.binary_task) md << " `" << k << "`";

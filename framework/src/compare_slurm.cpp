@@ -140,7 +140,10 @@ bool execute_slurm(const CompareOptions& opts, Plan& plan, const std::vector<std
     throw ConfigurationError(
         cli_loc("--executor slurm"), "",
         std::string("no ") +
-            (sbatch.empty() ? "sbatch" : squeue.empty() ? "squeue" : scancel.empty() ? "scancel" : "scontrol") +
+            (sbatch.empty()    ? "sbatch"
+             : squeue.empty()  ? "squeue"
+             : scancel.empty() ? "scancel"
+                               : "scontrol") +
             " on the PATH (" + (std::getenv("PATH") ? std::getenv("PATH") : "") +
             "): the Slurm executor needs Slurm's client commands (Debian: slurm-client; on a "
             "cluster, its module); or use --executor local");
@@ -182,20 +185,21 @@ bool execute_slurm(const CompareOptions& opts, Plan& plan, const std::vector<std
            << ", one per array task (" << tasks_file.filename().string() << ")\n"
            << "#SBATCH --job-name=" << sh_quote("amflow-" + plan.name) << "\n"
            << "#SBATCH --array=0-" << a.jobs.size() - 1
-           << (opts.exec.array_limit > 0 ? "%" + std::to_string(opts.exec.array_limit) : "")
-           << "\n"
+           << (opts.exec.array_limit > 0 ? "%" + std::to_string(opts.exec.array_limit) : "") << "\n"
            << "#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=1\n"
            << "#SBATCH --output=" << (sdir / (tag + "-%a.out")).string() << "\n";
     if (opts.exec.timeout_s > 0)
       script << "#SBATCH --time=" << static_cast<long>(std::ceil(opts.exec.timeout_s / 60.0))
              << "\n";
-    if (!opts.exec.partition.empty()) script << "#SBATCH --partition=" << opts.exec.partition << "\n";
+    if (!opts.exec.partition.empty())
+      script << "#SBATCH --partition=" << opts.exec.partition << "\n";
     const fs::path runner = opts.exec.task_exe.empty() ? exe : fs::absolute(opts.exec.task_exe);
-    script << "exec " << sh_quote(runner.string()) << " compare-task " << sh_quote(tasks_file.string())
-           << " \"$SLURM_ARRAY_TASK_ID\"\n";
+    script << "exec " << sh_quote(runner.string()) << " compare-task "
+           << sh_quote(tasks_file.string()) << " \"$SLURM_ARRAY_TASK_ID\"\n";
     const fs::path script_file = sdir / ("array-" + tag + ".sh");
     std::ofstream(script_file) << script.str();
-    fs::permissions(script_file, fs::perms::owner_all | fs::perms::group_read | fs::perms::others_read);
+    fs::permissions(script_file,
+                    fs::perms::owner_all | fs::perms::group_read | fs::perms::others_read);
     std::vector<std::string> argv = {sbatch.string(), "--parsable"};
     argv.insert(argv.end(), opts.exec.sbatch_args.begin(), opts.exec.sbatch_args.end());
     argv.push_back(script_file.string());
@@ -203,9 +207,9 @@ bool execute_slurm(const CompareOptions& opts, Plan& plan, const std::vector<std
     const std::string out = trim(c.out);
     if (c.status != 0 || out.empty() || !std::isdigit(static_cast<unsigned char>(out[0]))) {
       for (const auto& prev : arrays) capture({scancel.string(), prev.id});
-      throw ConfigurationError(cli_loc(script_file.string()), "",
-                               "sbatch refused the job array (exit status " +
-                                   std::to_string(c.status) + "): " + out);
+      throw ConfigurationError(
+          cli_loc(script_file.string()), "",
+          "sbatch refused the job array (exit status " + std::to_string(c.status) + "): " + out);
     }
     a.id = out.substr(0, out.find(';'));  // "ID" or "ID;cluster"
     std::ofstream(sdir / ("array-" + tag + ".id")) << a.id << "\n";
@@ -247,8 +251,8 @@ bool execute_slurm(const CompareOptions& opts, Plan& plan, const std::vector<std
     for (const auto& a : arrays)
       for (std::size_t i : a.jobs) done += fs::exists(status_file(plan.jobs[i]));
     if (opts.progress && done != last_done) {
-      std::fprintf(stderr, "%s  Slurm: %zu of %zu runs ended%s", tty ? "\r" : "", done,
-                   todo.size(), tty ? "" : "\n");
+      std::fprintf(stderr, "%s  Slurm: %zu of %zu runs ended%s", tty ? "\r" : "", done, todo.size(),
+                   tty ? "" : "\n");
       std::fflush(stderr);
       last_done = done;
     }

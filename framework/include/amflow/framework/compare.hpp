@@ -28,12 +28,12 @@ struct CompareVariant {
 /// comparison may be started locally and finished on Slurm).
 struct ExecutorOptions {
   enum class Kind { kLocal, kSlurm } kind = Kind::kLocal;
-  int jobs = 1;              ///< local: runs in parallel
-  int array_limit = 0;       ///< Slurm: at most this many tasks at once (`--array=...%N`; 0: no limit)
-  double timeout_s = 0;      ///< per run; 0: none. Slurm: the array's --time (rounded up to minutes)
-  std::string partition;     ///< Slurm --partition (empty: the cluster's default)
+  int jobs = 1;           ///< local: runs in parallel
+  int array_limit = 0;    ///< Slurm: at most this many tasks at once (`--array=...%N`; 0: no limit)
+  double timeout_s = 0;   ///< per run; 0: none. Slurm: the array's --time (rounded up to minutes)
+  std::string partition;  ///< Slurm --partition (empty: the cluster's default)
   std::vector<std::string> sbatch_args;  ///< further sbatch options, passed as they are
-  double poll_s = 2.0;       ///< Slurm: how often the queue is read
+  double poll_s = 2.0;                   ///< Slurm: how often the queue is read
   /// Slurm: the amflow executable whose `compare-task` runs each array task
   /// (empty: CompareOptions::exe); it must be at that path on the nodes.
   std::filesystem::path task_exe;
