@@ -15,6 +15,7 @@ build=${1:-build}
 repeats=${2:-5}
 amflow="$build/bin/amflow"
 tmp=$(mktemp -d)
+chmod 755 "$tmp"  # munged wants its socket folder reachable by all
 cluster=""
 cleanup() {
   [ -z "$cluster" ] || bash scripts/slurm_cluster.sh stop "$cluster" >/dev/null 2>&1 || true
@@ -30,7 +31,7 @@ seconds() {
   t0=$(now)
   "$@" >/dev/null 2>&1
   t1=$(now)
-  echo "$t1 - $t0" | bc -l
+  awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.4f\n", b - a }'
 }
 # med NAME COMMAND...: median of $repeats, printed and echoed to $tmp/NAME
 med() {
