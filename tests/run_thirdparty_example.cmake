@@ -57,3 +57,11 @@ if(NOT pngs)
   message(FATAL_ERROR "the installed amflow drew no plots (report.py in ${prefix}/share/amflow?)")
 endif()
 message(STATUS "installed amflow OK on its own: ${prefix}")
+
+# The installed main job resolves: its plugins, and the files its
+# parameters name (the policy's checkpoint, the simulator's models) in the
+# prefix, where the installed pipelines look for them.
+if(EXISTS "${prefix}/lib/amflow/plugins/amflow_policy_diffusion.so")
+  run(${alone} "${prefix}/bin/amflow" check "${prefix}/share/amflow/pipelines/peg_in_hole_outdoor.yaml")
+  message(STATUS "installed main job checks: ${LAST_OUTPUT}")
+endif()

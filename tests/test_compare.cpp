@@ -2,6 +2,7 @@
 // (SciPy in tests/scripts/test_stats_scipy.py), and `amflow compare` end to end.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -649,4 +650,25 @@ TEST(Compare, SlurmWithoutSbatchOnThePathIsAClearError) {
   ::setenv("PATH", path.c_str(), 1);
   EXPECT_NE(msg.find("no sbatch on the PATH (/nonexistent)"), std::string::npos) << msg;
   EXPECT_NE(msg.find("--executor local"), std::string::npos) << msg;
+}
+
+TEST(Compare, TwoComparisonsOnOneFolderAreRefused) {
+  const auto out = test::temp_dir("cmp");
+  auto o = pid_options(out);
+  o.seeds = 1;
+  o.dir = out / "c";
+  ASSERT_EQ(run_compare(o, nullptr), 0);
+  // Another amflow compare holds the folder's lock.
+  const int fd = ::open((o.dir / ".lock").c_str(), O_RDWR);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(flock(fd, LOCK_EX | LOCK_NB), 0);
+  CompareOptions r;
+  r.pipeline = o.dir;
+  r.seeds = 2;
+  r.exe = AMFLOW_EXE;
+  r.progress = false;
+  const std::string msg = test::config_error_of([&] { run_compare(r, nullptr); });
+  ::close(fd);
+  EXPECT_NE(msg.find("another amflow compare is running on this folder"), std::string::npos) << msg;
+  EXPECT_EQ(nlohmann::json::parse(read_text(o.dir / "plan.json"))["seeds"], 1);  // untouched
 }

@@ -34,7 +34,10 @@ set_target_properties(amflow_policy_torch PROPERTIES POSITION_INDEPENDENT_CODE O
 amflow_add_plugin(policy_diffusion SOURCES src/nodes/policy_nodes.cpp src/commands/train_command.cpp
   LINK amflow_policy_torch CLI11::CLI11)
 target_link_options(amflow_policy_diffusion PRIVATE "LINKER:--exclude-libs,ALL")
-install(FILES checkpoints/handheld_indoor.pt DESTINATION ${AMFLOW_DATA_INSTALL_DIR}/policy_diffusion/checkpoints OPTIONAL)
+# Where the installed pipelines (share/amflow/pipelines) look for it:
+# ../plugins/policy_diffusion/checkpoints, as in the source tree.
+install(FILES checkpoints/handheld_indoor.pt
+  DESTINATION ${AMFLOW_DATA_INSTALL_DIR}/plugins/policy_diffusion/checkpoints OPTIONAL)
 
 if(AMFLOW_BUILD_TESTS)
   add_executable(test_policy_diffusion tests/test_augment.cpp tests/test_ddim.cpp tests/test_relative_pose.cpp
