@@ -434,6 +434,20 @@ TEST(Compare, KilledHalfwayAndResumedEndsLikeOneRunStraightThrough) {
   // Its runs died with it (none left writing into the folder).
   usleep(200000);
   EXPECT_EQ(processes_mentioning(dir.string() + "/"), 0);
+  // A partial summary runs nothing: the seeds whose runs both ended.
+  CompareOptions partial;
+  partial.pipeline = dir;
+  partial.summary_only = true;
+  partial.exe = AMFLOW_EXE;
+  partial.progress = false;
+  run_compare(partial, nullptr);
+  const auto pj = compare_json(dir);
+  EXPECT_EQ(pj["partial_of_seeds"], 6);
+  EXPECT_GE(pj["seeds"].size(), 1u);
+  EXPECT_LE(pj["seeds"].size() * 2, ended);
+  EXPECT_EQ(pj["variants"][0]["metrics"]["rms_error"]["values"].size(), pj["seeds"].size());
+  EXPECT_EQ(count_status_files(dir), ended);  // nothing ran
+  EXPECT_NE(read_text(dir / "compare.md").find("**Partial**"), std::string::npos);
   // Resumed by naming the folder: only what was missing runs.
   CompareOptions r;
   r.pipeline = dir;
@@ -671,4 +685,48 @@ TEST(Compare, TwoComparisonsOnOneFolderAreRefused) {
   ::close(fd);
   EXPECT_NE(msg.find("another amflow compare is running on this folder"), std::string::npos) << msg;
   EXPECT_EQ(nlohmann::json::parse(read_text(o.dir / "plan.json"))["seeds"], 1);  // untouched
+}
+
+TEST(Compare, MetricsNamesTheTestedFamilyAndATypoKeepsTheRuns) {
+  const auto out = test::temp_dir("cmp");
+  const auto table = out / "runs.txt";
+  {
+    std::ofstream t(table);
+    for (int s = 1; s <= 8; ++s) {
+      t << "soft " << s << " 0 {\"success\":" << (s <= 7) << ",\"error\":1.0" << s
+        << ",\"extra\":" << s << "}\n";
+      t << "stiff " << s << " 0 {\"success\":" << (s <= 2) << ",\"error\":0.9" << (9 - s)
+        << ",\"extra\":" << 2 * s << "}\n";
+    }
+  }
+  ::setenv("AMFLOW_FAKE_TABLE", table.c_str(), 1);
+  CompareOptions o;
+  o.pipeline = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/examples/pid_mass.yaml";
+  o.only = {"soft", "stiff"};
+  o.seeds = 8;
+  o.first_seed = 1;
+  o.exe = AMFLOW_FAKE_RUN;
+  o.progress = false;
+  o.dir = out / "c";
+  o.metrics = {"sucess"};
+  const std::string msg = test::config_error_of([&] { run_compare(o, nullptr); });
+  EXPECT_NE(msg.find("no run wrote metric 'sucess' (did you mean 'success'?)"), std::string::npos)
+      << msg;
+  EXPECT_EQ(count_status_files(o.dir), 16u);  // the runs are kept
+  CompareOptions r;
+  r.pipeline = o.dir;
+  r.summary_only = true;
+  r.metrics = {"success"};
+  r.exe = AMFLOW_FAKE_RUN;
+  r.progress = false;
+  EXPECT_EQ(run_compare(r, nullptr), 0);
+  ::unsetenv("AMFLOW_FAKE_TABLE");
+  const auto j = compare_json(o.dir);
+  EXPECT_FALSE(j.contains("partial_of_seeds"));  // every run had ended: the whole comparison
+  ASSERT_EQ(j["paired"][0]["metrics"].size(), 1u);
+  const auto& s = j["paired"][0]["metrics"]["success"];
+  EXPECT_DOUBLE_EQ(s["p_holm"].get<double>(), s["p_value"].get<double>());  // a family of one
+  EXPECT_DOUBLE_EQ(s["p_value"].get<double>(), stats::mcnemar_exact_p(5, 0));
+  EXPECT_TRUE(j["variants"][0]["metrics"].contains("extra"));  // described, untested
+  EXPECT_EQ(read_text(o.dir / "compare.md").find("| extra |"), std::string::npos);
 }

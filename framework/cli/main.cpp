@@ -606,6 +606,14 @@ int main(int argc, char** argv) {
                       "this comparison (default: OUT/NAME/compare-TIME)");
   compare->add_flag("--rerun-failed", cmp.rerun_failed,
                     "Run the comparison's failed runs again");
+  compare
+      ->add_option("--metrics", cmp.metrics,
+                   "The metrics to test and table, e.g. success,norm_ee_error (the Holm family; "
+                   "default: all)")
+      ->delimiter(',');
+  compare->add_flag("--summary-only", cmp.summary_only,
+                    "Run nothing: summarise the seeds of a comparison folder whose runs have "
+                    "all ended (a partial summary of one still running)");
   compare->add_flag("--allow-other-build", cmp.allow_other_build,
                     "Add runs of this amflow build to a comparison another build started");
   compare->add_option("-j,--jobs", cmp.exec.jobs, "Runs in parallel (local executor)")

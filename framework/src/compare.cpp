@@ -421,6 +421,7 @@ Plan plan_resume(const CompareOptions& opts, const fs::path& dir, bool pipeline_
   auto started_by = p.build;
   started_by.erase("later_builds");
   const bool same_build = nlohmann::json(now) == nlohmann::json(started_by);
+  if (opts.summary_only) return p;  // runs nothing: nothing to check against this build
   if (!same_build && !opts.allow_other_build)
     throw ConfigurationError(
         cli_loc(where), "amflow",
@@ -523,6 +524,31 @@ class StopSignals {
   struct sigaction old_[3];
 };
 
+/// --summary-only: compare.json and compare.md of the seeds whose runs
+/// have all ended, from the first seed on; no lock (the comparison may be
+/// running), nothing run, plan.json untouched.
+int summarize_partial(const CompareOptions& opts, const fs::path& dir, fs::path* folder) {
+  Plan plan = plan_resume(opts, dir, false);
+  if (folder) *folder = plan.dir;
+  list_jobs(plan);
+  plan.focus = opts.metrics;
+  const std::size_t nv = plan.variants.size();
+  std::size_t complete = 0;
+  while (complete < plan.nseeds) {
+    bool all = true;
+    for (std::size_t v = 0; v < nv; ++v) all = all && cmp::read_status(plan.jobs[complete * nv + v]);
+    if (!all) break;
+    ++complete;
+  }
+  if (complete == 0)
+    throw ConfigurationError(cli_loc(dir.string()), "",
+                             "no seed has all its runs ended yet: nothing to summarise");
+  plan.planned_seeds = plan.nseeds;
+  plan.nseeds = complete;
+  plan.jobs.resize(complete * nv);
+  return cmp::write_summary(plan) == 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int run_compare(const CompareOptions& opts, fs::path* folder) {
@@ -537,6 +563,12 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
                              "not a comparison folder (no plan.json); give a pipeline file to "
                              "start one");
   const bool resume = !existing.empty();
+  if (opts.summary_only) {
+    if (!resume)
+      throw ConfigurationError(cli_loc(opts.pipeline.string()), "",
+                               "--summary-only needs a comparison folder (with plan.json)");
+    return summarize_partial(opts, existing, folder);
+  }
   if (resume && !opts.dir.empty() && fs::is_directory(opts.pipeline))
     throw ConfigurationError(cli_loc("--dir"), "",
                              "give either a comparison folder or --dir, not both");
@@ -547,6 +579,7 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
   if (folder) *folder = plan.dir;
   write_plan(plan);
   list_jobs(plan);
+  plan.focus = opts.metrics;
 
   // What is left: runs without a status, and failures on request.
   std::vector<std::size_t> todo;

@@ -46,6 +46,8 @@ struct Plan {
   nlohmann::ordered_json build;  ///< the amflow build that started it
   fs::path dir;
   std::vector<Job> jobs;  ///< seed-major: jobs[s * variants + v]
+  std::vector<std::string> focus;  ///< --metrics: the metrics to test (empty: all)
+  std::size_t planned_seeds = 0;  ///< a partial summary (--summary-only): the plan's, > nseeds
 };
 
 /// The files of a comparison folder.

@@ -44,6 +44,7 @@ struct Metrics {
   std::vector<bool> wrote;            ///< per job: a readable metrics.json
   std::vector<std::size_t> failed;    ///< jobs that failed: exit status != 0 or no metrics.json
   std::set<std::string> binary_task;  ///< 0/1 task metrics, failed runs counted as 0
+  std::vector<std::string> tested;    ///< the metrics tested and tabled (--metrics, or all)
 };
 
 Metrics collect_metrics(const Plan& plan) {
@@ -89,6 +90,16 @@ Metrics collect_metrics(const Plan& plan) {
     if (k.rfind("engine.", 0) != 0) m.order.push_back(k);
   for (const auto& k : keys)
     if (k.rfind("engine.", 0) == 0) m.order.push_back(k);
+  // The metrics tested (and in compare.md's tables): those --metrics names,
+  // in its order, or all.
+  for (const auto& k : plan.focus)
+    if (!keys.count(k))
+      throw ConfigurationError(
+          cli_loc("--metrics"), "",
+          "no run wrote metric '" + k + "'" + did_you_mean(k, m.order) + "; the runs wrote: " +
+              join(m.order) + ". The runs are kept: summarise with amflow compare " +
+              plan.dir.string() + " --summary-only --metrics ...");
+  m.tested = plan.focus.empty() ? m.order : plan.focus;
   return m;
 }
 
@@ -115,7 +126,7 @@ constexpr double kAlpha = 0.05;
 
 std::vector<MetricTest> test_pair(const Metrics& m, std::size_t v) {
   std::vector<MetricTest> out;
-  for (const auto& k : m.order) {
+  for (const auto& k : m.tested) {
     const auto& a = m.values[0].at(k);
     const auto& b = m.values[v].at(k);
     MetricTest r;
@@ -417,6 +428,7 @@ nlohmann::ordered_json comparison_json(const Plan& plan, const Metrics& m,
   out["pipeline"] = plan.pipeline;
   out["name"] = plan.name;
   out["sets"] = plan.sets;
+  if (plan.planned_seeds > plan.nseeds) out["partial_of_seeds"] = plan.planned_seeds;
   out["seeds"] = nlohmann::json::array();
   for (std::size_t s = 0; s < plan.nseeds; ++s) out["seeds"].push_back(plan.seed0 + s);
   out["variants"] = nlohmann::json::array();
@@ -428,6 +440,7 @@ nlohmann::ordered_json comparison_json(const Plan& plan, const Metrics& m,
       {"binary", "exact McNemar: p = min(1, 2 P(X <= min(b, c))), X ~ Bin(b + c, 1/2)"},
       {"continuous", "paired t-test; Wilcoxon signed-rank alongside"},
       {"multiple_comparisons", "Holm across the tested metrics of each paired comparison"},
+      {"tested_metrics", m.tested},
       {"power",
        "80% power, two-sided alpha 0.05: paired t n = ((z_.975 + z_.8) sd/mean)^2 + "
        "z_.975^2/2; McNemar (Connor 1987) n = (z_.975 sqrt(psi) + z_.8 sqrt(psi - "
@@ -449,6 +462,7 @@ nlohmann::ordered_json comparison_json(const Plan& plan, const Metrics& m,
 /// A variant's cell: k/n [Wilson] for a 0/1 task metric, else mean ± sd.
 std::string value_cell(const std::string& k, const std::vector<double>& values) {
   const auto s = stats::summarize(values);
+  if (s.n == 0) return "—";
   std::ostringstream c;
   if (is_rate(k, values)) {
     double lo, hi;
@@ -473,17 +487,25 @@ std::string comparison_markdown(const Plan& plan, const Metrics& m,
      << "Pipeline `" << plan.pipeline << "`, " << variants.size() << " variants x " << nseeds
      << " paired seeds (" << plan.seed0 << " to " << plan.seed0 + nseeds - 1 << "), "
      << m.failed.size() << " failed runs.\n\n";
+  if (plan.planned_seeds > nseeds)
+    md << "**Partial**: the seeds whose runs have all ended, " << nseeds << " of the "
+       << plan.planned_seeds << " planned (" << plan.seed0 << " to "
+       << plan.seed0 + plan.planned_seeds - 1
+       << "); the comparison is still running or was interrupted. Decide on the "
+          "planned number of seeds, not on a partial one.\n\n";
   md << "| metric |";
   for (const auto& v : variants) md << " " << v.name << " |";
   md << "\n| --- |";
   for (std::size_t v = 0; v < variants.size(); ++v) md << " --- |";
   md << "\n";
-  for (const auto& k : m.order) {
+  for (const auto& k : m.tested) {
     md << "| " << k << " |";
     for (std::size_t v = 0; v < variants.size(); ++v) {
       const auto& values = m.values[v].at(k);
       const auto s = stats::summarize(values);
-      if (is_rate(k, values))
+      if (s.n == 0)
+        md << " — |";  // the variant has no such metric (another node type)
+      else if (is_rate(k, values))
         md << " " << value_cell(k, values) << " |";
       else
         md << " " << fmt(s.mean) << " ± " << fmt(s.std, 2) << " [" << fmt(s.ci_low) << ", "
@@ -494,7 +516,10 @@ std::string comparison_markdown(const Plan& plan, const Metrics& m,
   md << "\nCells: mean ± sample std [95% t confidence interval of the mean]; for 0/1 task "
         "metrics, successes/runs [95% Wilson interval]";
   if (!m.binary_task.empty()) md << ", a failed run counting as a failure";
-  md << ".\n";
+  md << ".";
+  if (m.tested.size() < m.order.size())
+    md << " The metrics of `--metrics`; compare.json has all " << m.order.size() << ".";
+  md << "\n";
   for (std::size_t v = 1; v < variants.size(); ++v) {
     const auto& a = variants[0].name;
     const auto& b = variants[v].name;

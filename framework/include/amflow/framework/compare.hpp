@@ -53,6 +53,12 @@ struct CompareOptions {
   std::filesystem::path dir;       ///< exactly this folder (new if it has no plan.json)
   bool rerun_failed = false;       ///< resume: run the failed runs again
   bool allow_other_build = false;  ///< resume: accept runs of another amflow build
+  /// Run nothing: summarise the seeds whose runs have all ended (a
+  /// comparison still running, or interrupted), as a partial summary.
+  bool summary_only = false;
+  /// The metrics to test and table, in this order (the Holm family); empty:
+  /// every metric. The others stay in compare.json, described, untested.
+  std::vector<std::string> metrics;
   ExecutorOptions exec;
   std::filesystem::path exe;  ///< the amflow executable to run
   bool progress = true;
