@@ -710,7 +710,7 @@ TEST(Compare, MetricsNamesTheTestedFamilyAndATypoKeepsTheRuns) {
   o.dir = out / "c";
   o.metrics = {"sucess"};
   const std::string msg = test::config_error_of([&] { run_compare(o, nullptr); });
-  EXPECT_NE(msg.find("no run wrote metric 'sucess' (did you mean 'success'?)"), std::string::npos)
+  EXPECT_NE(msg.find("no run wrote metric 'sucess'; did you mean 'success'? (the runs wrote: error, extra, success)"), std::string::npos)
       << msg;
   EXPECT_EQ(count_status_files(o.dir), 16u);  // the runs are kept
   CompareOptions r;

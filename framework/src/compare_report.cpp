@@ -96,8 +96,8 @@ Metrics collect_metrics(const Plan& plan) {
     if (!keys.count(k))
       throw ConfigurationError(
           cli_loc("--metrics"), "",
-          "no run wrote metric '" + k + "'" + did_you_mean(k, m.order) + "; the runs wrote: " +
-              join(m.order) + ". The runs are kept: summarise with amflow compare " +
+          "no run wrote metric '" + k + "'" + did_you_mean(k, m.order) + " (the runs wrote: " +
+              join(m.order) + "). The runs are kept: summarise with amflow compare " +
               plan.dir.string() + " --summary-only --metrics ...");
   m.tested = plan.focus.empty() ? m.order : plan.focus;
   return m;
