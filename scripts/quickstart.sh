@@ -13,4 +13,4 @@ RUN_DIR=runs/quickstart/$(basename "$PIPELINE" .yaml)-seed$SEED
 echo
 echo "== amflow run $PIPELINE --seed $SEED"
 "$BUILD_DIR/bin/amflow" run "$PIPELINE" --seed "$SEED" --plots --run-dir "$RUN_DIR"
-echo "(docs/results.md: the same table over 50 seeds indoors and outdoors)"
+echo "(docs/results.md: the same table over 500 paired seeds indoors and outdoors)"
