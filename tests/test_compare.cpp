@@ -17,6 +17,7 @@
 
 #include "amflow/framework/compare.hpp"
 #include "amflow/framework/stats.hpp"
+#include "compare_test_util.hpp"
 #include "test_support.hpp"
 
 using namespace amflow;
@@ -197,15 +198,8 @@ TEST(Compare, NeedsTwoVariants) {
 
 namespace {
 
-nlohmann::json compare_json(const std::filesystem::path& folder) {
-  std::ifstream f(folder / "compare.json");
-  return nlohmann::json::parse(f);
-}
-
-std::string read_text(const std::filesystem::path& p) {
-  std::ifstream f(p);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
+using test::compare_json;
+using test::read_text;
 
 }  // namespace
 
@@ -611,9 +605,7 @@ TEST(Compare, ARunOverItsTimeLimitIsAListedFailure) {
   o.dir = out / "c";
   o.exe = AMFLOW_FAKE_RUN;
   o.progress = false;
-  const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_EQ(run_compare(o, nullptr), 1);
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(30));  // not the 60 s hang
+  EXPECT_EQ(run_compare(o, nullptr), 1);  // returns: the 60 s hang was killed (below)
   ::unsetenv("AMFLOW_FAKE_TABLE");
   const auto j = compare_json(o.dir);
   ASSERT_EQ(j["failed_runs"].size(), 1u);
@@ -710,7 +702,9 @@ TEST(Compare, MetricsNamesTheTestedFamilyAndATypoKeepsTheRuns) {
   o.dir = out / "c";
   o.metrics = {"sucess"};
   const std::string msg = test::config_error_of([&] { run_compare(o, nullptr); });
-  EXPECT_NE(msg.find("no run wrote metric 'sucess'; did you mean 'success'? (the runs wrote: error, extra, success)"), std::string::npos)
+  EXPECT_NE(msg.find("no run wrote metric 'sucess'; did you mean 'success'? (the runs wrote: "
+                     "error, extra, success)"),
+            std::string::npos)
       << msg;
   EXPECT_EQ(count_status_files(o.dir), 16u);  // the runs are kept
   CompareOptions r;

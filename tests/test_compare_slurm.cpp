@@ -10,20 +10,15 @@
 #include <nlohmann/json.hpp>
 
 #include "amflow/framework/compare.hpp"
+#include "compare_test_util.hpp"
 #include "test_support.hpp"
 
 using namespace amflow;
 
 namespace {
 
-std::string read_text(const std::filesystem::path& p) {
-  std::ifstream f(p);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
-nlohmann::json compare_json(const std::filesystem::path& folder) {
-  return nlohmann::json::parse(read_text(folder / "compare.json"));
-}
+using test::compare_json;
+using test::read_text;
 
 /// The cluster answers, or the test is skipped (the fixture could not
 /// start it: not root).
