@@ -38,6 +38,7 @@ add_library(amflow_framework STATIC
   src/ports_impl.cpp
   src/recorder.cpp
   src/run_dir.cpp
+  src/run_db.cpp
   src/stats.cpp
   src/compare.cpp
   src/compare_exec.cpp

@@ -29,6 +29,7 @@ add_executable(test_engine
   test_cli.cpp
   test_compare.cpp
   test_provenance.cpp
+  test_recording.cpp
   test_shipped_pipelines.cpp
   test_wiring.cpp)
 if(TARGET amflow_policy_diffusion)

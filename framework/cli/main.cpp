@@ -38,6 +38,35 @@ constexpr int kExitRunFailed = 1;
 constexpr int kExitInvalid = 2;
 
 std::atomic<bool> g_interrupted{false};
+volatile std::sig_atomic_t g_signal = 0;  // the signal that asked to stop
+
+// SIGINT, SIGTERM and SIGHUP ask the run to stop cleanly: the engine ends
+// the run at the next tick, every node's stop() runs, the results are
+// written, and the exit status is 128 + the signal. A second one ends the
+// process at once (run.db keeps what it had committed).
+extern "C" void on_run_stop_signal(int sig) {
+  if (g_signal != 0) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+    return;
+  }
+  g_signal = sig;
+  g_interrupted = true;
+}
+
+void catch_stop_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = on_run_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  for (int s : {SIGINT, SIGTERM, SIGHUP}) sigaction(s, &sa, nullptr);
+}
+
+/// The exit status of a run that ended with `status`.
+int exit_status(RunStatus status) {
+  if (status == RunStatus::kCompleted) return kExitOk;
+  if (status == RunStatus::kInterrupted && g_signal != 0) return 128 + g_signal;
+  return kExitRunFailed;
+}
 
 // Prints a diagnostic like a compiler does: the location, the message, and
 // the offending source line with a caret under the column.
@@ -180,7 +209,7 @@ int cmd_graph(const Common& c, const std::string& out) {
 int draw_plots(const fs::path& dir);
 
 int cmd_run(const Common& c, const std::string& out_root, const std::string& run_dir, bool quiet,
-            bool verbose, bool plots) {
+            bool verbose, bool plots, bool record_at_end) {
   auto l = load(c, /*check_variants=*/false, /*show_notes=*/verbose);
   RunDirectory dir = run_dir.empty() ? RunDirectory(out_root, l->cfg) : RunDirectory::at(run_dir);
   Recorder recorder;
@@ -221,8 +250,15 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
                std::to_string(l->cfg.clock.seed) + ", " + to_string(l->cfg.clock.mode) + " mode, " +
                std::to_string(l->cfg.clock.duration) + " s");
   for (const auto& n : l->graph.notes) dir.log_line(note_text(n));
-  std::signal(SIGINT, [](int) { g_interrupted = true; });
+  catch_stop_signals();
+  if (!record_at_end) eo.checkpoint = [&dir](const RunResult& so_far) { dir.checkpoint(so_far); };
   Engine engine(l->graph, std::move(eo));
+  // run.db from here on, committed about once a second while the run goes
+  // (after the nodes are built: a run that fails to configure has none).
+  if (!record_at_end) {
+    dir.begin_recording(l->graph, recorder);
+    recorder.keep_in_memory(false);
+  }
   RunResult r = engine.run();
   if (tty) std::fprintf(stderr, "\n");
   // A node may have loaded a BLAS of its own since (the policy's libtorch
@@ -235,6 +271,16 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
                std::to_string(r.sim_time.seconds()) + " s after " + std::to_string(r.wall_seconds) +
                " s wall" + (r.message.empty() ? "" : ": " + r.message));
   dir.write_results(l->graph, r, recorder);
+  if (const RunDatabaseStats* st = dir.recording_stats()) {
+    char line[200];
+    std::snprintf(line, sizeof line,
+                  "run.db: %llu commits, %llu rows, %.3f s in the writer thread, %.4f s handing "
+                  "over on the run's thread",
+                  static_cast<unsigned long long>(st->commits),
+                  static_cast<unsigned long long>(st->rows), st->writer_seconds,
+                  st->handoff_seconds);
+    dir.log_line(line);
+  }
   for (const auto& m : r.metric_conflicts)
     std::fprintf(stderr, "warning: %s (first one kept)\n", m.c_str());
 
@@ -266,7 +312,26 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
     std::printf("  run folder: %s\n", dir.path().c_str());
   }
   if (plots && draw_plots(dir.path()) != kExitOk) return kExitRunFailed;
-  return r.status == RunStatus::kCompleted ? kExitOk : kExitRunFailed;
+  return exit_status(r.status);
+}
+
+// `amflow report DIR`: a run folder's summary (complete, interrupted or
+// killed), then the plots of what it recorded.
+int cmd_report(const fs::path& dir, bool no_plots) {
+  if (!fs::exists(dir / "compare.json")) {
+    if (!fs::exists(dir / "run.db") && !fs::exists(dir / "pipeline.yaml")) {
+      std::fprintf(stderr,
+                   "error: %s is neither a run folder (pipeline.yaml, run.db) nor a comparison "
+                   "folder (compare.json)\n",
+                   dir.c_str());
+      return kExitInvalid;
+    }
+    const RunFolderSummary s = read_run_folder(dir);
+    std::fputs(summary_text(s).c_str(), stdout);
+    std::fflush(stdout);
+    if (!s.has_db) return no_plots ? kExitOk : kExitRunFailed;
+  }
+  return no_plots ? kExitOk : draw_plots(dir);
 }
 
 // The data folder: <exe>/../share/amflow, in the build tree (which copies
@@ -444,10 +509,19 @@ int cmd_collect(const Common& c, int demos, int max_runs, bool verbose) {
     EngineOptions eo;
     eo.log.terminal_level = verbose ? LogLevel::kInfo : LogLevel::kWarn;
     eo.interrupted = [] { return g_interrupted.load(); };
-    std::signal(SIGINT, [](int) { g_interrupted = true; });
+    catch_stop_signals();
     Engine engine(l->graph, std::move(eo));
     const RunResult r = engine.run();
     ++runs;
+    if (r.status == RunStatus::kInterrupted) {
+      // The episode was cut short: its recording node discards it (it saves
+      // only what the run finished), and what was saved before stays.
+      std::fprintf(stderr,
+                   "interrupted at seed %llu: %d demonstrations saved before it; run again with "
+                   "--seed %llu to go on\n",
+                   run_seed, saved, run_seed);
+      return exit_status(r.status);
+    }
     if (r.status != RunStatus::kCompleted) {
       std::fprintf(stderr, "error: seed %llu: run %s: %s\n", run_seed, to_string(r.status),
                    r.message.c_str());
@@ -570,6 +644,10 @@ int main(int argc, char** argv) {
                 "Draw plots/*.png into the run folder (needs python3-matplotlib)");
   run->add_option("--run-dir", run_dir,
                   "Write the run into exactly this folder (instead of OUT/NAME/TIME-seedN)");
+  bool record_at_end = false;
+  run->add_flag("--record-at-end", record_at_end,
+                "Write run.db only when the run ends, not while it goes (a crash then loses "
+                "the recording)");
   auto* check = app.add_subcommand(
       "check", "Validate a pipeline: plugins, types, ports, rates, loops, parameters");
   check_c.add(check);
@@ -649,6 +727,8 @@ int main(int argc, char** argv) {
                    "Run folder (with run.db) or comparison folder (with compare.json)")
       ->required()
       ->check(CLI::ExistingDirectory);
+  bool report_no_plots = false;
+  report->add_flag("--no-plots", report_no_plots, "Only the summary of a run folder");
   Common collect_c;
   int collect_demos = 0, collect_max_runs = 0;
   bool collect_verbose = false;
@@ -683,8 +763,8 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : kExitInvalid;
   }
   try {
-    if (*run) return cmd_run(run_c, out_root, run_dir, quiet, verbose, plots);
-    if (*report) return draw_plots(report_dir);
+    if (*run) return cmd_run(run_c, out_root, run_dir, quiet, verbose, plots, record_at_end);
+    if (*report) return cmd_report(report_dir, report_no_plots);
     if (*task) return run_compare_task(task_file, task_index);
     if (*compare) {
       cmp.pipeline = cmp_pipeline;

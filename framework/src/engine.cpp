@@ -160,6 +160,8 @@ RunResult Engine::run() {
   Impl& e = *impl_;
   e.start_nodes();
   e.wall_start = std::chrono::steady_clock::now();
+  e.next_checkpoint = e.wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                         std::chrono::duration<double>(e.opts.checkpoint_period));
   const std::uint64_t cycles_start = cycles();
   if (!e.stop) {
     if (e.realtime)

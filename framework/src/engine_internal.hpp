@@ -139,6 +139,7 @@ struct Engine::Impl {
   RunResult result;
   Time end;
   std::chrono::steady_clock::time_point wall_start;
+  std::chrono::steady_clock::time_point next_checkpoint;
 
   Impl(const ResolvedGraph& g, EngineOptions o) : graph(g), opts(std::move(o)) {}
 
@@ -174,6 +175,8 @@ void flush_outputs(NodeRuntime& rt, bool deliver);
 Time first_activation(const Engine::Impl& e);
 
 /// Polls opts.interrupted every 256 ticks; true (status set) if it fired.
+/// Every 16 ticks it also looks at the wall clock and calls opts.checkpoint
+/// when a checkpoint period has passed.
 bool interrupted(Engine::Impl& e, std::uint64_t tick, Time t);
 
 /// Calls opts.progress every ~0.5% of the run.
@@ -251,5 +254,8 @@ void fold_step_timing(Engine::Impl& e, std::uint64_t cycles_start);
 
 /// The run's metrics (the nodes' own, then engine.*) and per-node stats.
 void assemble_run_record(Engine::Impl& e);
+
+/// The run so far, for EngineOptions::checkpoint (see there).
+RunResult snapshot_run_record(const Engine::Impl& e);
 
 }  // namespace amflow

@@ -77,6 +77,26 @@ class Recorder::Tap final : public InputPortImpl {
   Series& s_;
 };
 
+void Recorder::drain(std::vector<SeriesRows>& out) {
+  for (std::size_t i = 0; i < series_.size(); ++i) {
+    Series& s = *series_[i];
+    if (s.rows() == s.drained) continue;
+    SeriesRows r;
+    r.series = i;
+    const std::size_t nc = s.columns.size();
+    r.t.assign(s.t.begin() + static_cast<std::ptrdiff_t>(s.drained), s.t.end());
+    r.values.assign(s.values.begin() + static_cast<std::ptrdiff_t>(s.drained * nc), s.values.end());
+    if (keep_) {
+      s.drained = s.rows();
+    } else {
+      s.t.clear();  // capacity kept: no allocation in the next second's deliveries
+      s.values.clear();
+      s.drained = 0;
+    }
+    out.push_back(std::move(r));
+  }
+}
+
 InputPortImpl& Recorder::add(const std::string& topic, const MessageType& type) {
   auto s = std::make_unique<Series>();
   s->topic = topic;

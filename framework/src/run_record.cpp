@@ -89,4 +89,35 @@ void assemble_run_record(Engine::Impl& e) {
   e.result.metrics["engine.ended_early"] = e.result.ended_early ? 1.0 : 0.0;
 }
 
+RunResult snapshot_run_record(const Engine::Impl& e) {
+  RunResult r;
+  r.status = e.result.status;
+  r.message = e.result.message;
+  r.sim_time = e.result.sim_time;
+  r.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - e.wall_start).count();
+  std::uint64_t faults = 0;
+  for (const auto& rt : e.nodes) {
+    // An asynchronous node's step runs on a worker in realtime mode and may
+    // be setting a metric right now: its metrics wait for the end.
+    if (!(e.realtime && rt->async))
+      for (const auto& [k, v] : rt->metrics) r.metrics.emplace(k, v);
+    NodeStats s;
+    if (e.realtime && rt->async) {
+      std::lock_guard lock(rt->m);  // its worker updates the step timing
+      s = rt->stats;
+    } else {
+      s = rt->stats;
+    }
+    faults += s.faults;
+    s.exec_seconds = 0.0;  // folded from cycle counts at the end only
+    s.max_step_seconds = 0.0;
+    if (s.faults) r.metrics["engine.faults." + rt->name] = static_cast<double>(s.faults);
+    r.nodes.push_back(std::move(s));
+  }
+  r.metrics["engine.faults"] = static_cast<double>(faults);
+  r.metrics["engine.sim_time"] = r.sim_time.seconds();
+  return r;
+}
+
 }  // namespace amflow

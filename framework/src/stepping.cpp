@@ -91,6 +91,16 @@ Time first_activation(const Engine::Impl& e) {
 }
 
 bool interrupted(Engine::Impl& e, std::uint64_t tick, Time t) {
+  if ((tick & 15u) == 0 && e.opts.checkpoint) [[unlikely]] {
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= e.next_checkpoint) {
+      e.result.sim_time = t;
+      e.opts.checkpoint(snapshot_run_record(e));
+      e.next_checkpoint = std::chrono::steady_clock::now() +
+                          std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                              std::chrono::duration<double>(e.opts.checkpoint_period));
+    }
+  }
   if ((tick & 255u) != 0 || !e.opts.interrupted || !e.opts.interrupted()) return false;
   e.result.status = RunStatus::kInterrupted;
   e.result.message = "interrupted at t = " + std::to_string(t.seconds()) + " s";

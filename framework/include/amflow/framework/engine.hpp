@@ -46,6 +46,14 @@ struct RunResult {
   std::vector<std::string> metric_conflicts;  ///< keys written by two nodes
 };
 
+/// One action of an injected fault (the pipeline's `faults:` section).
+struct FaultEvent {
+  Time t;              ///< engine time of the action
+  std::string fault;   ///< the fault's name
+  std::string target;  ///< "node.port" or "node"
+  std::string action;  ///< what was done, e.g. "drop", "delay 0.2"
+};
+
 /// Where log lines go.
 struct LogSink {
   std::function<void(const std::string& line)> write;  ///< full line, no newline
@@ -60,6 +68,15 @@ struct EngineOptions {
   Recorder* recorder = nullptr;
   /// Polled between ticks; true stops the run (Ctrl-C).
   std::function<bool()> interrupted;
+  /// Called on the executor's thread about once per `checkpoint_period`
+  /// seconds of wall time while the run goes, with the run so far: status
+  /// kCompleted, sim_time reached, the node statistics (steps, faults,
+  /// overruns, deadline misses; no step timing) and the metrics the nodes
+  /// have set so far (those of asynchronous nodes in realtime mode, whose
+  /// steps run on worker threads, only at the end). The run recorder
+  /// commits run.db from it.
+  std::function<void(const RunResult& so_far)> checkpoint;
+  double checkpoint_period = 1.0;  ///< s of wall time
 };
 
 /// A graph instantiated and ready to run. Construction constructs and

@@ -1,6 +1,7 @@
 #pragma once
 /// @file
-/// In-memory recording of selected outputs, flattened to numeric columns.
+/// Recording of selected outputs, flattened to numeric columns: in memory,
+/// and handed over to run.db while the run goes (drain()).
 
 #include <memory>
 #include <string>
@@ -18,7 +19,15 @@ struct Series {
   std::vector<std::string> columns;  ///< from the first message's fields
   std::vector<double> t;             ///< message stamps, s
   std::vector<double> values;        ///< row-major, columns.size() per row (NaN if missing)
+  /// Rows held in memory (all of them unless the recorder drops drained rows).
   std::size_t rows() const { return t.size(); }
+  std::size_t drained = 0;  ///< rows already handed over by Recorder::drain
+};
+
+/// The rows of one series handed over by Recorder::drain.
+struct SeriesRows {
+  std::size_t series = 0;  ///< index in Recorder::series()
+  std::vector<double> t, values;
 };
 
 /// Collects series; the run directory writes them to run.db.
@@ -27,11 +36,18 @@ class Recorder {
   /// Creates the input port that records `topic`; connect it to the output.
   InputPortImpl& add(const std::string& topic, const MessageType& type);
   const std::vector<std::unique_ptr<Series>>& series() const { return series_; }
+  /// Appends to `out` the rows recorded since the last drain (series with
+  /// new rows only). With keep_in_memory(false) the drained rows leave
+  /// memory (a long run's memory stays bounded); by default they stay, for
+  /// tests and callers that read series() after the run.
+  void drain(std::vector<SeriesRows>& out);
+  void keep_in_memory(bool keep) { keep_ = keep; }
 
  private:
   class Tap;
   std::vector<std::unique_ptr<Series>> series_;
   std::vector<std::unique_ptr<InputPortImpl>> taps_;
+  bool keep_ = true;
 };
 
 /// Column names of a message's fields: "p.x", "q_ref[2]", ... (exposed for tests).
