@@ -125,7 +125,8 @@ void read_params(torch::serialize::InputArchive& a, torch::nn::Module& m, const 
 }  // namespace
 
 TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& given,
-                   const std::function<void(const TrainProgress&)>& on_progress) {
+                   const std::function<void(const TrainProgress&)>& on_progress,
+                   const std::function<bool()>& should_stop) {
   std::string why;
   if (!cfg.model.is_valid(&why)) throw std::runtime_error("model config: " + why);
   if (cfg.steps < 1 || cfg.batch_size < 1)
@@ -206,6 +207,11 @@ TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& given,
   net->train();
   const int end = cfg.stop_at > 0 ? std::min(cfg.stop_at, cfg.steps) : cfg.steps;
   for (; step < end; ++step) {
+    if (should_stop && should_stop()) {
+      if (step > sum.start_step) save(step);
+      sum.interrupted = true;
+      break;
+    }
     // Per-step generators derived from (seed, step): a resumed run draws the
     // same batches as an uninterrupted one.
     Rng rng(Rng::derive_seed(cfg.seed, "train.step." + std::to_string(step)));

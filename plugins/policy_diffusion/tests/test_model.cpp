@@ -219,6 +219,27 @@ TEST(PolicyModel, ResumedTrainingMatchesAnUninterruptedOne) {
   EXPECT_EQ(predict(*a, 2), predict(*b, 2));
 }
 
+TEST(PolicyModel, TrainingStoppedBySignalSavesItsStateAndResumesExactly) {
+  // should_stop is what SIGINT/SIGTERM set in `amflow train`: polled before
+  // every step; the 7th poll (before step 6) stops it with 6 steps saved.
+  const auto demos = toy_demos(2, 10);
+  const auto d1 = temp_dir("straight_sig"), d2 = temp_dir("stopped_sig");
+  train(tiny_train(d1, 20), demos);
+  int polls = 0;
+  const TrainSummary stopped =
+      train(tiny_train(d2, 20), demos, {}, [&] { return ++polls == 7; });
+  EXPECT_TRUE(stopped.interrupted);
+  EXPECT_EQ(stopped.steps_done, 6);
+  ASSERT_TRUE(std::filesystem::exists(d2 / "train_state.pt"));
+  const TrainSummary rest = train(tiny_train(d2, 20), demos);
+  EXPECT_FALSE(rest.interrupted);
+  EXPECT_EQ(rest.start_step, 6);
+  EXPECT_EQ(rest.steps_done, 14);
+  auto a = DiffusionPolicyModel::load((d1 / "policy.pt").string());
+  auto b = DiffusionPolicyModel::load((d2 / "policy.pt").string());
+  EXPECT_EQ(predict(*a, 2), predict(*b, 2));
+}
+
 TEST(PolicyModel, MissingCheckpointIsNamed) {
   EXPECT_TRUE(std::regex_search(error_of("/no/such/policy.pt"),
                                 std::regex("checkpoint '/no/such/policy.pt' does not exist")));

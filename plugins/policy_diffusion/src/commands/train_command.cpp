@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <climits>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -27,6 +28,26 @@ std::string hms(double s) {
 }
 
 constexpr int kExitOk = 0, kExitFailed = 1, kExitInvalid = 2;
+
+// SIGINT, SIGTERM and SIGHUP end training after the current step, its state
+// saved; a second one ends the process at once (the last checkpoint stays).
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+extern "C" void on_train_stop_signal(int sig) {
+  if (g_stop_signal != 0) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+    return;
+  }
+  g_stop_signal = sig;
+}
+
+void catch_stop_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = on_train_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  for (int s : {SIGINT, SIGTERM, SIGHUP}) sigaction(s, &sa, nullptr);
+}
 
 // Checked before CLI11 converts the text, so that the error says what is
 // expected: "--steps: must be an integer from 1 to 2147483647, not 'abc'".
@@ -87,6 +108,7 @@ int train_command(int argc, char** argv) {
                cfg.threads == 1 ? "" : "s");
   try {
     bool announced = false;
+    catch_stop_signals();
     const auto sum = train(cfg, {}, [&](const TrainProgress& p) {
       if (!announced && p.resumed)
         std::fprintf(stderr, "resumed from %s/train_state.pt\n", cfg.output_dir.c_str());
@@ -103,8 +125,15 @@ int train_command(int argc, char** argv) {
           std::string(static_cast<std::size_t>(width - fill), '.').c_str(), frac * 100.0, p.loss,
           p.lr, p.samples_per_s, hms(p.elapsed_s).c_str(), hms(eta).c_str(), tty ? " " : "\n");
       std::fflush(stderr);
-    });
+    }, [] { return g_stop_signal != 0; });
     if (tty) std::fprintf(stderr, "\n");
+    if (sum.interrupted) {
+      std::fprintf(stderr,
+                   "interrupted at step %d: state saved in %s/train_state.pt; the same command "
+                   "goes on from there\n",
+                   sum.start_step + sum.steps_done, cfg.output_dir.c_str());
+      return 128 + static_cast<int>(g_stop_signal);
+    }
     const auto policy = std::filesystem::path(cfg.output_dir) / "policy.pt";
     std::printf(
         "trained %d steps (from step %d) in %s: %zu samples, %zu parameters, loss %.5f -> %.5f\n",

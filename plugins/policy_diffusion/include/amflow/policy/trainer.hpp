@@ -62,11 +62,17 @@ struct TrainSummary {
   double first_loss = 0.0, last_loss = 0.0;  ///< mean over the first and last log windows
   double seconds = 0.0;
   std::size_t samples = 0, parameters = 0;
+  bool interrupted = false;  ///< should_stop() ended it early (its state saved)
 };
 
 /// Trains on `demos` (or cfg.dataset if `demos` is empty). Writes
-/// output_dir/policy.pt at every checkpoint and at the end.
+/// output_dir/policy.pt and train_state.pt (each replaced atomically: a
+/// process killed at any moment leaves the previous ones whole) at every
+/// checkpoint and at the end. `should_stop`, polled before every step,
+/// ends training early with its state saved, so that a resumed run goes
+/// on from that step (SIGINT, SIGTERM).
 TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& demos,
-                   const std::function<void(const TrainProgress&)>& on_progress = {});
+                   const std::function<void(const TrainProgress&)>& on_progress = {},
+                   const std::function<bool()>& should_stop = {});
 
 }  // namespace amflow::policy
