@@ -223,6 +223,48 @@ TEST(RealtimeExecutor, PacesToTheWallClockAndCountsDeadlineMisses) {
             static_cast<double>(r.nodes[0].deadline_misses));
 }
 
+TEST(RealtimeExecutor, UnderACpuHogMissesAreCountedTheClockKeepsTimeAndSlowAsyncNodesStallNoOne) {
+  // Every core busy with a spinning thread (the other core's load, and
+  // ours), a node that takes 25 ms every 100 ms on the executor's thread, and
+  // an asynchronous node whose steps take 300 ms on its worker. The 200 Hz
+  // probe must still step 600 times in 3 s, its deadline misses counted; the
+  // clock must not drift (the executor sleeps to absolute times: the lag of
+  // the last fifth is that of the first); and the 300 ms steps must never
+  // hold the executor's loop (the probe's largest gap is the 25 ms node's,
+  // not 300 ms). The bounds leave room for a loaded test machine: drift and
+  // gap are tenths of what a defect would give (a relative sleep loop drifts
+  // by the 25 ms node's time per activation: 0.7 s over the run).
+  std::atomic<bool> hog_on{true};
+  std::vector<std::thread> hogs;
+  for (unsigned i = 0; i < std::max(2u, std::thread::hardware_concurrency()); ++i)
+    hogs.emplace_back([&] {
+      volatile std::uint64_t x = 0;
+      while (hog_on.load(std::memory_order_relaxed)) x = x + 1;
+    });
+  auto l = test::load_text(pipeline("{ mode: realtime, duration: 3.0 }", R"(nodes:
+  probe: { type: clock_probe, rate: 200, params: { expected_steps: 600 } }
+  late: { type: busy, rate: 10, params: { busy_seconds: 0.025 } }
+  policy: { type: busy, rate: 10, latency: 0.01, params: { busy_seconds: 0.3 } }
+  dst: { type: sink, trigger: in, inputs: { in: policy.out } }
+)"));
+  const RunResult r = l->run();
+  hog_on = false;
+  for (auto& h : hogs) h.join();
+  ASSERT_EQ(r.status, RunStatus::kCompleted) << r.message;
+  EXPECT_DOUBLE_EQ(r.sim_time.seconds(), 3.0);
+  EXPECT_EQ(r.metrics.at("probe.steps"), 600.0);  // every activation happened
+  const auto& probe = r.nodes[0];
+  ASSERT_EQ(probe.name, "probe");
+  EXPECT_GT(probe.deadline_misses, 10u);  // after each of the 30 late steps
+  EXPECT_EQ(r.metrics.at("engine.deadline_misses.probe"),
+            static_cast<double>(probe.deadline_misses));
+  EXPECT_LT(std::abs(r.metrics.at("probe.lag_last") - r.metrics.at("probe.lag_first")), 0.05);
+  EXPECT_LT(r.metrics.at("probe.max_lag"), 0.15);
+  EXPECT_LT(r.metrics.at("probe.max_gap"), 0.15);  // never the 300 ms step
+  EXPECT_GT(r.nodes[2].overruns, 0u);  // the async node skipped activations while busy
+  EXPECT_GE(r.metrics.at("dst.count"), 5.0);  // and its outputs still arrived
+}
+
 TEST(RealtimeExecutor, AsyncNodeRunsOnItsOwnThreadAndSkipsWhileBusy) {
   auto l = test::load_text(pipeline("{ mode: realtime, duration: 0.4 }", R"(nodes:
   policy: { type: busy, rate: 100, latency: 0.001, params: { busy_seconds: 0.05 } }

@@ -312,6 +312,54 @@ class Busy final : public Node {
   std::int64_t k_ = 0;
 };
 
+/// Measures how the wall clock follows sim time at its own steps: the lag
+/// (wall - wall at the first step) - (t - t at the first step), averaged over
+/// the first and the last fifth of its steps, and the largest wall gap
+/// between two of its steps (a stall of the loop that runs it).
+class ClockProbe final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc("Metrics <name>.lag_first, .lag_last, .max_lag, .max_gap (s), .steps.");
+    s.param("expected_steps", 100, "steps the run will have (for the fifths)").min(5);
+  }
+  void configure() override {
+    expected_ = param<int>("expected_steps");
+    lags_.reserve(static_cast<std::size_t>(expected_));
+  }
+  void step(Time now) override {
+    const auto w = std::chrono::steady_clock::now();
+    if (lags_.empty()) {
+      w0_ = w;
+      t0_ = now;
+    } else {
+      max_gap_ = std::max(max_gap_, std::chrono::duration<double>(w - last_).count());
+    }
+    last_ = w;
+    lags_.push_back(std::chrono::duration<double>(w - w0_).count() - (now - t0_).seconds());
+  }
+  void stop() override {
+    const std::size_t n = lags_.size(), fifth = std::max<std::size_t>(1, n / 5);
+    double first = 0, last = 0, mx = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i < fifth) first += lags_[i];
+      if (i >= n - fifth) last += lags_[i];
+      mx = std::max(mx, lags_[i]);
+    }
+    set_metric(name() + ".lag_first", n ? first / static_cast<double>(fifth) : 0.0);
+    set_metric(name() + ".lag_last", n ? last / static_cast<double>(fifth) : 0.0);
+    set_metric(name() + ".max_lag", mx);
+    set_metric(name() + ".max_gap", max_gap_);
+    set_metric(name() + ".steps", static_cast<double>(n));
+  }
+
+ private:
+  int expected_ = 100;
+  std::vector<double> lags_;
+  std::chrono::steady_clock::time_point w0_, last_;
+  Time t0_;
+  double max_gap_ = 0.0;
+};
+
 class ConfigFail final : public Node {
  public:
   static void describe(NodeSpec& s) {
@@ -374,4 +422,5 @@ AMFLOW_PLUGIN(testkit, "1.0.0", amflow::node_type<amflow::testkit::Counter>("cou
               amflow::node_type<amflow::testkit::Thrower>("thrower"),
               amflow::node_type<amflow::testkit::Busy>("busy"),
               amflow::node_type<amflow::testkit::ConfigFail>("config_fail"),
+              amflow::node_type<amflow::testkit::ClockProbe>("clock_probe"),
               amflow::node_type<amflow::testkit::PathProbe>("path_probe"));
