@@ -66,7 +66,7 @@ if(AMFLOW_BUILD_TESTS OR AMFLOW_BUILD_BENCHMARKS)
 endif()
 
 # Plugins: each can be switched off with -DAMFLOW_PLUGIN_<name>=OFF.
-set(AMFLOW_PLUGINS basic common_arm common_task sim_mujoco task_peg controller_wbmpc controller_ik
+set(AMFLOW_PLUGINS basic common_arm common_task common_control sim_mujoco task_peg controller_wbmpc controller_ik
   estimator_mocap estimator_lio eval_odometry policy_diffusion)
 foreach(p IN LISTS AMFLOW_PLUGINS)
   option(AMFLOW_PLUGIN_${p} "Build plugin ${p}" ON)

@@ -1,16 +1,16 @@
 # controller_ik: the decoupled IK baseline (base PD + arm DLS IK) and a base
 # pose hold. The control laws are a static library with their own unit tests;
 # the node plugin is a thin layer over it.
-add_library(amflow_ik_core STATIC src/dls_ik.cpp src/base_pd.cpp src/joint_reference.cpp)
+add_library(amflow_ik_core STATIC src/dls_ik.cpp src/joint_reference.cpp)
 target_include_directories(amflow_ik_core PUBLIC src)
-target_link_libraries(amflow_ik_core PUBLIC amflow::sdk amflow::common_arm)
+target_link_libraries(amflow_ik_core PUBLIC amflow::sdk amflow::common_arm amflow::common_control)
 set_target_properties(amflow_ik_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 amflow_add_plugin(controller_ik SOURCES src/ik_nodes.cpp LINK amflow_ik_core)
 target_link_options(amflow_controller_ik PRIVATE "LINKER:--exclude-libs,ALL")
 
 if(AMFLOW_BUILD_TESTS)
-  add_executable(test_controller_ik tests/test_dls_ik.cpp tests/test_base_pd.cpp
+  add_executable(test_controller_ik tests/test_dls_ik.cpp
     tests/test_joint_reference.cpp)
   target_link_libraries(test_controller_ik PRIVATE amflow_ik_core GTest::gtest_main)
   gtest_discover_tests(test_controller_ik TEST_PREFIX "controller_ik.")

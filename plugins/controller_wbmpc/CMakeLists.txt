@@ -4,11 +4,12 @@
 add_library(amflow_wbmpc_core STATIC
   src/model.cpp
   src/options.cpp
+  src/fallback.cpp
   src/riccati_ipm.cpp
   src/whole_body_mpc.cpp)
 add_library(amflow::wbmpc_core ALIAS amflow_wbmpc_core)
 target_include_directories(amflow_wbmpc_core PUBLIC include)
-target_link_libraries(amflow_wbmpc_core PUBLIC amflow::sdk amflow::common_arm)
+target_link_libraries(amflow_wbmpc_core PUBLIC amflow::sdk amflow::common_arm amflow::common_control)
 set_target_properties(amflow_wbmpc_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # The solver is small fixed-size linear algebra in tight loops: -O3 (portable,
 # no -march) lets GCC unroll and vectorise them. Only in optimised builds.

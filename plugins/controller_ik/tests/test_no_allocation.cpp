@@ -8,7 +8,7 @@
 #include "alloc_counter.hpp"
 #include "amflow/arm/arm_description.hpp"
 #include "amflow/math/plan_sampling.hpp"
-#include "base_pd.hpp"
+#include "amflow/control/base_pd.hpp"
 #include "dls_ik.hpp"
 #include "joint_reference.hpp"
 
@@ -17,7 +17,7 @@ using namespace amflow;
 TEST(IkRealTime, ControlStepDoesNotAllocate) {
   const arm::ArmDescription& a = arm::default_arm();
   const ik::DlsIk solver(a, a.q_nominal);
-  const ik::BasePd pd;
+  const control::BasePd pd;
   const Eigen::Isometry3d T0 = arm::forward_kinematics(a, a.q_nominal.data());
   msgs::EePlan plan;
   for (int k = 0; k < 16; ++k) {
@@ -45,8 +45,8 @@ TEST(IkRealTime, ControlStepDoesNotAllocate) {
   for (int k = 0; k < 50; ++k) {
     const auto tgt = math::sample_plan(plan, Time::from_seconds(0.013 * k));
     const Eigen::Matrix3d R = tgt.orientation.toRotationMatrix();
-    const ik::LevelPose b = ik::base_target_for_ee(T0, tgt.position, R);
-    const ik::BaseWrench w = pd.compute(s, b.position, Eigen::Vector3d::Zero(), b.yaw);
+    const control::LevelPose b = control::base_target_for_ee(T0, tgt.position, R);
+    const control::BaseWrench w = pd.compute(s, b.position, Eigen::Vector3d::Zero(), b.yaw);
     const ik::DlsIkResult r = solver.solve(s.p, s.eta, tgt.position, R, q.data());
     joint_ref.update(q.data(), a.q_nominal.data(), 0.005);
     sink += w.f.x() + r.position_error + joint_ref.command()[0];

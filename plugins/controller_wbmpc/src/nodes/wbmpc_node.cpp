@@ -9,9 +9,14 @@
 
 #include "amflow/arm/arm_description.hpp"
 #include "amflow/arm/arm_jacobian.hpp"
+#include "amflow/control/blend.hpp"
+#include "amflow/control/command_limits.hpp"
+#include "amflow/control/safe_reaction.hpp"
+#include "amflow/control/safety_node.hpp"
 #include "amflow/math/plan_sampling.hpp"
 #include "amflow/msgs/all.hpp"
 #include "amflow/plugin.hpp"
+#include "amflow/wbmpc/fallback.hpp"
 #include "amflow/wbmpc/force_observer.hpp"
 #include "amflow/wbmpc/whole_body_mpc.hpp"
 
@@ -35,8 +40,10 @@ class WbmpcNode final : public Node {
     s.doc(
          "Whole-body MPC (paper eqs. mpc_ocp, mpc_dynamics, mpc_stage_cost): state [p, v, eta, "
          "omega, q], control [f, tau, q_ref], EE tracking through whole-body FK, solved by SQP-RTI "
-         "with a Riccati interior-point QP. On a QP failure it falls back (shifted previous "
-         "solution, then hover) and counts it; it never publishes a non-finite command.")
+         "with a Riccati interior-point QP. On a QP failure it falls back to the IK baseline's "
+         "saturated position and attitude PD toward the MPC's reference, arm held, cross-faded "
+         "back when the QP succeeds; guards on the state, plan and joint inputs hold, then "
+         "descend (docs/controllers.md); it never publishes a non-finite or out-of-bound command.")
         .default_rate(100.0)
         .input<msgs::BaseState>("state", "base state (p, v world; eta ZYX; omega body)")
         .input<msgs::JointState>("joints", "arm joint encoders, from the base")
@@ -45,7 +52,10 @@ class WbmpcNode final : public Node {
                                         "u_0 = [f (world, N, gravity excluded), tau, q_ref]")
         .output<msgs::Scalar>("solve_time",
                               "wall time of prepare + feedback, s (not deterministic: do not "
-                              "record it where byte-identical runs matter)");
+                              "record it where byte-identical runs matter)")
+        .output<msgs::Scalar>("mode",
+                              "what flew this step: 0 MPC, 1 QP fallback (PD, or cross-fading), "
+                              "2 guard hold, 3 guard descent");
     s.param("horizon", d.horizon, "shooting intervals N").range(1, 200);
     s.param("dt", d.dt, "interval length").unit("s").range(1e-3, 1.0);
     s.param("mass", 3.9, "total mass m (the simulator's vehicle with arm: ~3.9 kg)")
@@ -118,6 +128,35 @@ class WbmpcNode final : public Node {
     s.param("qp_max_iterations", d.qp.max_iterations, "interior-point iterations per RTI step")
         .range(1, 200);
     s.param("qp_tolerance", 1e-6, "QP residual tolerance").range(1e-12, 1.0);
+    s.param("fallback", "pd",
+            "what flies while the QP fails: pd (the IK baseline's saturated position + attitude "
+            "PD toward the MPC's reference, arm held), or shifted (the old fallback: the shifted "
+            "previous solution, then hover; no feedback, for comparisons)")
+        .choices({"pd", "shifted"});
+    s.param("fallback_blend_time", 0.3,
+            "cross-fade between the MPC and the fallback or guard law, both ways (no step in the "
+            "command that would excite an oscillation)")
+        .unit("s")
+        .range(0.0, 10.0);
+    s.param("fallback_max_reference_distance", 0.5,
+            "the fallback flies to the base pose of the MPC's reference only when it is this "
+            "close to the base; else it holds the base where the fallback began")
+        .unit("m")
+        .range(0.0, 100.0);
+    const control::BasePdParams pd;
+    s.param("fallback_kp_position", pd.kp_position, "fallback PD position stiffness per unit mass")
+        .unit("1/s^2")
+        .range(0, 1e3);
+    s.param("fallback_kd_position", pd.kd_position, "fallback PD velocity damping per unit mass")
+        .unit("1/s")
+        .range(0, 1e3);
+    s.param("fallback_kp_attitude", pd.kp_attitude, "fallback PD attitude stiffness per unit inertia")
+        .unit("1/s^2")
+        .range(0, 1e4);
+    s.param("fallback_kd_attitude", pd.kd_attitude, "fallback PD rate damping per unit inertia")
+        .unit("1/s")
+        .range(0, 1e3);
+    control::describe_safety_params(s);
   }
 
   void configure() override {
@@ -189,93 +228,232 @@ class WbmpcNode final : public Node {
     f_max_ = o.u_upper.segment<3>(kIdxF);
     force_obs_.emplace(o.model.mass, param<double>("force_disturbance_time_constant"),
                        vec<3>(param<std::vector<double>>("max_force_disturbance")));
+    mode_ = output<msgs::Scalar>("mode");
+    pd_fallback_ = param<std::string>("fallback") == "pd";
+    blend_time_ = param<double>("fallback_blend_time");
+    fb_blend_ = control::Blend(blend_time_);
+    guard_blend_ = control::Blend(blend_time_);
+    max_ref_distance_ = param<double>("fallback_max_reference_distance");
+    control::BasePdParams pp;
+    pp.mass = o.model.mass;
+    pp.inertia = o.model.inertia;
+    pp.kp_position = param<double>("fallback_kp_position");
+    pp.kd_position = param<double>("fallback_kd_position");
+    pp.kp_attitude = param<double>("fallback_kp_attitude");
+    pp.kd_attitude = param<double>("fallback_kd_attitude");
+    // Norm limits inside the MPC's per-component bounds: the clamp then
+    // never turns the PD's force or torque.
+    pp.max_force = o.u_upper.segment<3>(kIdxF).cwiseMin(-o.u_lower.segment<3>(kIdxF)).minCoeff();
+    pp.max_torque =
+        o.u_upper.segment<3>(kIdxTau).cwiseMin(-o.u_lower.segment<3>(kIdxTau)).minCoeff();
+    pd_ = control::BasePd(pp);
+    limits_.max_force = f_max_;
+    limits_.max_torque = o.u_upper.segment<3>(kIdxTau);
+    // q_ref is sent minus the servo-offset estimate (bounded by
+    // kMaxServoOffset): a goal past the joint limit by the sag is legitimate.
+    for (int j = 0; j < kNq; ++j) {
+      q_lower_(j) = o.u_lower(kIdxQref + j) - kMaxServoOffset;
+      q_upper_(j) = o.u_upper(kIdxQref + j) + kMaxServoOffset;
+    }
+    const control::SafetyOptions so = control::read_safety_params(
+        param<bool>("guards"), [&](const char* k) { return param<double>(k); });
+    std::string why2;
+    if (!so.is_valid(&why2)) throw ConfigError(why2);
+    safety_ = control::SafetySupervisor(so);
+    q_hold_ = q_guard_ = q_arm_hold_ = q_last_ = q_ref_sent_ = o.q_nominal;
+    u_applied_ = mpc_->hover_control();
   }
 
   void step(Time now) override {
     const auto state = state_.latest();
     const auto joints = joints_.latest();
-    if (!state || !joints || joints->position.size() != static_cast<std::size_t>(kNq)) return;
-    StateVector x;
-    x << state->p, state->v, state->eta, state->omega, vec<4>(joints->position);
-    if (!x.allFinite()) {
-      ++bad_inputs_;
-      return;  // the estimator sent garbage: hold the last command downstream
-    }
-    // An estimator that has not initialised yet (LIO's static alignment)
-    // flags its state unreliable: do not latch the hold pose or start the
-    // MPC from it; the vehicle keeps its hover command until it is ready.
-    if (!initialized_ && (state->flags & msgs::BaseState::kUnreliable)) {
-      ++waited_unreliable_;
-      return;
-    }
-    // Stage k tracks the plan at now + k dt; without a plan, hold the EE
-    // where it was when the controller started.
-    arm::WholeBodyFkDerivatives fk;
-    kin_->evaluate(state->p, state->eta, joints->position.data(), &fk);
     const auto plan = ref_.latest();
-    const bool clamped = sample_references(now, plan.get(), fk.position);
-    if (clamped) ++clamped_steps_;
-    update_servo_offset(now, x.segment<kNq>(kIdxQ), !clamped);
-    if (have_sent_) force_obs_->update(now.seconds(), state->v, f_sent_, !clamped);
+    const bool state_ok = state && control::good_state(*state);
+    const bool joints_ok = joints && control::good_joints(*joints, kNq);
     if (!initialized_) {
-      // At rest before the first command each servo holds its goal, sagged
-      // by the load: that is the offset d of q_ss = q_ref + d the observer
-      // would otherwise take ~3 time constants to learn, while the arm drops.
-      if (offset_tau_ > 0 && offset_from_reference_ &&
-          joints->reference.size() == static_cast<std::size_t>(kNq)) {
-        const Eigen::Matrix<double, kNq, 1> held = vec<4>(joints->reference);
-        if (held.allFinite())
-          offset_ =
-              (x.segment<kNq>(kIdxQ) - held).cwiseMax(-kMaxServoOffset).cwiseMin(kMaxServoOffset);
+      if (!state || !joints_ok) return;
+      if (!(state->p.allFinite() && state->v.allFinite() && state->eta.allFinite() &&
+            state->omega.allFinite())) {
+        ++bad_inputs_;
+        return;  // the estimator sent garbage: hold the last command downstream
       }
-      mpc_->initialize(x);
-      hold_position_ = fk.position;
-      hold_rotation_ = fk.rotation;
-      initialized_ = true;
+      // An estimator that has not initialised yet (LIO's static alignment)
+      // flags its state unreliable: do not latch the hold pose or start the
+      // MPC from it; the vehicle keeps its hover command until it is ready.
+      if (state->flags & msgs::BaseState::kUnreliable) {
+        ++waited_unreliable_;
+        return;
+      }
     }
+    const double h = have_stepped_ && now > last_step_ ? (now - last_step_).seconds() : dt_.seconds();
+    have_stepped_ = true;
+    last_step_ = now;
+
+    // Guards: a non-finite or unreliable input is no fresher than a missing one.
+    if (state) safety_.state().observe(state->stamp, state_ok);
+    if (joints) safety_.joints().observe(joints->stamp, joints_ok);
+    bool exhausted = false;
+    if (plan) {
+      const bool ok = control::good_plan(*plan);
+      safety_.plan().observe(plan->stamp, ok);
+      exhausted = ok && math::sample_plan(*plan, now).held;
+    }
+    const bool was_guard = safety_.phase() != control::SafetyPhase::kNormal;
+    const control::SafetyPhase phase = safety_.update(now, exhausted);
+    const bool guard = phase != control::SafetyPhase::kNormal;
+    control::log_guard_transitions(log(), safety_, now);
+    if (state && !state_ok && !state->p.allFinite()) ++bad_inputs_;
+    if (joints_ok) q_last_ = vec<4>(joints->position);
+    if (state_ok) last_good_ = *state;
+    // Within the timeout a bad sample changes nothing: the last command stands.
+    if (!guard && !state_ok && guard_blend_.weight() == 0.0) return;
+    if (guard && !was_guard) {
+      anchor_ = {last_good_.p, last_good_.eta.z(), last_good_.v};
+      u_frozen_ = u_applied_;
+      q_guard_ = u_applied_.segment<kNq>(kIdxQref);
+    }
+    if (safety_.joints().entered()) q_arm_hold_ = u_applied_.segment<kNq>(kIdxQref);
+
+    ControlVector u_normal = guard ? u_frozen_ : u_applied_;
     double gripper = last_gripper_;
-    for (int k = 0; k <= mpc_->horizon(); ++k) {
-      const math::EeTarget& t = targets_[static_cast<std::size_t>(k)];
-      if (t.valid) {
-        mpc_->set_reference(k, t.position, t.orientation.toRotationMatrix());
-        if (k == 0) gripper = t.gripper_width;
-      } else {
-        mpc_->set_reference(k, hold_position_, hold_rotation_);
+    double solve = 0.0;
+    bool qp_failed = false;
+    if (state_ok) {
+      StateVector x;
+      x << state->p, state->v, state->eta, state->omega, q_last_;
+      // Stage k tracks the plan at now + k dt; without a plan, hold the EE
+      // where it was when the controller started.
+      arm::WholeBodyFkDerivatives fk;
+      kin_->evaluate(state->p, state->eta, q_last_.data(), &fk);
+      const bool clamped = sample_references(now, plan.get(), fk.position);
+      if (clamped) ++clamped_steps_;
+      if (joints_ok) update_servo_offset(now, x.segment<kNq>(kIdxQ), !clamped);
+      if (have_sent_) force_obs_->update(now.seconds(), state->v, f_sent_, !clamped);
+      if (!initialized_) {
+        // At rest before the first command each servo holds its goal, sagged
+        // by the load: that is the offset d of q_ss = q_ref + d the observer
+        // would otherwise take ~3 time constants to learn, while the arm drops.
+        if (offset_tau_ > 0 && offset_from_reference_ &&
+            joints->reference.size() == static_cast<std::size_t>(kNq)) {
+          const Eigen::Matrix<double, kNq, 1> held = vec<4>(joints->reference);
+          if (held.allFinite())
+            offset_ = (x.segment<kNq>(kIdxQ) - held)
+                          .cwiseMax(-kMaxServoOffset)
+                          .cwiseMin(kMaxServoOffset);
+        }
+        mpc_->initialize(x);
+        hold_position_ = fk.position;
+        hold_rotation_ = fk.rotation;
+        initialized_ = true;
+      } else if (mpc_stale_) {
+        mpc_->initialize(x);  // its iterate is from before the state was lost
+        mpc_->set_previous_control(u_applied_);
       }
+      mpc_stale_ = false;
+      for (int k = 0; k <= mpc_->horizon(); ++k) {
+        const math::EeTarget& t = targets_[static_cast<std::size_t>(k)];
+        if (t.valid) {
+          mpc_->set_reference(k, t.position, t.orientation.toRotationMatrix());
+          if (k == 0) gripper = t.gripper_width;
+        } else {
+          mpc_->set_reference(k, hold_position_, hold_rotation_);
+        }
+      }
+      const auto w0 = std::chrono::steady_clock::now();
+      mpc_->prepare();
+      const ControlVector& u = mpc_->feedback(x);
+      solve = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+      mpc_->advance();
+      ++steps_;
+      qp_iterations_ += mpc_->summary().qp.iterations;
+      qp_failed = mpc_->summary().status != MpcStatus::kOk;
+      if (qp_failed) fallback_seconds_ += h;
+      u_normal = u;
+      if (pd_fallback_) {
+        if (qp_failed && fb_blend_.weight() == 0.0) {
+          // The arm stays at the reference it had; the base flies to where
+          // that arm reaches the MPC's reference.
+          q_hold_ = u_applied_.segment<kNq>(kIdxQref);
+          fb_hold_ = {state->p, state->eta.z()};
+          base_T_ee_hold_ = arm::forward_kinematics(arm::default_arm(), q_hold_.data());
+          log().info("QP failed at t = ", now.seconds(), " s (", mpc_->summary().brief_report(),
+                     "): PD fallback");
+        }
+        const bool was_fb = fb_blend_.weight() > 0.0;
+        fb_blend_.update(qp_failed, h);
+        if (mpc_->summary().status == MpcStatus::kFallbackHover) fb_blend_.set(1.0);
+        if (fb_blend_.weight() > 0.0) {
+          const FallbackControl fb = fallback_control(pd_, x, mpc_->reference(0), base_T_ee_hold_,
+                                                      q_hold_, fb_hold_, max_ref_distance_);
+          u_normal = fb_blend_.mix(ControlVector(u), fb.u);
+        } else if (was_fb) {
+          log().info("QP fallback: back on the MPC at t = ", now.seconds(), " s");
+        }
+      }
+    } else {
+      mpc_stale_ = true;
     }
-    const auto w0 = std::chrono::steady_clock::now();
-    mpc_->prepare();
-    const ControlVector& u = mpc_->feedback(x);
-    const double solve =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-    mpc_->advance();
-    ++steps_;
-    qp_iterations_ += mpc_->summary().qp.iterations;
+
+    guard_blend_.update(guard, h);
+    ControlVector u_cmd = u_normal;
+    if (guard_blend_.weight() > 0.0) {
+      const control::StateUse use = control::state_use(safety_.state(), state.get());
+      const msgs::BaseState& s = state && use != control::StateUse::kNone ? *state : last_good_;
+      const control::BaseWrench w = control::safe_wrench(pd_, use, s, anchor_, phase,
+                                                         safety_.descent_time(now),
+                                                         safety_.options());
+      ControlVector us;
+      us << w.f, w.tau, q_guard_;
+      u_cmd = guard_blend_.mix(u_normal, us);
+      gripper = last_gripper_;
+    }
+    if (safety_.hold_arm()) u_cmd.segment<kNq>(kIdxQref) = q_arm_hold_;
+    if (phase == control::SafetyPhase::kHold) hold_seconds_ += h;
+    if (phase == control::SafetyPhase::kDescend) descend_seconds_ += h;
+    u_applied_ = u_cmd;
+    // The rate penalty starts from what flew, not from the MPC's own output.
+    mpc_->set_previous_control(u_cmd);
     last_gripper_ = gripper;
     auto c = cmd_.loan();
     c->stamp = now;
     // The MPC plans with m v' = f; the vehicle obeys m v' = f + d.
-    f_sent_ = (u.segment<3>(kIdxF) - force_obs_->estimate()).cwiseMax(-f_max_).cwiseMin(f_max_);
-    if (!have_sent_) force_obs_->update(now.seconds(), state->v, f_sent_);
+    Eigen::Vector3d f = u_cmd.segment<3>(kIdxF) - force_obs_->estimate();
+    Eigen::Vector3d tau = u_cmd.segment<3>(kIdxTau);
+    // The MPC plans with an ideal servo; the real one settles at q_ref + d.
+    Eigen::Matrix<double, kNq, 1> q = u_cmd.segment<kNq>(kIdxQref) - offset_;
+    const Eigen::Matrix<double, kNq, 1> q_safe = q_ref_sent_;
+    if (control::clamp_command(f, tau, q.data(), q_safe.data(), q_lower_.data(), q_upper_.data(),
+                               kNq, limits_))
+      ++commands_clamped_;
+    f_sent_ = f;
+    q_ref_sent_ = q;
+    if (!have_sent_ && state_ok) force_obs_->update(now.seconds(), state->v, f_sent_);
     force_obs_->set_last_force(f_sent_);
     c->f = f_sent_;
-    c->tau = u.segment<3>(kIdxTau);
+    c->tau = tau;
     c->q_ref.resize(kNq);  // capacity kept by the pool after the first loans
-    // The MPC plans with an ideal servo; the real one settles at q_ref + d.
-    for (int j = 0; j < kNq; ++j) {
-      q_ref_sent_(j) = u(kIdxQref + j) - offset_(j);
-      c->q_ref[static_cast<std::size_t>(j)] = q_ref_sent_(j);
-    }
+    for (int j = 0; j < kNq; ++j) c->q_ref[static_cast<std::size_t>(j)] = q_ref_sent_(j);
     have_sent_ = true;
-    prev_q_ = x.segment<kNq>(kIdxQ);
-    prev_t_ = now;
-    c->gripper_width = gripper;
+    if (joints_ok) {
+      prev_q_ = q_last_;
+      prev_t_ = now;
+    }
+    c->gripper_width = std::isfinite(gripper) ? gripper : 0.0;
     cmd_.publish(std::move(c));
-    if (solve_time_.connected()) {
+    if (solve_time_.connected() && state_ok) {
       auto st = solve_time_.loan();
       st->stamp = now;
       st->value = solve;
       solve_time_.publish(std::move(st));
+    }
+    if (mode_.connected()) {
+      auto m = mode_.loan();
+      m->stamp = now;
+      m->value = phase == control::SafetyPhase::kDescend ? 3.0
+                 : guard                                 ? 2.0
+                 : fb_blend_.weight() > 0.0              ? 1.0
+                                                         : 0.0;
+      mode_.publish(std::move(m));
     }
   }
 
@@ -293,6 +471,10 @@ class WbmpcNode final : public Node {
     set_metric(name() + ".reference_clamped_fraction",
                steps_ ? static_cast<double>(clamped_steps_) / static_cast<double>(steps_) : 0.0);
     set_metric(name() + ".waited_for_estimator", static_cast<double>(waited_unreliable_));
+    set_metric(name() + ".fallback_seconds", fallback_seconds_);
+    set_metric(name() + ".commands_clamped", static_cast<double>(commands_clamped_));
+    control::write_guard_metrics(context(), name() + ".", safety_, hold_seconds_,
+                                 descend_seconds_);
   }
 
  private:
@@ -356,6 +538,23 @@ class WbmpcNode final : public Node {
   Eigen::Vector3d f_sent_ = Eigen::Vector3d::Zero(), f_max_ = Eigen::Vector3d::Constant(15.0);
   bool have_sent_ = false;
   std::uint64_t steps_ = 0, qp_iterations_ = 0, bad_inputs_ = 0, waited_unreliable_ = 0;
+  // Fallback and guards.
+  Output<msgs::Scalar> mode_;
+  bool pd_fallback_ = true, have_stepped_ = false, mpc_stale_ = false;
+  double blend_time_ = 0.3, max_ref_distance_ = 0.5;
+  control::Blend fb_blend_, guard_blend_;
+  control::BasePd pd_;
+  control::CommandLimits limits_;
+  control::SafetySupervisor safety_;
+  control::HoldAnchor anchor_;
+  control::LevelPose fb_hold_;
+  Eigen::Isometry3d base_T_ee_hold_ = Eigen::Isometry3d::Identity();
+  Eigen::Matrix<double, kNq, 1> q_lower_, q_upper_, q_hold_, q_guard_, q_arm_hold_, q_last_;
+  ControlVector u_applied_ = ControlVector::Zero(), u_frozen_ = ControlVector::Zero();
+  msgs::BaseState last_good_;
+  Time last_step_;
+  double fallback_seconds_ = 0.0, hold_seconds_ = 0.0, descend_seconds_ = 0.0;
+  std::uint64_t commands_clamped_ = 0;
 };
 
 }  // namespace amflow::wbmpc

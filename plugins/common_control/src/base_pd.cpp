@@ -1,10 +1,10 @@
-#include "base_pd.hpp"
+#include "amflow/control/base_pd.hpp"
 
 #include <cmath>
 
 #include "amflow/math/rotation.hpp"
 
-namespace amflow::ik {
+namespace amflow::control {
 
 namespace {
 // Scales v down to norm `limit` (direction kept); returns whether it did.
@@ -39,4 +39,4 @@ BaseWrench BasePd::compute(const msgs::BaseState& s, const Eigen::Vector3d& p_de
   return w;
 }
 
-}  // namespace amflow::ik
+}  // namespace amflow::control

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The base half of the decoupled IK baseline: where to put the base so the
+/// The base law shared by the IK baseline and the MPC's fallback: where to put the base so the
 /// arm reaches the EE target in its nominal posture, and a saturated
 /// position + attitude PD that flies it there. Plain classes, no engine code.
 
@@ -9,7 +9,7 @@
 
 #include "amflow/msgs/base_state.hpp"
 
-namespace amflow::ik {
+namespace amflow::control {
 
 /// A level base pose: position and yaw (roll = pitch = 0).
 struct LevelPose {
@@ -64,4 +64,4 @@ class BasePd {
   BasePdParams p_;
 };
 
-}  // namespace amflow::ik
+}  // namespace amflow::control
