@@ -1,7 +1,8 @@
 // The controller_ik plugin: the decoupled IK baseline the paper compares its
 // whole-body MPC against (ik_controller), and a base pose hold with the arm
 // at its nominal posture (base_hold). Same ports as the MPC node, so swapping
-// controllers is one YAML line. The control laws live in dls_ik / base_pd.
+// controllers is one YAML line. The control laws live in dls_ik and
+// common_control (base_pd, the guards shared with the MPC).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -9,15 +10,25 @@
 #include <optional>
 
 #include "amflow/arm/arm_description.hpp"
+#include "amflow/control/base_pd.hpp"
+#include "amflow/control/blend.hpp"
+#include "amflow/control/command_limits.hpp"
+#include "amflow/control/safe_reaction.hpp"
+#include "amflow/control/safety_node.hpp"
 #include "amflow/math/plan_sampling.hpp"
 #include "amflow/math/rotation.hpp"
 #include "amflow/msgs/all.hpp"
 #include "amflow/plugin.hpp"
-#include "base_pd.hpp"
 #include "dls_ik.hpp"
 #include "joint_reference.hpp"
 
 namespace amflow::ik {
+
+using control::BasePd;
+using control::BasePdParams;
+using control::BaseWrench;
+using control::LevelPose;
+using control::base_target_for_ee;
 
 namespace {
 
@@ -98,13 +109,19 @@ class IkController final : public PdNode {
          "EE reference) to where the arm reaches the target in its nominal posture q0 (saturated "
          "position and attitude PD), and sets the arm joints by damped-least-squares IK on the "
          "measured base pose (joint limits, rate limit). Without a plan it holds the first "
-         "measured pose with the arm at q0.")
+         "measured pose with the arm at q0. Guards on the state, plan and joint inputs hold, then "
+         "descend, as the MPC's (docs/controllers.md, \"Guards\").")
         .default_rate(200.0)
         .input<msgs::BaseState>("state", "base state (p, v world; eta ZYX; omega body)")
         .input<msgs::JointState>("joints", "arm joint encoders, from the base")
         .input<msgs::EePlan>("ee_reference", "EE plan (world_T_ee targets)")
         .output<msgs::WholeBodyCommand>("command", "u = [f (world), tau (body), q_ref]");
     describe_base_pd(s);
+    control::describe_safety_params(s);
+    s.param("guard_blend_time", 0.3,
+            "cross-fade between the normal law and the guards' reaction, both ways")
+        .unit("s")
+        .range(0.0, 10.0);
     const DlsIkOptions d;
     s.param("ik_damping", d.damping, "DLS damping lambda").range(1e-6, 10.0);
     s.param("ik_iterations", d.iterations, "DLS steps per control step").range(1, 50);
@@ -165,17 +182,33 @@ class IkController final : public PdNode {
     }
     joint_ref_.emplace(dof_, lo.data(), hi.data(), jo);
     period_ = context().rate() > 0 ? 1.0 / context().rate() : 0.005;
+    lo_ = lo;
+    hi_ = hi;
+    const control::SafetyOptions so = control::read_safety_params(
+        param<bool>("guards"), [&](const char* k) { return param<double>(k); });
+    std::string why;
+    if (!so.is_valid(&why)) throw ConfigError(why);
+    safety_ = control::SafetySupervisor(so);
+    guard_blend_ = control::Blend(param<double>("guard_blend_time"));
+    limits_.max_force = Eigen::Vector3d::Constant(pd_.params().max_force);
+    limits_.max_force_norm = pd_.params().max_force;
+    limits_.max_torque = Eigen::Vector3d::Constant(pd_.params().max_torque);
+    limits_.max_torque_norm = pd_.params().max_torque;
   }
 
   void step(Time now) override {
     const auto st = state_.latest();
     const auto js = joints_.latest();
-    if (!st || !js || static_cast<int>(js->position.size()) != dof_) return;
-    if (!st->p.allFinite() || !st->v.allFinite() || !st->eta.allFinite() || !st->omega.allFinite())
-      return;
-    // Not started from an estimator that is still initialising (flagged unreliable).
-    if (!started_ && (st->flags & msgs::BaseState::kUnreliable)) return;
+    const auto plan = ref_.latest();
+    const bool state_ok = st && control::good_state(*st);
+    const bool joints_ok = js && control::good_joints(*js, static_cast<std::size_t>(dof_));
     if (!started_) {
+      if (!st || !js || static_cast<int>(js->position.size()) != dof_) return;
+      if (!st->p.allFinite() || !st->v.allFinite() || !st->eta.allFinite() ||
+          !st->omega.allFinite())
+        return;
+      // Not started from an estimator that is still initialising (flagged unreliable).
+      if (st->flags & msgs::BaseState::kUnreliable) return;
       // Start from the measured arm: no jump in q_ref; hold here until a plan comes.
       std::array<double, kMaxDof> q{};
       for (int i = 0; i < dof_; ++i) {
@@ -192,7 +225,85 @@ class IkController final : public PdNode {
     const double dt = now > last_ ? (now - last_).seconds() : period_;
     last_ = now;
 
-    const auto plan = ref_.latest();
+    // Guards: a non-finite or unreliable input is no fresher than a missing one.
+    if (st) safety_.state().observe(st->stamp, state_ok);
+    if (js) safety_.joints().observe(js->stamp, joints_ok);
+    bool exhausted = false;
+    if (plan) {
+      const bool ok = control::good_plan(*plan);
+      safety_.plan().observe(plan->stamp, ok);
+      exhausted = ok && math::sample_plan(*plan, now).held;
+    }
+    const bool was_guard = safety_.phase() != control::SafetyPhase::kNormal;
+    const control::SafetyPhase phase = safety_.update(now, exhausted);
+    const bool guard = phase != control::SafetyPhase::kNormal;
+    control::log_guard_transitions(log(), safety_, now);
+    if (state_ok) last_good_ = *st;
+    // Within the timeout a bad sample changes nothing: the last command stands.
+    if (!guard && !state_ok && guard_blend_.weight() == 0.0) return;
+    if (guard && !was_guard) {
+      anchor_ = {last_good_.p, last_good_.eta.z(), last_good_.v};
+      frozen_ = {last_f_, last_tau_};
+    }
+
+    BaseWrench w_normal = frozen_;
+    if (state_ok) w_normal = normal_law(now, *st, js.get(), joints_ok && !guard, plan.get(), dt);
+    guard_blend_.update(guard, dt);
+    BaseWrench w = w_normal;
+    if (guard_blend_.weight() > 0.0) {
+      const control::StateUse use = control::state_use(safety_.state(), st.get());
+      const msgs::BaseState& s = st && use != control::StateUse::kNone ? *st : last_good_;
+      const BaseWrench ws = control::safe_wrench(pd_, use, s, anchor_, phase,
+                                                 safety_.descent_time(now), safety_.options());
+      w.f = guard_blend_.mix(w_normal.f, ws.f);
+      w.tau = guard_blend_.mix(w_normal.tau, ws.tau);
+    }
+    if (phase == control::SafetyPhase::kHold) hold_seconds_ += dt;
+    if (phase == control::SafetyPhase::kDescend) descend_seconds_ += dt;
+    // The arm: held at its last reference (JointReference not updated) in a
+    // guard or while the joint states are stale.
+    std::array<double, kMaxDof> q{};
+    std::copy_n(joint_ref_->command(), dof_, q.begin());
+    if (control::clamp_command(w.f, w.tau, q.data(), q0_.data(), lo_.data(), hi_.data(), dof_,
+                               limits_))
+      ++clamped_;
+    last_f_ = w.f;
+    last_tau_ = w.tau;
+    ++steps_;
+    force_sat_ += w_normal.force_saturated ? 1 : 0;
+    torque_sat_ += w_normal.torque_saturated ? 1 : 0;
+    auto m = cmd_.loan();
+    m->stamp = now;
+    m->f = w.f;
+    m->tau = w.tau;
+    m->q_ref.resize(static_cast<std::size_t>(dof_));  // pooled: allocates only while filling
+    std::copy_n(q.begin(), dof_, m->q_ref.begin());
+    m->gripper_width = std::isfinite(gripper_) ? gripper_ : 0.0;
+    cmd_.publish(std::move(m));
+  }
+
+  void stop() override {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double n = static_cast<double>(ik_solves_);
+    const std::string p = name() + ".";
+    set_metric(p + "ik_residual_mean", ik_solves_ ? sum_pos_res_ / n : nan);
+    set_metric(p + "ik_residual_max", ik_solves_ ? max_pos_res_ : nan);
+    set_metric(p + "ik_orientation_residual_mean", ik_solves_ ? sum_ori_res_ / n : nan);
+    set_metric(p + "ik_failures", static_cast<double>(ik_failures_));
+    set_metric(p + "hold_steps", static_cast<double>(hold_steps_));
+    set_metric(p + "nonfinite_commands_dropped", static_cast<double>(nonfinite_));
+    const double s = static_cast<double>(std::max<long>(steps_, 1));
+    set_metric(p + "force_saturated_fraction", static_cast<double>(force_sat_) / s);
+    set_metric(p + "torque_saturated_fraction", static_cast<double>(torque_sat_) / s);
+    set_metric(p + "commands_clamped", static_cast<double>(clamped_));
+    control::write_guard_metrics(context(), p, safety_, hold_seconds_, descend_seconds_);
+  }
+
+ private:
+  /// The baseline's law on a good state: base PD to where the nominal arm
+  /// reaches the plan, arm by DLS IK (updated only when `update_arm`).
+  BaseWrench normal_law(Time now, const msgs::BaseState& st, const msgs::JointState* js,
+                        bool update_arm, const msgs::EePlan* plan, double dt) {
     math::EeTarget tgt;
     if (plan) tgt = math::sample_plan(*plan, now);
     LevelPose base_des = hold_;
@@ -211,18 +322,20 @@ class IkController final : public PdNode {
             base_target_for_ee(base_T_ee0_, b.position, b.orientation.toRotationMatrix());
         v_des = (pb.position - pa.position) / (2.0 * kFeedforwardHalfSpan);
       }
-      const DlsIkResult r = ik_->solve(st->p, st->eta, tgt.position, R_des, q_ik_.data());
-      if (r.finite) {
-        q_goal = q_ik_;
-        ++ik_solves_;
-        sum_pos_res_ += r.position_error;
-        sum_ori_res_ += r.orientation_error;
-        max_pos_res_ = std::max(max_pos_res_, r.position_error);
-      } else {
-        // Keep the last q_ref and restart the iteration from it next time.
-        ++ik_failures_;
-        std::copy_n(joint_ref_->reference(), dof_, q_goal.begin());
-        q_ik_ = q_goal;
+      if (update_arm) {
+        const DlsIkResult r = ik_->solve(st.p, st.eta, tgt.position, R_des, q_ik_.data());
+        if (r.finite) {
+          q_goal = q_ik_;
+          ++ik_solves_;
+          sum_pos_res_ += r.position_error;
+          sum_ori_res_ += r.orientation_error;
+          max_pos_res_ = std::max(max_pos_res_, r.position_error);
+        } else {
+          // Keep the last q_ref and restart the iteration from it next time.
+          ++ik_failures_;
+          std::copy_n(joint_ref_->reference(), dof_, q_goal.begin());
+          q_ik_ = q_goal;
+        }
       }
       gripper_ = tgt.gripper_width;
     } else {
@@ -230,42 +343,16 @@ class IkController final : public PdNode {
     }
     // The servos sag under gravity (q settles below q_ref): JointReference
     // integrates the measured shortfall into a bounded offset.
-    joint_ref_->update(q_goal.data(), js->position.data(), dt);
+    if (update_arm) joint_ref_->update(q_goal.data(), js->position.data(), dt);
     if (!v_des.allFinite()) v_des.setZero();
-    const BaseWrench w = pd_.compute(*st, base_des.position, v_des, base_des.yaw);
+    BaseWrench w = pd_.compute(st, base_des.position, v_des, base_des.yaw);
     if (!finite(w)) {
       ++nonfinite_;
-      return;  // never publish NaN; the simulator keeps the previous command
+      w = {last_f_, last_tau_};  // never publish NaN: the last command again
     }
-    ++steps_;
-    force_sat_ += w.force_saturated ? 1 : 0;
-    torque_sat_ += w.torque_saturated ? 1 : 0;
-    auto m = cmd_.loan();
-    m->stamp = now;
-    m->f = w.f;
-    m->tau = w.tau;
-    m->q_ref.resize(static_cast<std::size_t>(dof_));  // pooled: allocates only while filling
-    std::copy_n(joint_ref_->command(), dof_, m->q_ref.begin());
-    m->gripper_width = gripper_;
-    cmd_.publish(std::move(m));
+    return w;
   }
 
-  void stop() override {
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    const double n = static_cast<double>(ik_solves_);
-    const std::string p = name() + ".";
-    set_metric(p + "ik_residual_mean", ik_solves_ ? sum_pos_res_ / n : nan);
-    set_metric(p + "ik_residual_max", ik_solves_ ? max_pos_res_ : nan);
-    set_metric(p + "ik_orientation_residual_mean", ik_solves_ ? sum_ori_res_ / n : nan);
-    set_metric(p + "ik_failures", static_cast<double>(ik_failures_));
-    set_metric(p + "hold_steps", static_cast<double>(hold_steps_));
-    set_metric(p + "nonfinite_commands_dropped", static_cast<double>(nonfinite_));
-    const double s = static_cast<double>(std::max<long>(steps_, 1));
-    set_metric(p + "force_saturated_fraction", static_cast<double>(force_sat_) / s);
-    set_metric(p + "torque_saturated_fraction", static_cast<double>(torque_sat_) / s);
-  }
-
- private:
   static constexpr double kFeedforwardHalfSpan = 0.02;  // s
   Input<msgs::BaseState> state_;
   Input<msgs::JointState> joints_;
@@ -284,6 +371,17 @@ class IkController final : public PdNode {
   long steps_ = 0, ik_solves_ = 0, ik_failures_ = 0, hold_steps_ = 0, nonfinite_ = 0;
   long force_sat_ = 0, torque_sat_ = 0;
   double sum_pos_res_ = 0, sum_ori_res_ = 0, max_pos_res_ = 0;
+  // Guards.
+  control::SafetySupervisor safety_;
+  control::Blend guard_blend_;
+  control::CommandLimits limits_;
+  control::HoldAnchor anchor_;
+  msgs::BaseState last_good_;
+  BaseWrench frozen_;
+  Eigen::Vector3d last_f_ = Eigen::Vector3d::Zero(), last_tau_ = Eigen::Vector3d::Zero();
+  std::array<double, kMaxDof> lo_{}, hi_{};
+  double hold_seconds_ = 0, descend_seconds_ = 0;
+  long clamped_ = 0;
 };
 
 /// Holds a level base pose with the arm at q0.

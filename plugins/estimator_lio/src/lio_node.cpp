@@ -23,7 +23,8 @@ class LioEstimator final : public Node {
          "error-state Kalman filter. Publishes the base state at the IMU rate (trigger it on "
          "`imu`) in the world frame fixed by the initial pose (initial_position / initial_yaw or "
          "the first `initial_pose` message) and gravity; flags kUnreliable before initialisation, "
-         "after IMU gaps and when scans stop matching, kDegenerate when the scan constrains some "
+         "after IMU gaps, when scans stop matching or stop arriving (lidar_timeout) and when "
+         "the IMU stops (imu_timeout), kDegenerate when the scan constrains some "
          "pose direction poorly.")
         .input<msgs::Imu>("imu", "IMU samples, body (= base) frame", InputOptions{.queue = 64})
         .input<msgs::PointCloud>("lidar", "scans, LiDAR frame, per-point time offsets",
@@ -120,6 +121,18 @@ class LioEstimator final : public Node {
     s.param("scan_timeout", d.scan_timeout, "no good update for this long: unreliable")
         .unit("s")
         .range(0.01, 100);
+    s.param("lidar_timeout", 0.5,
+            "watchdog: no LiDAR scan *arrived* for this long (sim/wall time of the node's steps, "
+            "from the initialisation on): the state is flagged kUnreliable (IMU-only propagation: "
+            "position and yaw unobserved, drifting as t^2)")
+        .unit("s")
+        .range(0.01, 100);
+    s.param("imu_timeout", 0.05,
+            "watchdog: no IMU sample arrived for this long: the last state is published again, "
+            "with its old stamp, flagged kUnreliable (needs the node stepped by a rate, not "
+            "triggered on imu: triggered, no IMU means no step and no state at all)")
+        .unit("s")
+        .range(1e-3, 100);
   }
 
   void configure() override {
@@ -176,15 +189,19 @@ class LioEstimator final : public Node {
     } catch (const std::invalid_argument& e) {
       throw ConfigError(e.what());
     }
+    lidar_timeout_ = Time::from_seconds(param<double>("lidar_timeout"));
+    imu_timeout_ = Time::from_seconds(param<double>("imu_timeout"));
     pts_.reserve(o.max_scan_points);
     offsets_.reserve(o.max_scan_points);
   }
 
-  void step(Time) override {
+  void step(Time now) override {
     if (auto p = pose_.pop(); p && !lio_->initialized())
       lio_->set_initial_pose(p->position,
                              math::rotation_to_euler_zyx(p->orientation.toRotationMatrix()).z());
     while (auto c = lidar_.pop()) {
+      last_scan_ = now;
+      have_scan_ = true;
       pts_.clear();
       offsets_.clear();
       for (const auto& q : c->points) {
@@ -194,13 +211,40 @@ class LioEstimator final : public Node {
       }
       timed([&] { lio_->add_scan(c->stamp.seconds(), c->duration, pts_, offsets_); });
     }
+    bool imu_now = false;
     while (auto s = imu_.pop()) {
+      last_imu_ = now;
+      have_imu_ = imu_now = true;
       timed([&] {
         lio_->add_imu({s->stamp.seconds(), s->angular_velocity, s->linear_acceleration});
       });
       if (!lio_->initialized()) continue;
+      if (!initialized_at_) initialized_at_ = now;
+      lidar_stale_ = lidar_stale(now);
       publish_state(s->stamp);
     }
+    // Watchdogs, in the node's own time.
+    if (initialized_at_) {
+      const double h = have_step_ && now > last_step_ ? (now - last_step_).seconds() : 0.0;
+      lidar_stale_ = lidar_stale(now);
+      imu_stale_ = have_imu_ && now - last_imu_ > imu_timeout_;
+      if (lidar_stale_) lidar_timeout_seconds_ += h;
+      if (imu_stale_) imu_timeout_seconds_ += h;
+      if (lidar_stale_ != was_lidar_stale_)
+        log().warn("lidar watchdog: ", lidar_stale_ ? "no scan for over " : "scans back after ",
+                   lidar_stale_ ? lidar_timeout_.seconds() : 0.0, lidar_stale_ ? " s" : "",
+                   " at t = ", now.seconds(), " s", lidar_stale_ ? ": state flagged kUnreliable" : "");
+      if (imu_stale_ != was_imu_stale_)
+        log().warn("imu watchdog: ", imu_stale_ ? "no IMU sample for over " : "IMU back",
+                   imu_stale_ ? imu_timeout_.seconds() : 0.0, " s at t = ", now.seconds(), " s");
+      was_lidar_stale_ = lidar_stale_;
+      was_imu_stale_ = imu_stale_;
+      // No IMU: the last state again, flagged, with its old stamp (its age is
+      // what a consumer must see).
+      if (imu_stale_ && !imu_now && have_published_) republish_unreliable();
+    }
+    have_step_ = true;
+    last_step_ = now;
   }
 
   void stop() override {
@@ -218,6 +262,8 @@ class LioEstimator final : public Node {
     set_metric(p + "map_evictions", static_cast<double>(lio_->map().evictions()));
     const double n = static_cast<double>(std::max<std::uint64_t>(h.scans, 1));
     set_metric(p + "mean_matched_points", sum_matched_ / n);
+    set_metric(p + "lidar_timeout_seconds", lidar_timeout_seconds_);
+    set_metric(p + "imu_timeout_seconds", imu_timeout_seconds_);
   }
 
  private:
@@ -255,12 +301,28 @@ class LioEstimator final : public Node {
     st->flags = 0;
     if (lio_->unreliable()) st->flags |= msgs::BaseState::kUnreliable;
     if (lio_->degenerate()) st->flags |= msgs::BaseState::kDegenerate;
+    if (lidar_stale_) st->flags |= msgs::BaseState::kUnreliable;
     if (!st->p.allFinite() || !st->v.allFinite() || !st->eta.allFinite() ||
         !st->omega.allFinite()) {
       ++nonfinite_;  // never publish NaN: the consumer keeps the previous state
       return;
     }
     if (st->flags & msgs::BaseState::kUnreliable) ++unreliable_;
+    last_state_ = *st;
+    have_published_ = true;
+    state_.publish(std::move(st));
+  }
+
+  bool lidar_stale(Time now) const {
+    const Time since = have_scan_ ? last_scan_ : *initialized_at_;
+    return now - since > lidar_timeout_;
+  }
+
+  void republish_unreliable() {
+    auto st = state_.loan();
+    *st = last_state_;
+    st->flags |= msgs::BaseState::kUnreliable;
+    ++unreliable_;
     state_.publish(std::move(st));
   }
 
@@ -273,6 +335,13 @@ class LioEstimator final : public Node {
   std::vector<Eigen::Vector3f> pts_;
   std::vector<float> offsets_;
   std::uint64_t unreliable_ = 0, nonfinite_ = 0;
+  // Watchdogs (node time).
+  Time lidar_timeout_, imu_timeout_, last_scan_, last_imu_, last_step_;
+  std::optional<Time> initialized_at_;
+  bool have_scan_ = false, have_imu_ = false, have_step_ = false, have_published_ = false;
+  bool lidar_stale_ = false, imu_stale_ = false, was_lidar_stale_ = false, was_imu_stale_ = false;
+  double lidar_timeout_seconds_ = 0.0, imu_timeout_seconds_ = 0.0;
+  msgs::BaseState last_state_;
   double sum_matched_ = 0.0;
 };
 

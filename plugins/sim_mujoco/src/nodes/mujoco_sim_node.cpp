@@ -8,6 +8,7 @@
 #include "amflow/msgs/all.hpp"
 #include "amflow/plugin.hpp"
 #include "amflow/sim/simulator.hpp"
+#include "command_check.hpp"
 #include "handheld_node.hpp"
 #include "task_status.hpp"
 
@@ -67,6 +68,19 @@ class MujocoSim final : public Node {
             "at rest before its controller takes over. 0: flying at t = 0")
         .unit("s")
         .range(0.0, 60.0);
+    const CommandBounds cb;
+    s.param("max_command_force", cb.max_force,
+            "a command whose |f| (gravity excluded) exceeds this is bad: counted in "
+            "sim.bad_commands and not applied (the last good one stays); default: about what six "
+            "15 N rotors give beyond the weight")
+        .unit("N")
+        .range(0.0, 1e4);
+    s.param("max_command_torque", cb.max_torque, "the same for |tau|").unit("N m").range(0.0, 1e4);
+    s.param("joint_reference_margin", 0.35,
+            "q_ref may exceed the joint limits by this (a controller offsets its goals by the "
+            "servos' gravity sag, wbmpc by up to 0.3 rad); beyond, the command is bad")
+        .unit("rad")
+        .range(0.0, 10.0);
   }
 
   void configure() override {
@@ -123,6 +137,13 @@ class MujocoSim final : public Node {
                         e.what());
     }
     command_ = input<msgs::WholeBodyCommand>("command");
+    bounds_.max_force = param<double>("max_command_force");
+    bounds_.max_torque = param<double>("max_command_torque");
+    const double margin = param<double>("joint_reference_margin");
+    for (const auto& j : arm::default_arm().joints) {
+      bounds_.q_lower.push_back(j.lower - margin);
+      bounds_.q_upper.push_back(j.upper + margin);
+    }
     imu_ = output<msgs::Imu>("imu");
     lidar_ = output<msgs::PointCloud>("lidar");
     mocap_ = output<msgs::Pose>("mocap");
@@ -135,7 +156,16 @@ class MujocoSim final : public Node {
 
   void step(Time now) override {
     if (command_.connected() && command_.updated())
-      if (auto cmd = command_.latest()) sim_->set_command(*cmd);
+      if (auto cmd = command_.latest()) {
+        if (const char* why = command_problem(*cmd, bounds_)) {
+          // Keep simulating with the last good command.
+          if (bad_commands_++ == 0)
+            log().warn("bad command at t = ", now.seconds(), " s (", why,
+                       "): not applied; counted in ", name(), ".bad_commands");
+        } else {
+          sim_->set_command(*cmd);
+        }
+      }
     while (sim_->time() <= now) {
       const SensorOutputs& o = sim_->step();
       if (o.imu_new) imu_.publish(o.imu);
@@ -153,6 +183,7 @@ class MujocoSim final : public Node {
 
   void stop() override {
     if (sim_) set_metric(name() + ".inserted", sim_->task().success() ? 1.0 : 0.0);
+    set_metric(name() + ".bad_commands", static_cast<double>(bad_commands_));
     if (sim_ && param<double>("stand_time") > 0.0)
       set_metric(name() + ".released_at", sim_->released_at());
   }
@@ -166,6 +197,8 @@ class MujocoSim final : public Node {
 
   std::unique_ptr<Simulator> sim_;
   Input<msgs::WholeBodyCommand> command_;
+  CommandBounds bounds_;
+  std::uint64_t bad_commands_ = 0;
   Output<msgs::Imu> imu_;
   Output<msgs::PointCloud> lidar_;
   Output<msgs::Pose> mocap_;
