@@ -20,3 +20,14 @@ if(AMFLOW_BUILD_TESTS)
     GTest::gtest_main)
   gtest_discover_tests(test_common_control TEST_PREFIX "common_control.")
 endif()
+
+if(AMFLOW_BUILD_TESTS)
+  # Test gates for the controllers' closed-loop guard tests: a plugin of its
+  # own in a folder of its own (not installed, not on the default search path).
+  set(AMFLOW_TEST_GATES_DIR "${CMAKE_CURRENT_BINARY_DIR}/test_plugins" CACHE INTERNAL "")
+  add_library(amflow_test_gates MODULE tests/gate_plugin.cpp)
+  target_link_libraries(amflow_test_gates PRIVATE amflow::sdk)
+  set_target_properties(amflow_test_gates PROPERTIES PREFIX "" OUTPUT_NAME amflow_test_gates
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+    LIBRARY_OUTPUT_DIRECTORY "${AMFLOW_TEST_GATES_DIR}")
+endif()

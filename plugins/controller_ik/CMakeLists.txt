@@ -31,4 +31,16 @@ if(AMFLOW_BUILD_TESTS)
   add_dependencies(test_controller_ik_pipelines amflow_controller_ik amflow_sim_mujoco
     amflow_task_peg)
   gtest_discover_tests(test_controller_ik_pipelines TEST_PREFIX "controller_ik." DISCOVERY_TIMEOUT 30)
+
+  # The guards in closed loop through the test gates (plugins/common_control);
+  # the plan-stall case runs both controllers.
+  add_executable(test_ik_safety tests/test_ik_safety.cpp)
+  target_include_directories(test_ik_safety PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(test_ik_safety PRIVATE amflow_framework GTest::gtest_main)
+  target_compile_definitions(test_ik_safety PRIVATE
+    AMFLOW_TEST_PLUGIN_DIR="${AMFLOW_TEST_GATES_DIR}"
+    AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}")
+  add_dependencies(test_ik_safety amflow_controller_ik amflow_controller_wbmpc amflow_sim_mujoco
+    amflow_task_peg amflow_test_gates)
+  gtest_discover_tests(test_ik_safety TEST_PREFIX "controller_ik." DISCOVERY_TIMEOUT 30)
 endif()

@@ -52,3 +52,16 @@ if(AMFLOW_BUILD_TESTS)
   add_dependencies(test_wbmpc_node amflow_controller_wbmpc amflow_sim_mujoco amflow_task_peg)
   gtest_discover_tests(test_wbmpc_node TEST_PREFIX "wbmpc." DISCOVERY_TIMEOUT 60)
 endif()
+
+if(AMFLOW_BUILD_TESTS)
+  # The fallback and the guards in closed loop, with the test gates.
+  add_executable(test_wbmpc_safety tests/test_safety.cpp)
+  target_include_directories(test_wbmpc_safety PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(test_wbmpc_safety PRIVATE amflow_framework GTest::gtest_main)
+  target_compile_definitions(test_wbmpc_safety PRIVATE
+    AMFLOW_TEST_PLUGIN_DIR="${AMFLOW_TEST_GATES_DIR}"
+    AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}")
+  add_dependencies(test_wbmpc_safety amflow_controller_wbmpc amflow_sim_mujoco amflow_task_peg
+    amflow_test_gates)
+  gtest_discover_tests(test_wbmpc_safety TEST_PREFIX "wbmpc." DISCOVERY_TIMEOUT 60)
+endif()

@@ -56,6 +56,9 @@ BaseWrench safe_wrench(const BasePd& pd, StateUse use, const msgs::BaseState& s,
       break;
     }
     case StateUse::kNone: {
+      w.tau = anchor.trim_torque;
+      if (w.tau.allFinite() && w.tau.norm() > pd.params().max_torque)
+        w.tau *= pd.params().max_torque / w.tau.norm();
       if (phase == SafetyPhase::kDescend) {
         const double a = kOpenLoopThrustDeficit * kGravity;
         const double v0 = std::isfinite(anchor.velocity.z()) ? anchor.velocity.z() : 0.0;

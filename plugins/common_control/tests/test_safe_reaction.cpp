@@ -81,16 +81,24 @@ TEST(SafeReaction, WithoutAnyStateItHoversThenThrustsSlightlyBelowHoverUntilDesc
   const control::BasePd pd;
   const control::SafetyOptions o;  // 0.3 m/s
   const auto s = state({kNan, 0, 0}, {0, 0, 0}, {0.3, 0, 0}, {1, 0, 0});
-  const control::HoldAnchor a{{0, 0, 1.5}, 0.0, {0, 0, 0.0}};
+  const control::HoldAnchor a{{0, 0, 1.5}, 0.0, {0, 0, 0.0}, {0.0, 0.4, 0.0}};
   auto w = control::safe_wrench(pd, StateUse::kNone, s, a, SafetyPhase::kHold, 0.0, o);
   EXPECT_EQ(w.f, Eigen::Vector3d::Zero());
-  EXPECT_EQ(w.tau, Eigen::Vector3d::Zero());
+  EXPECT_EQ(w.tau, Eigen::Vector3d(0.0, 0.4, 0.0));  // the trim, whatever the attitude
   // a = 0.05 g: it takes 0.3 / (0.05 * 9.81) = 0.6116 s to reach 0.3 m/s.
   const double t_acc = 0.3 / (0.05 * 9.81);
   w = control::safe_wrench(pd, StateUse::kNone, s, a, SafetyPhase::kDescend, t_acc - 0.01, o);
   EXPECT_NEAR(w.f.z(), -0.05 * 3.9 * 9.81, 1e-12);
   w = control::safe_wrench(pd, StateUse::kNone, s, a, SafetyPhase::kDescend, t_acc + 0.01, o);
   EXPECT_EQ(w.f, Eigen::Vector3d::Zero());
+}
+
+TEST(SafeReaction, TheTrimIsAFirstOrderLowPassOfTheTorque) {
+  Eigen::Vector3d trim = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 100; ++i) control::update_trim(trim, Eigen::Vector3d(1, 0, 0), 0.01);
+  EXPECT_NEAR(trim.x(), 1.0 - std::exp(-1.0 / 2.0), 1e-12);  // 1 s of a 2 s lag
+  control::update_trim(trim, Eigen::Vector3d(kNan, 0, 0), 0.01);
+  EXPECT_TRUE(trim.allFinite());
 }
 
 TEST(SafeReaction, StateUseFollowsTheWatchdogAndTheSample) {
@@ -117,7 +125,7 @@ TEST(SafeReaction, IsFiniteAndBoundedForAnyInput) {
   auto r = [&] { return nan(rng) ? kNan : u(rng); };
   for (int i = 0; i < 2000; ++i) {
     const auto s = state({r(), r(), r()}, {r(), r(), r()}, {r(), r(), r()}, {r(), r(), r()});
-    const control::HoldAnchor a{{r(), r(), r()}, r(), {r(), r(), r()}};
+    const control::HoldAnchor a{{r(), r(), r()}, r(), {r(), r(), r()}, {r(), r(), r()}};
     for (StateUse use : {StateUse::kFull, StateUse::kAttitudeOnly, StateUse::kNone})
       for (SafetyPhase p : {SafetyPhase::kHold, SafetyPhase::kDescend}) {
         const auto w = control::safe_wrench(pd, use, s, a, p, std::abs(u(rng)) * 1e-5, o);

@@ -242,7 +242,7 @@ class IkController final : public PdNode {
     // Within the timeout a bad sample changes nothing: the last command stands.
     if (!guard && !state_ok && guard_blend_.weight() == 0.0) return;
     if (guard && !was_guard) {
-      anchor_ = {last_good_.p, last_good_.eta.z(), last_good_.v};
+      anchor_ = {last_good_.p, last_good_.eta.z(), last_good_.v, tau_trim_};
       frozen_ = {last_f_, last_tau_};
     }
 
@@ -269,6 +269,7 @@ class IkController final : public PdNode {
       ++clamped_;
     last_f_ = w.f;
     last_tau_ = w.tau;
+    if (state_ok && !guard) control::update_trim(tau_trim_, w.tau, dt);
     ++steps_;
     force_sat_ += w_normal.force_saturated ? 1 : 0;
     torque_sat_ += w_normal.torque_saturated ? 1 : 0;
@@ -379,6 +380,7 @@ class IkController final : public PdNode {
   msgs::BaseState last_good_;
   BaseWrench frozen_;
   Eigen::Vector3d last_f_ = Eigen::Vector3d::Zero(), last_tau_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tau_trim_ = Eigen::Vector3d::Zero();
   std::array<double, kMaxDof> lo_{}, hi_{};
   double hold_seconds_ = 0, descend_seconds_ = 0;
   long clamped_ = 0;

@@ -203,7 +203,7 @@ void WholeBodyMpc::prepare() {
 const ControlVector& WholeBodyMpc::feedback(const StateVector& x_meas) {
   if (!prepared_) prepare();
   prepared_ = false;
-  bool ok = x_meas.allFinite();
+  bool ok = x_meas.allFinite() && !forced_failure_;
   if (ok) {
     qp_.set_initial_state(x_meas - xbar_[0]);
     const QpStatus st = qp_.solve();

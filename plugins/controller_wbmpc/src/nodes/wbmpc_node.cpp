@@ -156,6 +156,12 @@ class WbmpcNode final : public Node {
     s.param("fallback_kd_attitude", pd.kd_attitude, "fallback PD rate damping per unit inertia")
         .unit("1/s")
         .range(0, 1e3);
+    s.param("inject_qp_failure_window", std::vector<double>{0.0, 0.0},
+            "fault injection: every QP in [start, end) s is declared failed (the fallback flies); "
+            "default empty")
+        .unit("s")
+        .size(2)
+        .min(0.0);
     control::describe_safety_params(s);
   }
 
@@ -260,6 +266,9 @@ class WbmpcNode final : public Node {
     std::string why2;
     if (!so.is_valid(&why2)) throw ConfigError(why2);
     safety_ = control::SafetySupervisor(so);
+    const auto win = param<std::vector<double>>("inject_qp_failure_window");
+    fail_from_ = Time::from_seconds(win[0]);
+    fail_until_ = Time::from_seconds(win[1]);
     q_hold_ = q_guard_ = q_arm_hold_ = q_last_ = q_ref_sent_ = o.q_nominal;
     u_applied_ = mpc_->hover_control();
   }
@@ -308,7 +317,7 @@ class WbmpcNode final : public Node {
     // Within the timeout a bad sample changes nothing: the last command stands.
     if (!guard && !state_ok && guard_blend_.weight() == 0.0) return;
     if (guard && !was_guard) {
-      anchor_ = {last_good_.p, last_good_.eta.z(), last_good_.v};
+      anchor_ = {last_good_.p, last_good_.eta.z(), last_good_.v, tau_trim_};
       u_frozen_ = u_applied_;
       q_guard_ = u_applied_.segment<kNq>(kIdxQref);
     }
@@ -359,6 +368,7 @@ class WbmpcNode final : public Node {
           mpc_->set_reference(k, hold_position_, hold_rotation_);
         }
       }
+      mpc_->set_forced_failure(now >= fail_from_ && now < fail_until_);
       const auto w0 = std::chrono::steady_clock::now();
       mpc_->prepare();
       const ControlVector& u = mpc_->feedback(x);
@@ -411,6 +421,7 @@ class WbmpcNode final : public Node {
     if (phase == control::SafetyPhase::kHold) hold_seconds_ += h;
     if (phase == control::SafetyPhase::kDescend) descend_seconds_ += h;
     u_applied_ = u_cmd;
+    if (state_ok && !guard) control::update_trim(tau_trim_, u_cmd.segment<3>(kIdxTau), h);
     // The rate penalty starts from what flew, not from the MPC's own output.
     mpc_->set_previous_control(u_cmd);
     last_gripper_ = gripper;
@@ -552,7 +563,8 @@ class WbmpcNode final : public Node {
   Eigen::Matrix<double, kNq, 1> q_lower_, q_upper_, q_hold_, q_guard_, q_arm_hold_, q_last_;
   ControlVector u_applied_ = ControlVector::Zero(), u_frozen_ = ControlVector::Zero();
   msgs::BaseState last_good_;
-  Time last_step_;
+  Eigen::Vector3d tau_trim_ = Eigen::Vector3d::Zero();
+  Time last_step_, fail_from_, fail_until_;
   double fallback_seconds_ = 0.0, hold_seconds_ = 0.0, descend_seconds_ = 0.0;
   std::uint64_t commands_clamped_ = 0;
 };

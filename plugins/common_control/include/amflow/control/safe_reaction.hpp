@@ -4,6 +4,7 @@
 /// descend, with as much feedback as the state estimate still allows.
 
 #include <Eigen/Core>
+#include <cmath>
 
 #include "amflow/control/base_pd.hpp"
 #include "amflow/control/safety_supervisor.hpp"
@@ -28,7 +29,19 @@ struct HoldAnchor {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< world, m
   double yaw = 0.0;                                    ///< rad
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  ///< last good velocity, world, m/s
+  /// The trim torque: a low-pass (kTrimTimeConstant) of the torque commanded
+  /// while the state was good, body, N m. What kept the vehicle level
+  /// against its centre-of-mass offset; the open-loop reaction holds it.
+  Eigen::Vector3d trim_torque = Eigen::Vector3d::Zero();
 };
+
+/// Time constant of the trim-torque low-pass, s.
+inline constexpr double kTrimTimeConstant = 2.0;
+/// One step of that low-pass over dt seconds (a non-finite sample is skipped).
+inline void update_trim(Eigen::Vector3d& trim, const Eigen::Vector3d& tau, double dt) {
+  if (!tau.allFinite() || !(dt > 0.0)) return;
+  trim += (1.0 - std::exp(-dt / kTrimTimeConstant)) * (tau - trim);
+}
 
 /// Target of the held point: the anchor, and after the hold the anchor
 /// lowered at descent_speed (v_des = -descent_speed z). With a measured
@@ -52,9 +65,10 @@ inline constexpr double kGravity = 9.81;  ///< m/s^2
 /// - kAttitudeOnly: pd's attitude law to the level anchor yaw, and velocity
 ///   damping toward the target velocity (no position term: the position is
 ///   what is not trusted); a non-finite v gives no force term;
-/// - kNone: tau = 0 (no attitude feedback is possible; f is world-frame, so
-///   the thrust direction stays vertical as long as the allocation can hold
-///   it), f = 0 (hover thrust) in the hold, and in the descent
+/// - kNone: tau = the anchor's trim torque (no attitude feedback is
+///   possible: hold what kept the vehicle level; f is world-frame, so the
+///   thrust direction stays vertical as long as the allocation can hold it),
+///   f = 0 (hover thrust) in the hold, and in the descent
 ///   f_z = -kOpenLoopThrustDeficit m g until the dead-reckoned vertical
 ///   speed reaches descent_speed, then 0.
 /// Finite and within pd's limits for any input.

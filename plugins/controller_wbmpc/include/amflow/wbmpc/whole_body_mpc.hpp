@@ -89,6 +89,10 @@ class WholeBodyMpc {
   /// @note real-time safe.
   void advance();
 
+  /// Fault injection (tests, fault campaigns): while set, feedback() solves
+  /// nothing and takes its QP-failure path (counted as a fallback).
+  void set_forced_failure(bool on) { forced_failure_ = on; }
+
   const Summary& summary() const { return summary_; }
   const StateVector& x(int k) const { return xbar_[static_cast<std::size_t>(k)]; }
   const ControlVector& u(int k) const { return ubar_[static_cast<std::size_t>(k)]; }
@@ -120,6 +124,7 @@ class WholeBodyMpc {
   arm::WholeBodyFkDerivatives fk_;
   Summary summary_;
   bool prepared_ = false;
+  bool forced_failure_ = false;
 };
 
 }  // namespace amflow::wbmpc
