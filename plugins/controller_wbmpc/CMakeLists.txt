@@ -20,6 +20,7 @@ if(AMFLOW_BUILD_TESTS)
   add_executable(test_wbmpc
     tests/test_arm_jacobian.cpp
     tests/test_dynamics.cpp
+    tests/test_fallback.cpp
     tests/test_force_observer.cpp
     tests/test_options.cpp
     tests/test_riccati_ipm.cpp

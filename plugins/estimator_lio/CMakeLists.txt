@@ -52,3 +52,17 @@ if(AMFLOW_BUILD_BENCHMARKS AND TARGET amflow_sim_core)
   add_executable(bench_lio benchmarks/bench_lio.cpp)
   target_link_libraries(bench_lio PRIVATE amflow_lio amflow_sim_core benchmark::benchmark)
 endif()
+if(AMFLOW_BUILD_TESTS AND TARGET amflow_test_gates)
+  # The watchdogs (lidar_timeout, imu_timeout) with the test gates of
+  # plugins/common_control stopping the sensors.
+  add_executable(test_lio_watchdog tests/test_lio_watchdog.cpp)
+  target_include_directories(test_lio_watchdog PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(test_lio_watchdog PRIVATE amflow_framework GTest::gtest_main)
+  target_compile_definitions(test_lio_watchdog PRIVATE
+    AMFLOW_TEST_PLUGIN_DIR="${AMFLOW_TEST_GATES_DIR}"
+    AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}")
+  add_dependencies(test_lio_watchdog amflow_estimator_lio amflow_sim_mujoco amflow_controller_ik
+    amflow_test_gates)
+  gtest_discover_tests(test_lio_watchdog TEST_PREFIX "estimator_lio." DISCOVERY_TIMEOUT 30)
+endif()
+

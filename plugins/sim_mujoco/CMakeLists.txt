@@ -80,3 +80,11 @@ if(AMFLOW_BUILD_BENCHMARKS)
   add_executable(bench_sim benchmarks/bench_sim.cpp)
   target_link_libraries(bench_sim PRIVATE amflow_sim_core benchmark::benchmark)
 endif()
+
+if(AMFLOW_BUILD_TESTS)
+  # The node's command check (header in src/nodes), as a unit.
+  add_executable(test_sim_command_check tests/test_command_check.cpp)
+  target_include_directories(test_sim_command_check PRIVATE src/nodes)
+  target_link_libraries(test_sim_command_check PRIVATE amflow::sdk GTest::gtest_main)
+  gtest_discover_tests(test_sim_command_check TEST_PREFIX "sim_mujoco.")
+endif()

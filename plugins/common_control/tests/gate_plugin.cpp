@@ -4,6 +4,7 @@
 // its `faults:` section.
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "amflow/msgs/all.hpp"
 #include "amflow/plugin.hpp"
@@ -78,7 +79,55 @@ class PlanGate final : public Node {
   Time stop_;
 };
 
+/// Any message: passed through until stop_at, then nothing (a dead sensor).
+/// WholeBodyCommand: from stop_at on its force is multiplied by `scale`
+/// instead (a controller gone out of bounds), when scale != 1.
+template <class T>
+class DropGate final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc("Passes messages through until stop_at, then drops them (test gate).")
+        .template input<T>("in", "messages", InputOptions{.queue = 256})
+        .template output<T>("out", "the messages until stop_at");
+    s.param("stop_at", 1.0, "when the stream stops").unit("s").min(0.0);
+    s.param("scale", 1.0, "WholeBodyCommand only: from stop_at, f *= scale instead of dropping");
+  }
+  void configure() override {
+    in_ = this->template input<T>("in");
+    out_ = this->template output<T>("out");
+    stop_ = Time::from_seconds(param<double>("stop_at"));
+    scale_ = param<double>("scale");
+  }
+  void step(Time now) override {
+    while (auto x = in_.pop()) {
+      if constexpr (std::is_same_v<T, msgs::WholeBodyCommand>) {
+        if (now >= stop_ && scale_ != 1.0) {
+          auto m = out_.loan();
+          *m = *x;
+          m->f *= scale_;
+          out_.publish(std::move(m));
+          continue;
+        }
+      }
+      if (now >= stop_) continue;
+      auto m = out_.loan();
+      *m = *x;
+      out_.publish(std::move(m));
+    }
+  }
+
+ private:
+  Input<T> in_;
+  Output<T> out_;
+  Time stop_;
+  double scale_ = 1.0;
+};
+
 }  // namespace amflow::test_gates
 
 AMFLOW_PLUGIN(test_gates, "0.1.0", amflow::node_type<amflow::test_gates::StateGate>("state_gate"),
-              amflow::node_type<amflow::test_gates::PlanGate>("plan_gate"));
+              amflow::node_type<amflow::test_gates::PlanGate>("plan_gate"),
+              amflow::node_type<amflow::test_gates::DropGate<amflow::msgs::PointCloud>>("cloud_gate"),
+              amflow::node_type<amflow::test_gates::DropGate<amflow::msgs::Imu>>("imu_gate"),
+              amflow::node_type<amflow::test_gates::DropGate<amflow::msgs::WholeBodyCommand>>(
+                  "command_gate"));

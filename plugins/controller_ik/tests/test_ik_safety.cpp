@@ -3,6 +3,7 @@
 // unreliable or stops, a plan that stalls.
 #include <algorithm>
 #include <cmath>
+#include <regex>
 #include <cstdio>
 
 #include "test_support.hpp"
@@ -103,3 +104,22 @@ void expect_plan_stall_lands(const std::string& controller) {
 
 TEST(IkSafety, WhenThePlanStallsItHoldsThenDescends) { expect_plan_stall_lands("ik_controller"); }
 TEST(WbmpcSafety, WhenThePlanStallsItHoldsThenDescends) { expect_plan_stall_lands("wbmpc"); }
+
+TEST(SimBadCommands, AreCountedAndTheLastGoodCommandKeepsFlying) {
+  // From 2 s a broken link multiplies the IK's force by 100: every command is
+  // out of bounds; the simulator counts them and keeps the last good one.
+  std::string text = pipeline("ik_controller", "", "stop_at: 1000", "stop_at: 1000", 2.5);
+  text = std::regex_replace(text, std::regex("inputs: \\{ command: controller.command \\}"),
+                            "inputs: { command: cgate.out }");
+  text = std::regex_replace(
+      text, std::regex("  controller:\n"),
+      "  cgate: { type: command_gate, trigger: in, inputs: { in: controller.command }, params: { "
+      "stop_at: 2.0, scale: 100 } }\n  controller:\n");
+  const Flight f = fly(text, 2.0);
+  const auto& m = f.result.metrics;
+  // The IK at 200 Hz for 0.5 s: up to 100 commands, bad those with |f| > 0.45 N (30 measured).
+  EXPECT_GT(m.at("sim.bad_commands"), 10.0);
+  EXPECT_LE(m.at("sim.bad_commands"), 101.0);
+  EXPECT_EQ(m.at("engine.faults"), 0.0);
+  EXPECT_LT(f.max_tilt_deg, 10.0);  // 0.5 s on the last good command
+}
