@@ -7,9 +7,12 @@ namespace amflow::control {
 
 const char* to_string(StateUse u) {
   switch (u) {
-    case StateUse::kFull: return "full";
-    case StateUse::kAttitudeOnly: return "attitude_only";
-    case StateUse::kNone: return "none";
+    case StateUse::kFull:
+      return "full";
+    case StateUse::kAttitudeOnly:
+      return "attitude_only";
+    case StateUse::kNone:
+      return "none";
   }
   return "unknown";
 }

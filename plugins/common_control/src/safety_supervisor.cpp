@@ -25,9 +25,12 @@ bool SafetyOptions::is_valid(std::string* why) const {
 
 const char* to_string(SafetyPhase p) {
   switch (p) {
-    case SafetyPhase::kNormal: return "normal";
-    case SafetyPhase::kHold: return "hold";
-    case SafetyPhase::kDescend: return "descend";
+    case SafetyPhase::kNormal:
+      return "normal";
+    case SafetyPhase::kHold:
+      return "hold";
+    case SafetyPhase::kDescend:
+      return "descend";
   }
   return "unknown";
 }
@@ -56,7 +59,8 @@ SafetyPhase SafetySupervisor::update(Time now, bool plan_exhausted) {
         descend_since_ = now;
       }
       break;
-    case SafetyPhase::kDescend: break;
+    case SafetyPhase::kDescend:
+      break;
   }
   // hold_time 0: straight on to the descent in the same step.
   if (phase_ == SafetyPhase::kHold && o_.hold_time <= 0.0) {

@@ -125,9 +125,10 @@ class DropGate final : public Node {
 
 }  // namespace amflow::test_gates
 
-AMFLOW_PLUGIN(test_gates, "0.1.0", amflow::node_type<amflow::test_gates::StateGate>("state_gate"),
-              amflow::node_type<amflow::test_gates::PlanGate>("plan_gate"),
-              amflow::node_type<amflow::test_gates::DropGate<amflow::msgs::PointCloud>>("cloud_gate"),
-              amflow::node_type<amflow::test_gates::DropGate<amflow::msgs::Imu>>("imu_gate"),
-              amflow::node_type<amflow::test_gates::DropGate<amflow::msgs::WholeBodyCommand>>(
-                  "command_gate"));
+AMFLOW_PLUGIN(
+    test_gates, "0.1.0", amflow::node_type<amflow::test_gates::StateGate>("state_gate"),
+    amflow::node_type<amflow::test_gates::PlanGate>("plan_gate"),
+    amflow::node_type<amflow::test_gates::DropGate<amflow::msgs::PointCloud>>("cloud_gate"),
+    amflow::node_type<amflow::test_gates::DropGate<amflow::msgs::Imu>>("imu_gate"),
+    amflow::node_type<amflow::test_gates::DropGate<amflow::msgs::WholeBodyCommand>>(
+        "command_gate"));

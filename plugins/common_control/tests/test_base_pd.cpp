@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include "amflow/arm/arm_description.hpp"
-#include "amflow/math/rotation.hpp"
 #include "amflow/control/base_pd.hpp"
+#include "amflow/math/rotation.hpp"
 
 using namespace amflow;
 

@@ -24,11 +24,11 @@
 
 namespace amflow::ik {
 
+using control::base_target_for_ee;
 using control::BasePd;
 using control::BasePdParams;
 using control::BaseWrench;
 using control::LevelPose;
-using control::base_target_for_ee;
 
 namespace {
 

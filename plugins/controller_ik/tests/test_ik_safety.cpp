@@ -3,8 +3,8 @@
 // unreliable or stops, a plan that stalls.
 #include <algorithm>
 #include <cmath>
-#include <regex>
 #include <cstdio>
+#include <regex>
 
 #include "test_support.hpp"
 
@@ -13,8 +13,7 @@ using namespace amflow;
 namespace {
 
 std::string pipeline(const std::string& controller, const std::string& controller_params,
-                     const std::string& state_gate, const std::string& plan_gate,
-                     double duration) {
+                     const std::string& state_gate, const std::string& plan_gate, double duration) {
   return R"(amflow: 2
 plugins: [sim_mujoco, task_peg, controller_ik, controller_wbmpc, test_gates]
 clock: { duration: )" +
@@ -30,7 +29,8 @@ nodes:
   pgate: { type: plan_gate, inputs: { in: reference.ee_plan }, trigger: in, params: { )" +
          plan_gate + R"( } }
   controller:
-    type: )" + controller + R"(
+    type: )" +
+         controller + R"(
     inputs: { state: sgate.out, joints: sim.joints, ee_reference: pgate.out }
     params: { )" +
          controller_params + R"( }
@@ -51,8 +51,9 @@ Flight fly(const std::string& text, double t_ref) {
   EXPECT_EQ(f.result.status, RunStatus::kCompleted) << f.result.message;
   const Series& gt = test::series(l->recorder, "sim.ground_truth");
   for (std::size_t i = 0; i < gt.rows(); ++i) {
-    f.max_tilt_deg = std::max(f.max_tilt_deg, std::hypot(test::at(gt, i, "eta.x"),
-                                                         test::at(gt, i, "eta.y")) * 180 / M_PI);
+    f.max_tilt_deg =
+        std::max(f.max_tilt_deg,
+                 std::hypot(test::at(gt, i, "eta.x"), test::at(gt, i, "eta.y")) * 180 / M_PI);
     if (gt.t[i] <= t_ref) f.z_at = test::at(gt, i, "p.z");
     f.z_end = test::at(gt, i, "p.z");
   }
@@ -76,9 +77,9 @@ TEST(IkSafety, WhenTheStateTurnsUnreliableItHoldsThenDescends) {
 }
 
 TEST(IkSafety, WhenTheStateStopsItHoldsThenDescendsOpenLoop) {
-  const Flight f = fly(pipeline("ik_controller", "hold_time: 1.0", "stop_at: 1.0, mode: drop",
-                                "stop_at: 1000", 4.0),
-                       2.1);
+  const Flight f = fly(
+      pipeline("ik_controller", "hold_time: 1.0", "stop_at: 1.0, mode: drop", "stop_at: 1000", 4.0),
+      2.1);
   const auto& m = f.result.metrics;
   std::printf("IK, no state from 1 s: max tilt %.2f deg, %.2f m lower at the end than at 2.1 s\n",
               f.max_tilt_deg, f.z_at - f.z_end);
@@ -90,8 +91,8 @@ TEST(IkSafety, WhenTheStateStopsItHoldsThenDescendsOpenLoop) {
 
 // The plan stops at 2 s: plan_timeout 1 s, hold 1 s, descent from ~4 s.
 void expect_plan_stall_lands(const std::string& controller) {
-  const Flight f = fly(pipeline(controller, "hold_time: 1.0", "stop_at: 1000", "stop_at: 2.0", 5.5),
-                       4.0);
+  const Flight f =
+      fly(pipeline(controller, "hold_time: 1.0", "stop_at: 1000", "stop_at: 2.0", 5.5), 4.0);
   const auto& m = f.result.metrics;
   EXPECT_EQ(m.at("controller.guard.plan.events"), 1.0) << controller;
   EXPECT_EQ(m.at("controller.guard.state.events"), 0.0) << controller;

@@ -7,8 +7,8 @@
 
 #include "alloc_counter.hpp"
 #include "amflow/arm/arm_description.hpp"
-#include "amflow/math/plan_sampling.hpp"
 #include "amflow/control/base_pd.hpp"
+#include "amflow/math/plan_sampling.hpp"
 #include "dls_ik.hpp"
 #include "joint_reference.hpp"
 

@@ -5,8 +5,7 @@
 namespace amflow::wbmpc {
 
 FallbackControl fallback_control(const control::BasePd& pd, const StateVector& x,
-                                 const StageReference& ref,
-                                 const Eigen::Isometry3d& base_T_ee_hold,
+                                 const StageReference& ref, const Eigen::Isometry3d& base_T_ee_hold,
                                  const Eigen::Matrix<double, kNq, 1>& q_hold,
                                  const control::LevelPose& hold, double max_reference_distance) {
   FallbackControl out;

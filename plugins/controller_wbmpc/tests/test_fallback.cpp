@@ -59,7 +59,8 @@ TEST(Fallback, IsBasePdTowardWhereTheHeldArmReachesTheReference) {
   EXPECT_LT((fb.u.segment<3>(kIdxTau) - w.tau).norm(), 1e-12);
   EXPECT_EQ(Eigen::Vector4d(fb.u.segment<kNq>(kIdxQref)), Eigen::Vector4d(t.q_hold));
   // By hand: f = m (kp e_p - kd v) unsaturated (|f| < 15 N).
-  const Eigen::Vector3d f = 3.9 * (9.0 * (pb - t.x.segment<3>(kIdxP)) - 5.4 * t.x.segment<3>(kIdxV));
+  const Eigen::Vector3d f =
+      3.9 * (9.0 * (pb - t.x.segment<3>(kIdxP)) - 5.4 * t.x.segment<3>(kIdxV));
   EXPECT_LT((fb.u.segment<3>(kIdxF) - f).norm(), 1e-12);
 }
 
@@ -73,7 +74,8 @@ TEST(Fallback, HoldsWhenTheReferenceIsFarOrNotFinite) {
   for (const StageReference& ref : {far, nan}) {
     const FallbackControl fb = fallback_control(t.pd, t.x, ref, t.T_hold, t.q_hold, hold, 0.5);
     EXPECT_FALSE(fb.reference_used);
-    const control::BaseWrench w = t.pd.compute(t.state(), hold.position, Eigen::Vector3d::Zero(), 0.1);
+    const control::BaseWrench w =
+        t.pd.compute(t.state(), hold.position, Eigen::Vector3d::Zero(), 0.1);
     EXPECT_LT((fb.u.segment<3>(kIdxF) - w.f).norm(), 1e-12);
     EXPECT_LT((fb.u.segment<3>(kIdxTau) - w.tau).norm(), 1e-12);
     EXPECT_TRUE(fb.u.allFinite());

@@ -13,8 +13,8 @@ namespace {
 
 /// Hover at the start pose (no reference moves), `controller_params` and the
 /// state through a test gate.
-std::string pipeline(const std::string& controller_params, const std::string& gate,
-                     double duration, const std::string& world = "outdoor_field") {
+std::string pipeline(const std::string& controller_params, const std::string& gate, double duration,
+                     const std::string& world = "outdoor_field") {
   return R"(amflow: 2
 plugins: [sim_mujoco, task_peg, controller_wbmpc, test_gates]
 clock: { duration: )" +
@@ -23,8 +23,10 @@ nodes:
   sim:
     type: mujoco_sim
     inputs: { command: controller.command }
-    params: { world: )" + world + R"(, enable_lidar: false, enable_camera: false }
-  gate: { type: state_gate, inputs: { in: sim.ground_truth }, trigger: in, params: { )" + gate +
+    params: { world: )" +
+         world + R"(, enable_lidar: false, enable_camera: false }
+  gate: { type: state_gate, inputs: { in: sim.ground_truth }, trigger: in, params: { )" +
+         gate +
          R"( } }
   reference: { type: scripted_insertion, inputs: { task: sim.task, ee_pose: sim.ee_pose },
                params: { start_delay: 60 } }
@@ -59,8 +61,9 @@ Flight fly(const std::string& text, double t0 = 0.5) {
       f.z_start = p.z();
     }
     f.max_position_error = std::max(f.max_position_error, (p - p0).norm());
-    f.max_tilt_deg = std::max(f.max_tilt_deg, std::hypot(test::at(gt, i, "eta.x"),
-                                                         test::at(gt, i, "eta.y")) * 180 / M_PI);
+    f.max_tilt_deg =
+        std::max(f.max_tilt_deg,
+                 std::hypot(test::at(gt, i, "eta.x"), test::at(gt, i, "eta.y")) * 180 / M_PI);
     f.z_end = p.z();
   }
   const Series& c = test::series(l->recorder, "controller.command");
@@ -93,9 +96,10 @@ TEST(WbmpcSafety, WhenEveryQpFailsThePdFallbackHoldsWhereTheOldFallbackDiverges)
   EXPECT_LE(pd.max_abs_tau, 2.0);
   EXPECT_TRUE(old.max_tilt_deg > 30.0 || old.max_position_error > 1.0)
       << "old fallback: tilt " << old.max_tilt_deg << " deg, drift " << old.max_position_error;
-  std::printf("QP failing from 1 s, 5 s: PD fallback tilt %.2f deg, drift %.3f m; old fallback "
-              "tilt %.1f deg, drift %.2f m\n",
-              pd.max_tilt_deg, pd.max_position_error, old.max_tilt_deg, old.max_position_error);
+  std::printf(
+      "QP failing from 1 s, 5 s: PD fallback tilt %.2f deg, drift %.3f m; old fallback "
+      "tilt %.1f deg, drift %.2f m\n",
+      pd.max_tilt_deg, pd.max_position_error, old.max_tilt_deg, old.max_position_error);
 }
 
 TEST(WbmpcSafety, ReturnsToTheMpcWithoutAStepWhenTheQpRecovers) {
@@ -163,8 +167,8 @@ TEST(WbmpcSafety, TheGuardsChangeNothingWithoutAFault) {
 }
 
 TEST(WbmpcSafety, RejectsBadGuardParametersAtTheirLocation) {
-  const std::string e = test::config_error_of(
-      [] { test::load_text(pipeline("state_timeout: 0", kNoGate, 1.0)); });
+  const std::string e =
+      test::config_error_of([] { test::load_text(pipeline("state_timeout: 0", kNoGate, 1.0)); });
   EXPECT_TRUE(std::regex_search(
       e, std::regex("nodes.controller.params.state_timeout: value 0.0 is out of range")))
       << e;

@@ -29,7 +29,8 @@ nodes:
          std::to_string(lidar_stop) + R"( } }
   lio:
     type: lio_estimator
-    )" + lio + R"(
+    )" + lio +
+         R"(
     inputs: { imu: igate.out, lidar: lgate.out }
   hold: { type: base_hold, inputs: { state: sim.ground_truth }, rate: 200 }
 record: [lio.state]

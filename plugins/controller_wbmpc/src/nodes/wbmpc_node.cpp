@@ -134,8 +134,12 @@ class WbmpcNode final : public Node {
             "previous solution, then hover; no feedback, for comparisons)")
         .choices({"pd", "shifted"});
     s.param("fallback_blend_time", 0.3,
-            "cross-fade between the MPC and the fallback or guard law, both ways (no step in the "
-            "command that would excite an oscillation)")
+            "cross-fade between the MPC and the QP fallback, both ways (no step in the command "
+            "that would excite an oscillation)")
+        .unit("s")
+        .range(0.0, 10.0);
+    s.param("guard_blend_time", 0.3,
+            "cross-fade between the normal law and the guards' reaction, both ways")
         .unit("s")
         .range(0.0, 10.0);
     s.param("fallback_max_reference_distance", 0.5,
@@ -150,7 +154,8 @@ class WbmpcNode final : public Node {
     s.param("fallback_kd_position", pd.kd_position, "fallback PD velocity damping per unit mass")
         .unit("1/s")
         .range(0, 1e3);
-    s.param("fallback_kp_attitude", pd.kp_attitude, "fallback PD attitude stiffness per unit inertia")
+    s.param("fallback_kp_attitude", pd.kp_attitude,
+            "fallback PD attitude stiffness per unit inertia")
         .unit("1/s^2")
         .range(0, 1e4);
     s.param("fallback_kd_attitude", pd.kd_attitude, "fallback PD rate damping per unit inertia")
@@ -238,7 +243,7 @@ class WbmpcNode final : public Node {
     pd_fallback_ = param<std::string>("fallback") == "pd";
     blend_time_ = param<double>("fallback_blend_time");
     fb_blend_ = control::Blend(blend_time_);
-    guard_blend_ = control::Blend(blend_time_);
+    guard_blend_ = control::Blend(param<double>("guard_blend_time"));
     max_ref_distance_ = param<double>("fallback_max_reference_distance");
     control::BasePdParams pp;
     pp.mass = o.model.mass;
@@ -294,7 +299,8 @@ class WbmpcNode final : public Node {
         return;
       }
     }
-    const double h = have_stepped_ && now > last_step_ ? (now - last_step_).seconds() : dt_.seconds();
+    const double h =
+        have_stepped_ && now > last_step_ ? (now - last_step_).seconds() : dt_.seconds();
     have_stepped_ = true;
     last_step_ = now;
 
@@ -346,9 +352,8 @@ class WbmpcNode final : public Node {
             joints->reference.size() == static_cast<std::size_t>(kNq)) {
           const Eigen::Matrix<double, kNq, 1> held = vec<4>(joints->reference);
           if (held.allFinite())
-            offset_ = (x.segment<kNq>(kIdxQ) - held)
-                          .cwiseMax(-kMaxServoOffset)
-                          .cwiseMin(kMaxServoOffset);
+            offset_ =
+                (x.segment<kNq>(kIdxQ) - held).cwiseMax(-kMaxServoOffset).cwiseMin(kMaxServoOffset);
         }
         mpc_->initialize(x);
         hold_position_ = fk.position;
@@ -409,9 +414,8 @@ class WbmpcNode final : public Node {
     if (guard_blend_.weight() > 0.0) {
       const control::StateUse use = control::state_use(safety_.state(), state.get());
       const msgs::BaseState& s = state && use != control::StateUse::kNone ? *state : last_good_;
-      const control::BaseWrench w = control::safe_wrench(pd_, use, s, anchor_, phase,
-                                                         safety_.descent_time(now),
-                                                         safety_.options());
+      const control::BaseWrench w = control::safe_wrench(
+          pd_, use, s, anchor_, phase, safety_.descent_time(now), safety_.options());
       ControlVector us;
       us << w.f, w.tau, q_guard_;
       u_cmd = guard_blend_.mix(u_normal, us);
@@ -484,8 +488,7 @@ class WbmpcNode final : public Node {
     set_metric(name() + ".waited_for_estimator", static_cast<double>(waited_unreliable_));
     set_metric(name() + ".fallback_seconds", fallback_seconds_);
     set_metric(name() + ".commands_clamped", static_cast<double>(commands_clamped_));
-    control::write_guard_metrics(context(), name() + ".", safety_, hold_seconds_,
-                                 descend_seconds_);
+    control::write_guard_metrics(context(), name() + ".", safety_, hold_seconds_, descend_seconds_);
   }
 
  private:

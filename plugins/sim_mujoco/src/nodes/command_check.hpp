@@ -12,8 +12,8 @@ namespace amflow::sim {
 
 /// Bounds of an acceptable command.
 struct CommandBounds {
-  double max_force = 45.0;   ///< |f|, N, gravity excluded
-  double max_torque = 10.0;  ///< |tau|, N m
+  double max_force = 45.0;               ///< |f|, N, gravity excluded
+  double max_torque = 10.0;              ///< |tau|, N m
   std::vector<double> q_lower, q_upper;  ///< per joint, rad, margin included
   double max_gripper = 0.2;              ///< m
 };

@@ -11,9 +11,9 @@ namespace amflow::control {
 /// Limits of a WholeBodyCommand. Each force/torque component is clamped to
 /// +/- its bound, then the vector to its norm bound (direction kept).
 struct CommandLimits {
-  Eigen::Vector3d max_force = Eigen::Vector3d::Constant(15.0);  ///< per component, N
-  double max_force_norm = std::numeric_limits<double>::infinity();  ///< N
-  Eigen::Vector3d max_torque = Eigen::Vector3d::Constant(3.0);  ///< per component, N m
+  Eigen::Vector3d max_force = Eigen::Vector3d::Constant(15.0);       ///< per component, N
+  double max_force_norm = std::numeric_limits<double>::infinity();   ///< N
+  Eigen::Vector3d max_torque = Eigen::Vector3d::Constant(3.0);       ///< per component, N m
   double max_torque_norm = std::numeric_limits<double>::infinity();  ///< N m
 };
 

@@ -60,7 +60,9 @@ inline void describe_safety_params(NodeSpec& s) {
   s.param("hold_time", d.hold_time, "how long a guard holds before it descends")
       .unit("s")
       .range(0.0, 600.0);
-  s.param("descent_speed", d.descent_speed, "speed of the guards' descent").unit("m/s").range(0.0, 2.0);
+  s.param("descent_speed", d.descent_speed, "speed of the guards' descent")
+      .unit("m/s")
+      .range(0.0, 2.0);
 }
 
 /// Reads what describe_safety_params() declared; `get(key)` returns the
