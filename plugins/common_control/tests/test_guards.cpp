@@ -1,8 +1,10 @@
 // The watchdogs and the hold -> descend sequencing on synthetic time series.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <regex>
 
+#include "amflow/control/safety_node.hpp"
 #include "amflow/control/safety_supervisor.hpp"
 
 using namespace amflow;
@@ -153,4 +155,30 @@ TEST(SafetyOptions, NamesTheBadField) {
   EXPECT_FALSE(o.is_valid(&why));
   EXPECT_TRUE(std::regex_search(why, std::regex("descent_speed must be >= 0"))) << why;
   EXPECT_TRUE(control::SafetyOptions{}.is_valid(&why));
+}
+
+// (The engine does not deliver a non-finite EePlan or WholeBodyCommand at
+// all: those types are guarded. The controllers check anyway.)
+TEST(GoodInputs, ANonFiniteOrUnreliableSampleIsNotGood) {
+  msgs::BaseState s;
+  EXPECT_TRUE(control::good_state(s));
+  s.flags = msgs::BaseState::kDegenerate;
+  EXPECT_TRUE(control::good_state(s));  // degenerate is still flown on
+  s.flags = msgs::BaseState::kUnreliable;
+  EXPECT_FALSE(control::good_state(s));
+  s.flags = 0;
+  s.omega.z() = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(control::good_state(s));
+  msgs::EePlan p;
+  EXPECT_FALSE(control::good_plan(p));  // no waypoints
+  p.waypoints.resize(3);
+  EXPECT_TRUE(control::good_plan(p));
+  p.waypoints[2].orientation.coeffs().x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(control::good_plan(p));
+  msgs::JointState j;
+  j.position = {0.1, 0.2};
+  EXPECT_TRUE(control::good_joints(j, 2));
+  EXPECT_FALSE(control::good_joints(j, 4));
+  j.position[1] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(control::good_joints(j, 2));
 }

@@ -232,8 +232,9 @@ class IkController final : public PdNode {
     if (plan) {
       const bool ok = control::good_plan(*plan);
       safety_.plan().observe(plan->stamp, ok);
-      exhausted = ok && math::sample_plan(*plan, now).held;
+      if (ok) plan_ = plan;  // a non-finite plan is never sampled: the last good one is
     }
+    if (plan_) exhausted = math::sample_plan(*plan_, now).held;
     const bool was_guard = safety_.phase() != control::SafetyPhase::kNormal;
     const control::SafetyPhase phase = safety_.update(now, exhausted);
     const bool guard = phase != control::SafetyPhase::kNormal;
@@ -247,7 +248,7 @@ class IkController final : public PdNode {
     }
 
     BaseWrench w_normal = frozen_;
-    if (state_ok) w_normal = normal_law(now, *st, js.get(), joints_ok && !guard, plan.get(), dt);
+    if (state_ok) w_normal = normal_law(now, *st, js.get(), joints_ok && !guard, plan_.get(), dt);
     guard_blend_.update(guard, dt);
     BaseWrench w = w_normal;
     if (guard_blend_.weight() > 0.0) {
@@ -378,6 +379,7 @@ class IkController final : public PdNode {
   control::CommandLimits limits_;
   control::HoldAnchor anchor_;
   msgs::BaseState last_good_;
+  std::shared_ptr<const msgs::EePlan> plan_;  // the last good (finite) plan
   BaseWrench frozen_;
   Eigen::Vector3d last_f_ = Eigen::Vector3d::Zero(), last_tau_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d tau_trim_ = Eigen::Vector3d::Zero();

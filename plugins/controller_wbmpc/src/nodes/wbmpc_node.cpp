@@ -311,8 +311,9 @@ class WbmpcNode final : public Node {
     if (plan) {
       const bool ok = control::good_plan(*plan);
       safety_.plan().observe(plan->stamp, ok);
-      exhausted = ok && math::sample_plan(*plan, now).held;
+      if (ok) plan_ = plan;  // a non-finite plan is never sampled: the last good one is
     }
+    if (plan_) exhausted = math::sample_plan(*plan_, now).held;
     const bool was_guard = safety_.phase() != control::SafetyPhase::kNormal;
     const control::SafetyPhase phase = safety_.update(now, exhausted);
     const bool guard = phase != control::SafetyPhase::kNormal;
@@ -340,7 +341,7 @@ class WbmpcNode final : public Node {
       // where it was when the controller started.
       arm::WholeBodyFkDerivatives fk;
       kin_->evaluate(state->p, state->eta, q_last_.data(), &fk);
-      const bool clamped = sample_references(now, plan.get(), fk.position);
+      const bool clamped = sample_references(now, plan_.get(), fk.position);
       if (clamped) ++clamped_steps_;
       if (joints_ok) update_servo_offset(now, x.segment<kNq>(kIdxQ), !clamped);
       if (have_sent_) force_obs_->update(now.seconds(), state->v, f_sent_, !clamped);
@@ -566,6 +567,7 @@ class WbmpcNode final : public Node {
   Eigen::Matrix<double, kNq, 1> q_lower_, q_upper_, q_hold_, q_guard_, q_arm_hold_, q_last_;
   ControlVector u_applied_ = ControlVector::Zero(), u_frozen_ = ControlVector::Zero();
   msgs::BaseState last_good_;
+  std::shared_ptr<const msgs::EePlan> plan_;  // the last good (finite) plan
   Eigen::Vector3d tau_trim_ = Eigen::Vector3d::Zero();
   Time last_step_, fail_from_, fail_until_;
   double fallback_seconds_ = 0.0, hold_seconds_ = 0.0, descend_seconds_ = 0.0;
