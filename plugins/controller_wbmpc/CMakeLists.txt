@@ -4,11 +4,12 @@
 add_library(amflow_wbmpc_core STATIC
   src/model.cpp
   src/options.cpp
+  src/fallback.cpp
   src/riccati_ipm.cpp
   src/whole_body_mpc.cpp)
 add_library(amflow::wbmpc_core ALIAS amflow_wbmpc_core)
 target_include_directories(amflow_wbmpc_core PUBLIC include)
-target_link_libraries(amflow_wbmpc_core PUBLIC amflow::sdk amflow::common_arm)
+target_link_libraries(amflow_wbmpc_core PUBLIC amflow::sdk amflow::common_arm amflow::common_control)
 set_target_properties(amflow_wbmpc_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # The solver is small fixed-size linear algebra in tight loops: -O3 (portable,
 # no -march) lets GCC unroll and vectorise them. Only in optimised builds.
@@ -19,6 +20,7 @@ if(AMFLOW_BUILD_TESTS)
   add_executable(test_wbmpc
     tests/test_arm_jacobian.cpp
     tests/test_dynamics.cpp
+    tests/test_fallback.cpp
     tests/test_force_observer.cpp
     tests/test_options.cpp
     tests/test_riccati_ipm.cpp
@@ -50,4 +52,17 @@ if(AMFLOW_BUILD_TESTS)
     AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}")
   add_dependencies(test_wbmpc_node amflow_controller_wbmpc amflow_sim_mujoco amflow_task_peg)
   gtest_discover_tests(test_wbmpc_node TEST_PREFIX "wbmpc." DISCOVERY_TIMEOUT 60)
+endif()
+
+if(AMFLOW_BUILD_TESTS)
+  # The fallback and the guards in closed loop, with the test gates.
+  add_executable(test_wbmpc_safety tests/test_safety.cpp)
+  target_include_directories(test_wbmpc_safety PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(test_wbmpc_safety PRIVATE amflow_framework GTest::gtest_main)
+  target_compile_definitions(test_wbmpc_safety PRIVATE
+    AMFLOW_TEST_PLUGIN_DIR="${AMFLOW_TEST_GATES_DIR}"
+    AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}")
+  add_dependencies(test_wbmpc_safety amflow_controller_wbmpc amflow_sim_mujoco amflow_task_peg
+    amflow_test_gates)
+  gtest_discover_tests(test_wbmpc_safety TEST_PREFIX "wbmpc." DISCOVERY_TIMEOUT 60)
 endif()
