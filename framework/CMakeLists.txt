@@ -24,10 +24,12 @@ add_library(amflow_framework STATIC
   src/pipeline.cpp
   src/pipeline_layers.cpp
   src/pipeline_schema.cpp
+  src/pipeline_faults.cpp
   src/graph.cpp
   src/graph_params.cpp
   src/graph_order.cpp
   src/graph_output.cpp
+  src/graph_faults.cpp
   src/plugin_registry.cpp
   src/engine.cpp
   src/node_context.cpp
@@ -36,6 +38,8 @@ add_library(amflow_framework STATIC
   src/realtime_executor.cpp
   src/run_record.cpp
   src/ports_impl.cpp
+  src/fault_values.cpp
+  src/fault_injection.cpp
   src/recorder.cpp
   src/run_dir.cpp
   src/stats.cpp

@@ -2,6 +2,7 @@
 // then orchestrates a run (start, the executor, stop, the run record).
 #include "amflow/framework/engine.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "amflow/framework/recorder.hpp"
@@ -72,8 +73,21 @@ void Engine::Impl::create_node(NodeRuntime& rt, std::vector<Diagnostic>& diags) 
 
 /// Connects the edges, and the recorder's taps to the recorded outputs.
 void Engine::Impl::wire() {
-  for (const auto& e : graph.edges)
-    nodes[e.from_node]->outputs[e.from_port]->connect(nodes[e.to_node]->inputs[e.to_port].get());
+  if (graph.faults.empty()) {
+    for (const auto& e : graph.edges)
+      nodes[e.from_node]->outputs[e.from_port]->connect(nodes[e.to_node]->inputs[e.to_port].get());
+  } else {
+    // Edge faults put an injector where an edge delivers; an output fault's
+    // injector is shared by its consumers and connected once.
+    std::vector<InputPortImpl*> entry;
+    for (const auto& e : graph.edges) entry.push_back(nodes[e.to_node]->inputs[e.to_port].get());
+    build_faults(entry);
+    for (std::size_t i = 0; i < graph.edges.size(); ++i) {
+      auto& out = *nodes[graph.edges[i].from_node]->outputs[graph.edges[i].from_port];
+      const auto& subs = out.subscribers();
+      if (std::find(subs.begin(), subs.end(), entry[i]) == subs.end()) out.connect(entry[i]);
+    }
+  }
   for (const auto& e : graph.edges) nodes[e.to_node]->inputs[e.to_port]->set_connected(true);
   if (opts.recorder)
     for (const auto& rec : graph.record) {
@@ -173,6 +187,7 @@ RunResult Engine::run() {
   e.stop_nodes();
   if (e.opts.progress) e.opts.progress(e.result.sim_time, e.end);
   assemble_run_record(e);
+  e.finish_faults();
   return e.result;
 }
 

@@ -29,6 +29,7 @@
 namespace amflow {
 
 struct NodeRuntime;
+class FaultInjector;
 
 // Step timing on every step of every node must cost little next to a
 // trivial step: a cycle counter where there is one (a few ns; a VM's
@@ -81,6 +82,66 @@ class NodeLogger final : public Logger {
   static inline std::mutex mutex_;
 };
 
+// ------------------------------------------------------------ fault_injection.cpp
+
+/// The run-time state of one enabled fault: its random stream (derived from
+/// the run seed and "faults.<name>"), what it has done, its events.
+struct FaultRuntime {
+  const ResolvedFault* res = nullptr;
+  const FaultConfig* cfg = nullptr;
+  std::string target;  ///< "node.port" or "node", for events
+  Rng rng;
+  std::uint64_t applied = 0;
+  bool begun = false, ended = false;  // window edges of a continuous fault
+  // At most kEventsPerSecond events per sim second; the rest are counted.
+  std::int64_t event_second = -1;
+  std::uint64_t events_this_second = 0, suppressed = 0;
+
+  /// Whether the fault acts on the message or step at `now` (main thread):
+  /// in its window, and drawn with probability `rate` if it has one.
+  bool decide(Engine::Impl& e, Time now);
+  /// Reports one event (or counts it, past the per-second cap).
+  void event(Engine::Impl& e, Time t, const std::string& action);
+  /// At the end of the run: the pending summary and window end.
+  void finish(Engine::Impl& e, Time end);
+};
+
+/// What the node faults of a node do to one step.
+struct StepFault {
+  bool thrown = false;
+  std::string error;     ///< the step's error if thrown
+  double overrun = 0.0;  ///< s the step is longer
+};
+
+/// An edge fault spliced between an output and the inputs it acts on (like
+/// the recorder's taps): decides per message, then forwards it, a changed
+/// copy, nothing, or queues it for later.
+class FaultInjector final : public InputPortImpl {
+ public:
+  FaultInjector(Engine::Impl& e, FaultRuntime& f, const MessageType& type,
+                std::vector<InputPortImpl*> next);
+  void deliver(std::shared_ptr<const void>&& msg) override;
+  /// Delivers to the next hops (inputs, or the next injector).
+  void forward(const std::shared_ptr<const void>& msg) {
+    for (InputPortImpl* n : next_) n->deliver(msg);
+  }
+
+ private:
+  Engine::Impl& e_;
+  FaultRuntime& f_;
+  std::vector<InputPortImpl*> next_;
+  std::shared_ptr<const void> last_good_;  // freeze: the last message passed unchanged
+  Time queued_until_;                      // delay: due time of the last queued message
+};
+
+/// A message an injector delays, due at `due`.
+struct DelayedDelivery {
+  Time due;
+  std::uint64_t seq;  ///< order among deliveries due at the same time
+  FaultInjector* via;
+  std::shared_ptr<const void> msg;
+};
+
 // ------------------------------------------------------------ the run's state
 
 /// One node instance and everything the executors keep about it.
@@ -109,6 +170,7 @@ struct NodeRuntime {
   FaultPolicy policy = FaultPolicy::kStop;
   bool deferred = false;  ///< outputs held until the step returns
   bool disabled = false;
+  std::vector<FaultRuntime*> node_faults;  ///< throw/overrun faults of this node (usually none)
   NodeStats stats;
   // Step timing (see step_node): cycles summed over the timed steps.
   std::uint64_t timed_cycles = 0, timed_steps = 0, max_cycles = 0;
@@ -121,6 +183,7 @@ struct NodeRuntime {
   std::condition_variable cv;
   bool job = false, job_done = false, quit = false;
   Time job_time;
+  StepFault job_fault;
   std::string job_error;
 };
 
@@ -140,7 +203,26 @@ struct Engine::Impl {
   Time end;
   std::chrono::steady_clock::time_point wall_start;
 
+  // Faults (none in most runs: then none of this is touched).
+  std::vector<std::unique_ptr<FaultRuntime>> faults;
+  std::vector<std::unique_ptr<FaultInjector>> injectors;
+  std::vector<DelayedDelivery> delayed;  // sorted by (due, seq)
+  std::uint64_t delayed_seq = 0;
+
   Impl(const ResolvedGraph& g, EngineOptions o) : graph(g), opts(std::move(o)) {}
+
+  // fault_injection.cpp
+  /// Creates the faults' state, marks the nodes with node faults, and
+  /// splices injectors into `entry` (the input each edge delivers to).
+  void build_faults(std::vector<InputPortImpl*>& entry);
+  /// Queues a delayed message; delivers those due by `t`.
+  void schedule_delivery(Time due, FaultInjector* via, std::shared_ptr<const void> msg);
+  void deliver_delayed(Time t);
+  Time next_delayed() const { return delayed.empty() ? Time{INT64_MAX} : delayed.front().due; }
+  /// Decides the node faults of `rt` for its step at `t` (main thread).
+  StepFault decide_node_faults(NodeRuntime& rt, Time t);
+  /// Window ends and summaries at the end of the run; the faults' metrics.
+  void finish_faults();
 
   // engine.cpp
   void build();
@@ -159,8 +241,10 @@ struct Engine::Impl {
 void fault(Engine::Impl& e, NodeRuntime& rt, Time t, const std::string& what);
 
 /// Runs one step of `rt` at `t` on this thread, timing it (every step, or
-/// one in 16 for short steps). Returns false, with `error` set, if it threw.
-bool step_node(NodeRuntime& rt, Time t, std::string& error);
+/// one in 16 for short steps), then sleeps `sleep_s` more inside the timed
+/// part (a realtime overrun fault). Returns false, with `error` set, if it
+/// threw.
+bool step_node(NodeRuntime& rt, Time t, std::string& error, double sleep_s = 0.0);
 
 /// After a step: the fault it raised (`error`, or null), the non-finite
 /// messages its outputs refused, its inputs marked seen. Returns whether

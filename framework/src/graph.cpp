@@ -289,6 +289,7 @@ struct Resolver {
     inputs(fed);
     required_inputs(fed);
     record();
+    detail::resolve_faults(cfg, g, diags);
     return std::move(g);
   }
 };

@@ -17,6 +17,9 @@ int port_index(const std::vector<PortSpec>& ports, const std::string& name);
 std::vector<std::string> port_names(const std::vector<PortSpec>& ports);
 /// The ports' names.
 std::vector<std::string> bare_names(const std::vector<PortSpec>& ports);
+/// Checks every fault of `cfg` against the resolved nodes and edges of `g`
+/// (graph_faults.cpp) and adds the enabled ones to g.faults.
+void resolve_faults(const PipelineConfig& cfg, ResolvedGraph& g, std::vector<Diagnostic>& diags);
 /// Fixes g.order (a node after every node that feeds one of its
 /// feedthrough inputs; ties keep the pipeline's order). @throws
 /// ConfigurationError on an algebraic loop, printing one cycle.

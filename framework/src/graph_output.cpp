@@ -63,6 +63,55 @@ YNode resolved_document(const ResolvedGraph& g) {
     for (const auto& r : g.record) rec.items().push_back(S(r.topic));
     doc.set("record", none, rec);
   }
+  // Every fault, enabled or not, with every key its kind reads: the run
+  // folder's pipeline.yaml reproduces the faults.
+  if (!c.faults.empty()) {
+    YNode faults = YNode::map(none);
+    for (const auto& f : c.faults) {
+      YNode m = YNode::map(none);
+      const std::string ref = f.port.empty() ? f.node : f.node + "." + f.port;
+      m.set(f.target == FaultConfig::Target::kInput    ? "input"
+            : f.target == FaultConfig::Target::kOutput ? "output"
+                                                       : "node",
+            none, S(ref));
+      m.set("kind", none, S(to_string(f.kind)));
+      if (f.has_window) {
+        YNode w = YNode::seq(none);
+        w.items().push_back(S(fmt_double(f.start)));
+        w.items().push_back(S(fmt_double(f.end)));
+        m.set("window", none, w);
+      }
+      if (f.rate > 0) m.set("rate", none, S(fmt_double(f.rate)));
+      m.set("enabled", none, S(f.enabled ? "true" : "false"));
+      switch (f.kind) {
+        case FaultKind::kDelay:
+          m.set("delay", none, S(fmt_double(f.delay)));
+          break;
+        case FaultKind::kFreeze:
+          m.set("restamp", none, S(f.restamp ? "true" : "false"));
+          break;
+        case FaultKind::kNoise:
+          m.set("sigma", none, S(fmt_double(f.sigma)));
+          break;
+        case FaultKind::kSpike:
+          m.set("magnitude", none, S(fmt_double(f.magnitude)));
+          break;
+        case FaultKind::kNonfinite:
+          m.set("value", none, S(f.inf ? "inf" : "nan"));
+          break;
+        case FaultKind::kDegrade:
+          m.set("keep", none, S(fmt_double(f.keep)));
+          break;
+        case FaultKind::kOverrun:
+          m.set("duration", none, S(fmt_double(f.duration)));
+          break;
+        default:
+          break;
+      }
+      faults.set(f.name, none, m);
+    }
+    doc.set("faults", none, faults);
+  }
   return doc;
 }
 

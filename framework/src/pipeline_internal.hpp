@@ -66,6 +66,9 @@ void substitute_variables(YNode& doc, std::vector<Diagnostic>& diags,
 /// every error collected).
 void read_schema(const YNode& doc, PipelineConfig& cfg, std::vector<Diagnostic>& diags);
 
+/// Reads the `faults:` section (after the clock: windows must lie in the run).
+void read_faults(const YNode& doc, PipelineConfig& cfg, std::vector<Diagnostic>& diags);
+
 bool is_identifier(const std::string& s);
 void check_keys(const YNode& m, const std::string& path, const std::vector<std::string>& allowed,
                 std::vector<Diagnostic>& diags);

@@ -376,7 +376,7 @@ void read_schema(const YNode& doc, PipelineConfig& cfg, std::vector<Diagnostic>&
   std::vector<Diagnostic> keys;
   check_keys(doc, "",
              {"amflow", "name", "description", "include", "plugins", "vars", "clock", "nodes",
-              "record", "variants"},
+              "record", "faults", "variants"},
              keys);
   // An old 'edges:' gets read_header's explanation instead of "unknown key".
   for (auto& d : keys)
@@ -386,6 +386,7 @@ void read_schema(const YNode& doc, PipelineConfig& cfg, std::vector<Diagnostic>&
   read_clock(doc, cfg, diags);
   read_nodes(doc, cfg, diags);
   read_record(doc, cfg, diags);
+  read_faults(doc, cfg, diags);
 }
 
 }  // namespace amflow::detail

@@ -26,7 +26,21 @@ class RealtimeExecutor {
       return;
     }
     std::string error;
-    const bool threw = !step_node(rt, t, error);
+    bool threw;
+    if (rt.node_faults.empty()) [[likely]] {
+      threw = !step_node(rt, t, error);
+    } else {
+      // Node faults: an injected throw replaces the step, an overrun
+      // really sleeps inside it.
+      const StepFault sf = e_.decide_node_faults(rt, t);
+      if (sf.thrown) {
+        error = sf.error;
+        ++rt.stats.steps;
+        threw = true;
+      } else {
+        threw = !step_node(rt, t, error, sf.overrun);
+      }
+    }
     finish(rt, t, threw ? &error : nullptr);
   }
   void after_periodic(NodeRuntime& rt) {
@@ -43,11 +57,13 @@ class RealtimeExecutor {
     ProgressReport progress(e_);
     Time t = first_activation(e_);
     for (std::uint64_t tick = 0; !e_.stop; ++tick) {
+      if (!e_.delayed.empty()) t = std::min(t, e_.next_delayed());  // delay faults
       if (t >= e_.end) break;
       if (interrupted(e_, tick, t)) break;
       std::this_thread::sleep_until(wall_time(t));
       poll_workers();
       e_.result.sim_time = t;
+      if (!e_.delayed.empty()) e_.deliver_delayed(t);
       const Time next = run_tick(e_, t, *this);
       progress.at(e_, t);
       if (end_requested_at(e_, t)) return;
@@ -69,11 +85,17 @@ class RealtimeExecutor {
       return;
     }
     rt.busy_until = t + rt.latency;
+    // Node faults are decided here, on the main thread, for determinism
+    // of the fault's stream and for its events; the worker carries them out.
+    StepFault sf;
+    if (!rt.node_faults.empty()) [[unlikely]]
+      sf = e_.decide_node_faults(rt, t);
     {
       std::lock_guard lock(rt.m);
       rt.job = true;
       rt.job_done = false;
       rt.job_time = t;
+      rt.job_fault = std::move(sf);
     }
     rt.cv.notify_one();
   }
@@ -85,12 +107,17 @@ class RealtimeExecutor {
         rt.cv.wait(lock, [&] { return rt.quit || (rt.job && !rt.job_done); });
         if (rt.quit) return;
         const Time t = rt.job_time;
+        const StepFault sf = rt.job_fault;
         lock.unlock();
         rt.now = t;
         std::string error;
         const auto w0 = std::chrono::steady_clock::now();
         try {
+          if (sf.thrown) throw std::runtime_error(sf.error);
           rt.node->step(t);
+          if (sf.overrun > 0) std::this_thread::sleep_for(std::chrono::duration<double>(sf.overrun));
+        } catch (const std::runtime_error& e) {
+          error = sf.thrown ? sf.error : std::string("step threw: ") + e.what();
         } catch (const std::exception& e) {
           error = std::string("step threw: ") + e.what();
         } catch (...) {

@@ -28,10 +28,12 @@ class SimExecutor {
     Time t = first_activation(e_);
     for (std::uint64_t tick = 0; !e_.stop; ++tick) {
       if (!releases_.empty()) t = std::min(t, releases_.front().t);
+      if (!e_.delayed.empty()) t = std::min(t, e_.next_delayed());  // delay faults
       if (t >= e_.end) break;
       if (interrupted(e_, tick, t)) break;
       e_.result.sim_time = t;
       release_due(t);
+      if (!e_.delayed.empty()) e_.deliver_delayed(t);
       const Time next = run_tick(e_, t, *this);
       progress.at(e_, t);
       if (end_requested_at(e_, t)) return;
@@ -42,6 +44,8 @@ class SimExecutor {
 
   // run_tick's executor interface.
   void activate(NodeRuntime& rt, Time t) {
+    if (!rt.node_faults.empty()) [[unlikely]]
+      return activate_faulted(rt, t);
     if (rt.async) {
       if (t < rt.busy_until) {
         ++rt.stats.overruns;
@@ -56,23 +60,51 @@ class SimExecutor {
   void after_periodic(NodeRuntime&) {}
 
  private:
-  void finish(NodeRuntime& rt, Time t, const std::string* error) {
-    const bool ok = settle_step(e_, rt, t, error);
+  /// A node with node faults: an injected throw replaces the step; an
+  /// overrun keeps the node busy `duration` longer (activations meanwhile
+  /// are overruns, as for an asynchronous node) and its outputs late.
+  void activate_faulted(NodeRuntime& rt, Time t) {
+    if (t < rt.busy_until) {
+      ++rt.stats.overruns;
+      return;
+    }
+    const StepFault sf = e_.decide_node_faults(rt, t);
+    const Time extra = Time::from_seconds(sf.overrun);
+    rt.busy_until = t + rt.latency + extra;
+    std::string error;
+    bool threw = true;
+    if (sf.thrown) {
+      error = sf.error;
+      ++rt.stats.steps;
+    } else {
+      threw = !step_node(rt, t, error);
+    }
+    const bool ok = settle_step(e_, rt, t, threw ? &error : nullptr);
     if (!rt.deferred) return;
-    if (rt.async)
-      hold_until_latency(rt, t, ok);
+    if (rt.async || extra.ns > 0)
+      hold_until(rt, t + rt.latency + extra, ok);
     else
       flush_outputs(rt, ok);
   }
 
-  /// Modelled latency: the outputs appear `latency` after the step's time.
-  void hold_until_latency(NodeRuntime& rt, Time t, bool ok) {
+  void finish(NodeRuntime& rt, Time t, const std::string* error) {
+    const bool ok = settle_step(e_, rt, t, error);
+    if (!rt.deferred) return;
+    if (rt.async)
+      hold_until(rt, t + rt.latency, ok);
+    else
+      flush_outputs(rt, ok);
+  }
+
+  /// Modelled latency: the outputs appear at `due` (the step's time plus
+  /// the node's latency and any overrun).
+  void hold_until(NodeRuntime& rt, Time due, bool ok) {
     for (auto& out : rt.outputs) {
       scratch_.clear();
       out->take_pending(scratch_);
       if (!ok) continue;
       for (auto& m : scratch_) {
-        Release r{t + rt.latency, release_seq_++, out.get(), std::move(m)};
+        Release r{due, release_seq_++, out.get(), std::move(m)};
         const auto pos = std::upper_bound(releases_.begin(), releases_.end(), r,
                                           [](const Release& a, const Release& b) {
                                             return a.t != b.t ? a.t < b.t : a.seq < b.seq;

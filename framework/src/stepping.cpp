@@ -28,16 +28,19 @@ void fault(Engine::Impl& e, NodeRuntime& rt, Time t, const std::string& what) {
   }
 }
 
-bool step_node(NodeRuntime& rt, Time t, std::string& error) {
+bool step_node(NodeRuntime& rt, Time t, std::string& error, double sleep_s) {
   rt.now = t;
   // Reading the cycle counter costs ~17 ns in a VM: more than a trivial
   // node's step. Nodes time every step when their steps are long (the
   // first 16 decide: mean above ~1 us) or in realtime mode, else one step
   // in 16; exec time is extrapolated, the max is over the timed steps.
-  const bool timed = rt.time_every_step || (rt.stats.steps & 15u) == 0;
+  const bool timed = rt.time_every_step || (rt.stats.steps & 15u) == 0 || sleep_s > 0;
   const std::uint64_t c0 = timed ? cycles() : 0;
   try {
     rt.node->step(t);
+    // A realtime overrun fault: the step really takes that much longer.
+    if (sleep_s > 0) [[unlikely]]
+      std::this_thread::sleep_for(std::chrono::duration<double>(sleep_s));
   } catch (const std::exception& ex) {
     error = std::string("step threw: ") + ex.what();
     ++rt.stats.steps;

@@ -41,9 +41,22 @@ struct RunResult {
   Time sim_time;        ///< time reached
   double wall_seconds = 0.0;
   std::vector<NodeStats> nodes;
-  /// Metrics set by nodes plus the engine's own ("engine.*"), sorted by key.
+  /// Metrics set by nodes plus the engine's own ("engine.*") and, for each
+  /// enabled fault, "faults.<name>.applied" (messages or steps it acted
+  /// on), sorted by key.
   std::map<std::string, double> metrics;
   std::vector<std::string> metric_conflicts;  ///< keys written by two nodes
+};
+
+/// Something an injected fault (the pipeline's `faults:`) did.
+struct FaultEvent {
+  Time t;              ///< sim time it happened (the tick's time, not a message stamp)
+  std::string fault;   ///< the fault's name
+  std::string target;  ///< "estimator.lidar" (input), "sim.lidar" (output), "policy" (node)
+  /// What it did: "drop", "delay 0.2", "freeze", "spike linear_acceleration[2] +30",
+  /// "throw", "overrun 0.05"; for a window without a rate, "begin" and "end (N affected)"
+  /// only; "suppressed N events" when a fault acts more than 100 times in a second.
+  std::string action;
 };
 
 /// Where log lines go.
@@ -60,6 +73,9 @@ struct EngineOptions {
   Recorder* recorder = nullptr;
   /// Polled between ticks; true stops the run (Ctrl-C).
   std::function<bool()> interrupted;
+  /// Called on the main thread as each fault event happens (in time order
+  /// per fault; deterministic in sim mode).
+  std::function<void(const FaultEvent&)> fault_event;
 };
 
 /// A graph instantiated and ready to run. Construction constructs and

@@ -36,11 +36,26 @@ struct ResolvedRecord {
   std::string topic;  ///< "node.port"
 };
 
+/// An enabled fault of the pipeline's `faults:`, resolved against the graph.
+struct ResolvedFault {
+  const FaultConfig* config = nullptr;
+  /// The faulted node (node kinds), the consumer (input) or the producer
+  /// (output): an index into ResolvedGraph::nodes.
+  int node = -1;
+  int port = -1;  ///< input index (input), output index (output), -1 (node kinds)
+  /// Indices into ResolvedGraph::edges of the connections it acts on
+  /// (one for input, every consumer for output, none for node kinds).
+  std::vector<int> edges;
+  const MessageType* type = nullptr;  ///< the messages' type (edge kinds)
+};
+
 struct ResolvedGraph {
   const PipelineConfig* pipeline = nullptr;
   std::vector<ResolvedNode> nodes;
   std::vector<ResolvedEdge> edges;
   std::vector<ResolvedRecord> record;
+  /// The enabled faults, in the order of the pipeline's `faults:`.
+  std::vector<ResolvedFault> faults;
   /// Node indices in execution order: a node runs after every node that
   /// feeds one of its feedthrough inputs. Ties keep the pipeline's order.
   std::vector<int> order;

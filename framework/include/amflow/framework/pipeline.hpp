@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <set>
 #include <string>
@@ -71,6 +72,55 @@ struct EdgeConfig {
   }
 };
 
+/// What an injected fault does (docs/pipelines.md, "Faults"). Edge kinds
+/// act on the messages of one connection, value kinds change a copy of a
+/// standard message (amflow.msgs.*), node kinds act on a node's steps.
+enum class FaultKind {
+  kDrop,       ///< edge, any type: the message is not delivered
+  kDelay,      ///< edge, any type: delivered `delay` s later, order kept
+  kFreeze,     ///< edge, any type: replaced by the last message delivered before
+  kNoise,      ///< value: Gaussian noise of `sigma` on every floating field
+  kSpike,      ///< value: one random component gets +/- `magnitude`
+  kNonfinite,  ///< value: every floating field NaN (or inf)
+  kDegrade,    ///< PointCloud: a random fraction `keep` of the points survives
+  kBlack,      ///< Image: every pixel zero
+  kThrow,      ///< node: the step throws (the node's on_fault applies)
+  kOverrun,    ///< node: the step takes `duration` s longer
+};
+const char* to_string(FaultKind k);
+
+/// One entry of the pipeline's `faults:` section, checked against the
+/// schema (the target is checked against the plugins by resolve_graph).
+struct FaultConfig {
+  enum class Target { kInput, kOutput, kNode };
+  std::string name;  ///< identifier; metrics faults.<name>.*
+  Loc loc;           ///< of the fault's key
+  Target target = Target::kInput;
+  std::string node;  ///< consumer (input), producer (output) or the faulted node
+  std::string port;  ///< input or output name; "" for node faults
+  Loc target_loc;    ///< of the input/output/node value
+  FaultKind kind = FaultKind::kDrop;
+  Loc kind_loc;
+  bool has_window = false;
+  double start = 0.0, end = 0.0;  ///< s of sim time, [start, end)
+  Loc window_loc;
+  double rate = 0.0;  ///< probability per message (per step); 0: every one
+  Loc rate_loc;
+  bool enabled = true;
+  double delay = 0.0;      ///< s (delay)
+  double sigma = 0.0;      ///< noise standard deviation, in the field's units
+  double magnitude = 0.0;  ///< spike size, in the field's units
+  double keep = 0.0;       ///< fraction of points kept (degrade)
+  double duration = 0.0;   ///< s (overrun)
+  bool restamp = false;    ///< freeze: the repeated message takes the new stamp
+  bool inf = false;        ///< nonfinite: +inf instead of NaN
+  std::map<std::string, Loc> param_locs;  ///< where each kind parameter was set
+  /// "input: a.b" / "output: a.b" / "node: a" as written, for messages.
+  std::string target_text() const;
+  /// False when the schema found an error in it (resolution skips it).
+  bool valid = true;
+};
+
 struct RecordConfig {
   std::string node, port;
   Loc loc;
@@ -117,6 +167,7 @@ struct PipelineConfig {
   std::vector<NodeConfig> nodes;
   std::vector<EdgeConfig> edges;
   std::vector<RecordConfig> record;
+  std::vector<FaultConfig> faults;  ///< every fault, enabled or not, in file order
   std::vector<VariantConfig> variants;
   std::string variant;                   ///< the applied variant, or ""
   YNode tree;                            ///< the merged, substituted document
