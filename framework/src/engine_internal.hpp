@@ -84,13 +84,18 @@ class NodeLogger final : public Logger {
 
 // ------------------------------------------------------------ fault_injection.cpp
 
-/// The run-time state of one enabled fault: its random stream (derived from
-/// the run seed and "faults.<name>"), what it has done, its events.
+/// The run-time state of one enabled fault: its random streams (derived
+/// from the run seed and the fault's name), what it has done, its events.
 struct FaultRuntime {
   const ResolvedFault* res = nullptr;
   const FaultConfig* cfg = nullptr;
   std::string target;  ///< "node.port" or "node", for events
+  // Two streams, so that which messages a fault hits does not depend on
+  // what it does to them: "faults.<name>.decisions" draws one number per
+  // message (or step) in the window when it has a rate; "faults.<name>.values"
+  // draws the noise, spikes and surviving points.
   Rng rng;
+  Rng value_rng;
   std::uint64_t applied = 0;
   bool begun = false, ended = false;  // window edges of a continuous fault
   // At most kEventsPerSecond events per sim second; the rest are counted.

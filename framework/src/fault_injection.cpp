@@ -131,7 +131,7 @@ void FaultInjector::deliver(std::shared_ptr<const void>&& msg) {
     }
     default: {
       std::string action;
-      const auto copy = detail::apply_value_fault(c, type(), msg.get(), f_.rng, action);
+      const auto copy = detail::apply_value_fault(c, type(), msg.get(), f_.value_rng, action);
       forward(copy);
       if (per_message) f_.event(e_, now, action);
       return;
@@ -147,7 +147,9 @@ void Engine::Impl::build_faults(std::vector<InputPortImpl*>& entry) {
     f->res = &rf;
     f->cfg = rf.config;
     f->target = rf.config->node + (rf.config->port.empty() ? "" : "." + rf.config->port);
-    f->rng = Rng(Rng::derive_seed(graph.pipeline->clock.seed, "faults." + rf.config->name));
+    const std::uint64_t seed = graph.pipeline->clock.seed;
+    f->rng = Rng(Rng::derive_seed(seed, "faults." + rf.config->name + ".decisions"));
+    f->value_rng = Rng(Rng::derive_seed(seed, "faults." + rf.config->name + ".values"));
     if (rf.edges.empty()) {
       NodeRuntime& rt = *nodes[rf.node];
       rt.node_faults.push_back(f.get());

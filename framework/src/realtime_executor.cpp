@@ -34,7 +34,8 @@ class RealtimeExecutor {
       // really sleeps inside it.
       const StepFault sf = e_.decide_node_faults(rt, t);
       if (sf.thrown) {
-        error = sf.error;
+        rt.now = t;  // the fault's log line carries the step's time
+      error = sf.error;
         ++rt.stats.steps;
         threw = true;
       } else {

@@ -74,6 +74,7 @@ class SimExecutor {
     std::string error;
     bool threw = true;
     if (sf.thrown) {
+      rt.now = t;  // the fault's log line carries the step's time
       error = sf.error;
       ++rt.stats.steps;
     } else {

@@ -341,6 +341,284 @@ class PathProbe final : public Node {
   void step(Time) override {}
 };
 
+/// Records every message it sees (up to `max_samples`) as metrics:
+/// <name>.t[i] (sim time it was seen), <name>.stamp[i], <name>.value[i]; and
+/// <name>.count and <name>.nonfinite. Triggered by its input, it sees each
+/// message when it arrives (the fault tests' probe).
+class Probe final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc("Records arrival time, stamp and value of each message.").input<Scalar>("in", "any");
+    s.param("max_samples", 5000, "messages recorded one by one").min(0);
+  }
+  void configure() override {
+    in_ = input<Scalar>("in");
+    max_ = param<int>("max_samples");
+  }
+  void step(Time now) override {
+    if (!in_.updated()) return;
+    const auto m = in_.latest();
+    if (count_ < max_) {
+      const std::string i = "[" + std::to_string(count_) + "]";
+      set_metric(name() + ".t" + i, now.seconds());
+      set_metric(name() + ".stamp" + i, m->stamp.seconds());
+      set_metric(name() + ".value" + i, m->value);
+    }
+    ++count_;
+    if (!std::isfinite(m->value)) ++nonfinite_;
+  }
+  void stop() override {
+    set_metric(name() + ".count", static_cast<double>(count_));
+    set_metric(name() + ".nonfinite", static_cast<double>(nonfinite_));
+  }
+
+ private:
+  Input<Scalar> in_;
+  std::int64_t count_ = 0, max_ = 5000, nonfinite_ = 0;
+};
+
+/// Compares each IMU sample with imu_source's constant one: <name>.count,
+/// .deviant (samples with a component off), .deviant_components, .max_dev
+/// and .min_dev (of the components off), .nonfinite (samples), and the
+/// standard deviation of every component about the clean value, .std.
+class ImuProbe final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc("Measures how IMU samples differ from imu_source's.").input<msgs::Imu>("imu", "samples");
+  }
+  void configure() override { in_ = input<msgs::Imu>("imu"); }
+  void step(Time) override {
+    if (!in_.updated()) return;
+    const auto m = in_.latest();
+    ++count_;
+    const double clean[6] = {0, 0, 0, 0, 0, 9.81};
+    const double got[6] = {m->angular_velocity.x(),    m->angular_velocity.y(),
+                           m->angular_velocity.z(),    m->linear_acceleration.x(),
+                           m->linear_acceleration.y(), m->linear_acceleration.z()};
+    bool off = false, bad = false;
+    for (int k = 0; k < 6; ++k) {
+      if (!std::isfinite(got[k])) {
+        bad = true;
+        continue;
+      }
+      const double d = got[k] - clean[k];
+      sum_sq_ += d * d;
+      ++n_;
+      if (std::abs(d) > 1e-12) {
+        off = true;
+        ++deviant_components_;
+        max_dev_ = std::max(max_dev_, std::abs(d));
+        min_dev_ = std::min(min_dev_, std::abs(d));
+      }
+    }
+    deviant_ += off;
+    nonfinite_ += bad;
+  }
+  void stop() override {
+    set_metric(name() + ".count", static_cast<double>(count_));
+    set_metric(name() + ".deviant", static_cast<double>(deviant_));
+    set_metric(name() + ".deviant_components", static_cast<double>(deviant_components_));
+    set_metric(name() + ".max_dev", max_dev_);
+    set_metric(name() + ".min_dev", deviant_components_ ? min_dev_ : 0.0);
+    set_metric(name() + ".nonfinite", static_cast<double>(nonfinite_));
+    set_metric(name() + ".std", n_ ? std::sqrt(sum_sq_ / static_cast<double>(n_)) : 0.0);
+  }
+
+ private:
+  Input<msgs::Imu> in_;
+  std::uint64_t count_ = 0, deviant_ = 0, deviant_components_ = 0, nonfinite_ = 0, n_ = 0;
+  double sum_sq_ = 0, max_dev_ = 0, min_dev_ = INFINITY;
+};
+
+/// A scan of `points` points, all at range `range`, spread over a sphere.
+class CloudSource final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc("Publishes a point cloud at a constant range.").output<msgs::PointCloud>("cloud", "scan");
+    s.param("points", 1000, "points per scan").min(0);
+    s.param("range", 10.0, "range of every point").unit("m").min(0.1);
+  }
+  void configure() override {
+    out_ = output<msgs::PointCloud>("cloud");
+    n_ = param<int>("points");
+    r_ = param<double>("range");
+  }
+  void step(Time now) override {
+    auto m = out_.loan();
+    m->stamp = now;
+    m->points.resize(static_cast<std::size_t>(n_));
+    for (std::int64_t i = 0; i < n_; ++i) {
+      // A Fibonacci sphere: distinct directions, exact range r.
+      const double z = 1.0 - 2.0 * (static_cast<double>(i) + 0.5) / static_cast<double>(n_);
+      const double rho = std::sqrt(1.0 - z * z), phi = 2.399963229728653 * static_cast<double>(i);
+      auto& p = m->points[static_cast<std::size_t>(i)];
+      p.x = static_cast<float>(r_ * rho * std::cos(phi));
+      p.y = static_cast<float>(r_ * rho * std::sin(phi));
+      p.z = static_cast<float>(r_ * z);
+    }
+    out_.publish(std::move(m));
+  }
+
+ private:
+  Output<msgs::PointCloud> out_;
+  std::int64_t n_ = 1000;
+  double r_ = 10.0;
+};
+
+/// <name>.count, .points[i] (points of scan i, up to 1000 scans),
+/// .total_points, .nonfinite (points), .range_std (about `range`, finite
+/// points), .max_range_dev.
+class CloudProbe final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc("Measures point clouds.").input<msgs::PointCloud>("cloud", "scans");
+    s.param("range", 10.0, "the clean range").unit("m");
+  }
+  void configure() override {
+    in_ = input<msgs::PointCloud>("cloud");
+    r_ = param<double>("range");
+  }
+  void step(Time) override {
+    if (!in_.updated()) return;
+    const auto m = in_.latest();
+    if (count_ < 1000)
+      set_metric(name() + ".points[" + std::to_string(count_) + "]",
+                 static_cast<double>(m->points.size()));
+    ++count_;
+    for (const auto& p : m->points) {
+      ++total_;
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+        ++nonfinite_;
+        continue;
+      }
+      const double d = std::sqrt(double(p.x) * p.x + double(p.y) * p.y + double(p.z) * p.z) - r_;
+      sum_sq_ += d * d;
+      ++n_;
+      max_dev_ = std::max(max_dev_, std::abs(d));
+    }
+  }
+  void stop() override {
+    set_metric(name() + ".count", static_cast<double>(count_));
+    set_metric(name() + ".total_points", static_cast<double>(total_));
+    set_metric(name() + ".nonfinite", static_cast<double>(nonfinite_));
+    set_metric(name() + ".range_std", n_ ? std::sqrt(sum_sq_ / static_cast<double>(n_)) : 0.0);
+    set_metric(name() + ".max_range_dev", max_dev_);
+  }
+
+ private:
+  Input<msgs::PointCloud> in_;
+  double r_ = 10.0, sum_sq_ = 0, max_dev_ = 0;
+  std::uint64_t count_ = 0, total_ = 0, nonfinite_ = 0, n_ = 0;
+};
+
+/// A `width` x `height` RGB image, every byte `value`.
+class ImageSource final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc("Publishes a uniform image.").output<msgs::Image>("image", "frame");
+    s.param("width", 16, "pixels").min(1);
+    s.param("height", 12, "pixels").min(1);
+    s.param("value", 128, "every byte").min(0).max(255);
+  }
+  void configure() override {
+    out_ = output<msgs::Image>("image");
+    w_ = param<int>("width");
+    h_ = param<int>("height");
+    v_ = param<int>("value");
+  }
+  void step(Time now) override {
+    auto m = out_.loan();
+    m->stamp = now;
+    m->width = static_cast<int>(w_);
+    m->height = static_cast<int>(h_);
+    m->channels = 3;
+    m->data.assign(static_cast<std::size_t>(w_ * h_ * 3), static_cast<std::uint8_t>(v_));
+    out_.publish(std::move(m));
+  }
+
+ private:
+  Output<msgs::Image> out_;
+  std::int64_t w_ = 16, h_ = 12, v_ = 128;
+};
+
+/// <name>.count, .black (frames all zero), .pixel_std (of every byte about
+/// `value`).
+class ImageProbe final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc("Measures images.").input<msgs::Image>("image", "frames");
+    s.param("value", 128, "the clean byte value");
+  }
+  void configure() override {
+    in_ = input<msgs::Image>("image");
+    v_ = static_cast<double>(param<int>("value"));
+  }
+  void step(Time) override {
+    if (!in_.updated()) return;
+    const auto m = in_.latest();
+    ++count_;
+    bool zero = !m->data.empty();
+    for (const auto b : m->data) {
+      zero = zero && b == 0;
+      const double d = static_cast<double>(b) - v_;
+      sum_sq_ += d * d;
+      ++n_;
+    }
+    black_ += zero;
+  }
+  void stop() override {
+    set_metric(name() + ".count", static_cast<double>(count_));
+    set_metric(name() + ".black", static_cast<double>(black_));
+    set_metric(name() + ".pixel_std", n_ ? std::sqrt(sum_sq_ / static_cast<double>(n_)) : 0.0);
+  }
+
+ private:
+  Input<msgs::Image> in_;
+  double v_ = 128, sum_sq_ = 0;
+  std::uint64_t count_ = 0, black_ = 0, n_ = 0;
+};
+
+/// A message type of this plugin's own (not amflow.msgs.*): the value
+/// faults refuse it.
+struct Blob {
+  static constexpr std::string_view kTypeName = "testkit.Blob";
+  Time stamp;
+  double value = 0.0;
+  template <class L>
+  static void layout(L& l) {
+    l("stamp", &Blob::stamp);
+    l("value", &Blob::value);
+  }
+  template <class V>
+  void visit(V& v) const {
+    v("value", value);
+  }
+};
+
+class BlobSource final : public Node {
+ public:
+  static void describe(NodeSpec& s) { s.doc("Publishes blobs.").output<Blob>("out", "blob"); }
+  void configure() override { out_ = output<Blob>("out"); }
+  void step(Time now) override {
+    auto m = out_.loan();
+    m->stamp = now;
+    out_.publish(std::move(m));
+  }
+
+ private:
+  Output<Blob> out_;
+};
+
+class BlobSink final : public Node {
+ public:
+  static void describe(NodeSpec& s) { s.doc("Takes blobs.").input<Blob>("in", "blob"); }
+  void configure() override { in_ = input<Blob>("in"); }
+  void step(Time) override {}
+
+ private:
+  Input<Blob> in_;
+};
+
 /// The command `amflow testkit-echo ARGS...`: prints its argv; exits with 3
 /// if one argument is "--fail", and throws if one is "--throw".
 int echo_command(int argc, char** argv) {
@@ -374,4 +652,12 @@ AMFLOW_PLUGIN(testkit, "1.0.0", amflow::node_type<amflow::testkit::Counter>("cou
               amflow::node_type<amflow::testkit::Thrower>("thrower"),
               amflow::node_type<amflow::testkit::Busy>("busy"),
               amflow::node_type<amflow::testkit::ConfigFail>("config_fail"),
-              amflow::node_type<amflow::testkit::PathProbe>("path_probe"));
+              amflow::node_type<amflow::testkit::PathProbe>("path_probe"),
+              amflow::node_type<amflow::testkit::Probe>("probe"),
+              amflow::node_type<amflow::testkit::ImuProbe>("imu_probe"),
+              amflow::node_type<amflow::testkit::CloudSource>("cloud_source"),
+              amflow::node_type<amflow::testkit::CloudProbe>("cloud_probe"),
+              amflow::node_type<amflow::testkit::ImageSource>("image_source"),
+              amflow::node_type<amflow::testkit::ImageProbe>("image_probe"),
+              amflow::node_type<amflow::testkit::BlobSource>("blob_source"),
+              amflow::node_type<amflow::testkit::BlobSink>("blob_sink"));
