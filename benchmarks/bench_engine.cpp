@@ -5,7 +5,8 @@
 // against a hand-written loop that calls the same nodes' step() directly on
 // the same ports. Results: docs/benchmarks.md.
 //
-//   taskset -c 1 build/bin/bench_engine --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+//   taskset -c 1 build/bin/bench_engine --benchmark_repetitions=5
+//   --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
 #include <cassert>
@@ -380,14 +381,18 @@ BENCHMARK(BM_EdgeDeliveryHeld);
 constexpr int kNodes = 10;
 constexpr double kSeconds = 10.0;  // 10,000 ticks per run
 
-fs::path pipeline_file() {
-  const fs::path p = fs::temp_directory_path() / "amflow-bench-chain.yaml";
+// `fault`: one edge fault in the middle of the chain, enabled, whose window
+// holds only the last tick: what an injector costs a message it lets pass.
+fs::path pipeline_file(bool fault = false) {
+  const fs::path p = fs::temp_directory_path() /
+                     (fault ? "amflow-bench-chain-fault.yaml" : "amflow-bench-chain.yaml");
   std::ofstream f(p);
   f << "amflow: 2\nplugins: [basic]\nclock: { duration: " << kSeconds << " }\nnodes:\n";
   f << "  n0: { type: signal_generator, rate: 1000, params: { waveform: constant } }\n";
   for (int i = 1; i < kNodes; ++i)
-    f << "  n" << i << ": { type: gain, rate: 1000, params: { k: 1.0001 }, inputs: { in: n" << (i - 1)
-      << (i == 1 ? ".signal" : ".out") << " } }\n";
+    f << "  n" << i << ": { type: gain, rate: 1000, params: { k: 1.0001 }, inputs: { in: n"
+      << (i - 1) << (i == 1 ? ".signal" : ".out") << " } }\n";
+  if (fault) f << "faults:\n  late: { input: n5.in, kind: drop, window: [9.999, 10] }\n";
   return p;
 }
 
@@ -395,8 +400,8 @@ struct Chain {
   PipelineConfig cfg;
   std::unique_ptr<PluginRegistry> reg;
   ResolvedGraph graph;
-  Chain() {
-    cfg = load_pipeline(pipeline_file());
+  explicit Chain(bool fault = false) {
+    cfg = load_pipeline(pipeline_file(fault));
     reg = std::make_unique<PluginRegistry>(std::vector<fs::path>{AMFLOW_BUILD_PLUGIN_DIR});
     graph = resolve_graph(cfg, *reg);
   }
@@ -418,6 +423,25 @@ void BM_Engine10Nodes1kHz(benchmark::State& state) {
                                                 benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_Engine10Nodes1kHz)->Unit(benchmark::kMillisecond);
+
+// The same chain with one enabled edge fault that lets every message but
+// the last pass: the injector's cost per message (docs/benchmarks.md).
+void BM_Engine10Nodes1kHzOneFaultedEdge(benchmark::State& state) {
+  Chain c(true);
+  for (auto _ : state) {
+    state.PauseTiming();
+    auto e = std::make_unique<Engine>(c.graph, EngineOptions{});
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(e->run());
+    state.PauseTiming();
+    e.reset();
+    state.ResumeTiming();
+  }
+  state.counters["s/tick"] =
+      benchmark::Counter(kSeconds * 1000.0, benchmark::Counter::kIsIterationInvariantRate |
+                                                benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_Engine10Nodes1kHzOneFaultedEdge)->Unit(benchmark::kMillisecond);
 
 // The baseline: the same node objects from the same plugin, wired by hand
 // to the same port classes, stepped by a plain loop.

@@ -83,7 +83,8 @@ std::vector<int> drawn(std::uint64_t seed, const std::string& fault, double rate
 
 TEST(FaultInjection, DropInWindowRemovesExactlyTheMessagesInIt) {
   // 100 Hz for 5 s: messages at k / 100; [2.0, 3.5) holds k = 200..349.
-  const FaultRun r = run_text(counter_probe(100, 5, "  gap: { input: dst.in, kind: drop, window: [2.0, 3.5] }\n"));
+  const FaultRun r =
+      run_text(counter_probe(100, 5, "  gap: { input: dst.in, kind: drop, window: [2.0, 3.5] }\n"));
   ASSERT_EQ(r.result.status, RunStatus::kCompleted) << r.result.message;
   EXPECT_EQ(r.metric("faults.gap.applied"), 150);
   EXPECT_EQ(r.metric("dst.count"), 500 - 150);
@@ -166,9 +167,9 @@ TEST(FaultInjection, FreezeWithRestampGivesTheRepeatedMessageTheNewStamp) {
 }
 
 TEST(FaultInjection, OutputFaultTakesOneDecisionPerMessageForEveryConsumer) {
-  const FaultRun r = run_text(counter_probe(
-      100, 3, "  flaky: { output: src.out, kind: drop, rate: 0.3 }\n",
-      "  dst2: { type: probe, trigger: in, inputs: { in: src.out } }\n"));
+  const FaultRun r =
+      run_text(counter_probe(100, 3, "  flaky: { output: src.out, kind: drop, rate: 0.3 }\n",
+                             "  dst2: { type: probe, trigger: in, inputs: { in: src.out } }\n"));
   const auto hit = drawn(3, "flaky", 0.3, 300, 100);
   EXPECT_EQ(r.metric("faults.flaky.applied"), static_cast<double>(hit.size()));
   EXPECT_EQ(r.metric("dst.count"), 300.0 - static_cast<double>(hit.size()));
@@ -191,7 +192,8 @@ std::string imu_pipeline(const std::string& faults, double duration = 5) {
 TEST(FaultInjection, NoiseHasTheStandardDeviationSigma) {
   // 1000 samples x 6 components: the sample std of N(0, 0.5) is within
   // 0.5 / sqrt(2 * 6000) = 0.0046 (one sigma); 5% is over five.
-  const FaultRun r = run_text(imu_pipeline("  n: { input: probe.imu, kind: noise, sigma: 0.5, window: [0, 5] }\n"));
+  const FaultRun r = run_text(
+      imu_pipeline("  n: { input: probe.imu, kind: noise, sigma: 0.5, window: [0, 5] }\n"));
   EXPECT_EQ(r.metric("probe.count"), 1000);
   EXPECT_EQ(r.metric("faults.n.applied"), 1000);
   EXPECT_EQ(r.metric("probe.deviant"), 1000);
@@ -199,7 +201,8 @@ TEST(FaultInjection, NoiseHasTheStandardDeviationSigma) {
 }
 
 TEST(FaultInjection, SpikeChangesOneComponentOfOneMessageByTheMagnitude) {
-  const FaultRun r = run_text(imu_pipeline("  s: { input: probe.imu, kind: spike, magnitude: 30, rate: 0.05 }\n"));
+  const FaultRun r =
+      run_text(imu_pipeline("  s: { input: probe.imu, kind: spike, magnitude: 30, rate: 0.05 }\n"));
   const auto hit = drawn(11, "s", 0.05, 1000, 200);
   ASSERT_GT(hit.size(), 20u);
   EXPECT_EQ(r.metric("faults.s.applied"), static_cast<double>(hit.size()));
@@ -212,8 +215,23 @@ TEST(FaultInjection, SpikeChangesOneComponentOfOneMessageByTheMagnitude) {
   for (const auto& e : r.events) EXPECT_TRUE(std::regex_match(e.action, re)) << e.action;
 }
 
+TEST(FaultInjection, NoiseKeepsQuaternionsUnitAndLeavesNoFieldAlone) {
+  // 1000 poses, noise 0.1 on position and orientation: every orientation
+  // moved and renormalised; position std 0.1 within 5% (3000 samples).
+  const FaultRun r = run_text(
+      "amflow: 2\nplugins: [testkit]\nclock: { duration: 5, seed: 2 }\nnodes:\n"
+      "  mocap: { type: pose_source, rate: 200 }\n"
+      "  probe: { type: pose_probe, trigger: pose, inputs: { pose: mocap.pose } }\n"
+      "faults:\n  n: { input: probe.pose, kind: noise, sigma: 0.1, window: [0, 5] }\n");
+  EXPECT_EQ(r.metric("probe.count"), 1000);
+  EXPECT_EQ(r.metric("probe.rotated"), 1000);
+  EXPECT_LT(r.metric("probe.max_norm_error"), 1e-12);
+  EXPECT_NEAR(r.metric("probe.position_std"), 0.1, 0.005);
+}
+
 TEST(FaultInjection, NonfiniteReachesTheConsumer) {
-  const FaultRun r = run_text(imu_pipeline("  bad: { input: probe.imu, kind: nonfinite, window: [1, 2] }\n"));
+  const FaultRun r =
+      run_text(imu_pipeline("  bad: { input: probe.imu, kind: nonfinite, window: [1, 2] }\n"));
   EXPECT_EQ(r.metric("probe.nonfinite"), 200);
   EXPECT_EQ(r.metric("probe.count"), 1000);
 }
@@ -356,8 +374,9 @@ TEST(FaultInjection, OverrunInRealtimeShowsInTheStepTime) {
 
 TEST(FaultInjection, SameSeedSameEventsOtherSeedOtherEvents) {
   const std::string yaml =
-      counter_probe(100, 3, "  flaky: { input: dst.in, kind: drop, rate: 0.2 }\n"
-                            "  lag: { input: dst.in, kind: delay, delay: 0.05, rate: 0.05 }\n");
+      counter_probe(100, 3,
+                    "  flaky: { input: dst.in, kind: drop, rate: 0.2 }\n"
+                    "  lag: { input: dst.in, kind: delay, delay: 0.05, rate: 0.05 }\n");
   auto events = [&](std::uint64_t seed) {
     LoadOptions o;
     o.seed = seed;
@@ -377,9 +396,10 @@ TEST(FaultInjection, SameSeedSameEventsOtherSeedOtherEvents) {
 }
 
 TEST(FaultInjection, AppliedMetricForEveryEnabledFaultEvenIfZero) {
-  const FaultRun r = run_text(counter_probe(
-      10, 2, "  never: { input: dst.in, kind: drop, window: [1.96, 1.97] }\n"
-             "  off: { input: dst.in, kind: drop, window: [0, 1], enabled: false }\n"));
+  const FaultRun r = run_text(
+      counter_probe(10, 2,
+                    "  never: { input: dst.in, kind: drop, window: [1.96, 1.97] }\n"
+                    "  off: { input: dst.in, kind: drop, window: [0, 1], enabled: false }\n"));
   EXPECT_EQ(r.metric("faults.never.applied"), 0);
   EXPECT_FALSE(r.has("faults.off.applied"));
   EXPECT_EQ(r.metric("dst.count"), 20);
@@ -388,7 +408,8 @@ TEST(FaultInjection, AppliedMetricForEveryEnabledFaultEvenIfZero) {
 TEST(FaultInjection, FastEdgeEventsAreSummarised) {
   // 2 kHz, every message dropped with probability 0.5: about 1000 a second,
   // reported as 100 events and one summary per second.
-  const FaultRun r = run_text(counter_probe(2000, 2, "  f: { input: dst.in, kind: drop, rate: 0.5 }\n"));
+  const FaultRun r =
+      run_text(counter_probe(2000, 2, "  f: { input: dst.in, kind: drop, rate: 0.5 }\n"));
   const double applied = r.metric("faults.f.applied");
   std::size_t drops = 0, suppressed = 0;
   std::regex re(R"(suppressed (\d+) events)");
@@ -407,13 +428,14 @@ TEST(FaultInjection, FastEdgeEventsAreSummarised) {
 TEST(FaultInjection, ReportsEveryErrorOfSeveralFaultsAtOnce) {
   const fs::path file = fs::path(AMFLOW_TEST_PIPELINE_DIR) / "invalid-faults-several.yaml";
   const std::string err = test::config_error_of([&] { test::load_file(file); });
-  for (const char* want : {
-           R"(invalid-faults-several.yaml:12:11: error: faults.a.kind: unknown fault kind 'dorp'; did you mean 'drop'\?)",
-           R"(invalid-faults-several.yaml:16:12: error: faults.b.input: fault 'b': no node named 'dts'; did you mean 'dst'\?)",
-           R"(invalid-faults-several.yaml:22:15: error: faults.c.duration: duration \(s\) must be a positive number, got -0.1)",
-           R"(invalid-faults-several.yaml:23:13: error: faults.c.window: the window is empty)",
-           R"(invalid-faults-several.yaml:24:3: error: faults.d: fault 'd' needs a 'window)",
-       })
+  for (
+      const char* want : {
+          R"(invalid-faults-several.yaml:12:11: error: faults.a.kind: unknown fault kind 'dorp'; did you mean 'drop'\?)",
+          R"(invalid-faults-several.yaml:16:12: error: faults.b.input: fault 'b': no node named 'dts'; did you mean 'dst'\?)",
+          R"(invalid-faults-several.yaml:22:15: error: faults.c.duration: duration \(s\) must be a positive number, got -0.1)",
+          R"(invalid-faults-several.yaml:23:13: error: faults.c.window: the window is empty)",
+          R"(invalid-faults-several.yaml:24:3: error: faults.d: fault 'd' needs a 'window)",
+      })
     EXPECT_TRUE(std::regex_search(err, std::regex(want))) << want << "\n got:\n" << err;
 }
 
@@ -459,7 +481,9 @@ TEST(FaultInjection, CheckReportsTheFaultErrorsOfEveryVariant) {
   po.check_variants = true;
   const std::string err = test::config_error_of([&] { prepare_pipeline(file, {}, po); });
   EXPECT_TRUE(std::regex_search(
-      err, std::regex(R"(invalid-fault-variant.yaml:13:\d+: error: faults.x.window: with variant 'late': a window outside the run)")))
+      err,
+      std::regex(
+          R"(invalid-fault-variant.yaml:13:\d+: error: faults.x.window: with variant 'late': a window outside the run)")))
       << err;
 }
 

@@ -75,8 +75,8 @@ void FaultRuntime::finish(Engine::Impl& e, Time end) {
           "end (" + std::to_string(applied) + " affected)");
   }
   if (suppressed && e.opts.fault_event) {
-    e.opts.fault_event({end, cfg->name, target, "suppressed " + std::to_string(suppressed) +
-                                                    " events"});
+    e.opts.fault_event(
+        {end, cfg->name, target, "suppressed " + std::to_string(suppressed) + " events"});
     suppressed = 0;
   }
 }

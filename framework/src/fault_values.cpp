@@ -30,7 +30,9 @@ class MutSink {
 /// writing through the references is well-defined.
 struct MutVisitor {
   MutSink& sink;
-  void operator()(std::string_view n, const double& x) { sink.field(n, const_cast<double*>(&x), 1); }
+  void operator()(std::string_view n, const double& x) {
+    sink.field(n, const_cast<double*>(&x), 1);
+  }
   void operator()(std::string_view n, const Eigen::Vector3d& x) {
     sink.field(n, const_cast<double*>(x.data()), 3);
   }
@@ -48,8 +50,8 @@ struct MutVisitor {
   }
   // Integers, flags, counts (often temporaries) and times are left alone.
   template <class I>
-  requires std::is_arithmetic_v<I> && (!std::is_same_v<I, double>)
-  void operator()(std::string_view, I) {}
+  requires std::is_arithmetic_v<I> &&(!std::is_same_v<I, double>)void operator()(std::string_view,
+                                                                                 I) {}
   void operator()(std::string_view, const Time&) {}
 };
 
@@ -76,10 +78,11 @@ TypeOps ops() {
 
 const TypeOps* find_ops(const MessageType& type) {
   static const std::vector<TypeOps> table = {
-      ops<msgs::BaseState>(),  ops<msgs::EePlan>(),     ops<msgs::Image>(),
-      ops<msgs::Imu>(),        ops<msgs::JointState>(), ops<msgs::PointCloud>(),
-      ops<msgs::Pose>(),       ops<msgs::Scalar>(),     ops<msgs::TaskStatus>(),
-      ops<msgs::WholeBodyCommand>()};
+      ops<msgs::BaseState>(),  ops<msgs::EePlan>(),
+      ops<msgs::Image>(),      ops<msgs::Imu>(),
+      ops<msgs::JointState>(), ops<msgs::PointCloud>(),
+      ops<msgs::Pose>(),       ops<msgs::Scalar>(),
+      ops<msgs::TaskStatus>(), ops<msgs::WholeBodyCommand>()};
   for (const auto& o : table)
     if (o.name == type.name && o.fingerprint == type.fingerprint) return &o;
   return nullptr;
@@ -161,8 +164,8 @@ void cloud_fault(const FaultConfig& f, msgs::PointCloud& c, Rng& rng, std::strin
       break;
     }
     case FaultKind::kNonfinite: {
-      const float v = f.inf ? std::numeric_limits<float>::infinity()
-                            : std::numeric_limits<float>::quiet_NaN();
+      const float v =
+          f.inf ? std::numeric_limits<float>::infinity() : std::numeric_limits<float>::quiet_NaN();
       for (auto& p : pts) p.x = p.y = p.z = v;
       action = f.inf ? "nonfinite inf" : "nonfinite nan";
       break;
@@ -202,8 +205,7 @@ void image_fault(const FaultConfig& f, msgs::Image& im, Rng& rng, std::string& a
         action = "spike (no pixels)";
         break;
       }
-      const auto i =
-          static_cast<std::size_t>(rng.uniform_int(0, std::int64_t(im.data.size()) - 1));
+      const auto i = static_cast<std::size_t>(rng.uniform_int(0, std::int64_t(im.data.size()) - 1));
       const double d = rng.uniform() < 0.5 ? -f.magnitude : f.magnitude;
       im.data[i] = clamp(im.data[i] + d);
       action = "spike data[" + std::to_string(i) + "] " + signed_num(d);
@@ -233,8 +235,10 @@ bool value_fault_supported(FaultKind kind, bool restamp, const MessageType& type
       return true;
     case FaultKind::kFreeze:
       if (!restamp || standard) return true;
-      why = "restamp needs to change the stamp of a copy, which works on the standard messages "
-            "(amflow.msgs.*) only, not on " + t + any;
+      why =
+          "restamp needs to change the stamp of a copy, which works on the standard messages "
+          "(amflow.msgs.*) only, not on " +
+          t + any;
       return false;
     case FaultKind::kNoise:
     case FaultKind::kSpike:
@@ -242,7 +246,8 @@ bool value_fault_supported(FaultKind kind, bool restamp, const MessageType& type
       if (!standard) {
         why = "kind '" + std::string(to_string(kind)) +
               "' changes values, which works on the standard messages (amflow.msgs.*) only, not "
-              "on " + t + any;
+              "on " +
+              t + any;
         return false;
       }
       if (kind == FaultKind::kNonfinite && is_image(type)) {

@@ -16,8 +16,7 @@ namespace amflow::detail {
 
 /// Whether `kind` (a value kind, or kFreeze with restamp) works on messages
 /// of `type`; if not, `why` says so, naming the type and what works.
-bool value_fault_supported(FaultKind kind, bool restamp, const MessageType& type,
-                           std::string& why);
+bool value_fault_supported(FaultKind kind, bool restamp, const MessageType& type, std::string& why);
 
 /// A changed copy of `msg` (of `type`, which value_fault_supported accepted)
 /// after fault `f`; `action` receives what was done ("spike p[2] +3").

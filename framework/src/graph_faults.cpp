@@ -15,8 +15,7 @@ struct FaultResolver {
   ResolvedGraph& g;
   std::vector<Diagnostic>& diags;
 
-  void error(const FaultConfig& f, const Loc& loc, const std::string& key,
-             const std::string& msg) {
+  void error(const FaultConfig& f, const Loc& loc, const std::string& key, const std::string& msg) {
     diags.push_back({loc, "faults." + f.name + (key.empty() ? "" : "." + key),
                      "fault '" + f.name + "': " + msg});
   }

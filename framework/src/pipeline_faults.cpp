@@ -89,9 +89,9 @@ std::vector<std::string> kind_names(bool node) {
 }
 
 const std::vector<std::string>& fault_keys() {
-  static const std::vector<std::string> k = {
-      "input", "output", "node",     "kind",     "window", "rate",   "enabled",
-      "delay", "sigma",  "magnitude", "keep",    "value",  "duration", "restamp"};
+  static const std::vector<std::string> k = {"input", "output",  "node",     "kind",   "window",
+                                             "rate",  "enabled", "delay",    "sigma",  "magnitude",
+                                             "keep",  "value",   "duration", "restamp"};
   return k;
 }
 
@@ -163,10 +163,10 @@ bool read_params(const YNode& m, const std::string& base, const KindInfo& k, Fau
     if (std::find(all.begin(), all.end(), e.key) == all.end()) continue;
     const std::string path = base + "." + e.key;
     if (std::find(k.params.begin(), k.params.end(), e.key) == k.params.end()) {
-      diags.push_back({e.key_loc, path,
-                       "parameter '" + e.key + "' does not apply to kind '" + k.name + "'" +
-                           (k.params.empty() ? " (it takes none)"
-                                             : " (it takes: " + join(k.params) + ")")});
+      diags.push_back(
+          {e.key_loc, path,
+           "parameter '" + e.key + "' does not apply to kind '" + k.name + "'" +
+               (k.params.empty() ? " (it takes none)" : " (it takes: " + join(k.params) + ")")});
       continue;
     }
     const YNode& v = e.value;
@@ -264,9 +264,8 @@ void read_fault(const YEntry& e, const ClockConfig& clock, bool duration_ok, Fau
       for (const auto& n : kind_names(true)) all.push_back(n);
       if (it == kinds().end())
         fail(k->loc(), base + ".kind",
-             "unknown fault kind '" + s + "'" + did_you_mean(s, all) +
-                 "; edge kinds: " + join(kind_names(false)) +
-                 "; node kinds: " + join(kind_names(true)));
+             "unknown fault kind '" + s + "'" + did_you_mean(s, all) + "; edge kinds: " +
+                 join(kind_names(false)) + "; node kinds: " + join(kind_names(true)));
       f.kind = it->kind;
       if (target_ok) {
         const bool node = f.target == FaultConfig::Target::kNode;

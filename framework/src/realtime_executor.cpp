@@ -35,7 +35,7 @@ class RealtimeExecutor {
       const StepFault sf = e_.decide_node_faults(rt, t);
       if (sf.thrown) {
         rt.now = t;  // the fault's log line carries the step's time
-      error = sf.error;
+        error = sf.error;
         ++rt.stats.steps;
         threw = true;
       } else {
@@ -116,7 +116,8 @@ class RealtimeExecutor {
         try {
           if (sf.thrown) throw std::runtime_error(sf.error);
           rt.node->step(t);
-          if (sf.overrun > 0) std::this_thread::sleep_for(std::chrono::duration<double>(sf.overrun));
+          if (sf.overrun > 0)
+            std::this_thread::sleep_for(std::chrono::duration<double>(sf.overrun));
         } catch (const std::runtime_error& e) {
           error = sf.thrown ? sf.error : std::string("step threw: ") + e.what();
         } catch (const std::exception& e) {

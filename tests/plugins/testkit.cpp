@@ -578,6 +578,54 @@ class ImageProbe final : public Node {
   std::uint64_t count_ = 0, black_ = 0, n_ = 0;
 };
 
+/// A constant pose: position (1, 2, 3), identity orientation.
+class PoseSource final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc("Publishes a constant pose.").output<msgs::Pose>("pose", "pose");
+  }
+  void configure() override { out_ = output<msgs::Pose>("pose"); }
+  void step(Time now) override {
+    auto m = out_.loan();
+    m->stamp = now;
+    m->position = {1, 2, 3};
+    m->orientation = Eigen::Quaterniond::Identity();
+    out_.publish(std::move(m));
+  }
+
+ private:
+  Output<msgs::Pose> out_;
+};
+
+/// <name>.count, .max_norm_error (of the orientation quaternion),
+/// .rotated (poses whose orientation is not the identity), .position_std
+/// (about pose_source's position).
+class PoseProbe final : public Node {
+ public:
+  static void describe(NodeSpec& s) { s.doc("Measures poses.").input<msgs::Pose>("pose", "poses"); }
+  void configure() override { in_ = input<msgs::Pose>("pose"); }
+  void step(Time) override {
+    if (!in_.updated()) return;
+    const auto m = in_.latest();
+    ++count_;
+    max_norm_error_ = std::max(max_norm_error_, std::abs(m->orientation.norm() - 1.0));
+    rotated_ += m->orientation.angularDistance(Eigen::Quaterniond::Identity()) > 1e-12;
+    sum_sq_ += (m->position - Eigen::Vector3d(1, 2, 3)).squaredNorm();
+  }
+  void stop() override {
+    set_metric(name() + ".count", static_cast<double>(count_));
+    set_metric(name() + ".max_norm_error", max_norm_error_);
+    set_metric(name() + ".rotated", static_cast<double>(rotated_));
+    set_metric(name() + ".position_std",
+               count_ ? std::sqrt(sum_sq_ / (3.0 * static_cast<double>(count_))) : 0.0);
+  }
+
+ private:
+  Input<msgs::Pose> in_;
+  std::uint64_t count_ = 0, rotated_ = 0;
+  double max_norm_error_ = 0, sum_sq_ = 0;
+};
+
 /// A message type of this plugin's own (not amflow.msgs.*): the value
 /// faults refuse it.
 struct Blob {
@@ -659,5 +707,7 @@ AMFLOW_PLUGIN(testkit, "1.0.0", amflow::node_type<amflow::testkit::Counter>("cou
               amflow::node_type<amflow::testkit::CloudProbe>("cloud_probe"),
               amflow::node_type<amflow::testkit::ImageSource>("image_source"),
               amflow::node_type<amflow::testkit::ImageProbe>("image_probe"),
+              amflow::node_type<amflow::testkit::PoseSource>("pose_source"),
+              amflow::node_type<amflow::testkit::PoseProbe>("pose_probe"),
               amflow::node_type<amflow::testkit::BlobSource>("blob_source"),
               amflow::node_type<amflow::testkit::BlobSink>("blob_sink"));

@@ -36,9 +36,9 @@ struct NodeStats {
 
 struct RunResult {
   RunStatus status = RunStatus::kCompleted;
-  std::string message;  ///< why it stopped, if not completed (or which node ended it)
+  std::string message;       ///< why it stopped, if not completed (or which node ended it)
   bool ended_early = false;  ///< completed before the duration: a node called end_run
-  Time sim_time;        ///< time reached
+  Time sim_time;             ///< time reached
   double wall_seconds = 0.0;
   std::vector<NodeStats> nodes;
   /// Metrics set by nodes plus the engine's own ("engine.*") and, for each

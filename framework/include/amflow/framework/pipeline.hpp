@@ -107,13 +107,13 @@ struct FaultConfig {
   double rate = 0.0;  ///< probability per message (per step); 0: every one
   Loc rate_loc;
   bool enabled = true;
-  double delay = 0.0;      ///< s (delay)
-  double sigma = 0.0;      ///< noise standard deviation, in the field's units
-  double magnitude = 0.0;  ///< spike size, in the field's units
-  double keep = 0.0;       ///< fraction of points kept (degrade)
-  double duration = 0.0;   ///< s (overrun)
-  bool restamp = false;    ///< freeze: the repeated message takes the new stamp
-  bool inf = false;        ///< nonfinite: +inf instead of NaN
+  double delay = 0.0;                     ///< s (delay)
+  double sigma = 0.0;                     ///< noise standard deviation, in the field's units
+  double magnitude = 0.0;                 ///< spike size, in the field's units
+  double keep = 0.0;                      ///< fraction of points kept (degrade)
+  double duration = 0.0;                  ///< s (overrun)
+  bool restamp = false;                   ///< freeze: the repeated message takes the new stamp
+  bool inf = false;                       ///< nonfinite: +inf instead of NaN
   std::map<std::string, Loc> param_locs;  ///< where each kind parameter was set
   /// "input: a.b" / "output: a.b" / "node: a" as written, for messages.
   std::string target_text() const;
