@@ -246,10 +246,11 @@ struct Engine::Impl {
 void fault(Engine::Impl& e, NodeRuntime& rt, Time t, const std::string& what);
 
 /// Runs one step of `rt` at `t` on this thread, timing it (every step, or
-/// one in 16 for short steps), then sleeps `sleep_s` more inside the timed
-/// part (a realtime overrun fault). Returns false, with `error` set, if it
-/// threw.
-bool step_node(NodeRuntime& rt, Time t, std::string& error, double sleep_s = 0.0);
+/// one in 16 for short steps). Returns false, with `error` set, if it threw.
+bool step_node(NodeRuntime& rt, Time t, std::string& error);
+/// The same, then sleeps `sleep_s` more inside the timed part (a realtime
+/// overrun fault), if `sleep_s` > 0.
+bool step_node(NodeRuntime& rt, Time t, std::string& error, double sleep_s);
 
 /// After a step: the fault it raised (`error`, or null), the non-finite
 /// messages its outputs refused, its inputs marked seen. Returns whether

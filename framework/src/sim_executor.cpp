@@ -63,7 +63,7 @@ class SimExecutor {
   /// A node with node faults: an injected throw replaces the step; an
   /// overrun keeps the node busy `duration` longer (activations meanwhile
   /// are overruns, as for an asynchronous node) and its outputs late.
-  void activate_faulted(NodeRuntime& rt, Time t) {
+  [[gnu::noinline]] void activate_faulted(NodeRuntime& rt, Time t) {
     if (t < rt.busy_until) {
       ++rt.stats.overruns;
       return;

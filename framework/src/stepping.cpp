@@ -28,19 +28,19 @@ void fault(Engine::Impl& e, NodeRuntime& rt, Time t, const std::string& what) {
   }
 }
 
-bool step_node(NodeRuntime& rt, Time t, std::string& error, double sleep_s) {
+template <bool kOverrun>
+bool step_node_impl(NodeRuntime& rt, Time t, std::string& error, double sleep_s) {
   rt.now = t;
   // Reading the cycle counter costs ~17 ns in a VM: more than a trivial
   // node's step. Nodes time every step when their steps are long (the
   // first 16 decide: mean above ~1 us) or in realtime mode, else one step
   // in 16; exec time is extrapolated, the max is over the timed steps.
-  const bool timed = rt.time_every_step || (rt.stats.steps & 15u) == 0 || sleep_s > 0;
+  const bool timed = kOverrun || rt.time_every_step || (rt.stats.steps & 15u) == 0;
   const std::uint64_t c0 = timed ? cycles() : 0;
   try {
     rt.node->step(t);
     // A realtime overrun fault: the step really takes that much longer.
-    if (sleep_s > 0) [[unlikely]]
-      std::this_thread::sleep_for(std::chrono::duration<double>(sleep_s));
+    if constexpr (kOverrun) std::this_thread::sleep_for(std::chrono::duration<double>(sleep_s));
   } catch (const std::exception& ex) {
     error = std::string("step threw: ") + ex.what();
     ++rt.stats.steps;
@@ -60,6 +60,16 @@ bool step_node(NodeRuntime& rt, Time t, std::string& error, double sleep_s) {
   }
   ++rt.stats.steps;
   return true;
+}
+
+// Two instances, so that the step path of nodes without faults is the one
+// it always was.
+bool step_node(NodeRuntime& rt, Time t, std::string& error) {
+  return step_node_impl<false>(rt, t, error, 0.0);
+}
+bool step_node(NodeRuntime& rt, Time t, std::string& error, double sleep_s) {
+  return sleep_s > 0 ? step_node_impl<true>(rt, t, error, sleep_s)
+                     : step_node_impl<false>(rt, t, error, 0.0);
 }
 
 bool settle_step(Engine::Impl& e, NodeRuntime& rt, Time t, const std::string* error) {
