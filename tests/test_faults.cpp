@@ -370,6 +370,29 @@ TEST(FaultInjection, OverrunInRealtimeShowsInTheStepTime) {
   }
 }
 
+TEST(FaultInjection, DelayInRealtimeIsDeliveredAtItsDueTick) {
+  // The realtime executor wakes for a delayed message: its tick is the due
+  // time, so the probe sees it exactly `delay` after its stamp (sim times;
+  // nothing here depends on how long anything took).
+  auto l = test::load_text(
+      "amflow: 2\nplugins: [testkit]\nclock: { mode: realtime, duration: 0.3 }\nnodes:\n"
+      "  src: { type: counter, rate: 50 }\n"
+      "  dst: { type: probe, trigger: in, inputs: { in: src.out } }\n"
+      "faults:\n  lag: { input: dst.in, kind: delay, delay: 0.01, window: [0.1, 0.2] }\n");
+  const FaultRun r = run(*l);
+  ASSERT_EQ(r.result.status, RunStatus::kCompleted) << r.result.message;
+  EXPECT_EQ(r.metric("faults.lag.applied"), 5);  // 0.10, 0.12, ..., 0.18
+  int late = 0;
+  for (const auto& m : seen(r)) {
+    const double d = m.t - m.stamp;
+    if (m.stamp > 0.1 - 1e-9 && m.stamp < 0.19) {
+      EXPECT_NEAR(d, 0.01, 1e-9) << m.stamp;  // between two of the counter's ticks
+      ++late;
+    }
+  }
+  EXPECT_EQ(late, 5);
+}
+
 // ------------------------------------------------------------ determinism, metrics
 
 TEST(FaultInjection, SameSeedSameEventsOtherSeedOtherEvents) {
