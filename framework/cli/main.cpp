@@ -252,6 +252,7 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
   for (const auto& n : l->graph.notes) dir.log_line(note_text(n));
   catch_stop_signals();
   if (!record_at_end) eo.checkpoint = [&dir](const RunResult& so_far) { dir.checkpoint(so_far); };
+  eo.fault_event = [&dir](const FaultEvent& ev) { dir.fault_event(ev); };
   Engine engine(l->graph, std::move(eo));
   // run.db from here on, committed about once a second while the run goes
   // (after the nodes are built: a run that fails to configure has none).

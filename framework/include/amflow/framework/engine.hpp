@@ -36,22 +36,27 @@ struct NodeStats {
 
 struct RunResult {
   RunStatus status = RunStatus::kCompleted;
-  std::string message;  ///< why it stopped, if not completed (or which node ended it)
+  std::string message;       ///< why it stopped, if not completed (or which node ended it)
   bool ended_early = false;  ///< completed before the duration: a node called end_run
-  Time sim_time;        ///< time reached
+  Time sim_time;             ///< time reached
   double wall_seconds = 0.0;
   std::vector<NodeStats> nodes;
-  /// Metrics set by nodes plus the engine's own ("engine.*"), sorted by key.
+  /// Metrics set by nodes plus the engine's own ("engine.*") and, for each
+  /// enabled fault, "faults.<name>.applied" (messages or steps it acted
+  /// on), sorted by key.
   std::map<std::string, double> metrics;
   std::vector<std::string> metric_conflicts;  ///< keys written by two nodes
 };
 
-/// One action of an injected fault (the pipeline's `faults:` section).
+/// Something an injected fault (the pipeline's `faults:`) did.
 struct FaultEvent {
-  Time t;              ///< engine time of the action
+  Time t;              ///< sim time it happened (the tick's time, not a message stamp)
   std::string fault;   ///< the fault's name
-  std::string target;  ///< "node.port" or "node"
-  std::string action;  ///< what was done, e.g. "drop", "delay 0.2"
+  std::string target;  ///< "estimator.lidar" (input), "sim.lidar" (output), "policy" (node)
+  /// What it did: "drop", "delay 0.2", "freeze", "spike linear_acceleration[2] +30",
+  /// "throw", "overrun 0.05"; for a window without a rate, "begin" and "end (N affected)"
+  /// only; "suppressed N events" when a fault acts more than 100 times in a second.
+  std::string action;
 };
 
 /// Where log lines go.
@@ -77,6 +82,9 @@ struct EngineOptions {
   /// commits run.db from it.
   std::function<void(const RunResult& so_far)> checkpoint;
   double checkpoint_period = 1.0;  ///< s of wall time
+  /// Called on the main thread as each fault event happens (in time order
+  /// per fault; deterministic in sim mode).
+  std::function<void(const FaultEvent&)> fault_event;
 };
 
 /// A graph instantiated and ready to run. Construction constructs and
