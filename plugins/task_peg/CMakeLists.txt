@@ -10,6 +10,6 @@ target_link_options(amflow_task_peg PRIVATE "LINKER:--exclude-libs,ALL")
 
 if(AMFLOW_BUILD_TESTS)
   add_executable(test_task_peg tests/test_scripted_insertion.cpp tests/test_human_demo.cpp)
-  target_link_libraries(test_task_peg PRIVATE amflow_task_peg_core GTest::gtest_main)
+  target_link_libraries(test_task_peg PRIVATE amflow_task_peg_core amflow::common_task GTest::gtest_main)
   gtest_discover_tests(test_task_peg TEST_PREFIX "task_peg.")
 endif()

@@ -33,6 +33,10 @@ void TaskMetrics::add(const Eigen::Vector3d& p_ee, const Eigen::Vector3d& p_ee_d
 }
 
 double TaskMetrics::rho_ee() const { return n_ ? sum_ / static_cast<double>(n_) : 0.0; }
+double tilt_from_euler(const Eigen::Vector3d& eta) {
+  return std::acos(std::clamp(std::cos(eta.x()) * std::cos(eta.y()), -1.0, 1.0));
+}
+
 double TaskMetrics::u_tilt_deg() const { return max_tilt_ * 180.0 / M_PI; }
 
 }  // namespace amflow::task

@@ -227,9 +227,15 @@ class TaskMetricsNode final : public Node {
             "experiments); negative: run the pipeline's full duration")
         .unit("s")
         .min(-1.0);
+    s.param("flip_tilt", 30.0,
+            "a base tilt sqrt(roll^2 + pitch^2) above this, at any time after start_time, is a "
+            "flip (metric `flipped`; the tilt is taken whether or not a reference exists)")
+        .unit("deg")
+        .range(1.0, 180.0);
   }
 
   void configure() override {
+    flip_tilt_ = param<double>("flip_tilt") * M_PI / 180.0;
     ee_ = input<msgs::Pose>("ee_pose");
     ref_ = input<msgs::EePlan>("ee_reference");
     base_ = input<msgs::BaseState>("base_state");
@@ -253,6 +259,10 @@ class TaskMetricsNode final : public Node {
     const auto ee = ee_.latest();
     const auto ref = ref_.latest();
     const auto base = base_.latest();
+    if (base && now >= start_) {
+      const double tilt = task::tilt_from_euler(base->eta);
+      if (std::isfinite(tilt)) max_tilt_any_ = std::max(max_tilt_any_, tilt);
+    }
     if (!ee || !ref || !base || now < start_) return;
     const math::EeTarget target = math::sample_plan(*ref, now);
     if (!target.valid) return;
@@ -273,9 +283,11 @@ class TaskMetricsNode final : public Node {
     set_metric(prefix_ + "norm_ee_error", n ? metrics_->rho_ee() : nan);
     set_metric(prefix_ + "mean_ee_error_m", n ? sum_err_ / static_cast<double>(n) : nan);
     set_metric(prefix_ + "max_tilt_deg", n ? metrics_->u_tilt_deg() : nan);
+    set_metric(prefix_ + "flipped", max_tilt_any_ > flip_tilt_ ? 1.0 : 0.0);
   }
 
  private:
+  double flip_tilt_ = 0.0, max_tilt_any_ = 0.0;  // rad
   Input<msgs::Pose> ee_;
   Input<msgs::EePlan> ref_;
   Input<msgs::BaseState> base_;

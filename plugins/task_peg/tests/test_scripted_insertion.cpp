@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include "amflow/task/metrics.hpp"
 #include "scripted_insertion.hpp"
+
+#include <Eigen/Geometry>
 
 using namespace amflow::task;
 
@@ -44,4 +47,21 @@ TEST(InsertionPath, PutsTheToolTipOnTheHoleAxisAtStandoffThenDepth) {
   // During the insertion the tip moves along the axis at insert_speed.
   const Eigen::Vector3d a = path.at(t_ins + 0.5) * tool, b = path.at(t_ins + 1.5) * tool;
   EXPECT_TRUE((b - a).isApprox(p.insert_speed * axis, 1e-12));
+}
+
+TEST(Tilt, IsTheAngleOfTheBodyZAxisToTheVerticalEvenPastNinetyDegrees) {
+  // Independent reference: rotate e3 by R = Rz(yaw) Ry(pitch) Rx(roll) and
+  // measure its angle to the vertical.
+  for (const Eigen::Vector3d eta : {Eigen::Vector3d(0.3, -0.2, 1.0), Eigen::Vector3d(0, 0, 2.0),
+                                    Eigen::Vector3d(2.5, 0.1, -0.4), Eigen::Vector3d(0.7, 1.4, 0)}) {
+    const Eigen::Matrix3d R = (Eigen::AngleAxisd(eta.z(), Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(eta.y(), Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(eta.x(), Eigen::Vector3d::UnitX()))
+                                  .toRotationMatrix();
+    const double ref = std::acos((R * Eigen::Vector3d::UnitZ()).dot(Eigen::Vector3d::UnitZ()));
+    EXPECT_NEAR(amflow::task::tilt_from_euler(eta), ref, 1e-12) << eta.transpose();
+  }
+  // Upside down by roll = 170 degrees: 170 degrees of tilt (the paper's
+  // sqrt(roll^2 + pitch^2) agrees here, but not for combined angles).
+  EXPECT_NEAR(amflow::task::tilt_from_euler({170 * M_PI / 180, 0, 0}) * 180 / M_PI, 170.0, 1e-9);
 }

@@ -34,6 +34,11 @@ class InsertionDetector {
   bool success_ = false;
 };
 
+/// The base's tilt: the angle between its z axis and the vertical, rad, from
+/// ZYX Euler angles (roll, pitch, yaw): acos(cos(roll) cos(pitch)). Unlike
+/// sqrt(roll^2 + pitch^2) it stays a tilt past 90 degrees (a flip).
+double tilt_from_euler(const Eigen::Vector3d& eta);
+
 /// Accumulates the paper's metrics over a rollout:
 ///   rho_ee = (1/N) sum_t |p_ee(t) - p_ee_des(t)| / L_arm
 ///   U_tilt = max_t sqrt(roll(t)^2 + pitch(t)^2), in degrees
