@@ -1,5 +1,16 @@
 # LiDAR-inertial odometry (the outdoor estimator): the algorithm core as a
 # plain static library (Eigen only, no engine code), the thin node on top.
+
+# Scan files (PLY): a library of its own, so that the fuzz build (fuzz/)
+# compiles this reader and nothing else of the estimator.
+add_library(amflow_lio_scan_io STATIC src/scan_io.cpp)
+target_include_directories(amflow_lio_scan_io PUBLIC include)
+target_link_libraries(amflow_lio_scan_io PUBLIC amflow::sdk)
+set_target_properties(amflow_lio_scan_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
+if(AMFLOW_FUZZ)
+  return()
+endif()
+
 add_library(amflow_lio STATIC
   src/state.cpp
   src/imu_propagation.cpp
@@ -28,8 +39,9 @@ if(AMFLOW_BUILD_TESTS)
     tests/test_undistort.cpp
     tests/test_iekf.cpp
     tests/test_filter.cpp
-    tests/test_real_scans.cpp)
-  target_link_libraries(test_estimator_lio PRIVATE amflow_lio GTest::gtest_main)
+    tests/test_real_scans.cpp
+    tests/test_scan_io.cpp)
+  target_link_libraries(test_estimator_lio PRIVATE amflow_lio amflow_lio_scan_io GTest::gtest_main)
   target_compile_definitions(test_estimator_lio PRIVATE
     AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(test_estimator_lio TEST_PREFIX "estimator_lio." DISCOVERY_TIMEOUT 30)

@@ -6,9 +6,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "amflow/lio/registration.hpp"
+#include "amflow/lio/scan_io.hpp"
 #include "amflow/lio/voxel_filter.hpp"
 #include "amflow/math/rotation.hpp"
 
@@ -24,33 +24,6 @@ fs::path data_dir() {
   for (const auto& d : c)
     if (fs::exists(d / "lidar_scan_pair" / "target.ply")) return d / "lidar_scan_pair";
   return {};
-}
-
-// Binary little-endian PLY with float x y z (+ further float properties).
-std::vector<Eigen::Vector3f> read_ply(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::string line;
-  std::size_t n = 0, props = 0;
-  bool binary = false;
-  while (std::getline(in, line) && line.rfind("end_header", 0) != 0) {
-    std::istringstream ls(line);
-    std::string w, a, b;
-    ls >> w >> a >> b;
-    if (w == "format") binary = (a == "binary_little_endian");
-    if (w == "element" && a == "vertex") n = std::stoul(b);
-    if (w == "property") {
-      if (a != "float") throw std::runtime_error(p.string() + ": only float properties supported");
-      ++props;
-    }
-  }
-  if (!binary || props < 3) throw std::runtime_error(p.string() + ": not a binary float PLY");
-  std::vector<float> buf(n * props);
-  in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(buf.size() * 4));
-  if (!in) throw std::runtime_error(p.string() + ": truncated");
-  std::vector<Eigen::Vector3f> out(n);
-  for (std::size_t i = 0; i < n; ++i)
-    out[i] = {buf[i * props], buf[i * props + 1], buf[i * props + 2]};
-  return out;
 }
 }  // namespace
 
