@@ -13,6 +13,17 @@ endif()
 option(AMFLOW_BUILD_TESTS "Build the tests" ON)
 option(AMFLOW_BUILD_BENCHMARKS "Build the benchmarks" ON)
 option(AMFLOW_WERROR "Treat warnings as errors (CI)" OFF)
+# libFuzzer targets of the input readers (fuzz/, docs/reliability.md): needs
+# clang; builds only the targets and the libraries they need, instrumented.
+option(AMFLOW_FUZZ "Build only the fuzz targets (clang, -fsanitize=fuzzer,address,undefined)" OFF)
+if(AMFLOW_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "AMFLOW_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++ "
+      "-DCMAKE_C_COMPILER=clang); scripts/fuzz.sh configures it")
+  endif()
+  set(AMFLOW_BUILD_TESTS OFF CACHE BOOL "" FORCE)
+  set(AMFLOW_BUILD_BENCHMARKS OFF CACHE BOOL "" FORCE)
+endif()
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -55,6 +66,10 @@ endif()
 
 include(AmflowPlugin)
 
+if(AMFLOW_FUZZ)
+  include(AmflowFuzzFlags)
+endif()
+
 add_subdirectory(sdk)
 add_subdirectory(framework)
 
@@ -68,15 +83,24 @@ endif()
 # Plugins: each can be switched off with -DAMFLOW_PLUGIN_<name>=OFF.
 set(AMFLOW_PLUGINS basic common_arm common_task sim_mujoco task_peg controller_wbmpc controller_ik
   estimator_mocap estimator_lio eval_odometry policy_diffusion)
+if(AMFLOW_FUZZ)
+  # The plugins whose readers are fuzzed, and `basic` to resolve pipelines against.
+  set(AMFLOW_PLUGINS basic estimator_lio policy_diffusion)
+endif()
 foreach(p IN LISTS AMFLOW_PLUGINS)
   option(AMFLOW_PLUGIN_${p} "Build plugin ${p}" ON)
   if(AMFLOW_PLUGIN_${p})
     add_subdirectory(plugins/${p})
   endif()
 endforeach()
+if(AMFLOW_FUZZ)
+  add_subdirectory(fuzz)
+  return()
+endif()
 
 if(AMFLOW_BUILD_TESTS)
   add_subdirectory(tests)
+  add_subdirectory(fuzz)  # the fuzz targets' regression replays (gcc-built)
 endif()
 if(AMFLOW_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)

@@ -58,6 +58,11 @@ target_link_libraries(amflow_framework
 # and the build tree mirrors that layout.
 target_compile_definitions(amflow_framework PRIVATE BOOST_DLL_USE_STD_FS)
 
+# The fuzz build (fuzz/) needs the library only.
+if(AMFLOW_FUZZ)
+  return()
+endif()
+
 add_executable(amflow cli/main.cpp)
 target_link_libraries(amflow PRIVATE amflow_framework CLI11::CLI11 nlohmann_json::nlohmann_json)
 # The scripts the CLI runs, in build/share/amflow as in <prefix>/share/amflow

@@ -323,7 +323,11 @@ void write_plan(const Plan& p) {
   fs::rename(tmp, cmp::plan_file(p.dir));
 }
 
-/// Reads plan.json. @throws ConfigurationError naming the file and key
+}  // namespace
+
+namespace cmp {
+
+// Outside the anonymous namespace so that the fuzz target (fuzz/) reaches it.
 Plan read_plan(const fs::path& dir) {
   const fs::path file = cmp::plan_file(dir);
   const Loc at = cli_loc(file.string());
@@ -362,6 +366,10 @@ Plan read_plan(const fs::path& dir) {
   }
   return p;
 }
+
+}  // namespace cmp
+
+namespace {
 
 bool same_variants(const std::vector<CompareVariant>& a, const std::vector<CompareVariant>& b) {
   if (a.size() != b.size()) return false;
@@ -415,7 +423,7 @@ Plan plan_new(const CompareOptions& opts) {
 /// An existing comparison: its plan, checked against this build, the
 /// pipeline as it resolves now, and what the command line asks for.
 Plan plan_resume(const CompareOptions& opts, const fs::path& dir, bool pipeline_given) {
-  Plan p = read_plan(dir);
+  Plan p = cmp::read_plan(dir);
   const std::string where = cmp::plan_file(dir).string();
   const auto now = current_build();
   auto started_by = p.build;

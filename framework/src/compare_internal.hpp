@@ -55,6 +55,10 @@ inline fs::path plan_file(const fs::path& dir) { return dir / "plan.json"; }
 inline fs::path status_file(const Job& j) { return j.dir / "status.json"; }
 inline fs::path output_file(const Job& j) { return j.dir / "output.txt"; }
 
+/// Reads a comparison folder's plan.json (not its jobs). @throws
+/// ConfigurationError naming the file and the key.
+Plan read_plan(const fs::path& dir);
+
 /// The `amflow run` command line of a job.
 std::vector<std::string> run_argv(const fs::path& exe, const Plan& plan, const Job& j);
 

@@ -29,6 +29,11 @@ target_compile_options(amflow_policy_torch PRIVATE -Wno-unused-parameter)
 set_target_properties(amflow_policy_torch PROPERTIES POSITION_INDEPENDENT_CODE ON
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
+# The fuzz build (fuzz/) needs the readers only: the libraries above.
+if(AMFLOW_FUZZ)
+  return()
+endif()
+
 # `amflow train` is a command of the plugin: amflow loads the plugin and calls
 # it, so the amflow executable itself never links libtorch.
 amflow_add_plugin(policy_diffusion SOURCES src/nodes/policy_nodes.cpp src/commands/train_command.cpp
