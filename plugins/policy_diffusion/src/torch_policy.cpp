@@ -196,84 +196,103 @@ std::size_t DiffusionPolicyModel::num_parameters() const {
 std::unique_ptr<DiffusionPolicyModel> DiffusionPolicyModel::load(const std::string& path) {
   const std::string where = "checkpoint '" + path + "'";
   if (!std::filesystem::is_regular_file(path)) throw std::runtime_error(where + " does not exist");
-  torch::serialize::InputArchive a;
-  try {
-    a.load_from(path);
-  } catch (const c10::Error& e) {
-    throw std::runtime_error(where + " is not a libtorch archive: " + first_line(e.what()));
-  }
-  c10::IValue v;
-  if (!a.try_read("format", v) || !v.isString() || v.toStringRef() != "amflow.diffusion_policy")
-    throw std::runtime_error(where +
-                             " is not an amflow diffusion-policy checkpoint (no format tag)");
-  if (!a.try_read("config", v) || !v.isString()) throw std::runtime_error(where + " has no config");
-  PolicyConfig cfg;
-  try {
-    cfg = PolicyConfig::from_text(v.toStringRef());
-  } catch (const std::runtime_error& e) {
-    throw std::runtime_error(where + ": " + e.what());
-  }
-  std::string why;
-  if (!cfg.is_valid(&why)) throw std::runtime_error(where + ": invalid config: " + why);
-  std::unique_ptr<DiffusionPolicyModel> m(new DiffusionPolicyModel());
-  m->impl_ = std::make_unique<Impl>(cfg, schedule_for(cfg));
-  Impl& I = *m->impl_;
-  auto read_norm = [&](const char* key, int want, const char* dim_name) {
-    torch::Tensor t;
-    if (!a.try_read(key, t)) throw std::runtime_error(where + " has no normaliser '" + key + "'");
-    if (t.dim() != 1 || t.size(0) != want)
-      throw std::runtime_error(where + ": normaliser '" + key + "' has shape " +
-                               shape_str(t.sizes()) + " but the config's " + dim_name + " is " +
-                               std::to_string(want));
-    std::vector<float> r = nets::tensor_vec(t);
-    for (float x : r)
-      if (!std::isfinite(x))
-        throw std::runtime_error(where + ": normaliser '" + key + "' is not finite");
-    return r;
+  // libtorch's reader throws more than c10::Error on a malformed archive
+  // (torch::jit::ErrorReport from its TorchScript type parser, found by
+  // fuzz/targets/fuzz_checkpoint.cpp): whatever it throws becomes the
+  // documented std::runtime_error naming the file.
+  auto torch_text = [](const std::exception& e) {
+    const std::string t = first_line(e.what());
+    return t.empty() ? std::string("malformed archive contents") : t;
   };
-  I.norm.lowdim_scale = read_norm("normalizer.lowdim_scale", cfg.lowdim_dim, "lowdim_dim");
-  I.norm.lowdim_offset = read_norm("normalizer.lowdim_offset", cfg.lowdim_dim, "lowdim_dim");
-  I.norm.action_scale = read_norm("normalizer.action_scale", cfg.action_dim, "action_dim");
-  I.norm.action_offset = read_norm("normalizer.action_offset", cfg.action_dim, "action_dim");
-  {
-    torch::Tensor t;
-    if (a.try_read("normalizer.action_constant", t)) {
-      I.norm.action_constant = nets::tensor_vec(t);
-      if (static_cast<int>(I.norm.action_constant.size()) != cfg.action_dim)
-        throw std::runtime_error(where + ": normaliser 'normalizer.action_constant' has " +
-                                 std::to_string(I.norm.action_constant.size()) +
-                                 " values, but its config has action_dim " +
-                                 std::to_string(cfg.action_dim));
-    } else {  // written before the field: limits() gave constant dimensions scale 1
-      I.norm.action_constant.resize(I.norm.action_scale.size());
-      for (std::size_t k = 0; k < I.norm.action_scale.size(); ++k)
-        I.norm.action_constant[k] = I.norm.action_scale[k] == 1.0f ? 1.0f : 0.0f;
+  try {
+    torch::serialize::InputArchive a;
+    try {
+      a.load_from(path);
+    } catch (const c10::Error& e) {
+      throw std::runtime_error(where + " is not a libtorch archive: " + torch_text(e));
+    } catch (const std::runtime_error&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw std::runtime_error(where + " is not a libtorch archive: " + torch_text(e));
     }
-  }
-  for (float s : I.norm.action_scale)
-    if (!(s > 0))
+    c10::IValue v;
+    if (!a.try_read("format", v) || !v.isString() || v.toStringRef() != "amflow.diffusion_policy")
       throw std::runtime_error(where +
-                               ": normaliser 'normalizer.action_scale' has a non-positive entry");
-  I.net = nets::PolicyNet(cfg);
-  {
-    torch::NoGradGuard ng;
-    for (auto& p : I.net->named_parameters()) {
-      torch::Tensor t;
-      if (!a.try_read("model." + p.key(), t))
-        throw std::runtime_error(where + " lacks the weight 'model." + p.key() +
-                                 "' that its config requires");
-      if (t.sizes() != p.value().sizes())
-        throw std::runtime_error(where + ": weight 'model." + p.key() + "' has shape " +
-                                 shape_str(t.sizes()) + " but its config requires " +
-                                 shape_str(p.value().sizes()));
-      p.value().copy_(t);
+                               " is not an amflow diffusion-policy checkpoint (no format tag)");
+    if (!a.try_read("config", v) || !v.isString())
+      throw std::runtime_error(where + " has no config");
+    PolicyConfig cfg;
+    try {
+      cfg = PolicyConfig::from_text(v.toStringRef());
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(where + ": " + e.what());
     }
+    std::string why;
+    if (!cfg.is_valid(&why)) throw std::runtime_error(where + ": invalid config: " + why);
+    std::unique_ptr<DiffusionPolicyModel> m(new DiffusionPolicyModel());
+    m->impl_ = std::make_unique<Impl>(cfg, schedule_for(cfg));
+    Impl& I = *m->impl_;
+    auto read_norm = [&](const char* key, int want, const char* dim_name) {
+      torch::Tensor t;
+      if (!a.try_read(key, t)) throw std::runtime_error(where + " has no normaliser '" + key + "'");
+      if (t.dim() != 1 || t.size(0) != want)
+        throw std::runtime_error(where + ": normaliser '" + key + "' has shape " +
+                                 shape_str(t.sizes()) + " but the config's " + dim_name + " is " +
+                                 std::to_string(want));
+      std::vector<float> r = nets::tensor_vec(t);
+      for (float x : r)
+        if (!std::isfinite(x))
+          throw std::runtime_error(where + ": normaliser '" + key + "' is not finite");
+      return r;
+    };
+    I.norm.lowdim_scale = read_norm("normalizer.lowdim_scale", cfg.lowdim_dim, "lowdim_dim");
+    I.norm.lowdim_offset = read_norm("normalizer.lowdim_offset", cfg.lowdim_dim, "lowdim_dim");
+    I.norm.action_scale = read_norm("normalizer.action_scale", cfg.action_dim, "action_dim");
+    I.norm.action_offset = read_norm("normalizer.action_offset", cfg.action_dim, "action_dim");
+    {
+      torch::Tensor t;
+      if (a.try_read("normalizer.action_constant", t)) {
+        I.norm.action_constant = nets::tensor_vec(t);
+        if (static_cast<int>(I.norm.action_constant.size()) != cfg.action_dim)
+          throw std::runtime_error(where + ": normaliser 'normalizer.action_constant' has " +
+                                   std::to_string(I.norm.action_constant.size()) +
+                                   " values, but its config has action_dim " +
+                                   std::to_string(cfg.action_dim));
+      } else {  // written before the field: limits() gave constant dimensions scale 1
+        I.norm.action_constant.resize(I.norm.action_scale.size());
+        for (std::size_t k = 0; k < I.norm.action_scale.size(); ++k)
+          I.norm.action_constant[k] = I.norm.action_scale[k] == 1.0f ? 1.0f : 0.0f;
+      }
+    }
+    for (float s : I.norm.action_scale)
+      if (!(s > 0))
+        throw std::runtime_error(where +
+                                 ": normaliser 'normalizer.action_scale' has a non-positive entry");
+    I.net = nets::PolicyNet(cfg);
+    {
+      torch::NoGradGuard ng;
+      for (auto& p : I.net->named_parameters()) {
+        torch::Tensor t;
+        if (!a.try_read("model." + p.key(), t))
+          throw std::runtime_error(where + " lacks the weight 'model." + p.key() +
+                                   "' that its config requires");
+        if (t.sizes() != p.value().sizes())
+          throw std::runtime_error(where + ": weight 'model." + p.key() + "' has shape " +
+                                   shape_str(t.sizes()) + " but its config requires " +
+                                   shape_str(p.value().sizes()));
+        p.value().copy_(t);
+      }
+    }
+    I.net->eval();
+    I.x.resize(static_cast<std::size_t>(cfg.horizon * cfg.action_dim));
+    I.eps.resize(I.x.size());
+    I.lowdim_n.resize(static_cast<std::size_t>(cfg.obs_horizon * cfg.lowdim_dim));
+    return m;
+  } catch (const std::runtime_error&) {
+    throw;
+  } catch (const std::exception& e) {  // c10::Error and the like, from reading the entries
+    throw std::runtime_error(where + ": " + torch_text(e));
   }
-  I.net->eval();
-  I.x.resize(static_cast<std::size_t>(cfg.horizon * cfg.action_dim));
-  I.eps.resize(I.x.size());
-  I.lowdim_n.resize(static_cast<std::size_t>(cfg.obs_horizon * cfg.lowdim_dim));
-  return m;
 }
 
 void DiffusionPolicyModel::predict(const std::uint8_t* const* images, const float* lowdim,
