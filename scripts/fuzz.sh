@@ -33,13 +33,15 @@ TARGETS=(fuzz_pipeline fuzz_cpuinfo fuzz_compare_files fuzz_ply fuzz_demos fuzz_
   fuzz_checkpoint)
 
 # Per-target libFuzzer options. Checkpoints and demo files are binary
-# containers of a few KB: allow inputs that long.
+# containers of a few KB: allow inputs that long. libhdf5 and libtorch
+# malloc sizes read from the file (4 GB seen) before they check them; the
+# RSS limit still catches memory really used (docs/reliability.md).
 target_args() {
   case "$1" in
     fuzz_pipeline) echo "-dict=$ROOT/fuzz/dict/pipeline.dict -max_len=8192" ;;
     fuzz_policy_config) echo "-dict=$ROOT/fuzz/dict/policy_config.dict" ;;
     fuzz_compare_files) echo "-dict=$ROOT/fuzz/dict/compare.dict" ;;
-    fuzz_demos | fuzz_checkpoint) echo "-max_len=65536" ;;
+    fuzz_demos | fuzz_checkpoint) echo "-max_len=65536 -malloc_limit_mb=8192" ;;
     *) echo "" ;;
   esac
 }
@@ -72,6 +74,7 @@ run() {
   local bin=$BUILD_DIR/bin/$t
   [ -x "$bin" ] || { echo "fuzz.sh: $bin not built (scripts/fuzz.sh build)" >&2; exit 2; }
   local rc=0 t0 t1 cpu0 cpu1
+  touch "$WORK/logs/$t.start"
   t0=$(date +%s.%N)
   cpu0=$(children_cpu)
   # shellcheck disable=SC2046
@@ -103,8 +106,8 @@ summary() {
   printf '%-20s rc %s  execs %s  exec/s %s  cov %s  ft %s  corpus %s  wall %.0f s  cpu %.0f s\n' \
     "$t" "$rc" "${execs:-?}" "${eps:-?}" "${cov:-?}" "${ft:-?}" "$corp" "$wall" "$cpu"
   if [ "$rc" -ne 0 ]; then
-    echo "  crash/timeout/oom: see $log; inputs in $WORK/crashes/$t/:" >&2
-    ls "$WORK/crashes/$t" >&2 || true
+    echo "  crash/timeout/oom: see $log; the input:" >&2
+    find "$WORK/crashes/$t" -type f -newer "$WORK/logs/$t.start" >&2 || true
     grep -m3 -E 'ERROR: |SUMMARY: |runtime error' "$log" >&2 || true
   fi
 }

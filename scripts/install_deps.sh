@@ -13,6 +13,11 @@ set -euo pipefail
 # slurm-wlm (slurmctld, slurmd, slurm-client: sbatch, squeue, scancel,
 # scontrol, sinfo, srun) and munge: the one-node cluster the Slurm executor's
 # tests start and stop (scripts/slurm_cluster.sh, docs/slurm.md).
+#
+# clang (clang++), clang-14 and libclang-rt-14-dev (libclang_rt.fuzzer, the
+# ASan/UBSan runtimes): the libFuzzer targets (scripts/fuzz.sh, fuzz/), which
+# CI runs after the tests. llvm-14 (a dependency of clang-14) brings
+# llvm-symbolizer for the sanitizers' stack traces.
 
 PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git
@@ -31,6 +36,7 @@ PACKAGES=(
   python3-matplotlib
   python3-scipy
   slurm-wlm munge
+  clang clang-14 libclang-rt-14-dev llvm-14
 )
 
 missing=()
