@@ -65,9 +65,21 @@ void write_array(H5::Group& g, const std::string& name, const H5::PredType& type
   g.createDataSet(name, type, space, plist).write(v.data(), type);
 }
 
+// The most bytes a dataset of a file of `file_bytes` can really hold:
+// amflow compresses with deflate only, whose ratio is at most 1032:1 (plus a
+// MiB of slack for tiny files). A larger extent is the file's claim, not its
+// data (an unwritten, fill-valued dataset; or a corrupt header).
+std::size_t max_dataset_bytes(std::uintmax_t file_bytes) {
+  constexpr std::uintmax_t kDeflateMaxRatio = 1032;
+  return static_cast<std::size_t>(std::min<std::uintmax_t>(file_bytes, std::uintmax_t{1} << 40) *
+                                      kDeflateMaxRatio +
+                                  (1u << 20));
+}
+
 template <class T>
 std::vector<T> read_array(const H5::Group& g, const std::string& name, const H5::PredType& type,
-                          const std::vector<hsize_t>& expect, const std::string& where) {
+                          const std::vector<hsize_t>& expect, const std::string& where,
+                          std::size_t max_bytes) {
   if (!exists(g, name)) throw std::runtime_error("missing dataset " + where + "/" + name);
   const H5::DataSet ds = g.openDataSet(name);
   const H5::DataSpace sp = ds.getSpace();
@@ -76,18 +88,26 @@ std::vector<T> read_array(const H5::Group& g, const std::string& name, const H5:
   sp.getSimpleExtentDims(dims.data());
   bool ok = dims.size() == expect.size();
   for (std::size_t i = 0; ok && i < dims.size(); ++i) ok = expect[i] == 0 || dims[i] == expect[i];
+  auto str = [](const std::vector<hsize_t>& d) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < d.size(); ++i)
+      s += (i ? ", " : "") + (d[i] == 0 ? std::string("*") : std::to_string(d[i]));
+    return s + "]";
+  };
   if (!ok) {
-    auto str = [](const std::vector<hsize_t>& d) {
-      std::string s = "[";
-      for (std::size_t i = 0; i < d.size(); ++i)
-        s += (i ? ", " : "") + (d[i] == 0 ? std::string("*") : std::to_string(d[i]));
-      return s + "]";
-    };
     throw std::runtime_error("dataset " + where + "/" + name + " has shape " + str(dims) +
                              ", expected " + str(expect));
   }
+  // The extents are the file's claim: a few-KB file can declare a dataset
+  // of 2^40 elements (no storage, fill value), and the product can wrap
+  // around, so that ds.read would write past a too-small vector. Checked
+  // before allocating (found by reasoning over fuzz_demos's inputs).
   std::size_t n = 1;
-  for (hsize_t d : dims) n *= d;
+  for (hsize_t d : dims)
+    if (__builtin_mul_overflow(n, static_cast<std::size_t>(d), &n) || n > max_bytes / sizeof(T))
+      throw std::runtime_error("dataset " + where + "/" + name + " declares " + str(dims) +
+                               " elements, more than the file can hold (" +
+                               std::to_string(max_bytes) + " bytes at deflate's best ratio)");
   std::vector<T> v(n);
   if (n) ds.read(v.data(), type);
   return v;
@@ -188,6 +208,7 @@ std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
     throw std::runtime_error("dataset '" + path + "' does not exist");
   H5::Exception::dontPrint();
   try {
+    const std::size_t cap = max_dataset_bytes(std::filesystem::file_size(path));
     const H5::H5File file(path, H5F_ACC_RDONLY);
     if (!exists(file, "data")) throw std::runtime_error("no /data group (not an amflow dataset)");
     const H5::Group data = file.openGroup("data");
@@ -199,6 +220,12 @@ std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
       info->action_rate_hz = read_double_attr(data, "action_rate_hz");
     }
     const std::int64_t n = read_int_attr(data, "num_demos");
+    // reserve() of a negative or huge count threw std::length_error (not
+    // the documented runtime_error): a count beyond /data's members is an error.
+    const hsize_t members = data.getNumObjs();
+    if (n < 0 || static_cast<hsize_t>(n) > members)
+      throw std::runtime_error("/data has num_demos = " + std::to_string(n) + " but " +
+                               std::to_string(members) + " members");
     std::vector<Demo> demos;
     demos.reserve(static_cast<std::size_t>(n));
     for (std::int64_t i = 0; i < n; ++i) {
@@ -210,7 +237,7 @@ std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
       const H5::Group obs = g.openGroup("obs");
       Demo d;
       d.gripper_width = read_array<float>(obs, "gripper_width", H5::PredType::NATIVE_FLOAT, {0, 1},
-                                          where + "/obs");
+                                          where + "/obs", cap);
       const auto T = static_cast<hsize_t>(d.gripper_width.size());
       {
         if (!exists(obs, "camera0_rgb"))
@@ -220,19 +247,24 @@ std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
         if (sp.getSimpleExtentNdims() != 4)
           throw std::runtime_error("dataset " + where + "/obs/camera0_rgb is not [T, H, W, 3]");
         sp.getSimpleExtentDims(dims);
+        // An int image size: larger extents would wrap (to 0 or below).
+        if (dims[1] < 1 || dims[2] < 1 || dims[1] > 65535 || dims[2] > 65535)
+          throw std::runtime_error("dataset " + where + "/obs/camera0_rgb has an image size of " +
+                                   std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
+                                   "; expected 1 to 65535 pixels each way");
         d.height = static_cast<int>(dims[1]);
         d.width = static_cast<int>(dims[2]);
         d.rgb = read_array<std::uint8_t>(obs, "camera0_rgb", H5::PredType::NATIVE_UINT8,
-                                         {T, dims[1], dims[2], 3}, where + "/obs");
+                                         {T, dims[1], dims[2], 3}, where + "/obs", cap);
       }
-      d.eef_pos =
-          read_array<float>(obs, "eef_pos", H5::PredType::NATIVE_FLOAT, {T, 3}, where + "/obs");
-      d.eef_rot6d =
-          read_array<float>(obs, "eef_rot6d", H5::PredType::NATIVE_FLOAT, {T, 6}, where + "/obs");
-      d.timestamp =
-          read_array<double>(obs, "timestamp", H5::PredType::NATIVE_DOUBLE, {T}, where + "/obs");
+      d.eef_pos = read_array<float>(obs, "eef_pos", H5::PredType::NATIVE_FLOAT, {T, 3},
+                                    where + "/obs", cap);
+      d.eef_rot6d = read_array<float>(obs, "eef_rot6d", H5::PredType::NATIVE_FLOAT, {T, 6},
+                                      where + "/obs", cap);
+      d.timestamp = read_array<double>(obs, "timestamp", H5::PredType::NATIVE_DOUBLE, {T},
+                                       where + "/obs", cap);
       d.actions = read_array<float>(g, "actions", H5::PredType::NATIVE_FLOAT,
-                                    {T, static_cast<hsize_t>(kActionDim)}, where);
+                                    {T, static_cast<hsize_t>(kActionDim)}, where, cap);
       if (g.attrExists("seed")) {
         std::uint64_t s = 0;
         g.openAttribute("seed").read(H5::PredType::NATIVE_UINT64, &s);

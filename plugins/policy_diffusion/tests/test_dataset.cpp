@@ -143,3 +143,73 @@ TEST(DemoDataset, RateMismatchWithTheFileIsAnError) {
         << e.what();
   }
 }
+
+namespace {
+std::string read_error(const std::string& path) {
+  try {
+    read_demos(path);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+}  // namespace
+
+// Claims of a malformed or foreign file (what fuzz/targets/fuzz_demos.cpp
+// feeds the reader): each is a located runtime_error, before any allocation
+// the claim would size.
+TEST(DemoDataset, NegativeOrExcessiveDemoCountIsAnError) {
+  const auto path = temp("count.h5").string();
+  append_demo(path, make_demo(2, 2, 2, 1));
+  for (std::int64_t n : {std::int64_t{-1}, std::int64_t{1} << 40}) {
+    {
+      H5::H5File f(path, H5F_ACC_RDWR);
+      f.openGroup("data").openAttribute("num_demos").write(H5::PredType::NATIVE_INT64, &n);
+    }
+    // reserve() of the count threw std::length_error before.
+    EXPECT_TRUE(std::regex_search(
+        read_error(path),
+        std::regex("count.h5': /data has num_demos = " + std::to_string(n) + " but 1 members")))
+        << read_error(path);
+  }
+}
+
+TEST(DemoDataset, ExtentLargerThanTheFileCanHoldIsAnError) {
+  const auto path = temp("extent.h5").string();
+  append_demo(path, make_demo(2, 2, 2, 1));
+  {
+    // 2^40 samples, never written: a few bytes of header, 4 TB if read.
+    H5::H5File f(path, H5F_ACC_RDWR);
+    f.unlink("/data/demo_0/obs/gripper_width");
+    const hsize_t dims[2] = {hsize_t{1} << 40, 1};
+    const hsize_t chunk[2] = {1024, 1};
+    H5::DSetCreatPropList plist;
+    plist.setChunk(2, chunk);
+    f.openGroup("/data/demo_0/obs")
+        .createDataSet("gripper_width", H5::PredType::NATIVE_FLOAT, H5::DataSpace(2, dims), plist);
+  }
+  EXPECT_TRUE(std::regex_search(
+      read_error(path),
+      std::regex("dataset /data/demo_0/obs/gripper_width declares \\[1099511627776, 1\\] "
+                 "elements, more than the file can hold")))
+      << read_error(path);
+}
+
+TEST(DemoDataset, ImageSizeBeyondIntIsAnError) {
+  const auto path = temp("image.h5").string();
+  append_demo(path, make_demo(2, 2, 2, 1));
+  {
+    H5::H5File f(path, H5F_ACC_RDWR);
+    f.unlink("/data/demo_0/obs/camera0_rgb");
+    const hsize_t dims[4] = {2, hsize_t{1} << 32, 1, 3};  // int(2^32) was 0
+    const hsize_t chunk[4] = {1, 1, 1, 3};
+    H5::DSetCreatPropList plist;
+    plist.setChunk(4, chunk);
+    f.openGroup("/data/demo_0/obs")
+        .createDataSet("camera0_rgb", H5::PredType::NATIVE_UINT8, H5::DataSpace(4, dims), plist);
+  }
+  EXPECT_TRUE(std::regex_search(read_error(path),
+                                std::regex("camera0_rgb has an image size of 4294967296x1; "
+                                           "expected 1 to 65535 pixels each way")))
+      << read_error(path);
+}
