@@ -19,6 +19,31 @@ bool PolicyConfig::is_valid(std::string* why) const {
     return false;
   };
   if (obs_horizon < 1) return fail("obs_horizon must be >= 1");
+  // A checkpoint's config sizes the network that load() builds before it
+  // compares the stored weights: a corrupt "down_dims 1000000" would
+  // allocate terabytes first. No policy amflow builds comes near these.
+  constexpr int kMaxSize = 4096;
+  const std::pair<const char*, int> sizes[] = {
+      {"obs_horizon", obs_horizon},      {"horizon", horizon},
+      {"action_dim", action_dim},        {"lowdim_dim", lowdim_dim},
+      {"image_height", image_height},    {"image_width", image_width},
+      {"keypoints", keypoints},          {"image_feature_dim", image_feature_dim},
+      {"kernel_size", kernel_size},      {"n_groups", n_groups},
+      {"step_embed_dim", step_embed_dim}};
+  for (const auto& [key, v] : sizes)
+    if (v > kMaxSize)
+      return fail(std::string(key) + " = " + std::to_string(v) + " is larger than " +
+                  std::to_string(kMaxSize) + " (a corrupt config?)");
+  for (const auto* list : {&encoder_channels, &down_dims}) {
+    if (list->size() > 16) return fail("more than 16 encoder_channels or down_dims levels");
+    for (int c : *list)
+      if (c > kMaxSize)
+        return fail("a channel count of " + std::to_string(c) + " is larger than " +
+                    std::to_string(kMaxSize) + " (a corrupt config?)");
+  }
+  if (num_train_timesteps > 100000)
+    return fail("num_train_timesteps = " + std::to_string(num_train_timesteps) +
+                " is larger than 100000 (a corrupt config?)");
   if (horizon < 4 || (horizon & (horizon - 1)) != 0)
     return fail("horizon must be a power of two >= 4 (the U-Net halves it per level), got " +
                 std::to_string(horizon));
@@ -35,7 +60,11 @@ bool PolicyConfig::is_valid(std::string* why) const {
   if (down_dims.empty()) return fail("down_dims must not be empty");
   for (int c : down_dims)
     if (c < 1) return fail("down_dims must be positive");
-  if ((horizon >> (down_dims.size() - 1)) < 1) return fail("too many down_dims levels for horizon");
+  // horizon is at most 2^30: more than 31 levels never fit, and shifting an
+  // int by 32 or more was undefined behaviour (found by UBSan on a crafted
+  // config text, fuzz/regressions/fuzz_policy_config).
+  if (down_dims.size() > 31 || (horizon >> (down_dims.size() - 1)) < 1)
+    return fail("too many down_dims levels for horizon");
   if (image_feature_dim < 1 || n_groups < 1 || kernel_size < 1 || kernel_size % 2 == 0)
     return fail("image_feature_dim, n_groups must be >= 1 and kernel_size odd");
   if (step_embed_dim < 4 || step_embed_dim % 2) return fail("step_embed_dim must be even and >= 4");

@@ -253,6 +253,36 @@ TEST(PolicyModel, InvalidConfigIsRefusedWithTheField) {
                std::invalid_argument);
 }
 
+// Config texts a corrupt checkpoint could hold (fuzz_policy_config): refused
+// with the field, before any network is sized by them.
+TEST(PolicyModel, ConfigWithMoreLevelsThanBitsIsRefusedNotShifted) {
+  PolicyConfig c = tiny();
+  c.down_dims.assign(40, 8);  // horizon >> 39 was undefined behaviour
+  std::string why;
+  EXPECT_FALSE(c.is_valid(&why));
+  EXPECT_TRUE(std::regex_search(why, std::regex("more than 16 encoder_channels or down_dims")))
+      << why;
+  c.down_dims.assign(9, 8);  // 16 >> 8 == 0
+  EXPECT_FALSE(c.is_valid(&why));
+  EXPECT_TRUE(std::regex_search(why, std::regex("too many down_dims levels for horizon"))) << why;
+}
+
+TEST(PolicyModel, ConfigWithAnOversizedDimensionIsRefused) {
+  PolicyConfig c = tiny();
+  c.down_dims = {64, 1000000};
+  std::string why;
+  EXPECT_FALSE(c.is_valid(&why));
+  EXPECT_TRUE(std::regex_search(
+      why, std::regex("a channel count of 1000000 is larger than 4096 \\(a corrupt config\\?\\)")))
+      << why;
+  c = tiny();
+  c.image_feature_dim = 2000000000;
+  EXPECT_FALSE(c.is_valid(&why));
+  EXPECT_TRUE(
+      std::regex_search(why, std::regex("image_feature_dim = 2000000000 is larger than 4096")))
+      << why;
+}
+
 TEST(PolicyModel, ConfigTextRoundTrips) {
   PolicyConfig c = tiny();
   c.action_dt = 0.05;
