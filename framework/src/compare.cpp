@@ -12,6 +12,8 @@
 #include <ctime>
 #include <fstream>
 #include <iomanip>
+#include <limits>
+#include <set>
 #include <sstream>
 
 #include "amflow/framework/graph.hpp"
@@ -364,6 +366,29 @@ Plan read_plan(const fs::path& dir) {
   } catch (const nlohmann::json::exception& e) {
     throw ConfigurationError(at, "", std::string("incomplete comparison plan: ") + e.what());
   }
+  // What the plan says becomes folder names and a job list: a plan edited
+  // by hand or from elsewhere must not name folders outside the comparison
+  // (a variant "..": its runs' folders are removed before they run) nor ask
+  // for billions of jobs (fuzz/targets/fuzz_compare_files.cpp checks both).
+  std::vector<Diagnostic> bad;
+  std::set<std::string> names;
+  for (std::size_t v = 0; v < p.variants.size(); ++v) {
+    const std::string& n = p.variants[v].name;
+    if (n.empty() || n == "." || n == ".." || folder_safe(n) != n)
+      bad.push_back({at, "variants." + std::to_string(v) + ".name",
+                     "'" + n + "' is not a folder name (letters, digits and ._=+- only)"});
+    else if (!names.insert(n).second)
+      bad.push_back({at, "variants." + std::to_string(v) + ".name",
+                     "variant '" + n + "' appears twice"});
+  }
+  if (p.variants.empty()) bad.push_back({at, "variants", "no variants"});
+  constexpr std::size_t kMaxSeeds = 1000000;
+  if (p.nseeds < 1 || p.nseeds > kMaxSeeds)
+    bad.push_back({at, "seeds",
+                   std::to_string(p.nseeds) + " seeds; expected 1 to " + std::to_string(kMaxSeeds)});
+  else if (p.seed0 > std::numeric_limits<std::uint64_t>::max() - p.nseeds)
+    bad.push_back({at, "first_seed", "first_seed + seeds overflows 64 bits"});
+  if (!bad.empty()) throw ConfigurationError(std::move(bad));
   return p;
 }
 

@@ -4,6 +4,7 @@
 // status.json (read_status). The input is plan.json, then optionally a line
 // "#----" and status.json.
 #include <cstdint>
+#include <string>
 
 #include "../../framework/src/compare_internal.hpp"
 #include "fuzz_util.hpp"
@@ -16,7 +17,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fuzz::write_file("cmp/plan.json", parts[0]);
   try {
     const cmp::Plan p = cmp::read_plan(dir);
-    (void)p;
+    // An accepted plan names folders inside the comparison and a job list
+    // that fits in memory (list_jobs makes variants x seeds of them).
+    for (const auto& v : p.variants)
+      if (v.name.empty() || v.name == "." || v.name == ".." ||
+          v.name.find('/') != std::string::npos)
+        __builtin_trap();
+    if (p.nseeds < 1 || p.nseeds > 1000000 || p.seed0 + p.nseeds < p.seed0) __builtin_trap();
   } catch (const ConfigurationError& e) {
     (void)e.what();  // the documented way to fail
   }
