@@ -378,14 +378,15 @@ Plan read_plan(const fs::path& dir) {
       bad.push_back({at, "variants." + std::to_string(v) + ".name",
                      "'" + n + "' is not a folder name (letters, digits and ._=+- only)"});
     else if (!names.insert(n).second)
-      bad.push_back({at, "variants." + std::to_string(v) + ".name",
-                     "variant '" + n + "' appears twice"});
+      bad.push_back(
+          {at, "variants." + std::to_string(v) + ".name", "variant '" + n + "' appears twice"});
   }
   if (p.variants.empty()) bad.push_back({at, "variants", "no variants"});
   constexpr std::size_t kMaxSeeds = 1000000;
   if (p.nseeds < 1 || p.nseeds > kMaxSeeds)
-    bad.push_back({at, "seeds",
-                   std::to_string(p.nseeds) + " seeds; expected 1 to " + std::to_string(kMaxSeeds)});
+    bad.push_back(
+        {at, "seeds",
+         std::to_string(p.nseeds) + " seeds; expected 1 to " + std::to_string(kMaxSeeds)});
   else if (p.seed0 > std::numeric_limits<std::uint64_t>::max() - p.nseeds)
     bad.push_back({at, "first_seed", "first_seed + seeds overflows 64 bits"});
   if (!bad.empty()) throw ConfigurationError(std::move(bad));
