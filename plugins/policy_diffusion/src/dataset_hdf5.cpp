@@ -101,7 +101,7 @@ std::vector<T> read_array(const H5::Group& g, const std::string& name, const H5:
   // The extents are the file's claim: a few-KB file can declare a dataset
   // of 2^40 elements (no storage, fill value), and the product can wrap
   // around, so that ds.read would write past a too-small vector. Checked
-  // before allocating (found by reasoning over fuzz_demos's inputs).
+  // before allocating (a crafted file; fuzz/regressions/fuzz_demos).
   std::size_t n = 1;
   for (hsize_t d : dims)
     if (__builtin_mul_overflow(n, static_cast<std::size_t>(d), &n) || n > max_bytes / sizeof(T))
