@@ -12,6 +12,8 @@
 #include <ctime>
 #include <fstream>
 #include <iomanip>
+#include <limits>
+#include <set>
 #include <sstream>
 
 #include "amflow/framework/graph.hpp"
@@ -323,7 +325,11 @@ void write_plan(const Plan& p) {
   fs::rename(tmp, cmp::plan_file(p.dir));
 }
 
-/// Reads plan.json. @throws ConfigurationError naming the file and key
+}  // namespace
+
+namespace cmp {
+
+// Outside the anonymous namespace so that the fuzz target (fuzz/) reaches it.
 Plan read_plan(const fs::path& dir) {
   const fs::path file = cmp::plan_file(dir);
   const Loc at = cli_loc(file.string());
@@ -360,8 +366,36 @@ Plan read_plan(const fs::path& dir) {
   } catch (const nlohmann::json::exception& e) {
     throw ConfigurationError(at, "", std::string("incomplete comparison plan: ") + e.what());
   }
+  // What the plan says becomes folder names and a job list: a plan edited
+  // by hand or from elsewhere must not name folders outside the comparison
+  // (a variant "..": its runs' folders are removed before they run) nor ask
+  // for billions of jobs (fuzz/targets/fuzz_compare_files.cpp checks both).
+  std::vector<Diagnostic> bad;
+  std::set<std::string> names;
+  for (std::size_t v = 0; v < p.variants.size(); ++v) {
+    const std::string& n = p.variants[v].name;
+    if (n.empty() || n == "." || n == ".." || folder_safe(n) != n)
+      bad.push_back({at, "variants." + std::to_string(v) + ".name",
+                     "'" + n + "' is not a folder name (letters, digits and ._=+- only)"});
+    else if (!names.insert(n).second)
+      bad.push_back(
+          {at, "variants." + std::to_string(v) + ".name", "variant '" + n + "' appears twice"});
+  }
+  if (p.variants.empty()) bad.push_back({at, "variants", "no variants"});
+  constexpr std::size_t kMaxSeeds = 1000000;
+  if (p.nseeds < 1 || p.nseeds > kMaxSeeds)
+    bad.push_back(
+        {at, "seeds",
+         std::to_string(p.nseeds) + " seeds; expected 1 to " + std::to_string(kMaxSeeds)});
+  else if (p.seed0 > std::numeric_limits<std::uint64_t>::max() - p.nseeds)
+    bad.push_back({at, "first_seed", "first_seed + seeds overflows 64 bits"});
+  if (!bad.empty()) throw ConfigurationError(std::move(bad));
   return p;
 }
+
+}  // namespace cmp
+
+namespace {
 
 bool same_variants(const std::vector<CompareVariant>& a, const std::vector<CompareVariant>& b) {
   if (a.size() != b.size()) return false;
@@ -415,7 +449,7 @@ Plan plan_new(const CompareOptions& opts) {
 /// An existing comparison: its plan, checked against this build, the
 /// pipeline as it resolves now, and what the command line asks for.
 Plan plan_resume(const CompareOptions& opts, const fs::path& dir, bool pipeline_given) {
-  Plan p = read_plan(dir);
+  Plan p = cmp::read_plan(dir);
   const std::string where = cmp::plan_file(dir).string();
   const auto now = current_build();
   auto started_by = p.build;
