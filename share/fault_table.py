@@ -1,0 +1,101 @@
+#!/usr/bin/python3
+"""The fault campaign's table (docs/reliability.md) from a comparison folder
+of pipelines/faults_outdoor.yaml run with a controller grid axis:
+
+    /usr/bin/python3 share/fault_table.py COMPARISON_FOLDER
+
+One row per fault class and controller: insertions (k/n, Wilson 95%) beside
+the same controller's fault-free rate on the same seeds, the change and the
+discordant pairs, flips (tilt over 30 degrees), episodes in which the
+simulator received a non-finite or out-of-bound command, and in how many
+episodes each guard fired.
+"""
+import json
+import math
+import os
+import sys
+
+
+def wilson(k, n, z=1.96):
+    if n == 0:
+        return (float("nan"), float("nan"))
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def values(v, key):
+    m = v["metrics"].get(key)
+    return m["values"] if m else None
+
+
+def count_positive(v, key):
+    vals = values(v, key)
+    if vals is None:
+        return None
+    return sum(1 for x in vals if x is not None and x == x and x > 0)
+
+
+GUARDS = [("controller.fallbacks", "QP fallback"),
+          ("controller.guard.state.events", "state"),
+          ("controller.guard.plan.events", "plan"),
+          ("controller.guard.joints.events", "joints"),
+          ("controller.guard.hold_seconds", "hold"),
+          ("controller.guard.descend_seconds", "descend"),
+          ("estimator.lidar_timeout_seconds", "LIO lidar watchdog"),
+          ("estimator.imu_timeout_seconds", "LIO IMU watchdog")]
+
+
+def main():
+    d = sys.argv[1]
+    j = json.load(open(os.path.join(d, "compare.json")))
+    variants = {v["name"]: v for v in j["variants"]}
+    controllers = []
+    classes = []
+    for name in variants:
+        cls, _, ctrl = name.partition("+")
+        if cls not in classes:
+            classes.append(cls)
+        if ctrl not in controllers:
+            controllers.append(ctrl)
+    out = ["| fault class | controller | insertions | fault-free | change (lost / gained) | flips | bad commands | guards fired (episodes) |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for ctrl in controllers:
+        base = variants.get("nominal+" + ctrl)
+        bs = values(base, "success") if base else None
+        for cls in classes:
+            v = variants.get(cls + "+" + ctrl)
+            if v is None:
+                continue
+            s = values(v, "success") or []
+            n = len(s)
+            k = int(sum(1 for x in s if x == 1.0))
+            lo, hi = wilson(k, n)
+            row = ["`%s`" % cls, ctrl.replace("type=", ""), "%d/%d (%.0f%% [%.0f, %.0f])" % (k, n, 100.0 * k / n if n else float("nan"), 100 * lo, 100 * hi)]
+            if bs and len(bs) == n:
+                kb = int(sum(1 for x in bs if x == 1.0))
+                lost = sum(1 for a, b in zip(bs, s) if a == 1.0 and b != 1.0)
+                gained = sum(1 for a, b in zip(bs, s) if a != 1.0 and b == 1.0)
+                row += ["%d/%d" % (kb, n), "%+.0f pts (%d / %d)" % (100.0 * (k - kb) / n, lost, gained) if cls != "nominal" else "—"]
+            else:
+                row += ["—", "—"]
+            flips = count_positive(v, "flipped")
+            bad = count_positive(v, "sim.bad_commands")
+            row += ["—" if flips is None else str(flips), "—" if bad is None else str(bad)]
+            fired = []
+            for key, label in GUARDS:
+                c = count_positive(v, key)
+                if c:
+                    fired.append("%s %d" % (label, c))
+            row.append(", ".join(fired) if fired else "none")
+            out.append("| " + " | ".join(row) + " |")
+    failed = j.get("failed_runs", [])
+    text = "\n".join(out) + "\n\n%d seeds (%s to %s); %d failed runs.\n" % (
+        len(j["seeds"]), j["seeds"][0], j["seeds"][-1], len(failed))
+    print(text)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
