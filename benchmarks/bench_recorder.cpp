@@ -84,6 +84,8 @@ static void BM_CommitRows(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations() * rows);
   fs::remove_all(dir);
 }
-BENCHMARK(BM_CommitRows)->Arg(500)->Arg(4000)->Unit(benchmark::kMicrosecond);
+// Fixed iterations: the untimed deliveries and the writer's commits take far longer
+// than the timed hand-over, which would otherwise run for minutes.
+BENCHMARK(BM_CommitRows)->Arg(500)->Arg(4000)->Iterations(200)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
