@@ -125,6 +125,30 @@ class WbmpcNode final : public Node {
             "into what it touches. 0 turns it off")
         .unit("m")
         .range(0.0, 10.0);
+    s.param("contact_aware_observer", true,
+            "the force observer adds no push along a direction in which the EE is held back "
+            "(it lags its reference by more than contact_ee_error along it and moves slower "
+            "than contact_ee_speed along it): against a wall the observed force is the "
+            "vehicle's own push, and integrating it winds the push up until the wall's "
+            "reaction on the stick tip out-torques the base (the flips in docs/controllers.md); "
+            "false: the observer of before, for comparisons");
+    s.param("contact_ee_error", 0.003,
+            "EE lag (plan's current position minus the measured EE, after the reference "
+            "governor) beyond which a still EE counts as held back")
+        .unit("m")
+        .range(0.0, 1.0);
+    s.param("contact_ee_speed", 0.05,
+            "EE speed along its lag (low-passed over 0.05 s) below which a lagging EE counts as "
+            "held back")
+        .unit("m/s")
+        .range(0.0, 10.0);
+    s.param("contact_max_ee_error", 0.006,
+            "with contact_aware_observer: while the EE is held back, the plan's current "
+            "position may lead it along the lag by at most this (the reference governor's "
+            "max_ee_error, but in contact): bounds the push into the wall to what the base's "
+            "torque can hold at the stick tip; 0: only max_ee_error")
+        .unit("m")
+        .range(0.0, 1.0);
     s.param("qp_max_iterations", d.qp.max_iterations, "interior-point iterations per RTI step")
         .range(1, 200);
     s.param("qp_tolerance", 1e-6, "QP residual tolerance").range(1e-12, 1.0);
@@ -235,6 +259,10 @@ class WbmpcNode final : public Node {
     offset_tau_ = param<double>("servo_offset_time_constant");
     offset_from_reference_ = param<bool>("servo_offset_from_reference");
     max_ee_error_ = param<double>("max_ee_error");
+    contact_aware_ = param<bool>("contact_aware_observer");
+    contact_ee_error_ = param<double>("contact_ee_error");
+    contact_ee_speed_ = param<double>("contact_ee_speed");
+    contact_max_ee_error_ = param<double>("contact_max_ee_error");
     k_q_ = o.model.k_q;
     f_max_ = o.u_upper.segment<3>(kIdxF);
     force_obs_.emplace(o.model.mass, param<double>("force_disturbance_time_constant"),
@@ -341,10 +369,15 @@ class WbmpcNode final : public Node {
       // where it was when the controller started.
       arm::WholeBodyFkDerivatives fk;
       kin_->evaluate(state->p, state->eta, q_last_.data(), &fk);
-      const bool clamped = sample_references(now, plan_.get(), fk.position);
+      bool clamped = sample_references(now, plan_.get(), fk.position);
       if (clamped) ++clamped_steps_;
       if (joints_ok) update_servo_offset(now, x.segment<kNq>(kIdxQ), !clamped);
-      if (have_sent_) force_obs_->update(now.seconds(), state->v, f_sent_, !clamped);
+      const Eigen::Vector3d blocked = held_back_direction(now, fk.position);
+      if (blocked.squaredNorm() > 0) {
+        ++blocked_steps_;
+        if (limit_push(blocked, fk.position)) clamped = true;
+      }
+      if (have_sent_) force_obs_->update(now.seconds(), state->v, f_sent_, !clamped, blocked);
       if (!initialized_) {
         // At rest before the first command each servo holds its goal, sagged
         // by the load: that is the offset d of q_ss = q_ref + d the observer
@@ -486,6 +519,8 @@ class WbmpcNode final : public Node {
     set_metric(name() + ".bad_inputs", static_cast<double>(bad_inputs_));
     set_metric(name() + ".reference_clamped_fraction",
                steps_ ? static_cast<double>(clamped_steps_) / static_cast<double>(steps_) : 0.0);
+    set_metric(name() + ".observer_blocked_fraction",
+               steps_ ? static_cast<double>(blocked_steps_) / static_cast<double>(steps_) : 0.0);
     set_metric(name() + ".waited_for_estimator", static_cast<double>(waited_unreliable_));
     set_metric(name() + ".fallback_seconds", fallback_seconds_);
     set_metric(name() + ".commands_clamped", static_cast<double>(commands_clamped_));
@@ -512,6 +547,54 @@ class WbmpcNode final : public Node {
     return true;
   }
 
+  /// The direction (unit, world) in which the EE is held back, or zero:
+  /// the EE lags the current stage's target (already governed) by more than
+  /// contact_ee_error_ and its low-passed velocity along that lag is below
+  /// contact_ee_speed_. Statically a contact and an unlearned wind look the
+  /// same at the base; the difference is that the observer, once it has
+  /// learned a wind, closes the lag, while against a wall the lag stays
+  /// whatever it adds. So a still, lagging EE gets no added push from the
+  /// observer; a moving one (a gust, a plan in motion) keeps the full one.
+  Eigen::Vector3d held_back_direction(Time now, const Eigen::Vector3d& ee) {
+    Eigen::Vector3d none = Eigen::Vector3d::Zero();
+    if (have_ee_) {
+      const double h = (now - ee_t_).seconds();
+      if (h > 0) {
+        const double a = 1.0 - std::exp(-h / kEeVelocityTimeConstant);
+        ee_velocity_ += a * ((ee - ee_last_) / h - ee_velocity_);
+      }
+    }
+    ee_last_ = ee;
+    ee_t_ = now;
+    const bool had_ee = have_ee_;
+    have_ee_ = true;
+    if (!contact_aware_ || !had_ee || !targets_.front().valid) return none;
+    const Eigen::Vector3d e = targets_.front().position - ee;
+    const double n = e.norm();
+    if (!(n > contact_ee_error_) || !std::isfinite(n)) return none;
+    const Eigen::Vector3d dir = e / n;
+    if (!(std::abs(ee_velocity_.dot(dir)) < contact_ee_speed_)) return none;
+    return dir;
+  }
+
+  /// Contact governor: with the EE held back along dir, shifts every stage's
+  /// target back along dir so that the current one leads the EE by at most
+  /// contact_max_ee_error_ along it (across it the plan is kept: the stick
+  /// may slide on the face toward the hole). The MPC's push into what holds
+  /// the EE is then ~ its EE stiffness x that lead (~4 N at 6 mm), not x the
+  /// governor's 2 cm (11 N, more than the 2 N m of pitch torque can hold
+  /// at the stick tip's lever: indoor seed 593). Returns whether it shifted.
+  bool limit_push(const Eigen::Vector3d& dir, const Eigen::Vector3d& ee) {
+    if (!(contact_max_ee_error_ > 0)) return false;
+    const double lead = (targets_.front().position - ee).dot(dir);
+    if (!(lead > contact_max_ee_error_)) return false;
+    const Eigen::Vector3d shift = (lead - contact_max_ee_error_) * dir;
+    for (math::EeTarget& t : targets_)
+      if (t.valid) t.position -= shift;
+    return true;
+  }
+
+  static constexpr double kEeVelocityTimeConstant = 0.05;  // s
   /// A sag beyond 0.3 rad is a stuck or colliding joint, not a steady offset.
   static constexpr double kMaxServoOffset = 0.3;
   /// Disturbance observer of the servo model q' = k_q (q_ref + d - q): each
@@ -544,7 +627,11 @@ class WbmpcNode final : public Node {
   bool offset_from_reference_ = true;
   double max_ee_error_ = 0.02;
   std::vector<math::EeTarget> targets_;  // one per stage, sized at configure
-  std::int64_t clamped_steps_ = 0;
+  std::int64_t clamped_steps_ = 0, blocked_steps_ = 0;
+  bool contact_aware_ = true, have_ee_ = false;
+  double contact_ee_error_ = 0.003, contact_ee_speed_ = 0.05, contact_max_ee_error_ = 0.006;
+  Eigen::Vector3d ee_last_ = Eigen::Vector3d::Zero(), ee_velocity_ = Eigen::Vector3d::Zero();
+  Time ee_t_;
   Eigen::Matrix<double, kNq, 1> offset_ = Eigen::Matrix<double, kNq, 1>::Zero();
   Eigen::Matrix<double, kNq, 1> q_ref_sent_ = Eigen::Matrix<double, kNq, 1>::Zero();
   Eigen::Matrix<double, kNq, 1> prev_q_ = Eigen::Matrix<double, kNq, 1>::Zero();
