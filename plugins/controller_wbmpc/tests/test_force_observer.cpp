@@ -102,5 +102,66 @@ TEST(ForceObserver, PausedUpdatesKeepTheEstimateAndResumeFromFreshSamples) {
   EXPECT_LT((obs.estimate() - d).norm(), 1e-6);
 }
 
+TEST(ForceObserver, AgainstAWallItWindsUpUnlessTheHeldBackDirectionIsBlocked) {
+  // A point mass pressed on a wall at x = 0 by a P law toward x_ref = 1 cm
+  // past it (what the governed MPC does), with a lateral wind in y. The wall
+  // takes whatever x force is sent, so v.x = 0 and the observed x force is
+  // -f_sent.x: the plain observer integrates the push, d.x' = -f_pd.x / tau
+  // (analytic: at -0.39 N / s until its 6 N bound), and the vehicle pushes
+  // f_pd + 6 N. Blocked along +x the estimate gets no added push (d.x stays
+  // at 0 exactly), while the wind across it is still learnt.
+  const double m = 3.9, h = 0.01, k_p = 156.0;  // k_p: 1.56 N at 1 cm
+  const Eigen::Vector3d wind(0.0, 1.5, 0.0);
+  auto press = [&](const Eigen::Vector3d& blocked, double* push) {
+    ForceDisturbanceObserver obs(m, 1.0, Eigen::Vector3d(6.0, 6.0, 10.0));
+    Eigen::Vector3d p = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 2000; ++k) {  // 20 s
+      Eigen::Vector3d f_pd = -m * (4.0 * p + 4.0 * v);
+      f_pd.x() = k_p * (0.01 - p.x());
+      obs.update(k * h, v, f_pd, true, blocked);
+      const Eigen::Vector3d f = f_pd - obs.estimate();
+      obs.set_last_force(f);
+      *push = f.x();
+      Eigen::Vector3d a = (f + wind) / m;
+      a.x() = 0.0;  // the wall's reaction balances any push in x
+      p += v * h + 0.5 * a * h * h;
+      v += a * h;
+    }
+    return obs.estimate();
+  };
+  double push_plain = 0, push_blocked = 0;
+  const Eigen::Vector3d plain = press(Eigen::Vector3d::Zero(), &push_plain);
+  const Eigen::Vector3d blocked = press(Eigen::Vector3d::UnitX(), &push_blocked);
+  EXPECT_DOUBLE_EQ(plain.x(), -6.0);  // wound up to the bound (in ~15 s)
+  EXPECT_NEAR(push_plain, 1.56 + 6.0, 1e-9);
+  EXPECT_EQ(blocked.x(), 0.0);
+  EXPECT_NEAR(push_blocked, 1.56, 1e-9);
+  EXPECT_NEAR(blocked.y(), wind.y(), 1e-3);  // across the block: learnt as before
+  EXPECT_NEAR(plain.y(), wind.y(), 1e-3);
+}
+
+TEST(ForceObserver, ABlockedDirectionStillLetsTheEstimateRelax) {
+  // A learnt push along the blocked direction (d.x < 0 adds push along +x)
+  // may decay when the observations say so; only growth is refused. And a
+  // direction that is not unit (or not finite) blocks nothing.
+  ForceDisturbanceObserver obs(1.0, 0.1, Eigen::Vector3d::Constant(10.0));
+  const double h = 0.01;
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  int k = 0;
+  auto sample = [&](double accel_x, const Eigen::Vector3d& blocked) {
+    if (k > 0) v.x() += accel_x * h;
+    obs.update(k * h, v, Eigen::Vector3d::Zero(), true, blocked);
+    ++k;
+  };
+  while (k < 200) sample(-2.0, Eigen::Vector3d::Zero());
+  EXPECT_NEAR(obs.estimate().x(), -2.0, 1e-6);
+  while (k < 400) sample(-4.0, Eigen::Vector3d::UnitX());  // would grow the push: refused
+  EXPECT_NEAR(obs.estimate().x(), -2.0, 1e-6);
+  while (k < 600) sample(-4.0, Eigen::Vector3d(2.0, 0, 0));  // not unit: no block
+  EXPECT_NEAR(obs.estimate().x(), -4.0, 1e-6);
+  while (k < 800) sample(0.0, Eigen::Vector3d::UnitX());  // relaxes toward 0
+  EXPECT_NEAR(obs.estimate().x(), 0.0, 1e-6);
+}
+
 }  // namespace
 }  // namespace amflow::wbmpc
