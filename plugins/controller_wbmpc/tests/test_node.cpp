@@ -201,4 +201,12 @@ TEST(WbmpcNode, RejectsBadParametersAtTheirLocation) {
   EXPECT_TRUE(
       std::regex_search(n, std::regex("horizon: value 0.0 is out of range \\[1.0, 200.0\\]")))
       << n;
+  const std::string c = test::config_error_of([] {
+    auto l = test::load_text(pipeline("contact_ee_error: 0.01, contact_max_ee_error: 0.005", 1.0));
+    Engine e(l->graph, {});
+  });
+  EXPECT_TRUE(std::regex_search(
+      c, std::regex("nodes.controller.params.contact_max_ee_error: configure failed: "
+                    "contact_max_ee_error = 0.005.* m must exceed contact_ee_error = 0.01")))
+      << c;
 }

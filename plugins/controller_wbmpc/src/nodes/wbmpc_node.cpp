@@ -131,7 +131,8 @@ class WbmpcNode final : public Node {
             "than contact_ee_speed along it): against a wall the observed force is the "
             "vehicle's own push, and integrating it winds the push up until the wall's "
             "reaction on the stick tip out-torques the base (the flips in docs/controllers.md); "
-            "false: the observer of before, for comparisons");
+            "with it the contact governor (contact_max_ee_error) bounds the plan's lead along "
+            "the lag; false: the observer and governor of before, for comparisons");
     s.param("contact_ee_error", 0.003,
             "EE lag (plan's current position minus the measured EE, after the reference "
             "governor) beyond which a still EE counts as held back")
@@ -263,6 +264,14 @@ class WbmpcNode final : public Node {
     contact_ee_error_ = param<double>("contact_ee_error");
     contact_ee_speed_ = param<double>("contact_ee_speed");
     contact_max_ee_error_ = param<double>("contact_max_ee_error");
+    // A lead bound at or below the detection threshold would release the
+    // EE the step after it clamps it: the rule would chatter.
+    if (contact_aware_ && contact_max_ee_error_ > 0 && contact_max_ee_error_ <= contact_ee_error_)
+      throw ConfigError(
+          "contact_max_ee_error",
+          "contact_max_ee_error = " + std::to_string(contact_max_ee_error_) +
+              " m must exceed contact_ee_error = " + std::to_string(contact_ee_error_) +
+              " m (or be 0: no contact governor), else the contact rule chatters");
     k_q_ = o.model.k_q;
     f_max_ = o.u_upper.segment<3>(kIdxF);
     force_obs_.emplace(o.model.mass, param<double>("force_disturbance_time_constant"),
