@@ -52,7 +52,7 @@ TEST(InsertionPath, PutsTheToolTipOnTheHoleAxisAtStandoffThenDepth) {
 TEST(Tilt, IsTheAngleOfTheBodyZAxisToTheVerticalEvenPastNinetyDegrees) {
   // Independent reference: rotate e3 by R = Rz(yaw) Ry(pitch) Rx(roll) and
   // measure its angle to the vertical.
-  for (const Eigen::Vector3d eta : {Eigen::Vector3d(0.3, -0.2, 1.0), Eigen::Vector3d(0, 0, 2.0),
+  for (const Eigen::Vector3d& eta : {Eigen::Vector3d(0.3, -0.2, 1.0), Eigen::Vector3d(0, 0, 2.0),
                                     Eigen::Vector3d(2.5, 0.1, -0.4), Eigen::Vector3d(0.7, 1.4, 0)}) {
     const Eigen::Matrix3d R = (Eigen::AngleAxisd(eta.z(), Eigen::Vector3d::UnitZ()) *
                                Eigen::AngleAxisd(eta.y(), Eigen::Vector3d::UnitY()) *
