@@ -91,7 +91,9 @@ TEST(FlightRecorder, TwentySigkillsAtRandomMomentsLeaveReadableFolders) {
     const double started = number(s, "recording_started_unix");
     ASSERT_TRUE(std::isfinite(started));
     const double elapsed = killed_at - started;  // ~ sim time reached at the kill
-    if (elapsed > 1.0 + kSlack) EXPECT_EQ(s.series.size(), 3u);
+    if (elapsed > 1.0 + kSlack) {
+      EXPECT_EQ(s.series.size(), 3u);
+    }
     for (const auto& se : s.series) {
       SCOPED_TRACE(se.topic);
       if (elapsed > 1.0 + kSlack) {
@@ -106,7 +108,9 @@ TEST(FlightRecorder, TwentySigkillsAtRandomMomentsLeaveReadableFolders) {
       }
     }
     // The metrics so far (the engine's) were committed with the rows.
-    if (s.commits > 1) EXPECT_TRUE(s.metrics.count("engine.sim_time"));
+    if (s.commits > 1) {
+      EXPECT_TRUE(s.metrics.count("engine.sim_time"));
+    }
   }
   EXPECT_GE(recording, 15) << "most kills must land while the run records";
   // `amflow report` reads a killed folder and says what it holds.
@@ -154,9 +158,15 @@ TEST(FlightRecorder, CompletedRunsCommitWhileTheyGoAndEndInOneFile) {
   EXPECT_FALSE(fs::exists(dir / "run.db-wal"));
   ASSERT_EQ(s.series.size(), 3u);
   for (const auto& se : s.series) {
-    if (se.topic == "plant.position") EXPECT_EQ(se.rows, 2500u);
-    if (se.topic == "reference.signal") EXPECT_EQ(se.rows, 250u);
-    if (se.topic == "pid.command") EXPECT_EQ(se.rows, 500u);
+    if (se.topic == "plant.position") {
+      EXPECT_EQ(se.rows, 2500u);
+    }
+    if (se.topic == "reference.signal") {
+      EXPECT_EQ(se.rows, 250u);
+    }
+    if (se.topic == "pid.command") {
+      EXPECT_EQ(se.rows, 500u);
+    }
   }
 }
 
