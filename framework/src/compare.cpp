@@ -209,10 +209,13 @@ nlohmann::ordered_json current_build() {
 }
 
 std::string build_text(const nlohmann::ordered_json& b) {
-  std::string s = "amflow " + b.value("version", std::string("?"));
+  // A plan.json from elsewhere may hold anything: no typed value() here.
+  std::string s = "amflow " + (b.contains("version") && b["version"].is_string()
+                                   ? b["version"].get<std::string>()
+                                   : std::string("?"));
   if (b.contains("commit") && b["commit"].is_string())
     s += " (commit " + b["commit"].get<std::string>().substr(0, 12) +
-         (b.value("dirty", nlohmann::json()) == nlohmann::json(true) ? ", dirty" : "") + ")";
+         (b.contains("dirty") && b["dirty"] == true ? ", dirty" : "") + ")";
   return s;
 }
 
@@ -340,14 +343,15 @@ Plan read_plan(const fs::path& dir) {
   } catch (const nlohmann::json::exception& e) {
     throw ConfigurationError(at, "", std::string("not a comparison's plan: ") + e.what());
   }
-  if (!j.is_object() || j.value("format", "") != "amflow comparison")
+  if (!j.is_object() || !j.contains("format") || j["format"] != "amflow comparison")
     throw ConfigurationError(at, "format",
                              "not a comparison's plan (no format: amflow comparison)");
-  if (j.value("format_version", 0) != 1)
+  // value() throws a type_error for a key of another type: compare the JSON.
+  const nlohmann::json version =
+      j.contains("format_version") ? j["format_version"] : nlohmann::json();
+  if (version != nlohmann::json(1))
     throw ConfigurationError(at, "format_version",
-                             "format version " +
-                                 j.value("format_version", nlohmann::json()).dump() +
-                                 "; this amflow reads version 1");
+                             "format version " + version.dump() + "; this amflow reads version 1");
   Plan p;
   p.dir = dir;
   try {

@@ -113,13 +113,11 @@ struct RunDatabase::Batch {
   std::vector<NewTable> tables;
   std::vector<SeriesRows> rows;
   std::vector<std::uint64_t> row_totals;  // per series, after this batch
-  std::vector<std::string> table_names;   // per series ("" = none yet)
   std::optional<RunResult> result;
   std::map<std::string, std::string> info;
   std::vector<FaultEvent> events;
   double wall_seconds = 0.0;
   double sim_time = 0.0;
-  bool final = false;
 };
 
 namespace {
@@ -230,17 +228,17 @@ std::unique_ptr<RunDatabase::Batch> RunDatabase::make_batch(Recorder& rec, const
   const auto t0 = std::chrono::steady_clock::now();
   auto b = std::make_unique<Batch>();
   const auto& series = rec.series();
-  known_columns_.resize(series.size(), 0);
+  table_made_.resize(series.size(), false);
   written_rows_.resize(series.size(), 0);
   rec.drain(b->rows);
   for (const auto& rows : b->rows) written_rows_[rows.series] += rows.t.size();
   // A series' table is created with its first rows (their columns come
   // from its first message), or at the end if it recorded nothing.
   for (std::size_t i = 0; i < series.size(); ++i)
-    if (known_columns_[i] == 0 && written_rows_[i] > 0) {
+    if (!table_made_[i] && written_rows_[i] > 0) {
       const Series& s = *series[i];
       b->tables.push_back({i, s.topic, s.type, table_name(s.topic), s.columns});
-      known_columns_[i] = s.columns.size() + 1;
+      table_made_[i] = true;
     }
   b->row_totals = written_rows_;
   b->result = r;
@@ -275,14 +273,13 @@ void RunDatabase::finish(Recorder& rec, const RunResult& r,
   // Series that never recorded a row still get their (empty) table.
   const auto& series = rec.series();
   for (std::size_t i = 0; i < series.size(); ++i)
-    if (known_columns_[i] == 0) {
+    if (!table_made_[i]) {
       const Series& s = *series[i];
       b->tables.push_back({i, s.topic, s.type, table_name(s.topic), s.columns});
-      known_columns_[i] = s.columns.size() + 1;
+      table_made_[i] = true;
     }
   b->events = std::move(events);
   b->info = info;
-  b->final = true;
   hand_over(std::move(b));
   std::unique_lock lock(m_);
   done_cv_.wait(lock, [&] { return (queue_.empty() && !busy_) || !error_.empty(); });
@@ -388,9 +385,13 @@ class Reader {
   explicit Reader(const fs::path& f) : file_(f.string()) {
     // Read-write (not read-only): a killed run leaves its last commits in
     // run.db-wal, which the first reader folds in.
-    if (sqlite3_open_v2(file_.c_str(), &db_, SQLITE_OPEN_READWRITE, nullptr) != SQLITE_OK &&
-        (sqlite3_close(db_), sqlite3_open_v2(file_.c_str(), &db_, SQLITE_OPEN_READONLY,
-                                             nullptr) != SQLITE_OK)) {
+    // A folder we may not write (a copy on read-only media) is read as is.
+    int rc = sqlite3_open_v2(file_.c_str(), &db_, SQLITE_OPEN_READWRITE, nullptr);
+    if (rc != SQLITE_OK) {
+      sqlite3_close(db_);
+      rc = sqlite3_open_v2(file_.c_str(), &db_, SQLITE_OPEN_READONLY, nullptr);
+    }
+    if (rc != SQLITE_OK) {
       const std::string msg = db_ ? sqlite3_errmsg(db_) : "out of memory";
       sqlite3_close(db_);
       db_ = nullptr;

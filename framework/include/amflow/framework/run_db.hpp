@@ -93,7 +93,7 @@ class RunDatabase {
   std::deque<std::unique_ptr<Batch>> queue_;
   bool quit_ = false, busy_ = false, finished_ = false;
   std::string error_;  // first failure on the writer thread
-  std::vector<std::size_t> known_columns_;  // per series: columns created (0 = no table yet)
+  std::vector<bool> table_made_;             // per series: its table is (being) created
   std::vector<std::uint64_t> written_rows_;  // per series, cumulative
   RunDatabaseStats stats_;
   std::thread writer_;
