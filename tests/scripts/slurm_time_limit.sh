@@ -12,8 +12,17 @@ job=$(submit --time=0:05 -o /dev/null -D /tmp -J amflow-timeout --wrap 'sleep 30
 wait_final "$job" 150
 got=$(tasks "$job")
 # Not an array: the task column is N/A. SIGTERM (KillWait=5 s before SIGKILL)
-# ends the batch shell: signal 15.
-[ "$got" = "N/A|TIMEOUT|15|TimeLimit" ] || fail "squeue says '$got', expected 'N/A|TIMEOUT|15|TimeLimit'"
+# ends the batch shell: signal 15 when the shell itself dies of it, or exit
+# status 143 (= 128 + 15; squeue shows the raw wait status 36608 = 143 << 8)
+# when the signal reaches the shell's child first and the shell reports its
+# death. Both are SIGTERM at the time limit; which one wins is a race.
+case "$got" in
+  "N/A|TIMEOUT|15|TimeLimit" | "N/A|TIMEOUT|36608|TimeLimit") ;;
+  *) fail "squeue says '$got', expected 'N/A|TIMEOUT|15|TimeLimit' (or 36608: exit 143)" ;;
+esac
 [ "$(field "$job" JobState)" = TIMEOUT ] || fail "scontrol: JobState $(field "$job" JobState)"
-[ "$(field "$job" ExitCode)" = 0:15 ] || fail "scontrol: ExitCode $(field "$job" ExitCode), expected 0:15"
+case "$(field "$job" ExitCode)" in
+  0:15 | 143:0) ;;
+  *) fail "scontrol: ExitCode $(field "$job" ExitCode), expected 0:15 (or 143:0)" ;;
+esac
 echo "ok: time limit reported as TIMEOUT after $(field "$job" RunTime)"
