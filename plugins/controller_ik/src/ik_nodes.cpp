@@ -225,20 +225,8 @@ class IkController final : public PdNode {
     const double dt = now > last_ ? (now - last_).seconds() : period_;
     last_ = now;
 
-    // Guards: a non-finite or unreliable input is no fresher than a missing one.
-    if (st) safety_.state().observe(st->stamp, state_ok);
-    if (js) safety_.joints().observe(js->stamp, joints_ok);
-    bool exhausted = false;
-    if (plan) {
-      const bool ok = control::good_plan(*plan);
-      safety_.plan().observe(plan->stamp, ok);
-      if (ok) plan_ = plan;  // a non-finite plan is never sampled: the last good one is
-    }
-    if (plan_) exhausted = math::sample_plan(*plan_, now).held;
-    const bool was_guard = safety_.phase() != control::SafetyPhase::kNormal;
-    const control::SafetyPhase phase = safety_.update(now, exhausted);
-    const bool guard = phase != control::SafetyPhase::kNormal;
-    control::log_guard_transitions(log(), safety_, now);
+    const auto [was_guard, guard, phase] = control::step_guards(
+        safety_, log(), now, st.get(), state_ok, js.get(), joints_ok, plan, plan_);
     if (state_ok) last_good_ = *st;
     // Within the timeout a bad sample changes nothing: the last command stands.
     if (!guard && !state_ok && guard_blend_.weight() == 0.0) return;

@@ -341,20 +341,8 @@ class WbmpcNode final : public Node {
     have_stepped_ = true;
     last_step_ = now;
 
-    // Guards: a non-finite or unreliable input is no fresher than a missing one.
-    if (state) safety_.state().observe(state->stamp, state_ok);
-    if (joints) safety_.joints().observe(joints->stamp, joints_ok);
-    bool exhausted = false;
-    if (plan) {
-      const bool ok = control::good_plan(*plan);
-      safety_.plan().observe(plan->stamp, ok);
-      if (ok) plan_ = plan;  // a non-finite plan is never sampled: the last good one is
-    }
-    if (plan_) exhausted = math::sample_plan(*plan_, now).held;
-    const bool was_guard = safety_.phase() != control::SafetyPhase::kNormal;
-    const control::SafetyPhase phase = safety_.update(now, exhausted);
-    const bool guard = phase != control::SafetyPhase::kNormal;
-    control::log_guard_transitions(log(), safety_, now);
+    const auto [was_guard, guard, phase] = control::step_guards(
+        safety_, log(), now, state.get(), state_ok, joints.get(), joints_ok, plan, plan_);
     if (state && !state_ok && !state->p.allFinite()) ++bad_inputs_;
     if (joints_ok) q_last_ = vec<4>(joints->position);
     if (state_ok) last_good_ = *state;

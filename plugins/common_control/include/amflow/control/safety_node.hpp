@@ -4,9 +4,11 @@
 /// both controllers (wbmpc and ik_controller) so that they stay the same.
 
 #include <cmath>
+#include <memory>
 #include <string>
 
 #include "amflow/control/safety_supervisor.hpp"
+#include "amflow/math/plan_sampling.hpp"
 #include "amflow/msgs/base_state.hpp"
 #include "amflow/msgs/ee_plan.hpp"
 #include "amflow/msgs/joint_state.hpp"
@@ -93,6 +95,39 @@ inline void log_guard_transitions(Logger& log, const SafetySupervisor& s, Time n
   one("joints", s.joints(), "arm held at its last reference");
   if (s.phase_changed())
     log.warn("guard reaction: ", to_string(s.phase()), " at t = ", now.seconds(), " s");
+}
+
+/// What the guards decided in one controller step (step_guards()).
+struct GuardStep {
+  bool was_guard = false;  ///< a guard reaction was active before this step
+  bool guard = false;      ///< one is active now
+  SafetyPhase phase = SafetyPhase::kNormal;  ///< the reaction now
+};
+
+/// The guards' part of a controller's step, the same in every controller:
+/// the inputs' stamps go to their watchdogs (a non-finite or unreliable
+/// sample is no fresher than a missing one), `last_plan` keeps the last
+/// finite plan (a non-finite one is never sampled), the supervisor updates
+/// (an exhausted plan counts as stalled) and its transitions are logged.
+inline GuardStep step_guards(SafetySupervisor& s, Logger& log, Time now,
+                             const msgs::BaseState* state, bool state_ok,
+                             const msgs::JointState* joints, bool joints_ok,
+                             const std::shared_ptr<const msgs::EePlan>& plan,
+                             std::shared_ptr<const msgs::EePlan>& last_plan) {
+  if (state) s.state().observe(state->stamp, state_ok);
+  if (joints) s.joints().observe(joints->stamp, joints_ok);
+  if (plan) {
+    const bool ok = good_plan(*plan);
+    s.plan().observe(plan->stamp, ok);
+    if (ok) last_plan = plan;
+  }
+  const bool exhausted = last_plan && math::sample_plan(*last_plan, now).held;
+  GuardStep g;
+  g.was_guard = s.phase() != SafetyPhase::kNormal;
+  g.phase = s.update(now, exhausted);
+  g.guard = g.phase != SafetyPhase::kNormal;
+  log_guard_transitions(log, s, now);
+  return g;
 }
 
 /// <prefix>guard.<state|plan|joints>.events / .seconds,
