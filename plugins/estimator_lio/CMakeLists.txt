@@ -13,6 +13,7 @@ endif()
 
 add_library(amflow_lio STATIC
   src/state.cpp
+  src/imu_gate.cpp
   src/imu_propagation.cpp
   src/static_init.cpp
   src/voxel_filter.cpp

@@ -124,6 +124,12 @@ void WholeBodyMpc::prepare() {
   Eigen::Matrix<double, 6, 10> J;
   Eigen::Matrix<double, 6, 1> wt;
   Eigen::Matrix3d d_world;
+  // A held arm: its references sit at the hold in the iterate, and a stiff
+  // pin (kArmPin, far above any control weight) keeps the QP's step there.
+  constexpr double kArmPin = 1e6;
+  if (arm_held_)
+    for (int k = 0; k < n_; ++k)
+      ubar_[static_cast<std::size_t>(k)].segment<kNq>(kIdxQref) = arm_hold_;
   for (int k = 0; k <= n_; ++k) {
     const auto i = static_cast<std::size_t>(k);
     const StateVector& x = xbar_[i];
@@ -181,6 +187,7 @@ void WholeBodyMpc::prepare() {
         diag += wd;
         grad -= wd.cwiseProduct(ubar_[i + 1] - u);
       }
+      if (arm_held_) diag.segment<kNq>(kIdxQref).array() += kArmPin;
       s.R = diag.asDiagonal();
       s.r = grad;
       if (k >= 1) {

@@ -156,6 +156,42 @@ TEST(WbmpcSafety, ANonFiniteStateIsTreatedAsStaleNeverPropagated) {
   EXPECT_LT(f.max_tilt_deg, 10.0);
 }
 
+TEST(WbmpcSafety, SilentServosHoldTheArmAndTheMpcResumesWithoutASwing) {
+  // The insertion reference moves the EE from 0.5 s; the encoders fall
+  // silent for 2 s. The arm is held, the MPC plans with it held (no QP
+  // failure), the joint state is predicted between samples, and when the
+  // encoders answer again the arm's reference moves on smoothly (it used
+  // to jump 0.65 rad in one step and flip the vehicle: fault campaign,
+  // servo_silent, seed 102).
+  std::string text = pipeline("", kNoGate, 5.0, "indoor");
+  text = std::regex_replace(text, std::regex("start_delay: 60"), "start_delay: 0.5");
+  text += "faults:\n  silent: { output: sim.joints, kind: drop, window: [1.0, 3.0] }\n";
+  const Flight f = fly(text);
+  const auto& m = f.result.metrics;
+  EXPECT_EQ(m.at("controller.guard.joints.events"), 1.0);
+  EXPECT_NEAR(m.at("controller.guard.joints.seconds"), 1.9, 0.05);
+  EXPECT_NEAR(m.at("controller.joint_steps_predicted"), 200.0, 3.0);
+  EXPECT_EQ(m.at("controller.fallbacks"), 0.0);
+  EXPECT_LT(f.max_tilt_deg, 10.0);
+  EXPECT_EQ(m.at("sim.bad_commands"), 0.0);
+  // The held reference is constant while held; no step after the return.
+  auto l = test::load_text(text);
+  ASSERT_EQ(l->run().status, RunStatus::kCompleted);
+  const Series& c = test::series(l->recorder, "controller.command");
+  double held_motion = 0, max_step = 0;
+  for (std::size_t i = 1; i < c.rows(); ++i)
+    for (int j = 0; j < 4; ++j) {
+      const std::string k = "q_ref[" + std::to_string(j) + "]";
+      const double d = std::abs(test::at(c, i, k) - test::at(c, i - 1, k));
+      if (c.t[i] > 1.15 && c.t[i] < 2.95) held_motion = std::max(held_motion, d);
+      if (c.t[i] > 2.95) max_step = std::max(max_step, d);
+    }
+  EXPECT_LT(held_motion, 1e-12);
+  EXPECT_LT(max_step, 0.05);
+  std::printf("servos silent 1-3 s: max tilt %.2f deg, largest q_ref step after %.4f rad\n",
+              f.max_tilt_deg, max_step);
+}
+
 TEST(WbmpcSafety, TheGuardsChangeNothingWithoutAFault) {
   const Flight f = fly(pipeline("", kNoGate, 3.0, "indoor"));
   const auto& m = f.result.metrics;

@@ -18,7 +18,7 @@ void require(bool ok, const char* field, const char* why) {
 }  // namespace
 
 LioFilter::LioFilter(const LioOptions& o)
-    : o_(o), init_(o.init), filter_(o.scan_leaf, o.max_scan_points), map_(o.map) {
+    : o_(o), init_(o.init), gate_(o.imu_gate), filter_(o.scan_leaf, o.max_scan_points), map_(o.map) {
   require(o.scan_leaf > 0, "scan_leaf", "must be > 0 m");
   require(o.max_range > o.blind && o.blind >= 0, "max_range", "must exceed blind >= 0");
   require(o.gravity > 0, "gravity", "must be > 0 m/s^2");
@@ -87,21 +87,23 @@ void LioFilter::initialize(const StaticInitResult& r, const ImuSample& last) {
   refresh_output();
 }
 
-void LioFilter::add_imu(const ImuSample& s) {
-  if (!s.gyro.allFinite() || !s.accel.allFinite() || !std::isfinite(s.t)) {
+void LioFilter::add_imu(const ImuSample& raw) {
+  if (!raw.gyro.allFinite() || !raw.accel.allFinite() || !std::isfinite(raw.t)) {
     ++health_.imu_out_of_order;  // unusable sample: counted with the out-of-order ones
     return;
   }
   if (t_latest_ > -1e299) {
-    if (s.t <= t_latest_) {
+    if (raw.t <= t_latest_) {
       ++health_.imu_out_of_order;
       return;
     }
-    if (s.t - t_latest_ > o_.max_imu_gap) {
+    if (raw.t - t_latest_ > o_.max_imu_gap) {
       ++health_.imu_gaps;
       health_.gap_since_update = true;
     }
   }
+  const ImuSample s = gate_.filter(raw);
+  health_.imu_shocks = gate_.rejected();
   t_latest_ = s.t;
   last_gyro_ = s.gyro;
   if (!initialized_) {

@@ -118,6 +118,18 @@ class LioEstimator final : public Node {
             "smallest pose-information eigenvalue below which the state is flagged degenerate")
         .range(0, 1e6);
     s.param("max_imu_gap", d.max_imu_gap, "longer IMU gaps are flagged").unit("s").range(1e-3, 10);
+    s.param("imu_gate", d.imu_gate.enabled,
+            "hold single-sample IMU shocks (a jump beyond imu_max_gyro_jump or "
+            "imu_max_accel_jump from the last accepted sample) instead of integrating them; "
+            "a jump that lasts over 3 samples is believed");
+    s.param("imu_max_gyro_jump", d.imu_gate.max_gyro_jump,
+            "largest believable change of the angular velocity between two samples")
+        .unit("rad/s")
+        .range(1e-3, 1e4);
+    s.param("imu_max_accel_jump", d.imu_gate.max_accel_jump,
+            "largest believable change of the specific force between two samples")
+        .unit("m/s^2")
+        .range(1e-3, 1e5);
     s.param("scan_timeout", d.scan_timeout, "no good update for this long: unreliable")
         .unit("s")
         .range(0.01, 100);
@@ -183,6 +195,10 @@ class LioEstimator final : public Node {
     o.match.min_matched_points = param<int>("min_matched_points");
     o.match.degeneracy_threshold = param<double>("degeneracy_threshold");
     o.max_imu_gap = param<double>("max_imu_gap");
+    o.imu_gate.enabled = param<bool>("imu_gate");
+    o.imu_gate.max_gyro_jump = param<double>("imu_max_gyro_jump");
+    o.imu_gate.max_accel_jump = param<double>("imu_max_accel_jump");
+    o.imu_gate.reset_gap = o.max_imu_gap;
     o.scan_timeout = param<double>("scan_timeout");
     try {
       lio_.emplace(o);
@@ -255,6 +271,7 @@ class LioEstimator final : public Node {
     set_metric(p + "scans_rejected", static_cast<double>(h.scans_rejected));
     set_metric(p + "degenerate_scans", static_cast<double>(h.degenerate_scans));
     set_metric(p + "imu_gaps", static_cast<double>(h.imu_gaps));
+    set_metric(p + "imu_shocks_held", static_cast<double>(h.imu_shocks));
     set_metric(p + "unreliable_samples", static_cast<double>(unreliable_));
     set_metric(p + "nonfinite_dropped", static_cast<double>(nonfinite_));
     set_metric(p + "map_voxels", static_cast<double>(lio_->map().voxels()));

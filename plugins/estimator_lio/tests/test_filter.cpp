@@ -34,7 +34,7 @@ struct FlightResult {
   double max_p = 0, max_att = 0, final_p = 0;
   double tilt_after_init = 0, final_tilt = 0;  // rad: angle between true and estimated body z
   Eigen::Vector3d final_ba = Eigen::Vector3d::Zero();
-  std::uint64_t gaps = 0;
+  std::uint64_t gaps = 0, spikes = 0, held = 0;
   bool unreliable_in_gap = false, reliable_at_end = false;
 };
 
@@ -42,6 +42,8 @@ struct FlightSetup {
   double spin = 0.0;  // Truth::spin
   Eigen::Vector3d ba{0.03, -0.02, 0.04};
   double init_accel_bias_std = LioOptions{}.init_accel_bias_std;
+  double spike_rate = 0.0;  // fraction of samples with a +-20 spike on one axis
+  bool imu_gate = true;
 };
 
 FlightResult fly(double duration, bool with_gap, const FlightSetup& setup = {}) {
@@ -54,7 +56,10 @@ FlightResult fly(double duration, bool with_gap, const FlightSetup& setup = {}) 
   o.R_IL = amflow::math::euler_zyx_to_rotation({M_PI, 0, 0});
   o.t_IL = {0, 0, -0.12};
   o.scan_leaf = 0.4;
+  o.imu_gate.enabled = setup.imu_gate;
   LioFilter f(o);
+  std::mt19937 spike_rng(23);
+  std::uniform_real_distribution<double> u01(0, 1);
   std::mt19937 rng(9);
   std::normal_distribution<double> n(0, 1);
   const Eigen::Vector3d bg(0.002, -0.001, 0.0015), ba = setup.ba;
@@ -74,6 +79,12 @@ FlightResult fly(double duration, bool with_gap, const FlightSetup& setup = {}) 
     s.gyro = w + bg + 2.5e-4 * std::sqrt(200.0) * Eigen::Vector3d(n(rng), n(rng), n(rng));
     s.accel = R.transpose() * (a + Eigen::Vector3d(0, 0, 9.81)) + ba +
               1.7e-3 * std::sqrt(200.0) * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    if (t > 1.5 && u01(spike_rng) < setup.spike_rate) {
+      const int axis = static_cast<int>(u01(spike_rng) * 6) % 6;
+      const double d = u01(spike_rng) < 0.5 ? -20.0 : 20.0;
+      (axis < 3 ? s.gyro : s.accel)(axis % 3) += d;
+      ++run.spikes;
+    }
     f.add_imu(s);
     if (with_gap && t > 3.1 && t < 3.2) run.unreliable_in_gap |= f.unreliable();
     // A scan ends every 0.1 s; the next IMU sample makes it processable.
@@ -107,6 +118,7 @@ FlightResult fly(double duration, bool with_gap, const FlightSetup& setup = {}) 
     }
   }
   run.gaps = f.health().imu_gaps;
+  run.held = f.health().imu_shocks;
   run.reliable_at_end = !f.unreliable();
   return run;
 }
@@ -162,4 +174,60 @@ TEST(LioFilter, RejectsInvalidOptionsByName) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("plane_fit_noise"), std::string::npos) << e.what();
   }
+}
+
+// IMU shocks (2% of the samples with a 20-unit spike on one axis, the fault
+// campaign's imu_spikes): the gate holds each of them, and the track stays
+// as good as the clean flight's; without the gate the same spikes tilt the
+// estimate by degrees (a 20 rad/s spike over 5 ms is 0.1 rad).
+TEST(LioFilter, HoldsImuShocksAndTracksAsWithoutThem) {
+  FlightSetup spiky;
+  spiky.spike_rate = 0.02;
+  const FlightResult r = fly(12.0, false, spiky);
+  EXPECT_GT(r.spikes, 25u);
+  EXPECT_EQ(r.held, r.spikes);
+  EXPECT_LT(r.max_p, 0.03);
+  EXPECT_LT(r.max_att * 180 / M_PI, 0.3);
+  EXPECT_TRUE(r.reliable_at_end);
+  spiky.imu_gate = false;
+  const FlightResult u = fly(12.0, false, spiky);
+  EXPECT_EQ(u.held, 0u);
+  EXPECT_GT(u.max_att * 180 / M_PI, 1.0);
+}
+
+TEST(ImuGate, HoldsAShockBelievesAJumpThatLastsAndResetsAfterAGap) {
+  ImuGate g;  // 3 rad/s, 15 m/s^2, 3 held samples, 0.05 s gap
+  auto sample = [](double t, double w, double a) {
+    ImuSample s;
+    s.t = t;
+    s.gyro = Eigen::Vector3d(w, 0, 0);
+    s.accel = Eigen::Vector3d(0, 0, a);
+    return s;
+  };
+  EXPECT_EQ(g.filter(sample(0.000, 0.1, 9.8)).gyro.x(), 0.1);
+  // One gyro spike: held (the last accepted values, the new stamp).
+  const ImuSample h = g.filter(sample(0.005, 20.1, 9.8));
+  EXPECT_EQ(h.gyro.x(), 0.1);
+  EXPECT_EQ(h.t, 0.005);
+  EXPECT_EQ(g.filter(sample(0.010, 0.12, 9.8)).gyro.x(), 0.12);
+  // An accelerometer spike just over the limit: held; just under: passed.
+  EXPECT_EQ(g.filter(sample(0.015, 0.12, 9.8 + 15.01)).accel.z(), 9.8);
+  EXPECT_EQ(g.filter(sample(0.020, 0.12, 9.8 + 14.99)).accel.z(), 9.8 + 14.99);
+  EXPECT_EQ(g.rejected(), 2u);
+  // A step that lasts: three samples held, the fourth believed, then tracked.
+  g.filter(sample(0.025, 0.12, 9.8));
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(g.filter(sample(0.030 + 0.005 * i, 5.0, 9.8)).gyro.x(), 0.12);
+  EXPECT_EQ(g.filter(sample(0.045, 5.0, 9.8)).gyro.x(), 5.0);
+  EXPECT_EQ(g.filter(sample(0.050, 5.1, 9.8)).gyro.x(), 5.1);
+  EXPECT_EQ(g.believed_jumps(), 1u);
+  // After a gap longer than reset_gap the first sample is taken as it is.
+  EXPECT_EQ(g.filter(sample(0.200, -4.0, 9.8)).gyro.x(), -4.0);
+  EXPECT_EQ(g.rejected(), 5u);
+  // Disabled: everything passes.
+  ImuGateOptions off;
+  off.enabled = false;
+  ImuGate pass(off);
+  pass.filter(sample(0.0, 0.0, 9.8));
+  EXPECT_EQ(pass.filter(sample(0.005, 50.0, 9.8)).gyro.x(), 50.0);
+  EXPECT_THROW(ImuGate(ImuGateOptions{.max_held = 0}), std::invalid_argument);
 }

@@ -164,7 +164,8 @@ class WbmpcNode final : public Node {
         .unit("s")
         .range(0.0, 10.0);
     s.param("guard_blend_time", 0.3,
-            "cross-fade between the normal law and the guards' reaction, both ways")
+            "cross-fade between the normal law and the guards' reaction, both ways (and of the "
+            "arm's reference from where silent joints held it back to the MPC's)")
         .unit("s")
         .range(0.0, 10.0);
     s.param("fallback_max_reference_distance", 0.5,
@@ -281,6 +282,7 @@ class WbmpcNode final : public Node {
     blend_time_ = param<double>("fallback_blend_time");
     fb_blend_ = control::Blend(blend_time_);
     guard_blend_ = control::Blend(param<double>("guard_blend_time"));
+    arm_blend_ = control::Blend(param<double>("guard_blend_time"));
     max_ref_distance_ = param<double>("fallback_max_reference_distance");
     control::BasePdParams pp;
     pp.mass = o.model.mass;
@@ -344,7 +346,21 @@ class WbmpcNode final : public Node {
     const auto [was_guard, guard, phase] = control::step_guards(
         safety_, log(), now, state.get(), state_ok, joints.get(), joints_ok, plan, plan_);
     if (state && !state_ok && !state->p.allFinite()) ++bad_inputs_;
-    if (joints_ok) q_last_ = vec<4>(joints->position);
+    // A new encoder sample replaces the joint state; without one (servos
+    // silent, a dropped message) it is predicted with the servo model the
+    // MPC plans with, toward the reference that flew: a stale reading taken
+    // for the present made the MPC push the arm ever harder, then swing it
+    // when the encoders came back.
+    const bool fresh_joints =
+        joints_ok && (!have_joint_stamp_ || joints->stamp != last_joint_stamp_);
+    if (fresh_joints) {
+      q_last_ = vec<4>(joints->position);
+      last_joint_stamp_ = joints->stamp;
+      have_joint_stamp_ = true;
+    } else if (initialized_) {
+      q_last_ += (1.0 - std::exp(-k_q_ * h)) * (u_applied_.segment<kNq>(kIdxQref) - q_last_);
+      ++joints_predicted_;
+    }
     if (state_ok) last_good_ = *state;
     // Within the timeout a bad sample changes nothing: the last command stands.
     if (!guard && !state_ok && guard_blend_.weight() == 0.0) return;
@@ -354,6 +370,13 @@ class WbmpcNode final : public Node {
       q_guard_ = u_applied_.segment<kNq>(kIdxQref);
     }
     if (safety_.joints().entered()) q_arm_hold_ = u_applied_.segment<kNq>(kIdxQref);
+    // While the arm is held the MPC plans with it held (base-only tracking),
+    // so its plan is what flies and it resumes from the held arm.
+    if (safety_.hold_arm()) {
+      mpc_->set_arm_hold(q_arm_hold_);
+    } else {
+      mpc_->release_arm();
+    }
 
     ControlVector u_normal = guard ? u_frozen_ : u_applied_;
     double gripper = last_gripper_;
@@ -368,7 +391,7 @@ class WbmpcNode final : public Node {
       kin_->evaluate(state->p, state->eta, q_last_.data(), &fk);
       bool clamped = sample_references(now, plan_.get(), fk.position);
       if (clamped) ++clamped_steps_;
-      if (joints_ok) update_servo_offset(now, x.segment<kNq>(kIdxQ), !clamped);
+      if (fresh_joints) update_servo_offset(now, x.segment<kNq>(kIdxQ), !clamped);
       const Eigen::Vector3d blocked = held_back_direction(now, fk.position);
       if (blocked.squaredNorm() > 0) {
         ++blocked_steps_;
@@ -452,7 +475,14 @@ class WbmpcNode final : public Node {
       u_cmd = guard_blend_.mix(u_normal, us);
       gripper = last_gripper_;
     }
-    if (safety_.hold_arm()) u_cmd.segment<kNq>(kIdxQref) = q_arm_hold_;
+    // The held arm: at once when the encoders fall silent (the MPC is pinned
+    // there too), faded back to the MPC's reference over guard_blend_time
+    // when they answer again.
+    arm_blend_.update(safety_.hold_arm(), h);
+    if (safety_.hold_arm()) arm_blend_.set(1.0);
+    if (arm_blend_.weight() > 0.0)
+      u_cmd.segment<kNq>(kIdxQref) =
+          arm_blend_.mix(Eigen::Matrix<double, kNq, 1>(u_cmd.segment<kNq>(kIdxQref)), q_arm_hold_);
     if (phase == control::SafetyPhase::kHold) hold_seconds_ += h;
     if (phase == control::SafetyPhase::kDescend) descend_seconds_ += h;
     u_applied_ = u_cmd;
@@ -480,7 +510,7 @@ class WbmpcNode final : public Node {
     c->q_ref.resize(kNq);  // capacity kept by the pool after the first loans
     for (int j = 0; j < kNq; ++j) c->q_ref[static_cast<std::size_t>(j)] = q_ref_sent_(j);
     have_sent_ = true;
-    if (joints_ok) {
+    if (fresh_joints) {
       prev_q_ = q_last_;
       prev_t_ = now;
     }
@@ -514,6 +544,7 @@ class WbmpcNode final : public Node {
     set_metric(name() + ".qp_iterations_mean",
                steps_ ? static_cast<double>(qp_iterations_) / static_cast<double>(steps_) : 0.0);
     set_metric(name() + ".bad_inputs", static_cast<double>(bad_inputs_));
+    set_metric(name() + ".joint_steps_predicted", static_cast<double>(joints_predicted_));
     set_metric(name() + ".reference_clamped_fraction",
                steps_ ? static_cast<double>(clamped_steps_) / static_cast<double>(steps_) : 0.0);
     set_metric(name() + ".observer_blocked_fraction",
@@ -633,6 +664,9 @@ class WbmpcNode final : public Node {
   Eigen::Matrix<double, kNq, 1> q_ref_sent_ = Eigen::Matrix<double, kNq, 1>::Zero();
   Eigen::Matrix<double, kNq, 1> prev_q_ = Eigen::Matrix<double, kNq, 1>::Zero();
   Time prev_t_;
+  Time last_joint_stamp_;
+  bool have_joint_stamp_ = false;
+  std::uint64_t joints_predicted_ = 0;
   std::optional<ForceDisturbanceObserver> force_obs_;
   Eigen::Vector3d f_sent_ = Eigen::Vector3d::Zero(), f_max_ = Eigen::Vector3d::Constant(15.0);
   bool have_sent_ = false;
@@ -641,7 +675,7 @@ class WbmpcNode final : public Node {
   Output<msgs::Scalar> mode_;
   bool pd_fallback_ = true, have_stepped_ = false, mpc_stale_ = false;
   double blend_time_ = 0.3, max_ref_distance_ = 0.5;
-  control::Blend fb_blend_, guard_blend_;
+  control::Blend fb_blend_, guard_blend_, arm_blend_;
   control::BasePd pd_;
   control::CommandLimits limits_;
   control::SafetySupervisor safety_;

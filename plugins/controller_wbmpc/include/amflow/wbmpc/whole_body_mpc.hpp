@@ -89,6 +89,21 @@ class WholeBodyMpc {
   /// @note real-time safe.
   void advance();
 
+  /// Pins the arm's joint references over the whole horizon at q (the
+  /// controller holds the arm while its encoders are silent): the MPC then
+  /// plans base-only tracking with the arm it will actually have. Until
+  /// release_arm(). @note real-time safe.
+  void set_arm_hold(const Eigen::Matrix<double, kNq, 1>& q) {
+    arm_hold_ = q;
+    arm_held_ = true;
+    prepared_ = false;
+  }
+  void release_arm() {
+    if (arm_held_) prepared_ = false;
+    arm_held_ = false;
+  }
+  bool arm_held() const { return arm_held_; }
+
   /// Fault injection (tests, fault campaigns): while set, feedback() solves
   /// nothing and takes its QP-failure path (counted as a fallback).
   void set_forced_failure(bool on) { forced_failure_ = on; }
@@ -125,6 +140,8 @@ class WholeBodyMpc {
   Summary summary_;
   bool prepared_ = false;
   bool forced_failure_ = false;
+  bool arm_held_ = false;
+  Eigen::Matrix<double, kNq, 1> arm_hold_ = Eigen::Matrix<double, kNq, 1>::Zero();
 };
 
 }  // namespace amflow::wbmpc

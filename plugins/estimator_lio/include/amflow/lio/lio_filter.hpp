@@ -9,6 +9,7 @@
 #include <array>
 #include <vector>
 
+#include "amflow/lio/imu_gate.hpp"
 #include "amflow/lio/imu_propagation.hpp"
 #include "amflow/lio/scan_matcher.hpp"
 #include "amflow/lio/state.hpp"
@@ -24,6 +25,7 @@ struct LioOptions {
   MatchOptions match;
   VoxelMapOptions map;
   StaticInitOptions init;
+  ImuGateOptions imu_gate;  ///< IMU shock gate (imu_gate.hpp)
   double scan_leaf = 0.5;  ///< m, downsampling voxel of each scan
   double blind = 0.3;      ///< m, closer returns are dropped
   double max_range = 60.0;
@@ -61,6 +63,7 @@ struct LioHealth {
   double last_update_time = -1.0;  ///< s, IMU clock, of the last applied update
   std::uint64_t scans = 0, scans_dropped = 0, scans_rejected = 0, degenerate_scans = 0;
   std::uint64_t imu_gaps = 0, imu_out_of_order = 0;
+  std::uint64_t imu_shocks = 0;  ///< samples the shock gate held (imu_gate.hpp)
   bool gap_since_update = false;
 };
 
@@ -123,6 +126,7 @@ class LioFilter {
 
   LioOptions o_;
   StaticInitializer init_;
+  ImuGate gate_;
   bool initialized_ = false;
   State x_;
   Covariance P_ = Covariance::Zero();
