@@ -11,7 +11,7 @@
 #   scripts/fuzz.sh replay [TARGET]        run every corpus and regression input once
 #   scripts/fuzz.sh ci                     build, then every target for
 #                                          AMFLOW_FUZZ_CI_SECONDS (15) s; nonzero on a crash
-#                                          (fuzz_demos, fuzz_checkpoint: replay only,
+#                                          (fuzz_demos: replay only,
 #                                          AMFLOW_FUZZ_CI_REPLAY_ONLY)
 #
 # The corpus grows in $AMFLOW_FUZZ_WORK/corpus/TARGET (default build-fuzz/work)
@@ -218,7 +218,7 @@ case "$cmd" in
       # Open crashes inside libhdf5 and libtorch (fuzz/known/) are found again
       # within seconds: until they are fixed, CI replays these two targets'
       # inputs instead of fuzzing them (long runs still fuzz them).
-      case " ${AMFLOW_FUZZ_CI_REPLAY_ONLY-fuzz_demos fuzz_checkpoint} " in
+      case " ${AMFLOW_FUZZ_CI_REPLAY_ONLY-fuzz_demos} " in
         *" $t "*) replay "$t" || fail=1 ;;
         *) run "$t" "${AMFLOW_FUZZ_CI_SECONDS:-15}" || fail=1 ;;
       esac

@@ -33,6 +33,7 @@ PACKAGES=(
   libtorch-dev
   libopenblas0-serial
   libhdf5-dev
+  zlib1g-dev
   python3-matplotlib
   python3-scipy
   slurm-wlm munge

@@ -8,11 +8,12 @@
 find_package(Torch REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
 
-add_library(amflow_diffusion_core STATIC src/augment.cpp src/ddim.cpp src/relative_pose.cpp
-  src/representation.cpp)
+find_package(ZLIB REQUIRED)
+add_library(amflow_diffusion_core STATIC src/archive_check.cpp src/augment.cpp src/ddim.cpp
+  src/relative_pose.cpp src/representation.cpp)
 add_library(amflow::diffusion_core ALIAS amflow_diffusion_core)
 target_include_directories(amflow_diffusion_core PUBLIC include)
-target_link_libraries(amflow_diffusion_core PUBLIC amflow::sdk)
+target_link_libraries(amflow_diffusion_core PUBLIC amflow::sdk PRIVATE ZLIB::ZLIB)
 set_target_properties(amflow_diffusion_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_library(amflow_demo_dataset STATIC src/dataset_hdf5.cpp)
@@ -55,8 +56,9 @@ if(AMFLOW_BUILD_TESTS)
     hdf5::hdf5_cpp hdf5::hdf5 GTest::gtest_main)
   gtest_discover_tests(test_policy_dataset TEST_PREFIX "policy_diffusion.")
 
-  add_executable(test_policy_model tests/test_model.cpp)
-  target_link_libraries(test_policy_model PRIVATE amflow_policy_torch GTest::gtest_main)
+  add_executable(test_policy_model tests/test_model.cpp tests/test_archive_check.cpp)
+  target_link_libraries(test_policy_model PRIVATE amflow_policy_torch ZLIB::ZLIB GTest::gtest_main)
+  target_compile_definitions(test_policy_model PRIVATE AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(test_policy_model TEST_PREFIX "policy_diffusion." DISCOVERY_TIMEOUT 30)
 
   # Not linked with libtorch (see tests/make_test_checkpoints.cpp).

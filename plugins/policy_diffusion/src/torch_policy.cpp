@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "amflow/policy/archive_check.hpp"
 #include "amflow/policy/ddim.hpp"
 #include "torch_nets.hpp"
 
@@ -233,6 +234,9 @@ std::unique_ptr<DiffusionPolicyModel> DiffusionPolicyModel::load(const std::stri
     const std::string t = first_line(e.what());
     return t.empty() ? std::string("malformed archive contents") : t;
   };
+  // libtorch trusts the lengths inside the archive (a corrupt data.pkl can
+  // make it allocate gigabytes first): the structure is checked before.
+  check_torch_archive_file(path, where + " is not a libtorch archive");
   try {
     torch::serialize::InputArchive a;
     try {

@@ -8,6 +8,7 @@
 
 #include "amflow/policy/ddim.hpp"
 #include "amflow/policy/representation.hpp"
+#include "amflow/policy/archive_check.hpp"
 #include "amflow/policy/trainer.hpp"
 #include "amflow/rng.hpp"
 #include "torch_nets.hpp"
@@ -160,6 +161,8 @@ TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& given,
   int step = 0;
   bool resumed = false;
   if (cfg.resume && fs::exists(state_path)) {
+    // Before libtorch trusts its lengths.
+    check_torch_archive_file(state_path, "training state '" + state_path + "'");
     torch::serialize::InputArchive a;
     a.load_from(state_path);
     c10::IValue v;
