@@ -28,6 +28,9 @@ LioFilter::LioFilter(const LioOptions& o)
   require(o.match.point_noise > 0, "match.point_noise", "must be > 0 m");
   require(o.match.plane_fit_noise >= 0, "match.plane_fit_noise", "must be >= 0");
   require(o.max_scan_points > 0, "max_scan_points", "must be > 0");
+  require(o.gap_rate_std >= 0 && o.gap_accel_std >= 0, "gap_rate_std",
+          "gap_rate_std and gap_accel_std must be >= 0");
+  require(o.gap_settle_time >= 0, "gap_settle_time", "must be >= 0 s");
   imu_.reserve(1024);
   for (auto& s : scans_) {
     s.points.reserve(o.max_scan_points);
@@ -100,6 +103,15 @@ void LioFilter::add_imu(const ImuSample& raw) {
     if (raw.t - t_latest_ > o_.max_imu_gap) {
       ++health_.imu_gaps;
       health_.gap_since_update = true;
+      if (initialized_) {
+        const double g = raw.t - t_latest_;
+        const double sr = o_.gap_rate_std * g, sv = o_.gap_accel_std * g,
+                     sp = 0.5 * o_.gap_accel_std * g * g;
+        P_.block<3, 3>(idx::kRot, idx::kRot).diagonal().array() += sr * sr;
+        P_.block<3, 3>(idx::kVel, idx::kVel).diagonal().array() += sv * sv;
+        P_.block<3, 3>(idx::kPos, idx::kPos).diagonal().array() += sp * sp;
+        settle_until_ = raw.t + o_.gap_settle_time;
+      }
     }
   }
   const ImuSample s = gate_.filter(raw);
@@ -205,6 +217,12 @@ void LioFilter::process_scan(PendingScan& s) {
   if (add) {
     health_.last_update_time = t_;
     health_.gap_since_update = false;
+  }
+  if (add && s.t_end < settle_until_ && map_.voxels() > 0) {
+    ++health_.scans_not_mapped;
+    add = false;
+  }
+  if (add) {
     const Eigen::Matrix3d RR = x_.R * x_.R_IL;
     const Eigen::Vector3d tt = x_.R * x_.t_IL + x_.p;
     world_.resize(downsampled_.size());
@@ -247,6 +265,7 @@ void LioFilter::refresh_output() {
 bool LioFilter::unreliable() const {
   if (!initialized_) return true;
   if (health_.gap_since_update) return true;
+  if (t_latest_ < settle_until_) return true;  // still settling after a gap
   if (health_.last_update_time < 0 || t_latest_ - health_.last_update_time > o_.scan_timeout)
     return true;
   return !health_.last.applied || health_.last.matched < o_.match.min_matched_points;

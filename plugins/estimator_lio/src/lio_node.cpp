@@ -118,6 +118,20 @@ class LioEstimator final : public Node {
             "smallest pose-information eigenvalue below which the state is flagged degenerate")
         .range(0, 1e6);
     s.param("max_imu_gap", d.max_imu_gap, "longer IMU gaps are flagged").unit("s").range(1e-3, 10);
+    s.param("gap_rate_std", d.gap_rate_std,
+            "across an IMU gap longer than max_imu_gap the attitude's std grows by this x the "
+            "gap (what the vehicle could have turned meanwhile)")
+        .unit("rad/s")
+        .range(0, 100);
+    s.param("gap_accel_std", d.gap_accel_std,
+            "the same for velocity (x gap) and position (x gap^2 / 2)")
+        .unit("m/s^2")
+        .range(0, 1000);
+    s.param("gap_settle_time", d.gap_settle_time,
+            "after an IMU gap, scans ending within this time correct the state but are kept out "
+            "of the map, and the state is flagged kUnreliable")
+        .unit("s")
+        .range(0, 100);
     s.param("imu_gate", d.imu_gate.enabled,
             "hold single-sample IMU shocks (a jump beyond imu_max_gyro_jump or "
             "imu_max_accel_jump from the last accepted sample) instead of integrating them; "
@@ -195,6 +209,9 @@ class LioEstimator final : public Node {
     o.match.min_matched_points = param<int>("min_matched_points");
     o.match.degeneracy_threshold = param<double>("degeneracy_threshold");
     o.max_imu_gap = param<double>("max_imu_gap");
+    o.gap_rate_std = param<double>("gap_rate_std");
+    o.gap_accel_std = param<double>("gap_accel_std");
+    o.gap_settle_time = param<double>("gap_settle_time");
     o.imu_gate.enabled = param<bool>("imu_gate");
     o.imu_gate.max_gyro_jump = param<double>("imu_max_gyro_jump");
     o.imu_gate.max_accel_jump = param<double>("imu_max_accel_jump");
@@ -272,6 +289,7 @@ class LioEstimator final : public Node {
     set_metric(p + "degenerate_scans", static_cast<double>(h.degenerate_scans));
     set_metric(p + "imu_gaps", static_cast<double>(h.imu_gaps));
     set_metric(p + "imu_shocks_held", static_cast<double>(h.imu_shocks));
+    set_metric(p + "scans_not_mapped", static_cast<double>(h.scans_not_mapped));
     set_metric(p + "unreliable_samples", static_cast<double>(unreliable_));
     set_metric(p + "nonfinite_dropped", static_cast<double>(nonfinite_));
     set_metric(p + "map_voxels", static_cast<double>(lio_->map().voxels()));

@@ -3,6 +3,8 @@
 // map growth together track the truth; an IMU gap is flagged and survived.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "amflow/lio/lio_filter.hpp"
 #include "amflow/math/rotation.hpp"
 #include "synthetic_scene.hpp"
@@ -34,7 +36,7 @@ struct FlightResult {
   double max_p = 0, max_att = 0, final_p = 0;
   double tilt_after_init = 0, final_tilt = 0;  // rad: angle between true and estimated body z
   Eigen::Vector3d final_ba = Eigen::Vector3d::Zero();
-  std::uint64_t gaps = 0, spikes = 0, held = 0;
+  std::uint64_t gaps = 0, spikes = 0, held = 0, not_mapped = 0;
   bool unreliable_in_gap = false, reliable_at_end = false;
 };
 
@@ -43,6 +45,9 @@ struct FlightSetup {
   Eigen::Vector3d ba{0.03, -0.02, 0.04};
   double init_accel_bias_std = LioOptions{}.init_accel_bias_std;
   double spike_rate = 0.0;  // fraction of samples with a +-20 spike on one axis
+  double gap = 0.1;         // s without IMU from 3 s (with_gap)
+  double gap_rate_std = LioOptions{}.gap_rate_std;
+  double gap_settle_time = LioOptions{}.gap_settle_time;
   bool imu_gate = true;
 };
 
@@ -57,6 +62,9 @@ FlightResult fly(double duration, bool with_gap, const FlightSetup& setup = {}) 
   o.t_IL = {0, 0, -0.12};
   o.scan_leaf = 0.4;
   o.imu_gate.enabled = setup.imu_gate;
+  o.gap_rate_std = setup.gap_rate_std;
+  o.gap_accel_std = setup.gap_rate_std > 0 ? LioOptions{}.gap_accel_std : 0.0;
+  o.gap_settle_time = setup.gap_settle_time;
   LioFilter f(o);
   std::mt19937 spike_rng(23);
   std::uniform_real_distribution<double> u01(0, 1);
@@ -70,7 +78,7 @@ FlightResult fly(double duration, bool with_gap, const FlightSetup& setup = {}) 
   const int scans = static_cast<int>(duration * 10);
   for (int k = 0; k < static_cast<int>(duration * 200); ++k) {
     const double t = k * 0.005;
-    if (with_gap && t > 3.0 && t < 3.1) continue;  // 100 ms without IMU
+    if (with_gap && t > 3.0 && t < 3.0 + setup.gap) continue;  // no IMU
     const Eigen::Matrix3d R = tr.R(t);
     const Eigen::Vector3d a = (tr.p(t + h) - 2 * tr.p(t) + tr.p(t - h)) / (h * h);
     const Eigen::Vector3d w = so3_log(tr.R(t).transpose() * tr.R(t + h)) / h;
@@ -86,7 +94,8 @@ FlightResult fly(double duration, bool with_gap, const FlightSetup& setup = {}) 
       ++run.spikes;
     }
     f.add_imu(s);
-    if (with_gap && t > 3.1 && t < 3.2) run.unreliable_in_gap |= f.unreliable();
+    if (with_gap && t > 3.0 + setup.gap && t < 3.1 + setup.gap)
+      run.unreliable_in_gap |= f.unreliable();
     // A scan ends every 0.1 s; the next IMU sample makes it processable.
     if (k % 20 == 19 && k / 20 < scans) {
       const double t0 = (k / 20) * 0.1;
@@ -119,6 +128,7 @@ FlightResult fly(double duration, bool with_gap, const FlightSetup& setup = {}) 
   }
   run.gaps = f.health().imu_gaps;
   run.held = f.health().imu_shocks;
+  run.not_mapped = f.health().scans_not_mapped;
   run.reliable_at_end = !f.unreliable();
   return run;
 }
@@ -230,4 +240,32 @@ TEST(ImuGate, HoldsAShockBelievesAJumpThatLastsAndResetsAfterAGap) {
   pass.filter(sample(0.0, 0.0, 9.8));
   EXPECT_EQ(pass.filter(sample(0.005, 50.0, 9.8)).gyro.x(), 50.0);
   EXPECT_THROW(ImuGate(ImuGateOptions{.max_held = 0}), std::invalid_argument);
+}
+
+// A 0.4 s IMU gap during a fast yaw spin (2 rad/s on top of the swing): the
+// held sample is a poor guess of the motion across it. The covariance grown
+// for the gap lets the next scans correct the state, and the scans that
+// settle it stay out of the map; the track is back within centimetres. In
+// this rich synthetic scene the same gap with neither (FAST-LIO2's
+// behaviour) recovers too, with a larger peak error; in the sparse outdoor
+// field it did not (fault campaign, imu_faults, seed 111: a scan mapped at
+// the post-gap pose held the state 2 degrees and 0.5 m/s off for good).
+TEST(LioFilter, RecoversFromALongImuGapInAFastTurn) {
+  FlightSetup s;
+  s.spin = 2.0;
+  s.gap = 0.4;
+  const FlightResult r = fly(10.0, true, s);
+  EXPECT_EQ(r.gaps, 1u);
+  EXPECT_TRUE(r.unreliable_in_gap);
+  EXPECT_GE(r.not_mapped, 3u);
+  EXPECT_TRUE(r.reliable_at_end);
+  EXPECT_LT(r.final_p, 0.05);
+  s.gap_rate_std = 0.0;
+  s.gap_settle_time = 0.0;
+  const FlightResult plain = fly(10.0, true, s);
+  EXPECT_EQ(plain.not_mapped, 0u);
+  std::printf("0.4 s IMU gap in a 2 rad/s turn: final position error %.4f m (plain: %.4f m), "
+              "max %.3f m (plain %.3f m)\n",
+              r.final_p, plain.final_p, r.max_p, plain.max_p);
+  EXPECT_LT(r.max_p, plain.max_p);
 }

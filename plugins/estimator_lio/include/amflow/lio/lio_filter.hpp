@@ -49,6 +49,17 @@ struct LioOptions {
   double init_accel_bias_std = 0.03;
   double init_extrinsic_rot_std = 0.01, init_extrinsic_pos_std = 0.01;
   double max_imu_gap = 0.05;    ///< s; a longer gap is flagged (propagation continues)
+  /// Across a longer IMU gap the held sample's motion is a guess: the
+  /// covariance grows by what the vehicle could have done meanwhile
+  /// (attitude: gap_rate_std x gap, velocity: gap_accel_std x gap,
+  /// position: gap_accel_std x gap^2 / 2), so the next scans may correct
+  /// it fully; and the scans that end before gap_settle_time after it
+  /// correct the state without entering the map (a scan placed with a wrong
+  /// pose would stay in the map and hold the state wrong), the state
+  /// flagged unreliable meanwhile.
+  double gap_rate_std = 0.3;    ///< rad/s
+  double gap_accel_std = 2.0;   ///< m/s^2
+  double gap_settle_time = 0.3;  ///< s
   double max_scan_wait = 0.15;  ///< s the filter waits for a scan covering buffered IMU
   double scan_timeout = 0.5;    ///< s without a good update: unreliable
   /// Output in the gravity-aligned world: rotate the map frame about the
@@ -64,6 +75,7 @@ struct LioHealth {
   std::uint64_t scans = 0, scans_dropped = 0, scans_rejected = 0, degenerate_scans = 0;
   std::uint64_t imu_gaps = 0, imu_out_of_order = 0;
   std::uint64_t imu_shocks = 0;  ///< samples the shock gate held (imu_gate.hpp)
+  std::uint64_t scans_not_mapped = 0;  ///< used for the state, kept out of the map (after a gap)
   bool gap_since_update = false;
 };
 
@@ -148,6 +160,7 @@ class LioFilter {
   std::uint64_t version_ = 0, pred_version_ = ~0ull;
   Eigen::Matrix3d world_R_map_ = Eigen::Matrix3d::Identity();
   bool scan_done_ = false;
+  double settle_until_ = -1e300;  // scans ending before: kept out of the map (after a gap)
 };
 
 }  // namespace amflow::lio
