@@ -2,7 +2,10 @@
 """The fault campaign's table (docs/reliability.md) from a comparison folder
 of pipelines/faults_outdoor.yaml run with a controller grid axis:
 
-    /usr/bin/python3 share/fault_table.py COMPARISON_FOLDER
+    /usr/bin/python3 share/fault_table.py COMPARISON_FOLDER [LATER_FOLDER ...]
+
+A later folder's variants replace the earlier ones' of the same name (a
+class re-run after a fix, on the same seeds).
 
 One row per fault class and controller: insertions (k/n, Wilson 95%) beside
 the same controller's fault-free rate on the same seeds, the change and the
@@ -45,13 +48,23 @@ GUARDS = [("controller.fallbacks", "QP fallback"),
           ("controller.guard.hold_seconds", "hold"),
           ("controller.guard.descend_seconds", "descend"),
           ("estimator.lidar_timeout_seconds", "LIO lidar watchdog"),
-          ("estimator.imu_timeout_seconds", "LIO IMU watchdog")]
+          ("estimator.imu_timeout_seconds", "LIO IMU watchdog"),
+          ("estimator.imu_shocks_held", "LIO shock gate"),
+          ("estimator.scans_not_mapped", "LIO post-gap settling")]
 
 
 def main():
-    d = sys.argv[1]
-    j = json.load(open(os.path.join(d, "compare.json")))
-    variants = {v["name"]: v for v in j["variants"]}
+    if len(sys.argv) < 2:
+        sys.exit("usage: fault_table.py COMPARISON_FOLDER [LATER_FOLDER ...]")
+    variants = {}
+    j = None
+    for d in sys.argv[1:]:
+        jd = json.load(open(os.path.join(d, "compare.json")))
+        if j is not None and jd["seeds"] != j["seeds"]:
+            sys.exit("%s: other seeds than %s" % (d, sys.argv[1]))
+        j = j or jd
+        for v in jd["variants"]:
+            variants[v["name"]] = v
     controllers = []
     classes = []
     for name in variants:
