@@ -18,15 +18,8 @@ import math
 import os
 import sys
 
-
-def wilson(k, n, z=1.96):
-    if n == 0:
-        return (float("nan"), float("nan"))
-    p = k / n
-    d = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return (max(0.0, c - h), min(1.0, c + h))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from paper_table import wilson  # noqa: E402 (the same interval as the paper's table)
 
 
 def values(v, key):
