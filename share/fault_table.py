@@ -14,7 +14,6 @@ simulator received a non-finite or out-of-bound command, and in how many
 episodes each guard fired.
 """
 import json
-import math
 import os
 import sys
 
