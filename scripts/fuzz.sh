@@ -11,8 +11,8 @@
 #   scripts/fuzz.sh replay [TARGET]        run every corpus and regression input once
 #   scripts/fuzz.sh ci                     build, then every target for
 #                                          AMFLOW_FUZZ_CI_SECONDS (15) s; nonzero on a crash
-#                                          (fuzz_demos: replay only,
-#                                          AMFLOW_FUZZ_CI_REPLAY_ONLY)
+#                                          (AMFLOW_FUZZ_CI_REPLAY_ONLY: targets
+#                                          only replayed)
 #
 # The corpus grows in $AMFLOW_FUZZ_WORK/corpus/TARGET (default build-fuzz/work)
 # across runs: a second `run` continues where the first stopped, so the
@@ -215,10 +215,9 @@ case "$cmd" in
     mkdir -p "$WORK/logs"
     fail=0
     for t in "${TARGETS[@]}"; do
-      # Open crashes inside libhdf5 and libtorch (fuzz/known/) are found again
-      # within seconds: until they are fixed, CI replays these two targets'
-      # inputs instead of fuzzing them (long runs still fuzz them).
-      case " ${AMFLOW_FUZZ_CI_REPLAY_ONLY-fuzz_demos} " in
+      # AMFLOW_FUZZ_CI_REPLAY_ONLY: targets to replay instead of fuzz (a
+      # crash that is open and found again within seconds); none today.
+      case " ${AMFLOW_FUZZ_CI_REPLAY_ONLY-} " in
         *" $t "*) replay "$t" || fail=1 ;;
         *) run "$t" "${AMFLOW_FUZZ_CI_SECONDS:-15}" || fail=1 ;;
       esac

@@ -54,6 +54,7 @@ if(AMFLOW_BUILD_TESTS)
   add_executable(test_policy_dataset tests/test_dataset.cpp)
   target_link_libraries(test_policy_dataset PRIVATE amflow_demo_dataset amflow_diffusion_core
     hdf5::hdf5_cpp hdf5::hdf5 GTest::gtest_main)
+  target_compile_definitions(test_policy_dataset PRIVATE AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(test_policy_dataset TEST_PREFIX "policy_diffusion.")
 
   add_executable(test_policy_model tests/test_model.cpp tests/test_archive_check.cpp)

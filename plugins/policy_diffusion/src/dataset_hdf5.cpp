@@ -1,10 +1,26 @@
 #include <H5Cpp.h>
 
+#include <malloc.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
 
 #include "amflow/policy/dataset.hpp"
+
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#include <sanitizer/common_interface_defs.h>
+#define AMFLOW_ASAN_BUILD 1
+#endif
+#endif
 
 namespace amflow::policy {
 namespace {
@@ -76,10 +92,15 @@ std::size_t max_dataset_bytes(std::uintmax_t file_bytes) {
                                   (1u << 20));
 }
 
+// How much of the file a read touches: everything, or (the check of a
+// large file in a child process) every object, attribute and extent but
+// not the arrays' elements.
+enum class Depth { full, metadata };
+
 template <class T>
 std::vector<T> read_array(const H5::Group& g, const std::string& name, const H5::PredType& type,
                           const std::vector<hsize_t>& expect, const std::string& where,
-                          std::size_t max_bytes) {
+                          std::size_t max_bytes, Depth depth) {
   if (!exists(g, name)) throw std::runtime_error("missing dataset " + where + "/" + name);
   const H5::DataSet ds = g.openDataSet(name);
   const H5::DataSpace sp = ds.getSpace();
@@ -108,6 +129,10 @@ std::vector<T> read_array(const H5::Group& g, const std::string& name, const H5:
       throw std::runtime_error("dataset " + where + "/" + name + " declares " + str(dims) +
                                " elements, more than the file can hold (" +
                                std::to_string(max_bytes) + " bytes at deflate's best ratio)");
+  if (depth == Depth::metadata) {
+    (void)ds.getDataType();  // the type message is decoded, as a read would
+    return {};
+  }
   std::vector<T> v(n);
   if (n) ds.read(v.data(), type);
   return v;
@@ -203,9 +228,9 @@ std::string append_demo(const std::string& path, const Demo& demo, const Dataset
   }
 }
 
-std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
-  if (!std::filesystem::exists(path))
-    throw std::runtime_error("dataset '" + path + "' does not exist");
+namespace {
+
+std::vector<Demo> read_demos_in_process(const std::string& path, DatasetInfo* info, Depth depth) {
   H5::Exception::dontPrint();
   try {
     const std::size_t cap = max_dataset_bytes(std::filesystem::file_size(path));
@@ -237,7 +262,7 @@ std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
       const H5::Group obs = g.openGroup("obs");
       Demo d;
       d.gripper_width = read_array<float>(obs, "gripper_width", H5::PredType::NATIVE_FLOAT, {0, 1},
-                                          where + "/obs", cap);
+                                          where + "/obs", cap, depth);
       const auto T = static_cast<hsize_t>(d.gripper_width.size());
       {
         if (!exists(obs, "camera0_rgb"))
@@ -255,16 +280,16 @@ std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
         d.height = static_cast<int>(dims[1]);
         d.width = static_cast<int>(dims[2]);
         d.rgb = read_array<std::uint8_t>(obs, "camera0_rgb", H5::PredType::NATIVE_UINT8,
-                                         {T, dims[1], dims[2], 3}, where + "/obs", cap);
+                                         {T, dims[1], dims[2], 3}, where + "/obs", cap, depth);
       }
       d.eef_pos = read_array<float>(obs, "eef_pos", H5::PredType::NATIVE_FLOAT, {T, 3},
-                                    where + "/obs", cap);
+                                    where + "/obs", cap, depth);
       d.eef_rot6d = read_array<float>(obs, "eef_rot6d", H5::PredType::NATIVE_FLOAT, {T, 6},
-                                      where + "/obs", cap);
+                                      where + "/obs", cap, depth);
       d.timestamp = read_array<double>(obs, "timestamp", H5::PredType::NATIVE_DOUBLE, {T},
-                                       where + "/obs", cap);
+                                       where + "/obs", cap, depth);
       d.actions = read_array<float>(g, "actions", H5::PredType::NATIVE_FLOAT,
-                                    {T, static_cast<hsize_t>(kActionDim)}, where, cap);
+                                    {T, static_cast<hsize_t>(kActionDim)}, where, cap, depth);
       if (g.attrExists("seed")) {
         std::uint64_t s = 0;
         g.openAttribute("seed").read(H5::PredType::NATIVE_UINT64, &s);
@@ -273,7 +298,7 @@ std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
       if (g.attrExists("success")) d.success = read_int_attr(g, "success") != 0;
       if (g.attrExists("hole_center"))
         g.openAttribute("hole_center").read(H5::PredType::NATIVE_DOUBLE, d.hole_center);
-      demos.push_back(std::move(d));
+      if (depth == Depth::full) demos.push_back(std::move(d));
     }
     return demos;
   } catch (const H5::Exception& e) {
@@ -282,6 +307,120 @@ std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
   } catch (const std::runtime_error& e) {
     throw std::runtime_error("dataset '" + path + "': " + e.what());
   }
+}
+
+// libhdf5 1.10 trusts the sizes and addresses in a file's metadata: two
+// corrupt files found by fuzz_demos make it read 16 MB past a heap buffer
+// (a global-heap object's size field, in a string attribute) and use freed
+// memory (an attribute message), crashing the process or worse
+// (fuzz/regressions/fuzz_demos, docs/reliability.md). So a file is first read
+// in a child process, whose crash is an error here, then read again here:
+// completely in the child for files up to kChildReadsAll bytes, its
+// metadata (every object, attribute and extent) for larger ones. The same
+// code runs in both processes on the same bytes, so a file the child read
+// cleanly does not crash the second read.
+constexpr std::uintmax_t kChildReadsAll = 64ull << 20;
+constexpr int kChildTimeoutMs = 60'000;
+
+std::string signal_name(int sig) {
+  const char* d = strsignal(sig);
+  return std::to_string(sig) + " (" + (d ? d : "unknown") + ")";
+}
+
+void check_in_child(const std::string& path, Depth depth) {
+  int fds[2];
+  if (pipe(fds) != 0) return;  // no check possible: read in process as before
+  std::fflush(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) {
+    close(fds[0]);
+    close(fds[1]);
+    return;
+  }
+  if (pid == 0) {
+    close(fds[0]);
+    // Freed memory filled with a pattern, so that a use after free inside
+    // libhdf5 reads garbage and fails here rather than passing silently.
+    mallopt(M_PERTURB, 0xa5);
+#ifdef AMFLOW_ASAN_BUILD
+    // The fuzz build: an ASan report here ends this child only; libFuzzer's
+    // death callback would save the input as a crash of the fuzzer.
+    __sanitizer_set_death_callback(nullptr);
+#endif
+    int status = 0;
+    std::string msg;
+    try {
+      DatasetInfo scratch;  // the attributes the parent may read, read here too
+      read_demos_in_process(path, &scratch, depth);
+    } catch (const std::exception& e) {
+      msg = e.what();
+      status = 3;
+    } catch (...) {
+      status = 4;
+    }
+    for (std::size_t off = 0; off < msg.size();) {
+      const ssize_t w = write(fds[1], msg.data() + off, msg.size() - off);
+      if (w <= 0) break;
+      off += static_cast<std::size_t>(w);
+    }
+    _exit(status);  // no atexit handlers, no flush of the parent's buffers
+  }
+  close(fds[1]);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(kChildTimeoutMs);
+  bool timed_out = false;
+  char buf[4096];
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          deadline - std::chrono::steady_clock::now())
+                          .count();
+    if (left <= 0) {
+      timed_out = true;
+      break;
+    }
+    pollfd p{fds[0], POLLIN, 0};
+    const int r = poll(&p, 1, static_cast<int>(left));
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) {
+      timed_out = r == 0;
+      break;
+    }
+    const ssize_t n = read(fds[0], buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;  // the child closed the pipe: it has ended
+  }
+  close(fds[0]);
+  if (timed_out) kill(pid, SIGKILL);
+  int st = 0;
+  while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+  }
+  const std::string what = depth == Depth::full ? "reading the file" : "reading the file's metadata";
+  if (timed_out)
+    throw std::runtime_error("dataset '" + path + "': libhdf5 did not finish " + what + " in " +
+                             std::to_string(kChildTimeoutMs / 1000) +
+                             " s (a corrupt file; the reading process was killed)");
+  if (WIFSIGNALED(st))
+    throw std::runtime_error("dataset '" + path + "': libhdf5 crashed with signal " +
+                             signal_name(WTERMSIG(st)) + " " + what +
+                             ": the file is corrupt (libhdf5 1.10 does not check a file's "
+                             "metadata; see docs/reliability.md)");
+  if (WIFEXITED(st) && WEXITSTATUS(st) != 0 && WEXITSTATUS(st) != 3)
+    throw std::runtime_error("dataset '" + path + "': the process " + what +
+                             " failed with exit status " + std::to_string(WEXITSTATUS(st)) +
+                             ": the file is corrupt (libhdf5 1.10 does not check a file's "
+                             "metadata; see docs/reliability.md)");
+  // 0 (read) or 3 (a clean error): the same read here gives the same
+  // result, and its error message.
+}
+
+}  // namespace
+
+std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
+  if (!std::filesystem::exists(path))
+    throw std::runtime_error("dataset '" + path + "' does not exist");
+  std::error_code ec;
+  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+  check_in_child(path, !ec && bytes <= kChildReadsAll ? Depth::full : Depth::metadata);
+  return read_demos_in_process(path, info, Depth::full);
 }
 
 }  // namespace amflow::policy

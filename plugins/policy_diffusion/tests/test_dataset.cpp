@@ -1,7 +1,10 @@
 // The HDF5 demonstration dataset: round trip, counters, located errors.
 #include <H5Cpp.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
+#include <cerrno>
+#include <cstdio>
 #include <filesystem>
 #include <regex>
 
@@ -212,4 +215,40 @@ TEST(DemoDataset, ImageSizeBeyondIntIsAnError) {
                                 std::regex("camera0_rgb has an image size of 4294967296x1; "
                                            "expected 1 to 65535 pixels each way")))
       << read_error(path);
+}
+
+// Files on which libhdf5 1.10.8 itself misbehaves (found by fuzz_demos;
+// docs/reliability.md): the read runs first in a child process, so this
+// process goes on. The first makes libhdf5 copy 16 MB past a 4 KB buffer
+// (a segfault): an error naming the file and the crash. The second makes it
+// read 8 bytes past an attribute message, which only ASan notices (the fuzz
+// build: an error there too); here the read ends either way.
+TEST(DemoDataset, FilesThatCrashLibhdf5AreAnErrorNotACrash) {
+  const fs::path dir = fs::path(AMFLOW_SOURCE_DIR) / "fuzz/regressions/fuzz_demos";
+  const std::string heap = (dir / "hdf5_global_heap_overread.hdf5").string();
+  ASSERT_TRUE(fs::exists(heap)) << heap;
+  const std::string msg = read_error(heap);
+  EXPECT_TRUE(std::regex_search(
+      msg, std::regex("dataset '.*hdf5_global_heap_overread.hdf5': libhdf5 crashed with signal "
+                      "11 \\(Segmentation fault\\) reading the file: the file is corrupt")))
+      << msg;
+  const std::string attr = (dir / "hdf5_attr_message_overread.hdf5").string();
+  ASSERT_TRUE(fs::exists(attr)) << attr;
+  std::printf("%s: %s\n", attr.c_str(), read_error(attr).c_str());
+}
+
+// A healthy file reads the same through the child's check as before, and
+// the check's child leaves no process behind.
+TEST(DemoDataset, TheChildCheckLeavesNoChildAndReadsTheSame) {
+  const auto path = temp("child.h5").string();
+  append_demo(path, make_demo(3, 4, 4, 1));
+  append_demo(path, make_demo(2, 4, 4, 2));
+  for (int i = 0; i < 3; ++i) {
+    const auto demos = read_demos(path);
+    ASSERT_EQ(demos.size(), 2u);
+    EXPECT_EQ(demos[1].seed, 2u);
+  }
+  errno = 0;
+  EXPECT_EQ(waitpid(-1, nullptr, WNOHANG), -1);  // no child, zombie or not
+  EXPECT_EQ(errno, ECHILD);
 }
