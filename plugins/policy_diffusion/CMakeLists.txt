@@ -16,10 +16,10 @@ target_include_directories(amflow_diffusion_core PUBLIC include)
 target_link_libraries(amflow_diffusion_core PUBLIC amflow::sdk PRIVATE ZLIB::ZLIB)
 set_target_properties(amflow_diffusion_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-add_library(amflow_demo_dataset STATIC src/dataset_hdf5.cpp)
+add_library(amflow_demo_dataset STATIC src/dataset_hdf5.cpp src/hdf5_undo.cpp)
 target_include_directories(amflow_demo_dataset PUBLIC include)
 # The C++ API needs the C library too (hdf5_cpp does not pull it in here).
-target_link_libraries(amflow_demo_dataset PRIVATE hdf5::hdf5_cpp hdf5::hdf5)
+target_link_libraries(amflow_demo_dataset PRIVATE hdf5::hdf5_cpp hdf5::hdf5 ZLIB::ZLIB)
 set_target_properties(amflow_demo_dataset PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_library(amflow_policy_torch STATIC src/torch_policy.cpp src/torch_train.cpp src/train_config.cpp)
@@ -51,7 +51,8 @@ if(AMFLOW_BUILD_TESTS)
   target_link_libraries(test_policy_diffusion PRIVATE amflow_diffusion_core GTest::gtest_main)
   gtest_discover_tests(test_policy_diffusion TEST_PREFIX "policy_diffusion.")
 
-  add_executable(test_policy_dataset tests/test_dataset.cpp)
+  add_executable(test_policy_dataset tests/test_dataset.cpp tests/test_dataset_crash.cpp)
+  target_include_directories(test_policy_dataset PRIVATE src)
   target_link_libraries(test_policy_dataset PRIVATE amflow_demo_dataset amflow_diffusion_core
     hdf5::hdf5_cpp hdf5::hdf5 GTest::gtest_main)
   target_compile_definitions(test_policy_dataset PRIVATE AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

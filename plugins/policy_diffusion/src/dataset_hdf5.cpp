@@ -1,5 +1,6 @@
 #include <H5Cpp.h>
 
+#include <fcntl.h>
 #include <malloc.h>
 #include <poll.h>
 #include <signal.h>
@@ -14,6 +15,7 @@
 #include <stdexcept>
 
 #include "amflow/policy/dataset.hpp"
+#include "hdf5_undo.hpp"
 
 #if defined(__has_feature)
 #if __has_feature(address_sanitizer)
@@ -156,75 +158,145 @@ void Demo::check() const {
   need(actions.size(), kActionDim * T, "actions");
 }
 
+namespace {
+
+void sync_file(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0 || ::fsync(fd) != 0) {
+    const std::string why = std::strerror(errno);
+    if (fd >= 0) ::close(fd);
+    throw std::runtime_error("cannot sync '" + path + "': " + why);
+  }
+  ::close(fd);
+}
+
+// Writes the next demo into the open file; returns its group's name.
+std::string write_demo(H5::H5File& file, const Demo& demo, const DatasetInfo& info) {
+  H5::Group data = exists(file, "data") ? file.openGroup("data") : file.createGroup("data");
+  std::int64_t n = 0, total = 0;
+  if (data.attrExists("num_demos")) {
+    n = read_int_attr(data, "num_demos");
+    total = read_int_attr(data, "total");
+    for (const char* key : {"obs_rate_hz", "action_rate_hz"}) {
+      const double file_rate = read_double_attr(data, key);
+      const double mine =
+          std::string(key) == "obs_rate_hz" ? info.obs_rate_hz : info.action_rate_hz;
+      if (std::abs(file_rate - mine) > 1e-9)
+        throw std::runtime_error("/data attribute " + std::string(key) + " is " +
+                                 std::to_string(file_rate) + " Hz but this demo's is " +
+                                 std::to_string(mine) + " Hz");
+    }
+  } else {
+    write_string_attr(data, "format", kFormat);
+    write_scalar_attr(data, "format_version", H5::PredType::NATIVE_INT64,
+                      static_cast<std::int64_t>(kFormatVersion));
+    write_string_attr(data, "env", info.env);
+    write_scalar_attr(data, "obs_rate_hz", H5::PredType::NATIVE_DOUBLE, info.obs_rate_hz);
+    write_scalar_attr(data, "action_rate_hz", H5::PredType::NATIVE_DOUBLE, info.action_rate_hz);
+    write_string_attr(data, "frames", kFrames);
+    write_string_attr(data, "action_layout", kActionLayout);
+  }
+  const std::string name = "demo_" + std::to_string(n);
+  H5::Group g = data.createGroup(name);
+  H5::Group obs = g.createGroup("obs");
+  const auto T = static_cast<hsize_t>(demo.size());
+  write_array(obs, "camera0_rgb", H5::PredType::NATIVE_UINT8, demo.rgb,
+              {T, static_cast<hsize_t>(demo.height), static_cast<hsize_t>(demo.width), 3}, true);
+  write_array(obs, "eef_pos", H5::PredType::NATIVE_FLOAT, demo.eef_pos, {T, 3});
+  write_array(obs, "eef_rot6d", H5::PredType::NATIVE_FLOAT, demo.eef_rot6d, {T, 6});
+  write_array(obs, "gripper_width", H5::PredType::NATIVE_FLOAT, demo.gripper_width, {T, 1});
+  write_array(obs, "timestamp", H5::PredType::NATIVE_DOUBLE, demo.timestamp, {T});
+  write_array(g, "actions", H5::PredType::NATIVE_FLOAT, demo.actions, {T, kActionDim});
+  write_scalar_attr(g, "num_samples", H5::PredType::NATIVE_INT64, static_cast<std::int64_t>(T));
+  write_scalar_attr(g, "seed", H5::PredType::NATIVE_UINT64, demo.seed);
+  write_scalar_attr(g, "success", H5::PredType::NATIVE_INT64,
+                    static_cast<std::int64_t>(demo.success ? 1 : 0));
+  {
+    const hsize_t three = 3;
+    if (g.attrExists("hole_center")) g.removeAttr("hole_center");
+    g.createAttribute("hole_center", H5::PredType::NATIVE_DOUBLE, H5::DataSpace(1, &three))
+        .write(H5::PredType::NATIVE_DOUBLE, demo.hole_center);
+  }
+  write_scalar_attr(data, "num_demos", H5::PredType::NATIVE_INT64, n + 1);
+  write_scalar_attr(data, "total", H5::PredType::NATIVE_INT64,
+                    total + static_cast<std::int64_t>(T));
+  return name;
+}
+
+}  // namespace
+
+// Crash safety (a collection killed at any moment keeps every demo saved
+// before): a new file is written under a private name and renamed into
+// place; an existing one is appended to through the undo-journal driver
+// (hdf5_undo.hpp), so that an append killed half-way is rolled back by the
+// next open.
 std::string append_demo(const std::string& path, const Demo& demo, const DatasetInfo& info) {
   demo.check();
   H5::Exception::dontPrint();
+  const bool fresh = !std::filesystem::exists(path);
+  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  if (!fresh) {
+    try {
+      detail::roll_back_interrupted_append(path);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error("dataset '" + path + "': " + e.what());
+    }
+  }
+  detail::take_driver_error();  // an earlier call's
+  auto fail = [&](const std::string& why) {
+    std::string msg = "dataset '" + path + "': " + why;
+    const std::string driver = detail::take_driver_error();
+    if (!driver.empty() && msg.find(driver) == std::string::npos) msg += " (" + driver + ")";
+    std::error_code ec;
+    try {
+      if (fresh)
+        std::filesystem::remove(tmp, ec);
+      else
+        detail::roll_back_interrupted_append(path);  // the file as it was before
+    } catch (const std::exception& e) {
+      msg += "; and the rollback failed: " + std::string(e.what());
+    }
+    return std::runtime_error(msg);
+  };
   try {
-    const bool fresh = !std::filesystem::exists(path);
     if (fresh) {
       // A new dataset may name a folder that does not exist yet (data/ in a fresh clone).
       const std::filesystem::path parent = std::filesystem::path(path).parent_path();
       std::error_code ec;
       if (!parent.empty()) std::filesystem::create_directories(parent, ec);
       if (ec)
-        throw std::runtime_error("dataset '" + path + "': cannot create the folder '" +
-                                 parent.string() + "': " + ec.message());
+        throw std::runtime_error("cannot create the folder '" + parent.string() +
+                                 "': " + ec.message());
     }
-    H5::H5File file(path, fresh ? H5F_ACC_TRUNC : H5F_ACC_RDWR);
-    H5::Group data = exists(file, "data") ? file.openGroup("data") : file.createGroup("data");
-    std::int64_t n = 0, total = 0;
-    if (data.attrExists("num_demos")) {
-      n = read_int_attr(data, "num_demos");
-      total = read_int_attr(data, "total");
-      for (const char* key : {"obs_rate_hz", "action_rate_hz"}) {
-        const double file_rate = read_double_attr(data, key);
-        const double mine =
-            std::string(key) == "obs_rate_hz" ? info.obs_rate_hz : info.action_rate_hz;
-        if (std::abs(file_rate - mine) > 1e-9)
-          throw std::runtime_error("/data attribute " + std::string(key) + " is " +
-                                   std::to_string(file_rate) + " Hz but this demo's is " +
-                                   std::to_string(mine) + " Hz");
-      }
-    } else {
-      write_string_attr(data, "format", kFormat);
-      write_scalar_attr(data, "format_version", H5::PredType::NATIVE_INT64,
-                        static_cast<std::int64_t>(kFormatVersion));
-      write_string_attr(data, "env", info.env);
-      write_scalar_attr(data, "obs_rate_hz", H5::PredType::NATIVE_DOUBLE, info.obs_rate_hz);
-      write_scalar_attr(data, "action_rate_hz", H5::PredType::NATIVE_DOUBLE, info.action_rate_hz);
-      write_string_attr(data, "frames", kFrames);
-      write_string_attr(data, "action_layout", kActionLayout);
-    }
-    const std::string name = "demo_" + std::to_string(n);
-    H5::Group g = data.createGroup(name);
-    H5::Group obs = g.createGroup("obs");
-    const auto T = static_cast<hsize_t>(demo.size());
-    write_array(obs, "camera0_rgb", H5::PredType::NATIVE_UINT8, demo.rgb,
-                {T, static_cast<hsize_t>(demo.height), static_cast<hsize_t>(demo.width), 3}, true);
-    write_array(obs, "eef_pos", H5::PredType::NATIVE_FLOAT, demo.eef_pos, {T, 3});
-    write_array(obs, "eef_rot6d", H5::PredType::NATIVE_FLOAT, demo.eef_rot6d, {T, 6});
-    write_array(obs, "gripper_width", H5::PredType::NATIVE_FLOAT, demo.gripper_width, {T, 1});
-    write_array(obs, "timestamp", H5::PredType::NATIVE_DOUBLE, demo.timestamp, {T});
-    write_array(g, "actions", H5::PredType::NATIVE_FLOAT, demo.actions, {T, kActionDim});
-    write_scalar_attr(g, "num_samples", H5::PredType::NATIVE_INT64, static_cast<std::int64_t>(T));
-    write_scalar_attr(g, "seed", H5::PredType::NATIVE_UINT64, demo.seed);
-    write_scalar_attr(g, "success", H5::PredType::NATIVE_INT64,
-                      static_cast<std::int64_t>(demo.success ? 1 : 0));
+    std::string name;
     {
-      const hsize_t three = 3;
-      if (g.attrExists("hole_center")) g.removeAttr("hole_center");
-      g.createAttribute("hole_center", H5::PredType::NATIVE_DOUBLE, H5::DataSpace(1, &three))
-          .write(H5::PredType::NATIVE_DOUBLE, demo.hole_center);
+      H5::FileAccPropList fapl = H5::FileAccPropList::DEFAULT;
+      if (!fresh) {
+        const hid_t undo = detail::undo_fapl();
+        fapl = H5::FileAccPropList(undo);  // a copy
+        H5Pclose(undo);
+      }
+      H5::H5File file(fresh ? tmp : path, fresh ? H5F_ACC_TRUNC : H5F_ACC_RDWR,
+                      H5::FileCreatPropList::DEFAULT, fapl);
+      name = write_demo(file, demo, info);  // its groups are closed when it returns
+      if (!fresh) detail::arm_commit(path);
+      file.close();
     }
-    write_scalar_attr(data, "num_demos", H5::PredType::NATIVE_INT64, n + 1);
-    write_scalar_attr(data, "total", H5::PredType::NATIVE_INT64,
-                      total + static_cast<std::int64_t>(T));
+    if (fresh) {
+      sync_file(tmp);
+      std::filesystem::rename(tmp, path);
+      const std::string dir = std::filesystem::path(path).parent_path().string();
+      sync_file(dir.empty() ? "." : dir);
+    } else if (std::filesystem::exists(detail::undo_journal_path(path))) {
+      throw std::runtime_error("the append did not commit (its undo journal is still there)");
+    }
     return name;
   } catch (const H5::Exception& e) {
-    throw std::runtime_error("dataset '" + path + "': HDF5 error in " + e.getFuncName() + ": " +
-                             e.getDetailMsg());
+    throw fail("HDF5 error in " + e.getFuncName() + ": " + e.getDetailMsg());
+  } catch (const std::filesystem::filesystem_error& e) {
+    throw fail(e.what());
   } catch (const std::runtime_error& e) {
-    throw std::runtime_error("dataset '" + path + "': " + e.what());
+    throw fail(e.what());
   }
 }
 
@@ -417,6 +489,13 @@ void check_in_child(const std::string& path, Depth depth) {
 std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
   if (!std::filesystem::exists(path))
     throw std::runtime_error("dataset '" + path + "' does not exist");
+  // An append killed half-way left its undo journal: the file goes back to
+  // what it was before that append (hdf5_undo.hpp).
+  try {
+    detail::roll_back_interrupted_append(path);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("dataset '" + path + "': " + e.what());
+  }
   std::error_code ec;
   const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
   check_in_child(path, !ec && bytes <= kChildReadsAll ? Depth::full : Depth::metadata);

@@ -52,12 +52,17 @@ inline constexpr int kActionDim = 10;  ///< pos (3), rot6d (6), gripper width (1
 
 /// Appends `demo` to the HDF5 file at `path` as the next /data/demo_<i>
 /// (creates the file if needed) and updates /data's counters; returns the
-/// group's name. @throws std::runtime_error naming the file (and the object)
-/// on an HDF5 error, or if `info`'s rates differ from the file's.
+/// group's name. Crash safe: a process killed during the append leaves an
+/// undo journal (PATH.undo) with which the next append_demo or read_demos
+/// restores the file as it was before (docs/policy.md). @throws
+/// std::runtime_error naming the file (and the object) on an HDF5 error, if
+/// `info`'s rates differ from the file's, or if another process is appending.
 std::string append_demo(const std::string& path, const Demo& demo, const DatasetInfo& info = {});
 
-/// Reads every demo of the file, in index order. @throws std::runtime_error
-/// naming the file and the missing or malformed object.
+/// Reads every demo of the file, in index order, after rolling back an
+/// interrupted append. The file is read first in a child process, since
+/// libhdf5 1.10 can crash on a corrupt file. @throws std::runtime_error
+/// naming the file and the missing or malformed object, or the crash.
 std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info = nullptr);
 
 }  // namespace amflow::policy
