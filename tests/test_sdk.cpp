@@ -73,6 +73,48 @@ TEST(Rotation, ToIsometryMapsPointsLikeRotateThenTranslate) {
   EXPECT_LT((T.linear().transpose() * T.linear() - Eigen::Matrix3d::Identity()).norm(), 1e-12);
 }
 
+// The two rot6d conventions pinned to numbers. R is Rz(30 deg) Ry(20 deg)
+// Rx(10 deg); its entries are written out (to 1e-12) from the formulas of a
+// ZYX rotation, independently of Eigen. amflow's rot6d is R's first two
+// columns; pytorch3d's matrix_to_rotation_6d (Diffusion Policy, UMI) is
+// `matrix[..., :2, :].reshape(6)`, R's first two rows; its
+// rotation_6d_to_matrix stacks b1, b2, b3 as rows (`torch.stack(..., dim=-2)`).
+TEST(Rotation, Rot6dConventionsArePinnedToNumbers) {
+  const double d = M_PI / 180;
+  const double cz = std::cos(30 * d), sz = std::sin(30 * d), cy = std::cos(20 * d),
+               sy = std::sin(20 * d), cx = std::cos(10 * d), sx = std::sin(10 * d);
+  Eigen::Matrix3d R;
+  R << cz * cy, cz * sy * sx - sz * cx, cz * sy * cx + sz * sx,  //
+      sz * cy, sz * sy * sx + cz * cx, sz * sy * cx - cz * sx,   //
+      -sy, cy * sx, cy * cx;
+  ASSERT_TRUE(math::euler_zyx_to_rotation({10 * d, 20 * d, 30 * d}).isApprox(R, 1e-12));
+  // The same entries as decimals (cos 30 cos 20 = 0.813797681..., ...).
+  EXPECT_NEAR(R(0, 0), 0.8137976813493738, 1e-12);
+  EXPECT_NEAR(R(0, 1), -0.4409696105298823, 1e-12);
+  EXPECT_NEAR(R(1, 0), 0.4698463103929542, 1e-12);
+  EXPECT_NEAR(R(2, 0), -0.3420201433256687, 1e-12);
+  Eigen::Matrix<double, 6, 1> amflow, p3d;
+  amflow << R(0, 0), R(1, 0), R(2, 0), R(0, 1), R(1, 1), R(2, 1);
+  p3d << R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2);
+  EXPECT_TRUE(math::rotation_to_rot6d(R).isApprox(amflow, 1e-15));
+  EXPECT_TRUE(math::rotation_to_rot6d_pytorch3d(R).isApprox(p3d, 1e-15));
+  EXPECT_GT((amflow - p3d).norm(), 0.5);  // not the same numbers: a mix-up shows
+  EXPECT_TRUE(math::rot6d_to_rotation(amflow).isApprox(R, 1e-12));
+  EXPECT_TRUE(math::rot6d_pytorch3d_to_rotation(p3d).isApprox(R, 1e-12));
+  // pytorch3d's decoding of a non-orthonormal 6D vector, by its own
+  // formulas: b1 = a1/|a1|, b2 = normalize(a2 - (b1.a2) b1), rows b1 b2 b1xb2.
+  Eigen::Matrix<double, 6, 1> raw;
+  raw << 2, 0, 0, 1, 3, 0;
+  Eigen::Matrix3d want;
+  want << 1, 0, 0, 0, 1, 0, 0, 0, 1;
+  EXPECT_TRUE(math::rot6d_pytorch3d_to_rotation(raw).isApprox(want, 1e-15));
+  raw << 0, 2, 0, 0, 1, 5;  // b1 = y, b2 = z, b3 = x: rows
+  want << 0, 1, 0, 0, 0, 1, 1, 0, 0;
+  EXPECT_TRUE(math::rot6d_pytorch3d_to_rotation(raw).isApprox(want, 1e-15));
+  // amflow's decoding of the same vector has them as columns.
+  EXPECT_TRUE(math::rot6d_to_rotation(raw).isApprox(want.transpose(), 1e-15));
+}
+
 TEST(Rotation, Rot6dRoundTripsAndOrthonormalises) {
   const Eigen::Matrix3d R = math::euler_zyx_to_rotation({0.1, 0.7, -1.2});
   EXPECT_TRUE(math::rot6d_to_rotation(math::rotation_to_rot6d(R)).isApprox(R, 1e-14));

@@ -3,8 +3,18 @@
 /// Rotation helpers (Eigen only): ZYX Euler angles, SO(3) exp/log, rotation 6D.
 ///
 /// Conventions: eta = (roll, pitch, yaw) with R = Rz(yaw) * Ry(pitch) * Rx(roll);
-/// rot6d is the first two *columns* of R stacked (Zhou et al. 2019, as in the
-/// Diffusion Policy and UMI code bases).
+/// amflow's rot6d is the first two *columns* of R stacked, (r11 r21 r31 r12 r22
+/// r32): Zhou et al. 2019's definition, and what amflow's datasets, policy
+/// representation and checkpoints use.
+///
+/// The Diffusion Policy and UMI code bases use pytorch3d's
+/// `matrix_to_rotation_6d`, which takes the first two *rows*, (r11 r12 r13 r21
+/// r22 r23), and whose `rotation_6d_to_matrix` stacks the Gram-Schmidt vectors
+/// as rows: the transpose of amflow's. Values copied across without the
+/// functions `rotation_to_rot6d_pytorch3d` / `rot6d_pytorch3d_to_rotation`
+/// below would transpose (invert) every rotation; every place where rot6d
+/// data enters or leaves amflow converts with them (tests/test_sdk.cpp pins
+/// both conventions to numbers).
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -79,6 +89,18 @@ inline Eigen::Matrix3d rot6d_to_rotation(const Eigen::Matrix<double, 6, 1>& d) {
   Eigen::Matrix3d R;
   R << b1, b2, b1.cross(b2);
   return R;
+}
+
+/// pytorch3d's `matrix_to_rotation_6d(R)`: the first two rows of R,
+/// (r11, r12, r13, r21, r22, r23) (Diffusion Policy's and UMI's rot6d).
+inline Eigen::Matrix<double, 6, 1> rotation_to_rot6d_pytorch3d(const Eigen::Matrix3d& R) {
+  return rotation_to_rot6d(R.transpose());
+}
+
+/// pytorch3d's `rotation_6d_to_matrix(d)`: Gram-Schmidt on the two halves,
+/// stacked as the rows of R.
+inline Eigen::Matrix3d rot6d_pytorch3d_to_rotation(const Eigen::Matrix<double, 6, 1>& d) {
+  return rot6d_to_rotation(d).transpose();
 }
 
 }  // namespace amflow::math
