@@ -25,7 +25,7 @@ Demo tiny_demo(std::uint64_t seed, int T) {
   for (int t = 0; t < T; ++t) d.eef_rot6d.insert(d.eef_rot6d.end(), {1, 0, 0, 0, 1, 0});
   d.gripper_width.assign(T, 0.04f);
   for (int t = 0; t < T; ++t) d.timestamp.push_back(0.1 * t);
-  d.actions.assign(static_cast<std::size_t>(kActionDim) * T, 0.25f);
+  for (int t = 0; t < T; ++t) d.actions.insert(d.actions.end(), {0.25f, 0.25f, 0.25f, 1, 0, 0, 0, 1, 0, 0.04f});
   d.seed = seed;
   d.success = seed % 2;
   return d;

@@ -36,6 +36,7 @@ PACKAGES=(
   zlib1g-dev
   python3-matplotlib
   python3-scipy
+  python3-h5py
   slurm-wlm munge
   clang clang-14 libclang-rt-14-dev llvm-14
 )

@@ -19,7 +19,8 @@ set_target_properties(amflow_diffusion_core PROPERTIES POSITION_INDEPENDENT_CODE
 add_library(amflow_demo_dataset STATIC src/dataset_hdf5.cpp src/hdf5_undo.cpp)
 target_include_directories(amflow_demo_dataset PUBLIC include)
 # The C++ API needs the C library too (hdf5_cpp does not pull it in here).
-target_link_libraries(amflow_demo_dataset PRIVATE hdf5::hdf5_cpp hdf5::hdf5 ZLIB::ZLIB)
+target_link_libraries(amflow_demo_dataset PRIVATE amflow::sdk hdf5::hdf5_cpp hdf5::hdf5 ZLIB::ZLIB
+  nlohmann_json::nlohmann_json)
 set_target_properties(amflow_demo_dataset PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_library(amflow_policy_torch STATIC src/torch_policy.cpp src/torch_train.cpp src/train_config.cpp)
@@ -54,7 +55,7 @@ if(AMFLOW_BUILD_TESTS)
   add_executable(test_policy_dataset tests/test_dataset.cpp tests/test_dataset_crash.cpp)
   target_include_directories(test_policy_dataset PRIVATE src)
   target_link_libraries(test_policy_dataset PRIVATE amflow_demo_dataset amflow_diffusion_core
-    hdf5::hdf5_cpp hdf5::hdf5 GTest::gtest_main)
+    hdf5::hdf5_cpp hdf5::hdf5 nlohmann_json::nlohmann_json GTest::gtest_main)
   target_compile_definitions(test_policy_dataset PRIVATE AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(test_policy_dataset TEST_PREFIX "policy_diffusion.")
 

@@ -14,6 +14,9 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include <nlohmann/json.hpp>
+
+#include "amflow/math/rotation.hpp"
 #include "amflow/policy/dataset.hpp"
 #include "hdf5_undo.hpp"
 
@@ -28,11 +31,17 @@ namespace amflow::policy {
 namespace {
 
 constexpr const char* kFormat = "amflow.demos";
-constexpr int kFormatVersion = 1;
+// 1: eef_pos, eef_rot6d, gripper_width, actions [T, 10] with amflow's rot6d.
+// 2: robomimic's and UMI's names and an axis-angle rotation everywhere, so
+//    that other tools read the file without knowing amflow's rot6d.
+constexpr int kFormatVersion = 2;
 constexpr const char* kFrames =
-    "world: z-up ENU, m; ee: gripper centre, x along the stick, z up; rot6d = first two columns "
-    "of world_R_ee (r11 r21 r31 r12 r22 r32); images RGB8 top row first";
-constexpr const char* kActionLayout = "pos_x pos_y pos_z rot6d_0..5 gripper_width (world frame)";
+    "world: z-up ENU, m; ee: gripper centre, x along the stick, z up; rotations as the rotation "
+    "vector (axis * angle, rad) of world_R_ee; images RGB8 top row first";
+constexpr const char* kActionLayout =
+    "pos_x pos_y pos_z rot_x rot_y rot_z gripper_width: the commanded world_T_ee (absolute; "
+    "rotation vector, rad) and width (m)";
+constexpr double kRotTolerance = 1e-3;  // float data: |a|, |b| = 1 and a.b = 0 within this
 
 bool exists(const H5::Group& g, const std::string& name) {
   return H5Lexists(g.getId(), name.c_str(), H5P_DEFAULT) > 0;
@@ -140,6 +149,24 @@ std::vector<T> read_array(const H5::Group& g, const std::string& name, const H5:
   return v;
 }
 
+
+// How far a 6D vector (amflow's rot6d: R's first two columns) is from one.
+double rot6d_error(const float* r) {
+  const Eigen::Vector3d a(r[0], r[1], r[2]), b(r[3], r[4], r[5]);
+  return std::max({std::abs(a.norm() - 1), std::abs(b.norm() - 1), std::abs(a.dot(b))});
+}
+
+Eigen::Vector3d rot6d_to_rotvec(const float* r) {
+  Eigen::Matrix<double, 6, 1> d;
+  for (int i = 0; i < 6; ++i) d(i) = r[i];
+  return math::so3_log(math::rot6d_to_rotation(d));
+}
+
+void put_rot6d(const Eigen::Matrix3d& R, std::vector<float>& out) {
+  const auto d = math::rotation_to_rot6d(R);
+  for (int i = 0; i < 6; ++i) out.push_back(static_cast<float>(d(i)));
+}
+
 }  // namespace
 
 void Demo::check() const {
@@ -156,6 +183,18 @@ void Demo::check() const {
   need(eef_rot6d.size(), 6 * T, "eef_rot6d");
   need(timestamp.size(), T, "timestamp");
   need(actions.size(), kActionDim * T, "actions");
+  for (std::size_t t = 0; t < T; ++t) {
+    for (int which = 0; which < 2; ++which) {
+      const float* r = which == 0 ? &eef_rot6d[6 * t] : &actions[kActionDim * t + 3];
+      const double e = rot6d_error(r);
+      if (!(e <= kRotTolerance))
+        throw std::invalid_argument(std::string("demo: ") +
+                                    (which == 0 ? "eef_rot6d" : "the rot6d of actions") +
+                                    " of sample " + std::to_string(t) +
+                                    " is not a rotation (its columns are off unit length or "
+                                    "orthogonality by " + std::to_string(e) + ")");
+    }
+  }
 }
 
 namespace {
@@ -175,6 +214,14 @@ std::string write_demo(H5::H5File& file, const Demo& demo, const DatasetInfo& in
   H5::Group data = exists(file, "data") ? file.openGroup("data") : file.createGroup("data");
   std::int64_t n = 0, total = 0;
   if (data.attrExists("num_demos")) {
+    const std::int64_t version =
+        data.attrExists("format_version") ? read_int_attr(data, "format_version") : 0;
+    if (!data.attrExists("format") || read_string_attr(data, "format") != kFormat ||
+        version != kFormatVersion)
+      throw std::runtime_error("/data is not amflow's format version " +
+                               std::to_string(kFormatVersion) + " (format_version " +
+                               std::to_string(version) +
+                               "): appending would mix layouts; write to a new file");
     n = read_int_attr(data, "num_demos");
     total = read_int_attr(data, "total");
     for (const char* key : {"obs_rate_hz", "action_rate_hz"}) {
@@ -195,6 +242,18 @@ std::string write_demo(H5::H5File& file, const Demo& demo, const DatasetInfo& in
     write_scalar_attr(data, "action_rate_hz", H5::PredType::NATIVE_DOUBLE, info.action_rate_hz);
     write_string_attr(data, "frames", kFrames);
     write_string_attr(data, "action_layout", kActionLayout);
+    // robomimic's environment metadata (FileUtils.get_env_metadata_from_dataset).
+    // There is no robomimic environment wrapper for amflow: type 2 (gym) is a
+    // placeholder that lets robomimic load the data, not run rollouts.
+    nlohmann::json env_args = {
+        {"env_name", info.env},
+        {"type", 2},
+        {"env_kwargs",
+         {{"control_freq", info.obs_rate_hz},
+          {"obs_rate_hz", info.obs_rate_hz},
+          {"action_rate_hz", info.action_rate_hz},
+          {"source", "amflow"}}}};
+    write_string_attr(data, "env_args", env_args.dump());
   }
   const std::string name = "demo_" + std::to_string(n);
   H5::Group g = data.createGroup(name);
@@ -202,11 +261,30 @@ std::string write_demo(H5::H5File& file, const Demo& demo, const DatasetInfo& in
   const auto T = static_cast<hsize_t>(demo.size());
   write_array(obs, "camera0_rgb", H5::PredType::NATIVE_UINT8, demo.rgb,
               {T, static_cast<hsize_t>(demo.height), static_cast<hsize_t>(demo.width), 3}, true);
-  write_array(obs, "eef_pos", H5::PredType::NATIVE_FLOAT, demo.eef_pos, {T, 3});
-  write_array(obs, "eef_rot6d", H5::PredType::NATIVE_FLOAT, demo.eef_rot6d, {T, 6});
-  write_array(obs, "gripper_width", H5::PredType::NATIVE_FLOAT, demo.gripper_width, {T, 1});
+  std::vector<float> rotvec, actions;
+  std::vector<double> rewards(T, 0.0);
+  std::vector<std::int64_t> dones(T, 0);
+  rotvec.reserve(3 * T);
+  actions.reserve(7 * T);
+  for (hsize_t t = 0; t < T; ++t) {
+    const Eigen::Vector3d r = rot6d_to_rotvec(&demo.eef_rot6d[6 * t]);
+    const Eigen::Vector3d ra = rot6d_to_rotvec(&demo.actions[kActionDim * t + 3]);
+    for (int i = 0; i < 3; ++i) rotvec.push_back(static_cast<float>(r(i)));
+    for (int i = 0; i < 3; ++i) actions.push_back(demo.actions[kActionDim * t + i]);
+    for (int i = 0; i < 3; ++i) actions.push_back(static_cast<float>(ra(i)));
+    actions.push_back(demo.actions[kActionDim * t + 9]);
+  }
+  if (T > 0) {
+    dones[T - 1] = 1;  // robomimic: 1 where the episode ends
+    rewards[T - 1] = demo.success ? 1.0 : 0.0;  // a sparse task reward
+  }
+  write_array(obs, "robot0_eef_pos", H5::PredType::NATIVE_FLOAT, demo.eef_pos, {T, 3});
+  write_array(obs, "robot0_eef_rot_axis_angle", H5::PredType::NATIVE_FLOAT, rotvec, {T, 3});
+  write_array(obs, "robot0_gripper_width", H5::PredType::NATIVE_FLOAT, demo.gripper_width, {T, 1});
   write_array(obs, "timestamp", H5::PredType::NATIVE_DOUBLE, demo.timestamp, {T});
-  write_array(g, "actions", H5::PredType::NATIVE_FLOAT, demo.actions, {T, kActionDim});
+  write_array(g, "actions", H5::PredType::NATIVE_FLOAT, actions, {T, 7});
+  write_array(g, "rewards", H5::PredType::NATIVE_DOUBLE, rewards, {T});
+  write_array(g, "dones", H5::PredType::NATIVE_INT64, dones, {T});
   write_scalar_attr(g, "num_samples", H5::PredType::NATIVE_INT64, static_cast<std::int64_t>(T));
   write_scalar_attr(g, "seed", H5::PredType::NATIVE_UINT64, demo.seed);
   write_scalar_attr(g, "success", H5::PredType::NATIVE_INT64,
@@ -302,66 +380,259 @@ std::string append_demo(const std::string& path, const Demo& demo, const Dataset
 
 namespace {
 
-std::vector<Demo> read_demos_in_process(const std::string& path, DatasetInfo* info, Depth depth) {
+// The first of `names` that `g` has, or "".
+std::string first_of(const H5::Group& g, std::initializer_list<const char*> names) {
+  for (const char* n : names)
+    if (exists(g, n)) return n;
+  return "";
+}
+
+std::string join(std::initializer_list<const char*> names) {
+  std::string s;
+  for (const char* n : names) s += (s.empty() ? "" : ", ") + std::string(n);
+  return s;
+}
+
+std::vector<hsize_t> extent(const H5::Group& g, const std::string& name) {
+  const H5::DataSpace sp = g.openDataSet(name).getSpace();
+  const int nd = sp.getSimpleExtentNdims();
+  std::vector<hsize_t> d(static_cast<std::size_t>(std::max(nd, 0)));
+  if (nd > 0) sp.getSimpleExtentDims(d.data());
+  return d;
+}
+
+// The demonstration groups: amflow's count them in num_demos; robomimic's
+// are every demo_<n>, in the order of n (as robomimic sorts them).
+std::vector<std::string> demo_names(const H5::Group& data, bool amflow) {
+  const hsize_t members = data.getNumObjs();
+  std::vector<std::string> names;
+  if (amflow) {
+    const std::int64_t n = read_int_attr(data, "num_demos");
+    // reserve() of a negative or huge count threw std::length_error (not
+    // the documented runtime_error): a count beyond /data's members is an error.
+    if (n < 0 || static_cast<hsize_t>(n) > members)
+      throw std::runtime_error("/data has num_demos = " + std::to_string(n) + " but " +
+                               std::to_string(members) + " members");
+    for (std::int64_t i = 0; i < n; ++i) names.push_back("demo_" + std::to_string(i));
+    return names;
+  }
+  std::vector<std::pair<std::uint64_t, std::string>> found;
+  for (hsize_t i = 0; i < members; ++i) {
+    const std::string m = data.getObjnameByIdx(i);
+    if (m.size() > 5 && m.compare(0, 5, "demo_") == 0 &&
+        m.find_first_not_of("0123456789", 5) == std::string::npos && m.size() < 5 + 19)
+      found.emplace_back(std::stoull(m.substr(5)), m);
+  }
+  std::sort(found.begin(), found.end());
+  for (auto& f : found) names.push_back(std::move(f.second));
+  if (names.empty()) throw std::runtime_error("/data has no demo_<n> groups");
+  return names;
+}
+
+// The rate of a file without amflow's attributes: robomimic's env_args
+// (robosuite's env_kwargs.control_freq).
+double foreign_rate(const H5::Group& data) {
+  if (!data.attrExists("env_args"))
+    throw std::runtime_error(
+        "/data has neither obs_rate_hz nor env_args (robomimic): the samples' rate is unknown");
+  nlohmann::json j = nlohmann::json::parse(read_string_attr(data, "env_args"), nullptr, false);
+  const nlohmann::json* f = nullptr;
+  if (j.is_object() && j.contains("env_kwargs") && j["env_kwargs"].is_object() &&
+      j["env_kwargs"].contains("control_freq"))
+    f = &j["env_kwargs"]["control_freq"];
+  if (!f || !f->is_number() || !(f->get<double>() > 0) || !(f->get<double>() < 1e6))
+    throw std::runtime_error(
+        "/data attribute env_args has no env_kwargs.control_freq (a rate in Hz) and /data has no "
+        "obs_rate_hz: the samples' rate is unknown");
+  return f->get<double>();
+}
+
+std::vector<Demo> read_demos_in_process(const std::string& path, DatasetInfo* info,
+                                        const ReadOptions& opts, Depth depth) {
   H5::Exception::dontPrint();
   try {
     const std::size_t cap = max_dataset_bytes(std::filesystem::file_size(path));
     const H5::H5File file(path, H5F_ACC_RDONLY);
-    if (!exists(file, "data")) throw std::runtime_error("no /data group (not an amflow dataset)");
+    if (!exists(file, "data"))
+      throw std::runtime_error("no /data group (neither amflow's nor robomimic's layout)");
     const H5::Group data = file.openGroup("data");
-    if (!data.attrExists("format") || read_string_attr(data, "format") != kFormat)
-      throw std::runtime_error("/data has no attribute format = '" + std::string(kFormat) + "'");
-    if (info) {
-      info->env = read_string_attr(data, "env");
-      info->obs_rate_hz = read_double_attr(data, "obs_rate_hz");
-      info->action_rate_hz = read_double_attr(data, "action_rate_hz");
+    // amflow's own files name their format; any other file is read as
+    // robomimic's layout, with UMI's or robomimic's observation names.
+    const bool amflow = data.attrExists("format");
+    std::int64_t version = 0;
+    if (amflow) {
+      const std::string format = read_string_attr(data, "format");
+      if (format != kFormat)
+        throw std::runtime_error("/data attribute format is '" + format + "', expected '" +
+                                 std::string(kFormat) + "' (or none: robomimic's layout)");
+      version = read_int_attr(data, "format_version");
+      if (version != 1 && version != 2)
+        throw std::runtime_error("/data has format_version " + std::to_string(version) +
+                                 "; this amflow reads 1 and 2");
     }
-    const std::int64_t n = read_int_attr(data, "num_demos");
-    // reserve() of a negative or huge count threw std::length_error (not
-    // the documented runtime_error): a count beyond /data's members is an error.
-    const hsize_t members = data.getNumObjs();
-    if (n < 0 || static_cast<hsize_t>(n) > members)
-      throw std::runtime_error("/data has num_demos = " + std::to_string(n) + " but " +
-                               std::to_string(members) + " members");
+    DatasetInfo meta;
+    if (amflow) {
+      meta.env = read_string_attr(data, "env");
+      meta.obs_rate_hz = read_double_attr(data, "obs_rate_hz");
+      meta.action_rate_hz = read_double_attr(data, "action_rate_hz");
+    } else {
+      meta.obs_rate_hz = meta.action_rate_hz =
+          data.attrExists("obs_rate_hz") ? read_double_attr(data, "obs_rate_hz") : foreign_rate(data);
+      meta.env = "robomimic layout";
+      if (data.attrExists("env_args")) {
+        const auto j = nlohmann::json::parse(read_string_attr(data, "env_args"), nullptr, false);
+        if (j.is_object() && j.contains("env_name") && j["env_name"].is_string())
+          meta.env = j["env_name"].get<std::string>();
+      }
+    }
+    if (!(meta.obs_rate_hz > 0) || !(meta.obs_rate_hz < 1e6))
+      throw std::runtime_error("/data has a rate of " + std::to_string(meta.obs_rate_hz) +
+                               " Hz; expected a positive rate");
+    if (info) *info = meta;
+    const std::vector<std::string> names = demo_names(data, amflow);
     std::vector<Demo> demos;
-    demos.reserve(static_cast<std::size_t>(n));
-    for (std::int64_t i = 0; i < n; ++i) {
-      const std::string where = "/data/demo_" + std::to_string(i);
-      if (!exists(data, "demo_" + std::to_string(i)))
-        throw std::runtime_error("missing group " + where);
-      const H5::Group g = data.openGroup("demo_" + std::to_string(i));
+    demos.reserve(names.size());
+    static constexpr std::initializer_list<const char*> kGripper = {
+        "robot0_gripper_width", "gripper_width", "robot0_gripper_qpos"};
+    static constexpr std::initializer_list<const char*> kPos = {"robot0_eef_pos", "eef_pos"};
+    static constexpr std::initializer_list<const char*> kRot = {
+        "robot0_eef_rot_axis_angle", "eef_rot6d", "robot0_eef_quat"};
+    for (const std::string& name : names) {
+      const std::string where = "/data/" + name;
+      if (!exists(data, name)) throw std::runtime_error("missing group " + where);
+      const H5::Group g = data.openGroup(name);
       if (!exists(g, "obs")) throw std::runtime_error("missing group " + where + "/obs");
       const H5::Group obs = g.openGroup("obs");
+      const std::string wobs = where + "/obs";
+      auto need = [&](std::initializer_list<const char*> names_, const char* what) {
+        const std::string k = first_of(obs, names_);
+        if (k.empty())
+          throw std::runtime_error("missing dataset " + wobs + "/" + *names_.begin() + " (" +
+                                   what + "; any of: " + join(names_) + ")");
+        return k;
+      };
       Demo d;
-      d.gripper_width = read_array<float>(obs, "gripper_width", H5::PredType::NATIVE_FLOAT, {0, 1},
-                                          where + "/obs", cap, depth);
-      const auto T = static_cast<hsize_t>(d.gripper_width.size());
+      // The sample count comes from the gripper's extent (read even when
+      // only the metadata is, so the other arrays' shapes are checked).
+      const std::string gk = need(kGripper, "the gripper width");
+      const bool qpos = gk == "robot0_gripper_qpos";
+      const auto gdims = extent(obs, gk);
+      if (gdims.size() != 2)
+        throw std::runtime_error("dataset " + wobs + "/" + gk + " is not [T, " +
+                                 (qpos ? "2" : "1") + "]");
+      const hsize_t T = gdims[0];
       {
-        if (!exists(obs, "camera0_rgb"))
-          throw std::runtime_error("missing dataset " + where + "/obs/camera0_rgb");
-        hsize_t dims[4] = {0, 0, 0, 0};
-        const H5::DataSpace sp = obs.openDataSet("camera0_rgb").getSpace();
-        if (sp.getSimpleExtentNdims() != 4)
-          throw std::runtime_error("dataset " + where + "/obs/camera0_rgb is not [T, H, W, 3]");
-        sp.getSimpleExtentDims(dims);
+        auto gw = read_array<float>(obs, gk, H5::PredType::NATIVE_FLOAT, {T, qpos ? 2u : 1u}, wobs,
+                                    cap, depth);
+        if (qpos) {  // robomimic: the two fingers' joint positions; the width is their distance
+          for (hsize_t t = 0; t < T && !gw.empty(); ++t) gw[t] = std::abs(gw[2 * t] - gw[2 * t + 1]);
+          gw.resize(gw.empty() ? 0 : T);
+        }
+        d.gripper_width = std::move(gw);
+      }
+      {
+        std::string ik = opts.image_key;
+        if (ik.empty()) {
+          ik = exists(obs, "camera0_rgb") ? "camera0_rgb" : "";
+          if (ik.empty()) {
+            std::vector<std::string> candidates;
+            for (hsize_t i = 0; i < obs.getNumObjs(); ++i) {
+              const std::string m = obs.getObjnameByIdx(i);
+              if (obs.getObjTypeByIdx(i) != H5G_DATASET) continue;
+              const auto e = extent(obs, m);
+              if (e.size() == 4 && e[3] == 3) candidates.push_back(m);
+            }
+            if (candidates.size() != 1) {
+              std::string list;
+              for (const auto& c : candidates) list += (list.empty() ? "" : ", ") + c;
+              throw std::runtime_error(
+                  "missing dataset " + wobs + "/camera0_rgb, and " +
+                  (candidates.empty() ? std::string("no other [T, H, W, 3] image")
+                                      : "several [T, H, W, 3] images (" + list + ")") +
+                  ": name the camera (ReadOptions::image_key, `dataset_image_key` when training)");
+            }
+            ik = candidates[0];
+          }
+        }
+        if (!exists(obs, ik)) throw std::runtime_error("missing dataset " + wobs + "/" + ik);
+        const auto dims = extent(obs, ik);
+        if (dims.size() != 4 || dims[3] != 3)
+          throw std::runtime_error("dataset " + wobs + "/" + ik + " is not [T, H, W, 3]");
         // An int image size: larger extents would wrap (to 0 or below).
         if (dims[1] < 1 || dims[2] < 1 || dims[1] > 65535 || dims[2] > 65535)
-          throw std::runtime_error("dataset " + where + "/obs/camera0_rgb has an image size of " +
+          throw std::runtime_error("dataset " + wobs + "/" + ik + " has an image size of " +
                                    std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
                                    "; expected 1 to 65535 pixels each way");
+        if (obs.openDataSet(ik).getDataType().getSize() != 1)
+          throw std::runtime_error("dataset " + wobs + "/" + ik +
+                                   " is not of 8-bit pixels (robomimic stores images as uint8)");
         d.height = static_cast<int>(dims[1]);
         d.width = static_cast<int>(dims[2]);
-        d.rgb = read_array<std::uint8_t>(obs, "camera0_rgb", H5::PredType::NATIVE_UINT8,
-                                         {T, dims[1], dims[2], 3}, where + "/obs", cap, depth);
+        d.rgb = read_array<std::uint8_t>(obs, ik, H5::PredType::NATIVE_UINT8,
+                                         {T, dims[1], dims[2], 3}, wobs, cap, depth);
       }
-      d.eef_pos = read_array<float>(obs, "eef_pos", H5::PredType::NATIVE_FLOAT, {T, 3},
-                                    where + "/obs", cap, depth);
-      d.eef_rot6d = read_array<float>(obs, "eef_rot6d", H5::PredType::NATIVE_FLOAT, {T, 6},
-                                      where + "/obs", cap, depth);
-      d.timestamp = read_array<double>(obs, "timestamp", H5::PredType::NATIVE_DOUBLE, {T},
-                                       where + "/obs", cap, depth);
-      d.actions = read_array<float>(g, "actions", H5::PredType::NATIVE_FLOAT,
-                                    {T, static_cast<hsize_t>(kActionDim)}, where, cap, depth);
+      d.eef_pos =
+          read_array<float>(obs, need(kPos, "the EE position"), H5::PredType::NATIVE_FLOAT, {T, 3},
+                            wobs, cap, depth);
+      {
+        const std::string rk = need(kRot, "the EE orientation");
+        const hsize_t width = rk == "eef_rot6d" ? 6 : rk == "robot0_eef_quat" ? 4 : 3;
+        const auto r = read_array<float>(obs, rk, H5::PredType::NATIVE_FLOAT, {T, width}, wobs,
+                                         cap, depth);
+        for (std::size_t t = 0; t < r.size() / width; ++t) {
+          const float* v = &r[width * t];
+          const std::string at = wobs + "/" + rk + " sample " + std::to_string(t);
+          if (width == 6) {
+            if (!(rot6d_error(v) <= kRotTolerance))
+              throw std::runtime_error(at + " is not a rotation (rot6d)");
+            d.eef_rot6d.insert(d.eef_rot6d.end(), v, v + 6);
+          } else if (width == 4) {  // robomimic/robosuite: x y z w
+            const Eigen::Quaterniond q(v[3], v[0], v[1], v[2]);
+            if (!(std::abs(q.norm() - 1) < 1e-2))
+              throw std::runtime_error(at + " is not a unit quaternion (norm " +
+                                       std::to_string(q.norm()) + ")");
+            put_rot6d(q.normalized().toRotationMatrix(), d.eef_rot6d);
+          } else {
+            const Eigen::Vector3d w(v[0], v[1], v[2]);
+            if (!w.allFinite() || w.norm() > 1e3)
+              throw std::runtime_error(at + " is not a rotation vector");
+            put_rot6d(math::so3_exp(w), d.eef_rot6d);
+          }
+        }
+      }
+      if (exists(obs, "timestamp")) {
+        d.timestamp = read_array<double>(obs, "timestamp", H5::PredType::NATIVE_DOUBLE, {T}, wobs,
+                                         cap, depth);
+      } else if (depth == Depth::full) {
+        for (hsize_t t = 0; t < T; ++t) d.timestamp.push_back(static_cast<double>(t) / meta.obs_rate_hz);
+      }
+      {
+        if (!exists(g, "actions")) throw std::runtime_error("missing dataset " + where + "/actions");
+        const auto adims = extent(g, "actions");
+        const hsize_t aw = adims.size() == 2 ? adims[1] : 0;
+        if (aw != 7 && aw != static_cast<hsize_t>(kActionDim))
+          throw std::runtime_error("dataset " + where +
+                                   "/actions is not [T, 7] (position, rotation vector, gripper "
+                                   "width) or amflow's [T, 10]");
+        const auto a =
+            read_array<float>(g, "actions", H5::PredType::NATIVE_FLOAT, {T, aw}, where, cap, depth);
+        for (std::size_t t = 0; t < a.size() / aw; ++t) {
+          const float* v = &a[aw * t];
+          const std::string at = where + "/actions sample " + std::to_string(t);
+          d.actions.insert(d.actions.end(), v, v + 3);
+          if (aw == 7) {
+            const Eigen::Vector3d w(v[3], v[4], v[5]);
+            if (!w.allFinite() || w.norm() > 1e3)
+              throw std::runtime_error(at + " has no rotation vector in columns 3 to 5");
+            put_rot6d(math::so3_exp(w), d.actions);
+            d.actions.push_back(v[6]);
+          } else {
+            if (!(rot6d_error(v + 3) <= kRotTolerance))
+              throw std::runtime_error(at + " has no rotation (rot6d) in columns 3 to 8");
+            d.actions.insert(d.actions.end(), v + 3, v + 10);
+          }
+        }
+      }
       if (g.attrExists("seed")) {
         std::uint64_t s = 0;
         g.openAttribute("seed").read(H5::PredType::NATIVE_UINT64, &s);
@@ -399,7 +670,7 @@ std::string signal_name(int sig) {
   return std::to_string(sig) + " (" + (d ? d : "unknown") + ")";
 }
 
-void check_in_child(const std::string& path, Depth depth) {
+void check_in_child(const std::string& path, const ReadOptions& opts, Depth depth) {
   int fds[2];
   if (pipe(fds) != 0) return;  // no check possible: read in process as before
   std::fflush(nullptr);
@@ -423,7 +694,7 @@ void check_in_child(const std::string& path, Depth depth) {
     std::string msg;
     try {
       DatasetInfo scratch;  // the attributes the parent may read, read here too
-      read_demos_in_process(path, &scratch, depth);
+      read_demos_in_process(path, &scratch, opts, depth);
     } catch (const std::exception& e) {
       msg = e.what();
       status = 3;
@@ -486,7 +757,8 @@ void check_in_child(const std::string& path, Depth depth) {
 
 }  // namespace
 
-std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
+std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info,
+                             const ReadOptions& opts) {
   if (!std::filesystem::exists(path))
     throw std::runtime_error("dataset '" + path + "' does not exist");
   // An append killed half-way left its undo journal: the file goes back to
@@ -498,8 +770,8 @@ std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info) {
   }
   std::error_code ec;
   const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
-  check_in_child(path, !ec && bytes <= kChildReadsAll ? Depth::full : Depth::metadata);
-  return read_demos_in_process(path, info, Depth::full);
+  check_in_child(path, opts, !ec && bytes <= kChildReadsAll ? Depth::full : Depth::metadata);
+  return read_demos_in_process(path, info, opts, Depth::full);
 }
 
 }  // namespace amflow::policy

@@ -137,7 +137,9 @@ TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& given,
   PolicyConfig mc = cfg.model;
   if (given.empty()) {
     DatasetInfo info;
-    loaded = read_demos(cfg.dataset, &info);
+    ReadOptions opts;
+    opts.image_key = cfg.dataset_image_key;
+    loaded = read_demos(cfg.dataset, &info, opts);
     mc.action_dt = 1.0 / info.action_rate_hz;  // actions are the dataset's samples
     if (cfg.max_demos > 0 && static_cast<std::size_t>(cfg.max_demos) < loaded.size())
       loaded.resize(static_cast<std::size_t>(cfg.max_demos));

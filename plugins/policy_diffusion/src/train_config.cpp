@@ -57,7 +57,7 @@ TrainConfig load_train_config(const std::string& path) {
   Reader r{path};
   if (!root.IsMap()) throw std::runtime_error(path + ": expected a mapping at the top level");
   r.check_keys(root,
-               {"dataset", "output_dir", "seed", "steps", "batch_size", "lr", "weight_decay",
+               {"dataset", "dataset_image_key", "output_dir", "seed", "steps", "batch_size", "lr", "weight_decay",
                 "warmup_steps", "ema_power", "ema_max_decay", "checkpoint_every", "log_every",
                 "threads", "max_demos", "resume", "stop_at", "color_jitter", "model"},
                "");
@@ -71,6 +71,7 @@ TrainConfig load_train_config(const std::string& path) {
   if (!root["output_dir"]) r.fail(root, "output_dir", "required (where policy.pt goes)");
   c.dataset = rel(root["dataset"].as<std::string>());
   c.output_dir = rel(root["output_dir"].as<std::string>());
+  r.get(root, "dataset_image_key", c.dataset_image_key);
   r.get(root, "seed", c.seed);
   r.get(root, "steps", c.steps);
   r.get(root, "batch_size", c.batch_size);

@@ -5,12 +5,17 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <regex>
 
+#include "amflow/math/rotation.hpp"
 #include "amflow/policy/dataset.hpp"
 
 using namespace amflow::policy;
+namespace math = amflow::math;
 namespace fs = std::filesystem;
 
 namespace {
@@ -34,12 +39,24 @@ Demo make_demo(int T, int h, int w, std::uint64_t seed) {
     d.rgb.push_back(static_cast<std::uint8_t>((k * 7 + seed) % 251));
   for (int k = 0; k < T; ++k) {
     for (int i = 0; i < 3; ++i) d.eef_pos.push_back(0.1f * k + i);
-    for (int i = 0; i < 6; ++i) d.eef_rot6d.push_back(0.01f * k - i);
+    const auto r6 = math::rotation_to_rot6d(
+        math::so3_exp(Eigen::Vector3d(0.1 * k, -0.2, 0.05 * static_cast<double>(seed))));
+    for (int i = 0; i < 6; ++i) d.eef_rot6d.push_back(static_cast<float>(r6(i)));
     d.gripper_width.push_back(0.02f + 0.0001f * k);
     d.timestamp.push_back(0.1 * k);
-    for (int i = 0; i < kActionDim; ++i) d.actions.push_back(0.5f * k + 0.25f * i);
+    const auto a6 = math::rotation_to_rot6d(math::so3_exp(Eigen::Vector3d(0.3, 0.1 * k, -0.4)));
+    for (int i = 0; i < 3; ++i) d.actions.push_back(0.5f * k + 0.25f * i);
+    for (int i = 0; i < 6; ++i) d.actions.push_back(static_cast<float>(a6(i)));
+    d.actions.push_back(0.03f + 0.001f * k);
   }
   return d;
+}
+
+// Equal within float rounding (rotations pass through a rotation vector).
+void expect_near(const std::vector<float>& got, const std::vector<float>& want, const char* what) {
+  ASSERT_EQ(got.size(), want.size()) << what;
+  for (std::size_t i = 0; i < got.size(); ++i)
+    ASSERT_NEAR(got[i], want[i], 1e-6) << what << "[" << i << "]";
 }
 }  // namespace
 
@@ -59,10 +76,10 @@ TEST(DemoDataset, AppendThenReadGivesTheSameDemos) {
     EXPECT_EQ(got.width, 5);
     EXPECT_EQ(got.rgb, want.rgb);
     EXPECT_EQ(got.eef_pos, want.eef_pos);
-    EXPECT_EQ(got.eef_rot6d, want.eef_rot6d);
+    expect_near(got.eef_rot6d, want.eef_rot6d, "eef_rot6d");
     EXPECT_EQ(got.gripper_width, want.gripper_width);
     EXPECT_EQ(got.timestamp, want.timestamp);
-    EXPECT_EQ(got.actions, want.actions);
+    expect_near(got.actions, want.actions, "actions");
     EXPECT_EQ(got.seed, want.seed);
     EXPECT_EQ(got.success, want.success);
     EXPECT_DOUBLE_EQ(got.hole_center[1], want.hole_center[1]);
@@ -87,13 +104,18 @@ TEST(DemoDataset, LayoutIsRobomimicLike) {
   EXPECT_EQ(dims[3], 3u);
   f.openDataSet("/data/demo_1/actions").getSpace().getSimpleExtentDims(dims);
   EXPECT_EQ(dims[0], 2u);
-  EXPECT_EQ(dims[1], 10u);
-  f.openDataSet("/data/demo_1/obs/eef_pos").getSpace().getSimpleExtentDims(dims);
-  EXPECT_EQ(dims[1], 3u);
-  f.openDataSet("/data/demo_1/obs/gripper_width").getSpace().getSimpleExtentDims(dims);
+  EXPECT_EQ(dims[1], 7u);  // position, rotation vector, width
+  for (const char* k : {"robot0_eef_pos", "robot0_eef_rot_axis_angle"}) {
+    f.openDataSet(std::string("/data/demo_1/obs/") + k).getSpace().getSimpleExtentDims(dims);
+    EXPECT_EQ(dims[1], 3u) << k;
+  }
+  f.openDataSet("/data/demo_1/obs/robot0_gripper_width").getSpace().getSimpleExtentDims(dims);
   EXPECT_EQ(dims[1], 1u);
-  f.openDataSet("/data/demo_1/obs/eef_rot6d").getSpace().getSimpleExtentDims(dims);
-  EXPECT_EQ(dims[1], 6u);
+  for (const char* k : {"rewards", "dones"}) {
+    const H5::DataSpace sp = f.openDataSet(std::string("/data/demo_1/") + k).getSpace();
+    EXPECT_EQ(sp.getSimpleExtentNdims(), 1) << k;
+  }
+  EXPECT_TRUE(data.attrExists("env_args"));
 }
 
 TEST(DemoDataset, MissingFileIsNamed) {
@@ -112,14 +134,15 @@ TEST(DemoDataset, MissingArrayIsNamedWithItsPath) {
   append_demo(path, make_demo(3, 4, 4, 1));
   {
     H5::H5File f(path, H5F_ACC_RDWR);
-    f.unlink("/data/demo_0/obs/eef_pos");
+    f.unlink("/data/demo_0/obs/robot0_eef_pos");
   }
   try {
     read_demos(path);
     FAIL() << "no error";
   } catch (const std::runtime_error& e) {
     EXPECT_TRUE(std::regex_search(
-        e.what(), std::regex("dataset '.*broken.h5': missing dataset /data/demo_0/obs/eef_pos")))
+        e.what(), std::regex("dataset '.*broken.h5': missing dataset /data/demo_0/obs/robot0_eef_pos "
+                             "\\(the EE position; any of: robot0_eef_pos, eef_pos\\)")))
         << e.what();
   }
 }
@@ -183,17 +206,18 @@ TEST(DemoDataset, ExtentLargerThanTheFileCanHoldIsAnError) {
   {
     // 2^40 samples, never written: a few bytes of header, 4 TB if read.
     H5::H5File f(path, H5F_ACC_RDWR);
-    f.unlink("/data/demo_0/obs/gripper_width");
+    f.unlink("/data/demo_0/obs/robot0_gripper_width");
     const hsize_t dims[2] = {hsize_t{1} << 40, 1};
     const hsize_t chunk[2] = {1024, 1};
     H5::DSetCreatPropList plist;
     plist.setChunk(2, chunk);
     f.openGroup("/data/demo_0/obs")
-        .createDataSet("gripper_width", H5::PredType::NATIVE_FLOAT, H5::DataSpace(2, dims), plist);
+        .createDataSet("robot0_gripper_width", H5::PredType::NATIVE_FLOAT, H5::DataSpace(2, dims),
+                       plist);
   }
   EXPECT_TRUE(std::regex_search(
       read_error(path),
-      std::regex("dataset /data/demo_0/obs/gripper_width declares \\[1099511627776, 1\\] "
+      std::regex("dataset /data/demo_0/obs/robot0_gripper_width declares \\[1099511627776, 1\\] "
                  "elements, more than the file can hold")))
       << read_error(path);
 }
@@ -251,4 +275,156 @@ TEST(DemoDataset, TheChildCheckLeavesNoChildAndReadsTheSame) {
   errno = 0;
   EXPECT_EQ(waitpid(-1, nullptr, WNOHANG), -1);  // no child, zombie or not
   EXPECT_EQ(errno, ECHILD);
+}
+
+namespace {
+// /usr/bin/python3 with h5py (python3-h5py, scripts/install_deps.sh): the
+// independent reader and writer of the robomimic layout.
+int run_layout_script(const std::string& args) {
+  const std::string script =
+      std::string(AMFLOW_SOURCE_DIR) + "/plugins/policy_diffusion/tests/robomimic_layout.py";
+  return std::system(("/usr/bin/python3 " + script + " " + args).c_str());
+}
+}  // namespace
+
+// robomimic's and Diffusion Policy's loaders open amflow's file: checked by
+// h5py, the accesses they make (robomimic_layout.py check).
+TEST(DemoDataset, RobomimicLoadersOpenAmflowsFileCheckedWithH5py) {
+  ASSERT_EQ(std::system("/usr/bin/python3 -c 'import h5py' 2>/dev/null"), 0)
+      << "python3-h5py is missing: run scripts/install_deps.sh";
+  const auto path = temp("for_robomimic.h5").string();
+  append_demo(path, make_demo(4, 6, 5, 1));
+  append_demo(path, make_demo(3, 6, 5, 2));
+  EXPECT_EQ(run_layout_script("check " + path), 0);
+  // The check can fail: a file without rewards is refused.
+  {
+    H5::H5File f(path, H5F_ACC_RDWR);
+    f.unlink("/data/demo_1/rewards");
+  }
+  EXPECT_NE(run_layout_script("check " + path), 0);
+}
+
+// A robosuite-style file written by h5py (images under another name, the
+// orientation as an x y z w quaternion, the gripper as two finger joints,
+// the rate in env_args, demos 0, 2, 10): amflow reads it, and every value
+// equals what the script computed, rotations in amflow's rot6d within 1e-6.
+TEST(DemoDataset, ARobomimicFileWrittenByH5pyReadsWithItsValues) {
+  ASSERT_EQ(std::system("/usr/bin/python3 -c 'import h5py' 2>/dev/null"), 0)
+      << "python3-h5py is missing: run scripts/install_deps.sh";
+  const auto path = temp("robosuite_style.h5").string();
+  const auto json_path = temp("robosuite_style.json").string();
+  ASSERT_EQ(run_layout_script("write " + path + " " + json_path), 0);
+  std::ifstream jf(json_path);
+  const auto want = nlohmann::json::parse(jf);
+  DatasetInfo info;
+  const auto demos = read_demos(path, &info);
+  EXPECT_DOUBLE_EQ(info.obs_rate_hz, 20.0);
+  EXPECT_EQ(info.env, "Lift");
+  ASSERT_EQ(demos.size(), want["demos"].size());
+  for (std::size_t i = 0; i < demos.size(); ++i) {
+    const auto& w = want["demos"][i];
+    const Demo& d = demos[i];
+    SCOPED_TRACE(w["name"].get<std::string>());
+    ASSERT_EQ(d.size(), w["samples"].get<std::size_t>());
+    EXPECT_EQ(d.height, 12);
+    EXPECT_EQ(d.width, 10);
+    EXPECT_EQ(d.rgb, w["rgb"].get<std::vector<std::uint8_t>>());
+    expect_near(d.eef_pos, w["eef_pos"].get<std::vector<float>>(), "eef_pos");
+    std::vector<float> r6, act;
+    for (const auto& row : w["eef_rot6d"])
+      for (double v : row) r6.push_back(static_cast<float>(v));
+    for (const auto& row : w["actions"])
+      for (double v : row) act.push_back(static_cast<float>(v));
+    expect_near(d.eef_rot6d, r6, "eef_rot6d");
+    expect_near(d.actions, act, "actions");
+    expect_near(d.gripper_width, w["gripper_width"].get<std::vector<float>>(), "gripper_width");
+    const auto ts = w["timestamp"].get<std::vector<double>>();
+    ASSERT_EQ(d.timestamp.size(), ts.size());
+    for (std::size_t t = 0; t < ts.size(); ++t) EXPECT_DOUBLE_EQ(d.timestamp[t], ts[t]);
+    EXPECT_NO_THROW(d.check());
+  }
+}
+
+// A foreign file with two cameras needs to be told which one.
+TEST(DemoDataset, TwoCamerasInAForeignFileNeedTheImageKey) {
+  ASSERT_EQ(std::system("/usr/bin/python3 -c 'import h5py' 2>/dev/null"), 0);
+  const auto path = temp("two_cameras.h5").string();
+  const auto json_path = temp("two_cameras.json").string();
+  ASSERT_EQ(run_layout_script("write " + path + " " + json_path), 0);
+  {
+    H5::H5File f(path, H5F_ACC_RDWR);
+    for (const char* demo : {"demo_0", "demo_2", "demo_10"}) {
+      H5::Group obs = f.openGroup(std::string("/data/") + demo + "/obs");
+      H5Lcreate_hard(obs.getId(), "agentview_image", obs.getId(), "robot0_eye_in_hand_image",
+                     H5P_DEFAULT, H5P_DEFAULT);
+    }
+  }
+  const std::string msg = read_error(path);
+  EXPECT_TRUE(std::regex_search(
+      msg, std::regex("missing dataset /data/demo_0/obs/camera0_rgb, and several \\[T, H, W, 3\\] "
+                      "images \\(agentview_image, robot0_eye_in_hand_image\\): name the camera")))
+      << msg;
+  ReadOptions opts;
+  opts.image_key = "robot0_eye_in_hand_image";
+  EXPECT_EQ(read_demos(path, nullptr, opts).size(), 3u);
+}
+
+// A file of format_version 1 (amflow before the robomimic names: eef_pos,
+// eef_rot6d, gripper_width, actions [T, 10] in amflow's rot6d), written
+// here with the plain HDF5 API, still reads; appending to it is refused.
+TEST(DemoDataset, FormatVersionOneStillReads) {
+  const auto path = temp("v1.h5").string();
+  const Demo want = make_demo(3, 4, 2, 5);
+  {
+    H5::H5File f(path, H5F_ACC_TRUNC);
+    H5::Group data = f.createGroup("data");
+    auto str_attr = [](H5::H5Object& o, const char* k, const std::string& v) {
+      const H5::StrType t(H5::PredType::C_S1, H5T_VARIABLE);
+      o.createAttribute(k, t, H5::DataSpace(H5S_SCALAR)).write(t, v);
+    };
+    auto int_attr = [](H5::H5Object& o, const char* k, std::int64_t v) {
+      o.createAttribute(k, H5::PredType::NATIVE_INT64, H5::DataSpace(H5S_SCALAR))
+          .write(H5::PredType::NATIVE_INT64, &v);
+    };
+    auto dbl_attr = [](H5::H5Object& o, const char* k, double v) {
+      o.createAttribute(k, H5::PredType::NATIVE_DOUBLE, H5::DataSpace(H5S_SCALAR))
+          .write(H5::PredType::NATIVE_DOUBLE, &v);
+    };
+    str_attr(data, "format", "amflow.demos");
+    int_attr(data, "format_version", 1);
+    str_attr(data, "env", "v1 env");
+    dbl_attr(data, "obs_rate_hz", 10);
+    dbl_attr(data, "action_rate_hz", 10);
+    int_attr(data, "num_demos", 1);
+    int_attr(data, "total", 3);
+    H5::Group g = data.createGroup("demo_0");
+    H5::Group obs = g.createGroup("obs");
+    auto arr = [](H5::Group& grp, const char* k, const H5::PredType& t, const void* v,
+                  std::vector<hsize_t> dims) {
+      grp.createDataSet(k, t, H5::DataSpace(static_cast<int>(dims.size()), dims.data()))
+          .write(v, t);
+    };
+    arr(obs, "camera0_rgb", H5::PredType::NATIVE_UINT8, want.rgb.data(), {3, 4, 2, 3});
+    arr(obs, "eef_pos", H5::PredType::NATIVE_FLOAT, want.eef_pos.data(), {3, 3});
+    arr(obs, "eef_rot6d", H5::PredType::NATIVE_FLOAT, want.eef_rot6d.data(), {3, 6});
+    arr(obs, "gripper_width", H5::PredType::NATIVE_FLOAT, want.gripper_width.data(), {3, 1});
+    arr(obs, "timestamp", H5::PredType::NATIVE_DOUBLE, want.timestamp.data(), {3});
+    arr(g, "actions", H5::PredType::NATIVE_FLOAT, want.actions.data(), {3, 10});
+    int_attr(g, "num_samples", 3);
+  }
+  DatasetInfo info;
+  const auto demos = read_demos(path, &info);
+  ASSERT_EQ(demos.size(), 1u);
+  EXPECT_EQ(info.env, "v1 env");
+  EXPECT_EQ(demos[0].eef_rot6d, want.eef_rot6d);  // exactly: no conversion
+  EXPECT_EQ(demos[0].actions, want.actions);
+  EXPECT_EQ(demos[0].rgb, want.rgb);
+  try {
+    append_demo(path, want);
+    ADD_FAILURE() << "appended to a version 1 file";
+  } catch (const std::runtime_error& e) {
+    EXPECT_TRUE(std::regex_search(e.what(), std::regex("format_version 1\\): appending would mix")))
+        << e.what();
+  }
+  EXPECT_EQ(read_demos(path).size(), 1u);  // and the failed append left it as it was
 }

@@ -41,10 +41,13 @@ Demo make_demo(int T, int side, std::uint64_t seed) {
   for (int k = 0; k < T * side * side * 3; ++k) d.rgb.push_back(static_cast<std::uint8_t>(rng()));
   for (int k = 0; k < T; ++k) {
     for (int i = 0; i < 3; ++i) d.eef_pos.push_back(static_cast<float>(seed) + 0.1f * k + i);
-    for (int i = 0; i < 6; ++i) d.eef_rot6d.push_back(0.01f * k - i);
+    // The identity: it passes the file's rotation vector exactly.
+    d.eef_rot6d.insert(d.eef_rot6d.end(), {1, 0, 0, 0, 1, 0});
     d.gripper_width.push_back(0.02f + 0.0001f * k);
     d.timestamp.push_back(0.1 * k);
-    for (int i = 0; i < kActionDim; ++i) d.actions.push_back(0.5f * k + 0.25f * i);
+    for (int i = 0; i < 3; ++i) d.actions.push_back(0.5f * k + 0.25f * i);
+    d.actions.insert(d.actions.end(), {1, 0, 0, 0, 1, 0});
+    d.actions.push_back(0.01f * k);
   }
   return d;
 }

@@ -48,7 +48,14 @@ struct DatasetInfo {
   double action_rate_hz = 10.0;
 };
 
-inline constexpr int kActionDim = 10;  ///< pos (3), rot6d (6), gripper width (1)
+inline constexpr int kActionDim = 10;
+
+/// How to read a file that is not amflow's (robomimic's layout).
+struct ReadOptions {
+  /// The camera's dataset under obs/; empty: camera0_rgb, else the one
+  /// [T, H, W, 3] dataset there (several: an error naming them).
+  std::string image_key;
+};  ///< pos (3), rot6d (6), gripper width (1)
 
 /// Appends `demo` to the HDF5 file at `path` as the next /data/demo_<i>
 /// (creates the file if needed) and updates /data's counters; returns the
@@ -63,6 +70,7 @@ std::string append_demo(const std::string& path, const Demo& demo, const Dataset
 /// interrupted append. The file is read first in a child process, since
 /// libhdf5 1.10 can crash on a corrupt file. @throws std::runtime_error
 /// naming the file and the missing or malformed object, or the crash.
-std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info = nullptr);
+std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info = nullptr,
+                             const ReadOptions& opts = {});
 
 }  // namespace amflow::policy

@@ -20,6 +20,8 @@ namespace amflow::policy {
 
 struct TrainConfig {
   std::string dataset;     ///< HDF5 file (dataset.hpp)
+  /// The camera's dataset under obs/ in a file from another tool (ReadOptions).
+  std::string dataset_image_key;
   std::string output_dir;  ///< policy.pt (inference) and train_state.pt (resume) go here
   PolicyConfig model;
   int max_demos = 0;  ///< use the first N demos (0: all)
