@@ -43,6 +43,7 @@ add_library(amflow_framework STATIC
   src/recorder.cpp
   src/run_dir.cpp
   src/run_db.cpp
+  src/tum_export.cpp
   src/stats.cpp
   src/compare.cpp
   src/compare_exec.cpp
@@ -72,7 +73,7 @@ add_executable(amflow cli/main.cpp)
 target_link_libraries(amflow PRIVATE amflow_framework CLI11::CLI11 nlohmann_json::nlohmann_json)
 # The scripts the CLI runs, in build/share/amflow as in <prefix>/share/amflow
 # (copied again whenever they change).
-set(AMFLOW_SCRIPTS report.py paper_table.py)
+set(AMFLOW_SCRIPTS report.py paper_table.py tum_ate.py)
 foreach(f IN LISTS AMFLOW_SCRIPTS)
   configure_file(${PROJECT_SOURCE_DIR}/share/${f} ${CMAKE_BINARY_DIR}/${AMFLOW_DATA_INSTALL_DIR}/${f}
     COPYONLY)

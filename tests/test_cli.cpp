@@ -2,8 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <regex>
 #include <set>
 #include <string>
@@ -297,4 +299,86 @@ TEST(Cli, TrainIsThePolicyPluginsCommand) {
   EXPECT_NE(r.output.find("training config '/nonexistent/train.yaml' does not exist"),
             std::string::npos)
       << r.output;
+}
+
+namespace {
+// The shipped plugins (sim_mujoco, estimator_lio, ...), as a user has them.
+Result run_shipped(const std::string& args) {
+  const std::string cmd =
+      "AMFLOW_PLUGIN_PATH=" AMFLOW_BUILD_PLUGIN_DIR " " AMFLOW_EXE " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+double json_number(const std::filesystem::path& file, const std::string& key) {
+  std::ifstream f(file);
+  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  const std::regex re("\"" + key + "\": ([-0-9.e+]+)");
+  std::smatch m;
+  if (!std::regex_search(text, m, re)) return std::nan("");
+  return std::stod(m[1]);
+}
+}  // namespace
+
+// The LIO's trajectory and the ground truth of a run, exported as TUM files,
+// give through an evo-style ATE (share/tum_ate.py: evo_ape's pairing and
+// RMSE, written apart from amflow) the ATE that trajectory_metrics computed
+// in the run, within 1 mm.
+TEST(Cli, TumExportReproducesTheRunsAteThroughAnEvoStyleScript) {
+  const auto dir = amflow::test::temp_dir("tum_run") / "lio_hover";
+  std::filesystem::remove_all(dir);
+  const auto r = run_shipped("run " + std::string(AMFLOW_SOURCE_DIR) +
+                             "/pipelines/lio_hover.yaml -q --run-dir " + dir.string() +
+                             " --set clock.duration=8");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto e = run_shipped("export tum " + dir.string() + " --from 1.0");
+  ASSERT_EQ(e.status, 0) << e.output;
+  EXPECT_TRUE(std::regex_search(e.output, std::regex("wrote .*/tum/lio.state.tum: [0-9]+ poses")))
+      << e.output;
+  const auto gt = dir / "tum" / "sim.ground_truth.tum", est = dir / "tum" / "lio.state.tum";
+  ASSERT_TRUE(std::filesystem::exists(gt) && std::filesystem::exists(est)) << e.output;
+  {
+    std::ifstream f(est);
+    std::string header, line;
+    std::getline(f, header);
+    std::getline(f, line);
+    EXPECT_TRUE(std::regex_match(line, std::regex("([-0-9.]+ ){7}[-0-9.]+"))) << line;
+  }
+  const std::string script = std::string(AMFLOW_SOURCE_DIR) + "/share/tum_ate.py";
+  FILE* p = popen(("/usr/bin/python3 " + script + " " + gt.string() + " " + est.string() +
+                   " --json 2>&1")
+                      .c_str(),
+                  "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+  ASSERT_EQ(pclose(p), 0) << out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("\"rmse\": ([-0-9.e]+)"))) << out;
+  const double evo_style = std::stod(m[1]);
+  const double amflow = json_number(dir / "metrics.json", "ate_rmse_m");
+  ASSERT_TRUE(std::isfinite(amflow)) << "no ate_rmse_m in metrics.json";
+  EXPECT_GT(amflow, 0.0);
+  EXPECT_NEAR(evo_style, amflow, 1e-3) << out;
+  std::printf("ATE: trajectory_metrics %.6f m, evo-style from the TUM files %.6f m\n", amflow,
+              evo_style);
+
+  // Bad input: each a located error, nothing written.
+  const auto unknown = run_shipped("export tum " + dir.string() + " --series lio.stat --dir " +
+                                   (dir / "bad").string());
+  EXPECT_EQ(unknown.status, 2);
+  EXPECT_TRUE(std::regex_search(
+      unknown.output,
+      std::regex("records no series 'lio.stat'; its pose series: sim.ground_truth, lio.state")))
+      << unknown.output;
+  const auto scalar = run_shipped("export tum " + dir.string() + " --series lio.solve_time");
+  EXPECT_EQ(scalar.status, 2);
+  EXPECT_TRUE(std::regex_search(scalar.output,
+                                std::regex("series 'lio.solve_time' is amflow.msgs.Scalar, not a pose")))
+      << scalar.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
 }

@@ -26,6 +26,7 @@
 #include "amflow/framework/provenance.hpp"
 #include "amflow/framework/recorder.hpp"
 #include "amflow/framework/run_dir.hpp"
+#include "amflow/framework/tum_export.hpp"
 #include "amflow/version.hpp"
 
 namespace fs = std::filesystem;
@@ -744,6 +745,22 @@ int main(int argc, char** argv) {
   collect->add_option("--max-runs", collect_max_runs,
                       "Give up after this many runs (default 2N + 10)");
   collect->add_flag("-v,--verbose", collect_verbose, "Show nodes' info log lines");
+  auto* exp = app.add_subcommand("export", "Write a run folder's recordings in other tools' formats");
+  exp->require_subcommand(1);
+  auto* exp_tum = exp->add_subcommand(
+      "tum", "Pose and base-state series as TUM trajectories (t x y z qx qy qz qw), for evo");
+  fs::path tum_run;
+  std::string tum_out;
+  std::vector<std::string> tum_series;
+  double tum_from = 0.0;
+  exp_tum->add_option("run", tum_run, "Run folder (with run.db)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  exp_tum->add_option("--series", tum_series,
+                      "Recorded topic to write (repeatable; default: every pose series)");
+  exp_tum->add_option("--from", tum_from, "Leave out samples before this time, s")
+      ->check(CLI::NonNegativeNumber);
+  exp_tum->add_option("--dir", tum_out, "Output folder (default: RUN/tum)");
   auto* plugins = app.add_subcommand("plugins", "List plugins, node types, ports and parameters");
   plugins->add_flag("--json", json, "Machine-readable output");
   plugins->add_option("--path", plugin_dirs, "Extra folder to search first (repeatable)");
@@ -766,6 +783,18 @@ int main(int argc, char** argv) {
   try {
     if (*run) return cmd_run(run_c, out_root, run_dir, quiet, verbose, plots, record_at_end);
     if (*report) return cmd_report(report_dir, report_no_plots);
+    if (*exp_tum) {
+      const fs::path out = tum_out.empty() ? tum_run / "tum" : fs::path(tum_out);
+      try {
+        for (const TumFile& f : export_tum(tum_run, out, tum_series, tum_from))
+          std::printf("wrote %s: %zu poses of %s%s\n", f.file.c_str(), f.rows, f.topic.c_str(),
+                      f.skipped ? (" (" + std::to_string(f.skipped) + " left out)").c_str() : "");
+      } catch (const std::runtime_error& e) {
+        std::fprintf(stderr, "error: %s\n", e.what());
+        return kExitInvalid;
+      }
+      return kExitOk;
+    }
     if (*task) return run_compare_task(task_file, task_index);
     if (*compare) {
       cmp.pipeline = cmp_pipeline;

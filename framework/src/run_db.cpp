@@ -510,6 +510,45 @@ RunFolderSummary read_run_folder(const fs::path& folder) {
   return s;
 }
 
+SeriesData read_series(const fs::path& folder, const std::string& topic) {
+  const fs::path db = folder / "run.db";
+  if (!fs::exists(db))
+    throw std::runtime_error(folder.string() + " has no run.db (not a run folder, or the run " +
+                             "ended before it began recording)");
+  Reader r(db);
+  if (!r.has_table("series"))
+    throw std::runtime_error(db.string() + " is not an amflow run database: no table 'series'");
+  SeriesData d;
+  std::string table, columns;
+  std::vector<std::string> topics;
+  r.query("SELECT topic, type, table_name, columns FROM series ORDER BY rowid",
+          [&](sqlite3_stmt* st) {
+            topics.push_back(column_text(st, 0));
+            if (topics.back() != topic) return;
+            d.topic = topic;
+            d.type = column_text(st, 1);
+            table = column_text(st, 2);
+            columns = column_text(st, 3);
+          });
+  if (d.topic.empty()) {
+    std::string list;
+    for (const auto& t : topics) list += (list.empty() ? "" : ", ") + t;
+    throw std::runtime_error(db.string() + " records no series '" + topic + "'; it records: " +
+                             (list.empty() ? "none" : list));
+  }
+  const auto cols = nlohmann::json::parse(columns, nullptr, false);
+  if (!cols.is_array())
+    throw std::runtime_error(db.string() + ": the column list of series '" + topic +
+                             "' is not a JSON array");
+  for (const auto& c : cols) d.columns.push_back(c.is_string() ? c.get<std::string>() : "");
+  const std::size_t nc = d.columns.size();
+  r.query("SELECT * FROM " + quote_ident(table) + " ORDER BY rowid", [&](sqlite3_stmt* st) {
+    d.t.push_back(column_real(st, 0));
+    for (std::size_t c = 0; c < nc; ++c) d.values.push_back(column_real(st, static_cast<int>(c + 1)));
+  });
+  return d;
+}
+
 std::string summary_text(const RunFolderSummary& s) {
   std::ostringstream os;
   char buf[160];

@@ -127,6 +127,21 @@ struct RunFolderSummary {
 /// (naming the file and what is missing).
 RunFolderSummary read_run_folder(const std::filesystem::path& folder);
 
+/// One recorded series of a run folder's run.db: `values` holds
+/// t.size() rows of columns.size() values (NaN for NULL).
+struct SeriesData {
+  std::string topic, type;
+  std::vector<std::string> columns;
+  std::vector<double> t;
+  std::vector<double> values;
+  double at(std::size_t row, std::size_t col) const { return values[row * columns.size() + col]; }
+};
+
+/// Reads the series `topic` of a run folder (finished or killed). @throws
+/// std::runtime_error naming run.db, and the topics it records if `topic` is
+/// not one of them.
+SeriesData read_series(const std::filesystem::path& folder, const std::string& topic);
+
 /// The summary as a few lines of text (what `amflow report` prints).
 std::string summary_text(const RunFolderSummary& s);
 
