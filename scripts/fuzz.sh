@@ -48,6 +48,19 @@ target_args() {
   esac
 }
 
+# Per-target sanitizer options. fuzz_demos: libhdf5 asks for 4 GB for a
+# corrupt 26 KB file (hdf5_4gb_malloc_untouched.hdf5); ASan would map the
+# chunk and its 512 MB of shadow, which every later fork of read_demos' child
+# check then copies (20 execs/s instead of 40). Refusing allocations over 2 GB
+# (malloc returns NULL, libhdf5 fails cleanly) is what a machine without
+# overcommit does too.
+target_asan() {
+  case "$1" in
+    fuzz_demos) echo "${ASAN_OPTIONS:-allocator_may_return_null=1:max_allocation_size_mb=2048}" ;;
+    *) echo "${ASAN_OPTIONS:-}" ;;
+  esac
+}
+
 build() {
   local start=$(date +%s)
   # Not NDEBUG: assertions are checks the fuzzer should reach. -O1 as
@@ -80,7 +93,7 @@ run() {
   t0=$(date +%s.%N)
   cpu0=$(children_cpu)
   # shellcheck disable=SC2046
-  "$bin" $(target_args "$t") -max_total_time="$secs" -timeout=${AMFLOW_FUZZ_TIMEOUT:-20} \
+  ASAN_OPTIONS=$(target_asan "$t") "$bin" $(target_args "$t") -max_total_time="$secs" -timeout=${AMFLOW_FUZZ_TIMEOUT:-20} \
     -rss_limit_mb=${AMFLOW_FUZZ_RSS_MB:-2048} -print_final_stats=1 \
     -artifact_prefix="$crashes/" "$@" \
     "$corpus" "fuzz/corpus/$t" "fuzz/regressions/$t" >"$log" 2>&1 || rc=$?
@@ -121,7 +134,7 @@ merge() {
   local before after
   before=$(ls "fuzz/corpus/$t" | wc -l)
   # shellcheck disable=SC2046
-  "$BUILD_DIR/bin/$t" $(target_args "$t") -merge=1 "fuzz/corpus/$t" "$WORK/corpus/$t" \
+  ASAN_OPTIONS=$(target_asan "$t") "$BUILD_DIR/bin/$t" $(target_args "$t") -merge=1 "fuzz/corpus/$t" "$WORK/corpus/$t" \
     >"$WORK/logs/$t.merge.log" 2>&1
   after=$(ls "fuzz/corpus/$t" | wc -l)
   echo "$t: fuzz/corpus/$t $before -> $after files ($(du -sh "fuzz/corpus/$t" | cut -f1))"
@@ -134,7 +147,7 @@ replay() {
   mapfile -t files < <(find "fuzz/corpus/$t" "fuzz/regressions/$t" -type f 2>/dev/null)
   [ ${#files[@]} -gt 0 ] || return 0
   # shellcheck disable=SC2046
-  "$BUILD_DIR/bin/$t" $(target_args "$t") -runs=1 "${files[@]}" >"$WORK/logs/$t.replay.log" 2>&1
+  ASAN_OPTIONS=$(target_asan "$t") "$BUILD_DIR/bin/$t" $(target_args "$t") -runs=1 "${files[@]}" >"$WORK/logs/$t.replay.log" 2>&1
   echo "$t: ${#files[@]} inputs replayed"
 }
 
