@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-# C is needed by HDF5 and PCL's MPI probe.
+# C is needed by HDF5.
 project(amflow VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -97,6 +97,26 @@ if(AMFLOW_FUZZ)
   add_subdirectory(fuzz)
   return()
 endif()
+
+# `main_job`: the amflow command and the plugins that the main job's
+# pipeline and the file it includes name, read from the YAML so that the
+# list cannot drift. scripts/quickstart.sh builds only this.
+set(AMFLOW_MAIN_JOB_PIPELINES pipelines/peg_in_hole_outdoor.yaml pipelines/peg_in_hole_indoor.yaml)
+add_custom_target(main_job)
+add_dependencies(main_job amflow)
+foreach(f IN LISTS AMFLOW_MAIN_JOB_PIPELINES)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${f})
+  file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/${f} line REGEX "^plugins: *\\[")
+  string(REGEX REPLACE "^plugins: *\\[([^]]*)\\].*" "\\1" names "${line}")
+  string(REPLACE "," ";" names "${names}")
+  foreach(p IN LISTS names)
+    string(STRIP "${p}" p)
+    if(NOT TARGET amflow_${p})
+      message(FATAL_ERROR "${f} names plugin '${p}', which this build does not have")
+    endif()
+    add_dependencies(main_job amflow_${p})
+  endforeach()
+endforeach()
 
 if(AMFLOW_BUILD_TESTS)
   add_subdirectory(tests)

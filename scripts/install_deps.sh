@@ -19,27 +19,42 @@ set -euo pipefail
 # CI runs after the tests. llvm-14 (a dependency of clang-14) brings
 # llvm-symbolizer for the sanitizers' stack traces.
 
-PACKAGES=(
+# Two sets. `main` is what building amflow and running its main job needs
+# (scripts/quickstart.sh): the compilers, the libraries amflow links, GTest
+# and Google Benchmark (small; CMake's configure looks for them), matplotlib
+# for the run's plots and graphviz for `amflow graph | dot`. `all` (the
+# default; scripts/test.sh and CI) adds what only the tests and tools use:
+# SciPy and h5py (independent references), the Slurm cluster, the fuzzing
+# toolchain.
+#   scripts/install_deps.sh [main|all]      (or AMFLOW_DEPS=main)
+SET=${1:-${AMFLOW_DEPS:-all}}
+MAIN_PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git
   libeigen3-dev libyaml-cpp-dev libboost-dev libboost-filesystem-dev
-  libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
+  libcli11-dev nlohmann-json3-dev
   libsqlite3-dev sqlite3
   libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libmujoco-dev libosmesa6-dev
-  libpcl-dev
-  libopencv-dev
   libceres-dev
   libtorch-dev
   libopenblas0-serial
   libhdf5-dev
   zlib1g-dev
   python3-matplotlib
+  graphviz
+)
+TEST_PACKAGES=(
   python3-scipy
   python3-h5py
   slurm-wlm munge
   clang clang-14 libclang-rt-14-dev llvm-14
 )
+case "$SET" in
+  main) PACKAGES=("${MAIN_PACKAGES[@]}") ;;
+  all) PACKAGES=("${MAIN_PACKAGES[@]}" "${TEST_PACKAGES[@]}") ;;
+  *) echo "install_deps: unknown set '$SET'; sets: main, all" >&2; exit 2 ;;
+esac
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -49,7 +64,7 @@ for p in "${PACKAGES[@]}"; do
 done
 
 if [ ${#missing[@]} -eq 0 ]; then
-  echo "install_deps: all ${#PACKAGES[@]} packages present"
+  echo "install_deps: all ${#PACKAGES[@]} packages of set '$SET' present"
   exit 0
 fi
 

@@ -5,7 +5,9 @@
 #   scripts/quickstart.sh [PIPELINE] [SEED]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/build.sh
+# Only what the main job needs (the `main_job` target: amflow and the
+# plugins its pipeline names); scripts/test.sh builds the rest.
+bash scripts/build.sh main_job
 BUILD_DIR=${AMFLOW_BUILD_DIR:-build}
 PIPELINE=${1:-pipelines/peg_in_hole_outdoor.yaml}
 SEED=${2:-1}
