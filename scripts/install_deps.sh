@@ -22,9 +22,10 @@ set -euo pipefail
 # Two sets. `main` is what building amflow and running its main job needs
 # (scripts/quickstart.sh): the compilers, the libraries amflow links, GTest
 # and Google Benchmark (small; CMake's configure looks for them), matplotlib
-# for the run's plots and graphviz for `amflow graph | dot`. `all` (the
-# default; scripts/test.sh and CI) adds what only the tests and tools use:
-# SciPy and h5py (independent references), the Slurm cluster, the fuzzing
+# for the run's plots and graphviz for `amflow graph | dot`; libjxl, Blosc
+# and libzip for `amflow import umi`. `all` (the default; scripts/test.sh and
+# CI) adds what only the tests and tools use: SciPy, h5py, zarr and cjxl
+# (independent references and writers), the Slurm cluster, the fuzzing
 # toolchain.
 #   scripts/install_deps.sh [main|all]      (or AMFLOW_DEPS=main)
 SET=${1:-${AMFLOW_DEPS:-all}}
@@ -41,12 +42,14 @@ MAIN_PACKAGES=(
   libopenblas0-serial
   libhdf5-dev
   zlib1g-dev
+  libjxl-dev libblosc-dev libzip-dev
   python3-matplotlib
   graphviz
 )
 TEST_PACKAGES=(
   python3-scipy
   python3-h5py
+  python3-zarr libjxl-tools
   slurm-wlm munge
   clang clang-14 libclang-rt-14-dev llvm-14
 )

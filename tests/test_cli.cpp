@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <regex>
@@ -381,4 +382,51 @@ TEST(Cli, TumExportReproducesTheRunsAteThroughAnEvoStyleScript) {
                                 std::regex("series 'lio.solve_time' is amflow.msgs.Scalar, not a pose")))
       << scalar.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
+}
+
+// A UMI store written by python3-zarr and cjxl, imported with `amflow import
+// umi` and trained on for a few steps with `amflow train`.
+TEST(Cli, AUmiStoreImportsAndTrains) {
+  ASSERT_EQ(std::system("/usr/bin/python3 -c 'import zarr' 2>/dev/null && command -v cjxl "
+                        ">/dev/null"),
+            0)
+      << "python3-zarr and libjxl-tools: run scripts/install_deps.sh";
+  const auto dir = amflow::test::temp_dir("umi_cli");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string store = (dir / "store.zarr").string();
+  ASSERT_EQ(std::system(("/usr/bin/python3 " + std::string(AMFLOW_SOURCE_DIR) +
+                         "/plugins/policy_diffusion/tests/umi_store.py " + store + " " +
+                         (dir / "e.json").string() + " --zip " + store + ".zip > /dev/null")
+                            .c_str()),
+            0);
+  const auto h5 = dir / "imported.h5";
+  const auto imp = run_shipped("import umi " + store + ".zip -o " + h5.string() +
+                               " --every 1 --size 16x16");
+  ASSERT_EQ(imp.status, 0) << imp.output;
+  EXPECT_TRUE(std::regex_search(imp.output,
+                                std::regex("imported 2 episodes from .*store.zarr.zip into .*imported.h5 "
+                                           "\\(60 Hz, 16x16 images\\)")))
+      << imp.output;
+  const auto again = run_shipped("import umi " + store + " -o " + h5.string());
+  EXPECT_EQ(again.status, 1);
+  EXPECT_NE(again.output.find("exists: the import writes a new dataset"), std::string::npos)
+      << again.output;
+  const auto bad_size = run_shipped("import umi " + store + " -o x.h5 --size 16");
+  EXPECT_EQ(bad_size.status, 2);
+  EXPECT_NE(bad_size.output.find("--size: expected HEIGHTxWIDTH"), std::string::npos);
+  {
+    std::ofstream cfg(dir / "train.yaml");
+    cfg << "dataset: imported.h5\noutput_dir: out\nseed: 1\nsteps: 3\nbatch_size: 4\n"
+           "lr: 1.0e-3\nwarmup_steps: 1\ncheckpoint_every: 0\nlog_every: 1\nthreads: 1\n"
+           "resume: false\nmodel:\n  obs_horizon: 2\n  horizon: 4\n  action_steps: 2\n"
+           "  image_size: [16, 16]\n  crop: 14\n  encoder_channels: [4, 8, 8, 8]\n"
+           "  image_feature_dim: 8\n  down_dims: [32, 64]\n  kernel_size: 3\n  n_groups: 4\n"
+           "  step_embed_dim: 16\n";
+  }
+  const auto tr = run_shipped("train " + (dir / "train.yaml").string());
+  ASSERT_EQ(tr.status, 0) << tr.output;
+  EXPECT_TRUE(std::regex_search(tr.output, std::regex("trained 3 steps .*: 12 samples")))
+      << tr.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "policy.pt"));
 }

@@ -23,6 +23,17 @@ target_link_libraries(amflow_demo_dataset PRIVATE amflow::sdk hdf5::hdf5_cpp hdf
   nlohmann_json::nlohmann_json)
 set_target_properties(amflow_demo_dataset PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# UMI's zarr replay buffers in (umi_import.hpp): libjxl for the images,
+# Blosc for the arrays, libzip for zipped stores.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(JXL REQUIRED IMPORTED_TARGET libjxl)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+pkg_check_modules(BLOSC REQUIRED IMPORTED_TARGET blosc)
+add_library(amflow_umi_import STATIC src/umi_import.cpp)
+target_link_libraries(amflow_umi_import PUBLIC amflow_demo_dataset PRIVATE amflow::sdk
+  nlohmann_json::nlohmann_json PkgConfig::JXL PkgConfig::LIBZIP PkgConfig::BLOSC ZLIB::ZLIB)
+set_target_properties(amflow_umi_import PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 add_library(amflow_policy_torch STATIC src/torch_policy.cpp src/torch_train.cpp src/train_config.cpp)
 target_link_libraries(amflow_policy_torch PUBLIC amflow_diffusion_core amflow_demo_dataset
   PRIVATE ${TORCH_LIBRARIES} yaml-cpp)
@@ -39,7 +50,8 @@ endif()
 # `amflow train` is a command of the plugin: amflow loads the plugin and calls
 # it, so the amflow executable itself never links libtorch.
 amflow_add_plugin(policy_diffusion SOURCES src/nodes/policy_nodes.cpp src/commands/train_command.cpp
-  LINK amflow_policy_torch CLI11::CLI11)
+  src/commands/import_command.cpp
+  LINK amflow_policy_torch amflow_umi_import CLI11::CLI11)
 target_link_options(amflow_policy_diffusion PRIVATE "LINKER:--exclude-libs,ALL")
 # Where the installed pipelines (share/amflow/pipelines) look for it:
 # ../plugins/policy_diffusion/checkpoints, as in the source tree.
@@ -52,9 +64,10 @@ if(AMFLOW_BUILD_TESTS)
   target_link_libraries(test_policy_diffusion PRIVATE amflow_diffusion_core GTest::gtest_main)
   gtest_discover_tests(test_policy_diffusion TEST_PREFIX "policy_diffusion.")
 
-  add_executable(test_policy_dataset tests/test_dataset.cpp tests/test_dataset_crash.cpp)
+  add_executable(test_policy_dataset tests/test_dataset.cpp tests/test_dataset_crash.cpp
+    tests/test_umi_import.cpp)
   target_include_directories(test_policy_dataset PRIVATE src)
-  target_link_libraries(test_policy_dataset PRIVATE amflow_demo_dataset amflow_diffusion_core
+  target_link_libraries(test_policy_dataset PRIVATE amflow_demo_dataset amflow_umi_import amflow_diffusion_core
     hdf5::hdf5_cpp hdf5::hdf5 nlohmann_json::nlohmann_json GTest::gtest_main)
   target_compile_definitions(test_policy_dataset PRIVATE AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(test_policy_dataset TEST_PREFIX "policy_diffusion.")

@@ -151,7 +151,15 @@ int train_command(int argc, char** argv) {
 
 }  // namespace amflow::policy
 
+namespace amflow::policy {
+int import_command(int argc, char** argv);  // commands/import_command.cpp
+}
+
 AMFLOW_PLUGIN_COMMANDS(amflow::command("train",
                                        "Train a Diffusion Policy on recorded demonstrations "
                                        "(amflow train CONFIG [--steps N]; docs/policy.md)",
-                                       &amflow::policy::train_command));
+                                       &amflow::policy::train_command),
+                       amflow::command("import",
+                                       "Import demonstrations from other tools (amflow import "
+                                       "umi STORE -o OUT.h5; docs/policy.md)",
+                                       &amflow::policy::import_command));
