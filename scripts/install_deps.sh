@@ -19,6 +19,11 @@ set -euo pipefail
 # CI runs after the tests. llvm-14 (a dependency of clang-14) brings
 # llvm-symbolizer for the sanitizers' stack traces.
 
+# libqhull-dev: Debian's MuJoCo CMake package lists /usr/include/libqhull_r
+# among mujoco::mujoco's include folders without depending on the package
+# that provides it; without it CMake's generate step fails (PCL used to bring
+# it in).
+#
 # Two sets. `main` is what building amflow and running its main job needs
 # (scripts/quickstart.sh): the compilers, the libraries amflow links, GTest
 # and Google Benchmark (small; CMake's configure looks for them), matplotlib
@@ -36,7 +41,7 @@ MAIN_PACKAGES=(
   libsqlite3-dev sqlite3
   libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libmujoco-dev libosmesa6-dev
+  libmujoco-dev libqhull-dev libosmesa6-dev
   libceres-dev
   libtorch-dev
   libopenblas0-serial
