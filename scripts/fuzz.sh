@@ -48,6 +48,18 @@ target_args() {
   esac
 }
 
+# Per-target time limit of one input, s. fuzz_demos: read_demos gives
+# libhdf5 60 s in its child process before it kills it and reports the file
+# as corrupt, then reads again in process what the child read: a corrupt
+# variable-length string that sends libhdf5's global heap reader looping
+# for 55 s under ASan took 120 s in all. libFuzzer waits longer than that,
+# to see the clean end rather than call it a timeout.
+target_timeout() {
+  case "$1" in
+    fuzz_demos) echo "${AMFLOW_FUZZ_TIMEOUT:-150}" ;;
+    *) echo "${AMFLOW_FUZZ_TIMEOUT:-20}" ;;
+  esac
+}
 # Per-target sanitizer options. fuzz_demos: libhdf5 asks for 4 GB for a
 # corrupt 26 KB file (hdf5_4gb_malloc_untouched.hdf5); ASan would map the
 # chunk and its 512 MB of shadow, which every later fork of read_demos' child
@@ -93,7 +105,7 @@ run() {
   t0=$(date +%s.%N)
   cpu0=$(children_cpu)
   # shellcheck disable=SC2046
-  ASAN_OPTIONS=$(target_asan "$t") "$bin" $(target_args "$t") -max_total_time="$secs" -timeout=${AMFLOW_FUZZ_TIMEOUT:-20} \
+  ASAN_OPTIONS=$(target_asan "$t") "$bin" $(target_args "$t") -max_total_time="$secs" -timeout="$(target_timeout "$t")" \
     -rss_limit_mb=${AMFLOW_FUZZ_RSS_MB:-2048} -print_final_stats=1 \
     -artifact_prefix="$crashes/" "$@" \
     "$corpus" "fuzz/corpus/$t" "fuzz/regressions/$t" >"$log" 2>&1 || rc=$?

@@ -4,6 +4,7 @@
 #include <malloc.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -674,6 +675,7 @@ void check_in_child(const std::string& path, const ReadOptions& opts, Depth dept
   int fds[2];
   if (pipe(fds) != 0) return;  // no check possible: read in process as before
   std::fflush(nullptr);
+  const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) {
     close(fds[0]);
@@ -682,6 +684,10 @@ void check_in_child(const std::string& path, const ReadOptions& opts, Depth dept
   }
   if (pid == 0) {
     close(fds[0]);
+    // A child whose parent died (killed, or a fuzzer's own timeout) must not
+    // go on reading: it would hold a core with nobody waiting for it.
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(5);
     // Freed memory filled with a pattern, so that a use after free inside
     // libhdf5 reads garbage and fails here rather than passing silently.
     mallopt(M_PERTURB, 0xa5);
