@@ -15,7 +15,7 @@ set(fuzz_cpuinfo_LINK amflow_framework)
 set(fuzz_compare_files_LINK amflow_framework)
 set(fuzz_ply_LINK amflow_lio_scan_io)
 set(fuzz_demos_LINK amflow_demo_dataset)
-set(fuzz_policy_config_LINK amflow_policy_torch)
+set(fuzz_policy_config_LINK amflow_policy_train)
 set(fuzz_checkpoint_LINK amflow_policy_torch)
 
 if(NOT AMFLOW_FUZZ)
@@ -70,6 +70,6 @@ add_dependencies(fuzz_pipeline amflow_basic)
 # Writes the binary seeds of fuzz/corpus (a demo file by amflow's own writer,
 # a tiny checkpoint, a small PLY): scripts/fuzz.sh seeds.
 add_executable(fuzz_make_seeds make_seeds.cpp)
-target_link_libraries(fuzz_make_seeds PRIVATE amflow_demo_dataset amflow_policy_torch)
+target_link_libraries(fuzz_make_seeds PRIVATE amflow_demo_dataset amflow_policy_train)
 
 add_custom_target(fuzzers DEPENDS ${AMFLOW_FUZZERS})

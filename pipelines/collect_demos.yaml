@@ -15,7 +15,7 @@
 amflow: 2
 name: collect_demos
 description: scripted human-like demonstrations with the handheld UMI device, recorded to HDF5
-plugins: [sim_mujoco, task_peg, policy_diffusion]
+plugins: [sim_mujoco, task_peg, policy_tools]
 clock: { mode: sim, duration: 20.0, seed: 1000 }
 nodes:
   sim:

@@ -42,7 +42,8 @@ add_dependencies(test_engine ${AMFLOW_TEST_PLUGINS} amflow amflow_basic amflow_s
   amflow_task_peg amflow_controller_wbmpc amflow_estimator_mocap)
 if(TARGET amflow_policy_diffusion)
   # The shipped policy pipelines and `amflow train` (the plugin's command).
-  add_dependencies(test_engine amflow_policy_diffusion amflow_estimator_lio amflow_controller_ik)
+  add_dependencies(test_engine amflow_policy_diffusion amflow_policy_tools amflow_estimator_lio
+    amflow_controller_ik)
   target_compile_definitions(test_engine PRIVATE AMFLOW_TEST_HAVE_POLICY)
 endif()
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 60)

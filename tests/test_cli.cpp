@@ -219,7 +219,7 @@ TEST(Cli, HelpListsPluginContributedCommandsWithTheirPlugin) {
       std::regex("testkit-echo +Print the arguments \\(a test command\\) \\[plugin testkit\\]")))
       << r.output;
 #ifdef AMFLOW_TEST_HAVE_POLICY
-  EXPECT_TRUE(std::regex_search(r.output, std::regex("\n  train +.*\\[plugin policy_diffusion\\]")))
+  EXPECT_TRUE(std::regex_search(r.output, std::regex("\n  train +.*\\[plugin policy_tools\\]")))
       << r.output;
 #endif
 }

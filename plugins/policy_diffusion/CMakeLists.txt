@@ -1,10 +1,13 @@
-# Diffusion Policy. Four pieces, so that libtorch stays in two files:
+# Diffusion Policy, so that libtorch stays in two files:
 #   amflow_diffusion_core   noise schedule, DDIM sampler, UMI relative representation,
 #                           colour augmentation (no torch)
 #   amflow_demo_dataset     HDF5 demonstration datasets (no torch)
-#   amflow_policy_torch     the networks, checkpoints, inference and training (torch_*.cpp)
-#   the plugin              diffusion_policy and demo_recorder nodes, and the command
-#                           `amflow train` it contributes to the CLI (src/commands/)
+#   amflow_umi_import       UMI's zarr stores into the dataset
+#   amflow_policy_torch     the networks, checkpoints and inference (torch_policy.cpp)
+#   amflow_policy_train     training (torch_train.cpp)
+#   plugin policy_diffusion the diffusion_policy node
+#   plugin policy_tools     the demo_recorder node and the commands `amflow train` and
+#                           `amflow import` it contributes to the CLI (src/commands/)
 find_package(Torch REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
 
@@ -34,25 +37,35 @@ target_link_libraries(amflow_umi_import PUBLIC amflow_demo_dataset PRIVATE amflo
   nlohmann_json::nlohmann_json PkgConfig::JXL PkgConfig::LIBZIP PkgConfig::BLOSC ZLIB::ZLIB)
 set_target_properties(amflow_umi_import PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-add_library(amflow_policy_torch STATIC src/torch_policy.cpp src/torch_train.cpp src/train_config.cpp)
-target_link_libraries(amflow_policy_torch PUBLIC amflow_diffusion_core amflow_demo_dataset
+add_library(amflow_policy_torch STATIC src/torch_policy.cpp)
+target_link_libraries(amflow_policy_torch PUBLIC amflow_diffusion_core PRIVATE ${TORCH_LIBRARIES})
+# Training: apart from inference, so that the main job does not build it.
+add_library(amflow_policy_train STATIC src/torch_train.cpp src/train_config.cpp)
+target_link_libraries(amflow_policy_train PUBLIC amflow_policy_torch amflow_demo_dataset
   PRIVATE ${TORCH_LIBRARIES} yaml-cpp)
-# Torch's exported flags (-D_GLIBCXX_USE_CXX11_ABI=1 etc.) only where torch is included.
-target_compile_options(amflow_policy_torch PRIVATE -Wno-unused-parameter)
-set_target_properties(amflow_policy_torch PROPERTIES POSITION_INDEPENDENT_CODE ON
-  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+foreach(t amflow_policy_torch amflow_policy_train)
+  # Torch's exported flags (-D_GLIBCXX_USE_CXX11_ABI=1 etc.) only where torch is included.
+  target_compile_options(${t} PRIVATE -Wno-unused-parameter)
+  set_target_properties(${t} PROPERTIES POSITION_INDEPENDENT_CODE ON
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+endforeach()
 
 # The fuzz build (fuzz/) needs the readers only: the libraries above.
 if(AMFLOW_FUZZ)
   return()
 endif()
 
-# `amflow train` is a command of the plugin: amflow loads the plugin and calls
-# it, so the amflow executable itself never links libtorch.
-amflow_add_plugin(policy_diffusion SOURCES src/nodes/policy_nodes.cpp src/commands/train_command.cpp
+# Two plugins. policy_diffusion: the inference node, what a robot (and the
+# main job) loads. policy_tools: the demonstration recorder and the commands
+# `amflow train` and `amflow import` (amflow loads the plugin and calls them,
+# so the amflow executable itself never links libtorch).
+amflow_add_plugin(policy_diffusion SOURCES src/nodes/policy_nodes.cpp LINK amflow_policy_torch)
+amflow_add_plugin(policy_tools SOURCES src/nodes/demo_recorder.cpp src/commands/train_command.cpp
   src/commands/import_command.cpp
-  LINK amflow_policy_torch amflow_umi_import CLI11::CLI11)
-target_link_options(amflow_policy_diffusion PRIVATE "LINKER:--exclude-libs,ALL")
+  LINK amflow_policy_train amflow_umi_import CLI11::CLI11)
+foreach(t amflow_policy_diffusion amflow_policy_tools)
+  target_link_options(${t} PRIVATE "LINKER:--exclude-libs,ALL")
+endforeach()
 # Where the installed pipelines (share/amflow/pipelines) look for it:
 # ../plugins/policy_diffusion/checkpoints, as in the source tree.
 install(FILES checkpoints/handheld_indoor.pt
@@ -73,13 +86,13 @@ if(AMFLOW_BUILD_TESTS)
   gtest_discover_tests(test_policy_dataset TEST_PREFIX "policy_diffusion.")
 
   add_executable(test_policy_model tests/test_model.cpp tests/test_archive_check.cpp)
-  target_link_libraries(test_policy_model PRIVATE amflow_policy_torch ZLIB::ZLIB GTest::gtest_main)
+  target_link_libraries(test_policy_model PRIVATE amflow_policy_train ZLIB::ZLIB GTest::gtest_main)
   target_compile_definitions(test_policy_model PRIVATE AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(test_policy_model TEST_PREFIX "policy_diffusion." DISCOVERY_TIMEOUT 30)
 
   # Not linked with libtorch (see tests/make_test_checkpoints.cpp).
   add_executable(make_test_checkpoints tests/make_test_checkpoints.cpp)
-  target_link_libraries(make_test_checkpoints PRIVATE amflow_policy_torch)
+  target_link_libraries(make_test_checkpoints PRIVATE amflow_policy_train)
   add_executable(test_policy_node tests/test_policy_node.cpp)
   target_include_directories(test_policy_node PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(test_policy_node PRIVATE amflow_framework amflow_demo_dataset amflow_diffusion_core
@@ -90,13 +103,14 @@ if(AMFLOW_BUILD_TESTS)
     AMFLOW_TEST_PLUGIN_DIR="${CMAKE_BINARY_DIR}/tests/plugins"
     AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}"
     AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  add_dependencies(test_policy_node amflow_policy_diffusion amflow_sim_mujoco amflow_task_peg)
+  add_dependencies(test_policy_node amflow_policy_diffusion amflow_policy_tools amflow_sim_mujoco
+    amflow_task_peg)
   gtest_discover_tests(test_policy_node TEST_PREFIX "policy_diffusion." DISCOVERY_TIMEOUT 30)
 endif()
 
 if(AMFLOW_BUILD_BENCHMARKS)
   add_executable(bench_policy benchmarks/bench_policy.cpp)
-  target_link_libraries(bench_policy PRIVATE amflow_policy_torch benchmark::benchmark)
+  target_link_libraries(bench_policy PRIVATE amflow_policy_train benchmark::benchmark)
   target_compile_definitions(bench_policy PRIVATE
     AMFLOW_POLICY_DEFAULT_CHECKPOINT="${CMAKE_CURRENT_SOURCE_DIR}/checkpoints/handheld_indoor.pt")
 endif()

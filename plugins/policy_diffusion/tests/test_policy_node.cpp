@@ -55,7 +55,7 @@ TEST(DemoPipeline, RecordsASuccessfulHumanLikeDemonstration) {
   const auto dir = test::temp_dir("data");
   const std::string file = (dir / "demos.h5").string();
   auto l = test::load_text(R"(amflow: 2
-plugins: [sim_mujoco, task_peg, policy_diffusion]
+plugins: [sim_mujoco, task_peg, policy_tools]
 clock: { duration: 20.0, seed: 1000 }
 nodes:
   sim: { type: handheld_sim, params: { camera_rate: 10 }, inputs: { ee_plan: demonstrator.ee_plan } }
