@@ -44,6 +44,7 @@ add_library(amflow_framework STATIC
   src/run_dir.cpp
   src/run_db.cpp
   src/tum_export.cpp
+  src/video.cpp
   src/stats.cpp
   src/compare.cpp
   src/compare_exec.cpp
@@ -69,8 +70,29 @@ if(AMFLOW_FUZZ)
   return()
 endif()
 
+# The episode video's writer (`amflow run --video`): a process of its own that
+# composes and encodes the frames amflow streams to it with OpenCV's
+# VideoWriter (src/video_protocol.hpp says why OpenCV stays out of amflow's
+# process). Debian's per-module -dev packages (core, imgproc, videoio) ship
+# headers and libraries but no CMake package (that is libopencv-dev, with
+# every module).
+find_path(AMFLOW_OPENCV_INCLUDE_DIR opencv2/videoio.hpp PATH_SUFFIXES opencv4 REQUIRED)
+foreach(m core imgproc videoio)
+  find_library(AMFLOW_OPENCV_${m} opencv_${m} REQUIRED)
+endforeach()
+set(AMFLOW_OPENCV_LIBRARIES ${AMFLOW_OPENCV_videoio} ${AMFLOW_OPENCV_imgproc} ${AMFLOW_OPENCV_core}
+  CACHE INTERNAL "")
+add_executable(amflow_video_writer video/amflow_video_writer.cpp)
+target_include_directories(amflow_video_writer SYSTEM PRIVATE ${AMFLOW_OPENCV_INCLUDE_DIR})
+target_link_libraries(amflow_video_writer PRIVATE nlohmann_json::nlohmann_json
+  ${AMFLOW_OPENCV_LIBRARIES})
+set_target_properties(amflow_video_writer PROPERTIES OUTPUT_NAME amflow-video-writer
+  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/amflow)
+install(TARGETS amflow_video_writer RUNTIME DESTINATION ${CMAKE_INSTALL_LIBDIR}/amflow)
+
 add_executable(amflow cli/main.cpp)
 target_link_libraries(amflow PRIVATE amflow_framework CLI11::CLI11 nlohmann_json::nlohmann_json)
+add_dependencies(amflow amflow_video_writer)
 # The scripts the CLI runs, in build/share/amflow as in <prefix>/share/amflow
 # (copied again whenever they change).
 set(AMFLOW_SCRIPTS report.py paper_table.py tum_ate.py)

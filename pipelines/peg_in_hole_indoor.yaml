@@ -59,5 +59,9 @@ nodes:
       task: sim.task
     rate: 100
     params: { start_time: 0.5, time_limit: 20.0, end_after_success: 1.0 }
+# `amflow run ... --video` films the episode into video.mp4: the scene
+# camera (beside the wall, following the vehicle) and the policy's own 96x96
+# view, with time, phase and success from the task status.
+video: { views: [sim.scene_camera, sim.camera], status: sim.task, fps: 20 }
 record: [sim.ground_truth, estimator.state, sim.ee_pose, ee_estimate.ee_pose, sim.task,
          metrics.ee_target, policy.ee_plan, controller.command]

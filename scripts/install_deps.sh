@@ -24,6 +24,11 @@ set -euo pipefail
 # that provides it; without it CMake's generate step fails (PCL used to bring
 # it in).
 #
+# libopencv-videoio-dev, libopencv-imgproc-dev: the episode video (`amflow
+# run --video`, OpenCV's VideoWriter through FFmpeg). Only these modules,
+# not libopencv-dev (every module, VTK's among them); the libraries
+# themselves come with libtorch's dependencies anyway.
+#
 # Two sets. `main` is what building amflow and running its main job needs
 # (scripts/quickstart.sh): the compilers, the libraries amflow links, GTest
 # and Google Benchmark (small; CMake's configure looks for them), matplotlib
@@ -48,6 +53,7 @@ MAIN_PACKAGES=(
   libhdf5-dev
   zlib1g-dev
   libjxl-dev libblosc-dev libzip-dev
+  libopencv-videoio-dev libopencv-imgproc-dev
   python3-matplotlib
   graphviz
 )

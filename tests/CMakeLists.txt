@@ -48,6 +48,14 @@ if(TARGET amflow_policy_diffusion)
 endif()
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 60)
 
+# The episode video: decoded back with OpenCV's VideoCapture.
+add_executable(test_video test_video.cpp)
+target_include_directories(test_video SYSTEM PRIVATE ${AMFLOW_OPENCV_INCLUDE_DIR})
+target_link_libraries(test_video PRIVATE amflow_framework GTest::gtest_main ${AMFLOW_OPENCV_LIBRARIES})
+target_compile_definitions(test_video PRIVATE ${test_defs})
+add_dependencies(test_video ${AMFLOW_TEST_PLUGINS} amflow amflow_video_writer amflow_sim_mujoco)
+gtest_discover_tests(test_video DISCOVERY_TIMEOUT 60)
+
 # The SDK's binary-interface record (sdk/abi.txt): fails when a header under
 # sdk/include/amflow/ changes without AMFLOW_SDK_ABI_VERSION changing.
 add_executable(sdk_abi_check sdk_abi_check.cpp)

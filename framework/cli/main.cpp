@@ -10,11 +10,13 @@
 #include <cerrno>
 #include <charconv>
 #include <climits>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "amflow/framework/commands.hpp"
@@ -27,6 +29,7 @@
 #include "amflow/framework/recorder.hpp"
 #include "amflow/framework/run_dir.hpp"
 #include "amflow/framework/tum_export.hpp"
+#include "amflow/framework/video.hpp"
 #include "amflow/version.hpp"
 
 namespace fs = std::filesystem;
@@ -210,13 +213,39 @@ int cmd_graph(const Common& c, const std::string& out) {
 int draw_plots(const fs::path& dir);
 
 int cmd_run(const Common& c, const std::string& out_root, const std::string& run_dir, bool quiet,
-            bool verbose, bool plots, bool record_at_end) {
+            bool verbose, bool plots, bool record_at_end, bool video = false) {
   auto l = load(c, /*check_variants=*/false, /*show_notes=*/verbose);
+  if (video && !l->graph.video.present) {
+    std::fprintf(stderr,
+                 "error: %s: --video: the pipeline has no 'video:' section saying what to film; "
+                 "add one, e.g.\n  video: {views: [sim.camera], status: sim.task}\n(docs/"
+                 "pipelines.md, \"Episode videos\")\n",
+                 l->cfg.file.c_str());
+    return kExitInvalid;
+  }
   RunDirectory dir = run_dir.empty() ? RunDirectory(out_root, l->cfg) : RunDirectory::at(run_dir);
+  std::unique_ptr<VideoRecorder> recorder_video;
+  if (video) {
+    if (const std::string why = VideoRecorder::check_encoder(dir.path()); !why.empty()) {
+      std::fprintf(stderr, "error: --video: %s\n", why.c_str());
+      return kExitRunFailed;
+    }
+    recorder_video = std::make_unique<VideoRecorder>(
+        l->graph.video, dir.path() / "video.mp4",
+        l->cfg.name + (l->cfg.variant.empty() ? "" : " variant " + l->cfg.variant) + ", seed " +
+            std::to_string(l->cfg.clock.seed),
+        l->cfg.clock.mode == ClockMode::kRealtime);
+  }
   Recorder recorder;
   const bool tty = isatty(STDERR_FILENO) && !quiet;
   EngineOptions eo;
   eo.recorder = &recorder;
+  if (recorder_video) {
+    const ResolvedVideo& v = l->graph.video;
+    for (std::size_t i = 0; i < v.views.size(); ++i)
+      eo.taps.emplace_back(v.views[i], &recorder_video->view_input(i));
+    if (v.has_status) eo.taps.emplace_back(v.status, &recorder_video->status_input());
+  }
   eo.log.write = [&dir](const std::string& line) { dir.log_line(line); };
   eo.log.terminal_level = verbose ? LogLevel::kInfo : LogLevel::kWarn;
   eo.interrupted = [] { return g_interrupted.load(); };
@@ -285,6 +314,27 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
   }
   for (const auto& m : r.metric_conflicts)
     std::fprintf(stderr, "warning: %s (first one kept)\n", m.c_str());
+  std::string video_line;
+  bool video_failed = false;
+  if (recorder_video) {
+    try {
+      const VideoStats vs = recorder_video->finish(r.sim_time);
+      char line[300];
+      std::snprintf(line, sizeof line,
+                    "video: %s, %llu frames at %g fps, %dx%d, %s, %.2f s composing and encoding%s",
+                    (dir.path() / "video.mp4").c_str(), static_cast<unsigned long long>(vs.frames),
+                    l->graph.video.fps, vs.width, vs.height,
+                    vs.codec == "avc1" ? "H.264" : "MPEG-4 part 2", vs.encode_seconds,
+                    vs.dropped ? (", " + std::to_string(vs.dropped) + " frames dropped").c_str()
+                               : "");
+      video_line = line;
+      dir.log_line(video_line);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      dir.log_line(std::string("error: ") + e.what());
+      video_failed = true;
+    }
+  }
 
   if (!quiet) {
     std::printf("run '%s'%s seed %llu %s: %.2f s %s in %.2f s wall (%.1fx real time)\n",
@@ -311,15 +361,129 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
     for (const auto& [k, v] : r.metrics) width = std::max(width, static_cast<int>(k.size()));
     for (const auto& [k, v] : r.metrics)
       if (k.rfind("engine.", 0) != 0) std::printf("    %-*s %.6g\n", width, k.c_str(), v);
+    if (!video_line.empty()) std::printf("  %s\n", video_line.c_str());
     std::printf("  run folder: %s\n", dir.path().c_str());
   }
   if (plots && draw_plots(dir.path()) != kExitOk) return kExitRunFailed;
+  if (video_failed && r.status == RunStatus::kCompleted) return kExitRunFailed;
   return exit_status(r.status);
+}
+
+// `amflow report RUN --video`: run.db keeps no pixels, so the episode is
+// simulated again from the run folder's pipeline.yaml (the resolved
+// pipeline, seed included; runs are deterministic) with the video on, in a
+// scratch folder inside RUN. The video joins RUN only if the re-run's
+// metrics equal the recorded ones (wall-clock ones aside).
+int render_video(const fs::path& dir) {
+  const fs::path yaml = dir / "pipeline.yaml", metrics = dir / "metrics.json";
+  if (!fs::exists(yaml) || !fs::exists(metrics)) {
+    std::fprintf(stderr,
+                 "error: %s: --video needs the run's pipeline.yaml and metrics.json (a run that "
+                 "ended); this folder lacks %s\n",
+                 dir.c_str(), fs::exists(yaml) ? "metrics.json" : "pipeline.yaml");
+    return kExitInvalid;
+  }
+  const fs::path scratch = dir / ".video-rerun";
+  std::error_code ec;
+  fs::remove_all(scratch, ec);
+  Common c;
+  c.pipeline = yaml.string();
+  // Relative file parameters (a checkpoint, a models folder) were resolved
+  // against the folder of the pipeline file that set them; the resolved
+  // pipeline.yaml keeps them as written, so that folder is searched too.
+  if (fs::exists(dir / "run.db")) {
+    const RunFolderSummary s = read_run_folder(dir);
+    if (const auto it = s.info.find("pipeline_file"); it != s.info.end() && !it->second.empty()) {
+      std::string path = fs::path(it->second).parent_path().string();
+      if (const char* old = std::getenv("AMFLOW_DATA_PATH"); old && *old) path += ":" + std::string(old);
+      setenv("AMFLOW_DATA_PATH", path.c_str(), 1);
+    }
+  }
+  std::printf("re-running %s with the video on (run.db keeps no images)\n", dir.c_str());
+  std::fflush(stdout);
+  const int rc = cmd_run(c, "", scratch.string(), /*quiet=*/true, false, false,
+                         /*record_at_end=*/true, /*video=*/true);
+  auto read = [](const fs::path& f) {
+    std::map<std::string, double> m;
+    std::ifstream in(f);
+    const auto j = nlohmann::json::parse(in, nullptr, false);
+    if (j.is_object())
+      for (const auto& [k, v] : j.items())
+        if (k.rfind("engine.", 0) != 0 && k.find("wall") == std::string::npos)
+          m[k] = v.is_number() ? v.get<double>() : std::nan("");
+    return m;
+  };
+  const auto before = read(metrics), after = read(scratch / "metrics.json");
+  std::vector<std::string> differ;
+  for (const auto& [k, v] : before) {
+    const auto it = after.find(k);
+    if (it == after.end() || !(it->second == v || (std::isnan(v) && std::isnan(it->second))))
+      differ.push_back(k);
+  }
+  if (!fs::exists(scratch / "video.mp4") || rc != exit_status(RunStatus::kCompleted)) {
+    std::fprintf(stderr, "error: the re-run made no video (exit status %d); its folder: %s\n", rc,
+                 scratch.c_str());
+    return kExitRunFailed;
+  }
+  if (before.empty() || !differ.empty()) {
+    std::fprintf(stderr,
+                 "error: the re-run did not reproduce the run (metrics that differ: %s); the "
+                 "video is not the recorded episode. Was it made by another amflow build, or "
+                 "does a node read the wall clock? Re-run folder kept: %s\n",
+                 before.empty() ? "(no metrics in metrics.json)" : join(differ).c_str(),
+                 scratch.c_str());
+    return kExitRunFailed;
+  }
+  fs::rename(scratch / "video.mp4", dir / "video.mp4", ec);
+  if (ec) {
+    std::fprintf(stderr, "error: cannot move the video into %s: %s\n", dir.c_str(),
+                 ec.message().c_str());
+    return kExitRunFailed;
+  }
+  fs::remove_all(scratch, ec);
+  std::printf("wrote %s (the re-run reproduced all %zu metrics)\n", (dir / "video.mp4").c_str(),
+              before.size());
+  return kExitOk;
 }
 
 // `amflow report DIR`: a run folder's summary (complete, interrupted or
 // killed), then the plots of what it recorded.
-int cmd_report(const fs::path& dir, bool no_plots) {
+// `amflow compare ... --video 3,7`: the videos of those seeds' runs, every
+// variant (FOLDER/VARIANT/seedN/video.mp4), rendered as `report --video` does.
+int compare_videos(const fs::path& folder, const std::vector<std::uint64_t>& seeds) {
+  int rc = kExitOk;
+  std::vector<fs::path> variants;
+  for (const auto& e : fs::directory_iterator(folder))
+    if (e.is_directory()) variants.push_back(e.path());
+  std::sort(variants.begin(), variants.end());
+  for (std::uint64_t seed : seeds) {
+    bool found = false;
+    for (const auto& v : variants) {
+      const fs::path run = v / ("seed" + std::to_string(seed));
+      if (!fs::exists(run / "pipeline.yaml")) continue;
+      found = true;
+      if (const int r = render_video(run); r != kExitOk) rc = r;
+    }
+    if (!found) {
+      std::fprintf(stderr, "error: --video: the comparison %s has no run of seed %llu\n",
+                   folder.c_str(), static_cast<unsigned long long>(seed));
+      rc = kExitInvalid;
+    }
+  }
+  return rc;
+}
+
+int cmd_report(const fs::path& dir, bool no_plots, bool video = false) {
+  if (video) {
+    if (fs::exists(dir / "compare.json")) {
+      std::fprintf(stderr,
+                   "error: %s is a comparison folder: render its seeds' videos with `amflow "
+                   "compare %s --video SEED,...`, or give one of its run folders\n",
+                   dir.c_str(), dir.c_str());
+      return kExitInvalid;
+    }
+    if (const int rc = render_video(dir); rc != kExitOk) return rc;
+  }
   if (!fs::exists(dir / "compare.json")) {
     if (!fs::exists(dir / "run.db") && !fs::exists(dir / "pipeline.yaml")) {
       std::fprintf(stderr,
@@ -644,6 +808,10 @@ int main(int argc, char** argv) {
   run->add_flag("-v,--verbose", verbose, "Show nodes' info log lines on the terminal");
   run->add_flag("--plots", plots,
                 "Draw plots/*.png into the run folder (needs python3-matplotlib)");
+  bool run_video = false;
+  run->add_flag("--video", run_video,
+                "Write video.mp4: the views the pipeline's 'video:' section names, with time, "
+                "phase and success");
   run->add_option("--run-dir", run_dir,
                   "Write the run into exactly this folder (instead of OUT/NAME/TIME-seedN)");
   bool record_at_end = false;
@@ -716,6 +884,11 @@ int main(int argc, char** argv) {
   compare->add_option("--out", cmp_out, "Root folder of new comparison folders")
       ->capture_default_str();
   compare->add_flag("--no-plots", no_plots, "Skip the plots");
+  std::vector<std::uint64_t> cmp_video;
+  compare
+      ->add_option("--video", cmp_video,
+                   "Render the videos of these seeds (every variant) once the runs have ended")
+      ->delimiter(',');
   std::string task_file;
   std::size_t task_index = 0;
   auto* task = app.add_subcommand("compare-task", "One run of a comparison (a Slurm array task)");
@@ -731,6 +904,9 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingDirectory);
   bool report_no_plots = false;
   report->add_flag("--no-plots", report_no_plots, "Only the summary of a run folder");
+  bool report_video = false;
+  report->add_flag("--video", report_video,
+                   "Write the run's video.mp4 (simulates the run again: run.db keeps no images)");
   Common collect_c;
   int collect_demos = 0, collect_max_runs = 0;
   bool collect_verbose = false;
@@ -781,8 +957,9 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : kExitInvalid;
   }
   try {
-    if (*run) return cmd_run(run_c, out_root, run_dir, quiet, verbose, plots, record_at_end);
-    if (*report) return cmd_report(report_dir, report_no_plots);
+    if (*run)
+      return cmd_run(run_c, out_root, run_dir, quiet, verbose, plots, record_at_end, run_video);
+    if (*report) return cmd_report(report_dir, report_no_plots, report_video);
     if (*exp_tum) {
       const fs::path out = tum_out.empty() ? tum_run / "tum" : fs::path(tum_out);
       try {
@@ -814,6 +991,9 @@ int main(int argc, char** argv) {
                 << " and compare.md\n";
       std::cout.flush();
       if (!no_plots && draw_plots(folder) != kExitOk) return kExitRunFailed;
+      if (!cmp_video.empty()) {
+        if (const int vr = compare_videos(folder, cmp_video); vr != kExitOk) return vr;
+      }
       return rc;
     }
     if (*check) return cmd_check(check_c);

@@ -94,6 +94,7 @@ void Engine::Impl::wire() {
       auto& out = *nodes[rec.node]->outputs[rec.port];
       out.connect(&opts.recorder->add(rec.topic, out.type()));
     }
+  for (const auto& [rec, in] : opts.taps) nodes[rec.node]->outputs[rec.port]->connect(in);
 }
 
 /// Runs the node's configure(), locating its errors in the pipeline.

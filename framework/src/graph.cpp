@@ -8,6 +8,8 @@
 #include <map>
 #include <set>
 
+#include "amflow/msgs/image.hpp"
+#include "amflow/msgs/task_status.hpp"
 #include "graph_internal.hpp"
 
 namespace amflow {
@@ -248,29 +250,71 @@ struct Resolver {
     }
   }
 
+  /// The output `rc` names, or false (with its error under `key`).
+  bool output_ref(const RecordConfig& rc, const std::string& key, ResolvedRecord& out) {
+    const int ni = g.find_node(rc.node);
+    if (ni < 0) {
+      const NodeRemoval* rm = cfg.removal_of(rc.node);
+      error(rc.loc, key,
+            "no node named '" + rc.node + "'" +
+                (rm ? " (" + rm->layer + " removed it, " + rm->loc.str() + ")"
+                    : did_you_mean(rc.node, cfg.node_names())));
+      return false;
+    }
+    if (!g.nodes[ni].type) return false;
+    const auto& outs = g.nodes[ni].type->spec.outputs();
+    const int pi = port_index(outs, rc.port);
+    if (pi < 0) {
+      error(rc.loc, key,
+            "node '" + rc.node + "' has no output '" + rc.port + "'" +
+                did_you_mean(rc.port, bare_names(outs)) +
+                "; outputs: " + (outs.empty() ? "(none)" : join(bare_names(outs))));
+      return false;
+    }
+    out = {ni, pi, rc.node + "." + rc.port};
+    return true;
+  }
+
   void record() {
     for (const auto& rc : cfg.record) {
-      const int ni = g.find_node(rc.node);
-      if (ni < 0) {
-        const NodeRemoval* rm = cfg.removal_of(rc.node);
-        error(rc.loc, "record",
-              "no node named '" + rc.node + "'" +
-                  (rm ? " (" + rm->layer + " removed it, " + rm->loc.str() + ")"
-                      : did_you_mean(rc.node, cfg.node_names())));
-        continue;
-      }
-      if (!g.nodes[ni].type) continue;
-      const auto& outs = g.nodes[ni].type->spec.outputs();
-      const int pi = port_index(outs, rc.port);
-      if (pi < 0) {
-        error(rc.loc, "record",
-              "node '" + rc.node + "' has no output '" + rc.port + "'" +
-                  did_you_mean(rc.port, bare_names(outs)) +
-                  "; outputs: " + (outs.empty() ? "(none)" : join(bare_names(outs))));
-        continue;
-      }
-      g.record.push_back({ni, pi, rc.node + "." + rc.port});
+      ResolvedRecord r;
+      if (output_ref(rc, "record", r)) g.record.push_back(std::move(r));
     }
+  }
+
+  /// An output of `video:` must carry `type`.
+  bool typed_output(const RecordConfig& rc, const std::string& key, const MessageType& type,
+                    const char* what, ResolvedRecord& out) {
+    if (!output_ref(rc, key, out)) return false;
+    const MessageType& t = *g.nodes[out.node].type->spec.outputs()[out.port].type;
+    if (t.name == type.name) return true;
+    std::vector<std::string> ok;
+    for (const auto& n : g.nodes)
+      if (n.type)
+        for (const auto& o : n.type->spec.outputs())
+          if (o.type->name == type.name) ok.push_back(n.config->name + "." + o.name);
+    error(rc.loc, key,
+          "'" + out.topic + "' carries " + std::string(t.name) + ", not " + what + " (" +
+              std::string(type.name) + "); outputs that do: " + (ok.empty() ? "(none)" : join(ok)));
+    return false;
+  }
+
+  void video() {
+    const VideoConfig& v = cfg.video;
+    if (!v.present) return;
+    g.video.present = true;
+    g.video.fps = v.fps;
+    g.video.height = v.height;
+    for (std::size_t i = 0; i < v.views.size(); ++i) {
+      ResolvedRecord r;
+      if (typed_output(v.views[i], "video.views[" + std::to_string(i) + "]",
+                       message_type<msgs::Image>(), "an image", r))
+        g.video.views.push_back(std::move(r));
+    }
+    if (v.has_status)
+      g.video.has_status = typed_output(v.status, "video.status",
+                                        message_type<msgs::TaskStatus>(), "a task status",
+                                        g.video.status);
   }
 
   ResolvedGraph run() {
@@ -289,6 +333,7 @@ struct Resolver {
     inputs(fed);
     required_inputs(fed);
     record();
+    video();
     detail::resolve_faults(cfg, g, diags);
     return std::move(g);
   }

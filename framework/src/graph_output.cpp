@@ -63,6 +63,16 @@ YNode resolved_document(const ResolvedGraph& g) {
     for (const auto& r : g.record) rec.items().push_back(S(r.topic));
     doc.set("record", none, rec);
   }
+  if (g.video.present) {
+    YNode v = YNode::map(none);
+    YNode views = YNode::seq(none);
+    for (const auto& r : g.video.views) views.items().push_back(S(r.topic));
+    v.set("views", none, views);
+    if (g.video.has_status) v.set("status", none, S(g.video.status.topic));
+    v.set("fps", none, S(fmt_double(g.video.fps)));
+    v.set("height", none, S(std::to_string(g.video.height)));
+    doc.set("video", none, v);
+  }
   // Every fault, enabled or not, with every key its kind reads: the run
   // folder's pipeline.yaml reproduces the faults.
   if (!c.faults.empty()) {

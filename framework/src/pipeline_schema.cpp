@@ -370,13 +370,69 @@ void read_record(const YNode& doc, PipelineConfig& cfg, std::vector<Diagnostic>&
   }
 }
 
+// `video: {views: [sim.scene_camera, sim.camera], status: sim.task, fps: 20,
+// height: 360}`: only checked here (names against the graph, in resolve).
+void read_video(const YNode& doc, PipelineConfig& cfg, std::vector<Diagnostic>& diags) {
+  const YNode* v = doc.find("video");
+  if (!v || v->is_null()) return;
+  cfg.video.loc = v->loc();
+  if (!v->is_map()) {
+    diags.push_back({v->loc(), "video",
+                     "expected a mapping {views: [node.output, ...], status: node.output, fps, "
+                     "height}"});
+    return;
+  }
+  check_keys(*v, "video", {"views", "status", "fps", "height"}, diags);
+  auto port_ref = [&](const YNode& item, const std::string& path, RecordConfig& out) {
+    std::smatch m;
+    if (!item.is_scalar() || !std::regex_match(item.text(), m, port_ref_regex())) {
+      diags.push_back({item.loc(), path, "expected 'node.output', got " + item.describe()});
+      return false;
+    }
+    out = {m[1], m[2], item.loc()};
+    return true;
+  };
+  const YNode* views = v->find("views");
+  if (!views || views->is_null()) {
+    diags.push_back({v->loc(), "video.views",
+                     "missing 'views': the image outputs to film, e.g. [sim.camera]"});
+  } else if (!views->is_seq() || views->items().empty()) {
+    diags.push_back({views->loc(), "video.views",
+                     "expected a non-empty list of image outputs ('node.output'), got " +
+                         views->describe()});
+  } else {
+    for (std::size_t i = 0; i < views->items().size(); ++i) {
+      RecordConfig r;
+      if (port_ref(views->items()[i], "video.views[" + std::to_string(i) + "]", r))
+        cfg.video.views.push_back(std::move(r));
+    }
+  }
+  if (const YNode* s = v->find("status"); s && !s->is_null())
+    cfg.video.has_status = port_ref(*s, "video.status", cfg.video.status);
+  if (const YNode* f = v->find("fps"))
+    collect(diags, [&] {
+      cfg.video.fps = yaml_double(*f, "video.fps");
+      if (!(cfg.video.fps >= 1.0 && cfg.video.fps <= 120.0))
+        fail(f->loc(), "video.fps", "must be between 1 and 120 frames per second, got " + f->text());
+    });
+  if (const YNode* h = v->find("height"))
+    collect(diags, [&] {
+      const auto px = yaml_int(*h, "video.height");
+      if (px < 64 || px > 2160 || px % 2 != 0)
+        fail(h->loc(), "video.height",
+             "must be an even number of pixels from 64 to 2160, got " + h->text());
+      cfg.video.height = static_cast<int>(px);
+    });
+  cfg.video.present = true;
+}
+
 }  // namespace
 
 void read_schema(const YNode& doc, PipelineConfig& cfg, std::vector<Diagnostic>& diags) {
   std::vector<Diagnostic> keys;
   check_keys(doc, "",
              {"amflow", "name", "description", "include", "plugins", "vars", "clock", "nodes",
-              "record", "faults", "variants"},
+              "record", "video", "faults", "variants"},
              keys);
   // An old 'edges:' gets read_header's explanation instead of "unknown key".
   for (auto& d : keys)
@@ -386,6 +442,7 @@ void read_schema(const YNode& doc, PipelineConfig& cfg, std::vector<Diagnostic>&
   read_clock(doc, cfg, diags);
   read_nodes(doc, cfg, diags);
   read_record(doc, cfg, diags);
+  read_video(doc, cfg, diags);
   read_faults(doc, cfg, diags);
 }
 

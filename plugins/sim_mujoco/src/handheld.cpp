@@ -34,7 +34,7 @@ int require_id(const mjModel* m, int type, const char* name) {
 std::string build_handheld_xml(const HandheldConfig& cfg, const SceneLayout& layout,
                                const Eigen::Isometry3d& ee0) {
   const std::string world = world_mjcf(cfg.scene);
-  const std::string task = task_mjcf(cfg.scene, layout);
+  const std::string task = task_mjcf(cfg.scene, layout, "handheld");
   const EeMjcf ee = ee_mjcf(cfg.scene.task);
   std::ostringstream s;
   s << "<mujoco model=\"amflow_handheld_" << cfg.scene.world << "\">\n"

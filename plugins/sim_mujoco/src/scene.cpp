@@ -86,7 +86,8 @@ std::string rotor_sites(const HexarotorParams& p) {
   return s.str();
 }
 
-std::string wall_body(const TaskGeometry& t, const SceneLayout& layout) {
+std::string wall_body(const TaskGeometry& t, const SceneLayout& layout,
+                      const std::string& observed) {
   const Eigen::Vector3d& h = layout.hole_center;
   const double th = 0.5 * t.wall_thickness;
   const double a = 0.05;  // half side of the square opening the ring fills
@@ -129,7 +130,14 @@ std::string wall_body(const TaskGeometry& t, const SceneLayout& layout) {
       << common << "/>\n";
   }
   s << "<site name=\"hole_center\" pos=\"0 0 0\" size=\"0.005\" group=\"0\"/>\n";
-  s << "</body>\n</body>\n";
+  s << "</body>\n";
+  // The episode video's observer: 2.2 m to the side of the approach, 1.4 m
+  // back from the wall and 0.5 m above the hole, turned towards the vehicle
+  // wherever it flies (the wall, the arm and the stick in one view).
+  s << "<camera name=\"" << names::kSceneCamera
+    << "\" mode=\"targetbody\" target=\"" << observed
+    << "\" pos=\"-1.4 -2.2 0.5\" fovy=\"50\"/>\n";
+  s << "</body>\n";
   return s.str();
 }
 
@@ -250,10 +258,11 @@ std::string world_mjcf(const SceneConfig& cfg) {
   return mujoco_inner(read_file(world_path), world_path);
 }
 
-std::string task_mjcf(const SceneConfig& cfg, const SceneLayout& layout) {
+std::string task_mjcf(const SceneConfig& cfg, const SceneLayout& layout,
+                      const std::string& observed) {
   const std::string task_path = (std::filesystem::path(models_dir(cfg)) / kTaskFile).string();
   std::string task = mujoco_inner(read_file(task_path), task_path);
-  replace_marker(task, "<!--AMFLOW:WALL-->", wall_body(cfg.task, layout), task_path);
+  replace_marker(task, "<!--AMFLOW:WALL-->", wall_body(cfg.task, layout, observed), task_path);
   return task;
 }
 
@@ -275,7 +284,7 @@ std::string build_scene_xml(const SceneConfig& cfg, const SceneLayout& layout) {
   const std::filesystem::path dir(models_dir(cfg));
   const std::string platform_path = (dir / kPlatformFile).string();
   std::string platform = mujoco_inner(read_file(platform_path), platform_path);
-  const std::string task = task_mjcf(cfg, layout);
+  const std::string task = task_mjcf(cfg, layout, names::kBase);
 
   const HexarotorParams& hp = cfg.hexarotor;
   const ArmMjcf arm = arm_mjcf(cfg.task);

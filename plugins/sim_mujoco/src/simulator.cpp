@@ -69,6 +69,9 @@ Simulator::Simulator(const SimConfig& cfg)
                                      cfg.sensors.lidar, stream(cfg, "sim.lidar"));
   if (cfg.sensors.enable_camera)
     camera_ = std::make_unique<CameraRenderer>(m, names::kCamera, cfg.sensors.camera);
+  if (cfg.sensors.enable_scene_camera)
+    scene_camera_ =
+        std::make_unique<CameraRenderer>(m, names::kSceneCamera, cfg.sensors.scene_camera);
   out_.joints.position.reserve(static_cast<std::size_t>(n_arm_));
   out_.joints.velocity.reserve(static_cast<std::size_t>(n_arm_));
   out_.joints.reference.reserve(static_cast<std::size_t>(n_arm_));
@@ -114,7 +117,7 @@ void Simulator::reset() {
   released_at_ = on_stand_ ? -1.0 : 0.0;
   stand_p_ = layout_.base_position;
   stand_R_ = q.toRotationMatrix();
-  k_imu_ = k_mocap_ = k_joints_ = k_gt_ = k_camera_ = 0;
+  k_imu_ = k_mocap_ = k_joints_ = k_gt_ = k_camera_ = k_scene_ = 0;
 }
 
 void Simulator::settle_arm(const std::vector<double>& q_ref) {
@@ -313,13 +316,17 @@ void Simulator::sample_kinematic_sensors() {
     camera_->render(d_.get(), t, out_.camera);
     out_.camera_new = true;
   }
+  if (scene_camera_ && due(t.ns, k_scene_, sc.scene_camera.rate)) {
+    scene_camera_->render(d_.get(), t, out_.scene_camera);
+    out_.scene_camera_new = true;
+  }
 }
 
 const SensorOutputs& Simulator::step() {
   mjModel* m = m_.get();
   mjData* d = d_.get();
   out_.imu_new = out_.lidar_new = out_.camera_new = out_.mocap_new = out_.joints_new =
-      out_.ground_truth_new = false;
+      out_.ground_truth_new = out_.scene_camera_new = false;
   // Position and velocity stages at time t: every kinematic sensor samples
   // here; then the controls; then the acceleration stage (IMU) and the
   // integration to t + dt.

@@ -24,7 +24,7 @@ TEST(SimPlugin, ManifestDescribesTheMujocoSimNode) {
   std::set<std::string> outs;
   for (const auto& p : spec.outputs()) outs.insert(p.name);
   EXPECT_EQ(outs, (std::set<std::string>{"imu", "lidar", "mocap", "joints", "camera",
-                                         "ground_truth", "ee_pose", "task"}));
+                                         "scene_camera", "ground_truth", "ee_pose", "task"}));
   ASSERT_FALSE(spec.inputs().empty());
   EXPECT_EQ(spec.inputs()[0].name, "command");
   EXPECT_FALSE(spec.inputs()[0].options.required);

@@ -16,6 +16,7 @@
 namespace amflow {
 
 class Recorder;
+class InputPortImpl;
 
 /// How a run ended.
 enum class RunStatus { kCompleted, kFaulted, kInterrupted };
@@ -71,6 +72,11 @@ struct EngineOptions {
   /// Called every ~0.5% of the run (and at the end) with the sim time reached.
   std::function<void(Time now, Time duration)> progress;
   Recorder* recorder = nullptr;
+  /// Further observers of outputs (the episode video's taps): each input is
+  /// connected to the output `ResolvedRecord` names (indices into the
+  /// graph) before the nodes are configured, so a node sees the output as
+  /// connected. The inputs must outlive the engine.
+  std::vector<std::pair<ResolvedRecord, InputPortImpl*>> taps;
   /// Polled between ticks; true stops the run (Ctrl-C).
   std::function<bool()> interrupted;
   /// Called on the executor's thread about once per `checkpoint_period`

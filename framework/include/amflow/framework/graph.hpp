@@ -36,6 +36,17 @@ struct ResolvedRecord {
   std::string topic;  ///< "node.port"
 };
 
+/// The pipeline's `video:` resolved: image outputs and the overlay's
+/// TaskStatus output (see VideoConfig).
+struct ResolvedVideo {
+  bool present = false;
+  std::vector<ResolvedRecord> views;
+  bool has_status = false;
+  ResolvedRecord status;
+  double fps = 20.0;
+  int height = 360;
+};
+
 /// An enabled fault of the pipeline's `faults:`, resolved against the graph.
 struct ResolvedFault {
   const FaultConfig* config = nullptr;
@@ -54,6 +65,7 @@ struct ResolvedGraph {
   std::vector<ResolvedNode> nodes;
   std::vector<ResolvedEdge> edges;
   std::vector<ResolvedRecord> record;
+  ResolvedVideo video;
   /// The enabled faults, in the order of the pipeline's `faults:`.
   std::vector<ResolvedFault> faults;
   /// Node indices in execution order: a node runs after every node that

@@ -126,6 +126,19 @@ struct RecordConfig {
   Loc loc;
 };
 
+/// The pipeline's `video:` section: what `amflow run --video` films. The
+/// views (Image outputs) go side by side, left to right, scaled to `height`;
+/// the status output (a TaskStatus) is overlaid as time, phase and success.
+struct VideoConfig {
+  bool present = false;
+  Loc loc;
+  std::vector<RecordConfig> views;
+  bool has_status = false;
+  RecordConfig status;
+  double fps = 20.0;  ///< frames per second of sim time
+  int height = 360;   ///< px, of every view in the frame
+};
+
 /// A later layer (an including file, a variant, a --set) that gave a node
 /// another type. What the node had before (parameters, inputs) and the new
 /// type does not declare is not passed on: resolution drops it with a note.
@@ -167,6 +180,7 @@ struct PipelineConfig {
   std::vector<NodeConfig> nodes;
   std::vector<EdgeConfig> edges;
   std::vector<RecordConfig> record;
+  VideoConfig video;
   std::vector<FaultConfig> faults;  ///< every fault, enabled or not, in file order
   std::vector<VariantConfig> variants;
   std::string variant;                   ///< the applied variant, or ""

@@ -31,6 +31,10 @@ class MujocoSim final : public Node {
                          "world_T_base from motion capture (noise, latency; stamp = capture)");
     s.output<msgs::JointState>("joints", "arm joint encoders, from the base");
     s.output<msgs::Image>("camera", "egocentric RGB8 image (OAK-1W-like, ~120 deg diagonal)");
+    s.output<msgs::Image>(
+        "scene_camera",
+        "an observer's view of the vehicle, arm and wall from beside the approach (for episode "
+        "videos, not a robot's sensor); rendered only when something consumes it");
     s.output<msgs::BaseState>("ground_truth", "true base state");
     s.output<msgs::Pose>("ee_pose", "true world_T_ee");
     s.output<msgs::TaskStatus>(
@@ -46,6 +50,9 @@ class MujocoSim final : public Node {
     s.param("camera_width", 96, "image width").unit("px").range(8, 1024);
     s.param("camera_height", 96, "image height").unit("px").range(8, 1024);
     s.param("camera_rate", 15.0, "camera frame rate").unit("Hz").range(0.1, 120);
+    s.param("scene_camera_width", 480, "scene camera image width").unit("px").range(16, 1920);
+    s.param("scene_camera_height", 360, "scene camera image height").unit("px").range(16, 1080);
+    s.param("scene_camera_rate", 20.0, "scene camera frame rate").unit("Hz").range(0.1, 120);
     s.param("lidar_rate", 10.0, "LiDAR scan rate").unit("Hz").range(0.1, 50);
     s.param("imu_rate", 200.0, "IMU rate").unit("Hz").range(1, 1000);
     s.param("imu_noise_scale", 1.0,
@@ -98,6 +105,13 @@ class MujocoSim final : public Node {
     c.sensors.camera.width = param<int>("camera_width");
     c.sensors.camera.height = param<int>("camera_height");
     c.sensors.camera.rate = param<double>("camera_rate");
+    // Rendered only for a consumer (an episode video's tap or a node):
+    // wiring is done before configure().
+    scene_camera_ = output<msgs::Image>("scene_camera");
+    c.sensors.enable_scene_camera = scene_camera_.connected();
+    c.sensors.scene_camera.width = param<int>("scene_camera_width");
+    c.sensors.scene_camera.height = param<int>("scene_camera_height");
+    c.sensors.scene_camera.rate = param<double>("scene_camera_rate");
     c.sensors.lidar.rate = param<double>("lidar_rate");
     c.sensors.imu.rate = param<double>("imu_rate");
     {
@@ -121,7 +135,8 @@ class MujocoSim final : public Node {
     // Every sensor samples on physics steps: a rate above the physics rate
     // cannot be served (it would silently alias to the step rate).
     const double physics_rate = 1.0 / c.scene.timestep;
-    for (const char* key : {"imu_rate", "mocap_rate", "lidar_rate", "camera_rate"}) {
+    for (const char* key :
+         {"imu_rate", "mocap_rate", "lidar_rate", "camera_rate", "scene_camera_rate"}) {
       const double r = param<double>(key);
       if (r > physics_rate * (1.0 + 1e-9))
         throw ConfigError(key, std::string(key) + " = " + std::to_string(r) +
@@ -173,6 +188,7 @@ class MujocoSim final : public Node {
       if (o.mocap_new) mocap_.publish(o.mocap);
       if (o.joints_new) joints_.publish(o.joints);
       if (o.camera_new) camera_.publish(o.camera);
+      if (o.scene_camera_new) scene_camera_.publish(o.scene_camera);
       if (o.ground_truth_new) {
         gt_.publish(o.ground_truth);
         ee_.publish(o.ee_pose);
@@ -204,6 +220,7 @@ class MujocoSim final : public Node {
   Output<msgs::Pose> mocap_;
   Output<msgs::JointState> joints_;
   Output<msgs::Image> camera_;
+  Output<msgs::Image> scene_camera_;
   Output<msgs::BaseState> gt_;
   Output<msgs::Pose> ee_;
   Output<msgs::TaskStatus> task_;

@@ -136,7 +136,9 @@ std::string build_scene_xml(const SceneConfig& cfg, const SceneLayout& layout);
 /// listing the valid worlds, or naming a missing file), the task with the
 /// wall for `layout`, and the <compiler>, <option> and <visual> elements.
 std::string world_mjcf(const SceneConfig& cfg);
-std::string task_mjcf(const SceneConfig& cfg, const SceneLayout& layout);
+/// `observed`: the body the scene camera (names::kSceneCamera) turns to.
+std::string task_mjcf(const SceneConfig& cfg, const SceneLayout& layout,
+                      const std::string& observed);
 std::string scene_header_mjcf(const SceneConfig& cfg);
 
 /// MJCF of the arm, generated from amflow::arm::default_arm() (mount, links,
@@ -216,6 +218,9 @@ inline constexpr const char* kLidarSite = "lidar";
 inline constexpr const char* kEeSite = "ee";
 inline constexpr const char* kStickTipSite = "stick_tip";
 inline constexpr const char* kCamera = "ego_cam";
+/// The scene camera of the task's wall: beside and behind the approach,
+/// turned towards the vehicle (MuJoCo's targetbody mode).
+inline constexpr const char* kSceneCamera = "scene_cam";
 inline constexpr const char* kAccelerometer = "imu_acc";
 inline constexpr const char* kGyro = "imu_gyro";
 inline constexpr const char* kFingerLeft = "finger_left";

@@ -32,6 +32,11 @@ struct SensorConfig {
   double ground_truth_rate = 200.0;  ///< Hz (ground truth and EE pose)
   bool enable_lidar = true;
   bool enable_camera = true;
+  /// The scene camera (names::kSceneCamera): an observer beside the wall
+  /// that keeps the vehicle in view, for episode videos. Not a sensor of
+  /// the robot; off unless asked for (it costs a render per frame).
+  bool enable_scene_camera = false;
+  CameraParams scene_camera{480, 360, 20.0};
 };
 
 struct SimConfig {
@@ -53,9 +58,10 @@ struct SimConfig {
 /// this step; the message stays valid until the next one of its kind.
 struct SensorOutputs {
   bool imu_new = false, lidar_new = false, camera_new = false, mocap_new = false,
-       joints_new = false, ground_truth_new = false;
+       joints_new = false, ground_truth_new = false, scene_camera_new = false;
   msgs::Imu imu;
   msgs::Image camera;
+  msgs::Image scene_camera;
   msgs::Pose mocap;         ///< world_T_base, stamped at capture
   msgs::JointState joints;  ///< arm joints from the base, encoder readings
   msgs::BaseState ground_truth;
@@ -140,12 +146,13 @@ class Simulator {
   EncoderModel encoders_;
   std::unique_ptr<Lidar> lidar_;
   std::unique_ptr<CameraRenderer> camera_;
+  std::unique_ptr<CameraRenderer> scene_camera_;
   InsertionDetector detector_;
   msgs::WholeBodyCommand cmd_;
   std::vector<double> q_ref_applied_;
   SensorOutputs out_;
   std::int64_t time_ns_ = 0, dt_ns_ = 0;
-  std::int64_t k_imu_ = 0, k_mocap_ = 0, k_joints_ = 0, k_gt_ = 0, k_camera_ = 0;
+  std::int64_t k_imu_ = 0, k_mocap_ = 0, k_joints_ = 0, k_gt_ = 0, k_camera_ = 0, k_scene_ = 0;
   int n_arm_ = 0;
   bool on_stand_ = false, commanded_ = false;
   double released_at_ = 0.0;
