@@ -15,21 +15,8 @@
 
 namespace {
 
-struct Result {
-  int status;
-  std::string output;  // stdout and stderr
-};
-
-Result run(const std::string& args) {
-  const std::string cmd =
-      "AMFLOW_PLUGIN_PATH=" AMFLOW_TEST_PLUGIN_DIR " " AMFLOW_EXE " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+using Result = amflow::test::CliResult;
+Result run(const std::string& args) { return amflow::test::amflow_cli(args); }
 
 const std::string kFixtures = AMFLOW_TEST_PIPELINE_DIR;
 const std::string kExample = std::string(AMFLOW_SOURCE_DIR) + "/pipelines/examples/pid_mass.yaml";

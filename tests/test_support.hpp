@@ -3,6 +3,10 @@
 // test plugins and the built plugins on the search path.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -16,6 +20,24 @@
 #include "amflow/framework/recorder.hpp"
 
 namespace amflow::test {
+
+#ifdef AMFLOW_EXE
+/// The amflow command as a user runs it, with the test plugins on the path.
+struct CliResult {
+  int status;          ///< exit status (-1 if it did not exit)
+  std::string output;  ///< stdout and stderr
+};
+inline CliResult amflow_cli(const std::string& args) {
+  const std::string cmd =
+      "AMFLOW_PLUGIN_PATH=" AMFLOW_TEST_PLUGIN_DIR " " AMFLOW_EXE " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+#endif
 
 inline std::vector<std::filesystem::path> plugin_dirs() {
   return {AMFLOW_TEST_PLUGIN_DIR, AMFLOW_BUILD_PLUGIN_DIR};

@@ -25,21 +25,7 @@ namespace {
 
 const fs::path kFixtures = AMFLOW_TEST_PIPELINE_DIR;
 
-struct Result {
-  int status;
-  std::string output;
-};
-
-Result amflow_cli(const std::string& args) {
-  const std::string cmd =
-      "AMFLOW_PLUGIN_PATH=" AMFLOW_TEST_PLUGIN_DIR " " AMFLOW_EXE " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+using test::amflow_cli;
 
 std::vector<cv::Mat> decode(const fs::path& file) {
   cv::VideoCapture cap(file.string(), cv::CAP_FFMPEG);
