@@ -51,9 +51,9 @@ target_args() {
 # Per-target time limit of one input, s. fuzz_demos: read_demos gives
 # libhdf5 60 s in its child process before it kills it and reports the file
 # as corrupt, then reads again in process what the child read: a corrupt
-# variable-length string that sends libhdf5's global heap reader looping
-# for 55 s under ASan took 120 s in all. libFuzzer waits longer than that,
-# to see the clean end rather than call it a timeout.
+# variable-length string that kept libhdf5's global heap reader looping for
+# almost the child's 60 s under ASan took 120 s in all. libFuzzer waits
+# longer than that, to see the clean end rather than call it a timeout.
 target_timeout() {
   case "$1" in
     fuzz_demos) echo "${AMFLOW_FUZZ_TIMEOUT:-150}" ;;
