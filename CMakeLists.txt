@@ -2,6 +2,19 @@ cmake_minimum_required(VERSION 3.25)
 # C is needed by HDF5.
 project(amflow VERSION 0.1.0 LANGUAGES C CXX)
 
+# The default build type's debug information as line tables only (-g1):
+# backtraces and profiles keep their functions, files and lines, and the
+# Eigen- and libtorch-heavy files compile in about half the time of -g
+# (scan_matcher.cpp 26 s against 50 s, torch_policy.cpp 36 s against 59 s,
+# on this project's 2-core machine). Only where the flags are CMake's
+# defaults: flags given on the command line stay; -DCMAKE_BUILD_TYPE=Debug
+# for local variables.
+foreach(lang C CXX)
+  if(CMAKE_${lang}_FLAGS_RELWITHDEBINFO STREQUAL "-O2 -g -DNDEBUG")
+    set(CMAKE_${lang}_FLAGS_RELWITHDEBINFO "-O2 -g1 -DNDEBUG")
+  endif()
+endforeach()
+
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
