@@ -165,7 +165,12 @@ TEST(DatasetCrashSafety, SigkillAtRandomMomentsKeepsEveryDemoSavedBefore) {
   }
   std::printf("25 kills, %d of them during an append (journal left), %zu demos kept\n",
               killed_mid_append, have);
-  EXPECT_GT(have, 25u);
+  // How many demos 25 windows of 20-120 ms hold depends on the machine (each
+  // round first reads the whole file, in the read check's child process and
+  // again in its own): 24 on a loaded 2-core CI run, 30 and more on a quiet
+  // one. What is asserted is that none was lost (above), and that kills
+  // landed in the appends.
+  EXPECT_GT(have, 5u);
   EXPECT_GT(killed_mid_append, 0);  // the test reached the moment that matters
 }
 
