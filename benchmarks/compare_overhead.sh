@@ -23,16 +23,8 @@ cleanup() {
 }
 trap cleanup EXIT
 
-now() { date +%s.%N; }
-median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
-# seconds COMMAND...: wall time of one run of COMMAND (its output discarded)
-seconds() {
-  local t0 t1
-  t0=$(now)
-  "$@" >/dev/null 2>&1
-  t1=$(now)
-  awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.4f\n", b - a }'
-}
+# shellcheck source=benchmarks/timing.sh
+source benchmarks/timing.sh
 # med NAME COMMAND...: median of $repeats, printed and echoed to $tmp/NAME
 med() {
   local name=$1 t

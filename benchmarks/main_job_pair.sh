@@ -14,15 +14,8 @@ amflow="$build/bin/amflow"
 pipeline=pipelines/peg_in_hole_outdoor.yaml
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-now() { date +%s.%N; }
-median() { sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
-seconds() {
-  local t0 t1
-  t0=$(now)
-  "$@" >/dev/null 2>&1
-  t1=$(now)
-  awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.4f\n", b - a }'
-}
+# shellcheck source=benchmarks/timing.sh
+source benchmarks/timing.sh
 lscpu | awk -F: '/Model name/ {gsub(/^ +/, "", $2); print "cpu: " $2}'
 grep -o -w 'avx2\|avx512f' /proc/cpuinfo | sort -u | tr '\n' ' ' | sed 's/^/vector: /'; echo
 "$amflow" run "$pipeline" --seed "$seed" -q --out "$tmp/warm" >/dev/null 2>&1  # page cache

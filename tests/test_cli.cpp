@@ -292,14 +292,7 @@ TEST(Cli, TrainIsThePolicyPluginsCommand) {
 namespace {
 // The shipped plugins (sim_mujoco, estimator_lio, ...), as a user has them.
 Result run_shipped(const std::string& args) {
-  const std::string cmd =
-      "AMFLOW_PLUGIN_PATH=" AMFLOW_BUILD_PLUGIN_DIR " " AMFLOW_EXE " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+  return amflow::test::amflow_cli(args, AMFLOW_BUILD_PLUGIN_DIR);
 }
 
 double json_number(const std::filesystem::path& file, const std::string& key) {

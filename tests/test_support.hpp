@@ -22,14 +22,15 @@
 namespace amflow::test {
 
 #ifdef AMFLOW_EXE
-/// The amflow command as a user runs it, with the test plugins on the path.
+/// The amflow command as a user runs it, with the test plugins (or the
+/// folders of `plugin_path`) on the plugin path.
 struct CliResult {
   int status;          ///< exit status (-1 if it did not exit)
   std::string output;  ///< stdout and stderr
 };
-inline CliResult amflow_cli(const std::string& args) {
-  const std::string cmd =
-      "AMFLOW_PLUGIN_PATH=" AMFLOW_TEST_PLUGIN_DIR " " AMFLOW_EXE " " + args + " 2>&1";
+inline CliResult amflow_cli(const std::string& args,
+                            const std::string& plugin_path = AMFLOW_TEST_PLUGIN_DIR) {
+  const std::string cmd = "AMFLOW_PLUGIN_PATH=" + plugin_path + " " AMFLOW_EXE " " + args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   std::string out;
   std::array<char, 4096> buf{};
