@@ -37,7 +37,15 @@ target_link_libraries(amflow_umi_import PUBLIC amflow_demo_dataset PRIVATE amflo
   nlohmann_json::nlohmann_json PkgConfig::JXL PkgConfig::LIBZIP PkgConfig::BLOSC ZLIB::ZLIB)
 set_target_properties(amflow_umi_import PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-add_library(amflow_policy_torch STATIC src/torch_policy.cpp)
+# The inference-time U-Net (src/native_unet.hpp) needs no torch: its kernel
+# is built twice, for AVX2+FMA and for any x86-64, and picked at run time.
+add_library(amflow_policy_torch STATIC src/torch_policy.cpp src/native_unet.cpp
+  src/native_gemm.cpp src/native_gemm_avx2.cpp src/native_gemm_generic.cpp)
+set_source_files_properties(src/native_gemm_avx2.cpp src/native_gemm_generic.cpp
+  PROPERTIES COMPILE_OPTIONS -O3)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
+  set_property(SOURCE src/native_gemm_avx2.cpp APPEND PROPERTY COMPILE_OPTIONS -mavx2 -mfma)
+endif()
 target_link_libraries(amflow_policy_torch PUBLIC amflow_diffusion_core PRIVATE ${TORCH_LIBRARIES})
 # Training: apart from inference, so that the main job does not build it.
 add_library(amflow_policy_train STATIC src/torch_train.cpp src/train_config.cpp)
@@ -85,7 +93,9 @@ if(AMFLOW_BUILD_TESTS)
   target_compile_definitions(test_policy_dataset PRIVATE AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(test_policy_dataset TEST_PREFIX "policy_diffusion.")
 
-  add_executable(test_policy_model tests/test_model.cpp tests/test_archive_check.cpp)
+  add_executable(test_policy_model tests/test_model.cpp tests/test_archive_check.cpp
+    tests/test_native_unet.cpp)
+  target_include_directories(test_policy_model PRIVATE src)
   target_link_libraries(test_policy_model PRIVATE amflow_policy_train ZLIB::ZLIB GTest::gtest_main)
   target_compile_definitions(test_policy_model PRIVATE AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(test_policy_model TEST_PREFIX "policy_diffusion." DISCOVERY_TIMEOUT 30)

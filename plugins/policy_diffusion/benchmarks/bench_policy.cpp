@@ -38,6 +38,8 @@ std::string checkpoint() {
 void BM_PolicyInference(benchmark::State& state) {
   DiffusionPolicyModel::set_num_threads(static_cast<int>(state.range(1)));
   auto m = DiffusionPolicyModel::load(checkpoint());
+  m->set_backend(state.range(2) ? DiffusionPolicyModel::Backend::torch
+                                : DiffusionPolicyModel::Backend::native);
   const PolicyConfig& c = m->config();
   Rng rng(1);
   std::vector<std::uint8_t> img(static_cast<std::size_t>(3 * c.image_width * c.image_height));
@@ -53,11 +55,17 @@ void BM_PolicyInference(benchmark::State& state) {
   }
   state.counters["parameters"] = static_cast<double>(m->num_parameters());
 }
-// Args: DDIM steps, libtorch threads.
+// Args: DDIM steps, libtorch threads, backend (0: native, the default;
+// 1: torch, the U-Net in libtorch's modules, the baseline). Each native
+// case beside its torch one, so the ratio is of the same minute.
 BENCHMARK(BM_PolicyInference)
-    ->Args({8, 1})
-    ->Args({16, 1})
-    ->Args({8, 2})
+    ->ArgNames({"steps", "threads", "torch"})
+    ->Args({8, 1, 1})
+    ->Args({8, 1, 0})
+    ->Args({16, 1, 1})
+    ->Args({16, 1, 0})
+    ->Args({8, 2, 1})
+    ->Args({8, 2, 0})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0);
 

@@ -3,11 +3,13 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
 #include "amflow/policy/archive_check.hpp"
 #include "amflow/policy/ddim.hpp"
+#include "native_unet.hpp"
 #include "torch_nets.hpp"
 
 namespace amflow::policy {
@@ -187,7 +189,9 @@ struct DiffusionPolicyModel::Impl {
   NoiseSchedule schedule;
   DdimSampler sampler{schedule};
   int sampler_steps = -1;
-  std::vector<float> x, eps, lowdim_n;
+  std::unique_ptr<native::NativeUnet> unet;  // the denoiser of predict() (Backend::native)
+  DiffusionPolicyModel::Backend backend = DiffusionPolicyModel::Backend::native;
+  std::vector<float> x, eps, lowdim_n, cond;
   Impl(const PolicyConfig& c, NoiseScheduleConfig sc) : cfg(c), schedule(sc) {}
 };
 
@@ -207,6 +211,9 @@ std::string shape_str(c10::IntArrayRef s) {
 // The first line of a c10::Error (the rest is a C++ backtrace).
 std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
 }  // namespace
+
+void DiffusionPolicyModel::set_backend(Backend b) { impl_->backend = b; }
+DiffusionPolicyModel::Backend DiffusionPolicyModel::backend() const { return impl_->backend; }
 
 void DiffusionPolicyModel::set_num_threads(int n) { at::set_num_threads(std::max(1, n)); }
 
@@ -317,6 +324,20 @@ std::unique_ptr<DiffusionPolicyModel> DiffusionPolicyModel::load(const std::stri
       }
     }
     I.net->eval();
+    {
+      std::map<std::string, torch::Tensor> unet_params;
+      for (const auto& p : I.net->unet->named_parameters())
+        unet_params.emplace(p.key(), p.value().contiguous());
+      I.unet = std::make_unique<native::NativeUnet>(cfg, [&](const std::string& name) {
+        native::Param r;
+        const auto it = unet_params.find(name);
+        if (it == unet_params.end()) return r;
+        r.data = it->second.data_ptr<float>();
+        r.shape.assign(it->second.sizes().begin(), it->second.sizes().end());
+        return r;
+      });
+    }
+    I.cond.resize(static_cast<std::size_t>(cfg.cond_dim()));
     I.x.resize(static_cast<std::size_t>(cfg.horizon * cfg.action_dim));
     I.eps.resize(I.x.size());
     I.lowdim_n.resize(static_cast<std::size_t>(cfg.obs_horizon * cfg.lowdim_dim));
@@ -336,6 +357,11 @@ void DiffusionPolicyModel::predict(const std::uint8_t* const* images, const floa
   if (ddim_steps != I.sampler_steps) {
     I.sampler.set_timesteps(ddim_steps);
     I.sampler_steps = ddim_steps;
+    const std::vector<int>& ts = I.sampler.timesteps();
+    const torch::Tensor t =
+        torch::from_blob(const_cast<int*>(ts.data()), {static_cast<long>(ts.size())}, torch::kInt32)
+            .to(torch::kInt64);
+    I.unet->set_timesteps(ts, nets::tensor_vec(I.net->unet->step(t)));
   }
   const int y0 = (c.image_height - c.crop) / 2, x0 = (c.image_width - c.crop) / 2;
   std::vector<torch::Tensor> frames;
@@ -354,13 +380,24 @@ void DiffusionPolicyModel::predict(const std::uint8_t* const* images, const floa
   const torch::Tensor ld = torch::from_blob(I.lowdim_n.data(), {1, c.obs_horizon, c.lowdim_dim});
   const torch::Tensor cond = I.net->condition(imgs, ld);
   std::copy(noise, noise + I.x.size(), I.x.begin());
-  for (int t : I.sampler.timesteps()) {
-    const torch::Tensor xt = torch::from_blob(I.x.data(), {1, c.horizon, c.action_dim});
-    const torch::Tensor eps =
-        I.net->unet(xt, torch::full({1}, static_cast<int64_t>(t), torch::kInt64), cond)
-            .contiguous();
-    std::copy(eps.data_ptr<float>(), eps.data_ptr<float>() + eps.numel(), I.eps.begin());
-    I.sampler.step(I.eps.data(), t, I.x.data(), I.x.size());
+  const std::vector<int>& ts = I.sampler.timesteps();
+  if (I.backend == Backend::native) {
+    const torch::Tensor cc = cond.contiguous();
+    std::copy(cc.data_ptr<float>(), cc.data_ptr<float>() + cc.numel(), I.cond.begin());
+    I.unet->set_condition(I.cond.data());
+    for (std::size_t s = 0; s < ts.size(); ++s) {
+      I.unet->eps(static_cast<int>(s), I.x.data(), I.eps.data());
+      I.sampler.step(I.eps.data(), ts[s], I.x.data(), I.x.size());
+    }
+  } else {
+    for (int t : ts) {
+      const torch::Tensor xt = torch::from_blob(I.x.data(), {1, c.horizon, c.action_dim});
+      const torch::Tensor eps =
+          I.net->unet(xt, torch::full({1}, static_cast<int64_t>(t), torch::kInt64), cond)
+              .contiguous();
+      std::copy(eps.data_ptr<float>(), eps.data_ptr<float>() + eps.numel(), I.eps.begin());
+      I.sampler.step(I.eps.data(), t, I.x.data(), I.x.size());
+    }
   }
   for (int h = 0; h < c.horizon; ++h)
     for (int k = 0; k < c.action_dim; ++k) {

@@ -56,6 +56,10 @@ class DiffusionPolicyNode final : public Node {
         .unit("s")
         .range(0.0, 10.0);
     s.param("threads", 1, "libtorch intra-op threads (process-wide)").range(1, 64);
+    s.param("backend", "native",
+            "the denoising U-Net's implementation: native (amflow's kernels) or "
+            "torch (libtorch's modules, the reference; about 3x slower)")
+        .choices({"native", "torch"});
     s.param("gripper_width", 0.02, "gripper width assumed when `gripper` is not connected")
         .unit("m")
         .range(0.0, 0.2);
@@ -73,6 +77,9 @@ class DiffusionPolicyNode final : public Node {
     } catch (const std::exception& e) {
       throw ConfigError("checkpoint", e.what());
     }
+    model_->set_backend(param<std::string>("backend") == "torch"
+                            ? DiffusionPolicyModel::Backend::torch
+                            : DiffusionPolicyModel::Backend::native);
     const PolicyConfig& c = model_->config();
     const std::string where = "checkpoint '" + path + "'";
     if (c.action_dim != kPoseRowDim || c.lowdim_dim != kPoseRowDim)
@@ -178,7 +185,8 @@ class DiffusionPolicyNode final : public Node {
       w.gripper_width = std::max(0.0, gw);
       if (have_prev_ && blend_.ns > 0 && w.t.ns - img->stamp.ns < blend_.ns) {
         const math::EeTarget o = math::sample_plan(prev_, w.t);
-        const double a = static_cast<double>(w.t.ns - img->stamp.ns) / static_cast<double>(blend_.ns);
+        const double a =
+            static_cast<double>(w.t.ns - img->stamp.ns) / static_cast<double>(blend_.ns);
         w.position = (1.0 - a) * o.position + a * w.position;
         w.orientation = o.orientation.slerp(a, w.orientation.normalized());
         w.gripper_width = (1.0 - a) * o.gripper_width + a * w.gripper_width;

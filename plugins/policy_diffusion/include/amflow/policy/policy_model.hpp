@@ -80,6 +80,17 @@ class DiffusionPolicyModel {
   /// 2-core machine; a closed-loop inference took ~190 ms instead of ~50).
   static void set_num_threads(int n);
 
+  /// Which implementation of the denoising network predict() runs.
+  /// `native` (the default): amflow's own float32 kernels, weights packed
+  /// at load and the step's and observation's conditioning hoisted out of
+  /// the DDIM loop (src/native_unet.hpp); `torch`: libtorch's modules, the
+  /// training code's forward, kept as the reference the native one is
+  /// tested against (outputs equal within float rounding) and as the
+  /// benchmark's baseline. The image encoder runs in libtorch either way.
+  enum class Backend { native, torch };
+  void set_backend(Backend b);
+  Backend backend() const;
+
   const PolicyConfig& config() const;
   const Normalizer& normalizer() const;
   /// Writes this policy (config, normaliser, weights) as a checkpoint.
