@@ -9,7 +9,7 @@
 
 # target -> the libraries its reader lives in
 set(AMFLOW_FUZZ_TARGETS fuzz_pipeline fuzz_cpuinfo fuzz_compare_files fuzz_ply fuzz_demos
-  fuzz_policy_config fuzz_checkpoint)
+  fuzz_policy_config fuzz_checkpoint fuzz_umi)
 set(fuzz_pipeline_LINK amflow_framework)
 set(fuzz_cpuinfo_LINK amflow_framework)
 set(fuzz_compare_files_LINK amflow_framework)
@@ -17,6 +17,7 @@ set(fuzz_ply_LINK amflow_lio_scan_io)
 set(fuzz_demos_LINK amflow_demo_dataset)
 set(fuzz_policy_config_LINK amflow_policy_train)
 set(fuzz_checkpoint_LINK amflow_policy_torch)
+set(fuzz_umi_LINK amflow_umi_import)
 
 if(NOT AMFLOW_FUZZ)
   foreach(t IN LISTS AMFLOW_FUZZ_TARGETS)

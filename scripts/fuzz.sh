@@ -32,7 +32,7 @@ JOBS=${AMFLOW_JOBS:-$(nproc)}
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$ROOT/fuzz/lsan.supp:print_suppressions=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1}
 TARGETS=(fuzz_pipeline fuzz_cpuinfo fuzz_compare_files fuzz_ply fuzz_demos fuzz_policy_config
-  fuzz_checkpoint)
+  fuzz_checkpoint fuzz_umi)
 
 # Per-target libFuzzer options. Checkpoints and demo files are binary
 # containers of a few KB: allow inputs that long. libhdf5 and libtorch
@@ -43,7 +43,7 @@ target_args() {
     fuzz_pipeline) echo "-dict=$ROOT/fuzz/dict/pipeline.dict -max_len=8192" ;;
     fuzz_policy_config) echo "-dict=$ROOT/fuzz/dict/policy_config.dict" ;;
     fuzz_compare_files) echo "-dict=$ROOT/fuzz/dict/compare.dict" ;;
-    fuzz_demos | fuzz_checkpoint) echo "-max_len=65536 -malloc_limit_mb=8192" ;;
+    fuzz_demos | fuzz_checkpoint | fuzz_umi) echo "-max_len=65536 -malloc_limit_mb=8192" ;;
     *) echo "" ;;
   esac
 }
