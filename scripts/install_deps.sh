@@ -19,6 +19,15 @@ set -euo pipefail
 # CI runs after the tests. llvm-14 (a dependency of clang-14) brings
 # llvm-symbolizer for the sanitizers' stack traces.
 
+# ROS 1 (Debian's own packages, 1.15/1.16; docs/ros.md): the ros_bridge
+# plugin's converter library and bag helpers (libroscpp-dev, librosbag-dev,
+# the message packages: sensor, nav, geometry, tf2 for /tf, rosgraph for
+# /clock), libjpeg and libpng for CompressedImage without OpenCV, roscore
+# (ros-core), and the independent reader and writer its
+# tests check bags with (python3-rosbag and the python3-*-msgs classes,
+# under /usr/bin/python3). Only in `all`: the main job does not need ROS,
+# and ros_bridge is built only when CMake finds these.
+#
 # libqhull-dev: Debian's MuJoCo CMake package lists /usr/include/libqhull_r
 # among mujoco::mujoco's include folders without depending on the package
 # that provides it; without it CMake's generate step fails (PCL used to bring
@@ -63,6 +72,10 @@ TEST_PACKAGES=(
   python3-zarr libjxl-tools
   slurm-wlm munge
   clang clang-14 libclang-rt-14-dev llvm-14
+  libroscpp-dev librosbag-dev ros-core libjpeg-dev libpng-dev
+  libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtf2-msgs-dev libros-rosgraph-msgs-dev
+  python3-rosbag python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-tf2-msgs
+  python3-rosgraph-msgs
 )
 case "$SET" in
   main) PACKAGES=("${MAIN_PACKAGES[@]}") ;;
