@@ -100,6 +100,10 @@ if(AMFLOW_FUZZ)
   # The plugins whose readers are fuzzed, and `basic` to resolve pipelines against.
   set(AMFLOW_PLUGINS basic estimator_lio policy_diffusion)
 endif()
+# ros_bridge (optional: needs Debian's ROS 1 packages; skipped without them).
+if(NOT AMFLOW_FUZZ)
+  list(APPEND AMFLOW_PLUGINS ros_bridge)
+endif()
 foreach(p IN LISTS AMFLOW_PLUGINS)
   option(AMFLOW_PLUGIN_${p} "Build plugin ${p}" ON)
   if(AMFLOW_PLUGIN_${p})

@@ -1,0 +1,64 @@
+# ros_bridge, part one: the converter library between amflow's messages and
+# ROS 1 messages, and the bag helpers (docs/ros.md). Optional: built only when
+# Debian's ROS 1 packages are installed (install_deps.sh's `all` set, not
+# `main`); without them the library and its tests are skipped.
+#
+# ROS 1's generated message headers do not compile as C++20, so the library
+# is C++17 and its public headers types.hpp and bag.hpp include neither ROS
+# nor the SDK; amflow_adapter.hpp (C++20) maps amflow::msgs onto them.
+set(AMFLOW_ROS1_HEADERS ros/time.h rosbag/bag.h sensor_msgs/PointCloud2.h nav_msgs/Odometry.h
+  geometry_msgs/WrenchStamped.h tf2_msgs/TFMessage.h rosgraph_msgs/Clock.h)
+set(AMFLOW_ROS1_LIBS rosbag rosbag_storage roscpp rostime roscpp_serialization rosconsole xmlrpcpp
+  cpp_common boost_system console_bridge class_loader rcpputils rcutils ament_index_cpp)
+set(missing "")
+foreach(h IN LISTS AMFLOW_ROS1_HEADERS)
+  string(MAKE_C_IDENTIFIER "AMFLOW_ROS1_H_${h}" var)
+  find_path(${var} ${h})
+  if(NOT ${var})
+    list(APPEND missing ${h})
+  endif()
+endforeach()
+set(ros_libs "")
+foreach(l IN LISTS AMFLOW_ROS1_LIBS)
+  find_library(AMFLOW_ROS1_LIB_${l} ${l})
+  if(NOT AMFLOW_ROS1_LIB_${l})
+    list(APPEND missing lib${l})
+  endif()
+  list(APPEND ros_libs ${AMFLOW_ROS1_LIB_${l}})
+endforeach()
+find_package(JPEG QUIET)
+find_package(PNG QUIET)
+if(NOT JPEG_FOUND)
+  list(APPEND missing libjpeg)
+endif()
+if(NOT PNG_FOUND)
+  list(APPEND missing libpng)
+endif()
+if(missing)
+  message(STATUS "ros_bridge: ROS 1 not found (missing: ${missing}; "
+    "scripts/install_deps.sh all installs it): converter library and tests skipped")
+  return()
+endif()
+message(STATUS "ros_bridge: ROS 1 from ${AMFLOW_ROS1_H_ros_time_h}")
+
+# ROS as one interface target, its headers SYSTEM so that their warnings do
+# not count. rosbag/bag.h needs bookworm's ROS 2 helper include folders,
+# which the .pc files do not list.
+add_library(amflow_ros1 INTERFACE)
+target_include_directories(amflow_ros1 SYSTEM INTERFACE ${AMFLOW_ROS1_H_ros_time_h}
+  /usr/include/pluginlib /usr/include/class_loader /usr/include/rcpputils /usr/include/rcutils
+  /usr/include/ament_index_cpp)
+target_link_libraries(amflow_ros1 INTERFACE ${ros_libs})
+
+add_library(amflow_ros_convert STATIC
+  src/options.cpp
+  src/convert_sensors.cpp
+  src/compressed_image.cpp
+  src/convert_state.cpp
+  src/bag.cpp)
+add_library(amflow::ros_convert ALIAS amflow_ros_convert)
+target_include_directories(amflow_ros_convert PUBLIC include)
+target_link_libraries(amflow_ros_convert PRIVATE amflow_ros1 Eigen3::Eigen JPEG::JPEG PNG::PNG
+  INTERFACE amflow_ros1)
+set_target_properties(amflow_ros_convert PROPERTIES
+  CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON POSITION_INDEPENDENT_CODE ON)

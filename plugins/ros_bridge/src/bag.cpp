@@ -1,0 +1,399 @@
+// BagWriter and BagReader over rosbag's C++ API. rosbag's exceptions
+// (rosbag::BagException and its kin, all ros::Exception) are caught at this
+// boundary and rethrown as std::runtime_error naming the file and topic.
+
+#include "amflow/ros_bridge/bag.hpp"
+
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+
+#include <filesystem>
+#include <map>
+#include <stdexcept>
+#include <string>
+
+#include "amflow/ros_bridge/convert.hpp"
+
+namespace amflow::ros_bridge {
+namespace {
+
+// The ROS type(s) each BagPayload alternative is read from, by index.
+const char* const kPayloadTypes[] = {
+    "sensor_msgs/Imu",         "sensor_msgs/PointCloud2", "sensor_msgs/Image",
+    "sensor_msgs/JointState",  "geometry_msgs/PoseStamped", "nav_msgs/Odometry",
+    "nav_msgs/Path",           "geometry_msgs/WrenchStamped", "tf2_msgs/TFMessage"};
+static_assert(std::size(kPayloadTypes) == std::variant_size_v<BagPayload>);
+
+bool payload_accepts(std::size_t index, const std::string& type) {
+  return type == kPayloadTypes[index] ||
+         (index == 2 && type == "sensor_msgs/CompressedImage");  // ImageData
+}
+
+std::string expected_types(std::size_t index) {
+  return index == 2 ? "sensor_msgs/Image or sensor_msgs/CompressedImage" : kPayloadTypes[index];
+}
+
+std::string convertible_types() {
+  std::string s;
+  for (const char* t : kPayloadTypes) s += std::string(s.empty() ? "" : ", ") + t;
+  return s + ", sensor_msgs/CompressedImage";
+}
+
+}  // namespace
+
+// ================================================================ writer
+
+struct BagWriter::Impl {
+  std::string path;
+  ResolvedOptions o;
+  rosbag::Bag bag;
+  bool open = false;
+  std::map<std::string, std::string> topic_types;
+
+  std::string where(const std::string& topic, const std::string& type) const {
+    return "BagWriter('" + path + "'): topic '" + topic + "' (" + type + "): ";
+  }
+
+  template <class M>
+  void put(const std::string& topic, const M& msg, const ros::Time& stamp) {
+    const std::string type = ros::message_traits::datatype(msg);
+    if (!open) throw std::runtime_error(where(topic, type) + "the bag is closed");
+    if (topic.empty()) throw std::runtime_error(where(topic, type) + "empty topic name");
+    const auto [it, inserted] = topic_types.emplace(topic, type);
+    if (!inserted && it->second != type)
+      throw std::runtime_error(where(topic, type) + "the topic already holds " + it->second);
+    // rosbag refuses record times below TIME_MIN (1 ns); the header keeps 0.
+    const ros::Time record = stamp < ros::TIME_MIN ? ros::TIME_MIN : stamp;
+    try {
+      bag.write(topic, record, msg);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(where(topic, type) + e.what());
+    }
+  }
+
+  template <class In, class M>
+  void convert_and_put(const std::string& topic, const In& in, M* msg) {
+    std::string why;
+    if (!to_ros(in, o, msg, &why))
+      throw std::runtime_error(where(topic, ros::message_traits::datatype(*msg)) + why);
+    put(topic, *msg, msg->header.stamp);
+  }
+};
+
+BagWriter::BagWriter(const std::string& path, const ConvertOptions& options,
+                     BagCompression compression)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->path = path;
+  impl_->o = resolve_options(options);
+  try {
+    impl_->bag.open(path, rosbag::bagmode::Write);
+    impl_->bag.setCompression(compression == BagCompression::kLz4   ? rosbag::compression::LZ4
+                              : compression == BagCompression::kBz2 ? rosbag::compression::BZ2
+                                                                    : rosbag::compression::Uncompressed);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("BagWriter: cannot create '" + path + "': " + e.what());
+  }
+  impl_->open = true;
+}
+
+BagWriter::~BagWriter() {
+  try {
+    close();
+  } catch (...) {  // NOLINT(bugprone-empty-catch): a destructor must not throw; close() reports
+  }
+}
+
+void BagWriter::write(const std::string& topic, const ImuData& m) {
+  sensor_msgs::Imu msg;
+  impl_->convert_and_put(topic, m, &msg);
+}
+void BagWriter::write(const std::string& topic, const CloudData& m) {
+  sensor_msgs::PointCloud2 msg;
+  impl_->convert_and_put(topic, m, &msg);
+}
+void BagWriter::write(const std::string& topic, const ImageData& m) {
+  sensor_msgs::Image msg;
+  impl_->convert_and_put(topic, m, &msg);
+}
+void BagWriter::write_compressed(const std::string& topic, const ImageData& m) {
+  sensor_msgs::CompressedImage msg;
+  impl_->convert_and_put(topic, m, &msg);
+}
+void BagWriter::write(const std::string& topic, const JointStateData& m,
+                      const std::string& reference_topic) {
+  sensor_msgs::JointState msg;
+  impl_->convert_and_put(topic, m, &msg);
+  if (reference_topic.empty() || m.reference.empty()) return;
+  sensor_msgs::JointState ref;
+  std::string why;
+  if (!to_ros_reference(m, impl_->o, &ref, &why))
+    throw std::runtime_error(impl_->where(reference_topic, "sensor_msgs/JointState") + why);
+  impl_->put(reference_topic, ref, ref.header.stamp);
+}
+void BagWriter::write(const std::string& topic, const PoseData& m) {
+  geometry_msgs::PoseStamped msg;
+  impl_->convert_and_put(topic, m, &msg);
+}
+void BagWriter::write(const std::string& topic, const BaseStateData& m) {
+  nav_msgs::Odometry msg;
+  impl_->convert_and_put(topic, m, &msg);
+}
+void BagWriter::write(const std::string& topic, const EePlanData& m) {
+  nav_msgs::Path msg;
+  impl_->convert_and_put(topic, m, &msg);
+}
+void BagWriter::write(const std::string& wrench_topic, const std::string& joints_topic,
+                      const WholeBodyCommandData& m) {
+  geometry_msgs::WrenchStamped wrench;
+  sensor_msgs::JointState joints;
+  std::string why;
+  if (!to_ros(m, impl_->o, &wrench, &joints, &why))
+    throw std::runtime_error(impl_->where(wrench_topic, "geometry_msgs/WrenchStamped") + why);
+  impl_->put(wrench_topic, wrench, wrench.header.stamp);
+  impl_->put(joints_topic, joints, joints.header.stamp);
+}
+void BagWriter::write(const std::string& topic, const TfData& m, std::int64_t record_ns) {
+  tf2_msgs::TFMessage msg;
+  ros::Time t;
+  std::string why;
+  if (!to_ros(m.transforms, impl_->o, &msg, &why) || !to_ros_time(record_ns, impl_->o, &t, &why))
+    throw std::runtime_error(impl_->where(topic, "tf2_msgs/TFMessage") + why);
+  impl_->put(topic, msg, t);
+}
+void BagWriter::write_clock(const std::string& topic, std::int64_t now_ns) {
+  rosgraph_msgs::Clock msg;
+  std::string why;
+  if (!to_ros_clock(now_ns, impl_->o, &msg, &why))
+    throw std::runtime_error(impl_->where(topic, "rosgraph_msgs/Clock") + why);
+  impl_->put(topic, msg, msg.clock);
+}
+
+void BagWriter::close() {
+  if (!impl_->open) return;
+  impl_->open = false;
+  try {
+    impl_->bag.close();
+  } catch (const std::exception& e) {
+    throw std::runtime_error("BagWriter: closing '" + impl_->path + "': " + e.what());
+  }
+}
+
+const std::string& BagWriter::path() const { return impl_->path; }
+
+// ================================================================ reader
+
+struct BagReader::Impl {
+  std::string path;
+  ResolvedOptions o;
+  rosbag::Bag bag;
+  std::map<std::string, TopicInfo> topics;
+
+  std::string where() const { return "BagReader('" + path + "'): "; }
+
+  std::string topic_list() const {
+    std::string s;
+    for (const auto& [name, info] : topics)
+      s += std::string(s.empty() ? "" : ", ") + name + " (" + info.type + ")";
+    return s.empty() ? "none" : s;
+  }
+
+  const TopicInfo& topic(const std::string& name) const {
+    const auto it = topics.find(name);
+    if (it == topics.end())
+      throw std::runtime_error(where() + "no topic '" + name + "'; the bag has: " + topic_list());
+    return it->second;
+  }
+
+  template <class M>
+  boost::shared_ptr<M> instantiate(const rosbag::MessageInstance& m) const {
+    boost::shared_ptr<M> msg = m.instantiate<M>();
+    if (!msg)
+      throw std::runtime_error(where() + "topic '" + m.getTopic() + "': " + m.getDataType() +
+                               " with md5sum " + m.getMD5Sum() +
+                               ", not the definition this build knows");
+    return msg;
+  }
+
+  BagPayload convert(const rosbag::MessageInstance& m) const {
+    const std::string& type = m.getDataType();
+    std::string why;
+    bool ok = false;
+    BagPayload out;
+    if (type == "sensor_msgs/Imu") {
+      ImuData d;
+      ok = from_ros(*instantiate<sensor_msgs::Imu>(m), o, &d, &why);
+      out = d;
+    } else if (type == "sensor_msgs/PointCloud2") {
+      CloudData d;
+      ok = from_ros(*instantiate<sensor_msgs::PointCloud2>(m), o, &d, &why);
+      out = std::move(d);
+    } else if (type == "sensor_msgs/Image") {
+      ImageData d;
+      ok = from_ros(*instantiate<sensor_msgs::Image>(m), o, &d, &why);
+      out = std::move(d);
+    } else if (type == "sensor_msgs/CompressedImage") {
+      ImageData d;
+      ok = from_ros(*instantiate<sensor_msgs::CompressedImage>(m), o, &d, &why);
+      out = std::move(d);
+    } else if (type == "sensor_msgs/JointState") {
+      JointStateData d;
+      ok = from_ros(*instantiate<sensor_msgs::JointState>(m), o, &d, &why);
+      out = std::move(d);
+    } else if (type == "geometry_msgs/PoseStamped") {
+      PoseData d;
+      ok = from_ros(*instantiate<geometry_msgs::PoseStamped>(m), o, &d, &why);
+      out = d;
+    } else if (type == "nav_msgs/Odometry") {
+      BaseStateData d;
+      ok = from_ros(*instantiate<nav_msgs::Odometry>(m), o, &d, &why);
+      out = d;
+    } else if (type == "nav_msgs/Path") {
+      EePlanData d;
+      ok = from_ros(*instantiate<nav_msgs::Path>(m), o, &d, &why);
+      out = std::move(d);
+    } else if (type == "geometry_msgs/WrenchStamped") {
+      const auto w = instantiate<geometry_msgs::WrenchStamped>(m);
+      WrenchData d;
+      d.stamp_ns = from_ros_time(w->header.stamp, o);
+      d.force = {w->wrench.force.x, w->wrench.force.y, w->wrench.force.z};
+      d.torque = {w->wrench.torque.x, w->wrench.torque.y, w->wrench.torque.z};
+      ok = true;
+      out = d;
+    } else if (type == "tf2_msgs/TFMessage") {
+      TfData d;
+      ok = from_ros(*instantiate<tf2_msgs::TFMessage>(m), o, &d.transforms, &why);
+      out = std::move(d);
+    } else {
+      throw std::runtime_error(where() + "topic '" + m.getTopic() + "' is " + type +
+                               ", which ros_bridge does not convert (it converts " +
+                               convertible_types() + ")");
+    }
+    if (!ok)
+      throw std::runtime_error(where() + "topic '" + m.getTopic() + "' at " +
+                               std::to_string(m.getTime().toNSec()) + " ns: " + why);
+    return out;
+  }
+
+  // Iterates the messages of `names` (all when empty) in record-time order;
+  // rosbag errors met while reading (a damaged chunk) become located errors.
+  template <class F>
+  void iterate(const std::vector<std::string>& names, F&& f) const {
+    for (const auto& n : names) topic(n);  // absent topics fail before anything is read
+    try {
+      rosbag::View view = names.empty() ? rosbag::View(bag) : rosbag::View(bag, rosbag::TopicQuery(names));
+      for (const rosbag::MessageInstance& m : view) f(m);
+    } catch (const ros::Exception& e) {  // rosbag::BagException and its kin
+      throw std::runtime_error(where() + "reading: " + e.what());
+    }
+  }
+};
+
+BagReader::BagReader(const std::string& path, const ConvertOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->path = path;
+  impl_->o = resolve_options(options);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw std::runtime_error("BagReader: '" + path + "' does not exist or is not a file");
+  try {
+    impl_->bag.open(path, rosbag::bagmode::Read);
+    rosbag::View view(impl_->bag);
+    for (const rosbag::ConnectionInfo* c : view.getConnections()) {
+      TopicInfo& t = impl_->topics[c->topic];
+      if (!t.type.empty() && t.type != c->datatype)
+        throw std::runtime_error("topic '" + c->topic + "' holds both " + t.type + " and " +
+                                 c->datatype);
+      t.topic = c->topic;
+      t.type = c->datatype;
+    }
+    for (auto& [name, t] : impl_->topics)
+      t.count = rosbag::View(impl_->bag, rosbag::TopicQuery(name)).size();
+  } catch (const rosbag::BagUnindexedException& e) {
+    throw std::runtime_error("BagReader: '" + path +
+                             "' has no index (truncated, or its writer never closed it; "
+                             "`rosbag reindex` may repair it): " + e.what());
+  } catch (const std::exception& e) {
+    throw std::runtime_error("BagReader: '" + path + "' is not a readable ROS 1 bag: " + e.what());
+  }
+}
+
+BagReader::~BagReader() = default;
+
+std::vector<TopicInfo> BagReader::topics() const {
+  std::vector<TopicInfo> out;
+  for (const auto& [name, t] : impl_->topics) out.push_back(t);
+  return out;
+}
+
+void BagReader::for_each(const std::vector<std::string>& topics,
+                         const std::function<void(const BagMessage&)>& f) const {
+  impl_->iterate(topics, [&](const rosbag::MessageInstance& m) {
+    BagMessage msg{m.getTopic(), m.getDataType(), 0, impl_->convert(m)};
+    msg.record_ns = from_ros_time(m.getTime(), impl_->o);
+    f(msg);
+  });
+}
+
+void BagReader::read_into(const std::string& topic, std::size_t expected_index,
+                          const std::function<void(const BagPayload&)>& f) const {
+  const TopicInfo& t = impl_->topic(topic);
+  if (!payload_accepts(expected_index, t.type))
+    throw std::runtime_error(impl_->where() + "topic '" + topic + "' is " + t.type + ", expected " +
+                             expected_types(expected_index));
+  impl_->iterate({topic}, [&](const rosbag::MessageInstance& m) { f(impl_->convert(m)); });
+}
+
+std::vector<JointStateData> BagReader::read_joint_states(const std::string& topic,
+                                                         const std::string& reference_topic) const {
+  std::vector<JointStateData> states = read<JointStateData>(topic);
+  if (reference_topic.empty()) return states;
+  std::map<std::int64_t, std::vector<double>> refs;
+  for (auto& r : read<JointStateData>(reference_topic)) refs[r.stamp_ns] = std::move(r.position);
+  for (auto& s : states) {
+    const auto it = refs.find(s.stamp_ns);
+    if (it != refs.end()) s.reference = it->second;
+  }
+  return states;
+}
+
+std::vector<WholeBodyCommandData> BagReader::read_whole_body_commands(
+    const std::string& wrench_topic, const std::string& joints_topic) const {
+  for (const auto& [name, type] : {std::pair{wrench_topic, "geometry_msgs/WrenchStamped"},
+                                   std::pair{joints_topic, "sensor_msgs/JointState"}}) {
+    const TopicInfo& t = impl_->topic(name);
+    if (t.type != type)
+      throw std::runtime_error(impl_->where() + "topic '" + name + "' is " + t.type +
+                               ", expected " + type);
+  }
+  std::vector<boost::shared_ptr<geometry_msgs::WrenchStamped>> wrenches;
+  std::map<std::uint64_t, boost::shared_ptr<sensor_msgs::JointState>> joints;
+  impl_->iterate({wrench_topic, joints_topic}, [&](const rosbag::MessageInstance& m) {
+    if (m.getTopic() == wrench_topic) {
+      wrenches.push_back(impl_->instantiate<geometry_msgs::WrenchStamped>(m));
+    } else {
+      auto j = impl_->instantiate<sensor_msgs::JointState>(m);
+      joints[j->header.stamp.toNSec()] = j;
+    }
+  });
+  std::vector<WholeBodyCommandData> out;
+  out.reserve(wrenches.size());
+  for (const auto& w : wrenches) {
+    const auto it = joints.find(w->header.stamp.toNSec());
+    if (it == joints.end())
+      throw std::runtime_error(impl_->where() + "the wrench on '" + wrench_topic + "' at " +
+                               std::to_string(w->header.stamp.toNSec()) +
+                               " ns has no joint references of that stamp on '" + joints_topic +
+                               "'");
+    WholeBodyCommandData c;
+    std::string why;
+    if (!from_ros(*w, *it->second, impl_->o, &c, &why))
+      throw std::runtime_error(impl_->where() + "'" + wrench_topic + "' + '" + joints_topic +
+                               "': " + why);
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+const std::string& BagReader::path() const { return impl_->path; }
+
+}  // namespace amflow::ros_bridge
