@@ -62,3 +62,7 @@ target_link_libraries(amflow_ros_convert PRIVATE amflow_ros1 Eigen3::Eigen JPEG:
   INTERFACE amflow_ros1)
 set_target_properties(amflow_ros_convert PROPERTIES
   CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON POSITION_INDEPENDENT_CODE ON)
+
+if(AMFLOW_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()

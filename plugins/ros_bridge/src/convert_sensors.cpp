@@ -322,7 +322,8 @@ bool from_ros(const sensor_msgs::PointCloud2& in, const ResolvedOptions& o, Clou
         else
           offset_s = v;
         p.time_offset = static_cast<float>(offset_s);
-        if (offset_s > out->duration) out->duration = offset_s;
+        // amflow's duration is the last offset as stored (float).
+        if (p.time_offset > out->duration) out->duration = p.time_offset;
       }
       out->points.push_back(p);
     }
