@@ -19,9 +19,9 @@ namespace {
 
 // The ROS type(s) each BagPayload alternative is read from, by index.
 const char* const kPayloadTypes[] = {
-    "sensor_msgs/Imu",         "sensor_msgs/PointCloud2", "sensor_msgs/Image",
-    "sensor_msgs/JointState",  "geometry_msgs/PoseStamped", "nav_msgs/Odometry",
-    "nav_msgs/Path",           "geometry_msgs/WrenchStamped", "tf2_msgs/TFMessage"};
+    "sensor_msgs/Imu",        "sensor_msgs/PointCloud2",     "sensor_msgs/Image",
+    "sensor_msgs/JointState", "geometry_msgs/PoseStamped",   "nav_msgs/Odometry",
+    "nav_msgs/Path",          "geometry_msgs/WrenchStamped", "tf2_msgs/TFMessage"};
 static_assert(std::size(kPayloadTypes) == std::variant_size_v<BagPayload>);
 
 bool payload_accepts(std::size_t index, const std::string& type) {
@@ -87,9 +87,10 @@ BagWriter::BagWriter(const std::string& path, const ConvertOptions& options,
   impl_->o = resolve_options(options);
   try {
     impl_->bag.open(path, rosbag::bagmode::Write);
-    impl_->bag.setCompression(compression == BagCompression::kLz4   ? rosbag::compression::LZ4
-                              : compression == BagCompression::kBz2 ? rosbag::compression::BZ2
-                                                                    : rosbag::compression::Uncompressed);
+    impl_->bag.setCompression(compression == BagCompression::kLz4 ? rosbag::compression::LZ4
+                              : compression == BagCompression::kBz2
+                                  ? rosbag::compression::BZ2
+                                  : rosbag::compression::Uncompressed);
   } catch (const std::exception& e) {
     throw std::runtime_error("BagWriter: cannot create '" + path + "': " + e.what());
   }
@@ -280,7 +281,8 @@ struct BagReader::Impl {
   void iterate(const std::vector<std::string>& names, F&& f) const {
     for (const auto& n : names) topic(n);  // absent topics fail before anything is read
     try {
-      rosbag::View view = names.empty() ? rosbag::View(bag) : rosbag::View(bag, rosbag::TopicQuery(names));
+      rosbag::View view =
+          names.empty() ? rosbag::View(bag) : rosbag::View(bag, rosbag::TopicQuery(names));
       for (const rosbag::MessageInstance& m : view) f(m);
     } catch (const ros::Exception& e) {  // rosbag::BagException and its kin
       throw std::runtime_error(where() + "reading: " + e.what());
@@ -311,7 +313,8 @@ BagReader::BagReader(const std::string& path, const ConvertOptions& options)
   } catch (const rosbag::BagUnindexedException& e) {
     throw std::runtime_error("BagReader: '" + path +
                              "' has no index (truncated, or its writer never closed it; "
-                             "`rosbag reindex` may repair it): " + e.what());
+                             "`rosbag reindex` may repair it): " +
+                             e.what());
   } catch (const std::exception& e) {
     throw std::runtime_error("BagReader: '" + path + "' is not a readable ROS 1 bag: " + e.what());
   }

@@ -1,10 +1,11 @@
 // sensor_msgs/CompressedImage through libjpeg(-turbo) and libpng: no OpenCV,
 // which must stay out of processes that render MuJoCo.
 
-// jpeglib.h uses FILE without including <cstdio>.
+// jpeglib.h uses FILE and size_t without including <cstdio>: it comes first.
+// clang-format off
 #include <cstdio>
-
 #include <jpeglib.h>
+// clang-format on
 #include <png.h>
 
 #include <csetjmp>
@@ -141,7 +142,8 @@ bool to_ros(const ImageData& in, const ResolvedOptions& o, sensor_msgs::Compress
     return true;
   }
   JpegEncode s;
-  const bool ok = jpeg_encode(in.data.data(), in.width, in.height, in.channels, o.raw.jpeg_quality, &s);
+  const bool ok =
+      jpeg_encode(in.data.data(), in.width, in.height, in.channels, o.raw.jpeg_quality, &s);
   if (ok) out->data.assign(s.buffer, s.buffer + s.size);
   std::free(s.buffer);
   if (!ok) return fail(why, std::string("sensor_msgs/CompressedImage: JPEG: ") + s.err.text);
@@ -151,13 +153,14 @@ bool to_ros(const ImageData& in, const ResolvedOptions& o, sensor_msgs::Compress
 
 bool from_ros(const sensor_msgs::CompressedImage& in, const ResolvedOptions& o, ImageData* out,
               std::string* why) {
-  const std::string where =
-      "sensor_msgs/CompressedImage (frame '" + in.header.frame_id + "', format '" + in.format + "')";
+  const std::string where = "sensor_msgs/CompressedImage (frame '" + in.header.frame_id +
+                            "', format '" + in.format + "')";
   out->stamp_ns = from_ros_time(in.header.stamp, o);
   const auto& d = in.data;
   if (d.size() >= 3 && d[0] == 0xFF && d[1] == 0xD8 && d[2] == 0xFF) {
     JpegDecode s;
-    if (!jpeg_decode(d.data(), d.size(), out, &s)) return fail(why, where + ": JPEG: " + s.err.text);
+    if (!jpeg_decode(d.data(), d.size(), out, &s))
+      return fail(why, where + ": JPEG: " + s.err.text);
     return true;
   }
   if (d.size() >= 8 && png_sig_cmp(d.data(), 0, 8) == 0) {
@@ -179,8 +182,8 @@ bool from_ros(const sensor_msgs::CompressedImage& in, const ResolvedOptions& o, 
     }
     return true;
   }
-  return fail(why, where + ": data is neither JPEG nor PNG (" + std::to_string(d.size()) +
-                       " bytes)");
+  return fail(why,
+              where + ": data is neither JPEG nor PNG (" + std::to_string(d.size()) + " bytes)");
 }
 
 }  // namespace amflow::ros_bridge

@@ -186,8 +186,8 @@ bool to_ros(const CloudData& in, const ResolvedOptions& o, sensor_msgs::PointClo
   const std::uint32_t ring_offset = 16 + time_size;
   const std::uint32_t align = time_size == 8 ? 8 : 4;
   const std::uint32_t step = (ring_offset + 2 + align - 1) / align * align;
-  out->fields = {make_field("x", 0, PF::FLOAT32), make_field("y", 4, PF::FLOAT32),
-                 make_field("z", 8, PF::FLOAT32), make_field("intensity", 12, PF::FLOAT32),
+  out->fields = {make_field("x", 0, PF::FLOAT32),      make_field("y", 4, PF::FLOAT32),
+                 make_field("z", 8, PF::FLOAT32),      make_field("intensity", 12, PF::FLOAT32),
                  make_field(time_name, 16, time_type), make_field("ring", ring_offset, PF::UINT16)};
   if (in.points.size() > std::numeric_limits<std::uint32_t>::max() / step)
     return fail(why, "sensor_msgs/PointCloud2: " + std::to_string(in.points.size()) +
@@ -244,8 +244,8 @@ bool from_ros(const sensor_msgs::PointCloud2& in, const ResolvedOptions& o, Clou
   for (const auto& f : in.fields) {
     const std::size_t size = datatype_size(f.datatype);
     if (size == 0)
-      return fail(why, where + "field '" + f.name + "' has unknown datatype " +
-                           std::to_string(f.datatype));
+      return fail(
+          why, where + "field '" + f.name + "' has unknown datatype " + std::to_string(f.datatype));
     if (static_cast<std::size_t>(f.offset) + size > in.point_step)
       return fail(why, where + "field '" + f.name + "' at offset " + std::to_string(f.offset) +
                            " runs past point_step " + std::to_string(in.point_step));
@@ -267,9 +267,10 @@ bool from_ros(const sensor_msgs::PointCloud2& in, const ResolvedOptions& o, Clou
                            ", expected float32 or float64");
   if (!fx || !fy || !fz) return fail(why, where + "has no x, y and z fields");
   if (ftime) {
-    const bool ok = (time_rank <= 1 && ftime->datatype == PF::UINT32) ||
-                    (time_rank == 2 && ftime->datatype == PF::FLOAT64) ||
-                    (time_rank == 3 && (ftime->datatype == PF::FLOAT32 || ftime->datatype == PF::FLOAT64));
+    const bool ok =
+        (time_rank <= 1 && ftime->datatype == PF::UINT32) ||
+        (time_rank == 2 && ftime->datatype == PF::FLOAT64) ||
+        (time_rank == 3 && (ftime->datatype == PF::FLOAT32 || ftime->datatype == PF::FLOAT64));
     if (!ok)
       return fail(why, where + "time field '" + ftime->name + "' is " +
                            datatype_name(ftime->datatype) + ", expected " +
@@ -311,7 +312,8 @@ bool from_ros(const sensor_msgs::PointCloud2& in, const ResolvedOptions& o, Clou
       p.y = static_cast<float>(flip ? -y : y);
       p.z = static_cast<float>(flip ? -z : z);
       if (fi) p.intensity = static_cast<float>(field_value(d + fi->offset, fi->datatype));
-      if (fring) p.line = static_cast<std::uint8_t>(field_value(d + fring->offset, fring->datatype));
+      if (fring)
+        p.line = static_cast<std::uint8_t>(field_value(d + fring->offset, fring->datatype));
       if (ftime) {
         const double v = field_value(d + ftime->offset, ftime->datatype);
         double offset_s = 0.0;
@@ -347,8 +349,8 @@ bool to_ros(const ImageData& in, const ResolvedOptions& o, sensor_msgs::Image* o
   out->header.frame_id = o.raw.camera_frame;
   out->width = static_cast<std::uint32_t>(in.width);
   out->height = static_cast<std::uint32_t>(in.height);
-  out->encoding = in.channels == 3 ? sensor_msgs::image_encodings::RGB8
-                                   : sensor_msgs::image_encodings::MONO8;
+  out->encoding =
+      in.channels == 3 ? sensor_msgs::image_encodings::RGB8 : sensor_msgs::image_encodings::MONO8;
   out->is_bigendian = 0;
   out->step = out->width * static_cast<std::uint32_t>(in.channels);
   out->data = in.data;

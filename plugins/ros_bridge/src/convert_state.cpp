@@ -42,7 +42,8 @@ bool joint_names(std::size_t n, const ResolvedOptions& o, std::vector<std::strin
     return fail(why, std::string(what) + ": " + std::to_string(n) + " joints, but " +
                          std::to_string(names.size()) + " joint_names are configured");
   out->resize(n);
-  for (std::size_t i = 0; i < n; ++i) (*out)[i] = names.empty() ? "joint" + std::to_string(i) : names[i];
+  for (std::size_t i = 0; i < n; ++i)
+    (*out)[i] = names.empty() ? "joint" + std::to_string(i) : names[i];
   return true;
 }
 
@@ -156,8 +157,7 @@ bool from_ros(const nav_msgs::Odometry& in, const ResolvedOptions& o, BaseStateD
 
 // -------------------------------------------------------------- Path
 
-bool to_ros(const EePlanData& in, const ResolvedOptions& o, nav_msgs::Path* out,
-            std::string* why) {
+bool to_ros(const EePlanData& in, const ResolvedOptions& o, nav_msgs::Path* out, std::string* why) {
   if (!to_ros_time(in.stamp_ns, o, &out->header.stamp, why)) return false;
   out->header.frame_id = o.raw.world_frame;
   out->poses.resize(in.waypoints.size());
@@ -174,8 +174,7 @@ bool to_ros(const EePlanData& in, const ResolvedOptions& o, nav_msgs::Path* out,
   return true;
 }
 
-bool from_ros(const nav_msgs::Path& in, const ResolvedOptions& o, EePlanData* out,
-              std::string*) {
+bool from_ros(const nav_msgs::Path& in, const ResolvedOptions& o, EePlanData* out, std::string*) {
   out->stamp_ns = from_ros_time(in.header.stamp, o);
   out->waypoints.resize(in.poses.size());
   for (std::size_t i = 0; i < in.poses.size(); ++i) {

@@ -3,9 +3,9 @@
 // C++17). Private to the library.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <Eigen/Geometry>
 
 #include "amflow/ros_bridge/types.hpp"
 
@@ -34,7 +34,8 @@ inline Quat plain(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.
 // lossless.
 inline Quat map_rotation(const Quat& q, const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   if (a.isIdentity(0.0) && b.isIdentity(0.0)) return q;
-  Eigen::Quaterniond r(Eigen::Matrix3d(a * quat(q).normalized().toRotationMatrix() * b.transpose()));
+  Eigen::Quaterniond r(
+      Eigen::Matrix3d(a * quat(q).normalized().toRotationMatrix() * b.transpose()));
   return plain(r);
 }
 inline Vec3 map_vector(const Vec3& v, const Eigen::Matrix3d& a) {

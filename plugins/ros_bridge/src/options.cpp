@@ -2,8 +2,8 @@
 // before the first message, with the option's name and the accepted values.
 
 #include <stdexcept>
-#include <utility>
 #include <string>
+#include <utility>
 
 #include "amflow/ros_bridge/types.hpp"
 
@@ -48,8 +48,8 @@ bool validate_options(const ConvertOptions& o, ResolvedOptions* out, std::string
                          "' is not one of: flu (REP 103, default), frd");
 
   const std::pair<const char*, const std::string*> frames[] = {
-      {"world_frame", &o.world_frame}, {"base_frame", &o.base_frame},
-      {"imu_frame", &o.imu_frame},     {"lidar_frame", &o.lidar_frame},
+      {"world_frame", &o.world_frame},   {"base_frame", &o.base_frame},
+      {"imu_frame", &o.imu_frame},       {"lidar_frame", &o.lidar_frame},
       {"camera_frame", &o.camera_frame}, {"ee_frame", &o.ee_frame}};
   for (const auto& [name, id] : frames)
     if (!check_frame(name, *id, why)) return false;
@@ -109,8 +109,7 @@ bool validate_options(const ConvertOptions& o, ResolvedOptions* out, std::string
   if (!(o.imu_accel_variance >= 0.0))
     return fail(why, "imu_accel_variance: must be >= 0 (0 = unknown), got " +
                          std::to_string(o.imu_accel_variance));
-  if (o.epoch_ns < 0)
-    return fail(why, "epoch_ns: " + std::to_string(o.epoch_ns) + " is negative");
+  if (o.epoch_ns < 0) return fail(why, "epoch_ns: " + std::to_string(o.epoch_ns) + " is negative");
 
   if (out) *out = std::move(r);
   return true;

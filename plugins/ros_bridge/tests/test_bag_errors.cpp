@@ -3,11 +3,11 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 
 #include "amflow/ros_bridge/bag.hpp"
 #include "error_of.hpp"
@@ -58,13 +58,14 @@ TEST(RosBagErrors, TruncatedBagIsANamedErrorNotACrash) {
     const fs::path cut = temp_bag("truncated.bag");
     fs::copy_file(path, cut, fs::copy_options::overwrite_existing);
     fs::resize_file(cut, static_cast<std::uintmax_t>(static_cast<double>(size) * keep));
-    EXPECT_THAT(error_of<std::runtime_error>([&] {
-                  BagReader r(cut.string());
-                  r.for_each({}, [](const BagMessage&) {});
-                }),
-                ContainsRegex("BagReader: '" + cut.string() +
-                              "' (has no index \\(truncated, or its writer never closed it|is not a "
-                              "readable ROS 1 bag)"))
+    EXPECT_THAT(
+        error_of<std::runtime_error>([&] {
+          BagReader r(cut.string());
+          r.for_each({}, [](const BagMessage&) {});
+        }),
+        ContainsRegex("BagReader: '" + cut.string() +
+                      "' (has no index \\(truncated, or its writer never closed it|is not a "
+                      "readable ROS 1 bag)"))
         << "kept " << keep;
     fs::remove(cut);
   }
@@ -78,7 +79,9 @@ TEST(RosBagErrors, AbsentTopicListsTheBagsTopics) {
             "BagReader('" + path.string() +
                 "'): no topic '/imu0'; the bag has: /imu (sensor_msgs/Imu), /points "
                 "(sensor_msgs/PointCloud2)");
-  EXPECT_THAT(error_of<std::runtime_error>([&] { r.for_each({"/imu", "/odom"}, [](auto&) {}); }),
+  EXPECT_THAT(error_of<std::runtime_error>([&] {
+                r.for_each({"/imu", "/odom"}, [](auto&) {});
+              }),
               HasSubstr("no topic '/odom'"));
   fs::remove(path);
 }
@@ -113,7 +116,9 @@ TEST(RosBagErrors, WriterRefusesASecondTypeOnATopic) {
 TEST(RosBagErrors, WriterRefusesMessagesThatDoNotConvert) {
   const fs::path path = temp_bag("bad_msgs.bag");
   BagWriter w(path.string());
-  EXPECT_EQ(error_of<std::runtime_error>([&] { w.write("/imu", ImuData{-5, {}, {}}); }),
+  EXPECT_EQ(error_of<std::runtime_error>([&] {
+              w.write("/imu", ImuData{-5, {}, {}});
+            }),
             "BagWriter('" + path.string() +
                 "'): topic '/imu' (sensor_msgs/Imu): stamp -5 ns is before ROS time 0 (epoch_ns "
                 "0)");

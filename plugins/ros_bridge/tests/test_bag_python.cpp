@@ -5,13 +5,13 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
-#include <unistd.h>
 
 #include "amflow/ros_bridge/bag.hpp"
 #include "error_of.hpp"
@@ -39,8 +39,8 @@ RunResult run(const std::string& cmd) {
 
 bool python_has_rosbag(std::string* why) {
   const RunResult r = run(std::string(kPython) +
-                    " -c 'import rosbag, sensor_msgs.msg, nav_msgs.msg, geometry_msgs.msg, "
-                    "tf2_msgs.msg, rosgraph_msgs.msg'");
+                          " -c 'import rosbag, sensor_msgs.msg, nav_msgs.msg, geometry_msgs.msg, "
+                          "tf2_msgs.msg, rosgraph_msgs.msg'");
   *why = r.output;
   return r.rc == 0;
 }
@@ -74,27 +74,27 @@ TEST(RosBagPython, WritesBagThatPythonRosbagReads) {
     for (int k = 0; k < 36; ++k) img.data.push_back(static_cast<std::uint8_t>((k * 7) % 256));
     w.write("/camera", img);
     w.write_compressed("/camera/compressed", img);
-    w.write("/joints", JointStateData{100000000, {0.1, 0.2, 0.3, 0.4}, {1, 2, 3, 4},
-                                      {0.15, 0.25, 0.35, 0.45}},
+    w.write("/joints",
+            JointStateData{100000000, {0.1, 0.2, 0.3, 0.4}, {1, 2, 3, 4}, {0.15, 0.25, 0.35, 0.45}},
             "/joints/reference");
     w.write("/pose", PoseData{100000000, {1, 2, 3}, {std::cos(0.25), 0, 0, std::sin(0.25)}});
-    w.write("/odom", BaseStateData{100000000, {0, 0, 1}, {1, 0, 0.5}, {0, 0, M_PI / 2},
-                                   {0, 0, 0.2}, 0});
+    w.write("/odom",
+            BaseStateData{100000000, {0, 0, 1}, {1, 0, 0.5}, {0, 0, M_PI / 2}, {0, 0, 0.2}, 0});
     EePlanData plan{150000000, {}};
     for (int i = 0; i < 3; ++i)
       plan.waypoints.push_back({200000000LL + i * 100000000LL, {0.5 * i, 0, 1}, {}, 0.02});
     w.write("/plan", plan);
-    w.write("/cmd/wrench", "/cmd/joints",
-            WholeBodyCommandData{100000000, {1, -2, 3}, {0.1, 0.2, -0.3}, {0.5, 0.6, 0.7, 0.8},
-                                 0.04});
+    w.write(
+        "/cmd/wrench", "/cmd/joints",
+        WholeBodyCommandData{100000000, {1, -2, 3}, {0.1, 0.2, -0.3}, {0.5, 0.6, 0.7, 0.8}, 0.04});
     w.write("/tf", TfData{{{100000000, "map", "base_link", {1, 2, 3}, {}}}}, 100000000);
     w.write_clock("/clock", 300000000);
     w.close();
   }
   std::printf("bag for python: %s, %ju bytes\n", path.c_str(),
               static_cast<std::uintmax_t>(fs::file_size(path)));
-  const RunResult r = run(std::string(kPython) + " " + AMFLOW_ROS_TEST_DIR + "/check_bag.py " +
-                    path.string());
+  const RunResult r =
+      run(std::string(kPython) + " " + AMFLOW_ROS_TEST_DIR + "/check_bag.py " + path.string());
   EXPECT_EQ(r.rc, 0) << r.output;
   EXPECT_EQ(r.output, "OK\n");
   fs::remove(path);
@@ -109,8 +109,8 @@ class RosBagFromPython : public ::testing::Test {
       return;
     }
     path_ = temp_bag("from_python.bag");
-    const RunResult r = run(std::string(kPython) + " " + AMFLOW_ROS_TEST_DIR + "/write_bag.py " +
-                      path_.string());
+    const RunResult r =
+        run(std::string(kPython) + " " + AMFLOW_ROS_TEST_DIR + "/write_bag.py " + path_.string());
     ASSERT_EQ(r.rc, 0) << r.output;
   }
   static void TearDownTestSuite() {
@@ -247,7 +247,8 @@ TEST_F(RosBagFromPython, UnconvertedTypeIsANamedError) {
   BagReader r(path_.string());
   EXPECT_THAT(
       error_of<std::runtime_error>([&] { r.for_each({"/chatter"}, [](const BagMessage&) {}); }),
-      ::testing::HasSubstr("topic '/chatter' is std_msgs/String, which ros_bridge does not convert"));
+      ::testing::HasSubstr(
+          "topic '/chatter' is std_msgs/String, which ros_bridge does not convert"));
 }
 
 }  // namespace

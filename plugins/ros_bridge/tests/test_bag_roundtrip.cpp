@@ -3,11 +3,11 @@
 // where the mapping is lossless, and the documented losses checked as such.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <string>
-#include <unistd.h>
 
 #include "amflow/ros_bridge/amflow_adapter.hpp"
 #include "amflow/ros_bridge/bag.hpp"
@@ -78,7 +78,8 @@ TEST(RosBagRoundTrip, EveryTypeThroughABag) {
   msgs::Pose pose;
   pose.stamp = Time{30000000};
   pose.position = {1.25, -2.5, 0.75};
-  pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()));
+  pose.orientation =
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()));
   msgs::BaseState base;
   base.stamp = Time{40000000};
   base.p = {3, 2, 1};
@@ -244,7 +245,8 @@ TEST(RosBagRoundTrip, ForEachIsInTimeOrderAcrossTopics) {
   });
   EXPECT_EQ(imu, 10);
   EXPECT_EQ(pose, 4);
-  r.for_each({"/pose"}, [&](const BagMessage& m) { EXPECT_EQ(m.type, "geometry_msgs/PoseStamped"); });
+  r.for_each({"/pose"},
+             [&](const BagMessage& m) { EXPECT_EQ(m.type, "geometry_msgs/PoseStamped"); });
   fs::remove(path);
 }
 

@@ -33,15 +33,17 @@ TEST(RosConvertOptions, DefaultsAreValidAndConvertNothing) {
 TEST(RosConvertOptions, RejectsWhatAConverterCannotHonourWithTheOptionsName) {
   ConvertOptions o;
   o.world_convention = "nwu";
-  EXPECT_EQ(invalid(o), "ConvertOptions.world_convention: 'nwu' is not one of: enu (REP 103, "
-                        "default), ned");
+  EXPECT_EQ(invalid(o),
+            "ConvertOptions.world_convention: 'nwu' is not one of: enu (REP 103, "
+            "default), ned");
   o = {};
   o.image_encoding = "bgr8";
   EXPECT_THAT(invalid(o), HasSubstr("ConvertOptions.image_encoding: 'bgr8' cannot be written"));
   o = {};
   o.lidar_frame = "/os_sensor";
-  EXPECT_EQ(invalid(o), "ConvertOptions.lidar_frame: '/os_sensor' starts with '/', which tf2 "
-                        "refuses (write 'os_sensor')");
+  EXPECT_EQ(invalid(o),
+            "ConvertOptions.lidar_frame: '/os_sensor' starts with '/', which tf2 "
+            "refuses (write 'os_sensor')");
   o = {};
   o.joint_names = {"a", "b", "a"};
   EXPECT_EQ(invalid(o), "ConvertOptions.joint_names[2]: 'a' repeats joint_names[0]");
@@ -167,25 +169,29 @@ TEST(RosConvert, WholeBodyCommandMapping) {
   geometry_msgs::WrenchStamped w;
   sensor_msgs::JointState j;
   std::string why;
-  ASSERT_TRUE(to_ros(WholeBodyCommandData{5, {1, 2, 3}, {4, 5, 6}, {0.1, 0.2}, 0.03}, o, &w, &j, &why));
+  ASSERT_TRUE(
+      to_ros(WholeBodyCommandData{5, {1, 2, 3}, {4, 5, 6}, {0.1, 0.2}, 0.03}, o, &w, &j, &why));
   EXPECT_EQ(w.header.frame_id, "map");
   EXPECT_EQ(w.wrench.force.z, 3.0);
   EXPECT_EQ(w.wrench.torque.x, 4.0);
   EXPECT_EQ(j.name, (std::vector<std::string>{"q1", "q2", "gripper"}));
   EXPECT_EQ(j.position, (std::vector<double>{0.1, 0.2, 0.03}));
   EXPECT_FALSE(to_ros(WholeBodyCommandData{5, {}, {}, {0.1}, 0}, o, &w, &j, &why));
-  EXPECT_EQ(why, "whole-body command's joint references: 1 joints, but 2 joint_names are configured");
+  EXPECT_EQ(why,
+            "whole-body command's joint references: 1 joints, but 2 joint_names are configured");
   j.header.stamp = ros::Time(0, 6);
   WholeBodyCommandData back;
   EXPECT_FALSE(from_ros(w, j, o, &back, &why));
-  EXPECT_EQ(why, "whole-body command: the WrenchStamped's stamp 5 ns differs from the JointState's 6 ns");
+  EXPECT_EQ(
+      why, "whole-body command: the WrenchStamped's stamp 5 ns differs from the JointState's 6 ns");
 }
 
 TEST(RosConvert, CompressedImagePngIsExactJpegIsClose) {
   ImageData img{0, 32, 16, 3, {}};
   for (int y = 0; y < 16; ++y)
     for (int x = 0; x < 32; ++x)
-      for (int ch = 0; ch < 3; ++ch) img.data.push_back(static_cast<std::uint8_t>(x * 4 + y * 2 + ch * 40));
+      for (int ch = 0; ch < 3; ++ch)
+        img.data.push_back(static_cast<std::uint8_t>(x * 4 + y * 2 + ch * 40));
   for (const char* format : {"png", "jpeg"}) {
     ConvertOptions c;
     c.compressed_format = format;

@@ -80,7 +80,7 @@ class BagWriter {
   /// `reference_topic` (they are dropped when it is empty).
   void write(const std::string& topic, const JointStateData& m,
              const std::string& reference_topic = "");
-  void write(const std::string& topic, const PoseData& m);      ///< geometry_msgs/PoseStamped
+  void write(const std::string& topic, const PoseData& m);       ///< geometry_msgs/PoseStamped
   void write(const std::string& topic, const BaseStateData& m);  ///< nav_msgs/Odometry
   void write(const std::string& topic, const EePlanData& m);     ///< nav_msgs/Path
   /// geometry_msgs/WrenchStamped on `wrench_topic` and the joint references

@@ -106,8 +106,7 @@ bool from_ros(const nav_msgs::Odometry& in, const ResolvedOptions& o, BaseStateD
 /// EePlan -> Path in world_frame: header.stamp = the plan's stamp, one
 /// PoseStamped per waypoint stamped with its time. gripper_width has no field
 /// in nav_msgs/Path and is not carried.
-bool to_ros(const EePlanData& in, const ResolvedOptions& o, nav_msgs::Path* out,
-            std::string* why);
+bool to_ros(const EePlanData& in, const ResolvedOptions& o, nav_msgs::Path* out, std::string* why);
 bool from_ros(const nav_msgs::Path& in, const ResolvedOptions& o, EePlanData* out,
               std::string* why);
 
