@@ -123,7 +123,17 @@ ZArray open_array(const Store& s, const std::string& name) {
     return std::runtime_error(s.where(key) + ": " + what);
   };
   if (!j.is_object()) throw bad("not JSON");
-  if (j.value("zarr_format", 0) != 2) throw bad("zarr_format is not 2");
+  // A string member, or `fallback` when absent. (json's value() throws its
+  // own type_error for a member of another type: found by fuzz_umi with a
+  // compressor that was not an object.)
+  auto text_member = [&](const nlohmann::json& o, const char* k, const std::string& fallback) {
+    if (!o.contains(k)) return fallback;
+    if (!o[k].is_string()) throw bad(std::string(k) + " is not a string");
+    return o[k].get<std::string>();
+  };
+  if (!j.contains("zarr_format") || !j["zarr_format"].is_number_integer() ||
+      j["zarr_format"].get<std::int64_t>() != 2)
+    throw bad("zarr_format is not 2");
   ZArray a;
   a.name = name;
   for (const char* k : {"shape", "chunks"}) {
@@ -136,8 +146,9 @@ ZArray open_array(const Store& s, const std::string& name) {
   }
   if (a.shape.size() != a.chunks.size()) throw bad("shape and chunks differ in length");
   for (std::size_t i = 0; i < a.shape.size(); ++i)
-    if (a.chunks[i] == 0 || a.shape[i] > (1ull << 40)) throw bad("a chunk of size 0 or a huge shape");
-  const std::string dtype = j.value("dtype", std::string());
+    if (a.chunks[i] == 0 || a.shape[i] > (1ull << 40))
+      throw bad("a chunk of size 0 or a huge shape");
+  const std::string dtype = text_member(j, "dtype", "");
   if (dtype.size() < 3 || (dtype[0] != '<' && dtype[0] != '|') ||
       std::string("fiu").find(dtype[1]) == std::string::npos)
     throw bad("dtype '" + dtype +
@@ -147,7 +158,7 @@ ZArray open_array(const Store& s, const std::string& name) {
   a.size = std::atoi(dtype.c_str() + 2);
   if (!(a.size == 1 || a.size == 2 || a.size == 4 || a.size == 8) || (a.kind == 'f' && a.size < 4))
     throw bad("dtype '" + dtype + "' is not supported");
-  if (j.value("order", std::string("C")) != "C") throw bad("order is not C");
+  if (text_member(j, "order", "C") != "C") throw bad("order is not C");
   if (j.contains("filters") && !j["filters"].is_null()) throw bad("filters are not supported");
   if (j.contains("dimension_separator") && j["dimension_separator"].is_string())
     a.sep = j["dimension_separator"].get<std::string>();
@@ -157,7 +168,8 @@ ZArray open_array(const Store& s, const std::string& name) {
   if (!j.contains("compressor") || j["compressor"].is_null()) {
     a.codec = Codec::none;
   } else {
-    const std::string id = j["compressor"].value("id", std::string());
+    if (!j["compressor"].is_object()) throw bad("compressor is neither null nor an object");
+    const std::string id = text_member(j["compressor"], "id", "");
     if (id == "blosc")
       a.codec = Codec::blosc;
     else if (id == "zlib")
@@ -178,7 +190,7 @@ ZArray open_array(const Store& s, const std::string& name) {
 void decode_jxl(const std::string& data, std::uint64_t h, std::uint64_t w, std::uint8_t* out,
                 const std::string& where) {
   std::unique_ptr<JxlDecoder, void (*)(JxlDecoder*)> dec(JxlDecoderCreate(nullptr),
-                                                          JxlDecoderDestroy);
+                                                         JxlDecoderDestroy);
   if (!dec) throw std::runtime_error(where + ": cannot create a JPEG-XL decoder");
   if (JxlDecoderSubscribeEvents(dec.get(), JXL_DEC_BASIC_INFO | JXL_DEC_FULL_IMAGE) !=
           JXL_DEC_SUCCESS ||
@@ -255,8 +267,7 @@ std::vector<std::uint8_t> read_chunk(const Store& s, const ZArray& a,
           blosc_cbuffer_validate(raw->data(), raw->size(), &dest) != 0 || dest != nbytes)
         throw std::runtime_error(where + ": not a Blosc chunk of " + std::to_string(nbytes) +
                                  " bytes (corrupt)");
-      if (blosc_decompress_ctx(raw->data(), out.data(), out.size(), 1) !=
-          static_cast<int>(nbytes))
+      if (blosc_decompress_ctx(raw->data(), out.data(), out.size(), 1) != static_cast<int>(nbytes))
         throw std::runtime_error(where + ": Blosc could not decompress it (corrupt)");
       break;
     }
@@ -270,7 +281,8 @@ std::vector<std::uint8_t> read_chunk(const Store& s, const ZArray& a,
     }
     case Codec::jpegxl:
       if (a.shape.size() != 4 || a.chunks[0] != 1 || a.chunks[3] != 3 || a.size != 1)
-        throw std::runtime_error(where + ": JPEG-XL chunks must be single uint8 images [1, H, W, 3]");
+        throw std::runtime_error(where +
+                                 ": JPEG-XL chunks must be single uint8 images [1, H, W, 3]");
       decode_jxl(*raw, a.chunks[1], a.chunks[2], out.data(), where);
       break;
   }
@@ -346,7 +358,8 @@ class Frames {
       chunk_index_ = c;
       have_ = true;
     }
-    return &chunk_[static_cast<std::size_t>((i - c * a_.chunks[0]) * a_.shape[1] * a_.shape[2] * 3)];
+    return &chunk_[static_cast<std::size_t>((i - c * a_.chunks[0]) * a_.shape[1] * a_.shape[2] *
+                                            3)];
   }
 
  private:
@@ -374,8 +387,7 @@ std::vector<std::vector<std::pair<int, double>>> area_weights(int in, int out) {
 
 }  // namespace
 
-std::vector<std::uint8_t> resize_area(const std::uint8_t* src, int h, int w, int out_h,
-                                      int out_w) {
+std::vector<std::uint8_t> resize_area(const std::uint8_t* src, int h, int w, int out_h, int out_w) {
   std::vector<std::uint8_t> out(static_cast<std::size_t>(out_h) * out_w * 3);
   if (h == out_h && w == out_w) {
     std::memcpy(out.data(), src, out.size());
@@ -443,7 +455,8 @@ DatasetInfo read_umi_store(const std::string& path, const UmiImportOptions& opts
   }
   if (ends.empty() || ends.back() != static_cast<double>(n))
     throw std::runtime_error(s.where("meta/episode_ends") + ": the episodes end at " +
-                             (ends.empty() ? std::string("nothing") : std::to_string(static_cast<long long>(ends.back()))) +
+                             (ends.empty() ? std::string("nothing")
+                                           : std::to_string(static_cast<long long>(ends.back()))) +
                              " but the arrays hold " + std::to_string(n) + " samples");
   const std::vector<double> pos = read_numeric(s, pos_a), rot = read_numeric(s, rot_a),
                             grip = read_numeric(s, grip_a);
@@ -452,8 +465,9 @@ DatasetInfo read_umi_store(const std::string& path, const UmiImportOptions& opts
   info.obs_rate_hz = info.action_rate_hz = opts.source_rate_hz / opts.every;
   std::uint64_t begin = 0;
   const std::size_t episodes =
-      opts.max_episodes > 0 ? std::min<std::size_t>(ends.size(), static_cast<std::size_t>(opts.max_episodes))
-                            : ends.size();
+      opts.max_episodes > 0
+          ? std::min<std::size_t>(ends.size(), static_cast<std::size_t>(opts.max_episodes))
+          : ends.size();
   for (std::size_t e = 0; e < episodes; ++e) {
     const auto end = static_cast<std::uint64_t>(ends[e]);
     Demo d;
@@ -479,8 +493,8 @@ DatasetInfo read_umi_store(const std::string& path, const UmiImportOptions& opts
       for (int k = 0; k < 3; ++k) d.actions.push_back(static_cast<float>(pos[i * 3 + k]));
       for (int k = 0; k < 6; ++k) d.actions.push_back(static_cast<float>(r6(k)));
       d.actions.push_back(static_cast<float>(grip[i]));
-      const auto img = resize_area(frames.frame(i), frames.height(), frames.width(), opts.height,
-                                   opts.width);
+      const auto img =
+          resize_area(frames.frame(i), frames.height(), frames.width(), opts.height, opts.width);
       d.rgb.insert(d.rgb.end(), img.begin(), img.end());
     }
     begin = end;

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <tuple>
 
 #include "amflow/math/rotation.hpp"
 #include "amflow/policy/umi_import.hpp"
@@ -54,7 +55,7 @@ std::vector<Demo> read_all(const std::string& store, const UmiImportOptions& o,
 std::string error_of(const std::string& store, const UmiImportOptions& o = {}) {
   try {
     read_all(store, o);
-  } catch (const std::exception& e) {
+  } catch (const std::runtime_error& e) {  // the documented error, nothing else
     return e.what();
   }
   return "(no error)";
@@ -154,7 +155,8 @@ TEST(UmiImport, AreaResizeAveragesTheCoveredPixels) {
   std::vector<std::uint8_t> img(4 * 4 * 3);
   for (int y = 0; y < 4; ++y)
     for (int x = 0; x < 4; ++x)
-      for (int c = 0; c < 3; ++c) img[(y * 4 + x) * 3 + c] = static_cast<std::uint8_t>(10 * (y * 4 + x) + c);
+      for (int c = 0; c < 3; ++c)
+        img[(y * 4 + x) * 3 + c] = static_cast<std::uint8_t>(10 * (y * 4 + x) + c);
   const auto half = resize_area(img.data(), 4, 4, 2, 2);
   EXPECT_EQ(half[0], (0 + 10 + 40 + 50) / 4);  // pixels (0,0) (0,1) (1,0) (1,1), channel 0
   EXPECT_EQ(half[(1 * 2 + 1) * 3 + 2], (100 + 110 + 140 + 150) / 4 + 2);
@@ -180,9 +182,10 @@ TEST(UmiImport, BadStoresAreLocatedErrors) {
   }();
   rewrite(chunk, good_chunk.substr(0, good_chunk.size() / 2));
   o.every = 1;
-  EXPECT_TRUE(std::regex_search(error_of(s.string(), o),
-                                std::regex("bad.zarr', data/camera0_rgb/3.0.0.0: the JPEG-XL "
-                                           "image is truncated|bad.zarr', data/camera0_rgb/3.0.0.0: not a valid")))
+  EXPECT_TRUE(std::regex_search(
+      error_of(s.string(), o),
+      std::regex("bad.zarr', data/camera0_rgb/3.0.0.0: the JPEG-XL "
+                 "image is truncated|bad.zarr', data/camera0_rgb/3.0.0.0: not a valid")))
       << error_of(s.string(), o);
   const fs::path out = dir() / "bad_out.h5";
   fs::remove(out);
@@ -223,9 +226,29 @@ TEST(UmiImport, BadStoresAreLocatedErrors) {
     j["dtype"] = "<f2";
     std::ofstream(s3 / "meta/episode_ends/.zarray") << j.dump();
   }
-  EXPECT_TRUE(std::regex_search(error_of(s3.string()),
-                                std::regex("meta/episode_ends/.zarray: dtype '<f2' is not supported")))
+  EXPECT_TRUE(std::regex_search(
+      error_of(s3.string()), std::regex("meta/episode_ends/.zarray: dtype '<f2' is not supported")))
       << error_of(s3.string());
+  // metadata members of another JSON type (fuzz/regressions/fuzz_umi: a
+  // compressor 0.0 escaped as json's own type_error)
+  for (const auto& [key, value, message] :
+       std::vector<std::tuple<const char*, nlohmann::json, const char*>>{
+           {"compressor", 0.0, "compressor is neither null nor an object"},
+           {"dtype", 4, "dtype is not a string"},
+           {"order", nlohmann::json::array(), "order is not a string"},
+           {"zarr_format", "2", "zarr_format is not 2"}}) {
+    ASSERT_FALSE(make_store("bad4").is_null());
+    const fs::path s4 = dir() / "bad4.zarr";
+    {
+      std::ifstream f(s4 / "data/robot0_eef_pos/.zarray");
+      auto j = nlohmann::json::parse(f);
+      j[key] = value;
+      std::ofstream(s4 / "data/robot0_eef_pos/.zarray") << j.dump();
+    }
+    EXPECT_TRUE(std::regex_search(
+        error_of(s4.string()), std::regex(std::string("data/robot0_eef_pos/.zarray: ") + message)))
+        << key << ": " << error_of(s4.string());
+  }
   EXPECT_TRUE(std::regex_search(error_of((dir() / "nothing.zarr").string()),
                                 std::regex("UMI store '.*nothing.zarr' does not exist")));
 }
