@@ -18,6 +18,13 @@ set -euo pipefail
 # ASan/UBSan runtimes): the libFuzzer targets (scripts/fuzz.sh, fuzz/), which
 # CI runs after the tests. llvm-14 (a dependency of clang-14) brings
 # llvm-symbolizer for the sanitizers' stack traces.
+#
+# libpcl-dev: point clouds as PCD and PLY (plugins/pcl_io: the real-scan
+# test's reader, the LIO map's `pcd_writer`, the cloud fuzz target). Only in
+# `all`: with VTK, Qt and Boost's every library it is about 280 packages and
+# 1 GB, and the main job does not need it (CMake skips pcl_io without it).
+# pcl-tools (one package more): pcl_viewer, pcl_pcd2ply and the other
+# command-line tools, to open and check a saved map by hand.
 
 # libqhull-dev: Debian's MuJoCo CMake package lists /usr/include/libqhull_r
 # among mujoco::mujoco's include folders without depending on the package
@@ -63,6 +70,7 @@ TEST_PACKAGES=(
   python3-zarr libjxl-tools
   slurm-wlm munge
   clang clang-14 libclang-rt-14-dev llvm-14
+  libpcl-dev pcl-tools
 )
 case "$SET" in
   main) PACKAGES=("${MAIN_PACKAGES[@]}") ;;
