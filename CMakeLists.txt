@@ -94,11 +94,12 @@ if(AMFLOW_BUILD_TESTS OR AMFLOW_BUILD_BENCHMARKS)
 endif()
 
 # Plugins: each can be switched off with -DAMFLOW_PLUGIN_<name>=OFF.
+# pcl_io (optional: needs PCL) before estimator_lio, whose real-scan test reads through it.
 set(AMFLOW_PLUGINS basic common_arm common_task common_control sim_mujoco task_peg controller_wbmpc controller_ik
-  estimator_mocap estimator_lio eval_odometry policy_diffusion)
+  estimator_mocap pcl_io estimator_lio eval_odometry policy_diffusion)
 if(AMFLOW_FUZZ)
   # The plugins whose readers are fuzzed, and `basic` to resolve pipelines against.
-  set(AMFLOW_PLUGINS basic estimator_lio policy_diffusion)
+  set(AMFLOW_PLUGINS basic pcl_io policy_diffusion)
 endif()
 foreach(p IN LISTS AMFLOW_PLUGINS)
   option(AMFLOW_PLUGIN_${p} "Build plugin ${p}" ON)
