@@ -8,12 +8,12 @@
 # corpus and fuzz/regressions/<target>/ (inputs that once crashed).
 
 # target -> the libraries its reader lives in
-set(AMFLOW_FUZZ_TARGETS fuzz_pipeline fuzz_cpuinfo fuzz_compare_files fuzz_ply fuzz_demos
+set(AMFLOW_FUZZ_TARGETS fuzz_pipeline fuzz_cpuinfo fuzz_compare_files fuzz_cloud fuzz_demos
   fuzz_policy_config fuzz_checkpoint)
 set(fuzz_pipeline_LINK amflow_framework)
 set(fuzz_cpuinfo_LINK amflow_framework)
 set(fuzz_compare_files_LINK amflow_framework)
-set(fuzz_ply_LINK amflow_lio_scan_io)
+set(fuzz_cloud_LINK amflow_cloud_io)  # only with PCL (plugins/pcl_io)
 set(fuzz_demos_LINK amflow_demo_dataset)
 set(fuzz_policy_config_LINK amflow_policy_train)
 set(fuzz_checkpoint_LINK amflow_policy_torch)
@@ -57,6 +57,10 @@ function(amflow_add_fuzzer name)
 endfunction()
 
 foreach(t IN LISTS AMFLOW_FUZZ_TARGETS)
+  if(NOT TARGET ${${t}_LINK})
+    message(STATUS "fuzz: ${t} skipped (${${t}_LINK} not built)")
+    continue()
+  endif()
   amflow_add_fuzzer(${t} SOURCES targets/${t}.cpp LINK ${${t}_LINK})
 endforeach()
 target_compile_definitions(fuzz_pipeline PRIVATE
@@ -68,8 +72,12 @@ add_dependencies(fuzz_pipeline amflow_basic)
 
 
 # Writes the binary seeds of fuzz/corpus (a demo file by amflow's own writer,
-# a tiny checkpoint, a small PLY): scripts/fuzz.sh seeds.
+# a tiny checkpoint, small PLY and PCD clouds): scripts/fuzz.sh seeds.
 add_executable(fuzz_make_seeds make_seeds.cpp)
 target_link_libraries(fuzz_make_seeds PRIVATE amflow_demo_dataset amflow_policy_train)
+if(TARGET amflow_cloud_io)
+  target_link_libraries(fuzz_make_seeds PRIVATE amflow_cloud_io)
+  target_compile_definitions(fuzz_make_seeds PRIVATE AMFLOW_HAVE_CLOUD_IO=1)
+endif()
 
 add_custom_target(fuzzers DEPENDS ${AMFLOW_FUZZERS})

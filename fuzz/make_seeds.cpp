@@ -1,6 +1,7 @@
 // Writes the binary seeds of fuzz/corpus/ with amflow's own writers: a demo
 // file of two tiny demos (append_demo), a checkpoint of a tiny policy
-// (save_initial_checkpoint), and a three-point PLY. Run by
+// (save_initial_checkpoint), a three-point PLY written byte by byte, and
+// binary PCD and PLY clouds by write_cloud (when built with PCL). Run by
 // `scripts/fuzz.sh seeds`; the outputs are committed (a few KB each).
 #include <cstdio>
 #include <cstring>
@@ -8,6 +9,9 @@
 #include <fstream>
 #include <string>
 
+#ifdef AMFLOW_HAVE_CLOUD_IO
+#include "amflow/cloud/cloud_io.hpp"
+#endif
 #include "amflow/policy/dataset.hpp"
 #include "amflow/policy/policy_model.hpp"
 
@@ -81,7 +85,17 @@ int main(int argc, char** argv) {
     std::ofstream f(out / "fuzz_policy_config" / "tiny_policy_config.txt", std::ios::binary);
     f << '\0' << c.to_text();
   }
-  fs::create_directories(out / "fuzz_ply");
-  write_ply(out / "fuzz_ply" / "three_points.ply");
+  fs::create_directories(out / "fuzz_cloud");
+  write_ply(out / "fuzz_cloud" / "three_points.ply");
+#ifdef AMFLOW_HAVE_CLOUD_IO
+  {
+    amflow::cloud::Cloud c3;
+    c3.points = {{1, 2, 3}, {-1, 0, 2}, {0.25f, 4, -2}};
+    amflow::cloud::write_cloud(out / "fuzz_cloud" / "three_points_binary.pcd", c3);
+    c3.intensity = {0.5f, 1, 0};
+    amflow::cloud::write_cloud(out / "fuzz_cloud" / "three_points_intensity_binary.pcd", c3);
+    amflow::cloud::write_cloud(out / "fuzz_cloud" / "three_points_pcl_binary.ply", c3);
+  }
+#endif
   return 0;
 }

@@ -31,7 +31,7 @@ JOBS=${AMFLOW_JOBS:-$(nproc)}
 # UB prints its stack.
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$ROOT/fuzz/lsan.supp:print_suppressions=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1}
-TARGETS=(fuzz_pipeline fuzz_cpuinfo fuzz_compare_files fuzz_ply fuzz_demos fuzz_policy_config
+TARGETS=(fuzz_pipeline fuzz_cpuinfo fuzz_compare_files fuzz_cloud fuzz_demos fuzz_policy_config
   fuzz_checkpoint)
 
 # Per-target libFuzzer options. Checkpoints and demo files are binary
@@ -57,6 +57,8 @@ target_args() {
 target_timeout() {
   case "$1" in
     fuzz_demos) echo "${AMFLOW_FUZZ_TIMEOUT:-150}" ;;
+    # read_cloud kills its PCL child after 60 s: wait longer, for the clean end.
+    fuzz_cloud) echo "${AMFLOW_FUZZ_TIMEOUT:-90}" ;;
     *) echo "${AMFLOW_FUZZ_TIMEOUT:-20}" ;;
   esac
 }
@@ -91,6 +93,17 @@ known() {
   exit 2
 }
 
+# fuzz_cloud needs PCL (plugins/pcl_io); a build without it has no such
+# binary: skipped (true), not a failure.
+skip_without_pcl() {
+  if [ "$1" = fuzz_cloud ] && [ ! -x "$BUILD_DIR/bin/fuzz_cloud" ] &&
+    ! grep -q '^PCL_DIR:PATH=/' "$BUILD_DIR/CMakeCache.txt" 2>/dev/null; then
+    echo "fuzz.sh: fuzz_cloud skipped (built without PCL: apt install libpcl-dev)"
+    return 0
+  fi
+  return 1
+}
+
 # run TARGET SECONDS [args]: returns libFuzzer's exit status (0: no crash).
 run() {
   local t=$1 secs=$2
@@ -99,6 +112,7 @@ run() {
   local corpus=$WORK/corpus/$t crashes=$WORK/crashes/$t log=$WORK/logs/$t.log
   mkdir -p "$corpus" "$crashes" "$WORK/logs" "fuzz/corpus/$t" "fuzz/regressions/$t"
   local bin=$BUILD_DIR/bin/$t
+  skip_without_pcl "$t" && return 0
   [ -x "$bin" ] || { echo "fuzz.sh: $bin not built (scripts/fuzz.sh build)" >&2; exit 2; }
   local rc=0 t0 t1 cpu0 cpu1
   touch "$WORK/logs/$t.start"
@@ -155,6 +169,7 @@ merge() {
 replay() {
   local t=$1
   known "$t"
+  skip_without_pcl "$t" && return 0
   local files=()
   mapfile -t files < <(find "fuzz/corpus/$t" "fuzz/regressions/$t" -type f 2>/dev/null)
   [ ${#files[@]} -gt 0 ] || return 0

@@ -1,16 +1,6 @@
 # LiDAR-inertial odometry (the outdoor estimator): the algorithm core as a
 # plain static library (Eigen only, no engine code), the thin node on top.
 
-# Scan files (PLY): a library of its own, so that the fuzz build (fuzz/)
-# compiles this reader and nothing else of the estimator.
-add_library(amflow_lio_scan_io STATIC src/scan_io.cpp)
-target_include_directories(amflow_lio_scan_io PUBLIC include)
-target_link_libraries(amflow_lio_scan_io PUBLIC amflow::sdk)
-set_target_properties(amflow_lio_scan_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
-if(AMFLOW_FUZZ)
-  return()
-endif()
-
 add_library(amflow_lio STATIC
   src/state.cpp
   src/imu_gate.cpp
@@ -39,13 +29,18 @@ if(AMFLOW_BUILD_TESTS)
     tests/test_map.cpp
     tests/test_undistort.cpp
     tests/test_iekf.cpp
-    tests/test_filter.cpp
-    tests/test_real_scans.cpp
-    tests/test_scan_io.cpp)
-  target_link_libraries(test_estimator_lio PRIVATE amflow_lio amflow_lio_scan_io GTest::gtest_main)
-  target_compile_definitions(test_estimator_lio PRIVATE
-    AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    tests/test_filter.cpp)
+  target_link_libraries(test_estimator_lio PRIVATE amflow_lio GTest::gtest_main)
   gtest_discover_tests(test_estimator_lio TEST_PREFIX "estimator_lio." DISCOVERY_TIMEOUT 30)
+
+  # Real scans (PLY files) read through PCL (plugins/pcl_io): skipped without it.
+  if(TARGET amflow_cloud_io)
+    add_executable(test_lio_real_scans tests/test_real_scans.cpp)
+    target_link_libraries(test_lio_real_scans PRIVATE amflow_lio amflow_cloud_io GTest::gtest_main)
+    target_compile_definitions(test_lio_real_scans PRIVATE
+      AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    gtest_discover_tests(test_lio_real_scans TEST_PREFIX "estimator_lio." DISCOVERY_TIMEOUT 30)
+  endif()
 
   # The node through the real loader and engine, against the simulator.
   add_executable(test_lio_pipelines tests/test_lio_pipelines.cpp)

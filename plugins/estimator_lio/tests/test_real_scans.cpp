@@ -1,14 +1,15 @@
 // Real data: two consecutive outdoor scans of a spinning LiDAR with a
 // reference alignment (see /work/shared/data/lidar_scan_pair/README.md).
 // The LIO's own map and IEKF update register one to the other from identity.
+// The scans are binary PLY (x y z scalar_intensity), read through PCL.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
+#include "amflow/cloud/cloud_io.hpp"
 #include "amflow/lio/registration.hpp"
-#include "amflow/lio/scan_io.hpp"
 #include "amflow/lio/voxel_filter.hpp"
 #include "amflow/math/rotation.hpp"
 
@@ -32,9 +33,14 @@ TEST(RealScans, RegistersTheSourceScanToTheTargetMapFromIdentity) {
   if (d.empty())
     GTEST_SKIP() << "lidar_scan_pair not found (set AMFLOW_DATA_DIR, or place shared/data beside "
                     "the source tree, or /work/shared/data)";
-  const auto target = read_ply(d / "target.ply"), source = read_ply(d / "source.ply");
+  const amflow::cloud::Cloud tc = amflow::cloud::read_cloud(d / "target.ply");
+  const amflow::cloud::Cloud sc = amflow::cloud::read_cloud(d / "source.ply");
+  const auto &target = tc.points, &source = sc.points;
   ASSERT_EQ(target.size(), 69088u);
   ASSERT_EQ(source.size(), 69792u);
+  // scalar_intensity read as the intensity, one per point.
+  ASSERT_EQ(tc.intensity.size(), target.size());
+  ASSERT_EQ(sc.intensity.size(), source.size());
   Eigen::Matrix4d T_ref;
   std::ifstream tf(d / "T_target_source.txt");
   for (int i = 0; i < 16; ++i) tf >> T_ref(i / 4, i % 4);
