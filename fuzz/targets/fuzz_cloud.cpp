@@ -31,7 +31,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const c::Cloud b = c::read_cloud(q);
   if (b.points.size() != a.points.size() || b.intensity.size() != a.intensity.size())
     __builtin_trap();
-  if (std::memcmp(a.points.data(), b.points.data(), a.points.size() * sizeof(a.points[0])) != 0 ||
+  if (!a.points.empty() &&
+      std::memcmp(a.points.data(), b.points.data(), a.points.size() * sizeof(a.points[0])) != 0)
+    __builtin_trap();
+  if (!a.intensity.empty() &&
       std::memcmp(a.intensity.data(), b.intensity.data(), a.intensity.size() * sizeof(float)) != 0)
     __builtin_trap();
   return 0;

@@ -226,6 +226,7 @@ Cloud decode(const std::string& msg, const fs::path& p) {
   if ((msg.size() - 10) / per != n || (msg.size() - 10) % per != 0)
     throw std::runtime_error(corrupt);
   Cloud c;
+  if (n == 0) return c;  // (memcpy of null pointers, even of 0 bytes, is undefined)
   c.points.resize(n);
   std::memcpy(static_cast<void*>(c.points.data()), msg.data() + 10, n * sizeof(Eigen::Vector3f));
   if (has_i) {
