@@ -53,6 +53,21 @@ if(AMFLOW_BUILD_TESTS)
     amflow_eval_odometry)
   gtest_discover_tests(test_lio_pipelines TEST_PREFIX "estimator_lio." DISCOVERY_TIMEOUT 30
     PROPERTIES TIMEOUT 120)
+
+  # The map saved as PCD (pipelines/lio_outdoor_map.yaml): needs pcl_io (PCL).
+  if(TARGET amflow_pcl_io)
+    add_executable(test_lio_map tests/test_lio_map.cpp)
+    target_include_directories(test_lio_map PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+    target_link_libraries(test_lio_map PRIVATE amflow_framework amflow_cloud_io GTest::gtest_main)
+    target_compile_definitions(test_lio_map PRIVATE
+      AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      AMFLOW_TEST_PLUGIN_DIR="${CMAKE_BINARY_DIR}/tests/plugins"
+      AMFLOW_BUILD_PLUGIN_DIR="${AMFLOW_PLUGIN_OUTPUT_DIR}")
+    add_dependencies(test_lio_map amflow_pcl_io amflow_estimator_lio amflow_sim_mujoco
+      amflow_controller_ik amflow_eval_odometry)
+    gtest_discover_tests(test_lio_map TEST_PREFIX "estimator_lio." DISCOVERY_TIMEOUT 30
+      PROPERTIES TIMEOUT 120)
+  endif()
 endif()
 
 if(AMFLOW_BUILD_BENCHMARKS AND TARGET amflow_sim_core)

@@ -262,6 +262,15 @@ void LioFilter::refresh_output() {
   out_.g = world_R_map_ * pred_.g;
 }
 
+void LioFilter::map_in_world(std::vector<Eigen::Vector3f>& out) const {
+  out.clear();
+  map_.collect(out);
+  // The output's transform (refresh_output): about the initial position.
+  const Eigen::Matrix3f R = world_R_map_.cast<float>();
+  const Eigen::Vector3f p0 = o_.initial_position.cast<float>();
+  for (auto& q : out) q = p0 + R * (q - p0);
+}
+
 bool LioFilter::unreliable() const {
   if (!initialized_) return true;
   if (health_.gap_since_update) return true;

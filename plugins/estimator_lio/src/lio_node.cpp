@@ -37,7 +37,11 @@ class LioEstimator final : public Node {
         .output<msgs::Scalar>("matched_points", "points with a valid plane in the last update")
         .output<msgs::Scalar>("degeneracy", "smallest pose-information eigenvalue of the update")
         .output<msgs::Scalar>("iterations", "IEKF iterations of the last update")
-        .output<msgs::Scalar>("solve_time", "wall time of the scan processing, s");
+        .output<msgs::Scalar>("solve_time", "wall time of the scan processing, s")
+        .output<msgs::PointCloud>("map",
+                                  "the local map's points in the world frame (the state's), "
+                                  "every map_period; only computed when connected (a "
+                                  "pcd_writer of the pcl_io plugin saves it)");
     const LioOptions d;
     s.param("initial_position", std::vector<double>{0.1, 0.0, 1.45},
             "base (IMU) position in world at start (default: sim_mujoco's start without "
@@ -153,6 +157,10 @@ class LioEstimator final : public Node {
             "position and yaw unobserved, drifting as t^2)")
         .unit("s")
         .range(0.01, 100);
+    s.param("map_period", 1.0,
+            "the `map` output is published this often (node time), from the initialisation on")
+        .unit("s")
+        .range(0.01, 3600);
     s.param("imu_timeout", 0.05,
             "watchdog: no IMU sample arrived for this long: the last state is published again, "
             "with its old stamp, flagged kUnreliable (needs the node stepped by a rate, not "
@@ -170,6 +178,8 @@ class LioEstimator final : public Node {
     degeneracy_ = output<msgs::Scalar>("degeneracy");
     iterations_ = output<msgs::Scalar>("iterations");
     solve_time_ = output<msgs::Scalar>("solve_time");
+    map_out_ = output<msgs::PointCloud>("map");
+    map_period_ = Time::from_seconds(param<double>("map_period"));
     LioOptions o;
     auto vec3 = [&](const char* key) {
       const auto v = param<std::vector<double>>(key);
@@ -276,6 +286,9 @@ class LioEstimator final : public Node {
       // what a consumer must see).
       if (imu_stale_ && !imu_now && have_published_) republish_unreliable();
     }
+    if (map_out_.connected() && initialized_at_ && lio_->map().points() > 0 &&
+        (!have_map_ || now - last_map_ >= map_period_))
+      publish_map(now);
     have_step_ = true;
     last_step_ = now;
   }
@@ -299,6 +312,7 @@ class LioEstimator final : public Node {
     set_metric(p + "mean_matched_points", sum_matched_ / n);
     set_metric(p + "lidar_timeout_seconds", lidar_timeout_seconds_);
     set_metric(p + "imu_timeout_seconds", imu_timeout_seconds_);
+    if (have_map_) set_metric(p + "map_points_published", static_cast<double>(map_published_));
   }
 
  private:
@@ -348,6 +362,22 @@ class LioEstimator final : public Node {
     state_.publish(std::move(st));
   }
 
+  // The map in the world frame (allocates: a copy of up to map_capacity x
+  // map_points_per_voxel points; only for a connected output).
+  void publish_map(Time now) {
+    lio_->map_in_world(map_pts_);
+    auto m = map_out_.loan();
+    m->stamp = now;
+    m->duration = 0.0;
+    m->points.resize(map_pts_.size());
+    for (std::size_t i = 0; i < map_pts_.size(); ++i)
+      m->points[i] = msgs::Point{map_pts_[i].x(), map_pts_[i].y(), map_pts_[i].z()};
+    map_published_ = map_pts_.size();
+    have_map_ = true;
+    last_map_ = now;
+    map_out_.publish(std::move(m));
+  }
+
   bool lidar_stale(Time now) const {
     const Time since = have_scan_ ? last_scan_ : *initialized_at_;
     return now - since > lidar_timeout_;
@@ -366,6 +396,11 @@ class LioEstimator final : public Node {
   Input<msgs::Pose> pose_;
   Output<msgs::BaseState> state_;
   Output<msgs::Scalar> matched_, degeneracy_, iterations_, solve_time_;
+  Output<msgs::PointCloud> map_out_;
+  Time map_period_, last_map_;
+  bool have_map_ = false;
+  std::size_t map_published_ = 0;
+  std::vector<Eigen::Vector3f> map_pts_;
   std::optional<LioFilter> lio_;
   std::vector<Eigen::Vector3f> pts_;
   std::vector<float> offsets_;

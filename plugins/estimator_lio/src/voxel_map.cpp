@@ -97,6 +97,14 @@ void VoxelMap::add(const std::vector<Eigen::Vector3f>& world_points) {
   }
 }
 
+void VoxelMap::collect(std::vector<Eigen::Vector3f>& out) const {
+  out.reserve(out.size() + num_points_);
+  for (std::int32_t s = head_; s >= 0; s = slots_[static_cast<std::size_t>(s)].next) {
+    const Eigen::Vector3f* v = &pts_[static_cast<std::size_t>(s) * per_];
+    out.insert(out.end(), v, v + slots_[static_cast<std::size_t>(s)].count);
+  }
+}
+
 void VoxelMap::nearest(const Eigen::Vector3f& q, int k, float max_distance, Neighbours& out) const {
   out.count = 0;
   k = std::clamp(k, 1, kMaxNeighbours);

@@ -117,6 +117,9 @@ class LioFilter {
   const VoxelMap& map() const { return map_; }
   /// world_R_map of the output (identity without align_gravity).
   const Eigen::Matrix3d& world_R_map() const { return world_R_map_; }
+  /// The map's points in the output (world) frame, the frame of output():
+  /// `out` is cleared and filled. Allocates: not for the real-time path.
+  void map_in_world(std::vector<Eigen::Vector3f>& out) const;
   /// Scans processed since the last call (for the node's health output).
   bool take_scan_done() {
     const bool d = scan_done_;

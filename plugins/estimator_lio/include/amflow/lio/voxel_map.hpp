@@ -44,6 +44,10 @@ class VoxelMap {
   /// @note real-time safe.
   void nearest(const Eigen::Vector3f& q, int k, float max_distance, Neighbours& out) const;
 
+  /// Appends every point of the map to `out`, voxel by voxel (most recently
+  /// updated first). Allocates: not for the real-time path.
+  void collect(std::vector<Eigen::Vector3f>& out) const;
+
   std::size_t voxels() const { return index_.size(); }
   std::size_t points() const { return num_points_; }
   std::size_t evictions() const { return evictions_; }
