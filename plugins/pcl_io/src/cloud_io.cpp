@@ -1,6 +1,10 @@
 #include "amflow/cloud/cloud_io.hpp"
 
 #include <fcntl.h>
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/common/io.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -15,10 +19,6 @@
 #include <cstdio>
 #include <cstring>
 #include <initializer_list>
-#include <pcl/PCLPointCloud2.h>
-#include <pcl/common/io.h>
-#include <pcl/io/pcd_io.h>
-#include <pcl/io/ply_io.h>
 #include <stdexcept>
 #include <string>
 
@@ -63,15 +63,24 @@ float value_at(const std::uint8_t* p, std::uint8_t type) {
     return static_cast<float>(v);
   };
   switch (type) {
-    case pcl::PCLPointField::INT8: return get(std::int8_t{});
-    case pcl::PCLPointField::UINT8: return get(std::uint8_t{});
-    case pcl::PCLPointField::INT16: return get(std::int16_t{});
-    case pcl::PCLPointField::UINT16: return get(std::uint16_t{});
-    case pcl::PCLPointField::INT32: return get(std::int32_t{});
-    case pcl::PCLPointField::UINT32: return get(std::uint32_t{});
-    case pcl::PCLPointField::FLOAT32: return get(float{});
-    case pcl::PCLPointField::FLOAT64: return get(double{});
-    default: return 0.0f;  // not reached: checked by the caller
+    case pcl::PCLPointField::INT8:
+      return get(std::int8_t{});
+    case pcl::PCLPointField::UINT8:
+      return get(std::uint8_t{});
+    case pcl::PCLPointField::INT16:
+      return get(std::int16_t{});
+    case pcl::PCLPointField::UINT16:
+      return get(std::uint16_t{});
+    case pcl::PCLPointField::INT32:
+      return get(std::int32_t{});
+    case pcl::PCLPointField::UINT32:
+      return get(std::uint32_t{});
+    case pcl::PCLPointField::FLOAT32:
+      return get(float{});
+    case pcl::PCLPointField::FLOAT64:
+      return get(double{});
+    default:
+      return 0.0f;  // not reached: checked by the caller
   }
 }
 
@@ -84,8 +93,8 @@ Cloud convert(const pcl::PCLPointCloud2& c, const fs::path& p) {
   if (!f[0] || !f[1] || !f[2]) {
     std::string names;
     for (const auto& g : c.fields) names += (names.empty() ? "" : " ") + g.name;
-    throw std::runtime_error(where(p) + "no x, y and z fields (fields: " +
-                             (names.empty() ? "none" : names) + ")");
+    throw std::runtime_error(
+        where(p) + "no x, y and z fields (fields: " + (names.empty() ? "none" : names) + ")");
   }
   const std::uint64_t w = c.width, h = c.height, step = c.point_step;
   for (const auto* g : f) {
@@ -378,8 +387,8 @@ void write_cloud(const fs::path& p, const Cloud& cloud, bool binary) {
   if (ec) {
     std::error_code ec2;
     fs::remove(tmp, ec2);
-    throw std::runtime_error(where(p) + "cannot rename " + tmp.string() + " to it: " +
-                             ec.message());
+    throw std::runtime_error(where(p) + "cannot rename " + tmp.string() +
+                             " to it: " + ec.message());
   }
   const int dfd = open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dfd >= 0) {

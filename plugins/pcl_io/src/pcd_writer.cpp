@@ -22,7 +22,8 @@ class PcdWriter final : public Node {
          "or PCL's reader (docs/estimation.md). Metrics: <name>.points (of the last save), "
          "<name>.saves, <name>.failed (1 when a save failed; the run goes on).")
         .default_rate(1.0)
-        .input<msgs::PointCloud>("cloud", "the cloud to save, in the frame it should have in the file",
+        .input<msgs::PointCloud>("cloud",
+                                 "the cloud to save, in the frame it should have in the file",
                                  InputOptions{.feedthrough = false});
     s.required_param<std::string>(
         "file", "the .pcd (or .ply) file written; relative: to the working folder of the run");

@@ -23,7 +23,8 @@ namespace {
 
 fs::path dir() {
   static const fs::path d = [] {
-    const fs::path p = fs::temp_directory_path() / ("amflow_test_cloud_io_" + std::to_string(getpid()));
+    const fs::path p =
+        fs::temp_directory_path() / ("amflow_test_cloud_io_" + std::to_string(getpid()));
     fs::create_directories(p);
     return p;
   }();
@@ -105,14 +106,15 @@ TEST(CloudIo, ReadsDoubleCoordinatesOfAnOrganizedPcdAndNoIntensity) {
 }
 
 TEST(CloudIo, ReadsHandWrittenAsciiAndBinaryPly) {
-  const std::string head = "element vertex 2\nproperty float x\nproperty float y\n"
-                           "property float z\nproperty float scalar_intensity\nend_header\n";
-  const Cloud a =
-      read_cloud(write_text("hand_ascii.ply", "ply\nformat ascii 1.0\n" + head + "1 2 3 4\n5 6 7 8\n"));
+  const std::string head =
+      "element vertex 2\nproperty float x\nproperty float y\n"
+      "property float z\nproperty float scalar_intensity\nend_header\n";
+  const Cloud a = read_cloud(
+      write_text("hand_ascii.ply", "ply\nformat ascii 1.0\n" + head + "1 2 3 4\n5 6 7 8\n"));
   const float v[8] = {1, 2, 3, 4, 5, 6, 7, 8};
-  const Cloud b = read_cloud(write_text(
-      "hand_binary.ply", "ply\nformat binary_little_endian 1.0\ncomment c\n" + head +
-                             std::string(reinterpret_cast<const char*>(v), sizeof v)));
+  const Cloud b = read_cloud(
+      write_text("hand_binary.ply", "ply\nformat binary_little_endian 1.0\ncomment c\n" + head +
+                                        std::string(reinterpret_cast<const char*>(v), sizeof v)));
   for (const Cloud* c : {&a, &b}) {
     ASSERT_EQ(c->points.size(), 2u);
     ASSERT_EQ(c->intensity.size(), 2u);  // scalar_intensity (CloudCompare's name)
@@ -206,10 +208,10 @@ TEST(CloudIo, ReadErrorsNameTheFileAndTheCause) {
   const std::string empty = error_of(write_text("empty.pcd", ""));
   EXPECT_TRUE(matches(empty, "empty\\.pcd': PCL (could not read|crashed reading) it")) << empty;
   // No x y z fields.
-  const std::string e = error_of(write_text(
-      "normals.pcd",
-      "VERSION 0.7\nFIELDS normal_x normal_y\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\nWIDTH 1\n"
-      "HEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\nDATA ascii\n1 2\n"));
+  const std::string e = error_of(
+      write_text("normals.pcd",
+                 "VERSION 0.7\nFIELDS normal_x normal_y\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\nWIDTH 1\n"
+                 "HEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\nDATA ascii\n1 2\n"));
   EXPECT_TRUE(matches(e, "normals\\.pcd': no x, y and z fields \\(fields: normal_x normal_y\\)"))
       << e;
   // Not a PLY at all, and a PLY with a non-numeric count.
