@@ -46,6 +46,12 @@ if(TARGET amflow_policy_diffusion)
     amflow_controller_ik)
   target_compile_definitions(test_engine PRIVATE AMFLOW_TEST_HAVE_POLICY)
 endif()
+if(TARGET amflow_pcl_io)
+  # pipelines/lio_outdoor_map.yaml names pcl_io, built only with PCL: without
+  # it the shipped-pipeline test leaves that pipeline out.
+  add_dependencies(test_engine amflow_pcl_io)
+  target_compile_definitions(test_engine PRIVATE AMFLOW_TEST_HAVE_PCL_IO)
+endif()
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 60)
 
 # The episode video: decoded back with OpenCV's VideoCapture.

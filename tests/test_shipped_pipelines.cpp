@@ -1,16 +1,31 @@
 // Every pipeline shipped in pipelines/ (and every one of its variants)
 // loads, resolves against the built plugins, and configures: what users run
 // first must never rot.
+#include <fstream>
+
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
 using namespace amflow;
 
 namespace {
+// A pipeline of an optional plugin this build lacks (pcl_io needs PCL).
+bool needs_missing_plugin([[maybe_unused]] const fs::path& file) {
+#ifdef AMFLOW_TEST_HAVE_PCL_IO
+  return false;
+#else
+  std::ifstream f(file);
+  for (std::string line; std::getline(f, line);)
+    if (line.rfind("plugins:", 0) == 0 && line.find("pcl_io") != std::string::npos) return true;
+  return false;
+#endif
+}
+
 std::vector<std::string> shipped() {
   std::vector<std::string> out;
   for (const auto& e : fs::recursive_directory_iterator(std::string(AMFLOW_SOURCE_DIR) + "/pipelines"))
-    if (e.path().extension() == ".yaml" && e.path().parent_path().filename() != "common")
+    if (e.path().extension() == ".yaml" && e.path().parent_path().filename() != "common" &&
+        !needs_missing_plugin(e.path()))
       out.push_back(fs::relative(e.path(), std::string(AMFLOW_SOURCE_DIR) + "/pipelines").string());
   std::sort(out.begin(), out.end());
   return out;
