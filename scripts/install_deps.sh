@@ -18,7 +18,14 @@ set -euo pipefail
 # ASan/UBSan runtimes): the libFuzzer targets (scripts/fuzz.sh, fuzz/), which
 # CI runs after the tests. llvm-14 (a dependency of clang-14) brings
 # llvm-symbolizer for the sanitizers' stack traces.
-
+#
+# libpcl-dev: point clouds as PCD and PLY (plugins/pcl_io: the real-scan
+# test's reader, the LIO map's `pcd_writer`, the cloud fuzz target). Only in
+# `all`: with VTK, Qt and Boost's every library it is about 280 packages and
+# 1 GB, and the main job does not need it (CMake skips pcl_io without it).
+# pcl-tools (one package more): pcl_viewer, pcl_pcd2ply and the other
+# command-line tools, to open and check a saved map by hand.
+#
 # ROS 1 (Debian's own packages, 1.15/1.16; docs/ros.md): the ros_bridge
 # plugin's converter library and bag helpers (libroscpp-dev, librosbag-dev,
 # the message packages: sensor, nav, geometry, tf2 for /tf, rosgraph for
@@ -72,6 +79,7 @@ TEST_PACKAGES=(
   python3-zarr libjxl-tools
   slurm-wlm munge
   clang clang-14 libclang-rt-14-dev llvm-14
+  libpcl-dev pcl-tools
   libroscpp-dev librosbag-dev ros-core libjpeg-dev libpng-dev
   libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtf2-msgs-dev libros-rosgraph-msgs-dev
   python3-rosbag python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-tf2-msgs
