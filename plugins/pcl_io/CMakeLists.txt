@@ -18,7 +18,7 @@ message(STATUS "pcl_io: PCL ${PCL_VERSION}")
 # target that read clouds compile no PCL header.
 add_library(amflow_cloud_io STATIC src/cloud_io.cpp)
 target_include_directories(amflow_cloud_io PUBLIC include)
-target_link_libraries(amflow_cloud_io PUBLIC Eigen3::Eigen PRIVATE pcl_io pcl_common)
+target_link_libraries(amflow_cloud_io PUBLIC Eigen3::Eigen PRIVATE amflow::sdk pcl_io pcl_common)
 target_compile_definitions(amflow_cloud_io PRIVATE ${PCL_DEFINITIONS})
 set_target_properties(amflow_cloud_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
 if(AMFLOW_FUZZ)

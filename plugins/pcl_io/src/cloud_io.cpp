@@ -5,10 +5,6 @@
 #include <pcl/common/io.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
-#include <poll.h>
-#include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -22,12 +18,7 @@
 #include <stdexcept>
 #include <string>
 
-#if defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#include <sanitizer/common_interface_defs.h>
-#define AMFLOW_ASAN_BUILD 1
-#endif
-#endif
+#include "amflow/internal/child_process.hpp"
 
 namespace amflow::cloud {
 namespace {
@@ -152,15 +143,10 @@ Cloud parse(const fs::path& p, Format fmt) {
 
 constexpr int kBaseTimeoutMs = 60'000;
 
+// In the child: a failed write to the parent ends it (the parent reports
+// the malformed result).
 void write_all(int fd, const void* data, std::size_t n) {
-  const char* c = static_cast<const char*>(data);
-  while (n > 0) {
-    const ssize_t w = write(fd, c, n);
-    if (w < 0 && errno == EINTR) continue;
-    if (w <= 0) _exit(6);
-    c += w;
-    n -= static_cast<std::size_t>(w);
-  }
+  if (!internal::write_all(fd, data, n)) _exit(6);
 }
 
 // PCL's messages from the child's stderr file: escape sequences (colours)
@@ -187,14 +173,9 @@ std::string pcl_messages(int fd) {
   return out;
 }
 
-[[noreturn]] void run_child(const fs::path& p, Format fmt, int out_fd, pid_t parent) {
-  prctl(PR_SET_PDEATHSIG, SIGKILL);  // a parent that died waits for nobody
-  if (getppid() != parent) _exit(5);
-#ifdef AMFLOW_ASAN_BUILD
-  // The fuzz build: an ASan report ends this child only, as any crash would
-  // (libFuzzer's death callback would save the input as the fuzzer's crash).
-  __sanitizer_set_death_callback(nullptr);
-#endif
+// The child's side: parse, then send 'C' n has_i points [intensities], or
+// 'E' and the error text (exit status 3).
+int run_child(const fs::path& p, Format fmt, int out_fd) {
   std::FILE* err = std::tmpfile();
   if (err) dup2(fileno(err), STDERR_FILENO);
   try {
@@ -206,7 +187,7 @@ std::string pcl_messages(int fd) {
     write_all(out_fd, &has_i, 1);
     write_all(out_fd, c.points.data(), n * sizeof(Eigen::Vector3f));
     if (has_i) write_all(out_fd, c.intensity.data(), n * sizeof(float));
-    _exit(0);
+    return 0;
   } catch (const std::exception& e) {
     std::string msg = e.what();
     std::fflush(stderr);
@@ -214,15 +195,8 @@ std::string pcl_messages(int fd) {
     if (!pcl.empty()) msg += " (PCL: " + pcl + ")";
     write_all(out_fd, "E", 1);
     write_all(out_fd, msg.data(), msg.size());
-    _exit(3);
-  } catch (...) {
-    _exit(4);
+    return 3;
   }
-}
-
-std::string signal_text(int sig) {
-  const char* d = strsignal(sig);
-  return std::to_string(sig) + " (" + (d ? d : "unknown") + ")";
 }
 
 Cloud decode(const std::string& msg, const fs::path& p) {
@@ -255,61 +229,22 @@ Cloud read_cloud(const fs::path& p) {
   if (ec) throw std::runtime_error(where(p) + "cannot read it: " + ec.message());
   if (!fs::is_regular_file(p, ec)) throw std::runtime_error(where(p) + "not a regular file");
 
-  int fds[2];
-  if (pipe2(fds, O_CLOEXEC) != 0)
-    throw std::runtime_error(where(p) + "cannot start its reader: pipe: " + std::strerror(errno));
-  std::fflush(nullptr);
-  const pid_t parent = getpid();
-  const pid_t pid = fork();
-  if (pid < 0) {
-    const int e = errno;
-    close(fds[0]);
-    close(fds[1]);
-    throw std::runtime_error(where(p) + "cannot start its reader: fork: " + std::strerror(e));
-  }
-  if (pid == 0) {
-    close(fds[0]);
-    run_child(p, fmt, fds[1], parent);
-  }
-  close(fds[1]);
   const int timeout_ms = kBaseTimeoutMs + static_cast<int>(std::min<std::uintmax_t>(
                                               size / (10u << 20) * 1000, 3'600'000));
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  std::string msg;
-  bool timed_out = false;
-  char buf[1 << 16];
-  for (;;) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-                          deadline - std::chrono::steady_clock::now())
-                          .count();
-    if (left <= 0) {
-      timed_out = true;
-      break;
-    }
-    pollfd pf{fds[0], POLLIN, 0};
-    const int r = poll(&pf, 1, static_cast<int>(left));
-    if (r < 0 && errno == EINTR) continue;
-    if (r <= 0) {
-      timed_out = r == 0;
-      break;
-    }
-    const ssize_t n = read(fds[0], buf, sizeof buf);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;  // the child closed the pipe: it has ended
-    msg.append(buf, static_cast<std::size_t>(n));
-  }
-  close(fds[0]);
-  if (timed_out) kill(pid, SIGKILL);
-  int st = 0;
-  while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
-  }
-  if (timed_out)
+  const internal::ChildOutcome child = internal::run_in_child(
+      [&](int fd) { return run_child(p, fmt, fd); }, std::chrono::milliseconds(timeout_ms));
+  if (!child.started)
+    throw std::runtime_error(where(p) +
+                             "cannot start its reader: " + std::strerror(child.start_errno));
+  const int st = child.status;
+  const std::string& msg = child.output;
+  if (child.timed_out)
     throw std::runtime_error(where(p) + "PCL did not finish reading it in " +
                              std::to_string(timeout_ms / 1000) +
                              " s (a corrupt file? the reading process was killed)");
   if (WIFSIGNALED(st))
     throw std::runtime_error(where(p) + "PCL crashed reading it (signal " +
-                             signal_text(WTERMSIG(st)) +
+                             internal::signal_text(WTERMSIG(st)) +
                              "): the file is corrupt or truncated (PCL trusts the sizes in a "
                              "file's header; see docs/reliability.md)");
   if (WIFEXITED(st) && WEXITSTATUS(st) == 3 && !msg.empty() && msg[0] == 'E')

@@ -1,11 +1,6 @@
 #include <H5Cpp.h>
-
 #include <fcntl.h>
 #include <malloc.h>
-#include <poll.h>
-#include <signal.h>
-#include <sys/prctl.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,20 +8,13 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 
-#include <nlohmann/json.hpp>
-
+#include "amflow/internal/child_process.hpp"
 #include "amflow/math/rotation.hpp"
 #include "amflow/policy/dataset.hpp"
 #include "hdf5_undo.hpp"
-
-#if defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#include <sanitizer/common_interface_defs.h>
-#define AMFLOW_ASAN_BUILD 1
-#endif
-#endif
 
 namespace amflow::policy {
 namespace {
@@ -150,7 +138,6 @@ std::vector<T> read_array(const H5::Group& g, const std::string& name, const H5:
   return v;
 }
 
-
 // How far a 6D vector (amflow's rot6d: R's first two columns) is from one.
 double rot6d_error(const float* r) {
   const Eigen::Vector3d a(r[0], r[1], r[2]), b(r[3], r[4], r[5]);
@@ -193,7 +180,8 @@ void Demo::check() const {
                                     (which == 0 ? "eef_rot6d" : "the rot6d of actions") +
                                     " of sample " + std::to_string(t) +
                                     " is not a rotation (its columns are off unit length or "
-                                    "orthogonality by " + std::to_string(e) + ")");
+                                    "orthogonality by " +
+                                    std::to_string(e) + ")");
     }
   }
 }
@@ -246,14 +234,13 @@ std::string write_demo(H5::H5File& file, const Demo& demo, const DatasetInfo& in
     // robomimic's environment metadata (FileUtils.get_env_metadata_from_dataset).
     // There is no robomimic environment wrapper for amflow: type 2 (gym) is a
     // placeholder that lets robomimic load the data, not run rollouts.
-    nlohmann::json env_args = {
-        {"env_name", info.env},
-        {"type", 2},
-        {"env_kwargs",
-         {{"control_freq", info.obs_rate_hz},
-          {"obs_rate_hz", info.obs_rate_hz},
-          {"action_rate_hz", info.action_rate_hz},
-          {"source", "amflow"}}}};
+    nlohmann::json env_args = {{"env_name", info.env},
+                               {"type", 2},
+                               {"env_kwargs",
+                                {{"control_freq", info.obs_rate_hz},
+                                 {"obs_rate_hz", info.obs_rate_hz},
+                                 {"action_rate_hz", info.action_rate_hz},
+                                 {"source", "amflow"}}}};
     write_string_attr(data, "env_args", env_args.dump());
   }
   const std::string name = "demo_" + std::to_string(n);
@@ -276,7 +263,7 @@ std::string write_demo(H5::H5File& file, const Demo& demo, const DatasetInfo& in
     actions.push_back(demo.actions[kActionDim * t + 9]);
   }
   if (T > 0) {
-    dones[T - 1] = 1;  // robomimic: 1 where the episode ends
+    dones[T - 1] = 1;                           // robomimic: 1 where the episode ends
     rewards[T - 1] = demo.success ? 1.0 : 0.0;  // a sparse task reward
   }
   write_array(obs, "robot0_eef_pos", H5::PredType::NATIVE_FLOAT, demo.eef_pos, {T, 3});
@@ -477,8 +464,9 @@ std::vector<Demo> read_demos_in_process(const std::string& path, DatasetInfo* in
       meta.obs_rate_hz = read_double_attr(data, "obs_rate_hz");
       meta.action_rate_hz = read_double_attr(data, "action_rate_hz");
     } else {
-      meta.obs_rate_hz = meta.action_rate_hz =
-          data.attrExists("obs_rate_hz") ? read_double_attr(data, "obs_rate_hz") : foreign_rate(data);
+      meta.obs_rate_hz = meta.action_rate_hz = data.attrExists("obs_rate_hz")
+                                                   ? read_double_attr(data, "obs_rate_hz")
+                                                   : foreign_rate(data);
       meta.env = "robomimic layout";
       if (data.attrExists("env_args")) {
         const auto j = nlohmann::json::parse(read_string_attr(data, "env_args"), nullptr, false);
@@ -496,8 +484,8 @@ std::vector<Demo> read_demos_in_process(const std::string& path, DatasetInfo* in
     static constexpr std::initializer_list<const char*> kGripper = {
         "robot0_gripper_width", "gripper_width", "robot0_gripper_qpos"};
     static constexpr std::initializer_list<const char*> kPos = {"robot0_eef_pos", "eef_pos"};
-    static constexpr std::initializer_list<const char*> kRot = {
-        "robot0_eef_rot_axis_angle", "eef_rot6d", "robot0_eef_quat"};
+    static constexpr std::initializer_list<const char*> kRot = {"robot0_eef_rot_axis_angle",
+                                                                "eef_rot6d", "robot0_eef_quat"};
     for (const std::string& name : names) {
       const std::string where = "/data/" + name;
       if (!exists(data, name)) throw std::runtime_error("missing group " + where);
@@ -508,8 +496,8 @@ std::vector<Demo> read_demos_in_process(const std::string& path, DatasetInfo* in
       auto need = [&](std::initializer_list<const char*> names_, const char* what) {
         const std::string k = first_of(obs, names_);
         if (k.empty())
-          throw std::runtime_error("missing dataset " + wobs + "/" + *names_.begin() + " (" +
-                                   what + "; any of: " + join(names_) + ")");
+          throw std::runtime_error("missing dataset " + wobs + "/" + *names_.begin() + " (" + what +
+                                   "; any of: " + join(names_) + ")");
         return k;
       };
       Demo d;
@@ -526,7 +514,8 @@ std::vector<Demo> read_demos_in_process(const std::string& path, DatasetInfo* in
         auto gw = read_array<float>(obs, gk, H5::PredType::NATIVE_FLOAT, {T, qpos ? 2u : 1u}, wobs,
                                     cap, depth);
         if (qpos) {  // robomimic: the two fingers' joint positions; the width is their distance
-          for (hsize_t t = 0; t < T && !gw.empty(); ++t) gw[t] = std::abs(gw[2 * t] - gw[2 * t + 1]);
+          for (hsize_t t = 0; t < T && !gw.empty(); ++t)
+            gw[t] = std::abs(gw[2 * t] - gw[2 * t + 1]);
           gw.resize(gw.empty() ? 0 : T);
         }
         d.gripper_width = std::move(gw);
@@ -572,14 +561,13 @@ std::vector<Demo> read_demos_in_process(const std::string& path, DatasetInfo* in
         d.rgb = read_array<std::uint8_t>(obs, ik, H5::PredType::NATIVE_UINT8,
                                          {T, dims[1], dims[2], 3}, wobs, cap, depth);
       }
-      d.eef_pos =
-          read_array<float>(obs, need(kPos, "the EE position"), H5::PredType::NATIVE_FLOAT, {T, 3},
-                            wobs, cap, depth);
+      d.eef_pos = read_array<float>(obs, need(kPos, "the EE position"), H5::PredType::NATIVE_FLOAT,
+                                    {T, 3}, wobs, cap, depth);
       {
         const std::string rk = need(kRot, "the EE orientation");
         const hsize_t width = rk == "eef_rot6d" ? 6 : rk == "robot0_eef_quat" ? 4 : 3;
-        const auto r = read_array<float>(obs, rk, H5::PredType::NATIVE_FLOAT, {T, width}, wobs,
-                                         cap, depth);
+        const auto r =
+            read_array<float>(obs, rk, H5::PredType::NATIVE_FLOAT, {T, width}, wobs, cap, depth);
         for (std::size_t t = 0; t < r.size() / width; ++t) {
           const float* v = &r[width * t];
           const std::string at = wobs + "/" + rk + " sample " + std::to_string(t);
@@ -605,10 +593,12 @@ std::vector<Demo> read_demos_in_process(const std::string& path, DatasetInfo* in
         d.timestamp = read_array<double>(obs, "timestamp", H5::PredType::NATIVE_DOUBLE, {T}, wobs,
                                          cap, depth);
       } else if (depth == Depth::full) {
-        for (hsize_t t = 0; t < T; ++t) d.timestamp.push_back(static_cast<double>(t) / meta.obs_rate_hz);
+        for (hsize_t t = 0; t < T; ++t)
+          d.timestamp.push_back(static_cast<double>(t) / meta.obs_rate_hz);
       }
       {
-        if (!exists(g, "actions")) throw std::runtime_error("missing dataset " + where + "/actions");
+        if (!exists(g, "actions"))
+          throw std::runtime_error("missing dataset " + where + "/actions");
         const auto adims = extent(g, "actions");
         const hsize_t aw = adims.size() == 2 ? adims[1] : 0;
         if (aw != 7 && aw != static_cast<hsize_t>(kActionDim))
@@ -666,90 +656,34 @@ std::vector<Demo> read_demos_in_process(const std::string& path, DatasetInfo* in
 constexpr std::uintmax_t kChildReadsAll = 64ull << 20;
 constexpr int kChildTimeoutMs = 60'000;
 
-std::string signal_name(int sig) {
-  const char* d = strsignal(sig);
-  return std::to_string(sig) + " (" + (d ? d : "unknown") + ")";
-}
-
 void check_in_child(const std::string& path, const ReadOptions& opts, Depth depth) {
-  int fds[2];
-  if (pipe(fds) != 0) return;  // no check possible: read in process as before
-  std::fflush(nullptr);
-  const pid_t parent = getpid();
-  const pid_t pid = fork();
-  if (pid < 0) {
-    close(fds[0]);
-    close(fds[1]);
-    return;
-  }
-  if (pid == 0) {
-    close(fds[0]);
-    // A child whose parent died (killed, or a fuzzer's own timeout) must not
-    // go on reading: it would hold a core with nobody waiting for it.
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (getppid() != parent) _exit(5);
-    // Freed memory filled with a pattern, so that a use after free inside
-    // libhdf5 reads garbage and fails here rather than passing silently.
-    mallopt(M_PERTURB, 0xa5);
-#ifdef AMFLOW_ASAN_BUILD
-    // The fuzz build: an ASan report here ends this child only; libFuzzer's
-    // death callback would save the input as a crash of the fuzzer.
-    __sanitizer_set_death_callback(nullptr);
-#endif
-    int status = 0;
-    std::string msg;
-    try {
-      DatasetInfo scratch;  // the attributes the parent may read, read here too
-      read_demos_in_process(path, &scratch, opts, depth);
-    } catch (const std::exception& e) {
-      msg = e.what();
-      status = 3;
-    } catch (...) {
-      status = 4;
-    }
-    for (std::size_t off = 0; off < msg.size();) {
-      const ssize_t w = write(fds[1], msg.data() + off, msg.size() - off);
-      if (w <= 0) break;
-      off += static_cast<std::size_t>(w);
-    }
-    _exit(status);  // no atexit handlers, no flush of the parent's buffers
-  }
-  close(fds[1]);
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(kChildTimeoutMs);
-  bool timed_out = false;
-  char buf[4096];
-  for (;;) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-                          deadline - std::chrono::steady_clock::now())
-                          .count();
-    if (left <= 0) {
-      timed_out = true;
-      break;
-    }
-    pollfd p{fds[0], POLLIN, 0};
-    const int r = poll(&p, 1, static_cast<int>(left));
-    if (r < 0 && errno == EINTR) continue;
-    if (r <= 0) {
-      timed_out = r == 0;
-      break;
-    }
-    const ssize_t n = read(fds[0], buf, sizeof buf);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;  // the child closed the pipe: it has ended
-  }
-  close(fds[0]);
-  if (timed_out) kill(pid, SIGKILL);
-  int st = 0;
-  while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
-  }
-  const std::string what = depth == Depth::full ? "reading the file" : "reading the file's metadata";
-  if (timed_out)
+  const internal::ChildOutcome child = internal::run_in_child(
+      [&](int fd) {
+        // Freed memory filled with a pattern, so that a use after free
+        // inside libhdf5 reads garbage and fails here rather than passing
+        // silently.
+        mallopt(M_PERTURB, 0xa5);
+        try {
+          DatasetInfo scratch;  // the attributes the parent may read, read here too
+          read_demos_in_process(path, &scratch, opts, depth);
+          return 0;
+        } catch (const std::exception& e) {
+          internal::write_all(fd, e.what(), std::strlen(e.what()));
+          return 3;
+        }
+      },
+      std::chrono::milliseconds(kChildTimeoutMs));
+  if (!child.started) return;  // no check possible: read in process as before
+  const int st = child.status;
+  const std::string what =
+      depth == Depth::full ? "reading the file" : "reading the file's metadata";
+  if (child.timed_out)
     throw std::runtime_error("dataset '" + path + "': libhdf5 did not finish " + what + " in " +
                              std::to_string(kChildTimeoutMs / 1000) +
                              " s (a corrupt file; the reading process was killed)");
   if (WIFSIGNALED(st))
     throw std::runtime_error("dataset '" + path + "': libhdf5 crashed with signal " +
-                             signal_name(WTERMSIG(st)) + " " + what +
+                             internal::signal_text(WTERMSIG(st)) + " " + what +
                              ": the file is corrupt (libhdf5 1.10 does not check a file's "
                              "metadata; see docs/reliability.md)");
   if (WIFEXITED(st) && WEXITSTATUS(st) != 0 && WEXITSTATUS(st) != 3)
@@ -763,8 +697,7 @@ void check_in_child(const std::string& path, const ReadOptions& opts, Depth dept
 
 }  // namespace
 
-std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info,
-                             const ReadOptions& opts) {
+std::vector<Demo> read_demos(const std::string& path, DatasetInfo* info, const ReadOptions& opts) {
   if (!std::filesystem::exists(path))
     throw std::runtime_error("dataset '" + path + "' does not exist");
   // An append killed half-way left its undo journal: the file goes back to

@@ -8,12 +8,15 @@
 
 #include "amflow/policy/trainer.hpp"
 #include "amflow/rng.hpp"
+#include "tiny_config.hpp"
 
 using namespace amflow;
 using namespace amflow::policy;
 namespace fs = std::filesystem;
 
 namespace {
+
+using test::unit_normalizer;
 
 fs::path temp_dir(const std::string& name) {
   const auto d = fs::temp_directory_path() / "amflow-tests" / ("policy_model." + name);
@@ -22,30 +25,7 @@ fs::path temp_dir(const std::string& name) {
   return d;
 }
 
-// A small network that trains in seconds.
-PolicyConfig tiny() {
-  PolicyConfig c;
-  c.horizon = 8;
-  c.action_steps = 4;
-  c.image_height = c.image_width = 16;
-  c.crop = 14;
-  c.encoder_channels = {4, 8, 8, 8};
-  c.image_feature_dim = 8;
-  c.down_dims = {32, 64};
-  c.kernel_size = 3;
-  c.n_groups = 4;
-  c.step_embed_dim = 16;
-  return c;
-}
-
-Normalizer unit_normalizer(int lowdim, int action) {
-  Normalizer n;
-  n.lowdim_scale.assign(static_cast<std::size_t>(lowdim), 1.0f);
-  n.lowdim_offset.assign(static_cast<std::size_t>(lowdim), 0.0f);
-  n.action_scale.assign(static_cast<std::size_t>(action), 1.0f);
-  n.action_offset.assign(static_cast<std::size_t>(action), 0.0f);
-  return n;
-}
+PolicyConfig tiny() { return test::tiny_config(); }
 
 // Toy demos: a bright square whose column says which way the EE moves.
 std::vector<Demo> toy_demos(int n, int T) {
@@ -226,8 +206,7 @@ TEST(PolicyModel, TrainingStoppedBySignalSavesItsStateAndResumesExactly) {
   const auto d1 = temp_dir("straight_sig"), d2 = temp_dir("stopped_sig");
   train(tiny_train(d1, 20), demos);
   int polls = 0;
-  const TrainSummary stopped =
-      train(tiny_train(d2, 20), demos, {}, [&] { return ++polls == 7; });
+  const TrainSummary stopped = train(tiny_train(d2, 20), demos, {}, [&] { return ++polls == 7; });
   EXPECT_TRUE(stopped.interrupted);
   EXPECT_EQ(stopped.steps_done, 6);
   ASSERT_TRUE(std::filesystem::exists(d2 / "train_state.pt"));

@@ -10,12 +10,15 @@
 #include "amflow/policy/trainer.hpp"
 #include "amflow/rng.hpp"
 #include "native_gemm.hpp"
+#include "tiny_config.hpp"
 
 using namespace amflow;
 using namespace amflow::policy;
 namespace fs = std::filesystem;
 
 namespace {
+
+using test::unit_normalizer;
 
 struct Observation {
   std::vector<std::uint8_t> img0, img1;
@@ -61,15 +64,6 @@ double max_difference(DiffusionPolicyModel& m, std::uint64_t seed, int steps) {
   return d;
 }
 
-Normalizer unit_normalizer(int lowdim, int action) {
-  Normalizer n;
-  n.lowdim_scale.assign(static_cast<std::size_t>(lowdim), 1.0f);
-  n.lowdim_offset.assign(static_cast<std::size_t>(lowdim), 0.0f);
-  n.action_scale.assign(static_cast<std::size_t>(action), 1.0f);
-  n.action_offset.assign(static_cast<std::size_t>(action), 0.0f);
-  return n;
-}
-
 // Float rounding: the two backends sum in other orders (and the native
 // one's Mish avoids log1p and tanh), ~1e-7 relative per operation; through
 // sixteen denoising steps of the committed 4.7M-parameter network the
@@ -103,15 +97,7 @@ TEST(NativeUnet, OtherShapesGiveTorchsActions) {
   const auto dir = fs::temp_directory_path() / "amflow-tests" / "native_unet";
   fs::create_directories(dir);
   std::vector<PolicyConfig> configs(4);
-  configs[0].horizon = 8;
-  configs[0].image_height = configs[0].image_width = 16;
-  configs[0].crop = 14;
-  configs[0].encoder_channels = {4, 8, 8, 8};
-  configs[0].image_feature_dim = 8;
-  configs[0].down_dims = {32, 64};
-  configs[0].kernel_size = 3;
-  configs[0].n_groups = 4;
-  configs[0].step_embed_dim = 16;
+  configs[0] = test::tiny_config();
   configs[1] = configs[0];
   configs[1].down_dims = {24};
   configs[1].n_groups = 5;  // 24 channels: 4 groups
