@@ -36,7 +36,12 @@ set -euo pipefail
 # libopencv-videoio-dev, libopencv-imgproc-dev: the episode video (`amflow
 # run --video`, OpenCV's VideoWriter through FFmpeg). Only these modules,
 # not libopencv-dev (every module, VTK's among them); the libraries
-# themselves come with libtorch's dependencies anyway.
+# themselves come with libtorch's dependencies anyway. The camera_opencv
+# plugin reads cameras and video files through the same two modules.
+#
+# ffmpeg (only in `all`): the independent writer of the video files the
+# camera_opencv tests play (lavfi test patterns of known colours), so that
+# the reader is not checked only against OpenCV's own writer.
 #
 # Two sets. `main` is what building amflow and running its main job needs
 # (scripts/quickstart.sh): the compilers, the libraries amflow links, GTest
@@ -76,6 +81,7 @@ TEST_PACKAGES=(
   libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtf2-msgs-dev libros-rosgraph-msgs-dev
   python3-rosbag python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-tf2-msgs
   python3-rosgraph-msgs
+  ffmpeg
 )
 case "$SET" in
   main) PACKAGES=("${MAIN_PACKAGES[@]}") ;;
