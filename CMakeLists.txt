@@ -95,7 +95,7 @@ endif()
 
 # Plugins: each can be switched off with -DAMFLOW_PLUGIN_<name>=OFF.
 set(AMFLOW_PLUGINS basic common_arm common_task common_control sim_mujoco task_peg controller_wbmpc controller_ik
-  estimator_mocap estimator_lio eval_odometry policy_diffusion)
+  estimator_mocap estimator_lio eval_odometry policy_diffusion camera_opencv)
 if(AMFLOW_FUZZ)
   # The plugins whose readers are fuzzed, and `basic` to resolve pipelines against.
   set(AMFLOW_PLUGINS basic estimator_lio policy_diffusion)
