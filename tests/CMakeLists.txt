@@ -46,6 +46,10 @@ if(TARGET amflow_policy_diffusion)
     amflow_controller_ik)
   target_compile_definitions(test_engine PRIVATE AMFLOW_TEST_HAVE_POLICY)
 endif()
+if(TARGET amflow_camera_opencv)
+  # pipelines/examples/camera_file.yaml (the node starts its capture process at configure).
+  add_dependencies(test_engine amflow_camera_opencv)
+endif()
 gtest_discover_tests(test_engine DISCOVERY_TIMEOUT 60)
 
 # The episode video: decoded back with OpenCV's VideoCapture.
