@@ -38,7 +38,7 @@ $expected"
 [ "$(field "${job}_0" ExitCode)" = 0:0 ] || fail "scontrol: task 0 exit code $(field "${job}_0" ExitCode), not 0:0"
 
 # --- cancelling: one task at a time (%1), so task 0 runs and 1, 2 wait
-job=$(submit --array=0-2%1 -D "$tmp" -o /dev/null -J amflow-cancel --wrap 'sleep 300')
+job=$(submit --array=0-2%1 -D "$tmp" -o /dev/null -J amflow-cancel --wrap 'exec sleep 300')
 deadline=$((SECONDS + 30))
 until tasks "$job" | grep -q '^0|RUNNING|'; do
   [ $SECONDS -lt $deadline ] || fail "task 0 of $job not running after 30 s: $(tasks "$job")"
@@ -55,6 +55,9 @@ if scontrol -o show job "${job}_1" >/dev/null 2>&1; then
   fail "scontrol still knows the cancelled pending task ${job}_1"
 fi
 # Cancelling the array: the running task gets SIGTERM, the pending one never runs.
+# (`exec`: with the batch shell between, a SIGTERM that reached sleep first
+# made the shell exit with status 143 instead of dying of the signal, 15:
+# twice in a row in a fresh clone's CI run.)
 scancel "$job"
 wait_final "$job" 30
 expected="0|CANCELLED|15
