@@ -305,6 +305,24 @@ double json_number(const std::filesystem::path& file, const std::string& key) {
 }
 }  // namespace
 
+// A plugin that brings libGLX (policy_diffusion, through libtorch's OpenCV)
+// loaded before sim_mujoco: MuJoCo's fatal error is a configure error that
+// names the fix, not "Press Enter to exit" and exit(1).
+TEST(Cli, GlLoadedBeforeTheSimulatorIsAClearConfigureError) {
+#ifndef AMFLOW_TEST_HAVE_POLICY
+  GTEST_SKIP() << "the policy_diffusion plugin is not built";
+#endif
+  const auto dir = amflow::test::temp_dir("gl_order");
+  const auto r =
+      run_shipped("run " + kFixtures + "/gl-policy-before-sim.yaml -q --run-dir " + dir.string());
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_TRUE(std::regex_search(
+      r.output, std::regex("sim_mujoco camera: MuJoCo: gladLoadGL error: .*List sim_mujoco "
+                           "first in the pipeline's `plugins:`")))
+      << r.output;
+  EXPECT_EQ(r.output.find("Press Enter"), std::string::npos) << r.output;
+}
+
 // The LIO's trajectory and the ground truth of a run, exported as TUM files,
 // give through an evo-style ATE (share/tum_ate.py: evo_ape's pairing and
 // RMSE, written apart from amflow) the ATE that trajectory_metrics computed

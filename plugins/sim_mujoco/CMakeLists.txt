@@ -19,7 +19,8 @@ add_library(amflow_sim_core STATIC
   src/lidar.cpp
   src/camera.cpp
   src/simulator.cpp
-  src/handheld.cpp)
+  src/handheld.cpp
+  src/mujoco_errors.cpp)
 add_library(amflow::sim_core ALIAS amflow_sim_core)
 target_include_directories(amflow_sim_core PUBLIC include)
 target_link_libraries(amflow_sim_core PUBLIC amflow::sdk amflow::common_arm amflow::common_task mujoco::mujoco)

@@ -1,5 +1,7 @@
 #include "amflow/sim/camera.hpp"
 
+#include "amflow/sim/mujoco_errors.hpp"
+
 #include <GL/osmesa.h>
 
 #include <cstring>
@@ -51,7 +53,25 @@ CameraRenderer::CameraRenderer(const mjModel* m, const std::string& camera, cons
   for (int g = 0; g < mjNGROUP; ++g) opt_.sitegroup[g] = 0;
   mjr_defaultContext(&con_);
   mjv_makeScene(m, &scn_, 2000);
-  mjr_makeContext(m, &con_, mjFONTSCALE_100);
+  throw_on_mujoco_errors();
+  try {
+    mjr_makeContext(m, &con_, mjFONTSCALE_100);
+  } catch (const MujocoError& e) {
+    mjv_freeScene(&scn_);
+    OSMesaDestroyContext(gl_->ctx);
+    gl_->ctx = nullptr;
+    const std::string what = e.what();
+    if (what.find("gladLoadGL") == std::string::npos) throw;
+    // Measured: libGLX loaded into the process before this plugin (OpenCV's
+    // libraries bring it; libtorch brings those) takes MuJoCo's GL entry
+    // points, and its OSMesa context gets none.
+    throw std::runtime_error(
+        "sim_mujoco camera: " + what +
+        ": MuJoCo could not load OpenGL for its OSMesa context, because a plugin loaded "
+        "before sim_mujoco brought libGLX into the process (OpenCV's libraries do; "
+        "policy_diffusion brings them through libtorch). List sim_mujoco first in the "
+        "pipeline's `plugins:`");
+  }
   mjr_setBuffer(mjFB_OFFSCREEN, &con_);
   if (con_.currentBuffer != mjFB_OFFSCREEN)
     throw std::runtime_error("sim_mujoco camera: offscreen framebuffer not available");

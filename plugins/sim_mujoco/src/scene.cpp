@@ -1,5 +1,7 @@
 #include "amflow/sim/scene.hpp"
 
+#include "amflow/sim/mujoco_errors.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -329,6 +331,7 @@ ModelPtr load_mjcf_file(const std::string& path) {
 }
 
 ModelPtr build_scene_model(const SceneConfig& cfg, const SceneLayout& layout) {
+  throw_on_mujoco_errors();  // a fatal MuJoCo error is an exception, not exit(1)
   const std::string xml = build_scene_xml(cfg, layout);
   try {
     return compile_mjcf(xml, "the scene assembled for world '" + cfg.world + "'");
