@@ -1,12 +1,12 @@
 #include "amflow/sim/camera.hpp"
 
-#include "amflow/sim/mujoco_errors.hpp"
-
 #include <GL/osmesa.h>
 
 #include <cstring>
 #include <stdexcept>
 #include <vector>
+
+#include "amflow/sim/mujoco_errors.hpp"
 
 namespace amflow::sim {
 
