@@ -139,7 +139,11 @@ TEST(DatasetCrashSafety, SigkillAtRandomMomentsKeepsEveryDemoSavedBefore) {
   std::mt19937 rng(15);
   std::size_t have = 0;
   int killed_mid_append = 0;
-  for (int round = 0; round < 25; ++round) {
+  // 25 kills, and more (up to 200) until the file holds 3 demos: on a
+  // loaded machine 25 windows saved as few as 2 (the next two assertions
+  // need demos to check).
+  int round = 0;
+  for (; round < 25 || (have < 3 && round < 200); ++round) {
     const pid_t pid = fork();
     ASSERT_GE(pid, 0);
     if (pid == 0) {
@@ -150,8 +154,8 @@ TEST(DatasetCrashSafety, SigkillAtRandomMomentsKeepsEveryDemoSavedBefore) {
         _exit(3);
       }
     }
-    std::this_thread::sleep_for(std::chrono::microseconds(
-        std::uniform_int_distribution<int>(20'000, 120'000)(rng)));
+    std::this_thread::sleep_for(
+        std::chrono::microseconds(std::uniform_int_distribution<int>(20'000, 120'000)(rng)));
     ASSERT_EQ(kill(pid, SIGKILL), 0);
     int st = 0;
     ASSERT_EQ(waitpid(pid, &st, 0), pid);
@@ -163,14 +167,14 @@ TEST(DatasetCrashSafety, SigkillAtRandomMomentsKeepsEveryDemoSavedBefore) {
     expect_prefix(demos, kT, kSide);
     have = demos.size();
   }
-  std::printf("25 kills, %d of them during an append (journal left), %zu demos kept\n",
+  std::printf("%d kills, %d of them during an append (journal left), %zu demos kept\n", round,
               killed_mid_append, have);
   // How many demos 25 windows of 20-120 ms hold depends on the machine (each
   // round first reads the whole file, in the read check's child process and
-  // again in its own): 24 on a loaded 2-core CI run, 30 and more on a quiet
-  // one. What is asserted is that none was lost (above), and that kills
-  // landed in the appends.
-  EXPECT_GT(have, 5u);
+  // again in its own): 2 to 24 on loaded 2-core CI runs, 30 and more on a
+  // quiet one. What is asserted is that none was lost (above), that there
+  // were demos to lose, and that kills landed in the appends.
+  EXPECT_GE(have, 3u);
   EXPECT_GT(killed_mid_append, 0);  // the test reached the moment that matters
 }
 
