@@ -1,13 +1,7 @@
 #include "amflow/framework/video.hpp"
 
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
-#include <cerrno>
 #include <chrono>
 #include <condition_variable>
 #include <cstring>
@@ -21,8 +15,7 @@
 #include "amflow/msgs/image.hpp"
 #include "amflow/msgs/task_status.hpp"
 #include "video_protocol.hpp"
-
-extern char** environ;
+#include "writer_process.hpp"
 
 namespace amflow {
 
@@ -49,101 +42,12 @@ fs::path part_name(const fs::path& file) {
   return p;
 }
 
-// <exe>/../lib/amflow/amflow-video-writer, in the build tree as installed.
-fs::path writer_exe() {
-  if (const char* e = std::getenv("AMFLOW_VIDEO_WRITER"); e && *e) return e;
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  return exe.parent_path().parent_path() / "lib" / "amflow" / "amflow-video-writer";
-}
-
-// The writer process, its stdin a socket (send() with MSG_NOSIGNAL: a
-// writer that died is an error, not a SIGPIPE), its stdout a pipe.
-struct Child {
-  pid_t pid = -1;
-  int in = -1, out = -1;
-
+// The writer process (writer_process.hpp), found beside amflow.
+struct Child : detail::WriterProcess {
   void start(const std::vector<std::string>& args) {
-    const fs::path exe = writer_exe();
-    if (!fs::exists(exe))
-      throw std::runtime_error("the video writer " + exe.string() +
-                               " is not there (build the amflow_video_writer target)");
-    int sv[2], po[2];
-    if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0)
-      throw std::runtime_error(std::string("socketpair: ") + std::strerror(errno));
-    if (pipe2(po, O_CLOEXEC) != 0) {
-      close(sv[0]);
-      close(sv[1]);
-      throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
-    }
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_adddup2(&fa, sv[1], 0);
-    posix_spawn_file_actions_adddup2(&fa, po[1], 1);
-    std::vector<std::string> a = {exe.string()};
-    a.insert(a.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (auto& s : a) argv.push_back(s.data());
-    argv.push_back(nullptr);
-    const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    close(sv[1]);
-    close(po[1]);
-    in = sv[0];
-    out = po[0];
-    if (rc != 0) {
-      pid = -1;
-      throw std::runtime_error("cannot start " + exe.string() + ": " + std::strerror(rc));
-    }
+    detail::WriterProcess::start(detail::writer_exe("AMFLOW_VIDEO_WRITER", "amflow-video-writer"),
+                                 args, "the video writer", "build the amflow_video_writer target");
   }
-  bool send_all(const void* p, std::size_t n) {
-    const char* c = static_cast<const char*>(p);
-    while (n) {
-      const ssize_t k = ::send(in, c, n, MSG_NOSIGNAL);
-      if (k < 0 && errno == EINTR) continue;
-      if (k <= 0) return false;
-      c += k;
-      n -= static_cast<std::size_t>(k);
-    }
-    return true;
-  }
-  void close_input() {
-    if (in >= 0) close(in);
-    in = -1;
-  }
-  // Its stdout, then its exit status.
-  std::string wait(int* status) {
-    close_input();
-    std::string s;
-    char buf[4096];
-    for (ssize_t k; (k = read(out, buf, sizeof buf)) != 0;) {
-      if (k < 0) {
-        if (errno == EINTR) continue;
-        break;
-      }
-      s.append(buf, static_cast<std::size_t>(k));
-    }
-    close(out);
-    out = -1;
-    int st = 0;
-    while (pid > 0 && waitpid(pid, &st, 0) < 0 && errno == EINTR) {
-    }
-    pid = -1;
-    *status = st;
-    return s;
-  }
-  // Kills a writer still running (an unfinished video) and reaps it.
-  void abort() {
-    if (pid > 0) {
-      kill(pid, SIGKILL);
-      int st;
-      wait(&st);
-    }
-    close_input();
-    if (out >= 0) close(out);
-    out = -1;
-  }
-  ~Child() { abort(); }
 };
 
 }  // namespace
@@ -349,10 +253,7 @@ VideoStats VideoRecorder::finish(Time end) {
   if (r.is_object() && r.contains("error")) throw fail(r["error"].get<std::string>());
   if (!i.error.empty()) throw fail(i.error);
   if (!WIFEXITED(st) || WEXITSTATUS(st) != 0 || !r.is_object() || !r.contains("frames"))
-    throw fail("the video writer process failed (" +
-               (WIFSIGNALED(st) ? "signal " + std::to_string(WTERMSIG(st))
-                                : "exit status " + std::to_string(WEXITSTATUS(st))) +
-               ")");
+    throw fail("the video writer process failed (" + detail::child_status(st) + ")");
   VideoStats s;
   s.frames = r["frames"].get<std::uint64_t>();
   s.width = r["width"].get<int>();
