@@ -12,3 +12,11 @@ target_link_libraries(test_ros_bag PRIVATE amflow_ros_convert amflow::sdk GTest:
 target_compile_definitions(test_ros_bag PRIVATE
   AMFLOW_ROS_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 gtest_discover_tests(test_ros_bag TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOUT 30)
+
+# The record stream of `amflow run --bag` (wire.hpp; C++20 here, C++17 in
+# the writer).
+add_executable(test_ros_wire test_wire.cpp)
+target_link_libraries(test_ros_wire PRIVATE amflow::sdk GTest::gmock GTest::gtest_main)
+target_include_directories(test_ros_wire PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../include)
+gtest_discover_tests(test_ros_wire TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOUT 30)
+
