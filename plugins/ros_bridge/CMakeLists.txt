@@ -63,6 +63,21 @@ target_link_libraries(amflow_ros_convert PRIVATE amflow_ros1 Eigen3::Eigen JPEG:
 set_target_properties(amflow_ros_convert PROPERTIES
   CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON POSITION_INDEPENDENT_CODE ON)
 
+# `amflow run --bag`'s writer: a process of its own (src/bag_writer_main.cpp
+# says why), in lib/amflow beside the video writer. The amflow command finds
+# it relative to itself; AMFLOW_BAG_WRITER_BUILT tells it that this build has
+# one (without ROS 1, `--bag` says how to install it).
+add_executable(amflow_bag_writer src/bag_writer_main.cpp)
+target_link_libraries(amflow_bag_writer PRIVATE amflow_ros_convert nlohmann_json::nlohmann_json)
+set_target_properties(amflow_bag_writer PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON
+  OUTPUT_NAME amflow-bag-writer RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/amflow)
+install(TARGETS amflow_bag_writer RUNTIME DESTINATION ${CMAKE_INSTALL_LIBDIR}/amflow)
+if(TARGET amflow)
+  add_dependencies(amflow amflow_bag_writer)
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/framework/src/bag_recorder.cpp
+    TARGET_DIRECTORY amflow_framework PROPERTIES COMPILE_DEFINITIONS AMFLOW_BAG_WRITER_BUILT=1)
+endif()
+
 if(AMFLOW_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
