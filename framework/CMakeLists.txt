@@ -45,6 +45,7 @@ add_library(amflow_framework STATIC
   src/run_db.cpp
   src/tum_export.cpp
   src/video.cpp
+  src/bag_recorder.cpp
   src/stats.cpp
   src/compare.cpp
   src/compare_exec.cpp
@@ -64,6 +65,12 @@ target_link_libraries(amflow_framework
 # relative to the executable (<exe>/../lib/amflow/plugins, <exe>/../share/amflow),
 # and the build tree mirrors that layout.
 target_compile_definitions(amflow_framework PRIVATE BOOST_DLL_USE_STD_FS)
+# `amflow run --bag` streams ros_bridge's plain structs (its ROS-free headers
+# types.hpp, wire.hpp and amflow_adapter.hpp) to the bag writer process, so
+# the framework builds without ROS; plugins/ros_bridge tells this file that
+# the writer is built (AMFLOW_BAG_WRITER_BUILT).
+set_source_files_properties(src/bag_recorder.cpp PROPERTIES
+  INCLUDE_DIRECTORIES ${PROJECT_SOURCE_DIR}/plugins/ros_bridge/include)
 
 # The fuzz build (fuzz/) needs the library only.
 if(AMFLOW_FUZZ)

@@ -19,6 +19,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "amflow/framework/bag.hpp"
 #include "amflow/framework/commands.hpp"
 #include "amflow/framework/compare.hpp"
 #include "amflow/framework/engine.hpp"
@@ -212,8 +213,52 @@ int cmd_graph(const Common& c, const std::string& out) {
 
 int draw_plots(const fs::path& dir);
 
+// `amflow run --bag`: what to record (docs/ros.md, "Recording a run as a bag").
+struct BagRequest {
+  bool on = false;
+  std::string compression = "lz4";
+  std::vector<std::string> topics;  // NODE.OUTPUT; empty: bag_outputs()' default
+};
+
+// Starts the bag's writer before the run, so that a bag that cannot be
+// written is an error before anything runs. Null and *rc set on an error.
+std::unique_ptr<BagRecorder> start_bag(const BagRequest& bag, const ResolvedGraph& g,
+                                       RunDirectory& dir, bool realtime, int* rc) {
+  try {
+    std::vector<std::string> skipped;
+    std::vector<BagOutput> outs = bag_outputs(g, bag.topics, &skipped);
+    if (outs.empty()) {
+      std::fprintf(stderr,
+                   "error: --bag: the pipeline has no output with a ROS type to record; name "
+                   "some with --bag-topics NODE.OUTPUT,...\n");
+      *rc = kExitInvalid;
+      return nullptr;
+    }
+    auto r = std::make_unique<BagRecorder>(std::move(outs), dir.path() / "run.bag", bag.compression,
+                                           realtime);
+    std::string line = "bag: recording";
+    for (const BagOutput& o : r->outputs()) line += " " + o.topic;
+    dir.log_line(line);
+    if (!skipped.empty()) {
+      line = "bag: not recorded (no ROS type):";
+      for (const std::string& k : skipped) line += " " + k;
+      dir.log_line(line);
+    }
+    return r;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    *rc = kExitInvalid;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: --bag: %s\n", e.what());
+    dir.log_line(std::string("error: --bag: ") + e.what());
+    *rc = kExitRunFailed;
+  }
+  return nullptr;
+}
+
 int cmd_run(const Common& c, const std::string& out_root, const std::string& run_dir, bool quiet,
-            bool verbose, bool plots, bool record_at_end, bool video = false) {
+            bool verbose, bool plots, bool record_at_end, bool video = false,
+            const BagRequest& bag = {}) {
   auto l = load(c, /*check_variants=*/false, /*show_notes=*/verbose);
   if (video && !l->graph.video.present) {
     std::fprintf(stderr,
@@ -236,10 +281,19 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
             std::to_string(l->cfg.clock.seed),
         l->cfg.clock.mode == ClockMode::kRealtime);
   }
+  std::unique_ptr<BagRecorder> recorder_bag;
+  if (bag.on) {
+    int rc = kExitOk;
+    recorder_bag = start_bag(bag, l->graph, dir, l->cfg.clock.mode == ClockMode::kRealtime, &rc);
+    if (!recorder_bag) return rc;
+  }
   Recorder recorder;
   const bool tty = isatty(STDERR_FILENO) && !quiet;
   EngineOptions eo;
   eo.recorder = &recorder;
+  if (recorder_bag)
+    for (std::size_t i = 0; i < recorder_bag->outputs().size(); ++i)
+      eo.taps.emplace_back(recorder_bag->outputs()[i].output, &recorder_bag->input(i));
   if (recorder_video) {
     const ResolvedVideo& v = l->graph.video;
     for (std::size_t i = 0; i < v.views.size(); ++i)
@@ -335,6 +389,26 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
       video_failed = true;
     }
   }
+  std::string bag_line;
+  bool bag_failed = false;
+  if (recorder_bag) {
+    try {
+      const BagStats bs = recorder_bag->finish();
+      char line[300];
+      std::snprintf(
+          line, sizeof line, "bag: %s, %llu messages on %zu topics, %.1f MB (%s), %.2f s writing%s",
+          (dir.path() / "run.bag").c_str(), static_cast<unsigned long long>(bs.messages),
+          bs.per_topic.size(), static_cast<double>(bs.bytes) / 1e6, bag.compression.c_str(),
+          bs.write_seconds,
+          bs.dropped ? (", " + std::to_string(bs.dropped) + " messages dropped").c_str() : "");
+      bag_line = line;
+      dir.log_line(bag_line);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      dir.log_line(std::string("error: ") + e.what());
+      bag_failed = true;
+    }
+  }
 
   if (!quiet) {
     std::printf("run '%s'%s seed %llu %s: %.2f s %s in %.2f s wall (%.1fx real time)\n",
@@ -362,10 +436,11 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
     for (const auto& [k, v] : r.metrics)
       if (k.rfind("engine.", 0) != 0) std::printf("    %-*s %.6g\n", width, k.c_str(), v);
     if (!video_line.empty()) std::printf("  %s\n", video_line.c_str());
+    if (!bag_line.empty()) std::printf("  %s\n", bag_line.c_str());
     std::printf("  run folder: %s\n", dir.path().c_str());
   }
   if (plots && draw_plots(dir.path()) != kExitOk) return kExitRunFailed;
-  if (video_failed && r.status == RunStatus::kCompleted) return kExitRunFailed;
+  if ((video_failed || bag_failed) && r.status == RunStatus::kCompleted) return kExitRunFailed;
   return exit_status(r.status);
 }
 
@@ -812,6 +887,16 @@ int main(int argc, char** argv) {
   run->add_flag("--video", run_video,
                 "Write video.mp4: the views the pipeline's 'video:' section names, with time, "
                 "phase and success");
+  BagRequest run_bag;
+  run->add_flag("--bag", run_bag.on,
+                "Write run.bag, a ROS 1 bag of the recorded outputs and the sensors, with "
+                "images' pixels and clouds' points (docs/ros.md; needs ROS 1)");
+  run->add_option("--bag-compression", run_bag.compression,
+                  "The bag's chunk compression: none, lz4 or bz2")
+      ->capture_default_str();
+  run->add_option("--bag-topics", run_bag.topics,
+                  "Record these outputs (NODE.OUTPUT,...) instead of the default ones")
+      ->delimiter(',');
   run->add_option("--run-dir", run_dir,
                   "Write the run into exactly this folder (instead of OUT/NAME/TIME-seedN)");
   bool record_at_end = false;
@@ -958,7 +1043,8 @@ int main(int argc, char** argv) {
   }
   try {
     if (*run)
-      return cmd_run(run_c, out_root, run_dir, quiet, verbose, plots, record_at_end, run_video);
+      return cmd_run(run_c, out_root, run_dir, quiet, verbose, plots, record_at_end, run_video,
+                     run_bag);
     if (*report) return cmd_report(report_dir, report_no_plots, report_video);
     if (*exp_tum) {
       const fs::path out = tum_out.empty() ? tum_run / "tum" : fs::path(tum_out);

@@ -20,3 +20,17 @@ target_link_libraries(test_ros_wire PRIVATE amflow::sdk GTest::gmock GTest::gtes
 target_include_directories(test_ros_wire PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../include)
 gtest_discover_tests(test_ros_wire TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOUT 30)
 
+# `amflow run --bag` end to end: the main job's bag read with python3-rosbag
+# and cross-checked with run.db; a killed run; bad input.
+add_executable(test_run_bag test_run_bag.cpp)
+target_link_libraries(test_run_bag PRIVATE GTest::gmock GTest::gtest_main
+  nlohmann_json::nlohmann_json)
+target_include_directories(test_run_bag PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../include)
+target_compile_definitions(test_run_bag PRIVATE
+  AMFLOW_ROS_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  AMFLOW_EXE="$<TARGET_FILE:amflow>"
+  AMFLOW_BAG_WRITER_EXE="$<TARGET_FILE:amflow_bag_writer>")
+add_dependencies(test_run_bag main_job amflow_bag_writer)
+gtest_discover_tests(test_run_bag TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOUT 30
+  PROPERTIES TIMEOUT 600)

@@ -1,0 +1,277 @@
+// `amflow run --bag`: a short outdoor main-job episode recorded as a ROS 1
+// bag, read back with Debian's python3-rosbag and cross-checked against
+// run.db with sqlite3 (check_run_bag.py: neither uses amflow's code); the
+// bag of a run killed with SIGKILL; bad input (a missing writer, a bag that
+// cannot be created, bad options, a malformed record stream).
+
+#include <fcntl.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+
+#include "amflow/ros_bridge/wire.hpp"
+
+namespace amflow::ros_bridge {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using ::testing::HasSubstr;
+
+constexpr const char* kPython = "/usr/bin/python3";
+const std::string kSource = AMFLOW_SOURCE_DIR;
+const std::string kOutdoor = kSource + "/pipelines/peg_in_hole_outdoor.yaml";
+
+
+struct Result {
+  int rc = -1;  // exit status, or -1
+  std::string output;
+};
+
+Result sh(const std::string& cmd) {
+  Result r;
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) r.output += buf.data();
+  const int st = pclose(p);
+  r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+Result amflow(const std::string& args, const std::string& env = "") {
+  return sh(env + " " AMFLOW_EXE " " + args);
+}
+
+std::string python_rosbag_missing() {
+  const Result r = sh(std::string(kPython) + " -c 'import rosbag, sqlite3, sensor_msgs.msg'");
+  return r.rc == 0 ? "" : r.output;
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d =
+      fs::temp_directory_path() / ("amflow_run_bag_" + std::to_string(getpid())) / name;
+  fs::remove_all(d);
+  fs::create_directories(d.parent_path());
+  return d;
+}
+
+json check_bag(const fs::path& run) {
+  const Result r = sh(std::string(kPython) + " " + AMFLOW_ROS_TEST_DIR + "/check_run_bag.py " +
+                      (run / "run.bag").string() + " " + (run / "run.db").string());
+  EXPECT_EQ(r.rc, 0) << r.output;
+  const json j = json::parse(r.output, nullptr, false);
+  EXPECT_TRUE(j.is_object()) << r.output;
+  return j;
+}
+
+std::uint64_t count(const json& j, const std::string& topic) {
+  if (!j["topics"].contains(topic)) return 0;
+  return j["topics"][topic]["count"].get<std::uint64_t>();
+}
+
+TEST(RunBag, OutdoorMainJobHoldsSensorsCommandAndTrajectories) {
+  if (const std::string why = python_rosbag_missing(); !why.empty())
+    GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
+  const fs::path run = fresh_dir("outdoor");
+  const double duration = 3.0;
+  const Result r =
+      amflow("run " + kOutdoor + " -q --bag --set clock.duration=" + std::to_string(duration) +
+             " --run-dir " + run.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  ASSERT_TRUE(fs::exists(run / "run.bag"));
+  EXPECT_FALSE(fs::exists(run / "run.bag.active"));
+  std::ifstream log(run / "log.txt");
+  const std::string text((std::istreambuf_iterator<char>(log)), {});
+  EXPECT_THAT(text, HasSubstr("bag: recording /sim/ground_truth /estimator/state"));
+  EXPECT_THAT(text, HasSubstr("bag: not recorded (no ROS type): sim.task"));
+  EXPECT_THAT(text, HasSubstr("messages on"));
+  EXPECT_THAT(text, ::testing::Not(HasSubstr("messages dropped")));
+
+  const json j = check_bag(run);
+  const auto& t = j["topics"];
+  const std::pair<const char*, const char*> types[] = {
+      {"/sim/imu", "sensor_msgs/Imu"},
+      {"/sim/lidar", "sensor_msgs/PointCloud2"},
+      {"/sim/camera", "sensor_msgs/Image"},
+      {"/sim/joints", "sensor_msgs/JointState"},
+      {"/sim/ground_truth", "nav_msgs/Odometry"},
+      {"/estimator/state", "nav_msgs/Odometry"},
+      {"/sim/ee_pose", "geometry_msgs/PoseStamped"},
+      {"/policy/ee_plan", "nav_msgs/Path"},
+      {"/controller/command", "geometry_msgs/WrenchStamped"},
+      {"/controller/command/joints", "sensor_msgs/JointState"},
+      {"/tf", "tf2_msgs/TFMessage"}};
+  for (const auto& [topic, type] : types) {
+    ASSERT_TRUE(t.contains(topic)) << topic << " missing in " << t.dump();
+    EXPECT_EQ(t[topic]["type"], type) << topic;
+  }
+  // Rates: IMU 200 Hz, scans and images 10 Hz, over [0, duration].
+  EXPECT_NEAR(static_cast<double>(count(j, "/sim/imu")), 200 * duration, 2);
+  EXPECT_NEAR(static_cast<double>(count(j, "/sim/lidar")), 10 * duration, 1);
+  EXPECT_NEAR(static_cast<double>(count(j, "/sim/camera")), 10 * duration, 1);
+  EXPECT_GE(t["/sim/imu"]["last"].get<double>(), duration - 0.01);
+  for (const auto& n : j["clouds"]["/sim/lidar"]) EXPECT_GT(n.get<int>(), 5000);
+  const auto& cam = j["images"]["/sim/camera"];
+  EXPECT_EQ(cam["width"], 96);
+  EXPECT_EQ(cam["height"], 96);
+  EXPECT_EQ(cam["encoding"], "rgb8");
+  EXPECT_TRUE(cam["all_data_ok"].get<bool>());
+  // The MPC commands at 100 Hz once the LIO has aligned; the policy plans.
+  EXPECT_GT(count(j, "/controller/command"), 100u);
+  EXPECT_EQ(count(j, "/controller/command"), count(j, "/controller/command/joints"));
+  EXPECT_GE(count(j, "/policy/ee_plan"), 4u);
+  EXPECT_EQ(count(j, "/tf"), count(j, "/sim/ground_truth") + count(j, "/estimator/state"));
+  EXPECT_EQ(j["tf_children"], json::parse(R"(["base_link", "base_link_estimator"])"));
+  // The same values as run.db, row for row.
+  for (const char* key : {"/sim/ground_truth p.x", "/estimator/state p.z",
+                          "/controller/command f.z", "/sim/ee_pose position.y"}) {
+    ASSERT_TRUE(j["diffs"].contains(key)) << key << " in " << j["diffs"].dump();
+    const auto& d = j["diffs"][key];
+    EXPECT_GT(d["rows"].get<int>(), 10) << key;
+    EXPECT_EQ(d["matched"], d["rows"]) << key;
+    EXPECT_EQ(d["max_abs"].get<double>(), 0.0) << key;
+  }
+  fs::remove_all(run);
+}
+
+TEST(RunBag, SigkilledRunLeavesAValidBag) {
+  if (const std::string why = python_rosbag_missing(); !why.empty())
+    GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
+  const fs::path run = fresh_dir("killed");
+  fs::create_directories(run);
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int fd = open((run.parent_path() / "killed.out").c_str(), O_WRONLY | O_CREAT, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    execl(AMFLOW_EXE, AMFLOW_EXE, "run", kOutdoor.c_str(), "-q", "--bag", "--run-dir", run.c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Kill it once the bag holds a few scans (a few seconds of sim time).
+  const auto t0 = std::chrono::steady_clock::now();
+  std::error_code ec;
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120)) {
+    const auto size = fs::file_size(run / "run.bag.active", ec);
+    if (!ec && size > 5'000'000) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFSIGNALED(st));
+  // The writer reads EOF, closes the bag and renames it.
+  const auto t1 = std::chrono::steady_clock::now();
+  while (!fs::exists(run / "run.bag") &&
+         std::chrono::steady_clock::now() - t1 < std::chrono::seconds(30))
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(fs::exists(run / "run.bag")) << "the writer did not close the bag";
+  EXPECT_FALSE(fs::exists(run / "run.bag.active"));
+  const json j = check_bag(run);
+  const std::uint64_t imu = count(j, "/sim/imu");
+  ASSERT_GT(imu, 100u);
+  // Every IMU sample up to the last one written: none missing in between.
+  const double last = j["topics"]["/sim/imu"]["last"].get<double>();
+  EXPECT_NEAR(static_cast<double>(imu), last * 200 + 1, 2);
+  EXPECT_GT(count(j, "/sim/lidar"), 2u);
+  fs::remove_all(run);
+}
+
+TEST(RunBag, MissingWriterIsAClearError) {
+  const fs::path run = fresh_dir("no_writer");
+  const Result r =
+      amflow("run " + kOutdoor + " -q --bag --set clock.duration=0.1 --run-dir " + run.string(),
+             "AMFLOW_BAG_WRITER=/nonexistent/amflow-bag-writer");
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_THAT(r.output, HasSubstr("error: --bag: the bag writer /nonexistent/amflow-bag-writer "
+                                  "is not there (build the amflow_bag_writer target)"));
+  EXPECT_FALSE(fs::exists(run / "run.db")) << "nothing runs without its bag";
+  fs::remove_all(run);
+}
+
+TEST(RunBag, BagThatCannotBeCreatedIsAClearError) {
+  // Root ignores permissions, so something in the way stands for a folder
+  // that is not writable: a directory where the bag goes.
+  const fs::path run = fresh_dir("in_the_way");
+  fs::create_directories(run / "run.bag.active");
+  const Result r =
+      amflow("run " + kOutdoor + " -q --bag --set clock.duration=0.1 --run-dir " + run.string());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_THAT(r.output,
+              HasSubstr("error: --bag: bag " + (run / "run.bag").string() +
+                        ": BagWriter: cannot create '" + (run / "run.bag.active").string() + "'"));
+  fs::remove_all(run);
+}
+
+TEST(RunBag, BadOptionsAreClearErrors) {
+  const fs::path run = fresh_dir("options");
+  Result r = amflow("run " + kOutdoor + " -q --bag --bag-compression zstd --run-dir " + run.string());
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.output, HasSubstr("--bag-compression: 'zstd' is not one of none, lz4, bz2"));
+  r = amflow("run " + kOutdoor + " -q --bag --bag-topics sim.nope --run-dir " + run.string());
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.output, HasSubstr("--bag-topics: node 'sim' has no output 'nope' (outputs: imu"));
+  r = amflow("run " + kOutdoor + " -q --bag --bag-topics sim.task --run-dir " + run.string());
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_THAT(r.output, HasSubstr("--bag-topics: sim.task is amflow.msgs.TaskStatus, which has "
+                                  "no ROS type"));
+  fs::remove_all(run);
+}
+
+// The writer on its own, fed bytes that are not a valid stream.
+Result writer(const std::string& input_file) {
+  return sh(std::string(AMFLOW_BAG_WRITER_EXE) + " < " + input_file);
+}
+
+TEST(RunBag, WriterRejectsMalformedStreams) {
+  const fs::path dir = fresh_dir("malformed");
+  fs::create_directories(dir);
+  const fs::path in = dir / "in";
+  std::ofstream(in) << "garbage that is no stream";
+  Result r = writer(in.string());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_THAT(r.output, HasSubstr("not an amflow bag record stream"));
+
+  // A valid start, a message on an undeclared topic: an error, and the bag
+  // written so far is closed (valid, renamed).
+  std::vector<std::uint8_t> s(std::begin(wire::kMagic), std::end(wire::kMagic));
+  wire::append_record(s, wire::Kind::kOpen, wire::OpenRecord{(dir / "m.bag").string(), 0});
+  wire::append_record(s, wire::Kind::kTopic,
+                      wire::TopicRecord{0, wire::Payload::kImu, "/imu", "", ""});
+  wire::append_message(s, 0, ImuData{0, {0, 0, 0}, {0, 0, 9.81}});
+  wire::append_message(s, 5, ImuData{});
+  std::ofstream(in, std::ios::binary)
+      .write(reinterpret_cast<const char*>(s.data()), static_cast<std::streamsize>(s.size()));
+  r = writer(in.string());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_THAT(r.output, HasSubstr("record 3: undeclared topic id 5"));
+  EXPECT_TRUE(fs::exists(dir / "m.bag"));
+
+  // A record cut short (the stream of a killed amflow): the bag is closed
+  // with the messages before it, reported unfinished.
+  s.resize(s.size() - 10);
+  std::ofstream(in, std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char*>(s.data()), static_cast<std::streamsize>(s.size()));
+  r = writer(in.string());
+  EXPECT_EQ(r.rc, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("\"unfinished\":true"));
+  EXPECT_THAT(r.output, HasSubstr("\"messages\":1"));
+  EXPECT_THAT(r.output, HasSubstr("\"cut_record\":true"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace amflow::ros_bridge
