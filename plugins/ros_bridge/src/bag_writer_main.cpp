@@ -8,7 +8,8 @@
 //
 // Replies on stdout, one JSON line each (wire.hpp): {"ready": true} or
 // {"error"} once the bag is open; at the end {"messages", "bytes",
-// "topics", "seconds", "unfinished"} or {"error"}. Errors also go to stderr.
+// "topics", "seconds" (converting, writing and closing, not waiting),
+// "unfinished"} or {"error"}. Errors also go to stderr.
 // Exit status 0, or 1 on an error (the bag written so far is kept).
 
 #include <signal.h>
@@ -224,7 +225,9 @@ int run() {
   }
   reply({{"ready", true}});
 
-  const auto t0 = std::chrono::steady_clock::now();
+  // Time spent converting and writing (not waiting for records).
+  double busy = 0;
+  using clock = std::chrono::steady_clock;
   bool ended = false;
   std::string error;
   try {
@@ -243,7 +246,9 @@ int run() {
         r.finish();
         s->topic(t);
       } else if (*k == wire::Kind::kMessage) {
+        const auto t0 = clock::now();
         s->message(r);
+        busy += std::chrono::duration<double>(clock::now() - t0).count();
       } else {
         throw wire::Error(what + ": a second open record");
       }
@@ -251,14 +256,15 @@ int run() {
   } catch (const std::exception& e) {
     error = e.what();
   }
+  const auto t0 = clock::now();
   try {
     s->close();
   } catch (const std::exception& e) {
     if (error.empty()) error = e.what();
   }
   if (!error.empty()) return fail(error);
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  nlohmann::json sum = s->summary(!ended, secs);
+  busy += std::chrono::duration<double>(clock::now() - t0).count();
+  nlohmann::json sum = s->summary(!ended, busy);
   if (cut) sum["cut_record"] = true;
   if (g_term) sum["signal"] = "SIGTERM";
   reply(sum);
