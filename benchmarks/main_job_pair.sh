@@ -30,5 +30,5 @@ b=$(median <"$tmp/b")
 printf '%-22s median %s s of %s: %s\n' "$a_name:" "$a" "$repeats" "$(tr '\n' ' ' <"$tmp/a")"
 printf '%-22s median %s s of %s: %s\n' "$b_name:" "$b" "$repeats" "$(tr '\n' ' ' <"$tmp/b")"
 awk -v a="$a" -v b="$b" -v an="$a_name" -v bn="$b_name" 'BEGIN { printf "%s / %s: %.3f\n", bn, an, b / a }'
-# What the last B run's log says about itself (run.db's counters, the video's).
-grep -h "run.db:\|video:" "$tmp"/b"$repeats"/*/*/log.txt | tail -2 || true
+# What the last B run's log says about itself (run.db's counters, the video's, the bag's).
+grep -h "run.db:\|video:\|bag: /" "$tmp"/b"$repeats"/*/*/log.txt | tail -2 || true
