@@ -396,7 +396,7 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
       const BagStats bs = recorder_bag->finish();
       char line[300];
       std::snprintf(
-          line, sizeof line, "bag: %s, %llu messages on %zu topics, %.1f MB (%s), %.2f s writing%s",
+          line, sizeof line, "bag: %s, %llu messages from %zu outputs, %.1f MB (%s), %.2f s writing%s",
           (dir.path() / "run.bag").c_str(), static_cast<unsigned long long>(bs.messages),
           bs.per_topic.size(), static_cast<double>(bs.bytes) / 1e6, bag.compression.c_str(),
           bs.write_seconds,

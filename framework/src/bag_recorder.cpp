@@ -392,6 +392,12 @@ BagStats BagRecorder::finish() {
   if (r.is_object() && r.contains("error"))
     throw std::runtime_error(where + r["error"].get<std::string>() +
                              (i.error.empty() ? "" : " (" + i.error + ")"));
+  if (r.is_object() && r.contains("signal") && r.contains("messages"))
+    throw std::runtime_error(where + "the bag writer was stopped by " +
+                             r["signal"].get<std::string>() + " after " +
+                             std::to_string(r["messages"].get<std::uint64_t>()) +
+                             " messages; the bag holds them (" + std::to_string(i.dropped) +
+                             " messages not written)");
   if (!i.error.empty()) throw std::runtime_error(where + i.error);
   if (!WIFEXITED(st) || WEXITSTATUS(st) != 0 || !r.is_object() || !r.contains("messages"))
     throw std::runtime_error(where + "the bag writer process failed (" + detail::child_status(st) +

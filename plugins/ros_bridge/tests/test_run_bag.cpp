@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <string>
 #include <thread>
 
@@ -32,7 +33,6 @@ using ::testing::HasSubstr;
 constexpr const char* kPython = "/usr/bin/python3";
 const std::string kSource = AMFLOW_SOURCE_DIR;
 const std::string kOutdoor = kSource + "/pipelines/peg_in_hole_outdoor.yaml";
-
 
 struct Result {
   int rc = -1;  // exit status, or -1
@@ -59,9 +59,22 @@ std::string python_rosbag_missing() {
   return r.rc == 0 ? "" : r.output;
 }
 
+fs::path test_root() {
+  return fs::temp_directory_path() / ("amflow_run_bag_" + std::to_string(getpid()));
+}
+
+// Removes what the tests left in test_root() (the runs' outputs).
+class Cleanup : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(test_root(), ec);
+  }
+};
+[[maybe_unused]] auto* const kCleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
+
 fs::path fresh_dir(const std::string& name) {
-  const fs::path d =
-      fs::temp_directory_path() / ("amflow_run_bag_" + std::to_string(getpid())) / name;
+  const fs::path d = test_root() / name;
   fs::remove_all(d);
   fs::create_directories(d.parent_path());
   return d;
@@ -96,7 +109,9 @@ TEST(RunBag, OutdoorMainJobHoldsSensorsCommandAndTrajectories) {
   const std::string text((std::istreambuf_iterator<char>(log)), {});
   EXPECT_THAT(text, HasSubstr("bag: recording /sim/ground_truth /estimator/state"));
   EXPECT_THAT(text, HasSubstr("bag: not recorded (no ROS type): sim.task"));
-  EXPECT_THAT(text, HasSubstr("messages on"));
+  std::smatch logged;
+  ASSERT_TRUE(std::regex_search(text, logged, std::regex("(\\d+) messages from 11 outputs")))
+      << text;
   EXPECT_THAT(text, ::testing::Not(HasSubstr("messages dropped")));
 
   const json j = check_bag(run);
@@ -133,6 +148,13 @@ TEST(RunBag, OutdoorMainJobHoldsSensorsCommandAndTrajectories) {
   EXPECT_EQ(count(j, "/controller/command"), count(j, "/controller/command/joints"));
   EXPECT_GE(count(j, "/policy/ee_plan"), 4u);
   EXPECT_EQ(count(j, "/tf"), count(j, "/sim/ground_truth") + count(j, "/estimator/state"));
+  // The log's count: one per output message (the bag adds /tf and the
+  // second topics of joint states and commands).
+  std::uint64_t total = 0;
+  for (const auto& [topic, v] : t.items()) total += v["count"].get<std::uint64_t>();
+  EXPECT_EQ(std::stoull(logged[1].str()), total - count(j, "/tf") -
+                                              count(j, "/sim/joints/reference") -
+                                              count(j, "/controller/command/joints"));
   EXPECT_EQ(j["tf_children"], json::parse(R"(["base_link", "base_link_estimator"])"));
   // The same values as run.db, row for row.
   for (const char* key : {"/sim/ground_truth p.x", "/estimator/state p.z",
@@ -146,33 +168,41 @@ TEST(RunBag, OutdoorMainJobHoldsSensorsCommandAndTrajectories) {
   fs::remove_all(run);
 }
 
-TEST(RunBag, SigkilledRunLeavesAValidBag) {
-  if (const std::string why = python_rosbag_missing(); !why.empty())
-    GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
-  const fs::path run = fresh_dir("killed");
+// Starts the outdoor main job with --bag into `run` (its output in
+// `run`.out) and returns once the bag being written is over 5 MB (a few
+// seconds of sim time), or after two minutes.
+pid_t start_main_job(const fs::path& run) {
   fs::create_directories(run);
+  const std::string out = run.string() + ".out";
   const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
   if (pid == 0) {
-    const int fd = open((run.parent_path() / "killed.out").c_str(), O_WRONLY | O_CREAT, 0644);
+    const int fd = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fd, 1);
     dup2(fd, 2);
     execl(AMFLOW_EXE, AMFLOW_EXE, "run", kOutdoor.c_str(), "-q", "--bag", "--run-dir", run.c_str(),
           static_cast<char*>(nullptr));
     _exit(127);
   }
-  // Kill it once the bag holds a few scans (a few seconds of sim time).
   const auto t0 = std::chrono::steady_clock::now();
   std::error_code ec;
-  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120)) {
+  while (pid > 0 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120)) {
     const auto size = fs::file_size(run / "run.bag.active", ec);
     if (!ec && size > 5'000'000) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
+  return pid;
+}
+
+TEST(RunBag, SigkilledRunLeavesAValidBag) {
+  if (const std::string why = python_rosbag_missing(); !why.empty())
+    GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
+  const fs::path run = fresh_dir("killed");
+  const pid_t pid = start_main_job(run);
+  ASSERT_GT(pid, 0);
   ASSERT_EQ(kill(pid, SIGKILL), 0);
   int st = 0;
   waitpid(pid, &st, 0);
-  ASSERT_TRUE(WIFSIGNALED(st));
+  ASSERT_TRUE(WIFSIGNALED(st)) << "the run ended before it was killed";
   // The writer reads EOF, closes the bag and renames it.
   const auto t1 = std::chrono::steady_clock::now();
   while (!fs::exists(run / "run.bag") &&
@@ -187,6 +217,32 @@ TEST(RunBag, SigkilledRunLeavesAValidBag) {
   const double last = j["topics"]["/sim/imu"]["last"].get<double>();
   EXPECT_NEAR(static_cast<double>(imu), last * 200 + 1, 2);
   EXPECT_GT(count(j, "/sim/lidar"), 2u);
+  fs::remove_all(run);
+}
+
+TEST(RunBag, WriterStoppedMidRunIsAClearErrorAndTheBagStays) {
+  if (const std::string why = python_rosbag_missing(); !why.empty())
+    GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
+  const fs::path run = fresh_dir("writer_stopped");
+  const pid_t pid = start_main_job(run);
+  ASSERT_GT(pid, 0);
+  // amflow's only child is the writer.
+  std::ifstream children("/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) +
+                         "/children");
+  pid_t writer_pid = 0;
+  ASSERT_TRUE(children >> writer_pid) << "no child of amflow";
+  ASSERT_EQ(kill(writer_pid, SIGTERM), 0);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFEXITED(st));
+  EXPECT_EQ(WEXITSTATUS(st), 1);
+  std::ifstream out(run.string() + ".out");
+  const std::string text((std::istreambuf_iterator<char>(out)), {});
+  EXPECT_THAT(text, HasSubstr("error: bag " + (run / "run.bag").string() +
+                              ": the bag writer was stopped by SIGTERM after "));
+  EXPECT_THAT(text, HasSubstr("messages; the bag holds them ("));
+  const json j = check_bag(run);
+  EXPECT_GT(count(j, "/sim/imu"), 100u);
   fs::remove_all(run);
 }
 
@@ -218,7 +274,8 @@ TEST(RunBag, BagThatCannotBeCreatedIsAClearError) {
 
 TEST(RunBag, BadOptionsAreClearErrors) {
   const fs::path run = fresh_dir("options");
-  Result r = amflow("run " + kOutdoor + " -q --bag --bag-compression zstd --run-dir " + run.string());
+  Result r =
+      amflow("run " + kOutdoor + " -q --bag --bag-compression zstd --run-dir " + run.string());
   EXPECT_EQ(r.rc, 2);
   EXPECT_THAT(r.output, HasSubstr("--bag-compression: 'zstd' is not one of none, lz4, bz2"));
   r = amflow("run " + kOutdoor + " -q --bag --bag-topics sim.nope --run-dir " + run.string());
