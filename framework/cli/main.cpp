@@ -234,11 +234,14 @@ std::unique_ptr<BagRecorder> start_bag(const BagRequest& bag, const ResolvedGrap
       *rc = kExitInvalid;
       return nullptr;
     }
+    const std::vector<BagStaticTransform> statics = bag_static_transforms(g);
     auto r = std::make_unique<BagRecorder>(std::move(outs), dir.path() / "run.bag", bag.compression,
-                                           realtime);
+                                           realtime, statics);
     std::string line = "bag: recording";
     for (const BagOutput& o : r->outputs()) line += " " + o.topic;
     dir.log_line(line);
+    for (const BagStaticTransform& x : statics)
+      dir.log_line("bag: /tf_static " + x.parent + " -> " + x.child + " from " + x.source);
     if (!skipped.empty()) {
       line = "bag: not recorded (no ROS type):";
       for (const std::string& k : skipped) line += " " + k;

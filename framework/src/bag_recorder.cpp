@@ -1,5 +1,6 @@
 #include <sys/wait.h>
 
+#include <Eigen/Geometry>
 #include <cctype>
 #include <chrono>
 #include <condition_variable>
@@ -8,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <thread>
+#include <variant>
 
 #include "amflow/framework/bag.hpp"
 #include "amflow/msgs/all.hpp"
@@ -149,6 +151,29 @@ std::vector<BagOutput> bag_outputs(const ResolvedGraph& g, const std::vector<std
     consider({e.from_node, e.from_port, node.config->name + "." + port}, true);
   }
   return out;
+}
+
+std::vector<BagStaticTransform> bag_static_transforms(const ResolvedGraph& g) {
+  for (const auto& n : g.nodes) {
+    const auto t = n.params.find("lidar_translation");
+    const auto r = n.params.find("lidar_rpy");
+    if (t == n.params.end() || r == n.params.end()) continue;
+    const auto* tv = std::get_if<std::vector<double>>(&t->second);
+    const auto* rv = std::get_if<std::vector<double>>(&r->second);
+    if (!tv || !rv || tv->size() != 3 || rv->size() != 3) continue;
+    // ZYX: R = Rz(yaw) Ry(pitch) Rx(roll), as the LIO reads it.
+    const Eigen::Quaterniond q = Eigen::AngleAxisd((*rv)[2], Eigen::Vector3d::UnitZ()) *
+                                 Eigen::AngleAxisd((*rv)[1], Eigen::Vector3d::UnitY()) *
+                                 Eigen::AngleAxisd((*rv)[0], Eigen::Vector3d::UnitX());
+    BagStaticTransform x;
+    x.parent = "base_link";
+    x.child = "lidar_link";
+    x.translation = {(*tv)[0], (*tv)[1], (*tv)[2]};
+    x.rotation = {q.w(), q.x(), q.y(), q.z()};
+    x.source = "nodes." + n.config->name + ".params.lidar_translation, lidar_rpy";
+    return {x};
+  }
+  return {};
 }
 
 struct BagRecorder::Impl {
@@ -297,7 +322,8 @@ struct BagRecorder::Impl {
 };
 
 BagRecorder::BagRecorder(std::vector<BagOutput> outputs, fs::path file,
-                         const std::string& compression, bool realtime)
+                         const std::string& compression, bool realtime,
+                         const std::vector<BagStaticTransform>& statics)
     : impl_(std::make_unique<Impl>()) {
   Impl& i = *impl_;
   wire::OpenRecord open;
@@ -328,6 +354,14 @@ BagRecorder::BagRecorder(std::vector<BagOutput> outputs, fs::path file,
     i.taps.push_back(std::make_unique<Impl::Tap>(i, id, o.topic, *o.type));
     wire::append_record(head, wire::Kind::kTopic,
                         wire::TopicRecord{id, m->payload, o.topic, o.topic2, o.tf_child});
+  }
+  for (const BagStaticTransform& x : statics) {
+    ros_bridge::TransformData t;
+    t.parent_frame = x.parent;
+    t.child_frame = x.child;
+    t.translation = x.translation;
+    t.rotation = {x.rotation[0], x.rotation[1], x.rotation[2], x.rotation[3]};
+    wire::append_record(head, wire::Kind::kStatic, t);
   }
   // The bag is created before the run starts: a folder that is not
   // writable is an error now, not after the run.
@@ -393,11 +427,10 @@ BagStats BagRecorder::finish() {
     throw std::runtime_error(where + r["error"].get<std::string>() +
                              (i.error.empty() ? "" : " (" + i.error + ")"));
   if (r.is_object() && r.contains("signal") && r.contains("messages"))
-    throw std::runtime_error(where + "the bag writer was stopped by " +
-                             r["signal"].get<std::string>() + " after " +
-                             std::to_string(r["messages"].get<std::uint64_t>()) +
-                             " messages; the bag holds them (" + std::to_string(i.dropped) +
-                             " messages not written)");
+    throw std::runtime_error(
+        where + "the bag writer was stopped by " + r["signal"].get<std::string>() + " after " +
+        std::to_string(r["messages"].get<std::uint64_t>()) + " messages; the bag holds them (" +
+        std::to_string(i.dropped) + " messages not written)");
   if (!i.error.empty()) throw std::runtime_error(where + i.error);
   if (!WIFEXITED(st) || WEXITSTATUS(st) != 0 || !r.is_object() || !r.contains("messages"))
     throw std::runtime_error(where + "the bag writer process failed (" + detail::child_status(st) +

@@ -137,6 +137,12 @@ class Session {
     ++messages_;
   }
 
+  void static_transform(const TransformData& x) {
+    TfData tf;
+    tf.transforms.push_back(x);
+    bag_.write("/tf_static", tf, x.stamp_ns);
+  }
+
   // Closes the bag and gives it its final name.
   void close() {
     bag_.close();
@@ -245,6 +251,11 @@ int run() {
         wire::decode(r, t);
         r.finish();
         s->topic(t);
+      } else if (*k == wire::Kind::kStatic) {
+        TransformData x;
+        wire::decode(r, x);
+        r.finish();
+        s->static_transform(x);
       } else if (*k == wire::Kind::kMessage) {
         const auto t0 = clock::now();
         s->message(r);

@@ -5,6 +5,7 @@ test_run_bag.cpp checks as one JSON object:
   clouds: {topic: [points of each message]}
   images: {topic: {width, height, encoding, all_data_ok}}
   tf_children: the child frames on /tf
+  tf_static: [{parent, child, translation, rotation (x y z w)}] on /tf_static
   diffs: {name: max |bag - run.db|} for values of one output both recorded
 Usage: check_run_bag.py RUN.bag RUN.db"""
 import json
@@ -16,7 +17,8 @@ import rosbag
 
 def main():
     bag_path, db_path = sys.argv[1], sys.argv[2]
-    out = {"topics": {}, "clouds": {}, "images": {}, "tf_children": [], "diffs": {}}
+    out = {"topics": {}, "clouds": {}, "images": {}, "tf_children": [], "tf_static": [],
+           "diffs": {}}
     bag_values = {}  # (topic, field) -> {stamp_ns: value}
     with rosbag.Bag(bag_path) as bag:
         info = bag.get_type_and_topic_info().topics
@@ -38,6 +40,13 @@ def main():
                             "encoding": msg.encoding, "all_data_ok": True})
                 if len(msg.data) != msg.step * msg.height or msg.step < msg.width * 3:
                     im["all_data_ok"] = False
+            elif kind == "tf2_msgs/TFMessage" and topic == "/tf_static":
+                for x in msg.transforms:
+                    t, q = x.transform.translation, x.transform.rotation
+                    out["tf_static"].append({"parent": x.header.frame_id,
+                                             "child": x.child_frame_id,
+                                             "translation": [t.x, t.y, t.z],
+                                             "rotation": [q.x, q.y, q.z, q.w]})
             elif kind == "tf2_msgs/TFMessage":
                 for x in msg.transforms:
                     children.add(x.child_frame_id)

@@ -13,6 +13,7 @@
 
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -127,7 +128,8 @@ TEST(RunBag, OutdoorMainJobHoldsSensorsCommandAndTrajectories) {
       {"/policy/ee_plan", "nav_msgs/Path"},
       {"/controller/command", "geometry_msgs/WrenchStamped"},
       {"/controller/command/joints", "sensor_msgs/JointState"},
-      {"/tf", "tf2_msgs/TFMessage"}};
+      {"/tf", "tf2_msgs/TFMessage"},
+      {"/tf_static", "tf2_msgs/TFMessage"}};
   for (const auto& [topic, type] : types) {
     ASSERT_TRUE(t.contains(topic)) << topic << " missing in " << t.dump();
     EXPECT_EQ(t[topic]["type"], type) << topic;
@@ -152,9 +154,18 @@ TEST(RunBag, OutdoorMainJobHoldsSensorsCommandAndTrajectories) {
   // second topics of joint states and commands).
   std::uint64_t total = 0;
   for (const auto& [topic, v] : t.items()) total += v["count"].get<std::uint64_t>();
-  EXPECT_EQ(std::stoull(logged[1].str()), total - count(j, "/tf") -
+  EXPECT_EQ(std::stoull(logged[1].str()), total - count(j, "/tf") - count(j, "/tf_static") -
                                               count(j, "/sim/joints/reference") -
                                               count(j, "/controller/command/joints"));
+  // The LiDAR's mount from the LIO's extrinsic (upside down, 12 cm below).
+  ASSERT_EQ(j["tf_static"].size(), 1u) << j["tf_static"].dump();
+  const auto& mount = j["tf_static"][0];
+  EXPECT_EQ(mount["parent"], "base_link");
+  EXPECT_EQ(mount["child"], "lidar_link");
+  EXPECT_NEAR(mount["translation"][2].get<double>(), -0.12, 1e-12);
+  EXPECT_NEAR(std::abs(mount["rotation"][0].get<double>()), 1.0, 1e-12);  // 180 deg about x
+  EXPECT_THAT(text, HasSubstr("bag: /tf_static base_link -> lidar_link from "
+                              "nodes.estimator.params.lidar_translation, lidar_rpy"));
   EXPECT_EQ(j["tf_children"], json::parse(R"(["base_link", "base_link_estimator"])"));
   // The same values as run.db, row for row.
   for (const char* key : {"/sim/ground_truth p.x", "/estimator/state p.z",

@@ -148,6 +148,23 @@ TEST(BagWire, OpenAndTopicRecordsRoundTrip) {
   EXPECT_EQ(h2.length, 0u);
 }
 
+TEST(BagWire, StaticTransformRoundTrips) {
+  std::vector<std::uint8_t> buf;
+  wire::append_record(buf, wire::Kind::kStatic,
+                      TransformData{0, "base_link", "lidar_link", {0, 0, -0.12}, {0, 1, 0, 0}});
+  const wire::RecordHeader h = wire::decode_header(buf.data(), 0);
+  ASSERT_EQ(h.kind, wire::Kind::kStatic);
+  wire::Reader r(buf.data() + wire::kHeaderSize, h.length, "static");
+  TransformData x;
+  wire::decode(r, x);
+  r.finish();
+  EXPECT_EQ(x.parent_frame, "base_link");
+  EXPECT_EQ(x.child_frame, "lidar_link");
+  EXPECT_EQ(x.translation[2], -0.12);
+  EXPECT_EQ(x.rotation.x, 1.0);
+  EXPECT_EQ(x.rotation.w, 0.0);
+}
+
 TEST(BagWire, MalformedRecordsAreNamedErrors) {
   std::uint8_t h[8] = {};
   std::uint32_t k = 9, l = 0;

@@ -18,6 +18,7 @@
 /// but at most kStallSeconds: a writer that stalls longer is an error, and
 /// the rest is dropped and counted, so the run never hangs on its bag.
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -43,6 +44,20 @@ struct BagOutput {
   /// `ground_truth` output, "base_link_<node>" for others); otherwise empty.
   std::string tf_child;
 };
+
+/// A fixed transform of the bag's /tf_static: a sensor's mount on the base.
+struct BagStaticTransform {
+  std::string parent, child;
+  std::array<double, 3> translation{};         ///< m, in the parent frame
+  std::array<double, 4> rotation{1, 0, 0, 0};  ///< parent_R_child, w x y z
+  std::string source;                          ///< where it came from (for the log)
+};
+
+/// The mounts the pipeline knows: a node with 3-vector parameters
+/// `lidar_translation` and `lidar_rpy` (the LIO's LiDAR-IMU extrinsic, the
+/// base frame being the IMU's) gives base_link -> lidar_link, so that a
+/// viewer shows the scans in the world. The first such node counts.
+std::vector<BagStaticTransform> bag_static_transforms(const ResolvedGraph& g);
 
 /// What the writer reported at the end.
 struct BagStats {
@@ -74,7 +89,8 @@ class BagRecorder {
   /// @throws std::runtime_error if the writer is missing, cannot create the
   /// file, or does not answer; std::invalid_argument for a bad compression.
   BagRecorder(std::vector<BagOutput> outputs, std::filesystem::path file,
-              const std::string& compression, bool realtime);
+              const std::string& compression, bool realtime,
+              const std::vector<BagStaticTransform>& statics = {});
   /// Ends the stream if finish() was not called: the writer closes the bag.
   ~BagRecorder();
   BagRecorder(const BagRecorder&) = delete;

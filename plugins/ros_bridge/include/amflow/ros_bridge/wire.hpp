@@ -16,6 +16,8 @@
 ///   kTopic   u32 id, u8 payload, str topic, str second topic, str tf child
 ///   kMessage u32 id, the payload (encode() of the topic's struct)
 ///   kEnd     (empty): the run ended; close the bag.
+///   kStatic  a TransformData (stamp, parent, child, translation, rotation):
+///            a fixed transform, written on /tf_static (a sensor's mount).
 /// Strings are u32 length + bytes; vectors u64 count + elements. The writer
 /// answers on its stdout with JSON lines: {"ready": true} or {"error": ...}
 /// once the bag is open, then {"messages": N, ...} or {"error": ...} at the
@@ -45,7 +47,7 @@ inline constexpr std::uint32_t kMaxRecord = 256u << 20;
 inline constexpr std::size_t kHeaderSize = 8;
 
 /// What a record is.
-enum class Kind : std::uint32_t { kOpen = 1, kTopic = 2, kMessage = 3, kEnd = 4 };
+enum class Kind : std::uint32_t { kOpen = 1, kTopic = 2, kMessage = 3, kEnd = 4, kStatic = 5 };
 
 /// The plain struct a topic carries.
 enum class Payload : std::uint8_t {
@@ -201,7 +203,7 @@ inline RecordHeader decode_header(const std::uint8_t* p, std::uint64_t index) {
   std::memcpy(&k, p, 4);
   std::memcpy(&l, p + 4, 4);
   const std::string where = "record " + std::to_string(index);
-  if (k < 1 || k > 4) throw Error(where + ": unknown record kind " + std::to_string(k));
+  if (k < 1 || k > 5) throw Error(where + ": unknown record kind " + std::to_string(k));
   if (l > kMaxRecord)
     throw Error(where + ": length " + std::to_string(l) + " is over the limit of " +
                 std::to_string(kMaxRecord));
@@ -376,6 +378,21 @@ inline void decode(Reader& r, WholeBodyCommandData& m) {
   m.tau = r.get<Vec3>("tau");
   m.q_ref = r.f64s("q_ref");
   m.gripper_width = r.get<double>("gripper_width");
+}
+
+inline void encode(Writer& w, const TransformData& m) {
+  w.put(m.stamp_ns);
+  w.str(m.parent_frame);
+  w.str(m.child_frame);
+  w.put(m.translation);
+  w.put(m.rotation);
+}
+inline void decode(Reader& r, TransformData& m) {
+  m.stamp_ns = r.get<std::int64_t>("stamp");
+  m.parent_frame = r.str("parent_frame");
+  m.child_frame = r.str("child_frame");
+  m.translation = r.get<Vec3>("translation");
+  m.rotation = r.get<Quat>("rotation");
 }
 
 /// Appends one whole record of `kind` whose body is encode(body).
