@@ -972,6 +972,10 @@ int main(int argc, char** argv) {
   compare->add_option("--out", cmp_out, "Root folder of new comparison folders")
       ->capture_default_str();
   compare->add_flag("--no-plots", no_plots, "Skip the plots");
+  bool cmp_bag = false;
+  compare->add_flag("--bag", cmp_bag,
+                    "Write run.bag (a ROS 1 bag, as `run --bag`) in every run this invocation "
+                    "starts");
   std::vector<std::uint64_t> cmp_video;
   compare
       ->add_option("--video", cmp_video,
@@ -1069,6 +1073,13 @@ int main(int argc, char** argv) {
       cmp.dir = cmp_dir;
       cmp.exec.kind = cmp_executor == "slurm" ? ExecutorOptions::Kind::kSlurm
                                               : ExecutorOptions::Kind::kLocal;
+      if (cmp_bag) {
+        if (const std::string why = BagRecorder::unavailable(); !why.empty()) {
+          std::fprintf(stderr, "error: --bag: %s\n", why.c_str());
+          return kExitInvalid;
+        }
+        cmp.run_flags.push_back("--bag");
+      }
       std::error_code ec;
       cmp.exe = fs::read_symlink("/proc/self/exe", ec);
       if (ec) cmp.exe = argv[0];

@@ -184,6 +184,7 @@ std::vector<std::string> run_argv(const fs::path& exe, const Plan& plan, const J
   if (!v.pipeline_variant.empty()) args.insert(args.end(), {"--variant", v.pipeline_variant});
   for (const auto& s : plan.sets) args.insert(args.end(), {"--set", s});
   for (const auto& s : v.sets) args.insert(args.end(), {"--set", s});
+  args.insert(args.end(), plan.run_flags.begin(), plan.run_flags.end());
   return args;
 }
 
@@ -618,6 +619,7 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
   write_plan(plan);
   list_jobs(plan);
   plan.focus = opts.metrics;
+  plan.run_flags = opts.run_flags;
 
   // What is left: runs without a status, and failures on request.
   std::vector<std::size_t> todo;

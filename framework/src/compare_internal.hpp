@@ -48,6 +48,8 @@ struct Plan {
   std::vector<Job> jobs;  ///< seed-major: jobs[s * variants + v]
   std::vector<std::string> focus;  ///< --metrics: the metrics to test (empty: all)
   std::size_t planned_seeds = 0;  ///< a partial summary (--summary-only): the plan's, > nseeds
+  /// CompareOptions::run_flags: added to this invocation's runs, not in plan.json.
+  std::vector<std::string> run_flags;
 };
 
 /// The files of a comparison folder.

@@ -257,6 +257,29 @@ TEST(RunBag, WriterStoppedMidRunIsAClearErrorAndTheBagStays) {
   fs::remove_all(run);
 }
 
+TEST(RunBag, CompareWritesABagInEveryRun) {
+  if (const std::string why = python_rosbag_missing(); !why.empty())
+    GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
+  const fs::path dir = fresh_dir("compare");
+  const Result r = amflow("compare " + kOutdoor +
+                          " --grid nodes.controller.rate=100,50 --seeds 1 --set clock.duration=1 "
+                          "-j 2 --bag --no-plots --dir " +
+                          dir.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  for (const char* variant : {"rate=100", "rate=50"}) {
+    const fs::path run = dir / variant / "seed1";
+    ASSERT_TRUE(fs::exists(run / "run.bag")) << run;
+    const json j = check_bag(run);
+    EXPECT_NEAR(static_cast<double>(count(j, "/sim/imu")), 200, 1) << variant;
+    EXPECT_EQ(j["topics"]["/controller/command"]["type"], "geometry_msgs/WrenchStamped");
+  }
+  // An output option of this invocation, not part of the comparison's plan.
+  std::ifstream plan(dir / "plan.json");
+  const std::string text((std::istreambuf_iterator<char>(plan)), {});
+  EXPECT_THAT(text, ::testing::Not(HasSubstr("--bag")));
+  fs::remove_all(dir);
+}
+
 TEST(RunBag, MissingWriterIsAClearError) {
   const fs::path run = fresh_dir("no_writer");
   const Result r =

@@ -59,6 +59,10 @@ struct CompareOptions {
   /// The metrics to test and table, in this order (the Holm family); empty:
   /// every metric. The others stay in compare.json, described, untested.
   std::vector<std::string> metrics;
+  /// Further `amflow run` options for the runs this invocation starts
+  /// (`--bag`); output options only, not in plan.json (they do not change
+  /// the runs' metrics).
+  std::vector<std::string> run_flags;
   ExecutorOptions exec;
   std::filesystem::path exe;  ///< the amflow executable to run
   bool progress = true;
