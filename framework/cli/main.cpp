@@ -406,6 +406,13 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
           bs.dropped ? (", " + std::to_string(bs.dropped) + " messages dropped").c_str() : "");
       bag_line = line;
       dir.log_line(bag_line);
+      if (bs.skipped) {
+        const std::string w =
+            "warning: bag: " + std::to_string(bs.skipped) +
+            " messages did not convert and are not in the bag; the first: " + bs.skip_reason;
+        std::fprintf(stderr, "%s\n", w.c_str());
+        dir.log_line(w);
+      }
     } catch (const std::exception& e) {
       std::fprintf(stderr, "error: %s\n", e.what());
       dir.log_line(std::string("error: ") + e.what());

@@ -441,6 +441,8 @@ BagStats BagRecorder::finish() {
   s.write_seconds = r["seconds"].get<double>();
   for (const auto& [k, v] : r["topics"].items()) s.per_topic[k] = v.get<std::uint64_t>();
   s.dropped = i.dropped;
+  if (r.contains("skipped")) s.skipped = r["skipped"].get<std::uint64_t>();
+  if (r.contains("skip_reason")) s.skip_reason = r["skip_reason"].get<std::string>();
   return s;
 }
 

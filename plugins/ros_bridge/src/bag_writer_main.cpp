@@ -9,7 +9,8 @@
 // Replies on stdout, one JSON line each (wire.hpp): {"ready": true} or
 // {"error"} once the bag is open; at the end {"messages", "bytes",
 // "topics", "seconds" (converting, writing and closing, not waiting),
-// "unfinished"} or {"error"}. Errors also go to stderr.
+// "unfinished", "skipped" (messages that did not convert), "skip_reason"}
+// or {"error"}. Errors also go to stderr.
 // Exit status 0, or 1 on an error (the bag written so far is kept).
 
 #include <signal.h>
@@ -96,6 +97,23 @@ class Session {
       throw wire::Error(r.what() + ": undeclared topic id " + std::to_string(id));
     Topic& t = it->second;
     const std::string& name = t.rec.topic;
+    // A record that does not decode is a broken stream (fatal); a message
+    // that does not convert (an image whose bytes do not match its size) is
+    // skipped and counted: one bad message does not end the recording.
+    try {
+      write(t, name, r);
+    } catch (const wire::Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      ++skipped_;
+      if (skip_reason_.empty()) skip_reason_ = e.what();
+      return;
+    }
+    ++t.count;
+    ++messages_;
+  }
+
+  void write(const Topic& t, const std::string& name, wire::Reader& r) {
     switch (t.rec.payload) {
       case wire::Payload::kImu:
         bag_.write(name, decoded<ImuData>(r));
@@ -133,8 +151,6 @@ class Session {
         bag_.write(name, t.rec.topic2, decoded<WholeBodyCommandData>(r));
         break;
     }
-    ++t.count;
-    ++messages_;
   }
 
   void static_transform(const TransformData& x) {
@@ -158,11 +174,9 @@ class Session {
     const auto bytes = fs::file_size(final_, ec);
     nlohmann::json counts = nlohmann::json::object();
     for (const auto& [id, t] : topics_) counts[t.rec.topic] = t.count;
-    return {{"messages", messages_},
-            {"bytes", ec ? 0 : bytes},
-            {"topics", counts},
-            {"seconds", seconds},
-            {"unfinished", unfinished}};
+    return {{"messages", messages_},      {"bytes", ec ? 0 : bytes},  {"topics", counts},
+            {"seconds", seconds},         {"unfinished", unfinished}, {"skipped", skipped_},
+            {"skip_reason", skip_reason_}};
   }
 
  private:
@@ -179,6 +193,8 @@ class Session {
   BagWriter bag_;
   std::map<std::uint32_t, Topic> topics_;
   std::uint64_t messages_ = 0;
+  std::uint64_t skipped_ = 0;  // messages that did not convert
+  std::string skip_reason_;    // the first one's error
 };
 
 int fail(const std::string& why) {

@@ -351,6 +351,25 @@ TEST(RunBag, WriterRejectsMalformedStreams) {
   EXPECT_THAT(r.output, HasSubstr("record 3: undeclared topic id 5"));
   EXPECT_TRUE(fs::exists(dir / "m.bag"));
 
+  // A message that decodes but does not convert (an image whose bytes miss
+  // its size) is skipped and counted; the rest is written.
+  std::vector<std::uint8_t> b(std::begin(wire::kMagic), std::end(wire::kMagic));
+  wire::append_record(b, wire::Kind::kOpen, wire::OpenRecord{(dir / "skip.bag").string(), 1});
+  wire::append_record(b, wire::Kind::kTopic,
+                      wire::TopicRecord{0, wire::Payload::kImage, "/camera", "", ""});
+  wire::append_message(b, 0, ImageData{0, 4, 4, 3, std::vector<std::uint8_t>(48, 7)});
+  wire::append_message(b, 0, ImageData{100, 4, 4, 3, std::vector<std::uint8_t>(47, 7)});
+  wire::append_message(b, 0, ImageData{200, 4, 4, 3, std::vector<std::uint8_t>(48, 9)});
+  wire::append_end(b);
+  std::ofstream(in, std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+  r = writer(in.string());
+  EXPECT_EQ(r.rc, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("\"messages\":2"));
+  EXPECT_THAT(r.output, HasSubstr("\"skipped\":1"));
+  EXPECT_THAT(r.output, HasSubstr("data holds 47 bytes"));
+  EXPECT_TRUE(fs::exists(dir / "skip.bag"));
+
   // A record cut short (the stream of a killed amflow): the bag is closed
   // with the messages before it, reported unfinished.
   s.resize(s.size() - 10);

@@ -65,6 +65,8 @@ struct BagStats {
   std::uint64_t dropped = 0;   ///< realtime mode (or a stalled writer): not written
   std::uint64_t bytes = 0;     ///< the bag file's size
   double write_seconds = 0;    ///< in the writer process
+  std::uint64_t skipped = 0;   ///< did not convert (e.g. an image whose bytes miss its size)
+  std::string skip_reason;     ///< the first skipped message's error
   std::map<std::string, std::uint64_t> per_topic;  ///< messages per output topic
 };
 
