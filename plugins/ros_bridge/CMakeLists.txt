@@ -81,3 +81,10 @@ endif()
 if(AMFLOW_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
+
+if(AMFLOW_BUILD_BENCHMARKS)
+  # The converters' cost per message, both directions (C++17: ROS headers).
+  add_executable(bench_ros_convert benchmarks/bench_ros_convert.cpp)
+  target_link_libraries(bench_ros_convert PRIVATE amflow_ros_convert amflow_ros1 benchmark::benchmark)
+  set_target_properties(bench_ros_convert PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+endif()
