@@ -64,35 +64,54 @@ ImageData image(int side) {
   return d;
 }
 
-// amflow -> ROS -> bytes.
+// amflow -> ROS -> bytes. With `reuse`, one ROS message and one byte buffer
+// serve every iteration, as a publisher that keeps its buffers does; without,
+// each message is allocated anew (on this VM the page faults of a fresh
+// 480 KB buffer cost far more than converting it).
 template <typename Plain, typename Ros>
 void outbound(benchmark::State& state, const Plain& in) {
+  const bool reuse = state.range(0) != 0;
   const ResolvedOptions o = resolve_options({});
   std::string why;
   std::size_t bytes = 0;
+  Ros kept;
+  std::vector<std::uint8_t> buf;
   for (auto _ : state) {
-    Ros m;
+    Ros fresh;
+    Ros& m = reuse ? kept : fresh;
     if (!to_ros(in, o, &m, &why)) state.SkipWithError(why.c_str());
-    auto buf = serialise(m);
+    if (reuse) {
+      buf.resize(ser::serializationLength(m));
+      ser::OStream s(buf.data(), static_cast<std::uint32_t>(buf.size()));
+      ser::serialize(s, m);
+    } else {
+      buf = serialise(m);
+    }
     bytes = buf.size();
     benchmark::DoNotOptimize(buf.data());
+    if (!reuse) std::vector<std::uint8_t>().swap(buf);
   }
   state.counters["bytes"] = static_cast<double>(bytes);
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * bytes));
 }
 
-// bytes -> ROS -> amflow.
+// bytes -> ROS -> amflow; `reuse` as above.
 template <typename Plain, typename Ros>
 void inbound(benchmark::State& state, const Plain& in) {
+  const bool reuse = state.range(0) != 0;
   const ResolvedOptions o = resolve_options({});
   std::string why;
   Ros m;
   if (!to_ros(in, o, &m, &why)) state.SkipWithError(why.c_str());
   std::vector<std::uint8_t> buf = serialise(m);
+  Ros kept_ros;
+  Plain kept_back;
   for (auto _ : state) {
-    Ros r;
+    Ros fresh_ros;
+    Plain fresh_back;
+    Ros& r = reuse ? kept_ros : fresh_ros;
+    Plain& back = reuse ? kept_back : fresh_back;
     deserialise(buf, &r);
-    Plain back;
     if (!from_ros(r, o, &back, &why)) state.SkipWithError(why.c_str());
     benchmark::DoNotOptimize(&back);
   }
@@ -111,12 +130,13 @@ void BM_Cloud20kIn(benchmark::State& s) {
 void BM_Image96Out(benchmark::State& s) { outbound<ImageData, sensor_msgs::Image>(s, image(96)); }
 void BM_Image96In(benchmark::State& s) { inbound<ImageData, sensor_msgs::Image>(s, image(96)); }
 
-BENCHMARK(BM_ImuOut);
-BENCHMARK(BM_ImuIn);
-BENCHMARK(BM_Cloud20kOut)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_Cloud20kIn)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_Image96Out)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_Image96In)->Unit(benchmark::kMicrosecond);
+// Arg: 1 = buffers reused (a node's steady state), 0 = allocated per message.
+BENCHMARK(BM_ImuOut)->ArgName("reuse")->Arg(1)->Arg(0);
+BENCHMARK(BM_ImuIn)->ArgName("reuse")->Arg(1)->Arg(0);
+BENCHMARK(BM_Cloud20kOut)->ArgName("reuse")->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Cloud20kIn)->ArgName("reuse")->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Image96Out)->ArgName("reuse")->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Image96In)->ArgName("reuse")->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
