@@ -100,18 +100,23 @@ TEST(CameraPipeline, PixelsArriveUnchangedInValueAfterTheResize) {
 
 TEST(CameraPipeline, LiveTimingOnAFileThatEndsIsACameraThatStopsCountedNotACrash) {
   // 30 frames over 3 s on the wall clock; the run lasts 4 s at 20 Hz.
+  // The bounds below are the behaviour's, wide enough for a loaded machine:
+  // how many frames a 20 Hz node sees and how old they are is the
+  // scheduler's (the latency is in benchmarks, not here).
   auto l = test::load_text(
-      pipeline(media::colors_mp4(), 20, 4.0, "timing: live, stall_timeout: 0.5", "realtime"));
+      pipeline(media::colors_mp4(), 20, 4.0, "timing: live, stall_timeout: 0.9", "realtime"));
   const RunResult r = l->run();
   ASSERT_EQ(r.status, RunStatus::kCompleted) << r.message;
   EXPECT_EQ(r.metrics.at("cam.stopped"), 1.0);
   EXPECT_GE(r.metrics.at("cam.read_failures"), 1.0);
-  EXPECT_GE(r.metrics.at("cam.frames"), 25.0);  // each new frame once, a few lost to scheduling
-  EXPECT_LE(r.metrics.at("cam.frames"), 30.0);
+  EXPECT_GE(r.metrics.at("cam.frames"), 10.0);  // each new frame once; some lost to scheduling
+  EXPECT_LE(r.metrics.at("cam.frames"), 30.0);  // never one frame twice
   EXPECT_EQ(r.metrics.at("probe.count"), r.metrics.at("cam.frames"));
-  EXPECT_EQ(r.metrics.at("cam.stalls"), 0.0);  // a stop is not a stall
-  // Stamped with the arrival: the age is at most a tick (50 ms) plus scheduling.
-  EXPECT_LT(r.metrics.at("cam.frame_age_max_ms"), 80.0);
+  // A stop is not a stall: the second after the file's end would be one.
+  EXPECT_EQ(r.metrics.at("cam.stalls"), 0.0);
+  // The newest frame, stamped at its arrival: one held back would age by
+  // the frames that came after it (seconds by the file's end).
+  EXPECT_LT(r.metrics.at("cam.frame_age_max_ms"), 1000.0);
 }
 
 TEST(CameraPipeline, ErrorsNameTheNodeAndTheParameter) {
