@@ -55,13 +55,21 @@ add_library(amflow_ros_convert STATIC
   src/convert_sensors.cpp
   src/compressed_image.cpp
   src/convert_state.cpp
-  src/bag.cpp)
+  src/bag.cpp
+  src/live.cpp)
 add_library(amflow::ros_convert ALIAS amflow_ros_convert)
 target_include_directories(amflow_ros_convert PUBLIC include)
 target_link_libraries(amflow_ros_convert PRIVATE amflow_ros1 Eigen3::Eigen JPEG::JPEG PNG::PNG
   INTERFACE amflow_ros1)
 set_target_properties(amflow_ros_convert PROPERTIES
   CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON POSITION_INDEPENDENT_CODE ON)
+
+# The plugin: live topics (ros_source, ros_sink). roscpp starts threads
+# (its poll and XML-RPC servers, the spinner) that live until the process
+# exits, so the plugin is never unloaded (-z nodelete): a dlclose of the
+# plugin would otherwise unmap code those threads run.
+amflow_add_plugin(ros_bridge SOURCES src/plugin.cpp src/ros_nodes.cpp LINK amflow_ros_convert)
+target_link_options(amflow_ros_bridge PRIVATE -Wl,-z,nodelete)
 
 # `amflow run --bag`'s writer: a process of its own (src/bag_writer_main.cpp
 # says why), in lib/amflow beside the video writer. The amflow command finds
