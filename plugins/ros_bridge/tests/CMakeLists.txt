@@ -34,3 +34,27 @@ target_compile_definitions(test_run_bag PRIVATE
 add_dependencies(test_run_bag main_job amflow_bag_writer)
 gtest_discover_tests(test_run_bag TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOUT 30
   PROPERTIES TIMEOUT 600)
+
+# Live topics against ROS's own tools (rosbag record/play, rostopic) on a
+# real master: a private roscore per build folder, started and stopped by
+# ctest's fixture `roscore` (scripts/roscore.sh), on a port of its own so
+# that two builds' tests do not meet.
+string(MD5 amflow_build_hash "${CMAKE_BINARY_DIR}")
+string(SUBSTRING "${amflow_build_hash}" 0 3 amflow_port_hex)
+math(EXPR AMFLOW_ROSCORE_PORT "20000 + 0x${amflow_port_hex}")
+set(AMFLOW_ROSCORE_DIR ${CMAKE_BINARY_DIR}/roscore)
+set(AMFLOW_ROS_TEST_ENV "ROS_MASTER_URI=http://127.0.0.1:${AMFLOW_ROSCORE_PORT}"
+  "ROS_HOME=${AMFLOW_ROSCORE_DIR}" "ROS_LOG_DIR=${AMFLOW_ROSCORE_DIR}/log")
+add_test(NAME ros_bridge.roscore.start
+  COMMAND ${PROJECT_SOURCE_DIR}/scripts/roscore.sh start ${AMFLOW_ROSCORE_DIR} ${AMFLOW_ROSCORE_PORT})
+set_tests_properties(ros_bridge.roscore.start PROPERTIES FIXTURES_SETUP roscore TIMEOUT 90)
+add_test(NAME ros_bridge.roscore.stop
+  COMMAND ${PROJECT_SOURCE_DIR}/scripts/roscore.sh stop ${AMFLOW_ROSCORE_DIR})
+set_tests_properties(ros_bridge.roscore.stop PROPERTIES FIXTURES_CLEANUP roscore TIMEOUT 60)
+
+add_executable(test_ros_live test_live.cpp)
+target_link_libraries(test_ros_live PRIVATE amflow_ros_convert GTest::gmock GTest::gtest_main)
+set_target_properties(test_ros_live PROPERTIES CXX_STANDARD 17)
+target_compile_definitions(test_ros_live PRIVATE AMFLOW_ROS_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+gtest_discover_tests(test_ros_live TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOUT 30
+  PROPERTIES FIXTURES_REQUIRED roscore ENVIRONMENT "${AMFLOW_ROS_TEST_ENV}" TIMEOUT 300)

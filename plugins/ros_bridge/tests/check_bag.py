@@ -2,7 +2,11 @@
 """Independent reader: checks, with Debian's python3-rosbag, the bag that
 test_bag_python.cpp's WritesBagThatPythonRosbagReads wrote through BagWriter.
 The expected values are the formulas that test writes. Exits 0 and prints OK,
-or prints every mismatch and exits 1. Usage: check_bag.py BAG"""
+or prints every mismatch and exits 1. Usage: check_bag.py [--live] BAG
+
+--live: the bag is what `rosbag record` recorded of the same messages on live
+topics (test_live.cpp's RosbagRecordsWhatAmflowPublishes), where /tf is the
+odometry publisher's base transform instead of a TfData."""
 import math
 import struct
 import sys
@@ -23,7 +27,8 @@ def near(a, b, tol=1e-9):
 
 
 N = 1000  # points of the cloud
-bag = rosbag.Bag(sys.argv[1])
+live = "--live" in sys.argv[1:]
+bag = rosbag.Bag([a for a in sys.argv[1:] if a != "--live"][0])
 info = bag.get_type_and_topic_info().topics
 expected_types = {
     "/imu": "sensor_msgs/Imu",
@@ -127,7 +132,10 @@ for topic, msg, t in bag.read_messages():
     elif topic == "/tf":
         tr = msg.transforms[0]
         check(tr.header.frame_id == "map" and tr.child_frame_id == "base_link", "tf frames")
-        check(tr.transform.translation.z == 3.0, "tf translation")
+        # Live: the odometry's pose (0, 0, 1), yaw pi/2; the bag test's TfData: (1, 2, 3).
+        check(tr.transform.translation.z == (1.0 if live else 3.0), "tf translation")
+        if live:
+            check(near(tr.transform.rotation.z, math.sqrt(0.5)), "tf rotation %s" % tr.transform.rotation)
     elif topic == "/clock":
         check(msg.clock.to_nsec() == 300000000, "clock")
 bag.close()
