@@ -58,3 +58,16 @@ set_target_properties(test_ros_live PROPERTIES CXX_STANDARD 17)
 target_compile_definitions(test_ros_live PRIVATE AMFLOW_ROS_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 gtest_discover_tests(test_ros_live TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOUT 30
   PROPERTIES FIXTURES_REQUIRED roscore ENVIRONMENT "${AMFLOW_ROS_TEST_ENV}" TIMEOUT 300)
+
+# ros_source and ros_sink in pipelines: the main job and its robot as two
+# amflow processes on the fixture's roscore, bad stamps, configure errors.
+add_executable(test_ros_live_nodes test_live_nodes.cpp)
+target_link_libraries(test_ros_live_nodes PRIVATE GTest::gmock GTest::gtest_main
+  nlohmann_json::nlohmann_json)
+target_compile_definitions(test_ros_live_nodes PRIVATE
+  AMFLOW_ROS_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  AMFLOW_EXE="$<TARGET_FILE:amflow>")
+add_dependencies(test_ros_live_nodes main_job amflow_ros_bridge)
+gtest_discover_tests(test_ros_live_nodes TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOUT 30
+  PROPERTIES FIXTURES_REQUIRED roscore ENVIRONMENT "${AMFLOW_ROS_TEST_ENV}" TIMEOUT 300)

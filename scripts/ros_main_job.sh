@@ -1,0 +1,121 @@
+#!/usr/bin/env bash
+# The main job over ROS: for each seed, the main job's pipeline
+# (pipelines/ros/main_job_ros.yaml) and its simulated robot
+# (pipelines/ros/robot_sim.yaml) as two amflow processes in realtime mode,
+# connected only through a ROS master. Prints and writes a table: insertion,
+# the command's age at the simulator and the state's at the MPC (p50/p99,
+# the engine's `engine.age.*` metrics), and each side's deadline misses.
+#
+#   scripts/ros_main_job.sh [--seeds 1-10] [--out DIR] [--amflow PATH]
+#
+# Uses the master at ROS_MASTER_URI when one answers; otherwise starts a
+# private roscore (scripts/roscore.sh, port 11411) and stops it at the end.
+# Resumable: a seed whose row is already in DIR/rows.tsv is not run again.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+seeds=1-10
+out=$here/runs/ros_main_job
+amflow=$here/build/bin/amflow
+while [[ $# -gt 0 ]]; do
+  case $1 in
+    --seeds) seeds=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    --amflow) amflow=$2; shift 2 ;;
+    -h|--help) sed -n 2,14p "$0"; exit 0 ;;
+    *) echo "unknown argument '$1' (--seeds A-B, --out DIR, --amflow PATH)" >&2; exit 2 ;;
+  esac
+done
+[[ -x $amflow ]] || { echo "no amflow at $amflow (build first, or --amflow PATH)" >&2; exit 2; }
+if [[ $seeds =~ ^([0-9]+)-([0-9]+)$ ]]; then
+  seed_list=$(seq "${BASH_REMATCH[1]}" "${BASH_REMATCH[2]}")
+elif [[ $seeds =~ ^[0-9]+(,[0-9]+)*$ ]]; then
+  seed_list=${seeds//,/ }
+else
+  echo "--seeds '$seeds': expected A-B or A,B,C" >&2; exit 2
+fi
+mkdir -p "$out"
+
+started_core=""
+if ! timeout 5 rostopic list > /dev/null 2>&1; then
+  export ROS_MASTER_URI=http://127.0.0.1:11411
+  "$here/scripts/roscore.sh" start "$out/roscore" 11411
+  started_core=1
+fi
+cleanup() {
+  [[ -n ${job_pid:-} ]] && kill "$job_pid" 2> /dev/null || true
+  [[ -n $started_core ]] && "$here/scripts/roscore.sh" stop "$out/roscore" > /dev/null || true
+}
+trap cleanup EXIT
+
+# The value of a metric in a run's metrics.json, or "-".
+metric() {
+  /usr/bin/python3 - "$1" "$2" << 'EOF'
+import json, sys
+m = json.load(open(sys.argv[1]))
+m = m.get("metrics", m)
+v = m.get(sys.argv[2])
+print("-" if v is None else ("%.4g" % v if isinstance(v, float) else v))
+EOF
+}
+# The sum of every engine.deadline_misses.* of a run.
+misses() {
+  /usr/bin/python3 - "$1" << 'EOF'
+import json, sys
+m = json.load(open(sys.argv[1]))
+m = m.get("metrics", m)
+print(int(sum(v for k, v in m.items() if k.startswith("engine.deadline_misses."))))
+EOF
+}
+run_folder() { sed -n 's/^  run folder: //p' "$1" | tail -1; }
+
+rows=$out/rows.tsv
+[[ -f $rows ]] || printf 'seed\tsuccess\tinsertion_s\tmax_tilt_deg\tcmd_age_p50_ms\tcmd_age_p99_ms\tstate_age_p50_ms\tstate_age_p99_ms\trobot_misses\tjob_misses\trobot_steps_sim\n' > "$rows"
+for seed in $seed_list; do
+  if awk -v s="$seed" 'NR > 1 && $1 == s { found = 1 } END { exit !found }' "$rows"; then
+    echo "seed $seed: done before (in $rows)"; continue
+  fi
+  echo "seed $seed: main job, then robot"
+  "$amflow" run "$here/pipelines/ros/main_job_ros.yaml" --seed "$seed" --out "$out/job" \
+    > "$out/job_$seed.log" 2>&1 &
+  job_pid=$!
+  # Wait until the job's ros_source is subscribed to the robot's IMU.
+  for _ in $(seq 1 150); do
+    rostopic info /robot/imu 2> /dev/null | grep -q amflow_job && break
+    kill -0 "$job_pid" 2> /dev/null || { cat "$out/job_$seed.log" >&2; exit 1; }
+    sleep 0.2
+  done
+  "$amflow" run "$here/pipelines/ros/robot_sim.yaml" --seed "$seed" --out "$out/robot" \
+    > "$out/robot_$seed.log" 2>&1 || { cat "$out/robot_$seed.log" >&2; exit 1; }
+  wait "$job_pid" || { cat "$out/job_$seed.log" >&2; exit 1; }
+  job_pid=""
+  rm -f MUJOCO_LOG.TXT
+  rm_=$(run_folder "$out/robot_$seed.log")/metrics.json
+  jm=$(run_folder "$out/job_$seed.log")/metrics.json
+  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$seed" \
+    "$(metric "$rm_" success)" "$(metric "$rm_" insertion_time)" "$(metric "$rm_" max_tilt_deg)" \
+    "$(metric "$rm_" engine.age.sim.command.p50_ms)" "$(metric "$rm_" engine.age.sim.command.p99_ms)" \
+    "$(metric "$jm" engine.age.controller.state.p50_ms)" \
+    "$(metric "$jm" engine.age.controller.state.p99_ms)" \
+    "$(misses "$rm_")" "$(misses "$jm")" "$(metric "$rm_" engine.steps.sim)" >> "$rows"
+  tail -1 "$rows"
+done
+
+/usr/bin/python3 - "$rows" "$out/summary.md" << 'EOF'
+import sys
+rows = [l.rstrip("\n").split("\t") for l in open(sys.argv[1])]
+head, body = rows[0], rows[1:]
+def num(x):
+    try: return float(x)
+    except ValueError: return None
+lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+lines += ["| " + " | ".join(r) + " |" for r in body]
+ok = sum(1 for r in body if num(r[1]) == 1)
+p99 = [num(r[5]) for r in body if num(r[5]) is not None]
+lines.append("")
+lines.append("%d of %d inserted; the command's p99 age at the simulator: worst %s ms, median %s ms"
+             % (ok, len(body), "%.2f" % max(p99) if p99 else "-",
+                "%.2f" % sorted(p99)[len(p99) // 2] if p99 else "-"))
+open(sys.argv[2], "w").write("\n".join(lines) + "\n")
+print("\n".join(lines))
+EOF
+echo "table: $out/summary.md"
