@@ -95,4 +95,10 @@ if(AMFLOW_BUILD_BENCHMARKS)
   add_executable(bench_ros_convert benchmarks/bench_ros_convert.cpp)
   target_link_libraries(bench_ros_convert PRIVATE amflow_ros_convert amflow_ros1 benchmark::benchmark)
   set_target_properties(bench_ros_convert PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+  # Through a live topic and back (an echo process; a roscore of its own
+  # when none answers).
+  add_executable(bench_ros_live benchmarks/bench_ros_live.cpp)
+  target_link_libraries(bench_ros_live PRIVATE amflow_ros_convert amflow_ros1 benchmark::benchmark)
+  target_compile_definitions(bench_ros_live PRIVATE AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set_target_properties(bench_ros_live PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
 endif()

@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <deque>
 #include <mutex>
 #include <stdexcept>
@@ -321,18 +322,22 @@ struct Subscriber<T>::Impl {
   ResolvedOptions o;
   ros::Subscriber sub, sub2;
   mutable std::mutex m;
+  std::condition_variable cv;
   std::deque<T> queue;
   TopicStats stats;
   sensor_msgs::JointState::ConstPtr half_reference;  // kJointState's newest references
 
   void push(T&& v) {
-    std::lock_guard lock(m);
-    ++stats.messages;
-    if (queue.size() >= static_cast<std::size_t>(topic.queue_size)) {
-      queue.pop_front();
-      ++stats.dropped;
+    {
+      std::lock_guard lock(m);
+      ++stats.messages;
+      if (queue.size() >= static_cast<std::size_t>(topic.queue_size)) {
+        queue.pop_front();
+        ++stats.dropped;
+      }
+      queue.push_back(std::move(v));
     }
-    queue.push_back(std::move(v));
+    cv.notify_one();
   }
   void error(const std::string& e) {
     std::lock_guard lock(m);
@@ -491,6 +496,17 @@ template <class T>
 bool Subscriber<T>::poll(T* out) {
   std::lock_guard lock(impl_->m);
   if (impl_->queue.empty()) return false;
+  *out = std::move(impl_->queue.front());
+  impl_->queue.pop_front();
+  return true;
+}
+
+template <class T>
+bool Subscriber<T>::wait(T* out, double timeout_s) {
+  std::unique_lock lock(impl_->m);
+  if (!impl_->cv.wait_for(lock, std::chrono::duration<double>(timeout_s),
+                          [&] { return !impl_->queue.empty(); }))
+    return false;
   *out = std::move(impl_->queue.front());
   impl_->queue.pop_front();
   return true;

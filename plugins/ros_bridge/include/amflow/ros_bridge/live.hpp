@@ -119,6 +119,8 @@ class Subscriber {
   void start(std::int64_t epoch_ns);
   /// Moves the oldest queued message into `out`; false if none.
   bool poll(T* out);
+  /// As poll(), waiting at most `timeout_s` for a message.
+  bool wait(T* out, double timeout_s);
   TopicStats stats() const;
 
  private:
