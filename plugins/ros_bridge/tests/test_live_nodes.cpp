@@ -145,6 +145,19 @@ TEST(LiveNodes, MainJobAndRobotAsTwoProcessesThroughRos) {
   EXPECT_EQ(metric(j, "controller.bad_inputs"), 0);
 }
 
+// The same two processes from ros/amflow_ros's launch file, as a ROS user
+// starts them (roslaunch uses the fixture's master).
+TEST(LiveNodes, RoslaunchStartsTheMainJobAndItsRobot) {
+  fs::create_directories(root());
+  const Result r = sh("ROS_PACKAGE_PATH=" + kSource + "/ros AMFLOW=" AMFLOW_EXE
+                      " timeout 120 roslaunch amflow_ros sim_robot.launch duration:=3 out:=" +
+                      (root() / "launch").string());
+  EXPECT_EQ(r.rc, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("run 'ros_robot_sim' seed 1 completed: 3.00 s"));
+  EXPECT_THAT(r.output, ::testing::ContainsRegex("run 'ros_main_job' seed 1 (interrupted|completed)"));
+  EXPECT_THAT(r.output, ::testing::ContainsRegex("from_job.command.messages +[1-9][0-9]+"));
+}
+
 TEST(LiveNodes, StampsGoingBackwardsAreDroppedAndCounted) {
   fs::create_directories(root());
   Background relay("run " + kTests + "/pipelines/imu_relay.yaml --out " + (root() / "relay").string(),
