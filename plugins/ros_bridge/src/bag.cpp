@@ -337,6 +337,35 @@ void BagReader::for_each(const std::vector<std::string>& topics,
   });
 }
 
+void BagReader::for_each(const std::vector<std::string>& topics,
+                         const std::function<void(const BagMessage&)>& f,
+                         const ConversionError& on_error) const {
+  for (const auto& n : topics) {
+    const TopicInfo& t = impl_->topic(n);
+    bool known = false;
+    for (std::size_t i = 0; i < std::variant_size_v<BagPayload>; ++i)
+      known = known || payload_accepts(i, t.type);
+    if (!known)
+      throw std::runtime_error(impl_->where() + "topic '" + n + "' is " + t.type +
+                               ", which ros_bridge does not convert (it converts " +
+                               convertible_types() + ")");
+  }
+  impl_->iterate(topics, [&](const rosbag::MessageInstance& m) {
+    const std::int64_t record_ns = from_ros_time(m.getTime(), impl_->o);
+    BagPayload payload;
+    try {
+      payload = impl_->convert(m);
+    } catch (const ros::Exception&) {
+      throw;  // a damaged bag: iterate() locates it
+    } catch (const std::runtime_error& e) {
+      if (!on_error) throw;
+      on_error(m.getTopic(), record_ns, e.what());
+      return;
+    }
+    f(BagMessage{m.getTopic(), m.getDataType(), record_ns, std::move(payload)});
+  });
+}
+
 void BagReader::read_into(const std::string& topic, std::size_t expected_index,
                           const std::function<void(const BagPayload&)>& f) const {
   const TopicInfo& t = impl_->topic(topic);

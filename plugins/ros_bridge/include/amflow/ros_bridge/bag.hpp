@@ -120,6 +120,18 @@ class BagReader {
   void for_each(const std::vector<std::string>& topics,
                 const std::function<void(const BagMessage&)>& f) const;
 
+  /// Where a message did not convert: its topic, record time (amflow ns) and
+  /// why (the converter's message, naming the type and field).
+  using ConversionError =
+      std::function<void(const std::string& topic, std::int64_t record_ns, const std::string& why)>;
+
+  /// for_each() that skips a message that does not convert and reports it to
+  /// `on_error` instead of throwing; reading goes on. An absent topic, a type
+  /// this library does not convert, or a damaged bag still throw.
+  void for_each(const std::vector<std::string>& topics,
+                const std::function<void(const BagMessage&)>& f,
+                const ConversionError& on_error) const;
+
   /// Every message of `topic` as a `T` (ImuData, CloudData...), in order.
   /// @throws std::runtime_error if the topic is absent or of another type.
   template <class T>
