@@ -136,7 +136,8 @@ std::vector<BagOutput> bag_outputs(const ResolvedGraph& g, const std::vector<std
     const Mapping* m = mapping_of(t.name);
     if (sensors_only &&
         (!m || (m->payload != wire::Payload::kImu && m->payload != wire::Payload::kCloud &&
-                m->payload != wire::Payload::kImage && m->payload != wire::Payload::kJointState)))
+                m->payload != wire::Payload::kImage && m->payload != wire::Payload::kJointState &&
+                m->payload != wire::Payload::kPose)))
       return;
     if (!m) {
       if (skipped) skipped->push_back(r.topic + " (" + std::string(t.name) + ")");

@@ -111,7 +111,7 @@ TEST(RunBag, OutdoorMainJobHoldsSensorsCommandAndTrajectories) {
   EXPECT_THAT(text, HasSubstr("bag: recording /sim/ground_truth /estimator/state"));
   EXPECT_THAT(text, HasSubstr("bag: not recorded (no ROS type): sim.task"));
   std::smatch logged;
-  ASSERT_TRUE(std::regex_search(text, logged, std::regex("(\\d+) messages from 11 outputs")))
+  ASSERT_TRUE(std::regex_search(text, logged, std::regex("(\\d+) messages from 12 outputs")))
       << text;
   EXPECT_THAT(text, ::testing::Not(HasSubstr("messages dropped")));
 
@@ -125,6 +125,7 @@ TEST(RunBag, OutdoorMainJobHoldsSensorsCommandAndTrajectories) {
       {"/sim/ground_truth", "nav_msgs/Odometry"},
       {"/estimator/state", "nav_msgs/Odometry"},
       {"/sim/ee_pose", "geometry_msgs/PoseStamped"},
+      {"/sim/mocap", "geometry_msgs/PoseStamped"},  // the LIO's initial pose: a sensor
       {"/policy/ee_plan", "nav_msgs/Path"},
       {"/controller/command", "geometry_msgs/WrenchStamped"},
       {"/controller/command/joints", "sensor_msgs/JointState"},

@@ -71,8 +71,9 @@ struct BagStats {
 };
 
 /// The bag's outputs: `names` ("node.output", as in `record:`), or, when
-/// empty, the pipeline's `record:` outputs plus every Imu, PointCloud, Image
-/// and JointState output that feeds a node (the sensors: run.db keeps an
+/// empty, the pipeline's `record:` outputs plus every Imu, PointCloud, Image,
+/// JointState and Pose output that feeds a node (the sensors, motion capture
+/// included, so that a bag replays what the estimators ate: run.db keeps an
 /// image's size, not its pixels). Outputs of a type without a ROS mapping
 /// (TaskStatus, scalars) are left out and named in `*skipped` (a name given
 /// in `names` of such a type is an error). @throws std::invalid_argument for
