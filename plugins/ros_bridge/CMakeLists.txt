@@ -63,6 +63,12 @@ target_link_libraries(amflow_ros_convert PRIVATE amflow_ros1 Eigen3::Eigen JPEG:
 set_target_properties(amflow_ros_convert PROPERTIES
   CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON POSITION_INDEPENDENT_CODE ON)
 
+# The plugin: node types over the library (C++20, no ROS header; the ROS
+# libraries come in through amflow_ros_convert). bag_player replays a bag
+# (src/bag_player.cpp); each node type keeps its own files, plugin.cpp only
+# lists them.
+amflow_add_plugin(ros_bridge SOURCES src/plugin.cpp src/bag_player.cpp LINK amflow_ros_convert)
+
 # `amflow run --bag`'s writer: a process of its own (src/bag_writer_main.cpp
 # says why), in lib/amflow beside the video writer. The amflow command finds
 # it relative to itself; AMFLOW_BAG_WRITER_BUILT tells it that this build has

@@ -1,0 +1,457 @@
+// The `bag_player` node (docs/ros.md, "Replaying a bag"): a ROS 1 bag read
+// whole at configure through BagReader, converted with from_plain() into
+// amflow messages, restamped onto node time, and published at each step in
+// bag order per output, deterministically. No ROS header here (C++20).
+
+#include "bag_player.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <type_traits>
+#include <variant>
+
+#include "amflow/msgs/all.hpp"
+#include "amflow/ros_bridge/amflow_adapter.hpp"
+#include "amflow/ros_bridge/bag.hpp"
+
+namespace amflow::ros_bridge {
+
+namespace {
+
+/// The outputs, their message types and the ROS types their topics may hold.
+enum class Kind { kImu, kCloud, kImage, kJoints, kBaseState, kPose, kPlan, kCommand };
+
+struct OutputDef {
+  const char* name;
+  Kind kind;
+  const char* ros_types;  // for messages: "sensor_msgs/Image or ..."
+  const char* doc;
+};
+
+constexpr OutputDef kOutputs[] = {
+    {"imu", Kind::kImu, "sensor_msgs/Imu", "IMU samples (sensor_msgs/Imu)"},
+    {"lidar", Kind::kCloud, "sensor_msgs/PointCloud2",
+     "scans (sensor_msgs/PointCloud2), published at the scan's end (stamp + duration)"},
+    {"camera", Kind::kImage, "sensor_msgs/Image or sensor_msgs/CompressedImage",
+     "images (sensor_msgs/Image or CompressedImage), RGB8 or MONO8"},
+    {"joints", Kind::kJoints, "sensor_msgs/JointState",
+     "joint states (sensor_msgs/JointState; references from joints_reference_topic)"},
+    {"state", Kind::kBaseState, "nav_msgs/Odometry", "a base state (nav_msgs/Odometry)"},
+    {"ground_truth", Kind::kBaseState, "nav_msgs/Odometry",
+     "a second base state (nav_msgs/Odometry), e.g. the true one"},
+    {"pose", Kind::kPose, "geometry_msgs/PoseStamped",
+     "poses (geometry_msgs/PoseStamped), e.g. motion capture"},
+    {"ee_plan", Kind::kPlan, "nav_msgs/Path", "end-effector plans (nav_msgs/Path)"},
+    {"command", Kind::kCommand, "geometry_msgs/WrenchStamped",
+     "whole-body commands (geometry_msgs/WrenchStamped + sensor_msgs/JointState on "
+     "command_joints_topic)"},
+};
+
+bool accepts(Kind k, const std::string& type) {
+  switch (k) {
+    case Kind::kImu: return type == "sensor_msgs/Imu";
+    case Kind::kCloud: return type == "sensor_msgs/PointCloud2";
+    case Kind::kImage: return type == "sensor_msgs/Image" || type == "sensor_msgs/CompressedImage";
+    case Kind::kJoints: return type == "sensor_msgs/JointState";
+    case Kind::kBaseState: return type == "nav_msgs/Odometry";
+    case Kind::kPose: return type == "geometry_msgs/PoseStamped";
+    case Kind::kPlan: return type == "nav_msgs/Path";
+    case Kind::kCommand: return type == "geometry_msgs/WrenchStamped";
+  }
+  return false;
+}
+
+std::string seconds(std::int64_t ns) {
+  char b[48];
+  std::snprintf(b, sizeof b, "%.9g s", static_cast<double>(ns) * 1e-9);
+  return b;
+}
+
+std::vector<std::string> split_names(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string item; std::getline(in, item, ',');) {
+    const auto a = item.find_first_not_of(" \t");
+    const auto b = item.find_last_not_of(" \t");
+    if (a != std::string::npos) out.push_back(item.substr(a, b - a + 1));
+  }
+  return out;
+}
+
+// Node time of a message's stamp and its waypoints.
+template <class M>
+void restamp(M& m, std::int64_t origin) {
+  m.stamp = Time{m.stamp.ns - origin};
+  if constexpr (std::is_same_v<M, msgs::EePlan>)
+    for (auto& w : m.waypoints) w.t = Time{w.t.ns - origin};
+}
+
+}  // namespace
+
+struct BagPlayer::Track {
+  std::string output, key, topic, type;
+  double latency = 0.0;
+  std::uint64_t published = 0, out_of_order = 0, before_start = 0;
+  std::vector<std::int64_t> due;  // node ns, non-decreasing
+  std::size_t next = 0;
+  std::int64_t last_ns = std::numeric_limits<std::int64_t>::min();  // bag order check
+  std::int64_t first_ooo_ns = 0, first_ooo_prev_ns = 0;
+  virtual ~Track() = default;
+  virtual std::size_t size() const = 0;
+  virtual std::int64_t first_stamp() const = 0;  // bag ns; only when size() > 0
+  /// Drops what precedes `origin`, restamps, computes the due times.
+  virtual void finish(std::int64_t origin) = 0;
+  virtual void publish(std::size_t i) = 0;
+};
+
+namespace {
+
+template <class T>
+struct TypedTrack final : BagPlayer::Track {
+  Output<T> out;
+  std::vector<std::shared_ptr<T>> building;  // bag stamps, until finish()
+  std::vector<std::shared_ptr<const T>> msgs;
+  std::size_t size() const override { return building.size() + msgs.size(); }
+  std::int64_t first_stamp() const override { return building.front()->stamp.ns; }
+
+  /// Appends a message in bag order; one stamped before the previous one of
+  /// this topic is dropped and counted.
+  void add(T m) {
+    if (m.stamp.ns < last_ns) {
+      if (out_of_order++ == 0) {
+        first_ooo_ns = m.stamp.ns;
+        first_ooo_prev_ns = last_ns;
+      }
+      return;
+    }
+    last_ns = m.stamp.ns;
+    building.push_back(std::make_shared<T>(std::move(m)));
+  }
+
+  void finish(std::int64_t origin) override {
+    msgs.reserve(building.size());
+    due.reserve(building.size());
+    const auto lat = static_cast<std::int64_t>(std::llround(latency * 1e9));
+    std::int64_t prev = std::numeric_limits<std::int64_t>::min();
+    for (auto& m : building) {
+      if (m->stamp.ns < origin) {
+        ++before_start;
+        continue;
+      }
+      restamp(*m, origin);
+      std::int64_t d = m->stamp.ns + lat;
+      if constexpr (std::is_same_v<T, msgs::PointCloud>)
+        d += static_cast<std::int64_t>(std::llround(std::max(m->duration, 0.0) * 1e9));
+      prev = std::max(prev, d);
+      due.push_back(prev);
+      msgs.push_back(std::move(m));
+    }
+    building.clear();
+    building.shrink_to_fit();
+  }
+
+  void publish(std::size_t i) override { out.publish(msgs[i]); }
+};
+
+}  // namespace
+
+BagPlayer::BagPlayer() = default;
+BagPlayer::~BagPlayer() = default;
+
+void BagPlayer::describe(NodeSpec& s) {
+  s.doc(
+      "Replays a ROS 1 bag's topics as typed outputs, deterministically (sim mode): the bag is "
+      "read at configure; at node time t each output publishes, in bag order, every message of "
+      "its topic whose stamp minus the bag's origin (plus the output's latency; a scan: plus its "
+      "duration) is at or before t, not yet published, restamped onto node time. A message "
+      "stamped earlier than the previous one of its topic is dropped and counted "
+      "(out_of_order). Outputs whose topic is empty are not played.")
+      .default_rate(1000.0)
+      .output<msgs::Imu>("imu", kOutputs[0].doc)
+      .output<msgs::PointCloud>("lidar", kOutputs[1].doc)
+      .output<msgs::Image>("camera", kOutputs[2].doc)
+      .output<msgs::JointState>("joints", kOutputs[3].doc)
+      .output<msgs::BaseState>("state", kOutputs[4].doc)
+      .output<msgs::BaseState>("ground_truth", kOutputs[5].doc)
+      .output<msgs::Pose>("pose", kOutputs[6].doc)
+      .output<msgs::EePlan>("ee_plan", kOutputs[7].doc)
+      .output<msgs::WholeBodyCommand>("command", kOutputs[8].doc);
+  s.param("bag", "",
+          "the bag (a file path; relative: to the pipeline's folder, then AMFLOW_DATA_PATH); "
+          "e.g. --set nodes.replay.params.bag=RUN/run.bag");
+  for (const OutputDef& o : kOutputs)
+    s.param(std::string(o.name) + "_topic", "",
+            std::string("bag topic played on `") + o.name + "` (" + o.ros_types +
+                "); empty: not played (an error if `" + o.name + "` is connected)");
+  for (const OutputDef& o : kOutputs)
+    s.param(std::string(o.name) + "_latency", 0.0,
+            std::string("`") + o.name +
+                "` publishes each message this long after its stamp (a sensor's delivery "
+                "latency: the simulator's motion capture has 0.01 s)")
+        .unit("s")
+        .range(0.0, 60.0);
+  s.param("joints_reference_topic", "",
+          "JointState topic of the servo references matched by stamp to joints_topic's; "
+          "empty: <joints_topic>/reference if the bag has it, else none");
+  s.param("command_joints_topic", "",
+          "JointState topic of the command's joint references and gripper, matched by stamp to "
+          "command_topic's wrenches; empty: <command_topic>/joints");
+  s.param("start_offset", 0.0,
+          "node time 0 is the first stamp among the played topics plus this; earlier messages "
+          "are not played (before_start)")
+      .unit("s")
+      .range(0.0, 1e9);
+  s.param("at_end", "stop",
+          "after the bag's last message: stop publishing, or end the run (completed)")
+      .choices({"stop", "end_run"});
+  s.param("world_convention", "enu", "the bag's world frame: enu (REP 103) or ned")
+      .choices({"enu", "ned"});
+  s.param("body_convention", "flu", "the bag's body frames: flu (REP 103) or frd")
+      .choices({"flu", "frd"});
+  s.param("joint_names", "", "comma-separated joint names of the JointState topics; empty: any");
+  s.param("gripper_joint_name", "gripper",
+          "name of the gripper's entry in the command's joint references");
+  s.param("cloud_timestamp_unit", "ns",
+          "unit of an absolute float64 `timestamp` point field: ns (Livox) or s (Hesai)")
+      .choices({"ns", "s"});
+}
+
+void BagPlayer::configure() {
+  const std::string who = "bag_player '" + name() + "': ";
+  const std::string bag_param = param<std::string>("bag");
+  if (bag_param.empty())
+    throw ConfigError("bag", who + "no bag given; set one: --set nodes." + name() +
+                                 ".params.bag=RUN/run.bag");
+  bag_path_ = context().resolve_path("bag");
+  end_run_ = param<std::string>("at_end") == "end_run";
+
+  ConvertOptions co;
+  co.world_convention = param<std::string>("world_convention");
+  co.body_convention = param<std::string>("body_convention");
+  co.joint_names = split_names(param<std::string>("joint_names"));
+  co.gripper_joint_name = param<std::string>("gripper_joint_name");
+  co.cloud_timestamp_unit = param<std::string>("cloud_timestamp_unit");
+  if (std::string why; !validate_options(co, nullptr, &why)) {
+    std::string key;
+    for (const char* k : {"joint_names", "gripper_joint_name"})
+      if (why.find(k) != std::string::npos) key = k;
+    throw ConfigError(key, who + why);
+  }
+
+  std::unique_ptr<BagReader> reader;
+  try {
+    reader = std::make_unique<BagReader>(bag_path_, co);
+  } catch (const std::exception& e) {
+    throw ConfigError("bag", who + "bag '" + bag_path_ + "': " + e.what());
+  }
+  std::map<std::string, TopicInfo> topics;
+  std::string listing;
+  for (const TopicInfo& t : reader->topics()) {
+    topics[t.topic] = t;
+    listing += (listing.empty() ? "" : ", ") + t.topic + " (" + t.type + ")";
+  }
+  if (listing.empty()) listing = "no topics";
+  auto check_topic = [&](const std::string& key, const std::string& topic, Kind kind,
+                         const char* expected) -> const TopicInfo& {
+    const auto it = topics.find(topic);
+    if (it == topics.end())
+      throw ConfigError(key, who + key + " '" + topic + "': the bag has no such topic; it has: " +
+                                 listing);
+    if (!accepts(kind, it->second.type))
+      throw ConfigError(key, who + key + " '" + topic + "': the topic is " + it->second.type +
+                                 ", expected " + expected);
+    return it->second;
+  };
+
+  // The played outputs: connected, with a topic.
+  Track* joints_track = nullptr;
+  Track* command_track = nullptr;
+  std::string joints_ref, command_joints;
+  std::map<std::string, std::vector<Track*>> by_topic;  // the topics for_each reads
+  for (const OutputDef& o : kOutputs) {
+    const std::string key = std::string(o.name) + "_topic";
+    const std::string topic = param<std::string>(key);
+    std::unique_ptr<Track> t;
+    bool connected = false;
+    auto make = [&]<class T>(std::type_identity<T>) {
+      auto tt = std::make_unique<TypedTrack<T>>();
+      tt->out = output<T>(o.name);
+      connected = tt->out.connected();
+      t = std::move(tt);
+    };
+    switch (o.kind) {
+      case Kind::kImu: make(std::type_identity<msgs::Imu>{}); break;
+      case Kind::kCloud: make(std::type_identity<msgs::PointCloud>{}); break;
+      case Kind::kImage: make(std::type_identity<msgs::Image>{}); break;
+      case Kind::kJoints: make(std::type_identity<msgs::JointState>{}); break;
+      case Kind::kBaseState: make(std::type_identity<msgs::BaseState>{}); break;
+      case Kind::kPose: make(std::type_identity<msgs::Pose>{}); break;
+      case Kind::kPlan: make(std::type_identity<msgs::EePlan>{}); break;
+      case Kind::kCommand: make(std::type_identity<msgs::WholeBodyCommand>{}); break;
+    }
+    if (topic.empty()) {
+      if (connected)
+        throw ConfigError(key, who + "output '" + std::string(o.name) +
+                                   "' is connected but " + key +
+                                   " is empty: name the bag topic it plays");
+      continue;
+    }
+    const TopicInfo& info = check_topic(key, topic, o.kind, o.ros_types);
+    if (o.kind == Kind::kJoints) {
+      const std::string rkey = "joints_reference_topic";
+      joints_ref = param<std::string>(rkey);
+      if (!joints_ref.empty())
+        check_topic(rkey, joints_ref, Kind::kJoints, "sensor_msgs/JointState");
+      else if (topics.count(topic + "/reference"))
+        joints_ref = topic + "/reference";
+    }
+    if (o.kind == Kind::kCommand) {
+      const std::string ckey = "command_joints_topic";
+      command_joints = param<std::string>(ckey);
+      if (command_joints.empty()) command_joints = topic + "/joints";
+      check_topic(ckey, command_joints, Kind::kJoints, "sensor_msgs/JointState");
+    }
+    if (!connected) {
+      log().info(key, " '", topic, "': output '", o.name, "' is not connected; not played");
+      continue;
+    }
+    t->output = o.name;
+    t->key = key;
+    t->topic = topic;
+    t->type = info.type;
+    t->latency = param<double>(std::string(o.name) + "_latency");
+    if (o.kind == Kind::kJoints)
+      joints_track = t.get();
+    else if (o.kind == Kind::kCommand)
+      command_track = t.get();
+    else
+      by_topic[topic].push_back(t.get());
+    tracks_.push_back(std::move(t));
+  }
+
+  // Read: the single-topic outputs in one pass in record order; a message
+  // that does not convert is skipped and counted.
+  std::vector<std::string> names;
+  for (const auto& [topic, ts] : by_topic) names.push_back(topic);
+  std::size_t timeless_clouds = 0, dropped_points = 0;
+  auto fail = [&](const std::string& key, const std::string& topic, const std::exception& e) {
+    throw ConfigError(key, who + key + " '" + topic + "': " + e.what());
+  };
+  if (!names.empty()) {
+    try {
+      reader->for_each(
+          names,
+          [&](const BagMessage& m) {
+            for (Track* t : by_topic[m.topic]) {
+              std::visit(
+                  [&](const auto& d) {
+                    using D = std::decay_t<decltype(d)>;
+                    if constexpr (std::is_same_v<D, WrenchData> || std::is_same_v<D, TfData>) {
+                      // not an output's payload: excluded by check_topic
+                    } else {
+                      using M = decltype(from_plain(d));
+                      auto* tt = dynamic_cast<TypedTrack<M>*>(t);
+                      if (!tt) return;
+                      if constexpr (std::is_same_v<D, CloudData>) {
+                        if (d.time_field.empty()) ++timeless_clouds;
+                        dropped_points += d.dropped_points;
+                      }
+                      tt->add(from_plain(d));
+                    }
+                  },
+                  m.payload);
+            }
+          },
+          [&](const std::string& topic, std::int64_t record_ns, const std::string& why) {
+            if (conversion_errors_++ == 0)
+              log().warn("topic '", topic, "': the message recorded at ", seconds(record_ns),
+                         " does not convert; skipped (counted in conversion_errors): ", why);
+          });
+    } catch (const ConfigError&) {
+      throw;
+    } catch (const std::exception& e) {
+      fail("bag", bag_path_, e);
+    }
+  }
+  if (joints_track) {
+    try {
+      auto* tt = static_cast<TypedTrack<msgs::JointState>*>(joints_track);
+      for (const auto& d : reader->read_joint_states(joints_track->topic, joints_ref))
+        tt->add(from_plain(d));
+    } catch (const std::exception& e) {
+      fail("joints_topic", joints_track->topic, e);
+    }
+  }
+  if (command_track) {
+    try {
+      auto* tt = static_cast<TypedTrack<msgs::WholeBodyCommand>*>(command_track);
+      for (const auto& d : reader->read_whole_body_commands(command_track->topic, command_joints))
+        tt->add(from_plain(d));
+    } catch (const std::exception& e) {
+      fail("command_topic", command_track->topic, e);
+    }
+  }
+  if (timeless_clouds > 0)
+    log().warn(timeless_clouds,
+               " scans have no per-point time field (t, offset_time, timestamp, time): their "
+               "offsets are 0, no undistortion is possible");
+  cloud_points_dropped_ = dropped_points;
+
+  // Node time 0: the first stamp among the played topics, plus start_offset.
+  std::int64_t first = std::numeric_limits<std::int64_t>::max();
+  for (const auto& t : tracks_)
+    if (t->size() > 0) first = std::min(first, t->first_stamp());
+  if (first == std::numeric_limits<std::int64_t>::max()) first = 0;
+  origin_ns_ = first + static_cast<std::int64_t>(std::llround(param<double>("start_offset") * 1e9));
+  last_due_ns_ = 0;
+  std::string summary;
+  for (const auto& t : tracks_) {
+    t->finish(origin_ns_);
+    if (!t->due.empty()) last_due_ns_ = std::max(last_due_ns_, t->due.back());
+    summary += (summary.empty() ? "" : ", ") + t->output + " <- " + t->topic + " (" +
+               std::to_string(t->due.size()) + ")";
+    if (t->out_of_order > 0)
+      log().warn(t->key, " '", t->topic, "': ", t->out_of_order,
+                 " messages stamped before the previous one of the topic were dropped (the "
+                 "first at ", seconds(t->first_ooo_ns), ", after ", seconds(t->first_ooo_prev_ns),
+                 ")");
+  }
+  log().info("bag ", bag_path_, ": node time 0 = bag time ", seconds(origin_ns_), ", last message at ",
+             seconds(last_due_ns_), "; ", summary.empty() ? "nothing played" : summary);
+}
+
+void BagPlayer::step(Time now) {
+  if (ended_) return;
+  bool left = false;
+  for (auto& t : tracks_) {
+    while (t->next < t->due.size() && t->due[t->next] <= now.ns) {
+      t->publish(t->next++);
+      ++t->published;
+    }
+    left = left || t->next < t->due.size();
+  }
+  if (left) return;
+  ended_ = true;
+  log().info("end of bag ", bag_path_, " at t = ", now.seconds(), " s");
+  if (end_run_) end_run("bag_player " + name() + ": end of bag " + bag_path_);
+}
+
+void BagPlayer::stop() {
+  const std::string p = name() + ".";
+  std::uint64_t before = 0;
+  for (const auto& t : tracks_) {
+    set_metric(p + "messages." + t->output, static_cast<double>(t->published));
+    set_metric(p + "out_of_order." + t->output, static_cast<double>(t->out_of_order));
+    before += t->before_start;
+  }
+  set_metric(p + "conversion_errors", static_cast<double>(conversion_errors_));
+  set_metric(p + "before_start", static_cast<double>(before));
+  set_metric(p + "cloud_points_dropped", static_cast<double>(cloud_points_dropped_));
+  set_metric(p + "end_of_bag", ended_ ? 1.0 : 0.0);
+}
+
+}  // namespace amflow::ros_bridge
