@@ -24,8 +24,10 @@ bool needs_missing_plugin([[maybe_unused]] const fs::path& file) {
 std::vector<std::string> shipped() {
   std::vector<std::string> out;
   for (const auto& e : fs::recursive_directory_iterator(std::string(AMFLOW_SOURCE_DIR) + "/pipelines"))
+    // pipelines/ros/ replay a bag the user names (--set ...params.bag=RUN/run.bag):
+    // they configure only with one; ros_bridge's tests run them (ros_bridge.BagPlayer*).
     if (e.path().extension() == ".yaml" && e.path().parent_path().filename() != "common" &&
-        !needs_missing_plugin(e.path()))
+        e.path().parent_path().filename() != "ros" && !needs_missing_plugin(e.path()))
       out.push_back(fs::relative(e.path(), std::string(AMFLOW_SOURCE_DIR) + "/pipelines").string());
   std::sort(out.begin(), out.end());
   return out;
