@@ -34,3 +34,16 @@ target_compile_definitions(test_run_bag PRIVATE
 add_dependencies(test_run_bag main_job amflow_bag_writer)
 gtest_discover_tests(test_run_bag TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOUT 30
   PROPERTIES TIMEOUT 600)
+
+# bag_player end to end: a main-job bag replayed through the LIO reproduces
+# its estimate (pipelines/ros/lio_replay.yaml); a python3-rosbag bag; bad input.
+add_executable(test_bag_player test_bag_player.cpp)
+target_link_libraries(test_bag_player PRIVATE amflow_ros_convert GTest::gmock GTest::gtest_main
+  nlohmann_json::nlohmann_json)
+target_compile_definitions(test_bag_player PRIVATE
+  AMFLOW_ROS_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  AMFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  AMFLOW_EXE="$<TARGET_FILE:amflow>")
+add_dependencies(test_bag_player main_job amflow_bag_writer amflow_ros_bridge)
+gtest_discover_tests(test_bag_player TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOUT 30
+  PROPERTIES TIMEOUT 600)

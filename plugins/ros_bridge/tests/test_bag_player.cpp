@@ -1,0 +1,348 @@
+// The `bag_player` node end to end, through the amflow command: the bag of a
+// short outdoor main-job run replayed through the LIO (pipelines/ros/
+// lio_replay.yaml) reproduces that run's estimator.state (to 1e-5, below), compared
+// in both run.db files with sqlite3 (compare_series.py, no amflow code); a
+// bag written by python3-rosbag plays on every output; bad input is a located
+// configuration error or a flagged, counted condition.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "amflow/ros_bridge/bag.hpp"
+
+namespace amflow::ros_bridge {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using ::testing::ContainsRegex;
+using ::testing::HasSubstr;
+
+constexpr const char* kPython = "/usr/bin/python3";
+const std::string kSource = AMFLOW_SOURCE_DIR;
+const std::string kOutdoor = kSource + "/pipelines/peg_in_hole_outdoor.yaml";
+const std::string kReplay = kSource + "/pipelines/ros/lio_replay.yaml";
+const std::string kTestDir = AMFLOW_ROS_TEST_DIR;
+
+struct Result {
+  int rc = -1;
+  std::string output;
+};
+
+Result sh(const std::string& cmd) {
+  Result r;
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) r.output += buf.data();
+  const int st = pclose(p);
+  r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+Result amflow(const std::string& args) { return sh(AMFLOW_EXE " " + args); }
+
+fs::path test_root() {
+  return fs::temp_directory_path() / ("amflow_bag_player_" + std::to_string(getpid()));
+}
+
+class Cleanup : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(test_root(), ec);
+  }
+};
+[[maybe_unused]] auto* const kCleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
+
+fs::path fresh(const std::string& name) {
+  const fs::path d = test_root() / name;
+  fs::remove_all(d);
+  fs::create_directories(d.parent_path());
+  return d;
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream f(p);
+  return {std::istreambuf_iterator<char>(f), {}};
+}
+
+json metrics(const fs::path& run) {
+  const json j = json::parse(read_text(run / "metrics.json"), nullptr, false);
+  EXPECT_TRUE(j.is_object()) << run;
+  return j.contains("metrics") ? j["metrics"] : j;
+}
+
+double metric(const json& m, const std::string& key) {
+  if (!m.contains(key)) {
+    ADD_FAILURE() << "no metric " << key << " in " << m.dump();
+    return -1;
+  }
+  return m[key].get<double>();
+}
+
+std::string python_rosbag_missing() {
+  const Result r = sh(std::string(kPython) + " -c 'import rosbag, sqlite3, sensor_msgs.msg'");
+  return r.rc == 0 ? "" : r.output;
+}
+
+// The error line of `amflow check`'s output from "nodes." on (the location
+// before it is the YAML's or the command line's).
+std::string error_line(const std::string& out) {
+  const auto e = out.find("error: nodes.");
+  if (e == std::string::npos) return "<no error in: " + out + ">";
+  const auto end = out.find('\n', e);
+  return out.substr(e + 7, end == std::string::npos ? std::string::npos : end - e - 7);
+}
+
+// ---------------------------------------------------------------- the LIO
+
+TEST(BagPlayer, LioReplayOfAMainJobBagReproducesItsEstimate) {
+  const fs::path run = fresh("main_job"), replay = fresh("lio_replay");
+  Result r = amflow("run " + kOutdoor + " -q --bag --set clock.duration=3 --run-dir " +
+                    run.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  r = amflow("run " + kReplay + " -q --set nodes.replay.params.bag=" + (run / "run.bag").string() +
+             " --run-dir " + replay.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const json m = metrics(replay);
+  // Every IMU sample (200 Hz over [0, 3) s), scan (10 Hz) and mocap pose
+  // (100 Hz) of the run, none out of order or failing to convert.
+  EXPECT_EQ(metric(m, "replay.messages.imu"), 600);
+  EXPECT_EQ(metric(m, "replay.messages.lidar"), 30);
+  EXPECT_GE(metric(m, "replay.messages.pose"), 298);
+  EXPECT_EQ(metric(m, "replay.out_of_order.imu"), 0);
+  EXPECT_EQ(metric(m, "replay.out_of_order.lidar"), 0);
+  EXPECT_EQ(metric(m, "replay.conversion_errors"), 0);
+  EXPECT_EQ(metric(m, "replay.end_of_bag"), 1);
+  EXPECT_EQ(metric(m, "estimator.scans"), metric(metrics(run), "estimator.scans"));
+
+  r = sh(std::string(kPython) + " " + kTestDir + "/compare_series.py " +
+         (run / "run.db").string() + " " + (replay / "run.db").string() + " ts:estimator.state");
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const json c = json::parse(r.output, nullptr, false);
+  ASSERT_TRUE(c.is_object()) << r.output;
+  EXPECT_GT(c["rows"][0].get<int>(), 400);  // 200 Hz from ~0.5 s
+  EXPECT_EQ(c["rows"][0], c["rows"][1]);
+  EXPECT_TRUE(c["same_columns"].get<bool>()) << c.dump();
+  EXPECT_TRUE(c["same_times"].get<bool>()) << c.dump();
+  // The bag carries the IMU and the poses bit for bit, and each message
+  // comes out on the tick it did in the run: the states before the first
+  // scan (t < 0.5 s) are equal, and the flags and times of all. Scans are
+  // not quite: PointCloud2's `t` field holds each point's time offset in
+  // whole ns (the run's are float seconds), and the scan's duration is read
+  // back as its last offset (the simulator's is a double): sub-ns time
+  // differences, which move the estimate by at most 2.1e-7 (m, m/s, rad) in
+  // these 3 s (docs/ros.md). 1e-5 allows for other compilers and still
+  // catches any mistimed message (a pose 10 ms early moves it by 2 cm).
+  ASSERT_FALSE(c["first_diff"].is_null()) << "exact: tighten this test";
+  EXPECT_GE(c["first_diff"]["t"].get<double>(), 0.5 - 1e-9) << c.dump();
+  EXPECT_EQ(c["max_abs"]["flags"].get<double>(), 0.0);
+  for (const auto& [col, d] : c["max_abs"].items()) EXPECT_LT(d.get<double>(), 1e-5) << col;
+  fs::remove_all(run);
+  fs::remove_all(replay);
+}
+
+// ------------------------------------------------- a bag of another tool
+
+TEST(BagPlayer, PlaysEveryOutputFromABagPythonRosbagWrote) {
+  if (const std::string why = python_rosbag_missing(); !why.empty())
+    GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
+  const fs::path dir = fresh("python_bag");
+  fs::create_directories(dir);
+  const fs::path bag = dir / "other.bag";
+  Result r = sh(std::string(kPython) + " " + kTestDir + "/write_bag.py " + bag.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const fs::path pipe = dir / "play.yaml";
+  std::ofstream(pipe) << "amflow: 2\nname: play\nplugins: [ros_bridge]\n"
+                         "clock: { mode: sim, duration: 5 }\n"
+                         "nodes:\n  replay:\n    type: bag_player\n    params:\n"
+                         "      bag: other.bag\n"  // relative: to the pipeline's folder
+                         "      imu_topic: /imu\n      lidar_topic: /ouster/points\n"
+                         "      camera_topic: /camera/bgr\n      joints_topic: /joint_states\n"
+                         "      state_topic: /odom\n      ground_truth_topic: /odom\n"
+                         "      pose_topic: /pose\n      ee_plan_topic: /plan\n"
+                         "      command_topic: /cmd/wrench\n      command_joints_topic: /cmd/joints\n"
+                         "      at_end: end_run\n"
+                         "record: [replay.imu, replay.lidar, replay.camera, replay.joints, "
+                         "replay.state, replay.ground_truth, replay.pose, replay.ee_plan, "
+                         "replay.command]\n";
+  const fs::path run = dir / "run";
+  r = amflow("run " + pipe.string() + " -q --run-dir " + run.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const json m = metrics(run);
+  EXPECT_EQ(metric(m, "replay.messages.imu"), 3);
+  for (const char* o :
+       {"lidar", "camera", "joints", "state", "ground_truth", "pose", "ee_plan", "command"})
+    EXPECT_EQ(metric(m, std::string("replay.messages.") + o), 1) << o;
+  EXPECT_EQ(metric(m, "replay.conversion_errors"), 0);
+  EXPECT_EQ(metric(m, "replay.end_of_bag"), 1);
+  // Node time 0 is the first played stamp (the IMU's, 1 s): the IMU at 0,
+  // 10, 20 ms; everything else at 5 s + 500 ns in the bag, 4.0000005 s here.
+  r = sh(std::string(kPython) + " -c \"import sqlite3; d = sqlite3.connect('" +
+         (run / "run.db").string() +
+         "'); print([round(t * 1e3, 3) for (t,) in d.execute('SELECT t FROM \\\"ts:replay.imu\\\"')]);"
+         " print([(round(t, 9), x) for t, x in d.execute('SELECT t, \\\"p.x\\\" FROM \\\"ts:replay.state\\\"')])\"");
+  ASSERT_EQ(r.rc, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("[0.0, 10.0, 20.0]"));
+  EXPECT_THAT(r.output, HasSubstr("[(4.0000005, 7.0)]"));
+  fs::remove_all(dir);
+}
+
+// ------------------------------------------------------------ bad input
+
+class BagPlayerErrors : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fresh("errors");
+    fs::create_directories(dir_);
+    small_ = dir_ / "small.bag";
+    BagWriter w(small_.string());
+    for (int k = 0; k < 10; ++k) w.write("/sim/imu", ImuData{k * 5000000LL, {}, {0, 0, 9.81}});
+    CloudData c;
+    c.points.resize(2000);
+    c.stamp_ns = 0;
+    w.write("/sim/lidar", c);
+    w.write("/sim/mocap", PoseData{});
+    w.close();
+  }
+  // `amflow check` of lio_replay.yaml with these settings.
+  static Result check(const std::string& sets) { return amflow("check " + kReplay + " " + sets); }
+  static std::string with_bag(const fs::path& bag) {
+    return "--set nodes.replay.params.bag=" + bag.string();
+  }
+  static inline fs::path dir_, small_;
+};
+
+TEST_F(BagPlayerErrors, TheShippedReplayWithoutABagSaysHowToGiveOne) {
+  const Result r = check("");
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_EQ(error_line(r.output),
+            "nodes.replay.params.bag: configure failed: bag_player 'replay': no bag given; set "
+            "one: --set nodes.replay.params.bag=RUN/run.bag");
+}
+
+TEST_F(BagPlayerErrors, ValidBagChecks) {
+  const Result r = check(with_bag(small_));
+  EXPECT_EQ(r.rc, 0) << r.output;
+}
+
+TEST_F(BagPlayerErrors, MissingFile) {
+  const Result r = check("--set nodes.replay.params.bag=/nonexistent/run.bag");
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_EQ(error_line(r.output),
+            "nodes.replay.params.bag: configure failed: bag_player 'replay': bag "
+            "'/nonexistent/run.bag': BagReader: '/nonexistent/run.bag' does not exist or is not "
+            "a file");
+}
+
+TEST_F(BagPlayerErrors, NotABag) {
+  const fs::path p = dir_ / "not_a_bag.bag";
+  std::ofstream(p) << "run,seed\n1,2\n";
+  const Result r = check(with_bag(p));
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_THAT(error_line(r.output),
+              HasSubstr("nodes.replay.params.bag: configure failed: bag_player 'replay': bag '" +
+                        p.string() + "': BagReader: '" + p.string() +
+                        "' is not a readable ROS 1 bag: "));
+}
+
+TEST_F(BagPlayerErrors, TruncatedBag) {
+  const auto size = fs::file_size(small_);
+  for (const double keep : {0.1, 0.5, 0.9, 0.999}) {
+    const fs::path cut = dir_ / "truncated.bag";
+    fs::copy_file(small_, cut, fs::copy_options::overwrite_existing);
+    fs::resize_file(cut, static_cast<std::uintmax_t>(static_cast<double>(size) * keep));
+    const Result r = check(with_bag(cut));
+    EXPECT_EQ(r.rc, 2) << r.output;
+    EXPECT_THAT(error_line(r.output),
+                ContainsRegex("^nodes\\.replay\\.params\\.bag: configure failed: bag_player "
+                              "'replay': bag '" +
+                              cut.string() + "': BagReader: '" + cut.string() +
+                              "' (has no index \\(truncated, or its writer never closed it; "
+                              "`rosbag reindex` may repair it\\)|is not a readable ROS 1 bag)"))
+        << "kept " << keep;
+  }
+}
+
+TEST_F(BagPlayerErrors, AbsentTopicListsTheBagsTopics) {
+  const Result r = check(with_bag(small_) + " --set nodes.replay.params.lidar_topic=/x");
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_EQ(error_line(r.output),
+            "nodes.replay.params.lidar_topic: configure failed: bag_player 'replay': lidar_topic "
+            "'/x': the bag has no such topic; it has: /sim/imu (sensor_msgs/Imu), /sim/lidar "
+            "(sensor_msgs/PointCloud2), /sim/mocap (geometry_msgs/PoseStamped)");
+}
+
+TEST_F(BagPlayerErrors, TopicOfAnotherType) {
+  const Result r = check(with_bag(small_) + " --set nodes.replay.params.lidar_topic=/sim/imu");
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_EQ(error_line(r.output),
+            "nodes.replay.params.lidar_topic: configure failed: bag_player 'replay': lidar_topic "
+            "'/sim/imu': the topic is sensor_msgs/Imu, expected sensor_msgs/PointCloud2");
+}
+
+TEST_F(BagPlayerErrors, ConnectedOutputWithoutATopic) {
+  const Result r = check(with_bag(small_) + " --set \"nodes.replay.params.pose_topic=''\"");
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_EQ(error_line(r.output),
+            "nodes.replay.params.pose_topic: configure failed: bag_player 'replay': output 'pose' "
+            "is connected but pose_topic is empty: name the bag topic it plays");
+}
+
+// Time going backwards on a topic (another tool's bag: record times rise,
+// a header stamp falls) and a message that does not convert: flagged in
+// log.txt, counted, the message dropped, the rest played.
+TEST_F(BagPlayerErrors, StampGoingBackwardsAndBadMessagesAreCountedAndDropped) {
+  if (const std::string why = python_rosbag_missing(); !why.empty())
+    GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
+  const fs::path bag = dir_ / "backwards.bag";
+  const std::string script =
+      "import rosbag, rospy, sys\n"
+      "from sensor_msgs.msg import Imu, Image\n"
+      "with rosbag.Bag(sys.argv[1], 'w') as b:\n"
+      "    for rec, st in [(100, 100), (110, 110), (120, 105), (130, 130)]:\n"
+      "        m = Imu(); m.header.stamp = rospy.Time(0, st * 1000000); m.linear_acceleration.z = 9.8\n"
+      "        b.write('/imu', m, rospy.Time(0, rec * 1000000))\n"
+      "    for k, n in [(0, 12), (1, 5)]:\n"
+      "        i = Image(); i.header.stamp = rospy.Time(0, (100 + 10 * k) * 1000000)\n"
+      "        i.width, i.height, i.encoding, i.step = 2, 2, 'rgb8', 6\n"
+      "        i.data = bytes(n)\n"
+      "        b.write('/cam', i, i.header.stamp)\n";
+  const fs::path py = dir_ / "write_backwards.py";
+  std::ofstream(py) << script;
+  Result r = sh(std::string(kPython) + " " + py.string() + " " + bag.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const fs::path pipe = dir_ / "backwards.yaml";
+  std::ofstream(pipe) << "amflow: 2\nname: backwards\nplugins: [ros_bridge]\n"
+                         "clock: { mode: sim, duration: 1 }\n"
+                         "nodes:\n  replay:\n    type: bag_player\n    params:\n"
+                         "      bag: backwards.bag\n      imu_topic: /imu\n"
+                         "      camera_topic: /cam\n"
+                         "record: [replay.imu, replay.camera]\n";
+  const fs::path run = dir_ / "backwards_run";
+  r = amflow("run " + pipe.string() + " -q --run-dir " + run.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const json m = metrics(run);
+  EXPECT_EQ(metric(m, "replay.messages.imu"), 3);
+  EXPECT_EQ(metric(m, "replay.out_of_order.imu"), 1);
+  EXPECT_EQ(metric(m, "replay.messages.camera"), 1);
+  EXPECT_EQ(metric(m, "replay.conversion_errors"), 1);
+  const std::string log = read_text(run / "log.txt");
+  EXPECT_THAT(log, HasSubstr("imu_topic '/imu': 1 messages stamped before the previous one of the "
+                             "topic were dropped (the first at 0.105 s, after 0.11 s)"));
+  EXPECT_THAT(log, HasSubstr("topic '/cam': the message recorded at 0.11 s does not convert; "
+                             "skipped (counted in conversion_errors): "));
+}
+
+}  // namespace
+}  // namespace amflow::ros_bridge
