@@ -53,14 +53,22 @@ constexpr OutputDef kOutputs[] = {
 
 bool accepts(Kind k, const std::string& type) {
   switch (k) {
-    case Kind::kImu: return type == "sensor_msgs/Imu";
-    case Kind::kCloud: return type == "sensor_msgs/PointCloud2";
-    case Kind::kImage: return type == "sensor_msgs/Image" || type == "sensor_msgs/CompressedImage";
-    case Kind::kJoints: return type == "sensor_msgs/JointState";
-    case Kind::kBaseState: return type == "nav_msgs/Odometry";
-    case Kind::kPose: return type == "geometry_msgs/PoseStamped";
-    case Kind::kPlan: return type == "nav_msgs/Path";
-    case Kind::kCommand: return type == "geometry_msgs/WrenchStamped";
+    case Kind::kImu:
+      return type == "sensor_msgs/Imu";
+    case Kind::kCloud:
+      return type == "sensor_msgs/PointCloud2";
+    case Kind::kImage:
+      return type == "sensor_msgs/Image" || type == "sensor_msgs/CompressedImage";
+    case Kind::kJoints:
+      return type == "sensor_msgs/JointState";
+    case Kind::kBaseState:
+      return type == "nav_msgs/Odometry";
+    case Kind::kPose:
+      return type == "geometry_msgs/PoseStamped";
+    case Kind::kPlan:
+      return type == "nav_msgs/Path";
+    case Kind::kCommand:
+      return type == "geometry_msgs/WrenchStamped";
   }
   return false;
 }
@@ -164,12 +172,12 @@ BagPlayer::~BagPlayer() = default;
 
 void BagPlayer::describe(NodeSpec& s) {
   s.doc(
-      "Replays a ROS 1 bag's topics as typed outputs, deterministically (sim mode): the bag is "
-      "read at configure; at node time t each output publishes, in bag order, every message of "
-      "its topic whose stamp minus the bag's origin (plus the output's latency; a scan: plus its "
-      "duration) is at or before t, not yet published, restamped onto node time. A message "
-      "stamped earlier than the previous one of its topic is dropped and counted "
-      "(out_of_order). Outputs whose topic is empty are not played.")
+       "Replays a ROS 1 bag's topics as typed outputs, deterministically (sim mode): the bag is "
+       "read at configure; at node time t each output publishes, in bag order, every message of "
+       "its topic whose stamp minus the bag's origin (plus the output's latency; a scan: plus its "
+       "duration) is at or before t, not yet published, restamped onto node time. A message "
+       "stamped earlier than the previous one of its topic is dropped and counted "
+       "(out_of_order). Outputs whose topic is empty are not played.")
       .default_rate(1000.0)
       .output<msgs::Imu>("imu", kOutputs[0].doc)
       .output<msgs::PointCloud>("lidar", kOutputs[1].doc)
@@ -224,8 +232,8 @@ void BagPlayer::configure() {
   const std::string who = "bag_player '" + name() + "': ";
   const std::string bag_param = param<std::string>("bag");
   if (bag_param.empty())
-    throw ConfigError("bag", who + "no bag given; set one: --set nodes." + name() +
-                                 ".params.bag=RUN/run.bag");
+    throw ConfigError(
+        "bag", who + "no bag given; set one: --set nodes." + name() + ".params.bag=RUN/run.bag");
   bag_path_ = context().resolve_path("bag");
   end_run_ = param<std::string>("at_end") == "end_run";
 
@@ -259,8 +267,8 @@ void BagPlayer::configure() {
                          const char* expected) -> const TopicInfo& {
     const auto it = topics.find(topic);
     if (it == topics.end())
-      throw ConfigError(key, who + key + " '" + topic + "': the bag has no such topic; it has: " +
-                                 listing);
+      throw ConfigError(
+          key, who + key + " '" + topic + "': the bag has no such topic; it has: " + listing);
     if (!accepts(kind, it->second.type))
       throw ConfigError(key, who + key + " '" + topic + "': the topic is " + it->second.type +
                                  ", expected " + expected);
@@ -284,20 +292,35 @@ void BagPlayer::configure() {
       t = std::move(tt);
     };
     switch (o.kind) {
-      case Kind::kImu: make(std::type_identity<msgs::Imu>{}); break;
-      case Kind::kCloud: make(std::type_identity<msgs::PointCloud>{}); break;
-      case Kind::kImage: make(std::type_identity<msgs::Image>{}); break;
-      case Kind::kJoints: make(std::type_identity<msgs::JointState>{}); break;
-      case Kind::kBaseState: make(std::type_identity<msgs::BaseState>{}); break;
-      case Kind::kPose: make(std::type_identity<msgs::Pose>{}); break;
-      case Kind::kPlan: make(std::type_identity<msgs::EePlan>{}); break;
-      case Kind::kCommand: make(std::type_identity<msgs::WholeBodyCommand>{}); break;
+      case Kind::kImu:
+        make(std::type_identity<msgs::Imu>{});
+        break;
+      case Kind::kCloud:
+        make(std::type_identity<msgs::PointCloud>{});
+        break;
+      case Kind::kImage:
+        make(std::type_identity<msgs::Image>{});
+        break;
+      case Kind::kJoints:
+        make(std::type_identity<msgs::JointState>{});
+        break;
+      case Kind::kBaseState:
+        make(std::type_identity<msgs::BaseState>{});
+        break;
+      case Kind::kPose:
+        make(std::type_identity<msgs::Pose>{});
+        break;
+      case Kind::kPlan:
+        make(std::type_identity<msgs::EePlan>{});
+        break;
+      case Kind::kCommand:
+        make(std::type_identity<msgs::WholeBodyCommand>{});
+        break;
     }
     if (topic.empty()) {
       if (connected)
-        throw ConfigError(key, who + "output '" + std::string(o.name) +
-                                   "' is connected but " + key +
-                                   " is empty: name the bag topic it plays");
+        throw ConfigError(key, who + "output '" + std::string(o.name) + "' is connected but " +
+                                   key + " is empty: name the bag topic it plays");
       continue;
     }
     const TopicInfo& info = check_topic(key, topic, o.kind, o.ros_types);
@@ -417,11 +440,12 @@ void BagPlayer::configure() {
     if (t->out_of_order > 0)
       log().warn(t->key, " '", t->topic, "': ", t->out_of_order,
                  " messages stamped before the previous one of the topic were dropped (the "
-                 "first at ", seconds(t->first_ooo_ns), ", after ", seconds(t->first_ooo_prev_ns),
-                 ")");
+                 "first at ",
+                 seconds(t->first_ooo_ns), ", after ", seconds(t->first_ooo_prev_ns), ")");
   }
-  log().info("bag ", bag_path_, ": node time 0 = bag time ", seconds(origin_ns_), ", last message at ",
-             seconds(last_due_ns_), "; ", summary.empty() ? "nothing played" : summary);
+  log().info("bag ", bag_path_, ": node time 0 = bag time ", seconds(origin_ns_),
+             ", last message at ", seconds(last_due_ns_), "; ",
+             summary.empty() ? "nothing played" : summary);
 }
 
 void BagPlayer::step(Time now) {

@@ -34,8 +34,8 @@ class BagPlayer final : public Node {
   std::string bag_path_;
   bool end_run_ = false;
   bool ended_ = false;
-  std::int64_t origin_ns_ = 0;   ///< bag stamp of node time 0
-  std::int64_t last_due_ns_ = 0; ///< node time of the last message
+  std::int64_t origin_ns_ = 0;    ///< bag stamp of node time 0
+  std::int64_t last_due_ns_ = 0;  ///< node time of the last message
   std::uint64_t conversion_errors_ = 0;
   std::size_t cloud_points_dropped_ = 0;
 };

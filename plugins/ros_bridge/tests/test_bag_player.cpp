@@ -108,8 +108,8 @@ std::string error_line(const std::string& out) {
 
 TEST(BagPlayer, LioReplayOfAMainJobBagReproducesItsEstimate) {
   const fs::path run = fresh("main_job"), replay = fresh("lio_replay");
-  Result r = amflow("run " + kOutdoor + " -q --bag --set clock.duration=3 --run-dir " +
-                    run.string());
+  Result r =
+      amflow("run " + kOutdoor + " -q --bag --set clock.duration=3 --run-dir " + run.string());
   ASSERT_EQ(r.rc, 0) << r.output;
   r = amflow("run " + kReplay + " -q --set nodes.replay.params.bag=" + (run / "run.bag").string() +
              " --run-dir " + replay.string());
@@ -126,8 +126,8 @@ TEST(BagPlayer, LioReplayOfAMainJobBagReproducesItsEstimate) {
   EXPECT_EQ(metric(m, "replay.end_of_bag"), 1);
   EXPECT_EQ(metric(m, "estimator.scans"), metric(metrics(run), "estimator.scans"));
 
-  r = sh(std::string(kPython) + " " + kTestDir + "/compare_series.py " +
-         (run / "run.db").string() + " " + (replay / "run.db").string() + " ts:estimator.state");
+  r = sh(std::string(kPython) + " " + kTestDir + "/compare_series.py " + (run / "run.db").string() +
+         " " + (replay / "run.db").string() + " ts:estimator.state");
   ASSERT_EQ(r.rc, 0) << r.output;
   const json c = json::parse(r.output, nullptr, false);
   ASSERT_TRUE(c.is_object()) << r.output;
@@ -163,19 +163,20 @@ TEST(BagPlayer, PlaysEveryOutputFromABagPythonRosbagWrote) {
   Result r = sh(std::string(kPython) + " " + kTestDir + "/write_bag.py " + bag.string());
   ASSERT_EQ(r.rc, 0) << r.output;
   const fs::path pipe = dir / "play.yaml";
-  std::ofstream(pipe) << "amflow: 2\nname: play\nplugins: [ros_bridge]\n"
-                         "clock: { mode: sim, duration: 5 }\n"
-                         "nodes:\n  replay:\n    type: bag_player\n    params:\n"
-                         "      bag: other.bag\n"  // relative: to the pipeline's folder
-                         "      imu_topic: /imu\n      lidar_topic: /ouster/points\n"
-                         "      camera_topic: /camera/bgr\n      joints_topic: /joint_states\n"
-                         "      state_topic: /odom\n      ground_truth_topic: /odom\n"
-                         "      pose_topic: /pose\n      ee_plan_topic: /plan\n"
-                         "      command_topic: /cmd/wrench\n      command_joints_topic: /cmd/joints\n"
-                         "      at_end: end_run\n"
-                         "record: [replay.imu, replay.lidar, replay.camera, replay.joints, "
-                         "replay.state, replay.ground_truth, replay.pose, replay.ee_plan, "
-                         "replay.command]\n";
+  std::ofstream(pipe)
+      << "amflow: 2\nname: play\nplugins: [ros_bridge]\n"
+         "clock: { mode: sim, duration: 5 }\n"
+         "nodes:\n  replay:\n    type: bag_player\n    params:\n"
+         "      bag: other.bag\n"  // relative: to the pipeline's folder
+         "      imu_topic: /imu\n      lidar_topic: /ouster/points\n"
+         "      camera_topic: /camera/bgr\n      joints_topic: /joint_states\n"
+         "      state_topic: /odom\n      ground_truth_topic: /odom\n"
+         "      pose_topic: /pose\n      ee_plan_topic: /plan\n"
+         "      command_topic: /cmd/wrench\n      command_joints_topic: /cmd/joints\n"
+         "      at_end: end_run\n"
+         "record: [replay.imu, replay.lidar, replay.camera, replay.joints, "
+         "replay.state, replay.ground_truth, replay.pose, replay.ee_plan, "
+         "replay.command]\n";
   const fs::path run = dir / "run";
   r = amflow("run " + pipe.string() + " -q --run-dir " + run.string());
   ASSERT_EQ(r.rc, 0) << r.output;
@@ -188,10 +189,12 @@ TEST(BagPlayer, PlaysEveryOutputFromABagPythonRosbagWrote) {
   EXPECT_EQ(metric(m, "replay.end_of_bag"), 1);
   // Node time 0 is the first played stamp (the IMU's, 1 s): the IMU at 0,
   // 10, 20 ms; everything else at 5 s + 500 ns in the bag, 4.0000005 s here.
-  r = sh(std::string(kPython) + " -c \"import sqlite3; d = sqlite3.connect('" +
-         (run / "run.db").string() +
-         "'); print([round(t * 1e3, 3) for (t,) in d.execute('SELECT t FROM \\\"ts:replay.imu\\\"')]);"
-         " print([(round(t, 9), x) for t, x in d.execute('SELECT t, \\\"p.x\\\" FROM \\\"ts:replay.state\\\"')])\"");
+  r = sh(
+      std::string(kPython) + " -c \"import sqlite3; d = sqlite3.connect('" +
+      (run / "run.db").string() +
+      "'); print([round(t * 1e3, 3) for (t,) in d.execute('SELECT t FROM \\\"ts:replay.imu\\\"')]);"
+      " print([(round(t, 9), x) for t, x in d.execute('SELECT t, \\\"p.x\\\" FROM "
+      "\\\"ts:replay.state\\\"')])\"");
   ASSERT_EQ(r.rc, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("[0.0, 10.0, 20.0]"));
   EXPECT_THAT(r.output, HasSubstr("[(4.0000005, 7.0)]"));
@@ -250,10 +253,10 @@ TEST_F(BagPlayerErrors, NotABag) {
   std::ofstream(p) << "run,seed\n1,2\n";
   const Result r = check(with_bag(p));
   EXPECT_EQ(r.rc, 2) << r.output;
-  EXPECT_THAT(error_line(r.output),
-              HasSubstr("nodes.replay.params.bag: configure failed: bag_player 'replay': bag '" +
-                        p.string() + "': BagReader: '" + p.string() +
-                        "' is not a readable ROS 1 bag: "));
+  EXPECT_THAT(
+      error_line(r.output),
+      HasSubstr("nodes.replay.params.bag: configure failed: bag_player 'replay': bag '" +
+                p.string() + "': BagReader: '" + p.string() + "' is not a readable ROS 1 bag: "));
 }
 
 TEST_F(BagPlayerErrors, TruncatedBag) {
@@ -311,7 +314,8 @@ TEST_F(BagPlayerErrors, StampGoingBackwardsAndBadMessagesAreCountedAndDropped) {
       "from sensor_msgs.msg import Imu, Image\n"
       "with rosbag.Bag(sys.argv[1], 'w') as b:\n"
       "    for rec, st in [(100, 100), (110, 110), (120, 105), (130, 130)]:\n"
-      "        m = Imu(); m.header.stamp = rospy.Time(0, st * 1000000); m.linear_acceleration.z = 9.8\n"
+      "        m = Imu(); m.header.stamp = rospy.Time(0, st * 1000000); m.linear_acceleration.z = "
+      "9.8\n"
       "        b.write('/imu', m, rospy.Time(0, rec * 1000000))\n"
       "    for k, n in [(0, 12), (1, 5)]:\n"
       "        i = Image(); i.header.stamp = rospy.Time(0, (100 + 10 * k) * 1000000)\n"
