@@ -23,6 +23,10 @@ nodes:
       # The simulator delivers motion capture 10 ms after its stamp
       # (sim_mujoco's mocap latency); the LIO takes the pose it has when it aligns.
       pose_latency: 0.01
+      # A scan's duration is not in PointCloud2 (read: its last point's offset,
+      # a float, or less when that point had no return); the LIO integrates to
+      # the scan's end, so give the simulator's: (20000 - 1) / (10 * 20000) s.
+      lidar_duration: 0.099995
       at_end: end_run
   estimator:
     type: lio_estimator

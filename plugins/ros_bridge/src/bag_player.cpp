@@ -223,6 +223,12 @@ void BagPlayer::describe(NodeSpec& s) {
   s.param("joint_names", "", "comma-separated joint names of the JointState topics; empty: any");
   s.param("gripper_joint_name", "gripper",
           "name of the gripper's entry in the command's joint references");
+  s.param("lidar_duration", 0.0,
+          "the time a scan covers, which PointCloud2 does not carry; 0: its last point's "
+          "offset (sim_mujoco's: (points_per_scan - 1) / (lidar_rate * points_per_scan), "
+          "0.099995 at its defaults)")
+      .unit("s")
+      .range(0.0, 10.0);
   s.param("cloud_timestamp_unit", "ns",
           "unit of an absolute float64 `timestamp` point field: ns (Livox) or s (Hesai)")
       .choices({"ns", "s"});
@@ -361,6 +367,7 @@ void BagPlayer::configure() {
   std::vector<std::string> names;
   for (const auto& [topic, ts] : by_topic) names.push_back(topic);
   std::size_t timeless_clouds = 0, dropped_points = 0;
+  const double lidar_duration = param<double>("lidar_duration");
   auto fail = [&](const std::string& key, const std::string& topic, const std::exception& e) {
     throw ConfigError(key, who + key + " '" + topic + "': " + e.what());
   };
@@ -383,7 +390,10 @@ void BagPlayer::configure() {
                         if (d.time_field.empty()) ++timeless_clouds;
                         dropped_points += d.dropped_points;
                       }
-                      tt->add(from_plain(d));
+                      M msg = from_plain(d);
+                      if constexpr (std::is_same_v<D, CloudData>)
+                        if (lidar_duration > 0) msg.duration = lidar_duration;
+                      tt->add(std::move(msg));
                     }
                   },
                   m.payload);

@@ -1,6 +1,6 @@
 // The `bag_player` node end to end, through the amflow command: the bag of a
 // short outdoor main-job run replayed through the LIO (pipelines/ros/
-// lio_replay.yaml) reproduces that run's estimator.state (to 1e-5, below), compared
+// lio_replay.yaml) reproduces that run's estimator.state exactly, compared
 // in both run.db files with sqlite3 (compare_series.py, no amflow code); a
 // bag written by python3-rosbag plays on every output; bad input is a located
 // configuration error or a flagged, counted condition.
@@ -135,19 +135,13 @@ TEST(BagPlayer, LioReplayOfAMainJobBagReproducesItsEstimate) {
   EXPECT_EQ(c["rows"][0], c["rows"][1]);
   EXPECT_TRUE(c["same_columns"].get<bool>()) << c.dump();
   EXPECT_TRUE(c["same_times"].get<bool>()) << c.dump();
-  // The bag carries the IMU and the poses bit for bit, and each message
-  // comes out on the tick it did in the run: the states before the first
-  // scan (t < 0.5 s) are equal, and the flags and times of all. Scans are
-  // not quite: PointCloud2's `t` field holds each point's time offset in
-  // whole ns (the run's are float seconds), and the scan's duration is read
-  // back as its last offset (the simulator's is a double): sub-ns time
-  // differences, which move the estimate by at most 2.1e-7 (m, m/s, rad) in
-  // these 3 s (docs/ros.md). 1e-5 allows for other compilers and still
-  // catches any mistimed message (a pose 10 ms early moves it by 2 cm).
-  ASSERT_FALSE(c["first_diff"].is_null()) << "exact: tighten this test";
-  EXPECT_GE(c["first_diff"]["t"].get<double>(), 0.5 - 1e-9) << c.dump();
-  EXPECT_EQ(c["max_abs"]["flags"].get<double>(), 0.0);
-  for (const auto& [col, d] : c["max_abs"].items()) EXPECT_LT(d.get<double>(), 1e-5) << col;
+  // Exactly: the bag carries every float bit for bit (the points' `t`
+  // offsets too: float seconds to whole ns and back), each message comes out
+  // on the tick it did in the run, and lio_replay.yaml gives the scans the
+  // simulator's duration, which PointCloud2 does not carry (read as the last
+  // point's offset, a float, the estimate differs by up to 2.1e-7).
+  EXPECT_TRUE(c["first_diff"].is_null()) << c.dump();
+  for (const auto& [col, d] : c["max_abs"].items()) EXPECT_EQ(d.get<double>(), 0.0) << col;
   fs::remove_all(run);
   fs::remove_all(replay);
 }
