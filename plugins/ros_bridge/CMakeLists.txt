@@ -64,11 +64,14 @@ target_link_libraries(amflow_ros_convert PRIVATE amflow_ros1 Eigen3::Eigen JPEG:
 set_target_properties(amflow_ros_convert PROPERTIES
   CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON POSITION_INDEPENDENT_CODE ON)
 
-# The plugin: live topics (ros_source, ros_sink). roscpp starts threads
-# (its poll and XML-RPC servers, the spinner) that live until the process
-# exits, so the plugin is never unloaded (-z nodelete): a dlclose of the
-# plugin would otherwise unmap code those threads run.
-amflow_add_plugin(ros_bridge SOURCES src/plugin.cpp src/ros_nodes.cpp LINK amflow_ros_convert)
+# The plugin: node types over the library (C++20, no ROS header; the ROS
+# libraries come in through amflow_ros_convert): live topics (ros_source,
+# ros_sink) and bag replay (bag_player), each in its own files; plugin.cpp
+# only lists them. roscpp starts threads (its poll and XML-RPC servers, the
+# spinner) that live until the process exits, so the plugin is never
+# unloaded (-z nodelete): a dlclose would unmap code those threads run.
+amflow_add_plugin(ros_bridge SOURCES src/plugin.cpp src/ros_nodes.cpp src/bag_player.cpp
+  LINK amflow_ros_convert)
 target_link_options(amflow_ros_bridge PRIVATE -Wl,-z,nodelete)
 
 # `amflow run --bag`'s writer: a process of its own (src/bag_writer_main.cpp

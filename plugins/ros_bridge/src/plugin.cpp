@@ -1,7 +1,11 @@
-// The ros_bridge plugin: live ROS 1 topics in and out (ros_nodes.hpp).
+// The ros_bridge plugin: its node types, each in its own files. Live ROS 1
+// topics in and out (ros_nodes.hpp), a bag replayed (bag_player.hpp).
 #include "amflow/plugin.hpp"
+
+#include "bag_player.hpp"
 #include "ros_nodes.hpp"
 
 AMFLOW_PLUGIN(ros_bridge, "0.1.0",
               amflow::node_type<amflow::ros_bridge::RosSource>("ros_source"),
-              amflow::node_type<amflow::ros_bridge::RosSink>("ros_sink"));
+              amflow::node_type<amflow::ros_bridge::RosSink>("ros_sink"),
+              amflow::node_type<amflow::ros_bridge::BagPlayer>("bag_player"));
