@@ -38,7 +38,8 @@ gtest_discover_tests(test_run_bag TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOUT 30
 # Live topics against ROS's own tools (rosbag record/play, rostopic) on a
 # real master: a private roscore per build folder, started and stopped by
 # ctest's fixture `roscore` (scripts/roscore.sh), on a port of its own so
-# that two builds' tests do not meet.
+# that two builds' tests do not meet. The tests use the same topics (the
+# main job's, /imu ...), so they take turns (RESOURCE_LOCK) under ctest -j.
 string(MD5 amflow_build_hash "${CMAKE_BINARY_DIR}")
 string(SUBSTRING "${amflow_build_hash}" 0 3 amflow_port_hex)
 math(EXPR AMFLOW_ROSCORE_PORT "20000 + 0x${amflow_port_hex}")
@@ -57,7 +58,8 @@ target_link_libraries(test_ros_live PRIVATE amflow_ros_convert GTest::gmock GTes
 set_target_properties(test_ros_live PROPERTIES CXX_STANDARD 17)
 target_compile_definitions(test_ros_live PRIVATE AMFLOW_ROS_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 gtest_discover_tests(test_ros_live TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOUT 30
-  PROPERTIES FIXTURES_REQUIRED roscore ENVIRONMENT "${AMFLOW_ROS_TEST_ENV}" TIMEOUT 300)
+  PROPERTIES FIXTURES_REQUIRED roscore RESOURCE_LOCK roscore_topics
+  ENVIRONMENT "${AMFLOW_ROS_TEST_ENV}" TIMEOUT 300)
 
 # ros_source and ros_sink in pipelines: the main job and its robot as two
 # amflow processes on the fixture's roscore, bad stamps, configure errors.
@@ -70,7 +72,8 @@ target_compile_definitions(test_ros_live_nodes PRIVATE
   AMFLOW_EXE="$<TARGET_FILE:amflow>")
 add_dependencies(test_ros_live_nodes main_job amflow_ros_bridge)
 gtest_discover_tests(test_ros_live_nodes TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOUT 30
-  PROPERTIES FIXTURES_REQUIRED roscore ENVIRONMENT "${AMFLOW_ROS_TEST_ENV}" TIMEOUT 300)
+  PROPERTIES FIXTURES_REQUIRED roscore RESOURCE_LOCK roscore_topics
+  ENVIRONMENT "${AMFLOW_ROS_TEST_ENV}" TIMEOUT 300)
 
 # bag_player end to end: a main-job bag replayed through the LIO reproduces
 # its estimate (pipelines/ros/lio_replay.yaml); a python3-rosbag bag; bad input.
