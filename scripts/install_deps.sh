@@ -29,8 +29,10 @@ set -euo pipefail
 # ROS 1 (Debian's own packages, 1.15/1.16; docs/ros.md): the ros_bridge
 # plugin's converter library and bag helpers (libroscpp-dev, librosbag-dev,
 # the message packages: sensor, nav, geometry, tf2 for /tf, rosgraph for
-# /clock), libjpeg and libpng for CompressedImage without OpenCV, roscore
-# (ros-core), and the independent reader and writer its
+# /clock), libjpeg and libpng for CompressedImage without OpenCV, ros-core
+# (roscore, which the live tests' ctest fixture starts and stops, and the
+# tools they check the bridge with: rosbag record/play, rostopic, roslaunch,
+# rospy), and the independent reader and writer its
 # tests check bags with (python3-rosbag and the python3-*-msgs classes,
 # under /usr/bin/python3). Only in `all`: the main job does not need ROS,
 # and ros_bridge is built only when CMake finds these.
