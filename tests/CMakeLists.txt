@@ -25,6 +25,7 @@ add_executable(test_engine
   test_pipeline_loader.cpp
   test_plugin_loader.cpp
   test_engine.cpp
+  test_ages.cpp
   test_faults.cpp
   test_sdk.cpp
   test_cli.cpp

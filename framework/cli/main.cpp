@@ -440,6 +440,28 @@ int cmd_run(const Common& c, const std::string& out_root, const std::string& run
         std::printf("  %15llu", static_cast<unsigned long long>(n.deadline_misses));
       std::printf("%s\n", n.disabled ? "  (disabled after fault)" : "");
     }
+    if (!r.ages.empty()) {
+      // Realtime: each input's message age at its consumer's step (ages.csv).
+      int width = static_cast<int>(std::strlen("message age (ms)"));
+      std::vector<std::string> names;
+      for (const auto& a : r.ages) {
+        names.push_back(a.node + "." + a.input + " <- " + a.producer);
+        width = std::max(width, static_cast<int>(names.back().size()));
+      }
+      std::printf("  %-*s %9s %9s %9s %9s %9s %9s\n", width, "message age (ms)", "count", "mean",
+                  "p50", "p90", "p99", "max");
+      for (std::size_t i = 0; i < r.ages.size(); ++i) {
+        const auto& a = r.ages[i];
+        std::printf("  %-*s %9llu", width, names[i].c_str(),
+                    static_cast<unsigned long long>(a.count));
+        if (a.count)
+          std::printf(" %9.3f %9.3f %9.3f %9.3f %9.3f", a.mean_ms, a.p50_ms, a.p90_ms, a.p99_ms,
+                      a.max_ms);
+        if (a.negative)
+          std::printf("  (%llu stamped after the step)", static_cast<unsigned long long>(a.negative));
+        std::printf("\n");
+      }
+    }
     std::printf("  metrics:\n");
     int width = 0;
     for (const auto& [k, v] : r.metrics) width = std::max(width, static_cast<int>(k.size()));

@@ -97,6 +97,26 @@ void Engine::Impl::wire() {
   for (const auto& [rec, in] : opts.taps) nodes[rec.node]->outputs[rec.port]->connect(in);
 }
 
+/// Realtime mode: one age probe per connected input whose type has a stamp
+/// (every message type has one: message_type<T>() reads T::stamp; a type
+/// made by hand without one is skipped), in the node's input order.
+void Engine::Impl::build_age_probes() {
+  for (std::size_t n = 0; n < nodes.size(); ++n) {
+    NodeRuntime& rt = *nodes[n];
+    for (std::size_t i = 0; i < rt.inputs.size(); ++i) {
+      InputPortImpl& in = *rt.inputs[i];
+      if (!in.connected() || in.type().stamp == nullptr) continue;
+      std::string producer;
+      for (const auto& e : graph.edges) {
+        if (e.to_node != static_cast<int>(n) || e.to_port != static_cast<int>(i)) continue;
+        if (!producer.empty()) producer += ",";
+        producer += nodes[e.from_node]->name + "." + nodes[e.from_node]->outputs[e.from_port]->name();
+      }
+      rt.ages.push_back(AgeProbe{&in, 0, std::move(producer), {}});
+    }
+  }
+}
+
 /// Runs the node's configure(), locating its errors in the pipeline.
 void Engine::Impl::configure_node(NodeRuntime& rt, std::vector<Diagnostic>& diags) {
   rt.node->attach(rt.ctx.get());
@@ -130,6 +150,7 @@ void Engine::Impl::build() {
   }
   if (!diags.empty()) throw ConfigurationError(diags);
   wire();
+  if (realtime) build_age_probes();
   for (auto& rt : nodes) configure_node(*rt, diags);
   if (!diags.empty()) throw ConfigurationError(diags);
   for (int i : graph.order) {

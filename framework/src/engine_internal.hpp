@@ -19,6 +19,7 @@
 #include <thread>
 #include <vector>
 
+#include "amflow/framework/age_histogram.hpp"
 #include "amflow/framework/engine.hpp"
 #include "amflow/framework/ports_impl.hpp"
 
@@ -149,6 +150,14 @@ struct DelayedDelivery {
 
 // ------------------------------------------------------------ the run's state
 
+/// Realtime mode: the ages of one input's messages at its consumer.
+struct AgeProbe {
+  InputPortImpl* port = nullptr;
+  std::uint64_t mark = 0;  ///< port->received() when last measured
+  std::string producer;    ///< "node.output"
+  AgeHistogram hist;
+};
+
 /// One node instance and everything the executors keep about it.
 struct NodeRuntime {
   // Declared first so that it is destroyed last: the node's code lives in it.
@@ -181,6 +190,9 @@ struct NodeRuntime {
   std::uint64_t timed_cycles = 0, timed_steps = 0, max_cycles = 0;
   bool time_every_step = false;
   std::unique_ptr<Node> node;  // destroyed before the plugin (declared after it)
+  /// Realtime mode: the inputs whose message ages are measured (written by
+  /// the thread that steps the node, read after the run).
+  std::vector<AgeProbe> ages;
 
   // Realtime worker of an asynchronous node.
   std::thread worker;
@@ -238,7 +250,24 @@ struct Engine::Impl {
   void configure_node(NodeRuntime& rt, std::vector<Diagnostic>& diags);
   void start_nodes();
   void stop_nodes();
+  void build_age_probes();
 };
+
+/// Realtime mode: measures, at the start of a step of `rt`, the age of
+/// every message its inputs received since its last step (see
+/// AgeProbe; `now_ns()`, the time since the run's start, is read once and
+/// only if there is one).
+template <class Clock>
+void measure_ages(NodeRuntime& rt, Clock&& now_ns) {
+  std::int64_t now = INT64_MIN;
+  for (AgeProbe& a : rt.ages) {
+    const auto stamp = a.port->type().stamp;
+    a.port->for_each_new(a.mark, [&](const void* m) {
+      if (now == INT64_MIN) now = now_ns();
+      a.hist.add(now - stamp(m).ns);
+    });
+  }
+}
 
 // ------------------------------------------------------------ stepping.cpp
 

@@ -25,6 +25,7 @@ class RealtimeExecutor {
       hand_to_worker(rt, t);
       return;
     }
+    if (!rt.ages.empty()) measure_ages(rt, [this] { return since_start(); });
     std::string error;
     bool threw;
     if (rt.node_faults.empty()) [[likely]] {
@@ -52,6 +53,13 @@ class RealtimeExecutor {
  private:
   std::chrono::steady_clock::time_point wall_time(Time t) const {
     return e_.wall_start + std::chrono::nanoseconds(t.ns);
+  }
+  /// The wall time since the run started, in ns: a step's actual start on
+  /// the clock its (scheduled) time is paced to.
+  std::int64_t since_start() const {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() -
+                                                                e_.wall_start)
+        .count();
   }
 
   void loop() {
@@ -102,7 +110,7 @@ class RealtimeExecutor {
   }
 
   void start_worker(NodeRuntime& rt) {
-    rt.worker = std::thread([&rt] {
+    rt.worker = std::thread([&rt, wall_start = e_.wall_start] {
       std::unique_lock lock(rt.m);
       while (true) {
         rt.cv.wait(lock, [&] { return rt.quit || (rt.job && !rt.job_done); });
@@ -111,6 +119,13 @@ class RealtimeExecutor {
         const StepFault sf = rt.job_fault;
         lock.unlock();
         rt.now = t;
+        // The ages of what this step sees, at its actual start on the worker.
+        if (!rt.ages.empty())
+          measure_ages(rt, [wall_start] {
+            return std::chrono::duration_cast<std::chrono::nanoseconds>(
+                       std::chrono::steady_clock::now() - wall_start)
+                .count();
+          });
         std::string error;
         const auto w0 = std::chrono::steady_clock::now();
         try {

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <ctime>
 #include <iomanip>
 #include <nlohmann/json.hpp>
@@ -91,6 +92,27 @@ std::string metrics_json(const RunResult& r) {
   return j.dump(2) + "\n";
 }
 
+std::string ages_csv(const RunResult& r) {
+  std::string s = "node,input,producer,count,negative,mean_ms,p50_ms,p90_ms,p99_ms,max_ms\n";
+  auto num = [&s](double v) {
+    s += ',';
+    if (std::isfinite(v)) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%.6g", v);
+      s += b;
+    }  // empty: nothing measured
+  };
+  for (const auto& a : r.ages) {
+    // Node, input and output names are identifiers; the producer of an
+    // input fed twice is "a.x,b.y": quoted.
+    s += a.node + "," + a.input + ",\"" + a.producer + "\"," + std::to_string(a.count) + "," +
+         std::to_string(a.negative);
+    for (double v : {a.mean_ms, a.p50_ms, a.p90_ms, a.p99_ms, a.max_ms}) num(v);
+    s += "\n";
+  }
+  return s;
+}
+
 std::map<std::string, std::string> RunDirectory::run_info(const ResolvedGraph& g) const {
   std::map<std::string, std::string> info;
   const auto& c = *g.pipeline;
@@ -133,6 +155,12 @@ void RunDirectory::write_results(const ResolvedGraph& g, const RunResult& r, Rec
     if (!out) throw std::runtime_error("cannot write " + (path_ / "metrics.json.tmp").string());
   }
   fs::rename(path_ / "metrics.json.tmp", path_ / "metrics.json");
+  if (!r.ages.empty()) {
+    std::ofstream out(path_ / "ages.csv");
+    out << ages_csv(r);
+    out.close();
+    if (!out) throw std::runtime_error("cannot write " + (path_ / "ages.csv").string());
+  }
   if (!db_) begin_recording(g, rec);
   std::map<std::string, std::string> info;
   info["status"] = to_string(r.status);

@@ -62,6 +62,37 @@ void collect_node_stats(Engine::Impl& e, const NodeRuntime& rt) {
   e.result.nodes.push_back(rt.stats);
 }
 
+/// Realtime mode: the ages of one node's inputs, into the result and the
+/// metrics engine.age.<node>.<input>.* (only .count when none was measured).
+void collect_node_ages(Engine::Impl& e, const NodeRuntime& rt) {
+  for (const AgeProbe& a : rt.ages) {
+    const AgeHistogram& h = a.hist;
+    InputAgeStats s;
+    s.node = rt.name;
+    s.input = a.port->name();
+    s.producer = a.producer;
+    s.count = h.count();
+    s.negative = h.negative();
+    s.mean_ms = h.mean_seconds() * 1e3;
+    s.p50_ms = h.quantile_seconds(0.50) * 1e3;
+    s.p90_ms = h.quantile_seconds(0.90) * 1e3;
+    s.p99_ms = h.quantile_seconds(0.99) * 1e3;
+    s.max_ms = h.max_seconds() * 1e3;
+    const std::string key = "engine.age." + s.node + "." + s.input + ".";
+    auto& m = e.result.metrics;
+    m[key + "count"] = static_cast<double>(s.count);
+    if (s.count) {
+      m[key + "mean_ms"] = s.mean_ms;
+      m[key + "p50_ms"] = s.p50_ms;
+      m[key + "p90_ms"] = s.p90_ms;
+      m[key + "p99_ms"] = s.p99_ms;
+      m[key + "max_ms"] = s.max_ms;
+    }
+    if (s.negative) m[key + "negative"] = static_cast<double>(s.negative);
+    e.result.ages.push_back(std::move(s));
+  }
+}
+
 }  // namespace
 
 void fold_step_timing(Engine::Impl& e, std::uint64_t cycles_start) {
@@ -83,6 +114,7 @@ void assemble_run_record(Engine::Impl& e) {
     collect_node_metrics(e, *rt, owner);
     faults += rt->stats.faults;
     collect_node_stats(e, *rt);
+    if (e.realtime) collect_node_ages(e, *rt);
   }
   e.result.metrics["engine.faults"] = static_cast<double>(faults);
   e.result.metrics["engine.sim_time"] = e.result.sim_time.seconds();

@@ -35,6 +35,17 @@ struct NodeStats {
   bool disabled = false;
 };
 
+/// Realtime mode: the age of one input's messages at its consumer, in ms
+/// (the consumer's step start on the run's monotonic clock minus the
+/// message's stamp; see AgeHistogram for the quantiles' resolution).
+struct InputAgeStats {
+  std::string node, input;
+  std::string producer;  ///< "node.output" feeding it
+  std::uint64_t count = 0;     ///< messages measured (each once)
+  std::uint64_t negative = 0;  ///< of them, stamped after the step started
+  double mean_ms = 0.0, p50_ms = 0.0, p90_ms = 0.0, p99_ms = 0.0, max_ms = 0.0;  ///< NaN if none
+};
+
 struct RunResult {
   RunStatus status = RunStatus::kCompleted;
   std::string message;       ///< why it stopped, if not completed (or which node ended it)
@@ -47,6 +58,9 @@ struct RunResult {
   /// on), sorted by key.
   std::map<std::string, double> metrics;
   std::vector<std::string> metric_conflicts;  ///< keys written by two nodes
+  /// Realtime mode: every connected input's message age (graph order, then
+  /// the node's inputs in order); empty in sim mode.
+  std::vector<InputAgeStats> ages;
 };
 
 /// Something an injected fault (the pipeline's `faults:`) did.

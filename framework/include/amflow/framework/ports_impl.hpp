@@ -47,6 +47,24 @@ class InputPortImpl : public InputPort {
   /// the recorder's taps.
   virtual void deliver(std::shared_ptr<const void>&& msg);
 
+  /// Calls f(msg) on each message that arrived since `mark` (a count of
+  /// received(), then set to it) and that the node can still read: the
+  /// latest one, or in queue mode each one still queued, oldest first. The
+  /// engine's message ages (realtime mode) use it: every message once.
+  template <class F>
+  void for_each_new(std::uint64_t& mark, F&& f) const {
+    std::unique_lock lock = maybe_lock();
+    const std::uint64_t fresh = seq_ - mark;
+    if (fresh == 0) return;
+    mark = seq_;
+    if (ring_.empty()) {
+      f(latest_.get());
+      return;
+    }
+    const std::size_t n = fresh < count_ ? static_cast<std::size_t>(fresh) : count_;
+    for (std::size_t i = count_ - n; i < count_; ++i) f(ring_[(head_ + i) % ring_.size()].get());
+  }
+
   void set_connected(bool c) { connected_ = c; }
   /// The node's step has seen every message so far (updated() is false).
   void mark_seen() { seen_ = seq_; }

@@ -69,4 +69,8 @@ class RunDirectory {
 /// metrics.json text for a result (exposed for tests and compare).
 std::string metrics_json(const RunResult& r);
 
+/// ages.csv text (realtime runs): one row per measured input, with a header
+/// node,input,producer,count,negative,mean_ms,p50_ms,p90_ms,p99_ms,max_ms.
+std::string ages_csv(const RunResult& r);
+
 }  // namespace amflow
