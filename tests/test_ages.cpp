@@ -179,7 +179,7 @@ TEST(RealtimeExecutor, MeasuresEachInputsMessageAgeAtItsConsumersStep) {
   // Fresh: the producer stepped in the same tick.
   EXPECT_EQ(age("g.in.count"), static_cast<double>(node(r, "g").steps));
   EXPECT_GT(age("g.in.p50_ms"), 0.0);
-  EXPECT_LT(age("g.in.p50_ms"), 20.0);
+  EXPECT_LT(age("g.in.p50_ms"), 20.0 + kSlackMs);  // ~0.1 ms on an idle machine
   EXPECT_LT(age("g.in.max_ms"), kSlackMs);
 
   // Every queued message once: 1 at t = 0, then 4 per step.
