@@ -84,6 +84,24 @@ TEST(SimExecutor, ModelledLatencyDelaysOutputsExactlyAndSkipsBusyActivations) {
   EXPECT_NEAR(r.metrics.at("dst2.min_delay"), 0.25, 1e-12);
 }
 
+// A triggered asynchronous node whose trigger arrives while it is busy: the
+// trigger waits (the node runs on it once free) and is one overrun, not one
+// for every 1 kHz tick it waits.
+TEST(SimExecutor, BusyTriggeredNodeCountsOneOverrunPerTriggerMessage) {
+  auto l = test::load_text(pipeline("{ duration: 2.0 }", R"(nodes:
+  src: { type: counter, rate: 10 }
+  ticks: { type: counter, rate: 1000 }
+  slow: { type: sink, trigger: in, latency: 0.25, inputs: { in: src.out } }
+)"));
+  const RunResult r = l->run();
+  ASSERT_EQ(r.status, RunStatus::kCompleted);
+  // Runs at 0.0, then 0.25 (on 0.2's message, waiting since 0.1), 0.5, ...:
+  // 8 steps, and the messages that came while busy: 0.1, 0.2, 0.3, 0.4 ...
+  EXPECT_EQ(r.nodes[2].steps, 8u);
+  EXPECT_GT(r.nodes[2].overruns, 0u);
+  EXPECT_LE(r.nodes[2].overruns, 20u) << "at most one per trigger message (20 in 2 s)";
+}
+
 TEST(SimExecutor, SameSeedGivesIdenticalBytesDifferentSeedDoesNot) {
   const std::string yaml = pipeline("{ duration: 1.0, seed: 11 }", R"(nodes:
   n: { type: noise, rate: 100 }

@@ -186,6 +186,10 @@ struct NodeRuntime {
   bool disabled = false;
   std::vector<FaultRuntime*> node_faults;  ///< throw/overrun faults of this node (usually none)
   NodeStats stats;
+  /// A triggered node's trigger messages up to its last counted overrun: a
+  /// trigger that waits while the node is busy is one overrun, not one per
+  /// tick it waits (count_overrun).
+  std::uint64_t overrun_seen = 0;
   // Step timing (see step_node): cycles summed over the timed steps.
   std::uint64_t timed_cycles = 0, timed_steps = 0, max_cycles = 0;
   bool time_every_step = false;
@@ -317,6 +321,21 @@ class ProgressReport {
 
 /// True (result set) if a node asked to end the run (Context::end_run).
 bool end_requested_at(Engine::Impl& e, Time t);
+
+/// Counts an activation of a busy node as an overrun: every one of a
+/// periodic node's, a triggered node's once per trigger message (its trigger
+/// stays pending, and is activated again each tick, until the node is free).
+inline void count_overrun(NodeRuntime& rt) {
+  if (rt.periodic) {
+    ++rt.stats.overruns;
+    return;
+  }
+  const std::uint64_t received = rt.inputs[rt.trigger]->received();
+  if (received != rt.overrun_seen) {
+    rt.overrun_seen = received;
+    ++rt.stats.overruns;
+  }
+}
 
 /// One tick at `t`: runs the periodic nodes due now and the triggered nodes
 /// whose trigger input received, in execution order, then the triggered

@@ -240,7 +240,8 @@ void read_inputs(const YNode& m, const std::string& base, NodeConfig& n,
 
 void read_node_settings(const YNode& m, const std::string& base, NodeConfig& n,
                         std::vector<Diagnostic>& diags, std::set<std::string>& reported) {
-  if (const YNode* r = m.find("rate")) {
+  // `rate: null` unsets a rate an earlier layer gave (to use a trigger).
+  if (const YNode* r = m.find("rate"); r && !r->is_null()) {
     n.rate_loc = r->loc();
     if (!collect(diags, [&] {
           const double hz = yaml_double(*r, base + ".rate");

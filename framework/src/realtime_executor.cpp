@@ -90,7 +90,7 @@ class RealtimeExecutor {
   /// one is still running (an overrun).
   void hand_to_worker(NodeRuntime& rt, Time t) {
     if (t < rt.busy_until || rt.job) {
-      ++rt.stats.overruns;
+      count_overrun(rt);
       return;
     }
     rt.busy_until = t + rt.latency;

@@ -48,7 +48,7 @@ class SimExecutor {
       return activate_faulted(rt, t);
     if (rt.async) {
       if (t < rt.busy_until) {
-        ++rt.stats.overruns;
+        count_overrun(rt);
         return;
       }
       rt.busy_until = t + rt.latency;
@@ -65,7 +65,7 @@ class SimExecutor {
   /// are overruns, as for an asynchronous node) and its outputs late.
   [[gnu::noinline]] void activate_faulted(NodeRuntime& rt, Time t) {
     if (t < rt.busy_until) {
-      ++rt.stats.overruns;
+      count_overrun(rt);
       return;
     }
     const StepFault sf = e_.decide_node_faults(rt, t);
