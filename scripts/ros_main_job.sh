@@ -4,9 +4,15 @@
 # (pipelines/ros/robot_sim.yaml) as two amflow processes in realtime mode,
 # connected only through a ROS master. Prints and writes a table: insertion,
 # the command's age at the simulator and the state's at the MPC (p50/p99,
-# the engine's `engine.age.*` metrics), and each side's deadline misses.
+# the engine's `engine.age.*` metrics), and the deadline misses: the
+# simulator's (1 kHz, robot_s seconds), the MPC's (100 Hz) and each side's
+# in all (the 1 kHz bridge nodes included).
 #
-#   scripts/ros_main_job.sh [--seeds 1-10] [--out DIR] [--amflow PATH]
+#   scripts/ros_main_job.sh [--seeds 1-10] [--out DIR] [--amflow PATH] [--in-process]
+#
+# --in-process: the baseline, the same main job in one process in realtime
+# mode (pipelines/peg_in_hole_outdoor.yaml, in-process edges, no ROS), with
+# the same table.
 #
 # Uses the master at ROS_MASTER_URI when one answers; otherwise starts a
 # private roscore (scripts/roscore.sh, port 11411) and stops it at the end.
@@ -16,13 +22,15 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 seeds=1-10
 out=$here/runs/ros_main_job
 amflow=$here/build/bin/amflow
+in_process=""
 while [[ $# -gt 0 ]]; do
   case $1 in
     --seeds) seeds=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --amflow) amflow=$2; shift 2 ;;
-    -h|--help) sed -n 2,14p "$0"; exit 0 ;;
-    *) echo "unknown argument '$1' (--seeds A-B, --out DIR, --amflow PATH)" >&2; exit 2 ;;
+    --in-process) in_process=1; shift ;;
+    -h|--help) sed -n 2,20p "$0"; exit 0 ;;
+    *) echo "unknown argument '$1' (--seeds A-B, --out DIR, --amflow PATH, --in-process)" >&2; exit 2 ;;
   esac
 done
 [[ -x $amflow ]] || { echo "no amflow at $amflow (build first, or --amflow PATH)" >&2; exit 2; }
@@ -36,7 +44,7 @@ fi
 mkdir -p "$out"
 
 started_core=""
-if ! timeout 5 rostopic list > /dev/null 2>&1; then
+if [[ -z $in_process ]] && ! timeout 5 rostopic list > /dev/null 2>&1; then
   export ROS_MASTER_URI=http://127.0.0.1:11411
   "$here/scripts/roscore.sh" start "$out/roscore" 11411
   started_core=1
@@ -69,10 +77,27 @@ EOF
 run_folder() { sed -n 's/^  run folder: //p' "$1" | tail -1; }
 
 rows=$out/rows.tsv
-[[ -f $rows ]] || printf 'seed\tsuccess\tinsertion_s\tmax_tilt_deg\tcmd_age_p50_ms\tcmd_age_p99_ms\tstate_age_p50_ms\tstate_age_p99_ms\trobot_misses\tjob_misses\trobot_steps_sim\n' > "$rows"
+[[ -f $rows ]] || printf 'seed\tsuccess\tinsertion_s\tmax_tilt_deg\tcmd_age_p50_ms\tcmd_age_p99_ms\tstate_age_p50_ms\tstate_age_p99_ms\trobot_s\tsim_misses\tmpc_misses\trobot_misses\tjob_misses\n' > "$rows"
 for seed in $seed_list; do
   if awk -v s="$seed" 'NR > 1 && $1 == s { found = 1 } END { exit !found }' "$rows"; then
     echo "seed $seed: done before (in $rows)"; continue
+  fi
+  if [[ -n $in_process ]]; then
+    echo "seed $seed: the main job in one process, realtime"
+    "$amflow" run "$here/pipelines/peg_in_hole_outdoor.yaml" --seed "$seed" --out "$out/inproc" \
+      --set clock.mode=realtime > "$out/inproc_$seed.log" 2>&1 || { cat "$out/inproc_$seed.log" >&2; exit 1; }
+    rm -f MUJOCO_LOG.TXT
+    m=$(run_folder "$out/inproc_$seed.log")/metrics.json
+    printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$seed" \
+      "$(metric "$m" success)" "$(metric "$m" insertion_time)" "$(metric "$m" max_tilt_deg)" \
+      "$(metric "$m" engine.age.sim.command.p50_ms)" "$(metric "$m" engine.age.sim.command.p99_ms)" \
+      "$(metric "$m" engine.age.controller.state.p50_ms)" \
+      "$(metric "$m" engine.age.controller.state.p99_ms)" \
+      "$(sed -n 's/.* completed: \([0-9.]*\) s paced.*/\1/p' "$out/inproc_$seed.log" | head -1)" \
+      "$(metric "$m" engine.deadline_misses.sim)" "$(metric "$m" engine.deadline_misses.controller)" \
+      "$(misses "$m")" "-" >> "$rows"
+    tail -1 "$rows"
+    continue
   fi
   echo "seed $seed: main job, then robot"
   "$amflow" run "$here/pipelines/ros/main_job_ros.yaml" --seed "$seed" --out "$out/job" \
@@ -91,12 +116,14 @@ for seed in $seed_list; do
   rm -f MUJOCO_LOG.TXT
   rm_=$(run_folder "$out/robot_$seed.log")/metrics.json
   jm=$(run_folder "$out/job_$seed.log")/metrics.json
-  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$seed" \
+  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$seed" \
     "$(metric "$rm_" success)" "$(metric "$rm_" insertion_time)" "$(metric "$rm_" max_tilt_deg)" \
     "$(metric "$rm_" engine.age.sim.command.p50_ms)" "$(metric "$rm_" engine.age.sim.command.p99_ms)" \
     "$(metric "$jm" engine.age.controller.state.p50_ms)" \
     "$(metric "$jm" engine.age.controller.state.p99_ms)" \
-    "$(misses "$rm_")" "$(misses "$jm")" "$(metric "$rm_" engine.steps.sim)" >> "$rows"
+    "$(sed -n 's/.* completed: \([0-9.]*\) s paced.*/\1/p' "$out/robot_$seed.log" | head -1)" \
+    "$(metric "$rm_" engine.deadline_misses.sim)" "$(metric "$jm" engine.deadline_misses.controller)" \
+    "$(misses "$rm_")" "$(misses "$jm")" >> "$rows"
   tail -1 "$rows"
 done
 

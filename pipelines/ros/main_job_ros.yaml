@@ -25,8 +25,14 @@ nodes:
     inputs: { imu: robot.imu, lidar: robot.lidar, initial_pose: robot.pose, mocap: null }
   ee_estimate:
     inputs: { joints: robot.joints }
+  # The camera's frames come on the robot's clock, at a phase of their own:
+  # sampled at a fixed 10 Hz the policy would see each frame up to 100 ms
+  # old; it runs when a frame arrives instead (as in one process, where the
+  # frame and the policy's step share a tick).
   policy:
     inputs: { camera: robot.camera }
+    rate: null
+    trigger: camera
   controller:
     inputs: { joints: robot.joints }
   to_robot:
