@@ -98,8 +98,10 @@ TEST(SimExecutor, BusyTriggeredNodeCountsOneOverrunPerTriggerMessage) {
   // Runs at 0.0, then 0.25 (on 0.2's message, waiting since 0.1), 0.5, ...:
   // 8 steps, and the messages that came while busy: 0.1, 0.2, 0.3, 0.4 ...
   EXPECT_EQ(r.nodes[2].steps, 8u);
-  EXPECT_GT(r.nodes[2].overruns, 0u);
-  EXPECT_LE(r.nodes[2].overruns, 20u) << "at most one per trigger message (20 in 2 s)";
+  // 20 messages: 0.0, 0.5, 1.0, 1.5 found it free; the other 16 came while
+  // it was busy, one overrun each (4 of them, 0.2, 0.7, 1.2, 1.7, were
+  // still pending when it became free, and started a step).
+  EXPECT_EQ(r.nodes[2].overruns, 16u);
 }
 
 TEST(SimExecutor, SameSeedGivesIdenticalBytesDifferentSeedDoesNot) {

@@ -337,6 +337,12 @@ inline void count_overrun(NodeRuntime& rt) {
   }
 }
 
+/// A busy node's activation is about to start a step: the trigger messages
+/// so far are that step's, none of them an overrun.
+inline void note_step_started(NodeRuntime& rt) {
+  if (!rt.periodic) rt.overrun_seen = rt.inputs[rt.trigger]->received();
+}
+
 /// One tick at `t`: runs the periodic nodes due now and the triggered nodes
 /// whose trigger input received, in execution order, then the triggered
 /// nodes fed by nodes later in the order (through non-feedthrough inputs)

@@ -94,6 +94,7 @@ class RealtimeExecutor {
       return;
     }
     rt.busy_until = t + rt.latency;
+    note_step_started(rt);
     // Node faults are decided here, on the main thread, for determinism
     // of the fault's stream and for its events; the worker carries them out.
     StepFault sf;

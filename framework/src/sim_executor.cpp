@@ -52,6 +52,7 @@ class SimExecutor {
         return;
       }
       rt.busy_until = t + rt.latency;
+      note_step_started(rt);
     }
     std::string error;
     const bool threw = !step_node(rt, t, error);
@@ -71,6 +72,7 @@ class SimExecutor {
     const StepFault sf = e_.decide_node_faults(rt, t);
     const Time extra = Time::from_seconds(sf.overrun);
     rt.busy_until = t + rt.latency + extra;
+    note_step_started(rt);
     std::string error;
     bool threw = true;
     if (sf.thrown) {
