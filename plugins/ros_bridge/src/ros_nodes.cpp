@@ -69,6 +69,23 @@ WireKind kind_of(int port, bool compressed) {
   }
 }
 
+// Calls f.template operator()<Msg, Plain>() with port i's amflow message
+// and plain mirror (kPorts' order), returning what it returns.
+template <class F>
+decltype(auto) with_port_types(int i, F&& f) {
+  switch (i) {
+    case 0: return f.template operator()<msgs::Imu, ImuData>();
+    case 1: return f.template operator()<msgs::PointCloud, CloudData>();
+    case 2: return f.template operator()<msgs::Image, ImageData>();
+    case 3: return f.template operator()<msgs::JointState, JointStateData>();
+    case 4:
+    case 5: return f.template operator()<msgs::BaseState, BaseStateData>();
+    case 6: return f.template operator()<msgs::Pose, PoseData>();
+    case 7: return f.template operator()<msgs::EePlan, EePlanData>();
+    default: return f.template operator()<msgs::WholeBodyCommand, WholeBodyCommandData>();
+  }
+}
+
 // Shifts a plain message's stamps by `d` ns (waypoints' times too).
 template <class P>
 void shift(P& p, std::int64_t d) {
@@ -262,18 +279,8 @@ void RosSource::configure() {
     // Connected outputs only: a subscriber nobody reads would still cost
     // its transport.
     const PortDef& d = kPorts[i];
-    bool c = false;
-    switch (i) {
-      case 0: c = output<msgs::Imu>(d.name).connected(); break;
-      case 1: c = output<msgs::PointCloud>(d.name).connected(); break;
-      case 2: c = output<msgs::Image>(d.name).connected(); break;
-      case 3: c = output<msgs::JointState>(d.name).connected(); break;
-      case 4:
-      case 5: c = output<msgs::BaseState>(d.name).connected(); break;
-      case 6: c = output<msgs::Pose>(d.name).connected(); break;
-      case 7: c = output<msgs::EePlan>(d.name).connected(); break;
-      default: c = output<msgs::WholeBodyCommand>(d.name).connected(); break;
-    }
+    const bool c =
+        with_port_types(i, [&]<class M, class P>() { return output<M>(d.name).connected(); });
     used[i] = c;
     any = any || c;
   }
@@ -291,17 +298,9 @@ void RosSource::configure() {
     t.queue_size = q;
     const WireKind k = kind_of(i, compressed);
     try {
-      switch (i) {
-        case 0: ports_[i] = std::make_unique<SourcePort<msgs::Imu, ImuData>>(output<msgs::Imu>(d.name), k, t, o); break;
-        case 1: ports_[i] = std::make_unique<SourcePort<msgs::PointCloud, CloudData>>(output<msgs::PointCloud>(d.name), k, t, o); break;
-        case 2: ports_[i] = std::make_unique<SourcePort<msgs::Image, ImageData>>(output<msgs::Image>(d.name), k, t, o); break;
-        case 3: ports_[i] = std::make_unique<SourcePort<msgs::JointState, JointStateData>>(output<msgs::JointState>(d.name), k, t, o); break;
-        case 4:
-        case 5: ports_[i] = std::make_unique<SourcePort<msgs::BaseState, BaseStateData>>(output<msgs::BaseState>(d.name), k, t, o); break;
-        case 6: ports_[i] = std::make_unique<SourcePort<msgs::Pose, PoseData>>(output<msgs::Pose>(d.name), k, t, o); break;
-        case 7: ports_[i] = std::make_unique<SourcePort<msgs::EePlan, EePlanData>>(output<msgs::EePlan>(d.name), k, t, o); break;
-        default: ports_[i] = std::make_unique<SourcePort<msgs::WholeBodyCommand, WholeBodyCommandData>>(output<msgs::WholeBodyCommand>(d.name), k, t, o); break;
-      }
+      ports_[i] = with_port_types(i, [&]<class M, class P>() -> std::unique_ptr<Port> {
+        return std::make_unique<SourcePort<M, P>>(output<M>(d.name), k, t, o);
+      });
     } catch (const std::invalid_argument& e) {
       const std::string what = e.what();
       throw ConfigError(d.topic2 && what.find(t.topic2) != std::string::npos && !t.topic2.empty()
@@ -447,18 +446,8 @@ void RosSink::configure() {
   bool any = param<bool>("publish_clock");
   for (int i = 0; i < kPortCount; ++i) {
     const PortDef& d = kPorts[i];
-    bool c = false;
-    switch (i) {
-      case 0: c = input<msgs::Imu>(d.name).connected(); break;
-      case 1: c = input<msgs::PointCloud>(d.name).connected(); break;
-      case 2: c = input<msgs::Image>(d.name).connected(); break;
-      case 3: c = input<msgs::JointState>(d.name).connected(); break;
-      case 4:
-      case 5: c = input<msgs::BaseState>(d.name).connected(); break;
-      case 6: c = input<msgs::Pose>(d.name).connected(); break;
-      case 7: c = input<msgs::EePlan>(d.name).connected(); break;
-      default: c = input<msgs::WholeBodyCommand>(d.name).connected(); break;
-    }
+    const bool c =
+        with_port_types(i, [&]<class M, class P>() { return input<M>(d.name).connected(); });
     used[i] = c;
     any = any || c;
   }
@@ -480,17 +469,9 @@ void RosSink::configure() {
     t.tf = (i == 4 && tf == "state") || (i == 5 && tf == "ground_truth");
     const WireKind k = kind_of(i, compressed);
     try {
-      switch (i) {
-        case 0: ports_[i] = std::make_unique<SinkPort<msgs::Imu, ImuData>>(input<msgs::Imu>(d.name), k, t, o); break;
-        case 1: ports_[i] = std::make_unique<SinkPort<msgs::PointCloud, CloudData>>(input<msgs::PointCloud>(d.name), k, t, o); break;
-        case 2: ports_[i] = std::make_unique<SinkPort<msgs::Image, ImageData>>(input<msgs::Image>(d.name), k, t, o); break;
-        case 3: ports_[i] = std::make_unique<SinkPort<msgs::JointState, JointStateData>>(input<msgs::JointState>(d.name), k, t, o); break;
-        case 4:
-        case 5: ports_[i] = std::make_unique<SinkPort<msgs::BaseState, BaseStateData>>(input<msgs::BaseState>(d.name), k, t, o); break;
-        case 6: ports_[i] = std::make_unique<SinkPort<msgs::Pose, PoseData>>(input<msgs::Pose>(d.name), k, t, o); break;
-        case 7: ports_[i] = std::make_unique<SinkPort<msgs::EePlan, EePlanData>>(input<msgs::EePlan>(d.name), k, t, o); break;
-        default: ports_[i] = std::make_unique<SinkPort<msgs::WholeBodyCommand, WholeBodyCommandData>>(input<msgs::WholeBodyCommand>(d.name), k, t, o); break;
-      }
+      ports_[i] = with_port_types(i, [&]<class M, class P>() -> std::unique_ptr<Port> {
+        return std::make_unique<SinkPort<M, P>>(input<M>(d.name), k, t, o);
+      });
     } catch (const std::invalid_argument& e) {
       const std::string what = e.what();
       throw ConfigError(d.topic2 && !t.topic2.empty() && what.find(t.topic2) != std::string::npos

@@ -17,10 +17,14 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "shell.hpp"
 #include "amflow/ros_bridge/bag.hpp"
 
 namespace amflow::ros_bridge {
 namespace {
+
+using test::Result;
+using test::sh;
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -33,21 +37,7 @@ const std::string kOutdoor = kSource + "/pipelines/peg_in_hole_outdoor.yaml";
 const std::string kReplay = kSource + "/pipelines/ros/lio_replay.yaml";
 const std::string kTestDir = AMFLOW_ROS_TEST_DIR;
 
-struct Result {
-  int rc = -1;
-  std::string output;
-};
 
-Result sh(const std::string& cmd) {
-  Result r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) r.output += buf.data();
-  const int st = pclose(p);
-  r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
 
 Result amflow(const std::string& args) { return sh(AMFLOW_EXE " " + args); }
 

@@ -13,29 +13,20 @@
 #include <filesystem>
 #include <string>
 
+#include "shell.hpp"
 #include "amflow/ros_bridge/bag.hpp"
 #include "error_of.hpp"
 
 namespace amflow::ros_bridge {
 namespace {
 
+using RunResult = test::Result;
+inline RunResult run(const std::string& cmd) { return test::sh(cmd); }
+
 namespace fs = std::filesystem;
 constexpr const char* kPython = "/usr/bin/python3";
 
-struct RunResult {
-  int rc = -1;
-  std::string output;
-};
 
-RunResult run(const std::string& cmd) {
-  RunResult r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) r.output += buf.data();
-  r.rc = pclose(p);
-  return r;
-}
 
 bool python_has_rosbag(std::string* why) {
   const RunResult r = run(std::string(kPython) +

@@ -23,29 +23,20 @@
 #include <thread>
 #include <vector>
 
+#include "shell.hpp"
 #include "amflow/ros_bridge/live.hpp"
 
 namespace amflow::ros_bridge {
 namespace {
 
+using RunResult = test::Result;
+inline RunResult run(const std::string& cmd) { return test::sh(cmd); }
+
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 constexpr const char* kPython = "/usr/bin/python3";
 
-struct RunResult {
-  int rc = -1;
-  std::string output;
-};
 
-RunResult run(const std::string& cmd) {
-  RunResult r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) r.output += buf.data();
-  r.rc = pclose(p);
-  return r;
-}
 
 /// A ROS tool running beside the test, in its own process group; stopped
 /// with SIGINT (rosbag record closes its bag on it).

@@ -19,7 +19,12 @@
 #include <string>
 #include <thread>
 
+#include "shell.hpp"
+
 namespace {
+
+using amflow::ros_bridge::test::Result;
+using amflow::ros_bridge::test::sh;
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -29,21 +34,7 @@ using namespace std::chrono_literals;
 const std::string kSource = AMFLOW_SOURCE_DIR;
 const std::string kTests = AMFLOW_ROS_TEST_DIR;
 
-struct Result {
-  int rc = -1;
-  std::string output;
-};
 
-Result sh(const std::string& cmd) {
-  Result r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) r.output += buf.data();
-  const int st = pclose(p);
-  r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
 
 fs::path root() {
   return fs::temp_directory_path() / ("amflow_live_nodes_" + std::to_string(::getpid()));

@@ -22,10 +22,14 @@
 #include <string>
 #include <thread>
 
+#include "shell.hpp"
 #include "amflow/ros_bridge/wire.hpp"
 
 namespace amflow::ros_bridge {
 namespace {
+
+using test::Result;
+using test::sh;
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -35,21 +39,7 @@ constexpr const char* kPython = "/usr/bin/python3";
 const std::string kSource = AMFLOW_SOURCE_DIR;
 const std::string kOutdoor = kSource + "/pipelines/peg_in_hole_outdoor.yaml";
 
-struct Result {
-  int rc = -1;  // exit status, or -1
-  std::string output;
-};
 
-Result sh(const std::string& cmd) {
-  Result r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) r.output += buf.data();
-  const int st = pclose(p);
-  r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
 
 Result amflow(const std::string& args, const std::string& env = "") {
   return sh(env + " " AMFLOW_EXE " " + args);
