@@ -9,7 +9,10 @@
 # in all (the 1 kHz bridge nodes included).
 #
 #   scripts/ros_main_job.sh [--seeds 1-10] [--out DIR] [--amflow PATH] [--in-process]
+#                           [--job PIPELINE]
 #
+# --job: another pipeline for the main job's side (a variant of
+# main_job_ros.yaml, say).
 # --in-process: the baseline, the same main job in one process in realtime
 # mode (pipelines/peg_in_hole_outdoor.yaml, in-process edges, no ROS), with
 # the same table.
@@ -23,14 +26,16 @@ seeds=1-10
 out=$here/runs/ros_main_job
 amflow=$here/build/bin/amflow
 in_process=""
+job=$here/pipelines/ros/main_job_ros.yaml
 while [[ $# -gt 0 ]]; do
   case $1 in
     --seeds) seeds=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --amflow) amflow=$2; shift 2 ;;
     --in-process) in_process=1; shift ;;
-    -h|--help) sed -n 2,20p "$0"; exit 0 ;;
-    *) echo "unknown argument '$1' (--seeds A-B, --out DIR, --amflow PATH, --in-process)" >&2; exit 2 ;;
+    --job) job=$2; shift 2 ;;
+    -h|--help) sed -n 2,24p "$0"; exit 0 ;;
+    *) echo "unknown argument '$1' (--seeds A-B, --out DIR, --amflow PATH, --in-process, --job PIPELINE)" >&2; exit 2 ;;
   esac
 done
 [[ -x $amflow ]] || { echo "no amflow at $amflow (build first, or --amflow PATH)" >&2; exit 2; }
@@ -100,7 +105,7 @@ for seed in $seed_list; do
     continue
   fi
   echo "seed $seed: main job, then robot"
-  "$amflow" run "$here/pipelines/ros/main_job_ros.yaml" --seed "$seed" --out "$out/job" \
+  "$amflow" run "$job" --seed "$seed" --out "$out/job" \
     > "$out/job_$seed.log" 2>&1 &
   job_pid=$!
   # Wait until the job's ros_source is subscribed to the robot's IMU.

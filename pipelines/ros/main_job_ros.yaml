@@ -25,14 +25,13 @@ nodes:
     inputs: { imu: robot.imu, lidar: robot.lidar, initial_pose: robot.pose, mocap: null }
   ee_estimate:
     inputs: { joints: robot.joints }
-  # The camera's frames come on the robot's clock, at a phase of their own:
-  # sampled at a fixed 10 Hz the policy would see each frame up to 100 ms
-  # old; it runs when a frame arrives instead (as in one process, where the
-  # frame and the policy's step share a tick).
+  # The policy keeps its fixed 10 Hz. The camera's frames come at the
+  # robot's phase, so it sees them 83-103 ms old (8-10 ms in one process);
+  # running it on each frame instead (rate: null, trigger: camera) cut that
+  # to 10 ms but inserted 14 of 20 against 19 of 20 at the fixed rate
+  # (seeds 1-10 twice each, docs/results/ros_main_job/).
   policy:
     inputs: { camera: robot.camera }
-    rate: null
-    trigger: camera
   controller:
     inputs: { joints: robot.joints }
   to_robot:
