@@ -1005,6 +1005,11 @@ int main(int argc, char** argv) {
   compare->add_flag("--bag", cmp_bag,
                     "Write run.bag (a ROS 1 bag, as `run --bag`) in every run this invocation "
                     "starts");
+  std::string cmp_bag_compression;
+  compare
+      ->add_option("--bag-compression", cmp_bag_compression,
+                   "With --bag: the bags' chunk compression, none, lz4 (run's default) or bz2")
+      ->check(CLI::IsMember({"none", "lz4", "bz2"}));
   std::vector<std::uint64_t> cmp_video;
   compare
       ->add_option("--video", cmp_video,
@@ -1108,6 +1113,13 @@ int main(int argc, char** argv) {
           return kExitInvalid;
         }
         cmp.run_flags.push_back("--bag");
+        if (!cmp_bag_compression.empty()) {
+          cmp.run_flags.push_back("--bag-compression");
+          cmp.run_flags.push_back(cmp_bag_compression);
+        }
+      } else if (!cmp_bag_compression.empty()) {
+        std::fprintf(stderr, "error: --bag-compression needs --bag\n");
+        return kExitInvalid;
       }
       std::error_code ec;
       cmp.exe = fs::read_symlink("/proc/self/exe", ec);

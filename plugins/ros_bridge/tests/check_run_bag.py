@@ -21,6 +21,7 @@ def main():
            "diffs": {}}
     bag_values = {}  # (topic, field) -> {stamp_ns: value}
     with rosbag.Bag(bag_path) as bag:
+        out["compression"] = bag.get_compression_info().compression
         info = bag.get_type_and_topic_info().topics
         for topic, t in info.items():
             out["topics"][topic] = {"type": t.msg_type, "count": t.message_count}

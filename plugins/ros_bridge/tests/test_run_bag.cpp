@@ -254,13 +254,14 @@ TEST(RunBag, CompareWritesABagInEveryRun) {
   const fs::path dir = fresh_dir("compare");
   const Result r = amflow("compare " + kOutdoor +
                           " --grid nodes.controller.rate=100,50 --seeds 1 --set clock.duration=1 "
-                          "-j 2 --bag --no-plots --dir " +
+                          "-j 2 --bag --bag-compression bz2 --no-plots --dir " +
                           dir.string());
   ASSERT_EQ(r.rc, 0) << r.output;
   for (const char* variant : {"rate=100", "rate=50"}) {
     const fs::path run = dir / variant / "seed1";
     ASSERT_TRUE(fs::exists(run / "run.bag")) << run;
     const json j = check_bag(run);
+    EXPECT_EQ(j["compression"], "bz2") << variant;
     EXPECT_NEAR(static_cast<double>(count(j, "/sim/imu")), 200, 1) << variant;
     EXPECT_EQ(j["topics"]["/controller/command"]["type"], "geometry_msgs/WrenchStamped");
   }
@@ -269,6 +270,18 @@ TEST(RunBag, CompareWritesABagInEveryRun) {
   const std::string text((std::istreambuf_iterator<char>(plan)), {});
   EXPECT_THAT(text, ::testing::Not(HasSubstr("--bag")));
   fs::remove_all(dir);
+}
+
+TEST(RunBag, CompareBagCompressionNeedsBagAndAKnownName) {
+  Result r = amflow("compare " + kOutdoor + " --grid nodes.controller.rate=100,50 --seeds 1 "
+                    "--bag-compression lz4 --dir " + fresh_dir("cmp_nobag").string());
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("--bag-compression needs --bag"));
+  r = amflow("compare " + kOutdoor + " --grid nodes.controller.rate=100,50 --seeds 1 --bag "
+             "--bag-compression zstd --dir " + fresh_dir("cmp_zstd").string());
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("zstd"));
+  EXPECT_THAT(r.output, HasSubstr("none"));
 }
 
 TEST(RunBag, MissingWriterIsAClearError) {
