@@ -80,6 +80,19 @@ print(int(sum(v for k, v in m.items() if k.startswith("engine.deadline_misses.")
 EOF
 }
 run_folder() { sed -n 's/^  run folder: //p' "$1" | tail -1; }
+# One row of the table: SEED ROBOT_METRICS JOB_METRICS ROBOT_LOG JOB_MISSES
+# (the simulator's side and the MPC's side; one file for both in process).
+row() {
+  local seed=$1 r=$2 j=$3 log=$4
+  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$seed" \
+    "$(metric "$r" success)" "$(metric "$r" insertion_time)" "$(metric "$r" max_tilt_deg)" \
+    "$(metric "$r" engine.age.sim.command.p50_ms)" "$(metric "$r" engine.age.sim.command.p99_ms)" \
+    "$(metric "$j" engine.age.controller.state.p50_ms)" \
+    "$(metric "$j" engine.age.controller.state.p99_ms)" \
+    "$(sed -n 's/.* completed: \([0-9.]*\) s paced.*/\1/p' "$log" | head -1)" \
+    "$(metric "$r" engine.deadline_misses.sim)" "$(metric "$j" engine.deadline_misses.controller)" \
+    "$(misses "$r")" "$5" >> "$rows"
+}
 
 rows=$out/rows.tsv
 [[ -f $rows ]] || printf 'seed\tsuccess\tinsertion_s\tmax_tilt_deg\tcmd_age_p50_ms\tcmd_age_p99_ms\tstate_age_p50_ms\tstate_age_p99_ms\trobot_s\tsim_misses\tmpc_misses\trobot_misses\tjob_misses\n' > "$rows"
@@ -93,14 +106,7 @@ for seed in $seed_list; do
       --set clock.mode=realtime > "$out/inproc_$seed.log" 2>&1 || { cat "$out/inproc_$seed.log" >&2; exit 1; }
     rm -f MUJOCO_LOG.TXT
     m=$(run_folder "$out/inproc_$seed.log")/metrics.json
-    printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$seed" \
-      "$(metric "$m" success)" "$(metric "$m" insertion_time)" "$(metric "$m" max_tilt_deg)" \
-      "$(metric "$m" engine.age.sim.command.p50_ms)" "$(metric "$m" engine.age.sim.command.p99_ms)" \
-      "$(metric "$m" engine.age.controller.state.p50_ms)" \
-      "$(metric "$m" engine.age.controller.state.p99_ms)" \
-      "$(sed -n 's/.* completed: \([0-9.]*\) s paced.*/\1/p' "$out/inproc_$seed.log" | head -1)" \
-      "$(metric "$m" engine.deadline_misses.sim)" "$(metric "$m" engine.deadline_misses.controller)" \
-      "$(misses "$m")" "-" >> "$rows"
+    row "$seed" "$m" "$m" "$out/inproc_$seed.log" "-"
     tail -1 "$rows"
     continue
   fi
@@ -121,14 +127,7 @@ for seed in $seed_list; do
   rm -f MUJOCO_LOG.TXT
   rm_=$(run_folder "$out/robot_$seed.log")/metrics.json
   jm=$(run_folder "$out/job_$seed.log")/metrics.json
-  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$seed" \
-    "$(metric "$rm_" success)" "$(metric "$rm_" insertion_time)" "$(metric "$rm_" max_tilt_deg)" \
-    "$(metric "$rm_" engine.age.sim.command.p50_ms)" "$(metric "$rm_" engine.age.sim.command.p99_ms)" \
-    "$(metric "$jm" engine.age.controller.state.p50_ms)" \
-    "$(metric "$jm" engine.age.controller.state.p99_ms)" \
-    "$(sed -n 's/.* completed: \([0-9.]*\) s paced.*/\1/p' "$out/robot_$seed.log" | head -1)" \
-    "$(metric "$rm_" engine.deadline_misses.sim)" "$(metric "$jm" engine.deadline_misses.controller)" \
-    "$(misses "$rm_")" "$(misses "$jm")" >> "$rows"
+  row "$seed" "$rm_" "$jm" "$out/robot_$seed.log" "$(misses "$jm")"
   tail -1 "$rows"
 done
 
