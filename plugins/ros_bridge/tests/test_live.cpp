@@ -222,6 +222,12 @@ TEST(LiveTopics, RosbagRecordsWhatAmflowPublishes) {
   EXPECT_EQ(imu.stats().messages, 5u);
   std::this_thread::sleep_for(1500ms);  // delivered and written before rosbag stops
   rec.stop();
+  // `rosbag record` is a Python wrapper around rosbag's recorder process,
+  // which closes the bag (bag.active renamed to bag) after the wrapper has
+  // gone: wait for that.
+  const fs::path active = bag.string() + ".active";
+  EXPECT_TRUE(wait_until([&] { return fs::exists(bag) && !fs::exists(active); }, 30s))
+      << "rosbag record did not close " << bag;
   ASSERT_TRUE(fs::exists(bag)) << "rosbag record wrote no " << bag;
   const RunResult r = run(std::string(kPython) + " " + AMFLOW_ROS_TEST_DIR + "/check_bag.py --live " +
                           bag.string());
