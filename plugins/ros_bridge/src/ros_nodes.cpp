@@ -173,6 +173,33 @@ ConvertOptions common_options(const Node& n, auto&& param) {
   return o;
 }
 
+// Port d's topics from the node's params (`param` reads one).
+template <class Param>
+TopicOptions port_topics(Param&& param, const PortDef& d, int queue_size) {
+  TopicOptions t;
+  t.topic = param.template operator()<std::string>(topic_param(d).c_str());
+  if (d.topic2) t.topic2 = param.template operator()<std::string>(d.topic2_param);
+  t.queue_size = queue_size;
+  return t;
+}
+
+// make() builds port d's publisher or subscriber; what it rejects becomes a
+// ConfigError on the param that set it (the second topic's, if it names that).
+template <class Make>
+auto make_port(const PortDef& d, const TopicOptions& t, Make&& make) -> decltype(make()) {
+  try {
+    return make();
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    throw ConfigError(d.topic2 && !t.topic2.empty() && what.find(t.topic2) != std::string::npos
+                          ? d.topic2_param
+                          : topic_param(d),
+                      std::string(d.name) + ": " + what);
+  } catch (const std::exception& e) {
+    throw ConfigError(topic_param(d), std::string(d.name) + ": " + e.what());
+  }
+}
+
 void connect_master(const std::string& name, double timeout) {
   MasterOptions m;
   m.node_name = name;
@@ -292,22 +319,13 @@ void RosSource::configure() {
   for (int i = 0; i < kPortCount; ++i) {
     if (!used[i]) continue;
     const PortDef& d = kPorts[i];
-    TopicOptions t;
-    t.topic = param<std::string>(topic_param(d));
-    if (d.topic2) t.topic2 = param<std::string>(d.topic2_param);
-    t.queue_size = q;
+    const TopicOptions t = port_topics(p, d, q);
     const WireKind k = kind_of(i, compressed);
-    try {
-      ports_[i] = with_port_types(i, [&]<class M, class P>() -> std::unique_ptr<Port> {
+    ports_[i] = make_port(d, t, [&] {
+      return with_port_types(i, [&]<class M, class P>() -> std::unique_ptr<Port> {
         return std::make_unique<SourcePort<M, P>>(output<M>(d.name), k, t, o);
       });
-    } catch (const std::invalid_argument& e) {
-      const std::string what = e.what();
-      throw ConfigError(d.topic2 && what.find(t.topic2) != std::string::npos && !t.topic2.empty()
-                            ? d.topic2_param
-                            : topic_param(d),
-                        std::string(d.name) + ": " + what);
-    }
+    });
     ports_[i]->name = d.name;
     ports_[i]->topic = t.topic;
     ports_[i]->log = &log();
@@ -462,25 +480,14 @@ void RosSink::configure() {
   for (int i = 0; i < kPortCount; ++i) {
     if (!used[i]) continue;
     const PortDef& d = kPorts[i];
-    TopicOptions t;
-    t.topic = param<std::string>(topic_param(d));
-    if (d.topic2) t.topic2 = param<std::string>(d.topic2_param);
-    t.queue_size = q;
+    TopicOptions t = port_topics(p, d, q);
     t.tf = (i == 4 && tf == "state") || (i == 5 && tf == "ground_truth");
     const WireKind k = kind_of(i, compressed);
-    try {
-      ports_[i] = with_port_types(i, [&]<class M, class P>() -> std::unique_ptr<Port> {
+    ports_[i] = make_port(d, t, [&] {
+      return with_port_types(i, [&]<class M, class P>() -> std::unique_ptr<Port> {
         return std::make_unique<SinkPort<M, P>>(input<M>(d.name), k, t, o);
       });
-    } catch (const std::invalid_argument& e) {
-      const std::string what = e.what();
-      throw ConfigError(d.topic2 && !t.topic2.empty() && what.find(t.topic2) != std::string::npos
-                            ? d.topic2_param
-                            : topic_param(d),
-                        std::string(d.name) + ": " + what);
-    } catch (const std::exception& e) {
-      throw ConfigError(topic_param(d), std::string(d.name) + ": " + e.what());
-    }
+    });
     ports_[i]->name = d.name;
     ports_[i]->topic = t.topic;
     ports_[i]->log = &log();

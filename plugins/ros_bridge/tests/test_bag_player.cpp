@@ -17,7 +17,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "shell.hpp"
+#include "test_support.hpp"
 #include "amflow/ros_bridge/bag.hpp"
 
 namespace amflow::ros_bridge {
@@ -41,25 +41,8 @@ const std::string kTestDir = AMFLOW_ROS_TEST_DIR;
 
 Result amflow(const std::string& args) { return sh(AMFLOW_EXE " " + args); }
 
-fs::path test_root() {
-  return fs::temp_directory_path() / ("amflow_bag_player_" + std::to_string(getpid()));
-}
+const test::TempRoot kRoot("amflow_bag_player_");
 
-class Cleanup : public ::testing::Environment {
- public:
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(test_root(), ec);
-  }
-};
-[[maybe_unused]] auto* const kCleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
-
-fs::path fresh(const std::string& name) {
-  const fs::path d = test_root() / name;
-  fs::remove_all(d);
-  fs::create_directories(d.parent_path());
-  return d;
-}
 
 std::string read_text(const fs::path& p) {
   std::ifstream f(p);
@@ -97,7 +80,7 @@ std::string error_line(const std::string& out) {
 // ---------------------------------------------------------------- the LIO
 
 TEST(BagPlayer, LioReplayOfAMainJobBagReproducesItsEstimate) {
-  const fs::path run = fresh("main_job"), replay = fresh("lio_replay");
+  const fs::path run = kRoot.fresh("main_job"), replay = kRoot.fresh("lio_replay");
   Result r =
       amflow("run " + kOutdoor + " -q --bag --set clock.duration=3 --run-dir " + run.string());
   ASSERT_EQ(r.rc, 0) << r.output;
@@ -141,7 +124,7 @@ TEST(BagPlayer, LioReplayOfAMainJobBagReproducesItsEstimate) {
 TEST(BagPlayer, PlaysEveryOutputFromABagPythonRosbagWrote) {
   if (const std::string why = python_rosbag_missing(); !why.empty())
     GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
-  const fs::path dir = fresh("python_bag");
+  const fs::path dir = kRoot.fresh("python_bag");
   fs::create_directories(dir);
   const fs::path bag = dir / "other.bag";
   Result r = sh(std::string(kPython) + " " + kTestDir + "/write_bag.py " + bag.string());
@@ -190,7 +173,7 @@ TEST(BagPlayer, PlaysEveryOutputFromABagPythonRosbagWrote) {
 class BagPlayerErrors : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fresh("errors");
+    dir_ = kRoot.fresh("errors");
     fs::create_directories(dir_);
     small_ = dir_ / "small.bag";
     BagWriter w(small_.string());

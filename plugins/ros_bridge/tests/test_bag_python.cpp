@@ -13,7 +13,7 @@
 #include <filesystem>
 #include <string>
 
-#include "shell.hpp"
+#include "test_support.hpp"
 #include "amflow/ros_bridge/bag.hpp"
 #include "error_of.hpp"
 

@@ -23,7 +23,7 @@
 #include <thread>
 #include <vector>
 
-#include "shell.hpp"
+#include "test_support.hpp"
 #include "amflow/ros_bridge/live.hpp"
 
 namespace amflow::ros_bridge {

@@ -19,7 +19,7 @@
 #include <string>
 #include <thread>
 
-#include "shell.hpp"
+#include "test_support.hpp"
 
 namespace {
 
@@ -36,9 +36,8 @@ const std::string kTests = AMFLOW_ROS_TEST_DIR;
 
 
 
-fs::path root() {
-  return fs::temp_directory_path() / ("amflow_live_nodes_" + std::to_string(::getpid()));
-}
+
+const amflow::ros_bridge::test::TempRoot kRoot("amflow_live_nodes_");
 
 json metrics_of(const std::string& output) {
   std::smatch m;
@@ -99,14 +98,14 @@ class Background {
 // commands released the vehicle from its stand and flying it, and both
 // sides' counts. Loose bounds: a loaded 2-core CI machine runs both.
 TEST(LiveNodes, MainJobAndRobotAsTwoProcessesThroughRos) {
-  fs::create_directories(root());
+  fs::create_directories(kRoot.path());
   Background job("run " + kSource + "/pipelines/ros/main_job_ros.yaml --out " +
-                     (root() / "job").string(),
-                 root() / "job.log");
+                     (kRoot.path() / "job").string(),
+                 kRoot.path() / "job.log");
   std::this_thread::sleep_for(3s);  // configured and subscribed (libtorch loads first)
   const Result robot = sh(AMFLOW_EXE " run " + kSource +
                           "/pipelines/ros/robot_sim.yaml --set clock.duration=5 --out " +
-                          (root() / "robot").string());
+                          (kRoot.path() / "robot").string());
   ASSERT_EQ(robot.rc, 0) << robot.output;
   // The job ends by itself once the robot's topics fall silent for 1 s.
   const int job_rc = job.wait(60s);
@@ -139,10 +138,10 @@ TEST(LiveNodes, MainJobAndRobotAsTwoProcessesThroughRos) {
 // The same two processes from ros/amflow_ros's launch file, as a ROS user
 // starts them (roslaunch uses the fixture's master).
 TEST(LiveNodes, RoslaunchStartsTheMainJobAndItsRobot) {
-  fs::create_directories(root());
+  fs::create_directories(kRoot.path());
   const Result r = sh("ROS_PACKAGE_PATH=" + kSource + "/ros AMFLOW=" AMFLOW_EXE
                       " timeout 120 roslaunch amflow_ros sim_robot.launch duration:=3 out:=" +
-                      (root() / "launch").string());
+                      (kRoot.path() / "launch").string());
   EXPECT_EQ(r.rc, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("run 'ros_robot_sim' seed 1 completed: 3.00 s"));
   EXPECT_THAT(r.output, ::testing::ContainsRegex("run 'ros_main_job' seed 1 (interrupted|completed)"));
@@ -150,9 +149,9 @@ TEST(LiveNodes, RoslaunchStartsTheMainJobAndItsRobot) {
 }
 
 TEST(LiveNodes, StampsGoingBackwardsAreDroppedAndCounted) {
-  fs::create_directories(root());
-  Background relay("run " + kTests + "/pipelines/imu_relay.yaml --out " + (root() / "relay").string(),
-                   root() / "relay.log");
+  fs::create_directories(kRoot.path());
+  Background relay("run " + kTests + "/pipelines/imu_relay.yaml --out " + (kRoot.path() / "relay").string(),
+                   kRoot.path() / "relay.log");
   const Result pub = sh("/usr/bin/python3 " + kTests +
                         "/publish_imu.py /amflow_test/backwards_imu 1.0 1.1 0.5 1.2 1.2 1.3");
   ASSERT_EQ(pub.rc, 0) << pub.output;

@@ -22,7 +22,7 @@
 #include <string>
 #include <thread>
 
-#include "shell.hpp"
+#include "test_support.hpp"
 #include "amflow/ros_bridge/wire.hpp"
 
 namespace amflow::ros_bridge {
@@ -50,26 +50,8 @@ std::string python_rosbag_missing() {
   return r.rc == 0 ? "" : r.output;
 }
 
-fs::path test_root() {
-  return fs::temp_directory_path() / ("amflow_run_bag_" + std::to_string(getpid()));
-}
 
-// Removes what the tests left in test_root() (the runs' outputs).
-class Cleanup : public ::testing::Environment {
- public:
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(test_root(), ec);
-  }
-};
-[[maybe_unused]] auto* const kCleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = test_root() / name;
-  fs::remove_all(d);
-  fs::create_directories(d.parent_path());
-  return d;
-}
+const test::TempRoot kRoot("amflow_run_bag_");
 
 json check_bag(const fs::path& run) {
   const Result r = sh(std::string(kPython) + " " + AMFLOW_ROS_TEST_DIR + "/check_run_bag.py " +
@@ -88,7 +70,7 @@ std::uint64_t count(const json& j, const std::string& topic) {
 TEST(RunBag, OutdoorMainJobHoldsSensorsCommandAndTrajectories) {
   if (const std::string why = python_rosbag_missing(); !why.empty())
     GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
-  const fs::path run = fresh_dir("outdoor");
+  const fs::path run = kRoot.fresh("outdoor");
   const double duration = 3.0;
   const Result r =
       amflow("run " + kOutdoor + " -q --bag --set clock.duration=" + std::to_string(duration) +
@@ -198,7 +180,7 @@ pid_t start_main_job(const fs::path& run) {
 TEST(RunBag, SigkilledRunLeavesAValidBag) {
   if (const std::string why = python_rosbag_missing(); !why.empty())
     GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
-  const fs::path run = fresh_dir("killed");
+  const fs::path run = kRoot.fresh("killed");
   const pid_t pid = start_main_job(run);
   ASSERT_GT(pid, 0);
   ASSERT_EQ(kill(pid, SIGKILL), 0);
@@ -225,7 +207,7 @@ TEST(RunBag, SigkilledRunLeavesAValidBag) {
 TEST(RunBag, WriterStoppedMidRunIsAClearErrorAndTheBagStays) {
   if (const std::string why = python_rosbag_missing(); !why.empty())
     GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
-  const fs::path run = fresh_dir("writer_stopped");
+  const fs::path run = kRoot.fresh("writer_stopped");
   const pid_t pid = start_main_job(run);
   ASSERT_GT(pid, 0);
   // amflow's only child is the writer.
@@ -251,7 +233,7 @@ TEST(RunBag, WriterStoppedMidRunIsAClearErrorAndTheBagStays) {
 TEST(RunBag, CompareWritesABagInEveryRun) {
   if (const std::string why = python_rosbag_missing(); !why.empty())
     GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
-  const fs::path dir = fresh_dir("compare");
+  const fs::path dir = kRoot.fresh("compare");
   const Result r = amflow("compare " + kOutdoor +
                           " --grid nodes.controller.rate=100,50 --seeds 1 --set clock.duration=1 "
                           "-j 2 --bag --bag-compression bz2 --no-plots --dir " +
@@ -274,18 +256,18 @@ TEST(RunBag, CompareWritesABagInEveryRun) {
 
 TEST(RunBag, CompareBagCompressionNeedsBagAndAKnownName) {
   Result r = amflow("compare " + kOutdoor + " --grid nodes.controller.rate=100,50 --seeds 1 "
-                    "--bag-compression lz4 --dir " + fresh_dir("cmp_nobag").string());
+                    "--bag-compression lz4 --dir " + kRoot.fresh("cmp_nobag").string());
   EXPECT_EQ(r.rc, 2) << r.output;
   EXPECT_THAT(r.output, HasSubstr("--bag-compression needs --bag"));
   r = amflow("compare " + kOutdoor + " --grid nodes.controller.rate=100,50 --seeds 1 --bag "
-             "--bag-compression zstd --dir " + fresh_dir("cmp_zstd").string());
+             "--bag-compression zstd --dir " + kRoot.fresh("cmp_zstd").string());
   EXPECT_EQ(r.rc, 2) << r.output;
   EXPECT_THAT(r.output, HasSubstr("zstd"));
   EXPECT_THAT(r.output, HasSubstr("none"));
 }
 
 TEST(RunBag, MissingWriterIsAClearError) {
-  const fs::path run = fresh_dir("no_writer");
+  const fs::path run = kRoot.fresh("no_writer");
   const Result r =
       amflow("run " + kOutdoor + " -q --bag --set clock.duration=0.1 --run-dir " + run.string(),
              "AMFLOW_BAG_WRITER=/nonexistent/amflow-bag-writer");
@@ -299,7 +281,7 @@ TEST(RunBag, MissingWriterIsAClearError) {
 TEST(RunBag, BagThatCannotBeCreatedIsAClearError) {
   // Root ignores permissions, so something in the way stands for a folder
   // that is not writable: a directory where the bag goes.
-  const fs::path run = fresh_dir("in_the_way");
+  const fs::path run = kRoot.fresh("in_the_way");
   fs::create_directories(run / "run.bag.active");
   const Result r =
       amflow("run " + kOutdoor + " -q --bag --set clock.duration=0.1 --run-dir " + run.string());
@@ -311,7 +293,7 @@ TEST(RunBag, BagThatCannotBeCreatedIsAClearError) {
 }
 
 TEST(RunBag, BadOptionsAreClearErrors) {
-  const fs::path run = fresh_dir("options");
+  const fs::path run = kRoot.fresh("options");
   Result r =
       amflow("run " + kOutdoor + " -q --bag --bag-compression zstd --run-dir " + run.string());
   EXPECT_EQ(r.rc, 2);
@@ -332,7 +314,7 @@ Result writer(const std::string& input_file) {
 }
 
 TEST(RunBag, WriterRejectsMalformedStreams) {
-  const fs::path dir = fresh_dir("malformed");
+  const fs::path dir = kRoot.fresh("malformed");
   fs::create_directories(dir);
   const fs::path in = dir / "in";
   std::ofstream(in) << "garbage that is no stream";
