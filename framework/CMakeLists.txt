@@ -18,59 +18,28 @@ add_custom_target(amflow_build_info
   BYPRODUCTS ${AMFLOW_BUILD_INFO_CPP}
   VERBATIM)
 
-add_library(amflow_framework STATIC
-  src/diagnostics.cpp
-  src/yaml_tree.cpp
-  src/pipeline.cpp
-  src/pipeline_layers.cpp
-  src/pipeline_schema.cpp
-  src/pipeline_faults.cpp
-  src/graph.cpp
-  src/graph_params.cpp
-  src/graph_order.cpp
-  src/graph_output.cpp
-  src/graph_faults.cpp
-  src/plugin_registry.cpp
-  src/engine.cpp
-  src/node_context.cpp
-  src/stepping.cpp
-  src/sim_executor.cpp
-  src/realtime_executor.cpp
-  src/run_record.cpp
-  src/ports_impl.cpp
-  src/fault_values.cpp
-  src/fault_injection.cpp
-  src/recorder.cpp
-  src/run_dir.cpp
-  src/run_db.cpp
-  src/tum_export.cpp
-  src/video.cpp
-  src/bag_recorder.cpp
-  src/stats.cpp
-  src/compare.cpp
-  src/compare_exec.cpp
-  src/compare_slurm.cpp
-  src/compare_report.cpp
-  src/commands.cpp
-  src/provenance.cpp
-  ${AMFLOW_BUILD_INFO_CPP})
-add_dependencies(amflow_framework amflow_build_info)
+# The framework's layers, lowest first; each folder is a static library that
+# links only the layers below it (docs/plugins.md; tests/check_layers.py
+# fails a build whose sources include a higher layer's header):
+#   load     located YAML, layers (include, variant, --set), the schema
+#   resolve  plugins and their index, types, parameters, edges, faults, order
+#   engine   nodes, ports, executors (sim, realtime), fault injection
+#   record   the run folder, run.db, provenance, the built-in sinks (video)
+#   session  RunSession: one run, from the pipeline to the exit status
+#   compare  plans, executors (local, Slurm), paired statistics, reports
+#   cli      the `amflow` command, one file per command
+add_subdirectory(load)
+add_subdirectory(resolve)
+add_subdirectory(engine)
+add_subdirectory(record)
+add_subdirectory(session)
+add_subdirectory(compare)
+
+# Every layer: what tests, benchmarks and the fuzz targets link.
+add_library(amflow_framework INTERFACE)
 add_library(amflow::framework ALIAS amflow_framework)
-target_include_directories(amflow_framework PUBLIC include)
-target_link_libraries(amflow_framework
-  PUBLIC amflow::sdk yaml-cpp Threads::Threads
-    nlohmann_json::nlohmann_json  # provenance.hpp returns nlohmann::ordered_json
-  PRIVATE Boost::headers SQLite::SQLite3 OpenSSL::Crypto ${CMAKE_DL_LIBS})
-# No build or source folder is compiled in: plugins and data are found
-# relative to the executable (<exe>/../lib/amflow/plugins, <exe>/../share/amflow),
-# and the build tree mirrors that layout.
-target_compile_definitions(amflow_framework PRIVATE BOOST_DLL_USE_STD_FS)
-# `amflow run --bag` streams ros_bridge's plain structs (its ROS-free headers
-# types.hpp, wire.hpp and amflow_adapter.hpp) to the bag writer process, so
-# the framework builds without ROS; plugins/ros_bridge tells this file that
-# the writer is built (AMFLOW_BAG_WRITER_BUILT).
-set_source_files_properties(src/bag_recorder.cpp PROPERTIES
-  INCLUDE_DIRECTORIES ${PROJECT_SOURCE_DIR}/plugins/ros_bridge/include)
+target_link_libraries(amflow_framework INTERFACE amflow_compare amflow_session amflow_record
+  amflow_engine amflow_resolve amflow_load)
 
 # The fuzz build (fuzz/) needs the library only.
 if(AMFLOW_FUZZ)
@@ -97,9 +66,7 @@ set_target_properties(amflow_video_writer PROPERTIES OUTPUT_NAME amflow-video-wr
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/amflow)
 install(TARGETS amflow_video_writer RUNTIME DESTINATION ${CMAKE_INSTALL_LIBDIR}/amflow)
 
-add_executable(amflow cli/main.cpp)
-target_link_libraries(amflow PRIVATE amflow_framework CLI11::CLI11 nlohmann_json::nlohmann_json)
-add_dependencies(amflow amflow_video_writer)
+add_subdirectory(cli)
 # The scripts the CLI runs, in build/share/amflow as in <prefix>/share/amflow
 # (copied again whenever they change).
 set(AMFLOW_SCRIPTS report.py paper_table.py tum_ate.py)
@@ -108,4 +75,3 @@ foreach(f IN LISTS AMFLOW_SCRIPTS)
     COPYONLY)
   install(PROGRAMS ${PROJECT_SOURCE_DIR}/share/${f} DESTINATION ${AMFLOW_DATA_INSTALL_DIR})
 endforeach()
-install(TARGETS amflow RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -29,6 +29,7 @@ add_executable(test_engine
   test_faults.cpp
   test_sdk.cpp
   test_cli.cpp
+  test_run_session.cpp
   test_compare.cpp
   test_provenance.cpp
   test_recording.cpp
@@ -72,6 +73,12 @@ gtest_discover_tests(test_video DISCOVERY_TIMEOUT 60)
 add_executable(sdk_abi_check sdk_abi_check.cpp)
 target_include_directories(sdk_abi_check PRIVATE ${PROJECT_SOURCE_DIR}/sdk/include)
 add_test(NAME sdk_abi_record COMMAND sdk_abi_check ${PROJECT_SOURCE_DIR})
+# The framework's layers (framework/<layer>/): no layer includes a higher
+# one's header or links its target, and no framework file includes a plugin's.
+add_test(NAME framework_layers COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py
+  ${PROJECT_SOURCE_DIR})
+add_test(NAME framework_layers_self_test
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py --self-test)
 
 # The build-identity script (cmake/amflow_build_info.cmake): the commit of a
 # checkout, "unknown" outside one, and no rewrite when nothing changed.

@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "../src/video_protocol.hpp"
+#include "../record/src/video_protocol.hpp"
 
 namespace fs = std::filesystem;
 namespace vp = amflow::video_protocol;

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "amflow/framework/recorder.hpp"
 #include "engine_internal.hpp"
 
 namespace amflow {
@@ -71,7 +70,7 @@ void Engine::Impl::create_node(NodeRuntime& rt, std::vector<Diagnostic>& diags) 
   }
 }
 
-/// Connects the edges, and the recorder's taps to the recorded outputs.
+/// Connects the edges, and the taps (sinks: run.db, video, bag) to the outputs they record.
 void Engine::Impl::wire() {
   if (graph.faults.empty()) {
     for (const auto& e : graph.edges)
@@ -89,11 +88,6 @@ void Engine::Impl::wire() {
     }
   }
   for (const auto& e : graph.edges) nodes[e.to_node]->inputs[e.to_port]->set_connected(true);
-  if (opts.recorder)
-    for (const auto& rec : graph.record) {
-      auto& out = *nodes[rec.node]->outputs[rec.port];
-      out.connect(&opts.recorder->add(rec.topic, out.type()));
-    }
   for (const auto& [rec, in] : opts.taps) nodes[rec.node]->outputs[rec.port]->connect(in);
 }
 

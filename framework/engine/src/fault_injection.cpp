@@ -7,7 +7,7 @@
 #include <cstdio>
 
 #include "engine_internal.hpp"
-#include "fault_values.hpp"
+#include "amflow/framework/fault_values.hpp"
 
 namespace amflow {
 

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <regex>
 
-#include "graph_internal.hpp"
+#include "pipeline_internal.hpp"
 
 namespace amflow {
 

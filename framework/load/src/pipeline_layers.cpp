@@ -306,7 +306,7 @@ void apply_set(YNode& root, const std::string& path, YNode value, const Loc& loc
       if (!next) {
         // Containers that may legitimately be absent are created; anything
         // else is a typo in the path (a node or key that does not exist).
-        static const std::set<std::string> creatable = {"params", "inputs", "vars", "clock",
+        static const std::set<std::string> creatable = {"params",   "inputs", "vars", "clock",
                                                         "variants", "faults", "video"};
         if (!creatable.count(k)) {
           const auto keys = cur->keys();

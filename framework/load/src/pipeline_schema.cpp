@@ -395,12 +395,12 @@ void read_video(const YNode& doc, PipelineConfig& cfg, std::vector<Diagnostic>& 
   };
   const YNode* views = v->find("views");
   if (!views || views->is_null()) {
-    diags.push_back({v->loc(), "video.views",
-                     "missing 'views': the image outputs to film, e.g. [sim.camera]"});
+    diags.push_back(
+        {v->loc(), "video.views", "missing 'views': the image outputs to film, e.g. [sim.camera]"});
   } else if (!views->is_seq() || views->items().empty()) {
-    diags.push_back({views->loc(), "video.views",
-                     "expected a non-empty list of image outputs ('node.output'), got " +
-                         views->describe()});
+    diags.push_back(
+        {views->loc(), "video.views",
+         "expected a non-empty list of image outputs ('node.output'), got " + views->describe()});
   } else {
     for (std::size_t i = 0; i < views->items().size(); ++i) {
       RecordConfig r;
@@ -414,7 +414,8 @@ void read_video(const YNode& doc, PipelineConfig& cfg, std::vector<Diagnostic>& 
     collect(diags, [&] {
       cfg.video.fps = yaml_double(*f, "video.fps");
       if (!(cfg.video.fps >= 1.0 && cfg.video.fps <= 120.0))
-        fail(f->loc(), "video.fps", "must be between 1 and 120 frames per second, got " + f->text());
+        fail(f->loc(), "video.fps",
+             "must be between 1 and 120 frames per second, got " + f->text());
     });
   if (const YNode* h = v->find("height"))
     collect(diags, [&] {

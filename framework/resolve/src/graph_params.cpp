@@ -9,16 +9,6 @@ namespace amflow {
 
 namespace detail {
 
-std::string fmt_double(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  std::string s = os.str();
-  // Keep it visibly a float in YAML ("2" would read back as an int).
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
-
 namespace {
 
 std::string range_text(const ParamSpec& s) {
@@ -58,7 +48,6 @@ std::vector<std::string> bare_names(const std::vector<PortSpec>& ports) {
 }  // namespace detail
 
 using detail::check_range;
-using detail::fmt_double;
 
 std::string param_to_string(const ParamValue& v) {
   struct V {

@@ -80,6 +80,10 @@ class PluginRegistry {
   const std::map<std::string, NodeTypeEntry>& types() const { return types_; }
   const std::vector<std::shared_ptr<LoadedPlugin>>& plugins() const { return plugins_; }
   const std::vector<std::filesystem::path>& search_dirs() const { return dirs_; }
+  /// Every amflow_*.so in `dirs`, folder by folder (files sorted in each);
+  /// of two files of the same name, the earlier folder's only.
+  static std::vector<std::filesystem::path> plugin_files(
+      const std::vector<std::filesystem::path>& dirs);
   /// Names of the plugin files present in the search path.
   std::vector<std::string> available() const;
 

@@ -143,22 +143,28 @@ std::shared_ptr<LoadedPlugin> PluginRegistry::load(const std::string& name_or_pa
   throw PluginError(msg);
 }
 
-std::vector<std::string> PluginRegistry::load_all() {
-  std::vector<std::string> errors;
-  std::set<std::string> done;
-  for (const auto& d : dirs_) {
+std::vector<fs::path> PluginRegistry::plugin_files(const std::vector<fs::path>& dirs) {
+  std::vector<fs::path> out;
+  std::set<std::string> seen;
+  for (const auto& d : dirs) {
     std::error_code ec;
     std::vector<fs::path> files;
     for (const auto& e : fs::directory_iterator(d, ec))
       if (is_plugin_file(e.path())) files.push_back(e.path());
     std::sort(files.begin(), files.end());
-    for (const auto& f : files) {
-      if (!done.insert(f.filename().string()).second) continue;  // earlier folder wins
-      try {
-        load_file(f);
-      } catch (const PluginError& e) {
-        errors.push_back(e.what());
-      }
+    for (auto& f : files)
+      if (seen.insert(f.filename().string()).second) out.push_back(std::move(f));
+  }
+  return out;
+}
+
+std::vector<std::string> PluginRegistry::load_all() {
+  std::vector<std::string> errors;
+  for (const auto& f : plugin_files(dirs_)) {
+    try {
+      load_file(f);
+    } catch (const PluginError& e) {
+      errors.push_back(e.what());
     }
   }
   return errors;

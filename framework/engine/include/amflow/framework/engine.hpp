@@ -15,7 +15,6 @@
 
 namespace amflow {
 
-class Recorder;
 class InputPortImpl;
 
 /// How a run ended.
@@ -85,8 +84,8 @@ struct EngineOptions {
   LogSink log;
   /// Called every ~0.5% of the run (and at the end) with the sim time reached.
   std::function<void(Time now, Time duration)> progress;
-  Recorder* recorder = nullptr;
-  /// Further observers of outputs (the episode video's taps): each input is
+  /// Observers of outputs (the sinks' taps: run.db's recorder, the video,
+  /// the bag): each input is
   /// connected to the output `ResolvedRecord` names (indices into the
   /// graph) before the nodes are configured, so a node sees the output as
   /// connected. The inputs must outlive the engine.

@@ -6,7 +6,6 @@
 
 namespace amflow {
 
-using detail::fmt_double;
 
 YNode resolved_document(const ResolvedGraph& g) {
   const PipelineConfig& c = *g.pipeline;

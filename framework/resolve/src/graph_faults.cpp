@@ -3,7 +3,7 @@
 // kind suits the messages' type. Every fault is checked, enabled or not
 // (a base pipeline's faults that variants switch on must be right too);
 // only the enabled ones go into ResolvedGraph::faults.
-#include "fault_values.hpp"
+#include "amflow/framework/fault_values.hpp"
 #include "graph_internal.hpp"
 
 namespace amflow::detail {

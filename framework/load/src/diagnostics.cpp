@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <numeric>
+#include <sstream>
 #include <tuple>
 
 namespace amflow {
@@ -98,6 +99,16 @@ std::string join(const std::vector<std::string>& items, std::string_view sep) {
     if (i) s += sep;
     s += items[i];
   }
+  return s;
+}
+
+std::string fmt_double(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  std::string s = os.str();
+  // Keep it visibly a float in YAML ("2" would read back as an int).
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
   return s;
 }
 

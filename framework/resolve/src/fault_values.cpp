@@ -3,7 +3,7 @@
 // records: vectors, scalars, quaternions; not flags or counts), visited on
 // a private copy; a point cloud's points and an image's pixels, which
 // visit() leaves out, have kinds of their own.
-#include "fault_values.hpp"
+#include "amflow/framework/fault_values.hpp"
 
 #include <algorithm>
 #include <cmath>

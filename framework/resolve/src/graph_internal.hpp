@@ -5,12 +5,10 @@
 #include <vector>
 
 #include "amflow/framework/graph.hpp"
-#include "pipeline_internal.hpp"
+#include "amflow/framework/diagnostics.hpp"
 
 namespace amflow::detail {
 
-/// Shortest text that reads back as the same double, visibly a float.
-std::string fmt_double(double v);
 /// Index of the port called `name`, or -1.
 int port_index(const std::vector<PortSpec>& ports, const std::string& name);
 /// "name (type)" of each port, for error messages.

@@ -58,4 +58,23 @@ std::string did_you_mean(std::string_view word, const std::vector<std::string>& 
 /// "a, b, c" (sorted as given).
 std::string join(const std::vector<std::string>& items, std::string_view sep = ", ");
 
+/// Shortest text that reads back as the same double, visibly a float ("2.0",
+/// not "2"), for messages and for YAML written back (pipeline.yaml).
+std::string fmt_double(double v);
+
+namespace detail {
+/// Runs `f`; a ConfigurationError it throws adds its diagnostics to `diags`
+/// instead of stopping (returns false then), so that every phase collects.
+template <class F>
+bool collect(std::vector<Diagnostic>& diags, F&& f) {
+  try {
+    f();
+    return true;
+  } catch (const ConfigurationError& e) {
+    diags.insert(diags.end(), e.diagnostics().begin(), e.diagnostics().end());
+    return false;
+  }
+}
+}  // namespace detail
+
 }  // namespace amflow

@@ -34,18 +34,6 @@ class LayerLog {
   std::map<std::string, Snapshot> snap_;
 };
 
-/// Collects the diagnostics of a throwing step instead of stopping.
-template <class F>
-bool collect(std::vector<Diagnostic>& diags, F&& f) {
-  try {
-    f();
-    return true;
-  } catch (const ConfigurationError& e) {
-    diags.insert(diags.end(), e.diagnostics().begin(), e.diagnostics().end());
-    return false;
-  }
-}
-
 /// Reads `file` and its includes into one document (fatal errors throw).
 YNode load_with_includes(const std::filesystem::path& file, LayerLog& log);
 

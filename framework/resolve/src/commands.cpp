@@ -59,25 +59,14 @@ const PluginCommand* CommandCatalog::find(const std::string& name) const {
 
 CommandCatalog find_commands(const std::vector<fs::path>& search_dirs) {
   CommandCatalog cat;
-  std::set<std::string> done;
-  for (const auto& d : search_dirs) {
-    std::error_code ec;
-    std::vector<fs::path> files;
-    for (const auto& e : fs::directory_iterator(d, ec)) {
-      const std::string f = e.path().filename().string();
-      if (f.rfind("amflow_", 0) == 0 && e.path().extension() == ".so") files.push_back(e.path());
-    }
-    std::sort(files.begin(), files.end());
-    for (const auto& f : files) {
-      if (!done.insert(f.filename().string()).second) continue;  // an earlier folder's wins
-      try {
-        // A registry of its own: the LoadedPlugin keeps the library loaded.
-        PluginRegistry reg({});
-        for (auto& c : plugin_commands(reg.load(f.string())))
-          if (!cat.find(c.name)) cat.commands.push_back(std::move(c));
-      } catch (const PluginError& e) {
-        cat.errors.push_back(e.what());
-      }
+  for (const auto& f : PluginRegistry::plugin_files(search_dirs)) {
+    try {
+      // A registry of its own: the LoadedPlugin keeps the library loaded.
+      PluginRegistry reg({});
+      for (auto& c : plugin_commands(reg.load(f.string())))
+        if (!cat.find(c.name)) cat.commands.push_back(std::move(c));
+    } catch (const PluginError& e) {
+      cat.errors.push_back(e.what());
     }
   }
   return cat;
