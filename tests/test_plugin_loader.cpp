@@ -82,7 +82,7 @@ TEST(PluginLoader, RejectsMessageLayoutOtherThanTheFrameworksNamingBothFingerpri
   EXPECT_MATCH(msg,
                "plugin 'broken_plan_layout' \\(.*amflow_broken_plan_layout.so\\): node type "
                "'old_planner' output 'plan' uses message type amflow.msgs.EePlan with layout "
-               "fingerprint 0x[0-9a-f]{16}, but the amflow framework \\(SDK [0-9.]+, ABI 3.*\\) "
+               "fingerprint 0x[0-9a-f]{16}, but the amflow framework \\(SDK [0-9.]+, ABI 4.*\\) "
                "defines amflow.msgs.EePlan with layout fingerprint 0x[0-9a-f]{16}: .*rebuild the "
                "plugin against this SDK");
   char hex[24];

@@ -71,23 +71,19 @@ set_target_properties(amflow_ros_convert PROPERTIES
 # spinner) that live until the process exits, so the plugin is never
 # unloaded (-z nodelete): a dlclose would unmap code those threads run.
 amflow_add_plugin(ros_bridge SOURCES src/plugin.cpp src/ros_nodes.cpp src/bag_player.cpp
-  LINK amflow_ros_convert)
+  src/bag_sink.cpp src/bag_recorder.cpp
+  LINK amflow_ros_convert nlohmann_json::nlohmann_json)
 target_link_options(amflow_ros_bridge PRIVATE -Wl,-z,nodelete)
 
-# `amflow run --bag`'s writer: a process of its own (src/bag_writer_main.cpp
-# says why), in lib/amflow beside the video writer. The amflow command finds
-# it relative to itself; AMFLOW_BAG_WRITER_BUILT tells it that this build has
-# one (without ROS 1, `--bag` says how to install it).
+# The `bag` sink's writer (`amflow run --bag`): a process of its own
+# (src/bag_writer_main.cpp says why), in lib/amflow beside the video writer,
+# where the sink finds it relative to the amflow executable.
 add_executable(amflow_bag_writer src/bag_writer_main.cpp)
 target_link_libraries(amflow_bag_writer PRIVATE amflow_ros_convert nlohmann_json::nlohmann_json)
 set_target_properties(amflow_bag_writer PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON
   OUTPUT_NAME amflow-bag-writer RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/amflow)
 install(TARGETS amflow_bag_writer RUNTIME DESTINATION ${CMAKE_INSTALL_LIBDIR}/amflow)
-if(TARGET amflow)
-  add_dependencies(amflow amflow_bag_writer)
-  set_source_files_properties(${PROJECT_SOURCE_DIR}/framework/src/bag_recorder.cpp
-    TARGET_DIRECTORY amflow_framework PROPERTIES COMPILE_DEFINITIONS AMFLOW_BAG_WRITER_BUILT=1)
-endif()
+add_dependencies(amflow_ros_bridge amflow_bag_writer)
 
 if(AMFLOW_BUILD_TESTS)
   add_subdirectory(tests)

@@ -77,6 +77,12 @@ class Recorder::Tap final : public InputPortImpl {
   Series& s_;
 };
 
+void Recorder::tap_recorded(const ResolvedGraph& g,
+                            std::vector<std::pair<ResolvedRecord, InputPortImpl*>>& taps) {
+  for (const ResolvedRecord& rec : g.record)
+    taps.emplace_back(rec, &add(rec.topic, *g.nodes[rec.node].type->spec.outputs()[rec.port].type));
+}
+
 void Recorder::drain(std::vector<SeriesRows>& out) {
   for (std::size_t i = 0; i < series_.size(); ++i) {
     Series& s = *series_[i];

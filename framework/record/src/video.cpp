@@ -15,7 +15,7 @@
 #include "amflow/msgs/image.hpp"
 #include "amflow/msgs/task_status.hpp"
 #include "video_protocol.hpp"
-#include "writer_process.hpp"
+#include "amflow/internal/writer_process.hpp"
 
 namespace amflow {
 

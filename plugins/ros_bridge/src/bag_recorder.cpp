@@ -1,6 +1,9 @@
+#include "bag_recorder.hpp"
+
 #include <sys/wait.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <condition_variable>
@@ -11,11 +14,10 @@
 #include <thread>
 #include <variant>
 
-#include "amflow/framework/bag.hpp"
+#include "amflow/internal/writer_process.hpp"
 #include "amflow/msgs/all.hpp"
 #include "amflow/ros_bridge/amflow_adapter.hpp"
 #include "amflow/ros_bridge/wire.hpp"
-#include "writer_process.hpp"
 
 namespace amflow {
 
@@ -47,12 +49,6 @@ const Mapping* mapping_of(std::string_view type) {
   return nullptr;
 }
 
-const MessageType& output_type(const ResolvedGraph& g, const ResolvedRecord& r) {
-  return *g.nodes[static_cast<std::size_t>(r.node)]
-              .type->spec.outputs()[static_cast<std::size_t>(r.port)]
-              .type;
-}
-
 // A ROS graph name for an amflow name: [A-Za-z0-9_], not starting with a digit.
 std::string ros_name(const std::string& s) {
   std::string o;
@@ -62,18 +58,19 @@ std::string ros_name(const std::string& s) {
   return o;
 }
 
-BagOutput make_output(const ResolvedGraph& g, const ResolvedRecord& r, const Mapping& m) {
-  const auto& node = g.nodes[static_cast<std::size_t>(r.node)];
-  const std::string& port = node.type->spec.outputs()[static_cast<std::size_t>(r.port)].name;
+BagOutput make_output(const std::vector<SinkOutput>& outs, std::size_t index, const Mapping& m) {
+  const SinkOutput& so = outs[index];
+  const std::string& port = so.port;
   BagOutput o;
-  o.output = r;
-  o.type = &output_type(g, r);
-  o.topic = "/" + ros_name(node.config->name) + "/" + ros_name(port);
+  o.output = index;
+  o.name = so.topic();
+  o.type = so.type;
+  o.topic = "/" + ros_name(so.node) + "/" + ros_name(port);
   o.ros_type = m.ros_type;
   if (m.payload == wire::Payload::kJointState) o.topic2 = o.topic + "/reference";
   if (m.payload == wire::Payload::kCommand) o.topic2 = o.topic + "/joints";
   if (m.payload == wire::Payload::kBaseState)
-    o.tf_child = port == "ground_truth" ? "base_link" : "base_link_" + ros_name(node.config->name);
+    o.tf_child = port == "ground_truth" ? "base_link" : "base_link_" + ros_name(so.node);
   return o;
 }
 
@@ -93,12 +90,13 @@ std::size_t queued_bytes(wire::Payload p, const void* msg) {
 
 }  // namespace
 
-std::vector<BagOutput> bag_outputs(const ResolvedGraph& g, const std::vector<std::string>& names,
+std::vector<BagOutput> bag_outputs(const std::vector<SinkOutput>& outs,
+                                   const std::vector<std::string>& names,
                                    std::vector<std::string>* skipped) {
   std::vector<BagOutput> out;
-  auto have = [&](const ResolvedRecord& r) {
+  auto have = [&](std::size_t index) {
     for (const auto& o : out)
-      if (o.output.node == r.node && o.output.port == r.port) return true;
+      if (o.output == index) return true;
     return false;
   };
   if (!names.empty()) {
@@ -107,60 +105,58 @@ std::vector<BagOutput> bag_outputs(const ResolvedGraph& g, const std::vector<std
       if (dot == std::string::npos)
         throw std::invalid_argument("--bag-topics: '" + name + "' is not NODE.OUTPUT");
       const std::string node = name.substr(0, dot), port = name.substr(dot + 1);
-      int ni = -1;
-      for (std::size_t i = 0; i < g.nodes.size(); ++i)
-        if (g.nodes[i].config->name == node) ni = static_cast<int>(i);
-      if (ni < 0) throw std::invalid_argument("--bag-topics: no node '" + node + "'");
-      const auto& outs = g.nodes[static_cast<std::size_t>(ni)].type->spec.outputs();
-      int pi = -1;
       std::string list;
+      bool node_found = false;
+      std::size_t index = outs.size();
       for (std::size_t i = 0; i < outs.size(); ++i) {
-        if (outs[i].name == port) pi = static_cast<int>(i);
-        list += (list.empty() ? "" : ", ") + outs[i].name;
+        if (outs[i].node != node) continue;
+        node_found = true;
+        if (outs[i].port == port) index = i;
+        list += (list.empty() ? "" : ", ") + outs[i].port;
       }
-      if (pi < 0)
+      if (!node_found) throw std::invalid_argument("--bag-topics: no node '" + node + "'");
+      if (index == outs.size())
         throw std::invalid_argument("--bag-topics: node '" + node + "' has no output '" + port +
                                     "' (outputs: " + list + ")");
-      const ResolvedRecord r{ni, pi, name};
-      const MessageType& t = output_type(g, r);
+      const MessageType& t = *outs[index].type;
       const Mapping* m = mapping_of(t.name);
       if (!m)
         throw std::invalid_argument("--bag-topics: " + name + " is " + std::string(t.name) +
                                     ", which has no ROS type in ros_bridge (docs/ros.md)");
-      if (!have(r)) out.push_back(make_output(g, r, *m));
+      if (!have(index)) out.push_back(make_output(outs, index, *m));
     }
     return out;
   }
-  auto consider = [&](const ResolvedRecord& r, bool sensors_only) {
-    const MessageType& t = output_type(g, r);
-    const Mapping* m = mapping_of(t.name);
-    if (sensors_only &&
+  // The recorded outputs (outputs() lists them first, in the order of
+  // record:), then the sensors that feed a node.
+  for (std::size_t i = 0; i < outs.size(); ++i) {
+    const SinkOutput& o = outs[i];
+    if (!o.recorded && !o.feeds_node) continue;
+    const Mapping* m = mapping_of(o.type->name);
+    if (!o.recorded &&
         (!m || (m->payload != wire::Payload::kImu && m->payload != wire::Payload::kCloud &&
                 m->payload != wire::Payload::kImage && m->payload != wire::Payload::kJointState &&
                 m->payload != wire::Payload::kPose)))
-      return;
+      continue;
     if (!m) {
-      if (skipped) skipped->push_back(r.topic + " (" + std::string(t.name) + ")");
-      return;
+      if (skipped) skipped->push_back(o.topic() + " (" + std::string(o.type->name) + ")");
+      continue;
     }
-    if (!have(r)) out.push_back(make_output(g, r, *m));
-  };
-  for (const auto& r : g.record) consider(r, false);
-  for (const auto& e : g.edges) {
-    const auto& node = g.nodes[static_cast<std::size_t>(e.from_node)];
-    const std::string& port = node.type->spec.outputs()[static_cast<std::size_t>(e.from_port)].name;
-    consider({e.from_node, e.from_port, node.config->name + "." + port}, true);
+    if (!have(i)) out.push_back(make_output(outs, i, *m));
   }
   return out;
 }
 
-std::vector<BagStaticTransform> bag_static_transforms(const ResolvedGraph& g) {
-  for (const auto& n : g.nodes) {
-    const auto t = n.params.find("lidar_translation");
-    const auto r = n.params.find("lidar_rpy");
-    if (t == n.params.end() || r == n.params.end()) continue;
-    const auto* tv = std::get_if<std::vector<double>>(&t->second);
-    const auto* rv = std::get_if<std::vector<double>>(&r->second);
+std::vector<BagStaticTransform> bag_static_transforms(const SinkContext& ctx) {
+  std::vector<std::string> nodes;
+  for (const SinkOutput& o : ctx.outputs())
+    if (std::find(nodes.begin(), nodes.end(), o.node) == nodes.end()) nodes.push_back(o.node);
+  for (const std::string& n : nodes) {
+    const ParamValue* t = ctx.node_param(n, "lidar_translation");
+    const ParamValue* r = ctx.node_param(n, "lidar_rpy");
+    if (!t || !r) continue;
+    const auto* tv = std::get_if<std::vector<double>>(t);
+    const auto* rv = std::get_if<std::vector<double>>(r);
     if (!tv || !rv || tv->size() != 3 || rv->size() != 3) continue;
     // ZYX: R = Rz(yaw) Ry(pitch) Rx(roll), as the LIO reads it.
     const Eigen::Quaterniond q = Eigen::AngleAxisd((*rv)[2], Eigen::Vector3d::UnitZ()) *
@@ -171,28 +167,13 @@ std::vector<BagStaticTransform> bag_static_transforms(const ResolvedGraph& g) {
     x.child = "lidar_link";
     x.translation = {(*tv)[0], (*tv)[1], (*tv)[2]};
     x.rotation = {q.w(), q.x(), q.y(), q.z()};
-    x.source = "nodes." + n.config->name + ".params.lidar_translation, lidar_rpy";
+    x.source = "nodes." + n + ".params.lidar_translation, lidar_rpy";
     return {x};
   }
   return {};
 }
 
 struct BagRecorder::Impl {
-  class Tap final : public InputPortImpl {
-   public:
-    Tap(Impl& impl, std::uint32_t id, const std::string& topic, const MessageType& type)
-        : InputPortImpl("bag:" + topic, type, InputOptions{false, false, 0}),
-          impl_(impl),
-          id_(id) {}
-    void deliver(std::shared_ptr<const void>&& msg) override {
-      impl_.on_message(id_, std::move(msg));
-    }
-
-   private:
-    Impl& impl_;
-    std::uint32_t id_;
-  };
-
   struct Item {
     std::uint32_t id = 0;
     std::shared_ptr<const void> msg;
@@ -201,7 +182,6 @@ struct BagRecorder::Impl {
 
   std::vector<BagOutput> outputs;
   std::vector<wire::Payload> payloads;
-  std::vector<std::unique_ptr<Tap>> taps;
   fs::path file;
   bool realtime = false;
   detail::WriterProcess child;
@@ -337,7 +317,6 @@ BagRecorder::BagRecorder(std::vector<BagOutput> outputs, fs::path file,
   else
     throw std::invalid_argument("--bag-compression: '" + compression +
                                 "' is not one of none, lz4, bz2");
-  if (const std::string why = unavailable(); !why.empty()) throw std::runtime_error(why);
   i.outputs = std::move(outputs);
   i.file = std::move(file);
   i.realtime = realtime;
@@ -349,10 +328,9 @@ BagRecorder::BagRecorder(std::vector<BagOutput> outputs, fs::path file,
   for (std::size_t k = 0; k < i.outputs.size(); ++k) {
     const BagOutput& o = i.outputs[k];
     const Mapping* m = o.type ? mapping_of(o.type->name) : nullptr;
-    if (!m) throw std::invalid_argument("bag output " + o.output.topic + ": no ROS type");
+    if (!m) throw std::invalid_argument("bag output " + o.name + ": no ROS type");
     const auto id = static_cast<std::uint32_t>(k);
     i.payloads.push_back(m->payload);
-    i.taps.push_back(std::make_unique<Impl::Tap>(i, id, o.topic, *o.type));
     wire::append_record(head, wire::Kind::kTopic,
                         wire::TopicRecord{id, m->payload, o.topic, o.topic2, o.tf_child});
   }
@@ -400,7 +378,9 @@ BagRecorder::~BagRecorder() {
 }
 
 const std::vector<BagOutput>& BagRecorder::outputs() const { return impl_->outputs; }
-InputPortImpl& BagRecorder::input(std::size_t i) { return *impl_->taps.at(i); }
+void BagRecorder::on_message(std::size_t i, std::shared_ptr<const void> msg) {
+  impl_->on_message(static_cast<std::uint32_t>(i), std::move(msg));
+}
 
 BagStats BagRecorder::finish() {
   Impl& i = *impl_;
@@ -445,16 +425,6 @@ BagStats BagRecorder::finish() {
   if (r.contains("skipped")) s.skipped = r["skipped"].get<std::uint64_t>();
   if (r.contains("skip_reason")) s.skip_reason = r["skip_reason"].get<std::string>();
   return s;
-}
-
-std::string BagRecorder::unavailable() {
-#ifdef AMFLOW_BAG_WRITER_BUILT
-  return "";
-#else
-  return "this amflow was built without ROS 1, which writes the bag; install it "
-         "(sudo scripts/install_deps.sh all), then configure and build again (the "
-         "ros_bridge plugin and its amflow_bag_writer target; docs/ros.md)";
-#endif
 }
 
 }  // namespace amflow

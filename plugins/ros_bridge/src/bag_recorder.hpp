@@ -26,14 +26,14 @@
 #include <string>
 #include <vector>
 
-#include "amflow/framework/graph.hpp"
-#include "amflow/framework/ports_impl.hpp"
+#include "amflow/sink.hpp"
 
 namespace amflow {
 
 /// One output of the bag and its topics.
 struct BagOutput {
-  ResolvedRecord output;
+  std::size_t output = 0;             ///< index in SinkContext::outputs()
+  std::string name;                   ///< "node.output"
   const MessageType* type = nullptr;  ///< the output's amflow type
   std::string topic;                  ///< "/node/output"
   std::string ros_type;               ///< e.g. "sensor_msgs/Imu"
@@ -57,7 +57,7 @@ struct BagStaticTransform {
 /// `lidar_translation` and `lidar_rpy` (the LIO's LiDAR-IMU extrinsic, the
 /// base frame being the IMU's) gives base_link -> lidar_link, so that a
 /// viewer shows the scans in the world. The first such node counts.
-std::vector<BagStaticTransform> bag_static_transforms(const ResolvedGraph& g);
+std::vector<BagStaticTransform> bag_static_transforms(const SinkContext& ctx);
 
 /// What the writer reported at the end.
 struct BagStats {
@@ -78,7 +78,8 @@ struct BagStats {
 /// (TaskStatus, scalars) are left out and named in `*skipped` (a name given
 /// in `names` of such a type is an error). @throws std::invalid_argument for
 /// an unknown node or output, or an unmapped type named in `names`.
-std::vector<BagOutput> bag_outputs(const ResolvedGraph& g, const std::vector<std::string>& names,
+std::vector<BagOutput> bag_outputs(const std::vector<SinkOutput>& outputs,
+                                   const std::vector<std::string>& names,
                                    std::vector<std::string>* skipped);
 
 class BagRecorder {
@@ -100,15 +101,13 @@ class BagRecorder {
   BagRecorder& operator=(const BagRecorder&) = delete;
 
   const std::vector<BagOutput>& outputs() const;
-  /// The input to connect to output `i` of outputs().
-  InputPortImpl& input(std::size_t i);
+  /// A message of output `i` of outputs(), on the publisher's thread: queued
+  /// (see the file comment for a full queue).
+  void on_message(std::size_t i, std::shared_ptr<const void> msg);
   /// Sends what is queued and the end record, and waits for the writer to
   /// close the bag. @throws std::runtime_error if writing failed (the bag
   /// written up to the failure is kept).
   BagStats finish();
-
-  /// "" if this amflow can write bags, otherwise why not and how to fix it.
-  static std::string unavailable();
 
  private:
   struct Impl;

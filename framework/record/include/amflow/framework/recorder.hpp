@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "amflow/framework/graph.hpp"
 #include "amflow/framework/ports_impl.hpp"
 #include "amflow/message.hpp"
 
@@ -35,6 +36,10 @@ class Recorder {
  public:
   /// Creates the input port that records `topic`; connect it to the output.
   InputPortImpl& add(const std::string& topic, const MessageType& type);
+  /// Adds a tap for each of the pipeline's `record:` outputs to `taps`
+  /// (EngineOptions::taps), in the order of `record:`.
+  void tap_recorded(const ResolvedGraph& g,
+                    std::vector<std::pair<ResolvedRecord, InputPortImpl*>>& taps);
   const std::vector<std::unique_ptr<Series>>& series() const { return series_; }
   /// Appends to `out` the rows recorded since the last drain (series with
   /// new rows only). With keep_in_memory(false) the drained rows leave

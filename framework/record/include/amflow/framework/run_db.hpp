@@ -41,11 +41,11 @@ namespace amflow {
 
 /// Counters of a RunDatabase (for the benchmarks and the run's log).
 struct RunDatabaseStats {
-  std::uint64_t commits = 0;        ///< transactions committed
-  std::uint64_t rows = 0;           ///< series rows written
-  std::uint64_t events = 0;         ///< fault events written
-  double writer_seconds = 0.0;      ///< wall time the writer thread spent in SQLite
-  double handoff_seconds = 0.0;     ///< wall time the run's thread spent handing batches over
+  std::uint64_t commits = 0;     ///< transactions committed
+  std::uint64_t rows = 0;        ///< series rows written
+  std::uint64_t events = 0;      ///< fault events written
+  double writer_seconds = 0.0;   ///< wall time the writer thread spent in SQLite
+  double handoff_seconds = 0.0;  ///< wall time the run's thread spent handing batches over
 };
 
 /// Writes run.db while a run goes. Not copyable. All member functions are
@@ -92,7 +92,7 @@ class RunDatabase {
   std::condition_variable cv_, done_cv_;
   std::deque<std::unique_ptr<Batch>> queue_;
   bool quit_ = false, busy_ = false, finished_ = false;
-  std::string error_;  // first failure on the writer thread
+  std::string error_;                        // first failure on the writer thread
   std::vector<bool> table_made_;             // per series: its table is (being) created
   std::vector<std::uint64_t> written_rows_;  // per series, cumulative
   RunDatabaseStats stats_;
