@@ -84,7 +84,7 @@ struct Loaded {
 
   RunResult run() {
     EngineOptions o;
-    o.recorder = &recorder;
+    recorder.tap_recorded(graph, o.taps);
     Engine e(graph, std::move(o));
     return e.run();
   }

@@ -1,6 +1,7 @@
 // The pieces the `amflow` command's files share (cli.hpp).
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <charconv>
 #include <climits>
 #include <cstdio>
@@ -196,6 +197,15 @@ SinkArgs parse_sink_args(const std::vector<std::string>& extras) {
       if (std::find(on.begin(), on.end(), s->name) == on.end()) on.push_back(s->name);
       continue;
     }
+    const auto& declared = s->spec.options();
+    const auto spec = std::find_if(declared.begin(), declared.end(),
+                                   [&](const ParamSpec& o) { return o.name == option; });
+    if (spec == declared.end()) {
+      std::vector<std::string> names = sink_flags();
+      throw std::invalid_argument("unknown argument '" + tok + "'" +
+                                  did_you_mean(tok.substr(0, eq), names) +
+                                  "; options of plugins' sinks: " + join(names));
+    }
     std::string value;
     if (eq != std::string::npos) {
       value = tok.substr(eq + 1);
@@ -205,6 +215,10 @@ SinkArgs parse_sink_args(const std::vector<std::string>& extras) {
     } else {
       throw std::invalid_argument("--" + flag + " needs a value");
     }
+    if (!spec->choices.empty() &&
+        std::find(spec->choices.begin(), spec->choices.end(), value) == spec->choices.end())
+      throw std::invalid_argument("--" + flag + ": '" + value + "' is not one of " +
+                                  join(spec->choices));
     options[s->name][option] = value;
   }
   for (const auto& [name, opts] : options)

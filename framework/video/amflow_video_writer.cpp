@@ -1,5 +1,5 @@
 // amflow-video-writer: composes and encodes the frames amflow's
-// VideoRecorder streams to it (framework/src/video_protocol.hpp) into an MP4
+// VideoRecorder streams to it (framework/record/src/video_protocol.hpp) into an MP4
 // with OpenCV's VideoWriter. A process of its own: see video_protocol.hpp.
 //   amflow-video-writer              read the stream on stdin
 //   amflow-video-writer --check DIR  exit 0 if an MP4 can be written in DIR

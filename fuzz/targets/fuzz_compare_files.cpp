@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-#include "../../framework/src/compare_internal.hpp"
+#include "../../framework/compare/src/compare_internal.hpp"
 #include "fuzz_util.hpp"
 
 using namespace amflow;

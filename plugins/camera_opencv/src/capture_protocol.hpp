@@ -3,7 +3,7 @@
 // process, amflow-camera-capture (capture_main.cpp, OpenCV). OpenCV stays
 // out of the node's process: its libraries pull in libGLX, and with libGLX
 // loaded before the simulator's libraries MuJoCo's gladLoadGL fails and the
-// OSMesa cameras cannot render (framework/src/video_protocol.hpp; measured
+// OSMesa cameras cannot render (framework/record/src/video_protocol.hpp; measured
 // for this plugin in docs/ros.md, "Camera driver").
 //
 // The process gets the options on its command line:

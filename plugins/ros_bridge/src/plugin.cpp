@@ -11,4 +11,4 @@
 AMFLOW_PLUGIN(ros_bridge, "0.1.0", amflow::node_type<amflow::ros_bridge::RosSource>("ros_source"),
               amflow::node_type<amflow::ros_bridge::RosSink>("ros_sink"),
               amflow::node_type<amflow::ros_bridge::BagPlayer>("bag_player"));
-AMFLOW_PLUGIN_SINKS(amflow::sink<amflow::ros_bridge::BagSink>("bag"))
+AMFLOW_PLUGIN_SINKS(amflow::sink<amflow::ros_bridge::BagSink>("bag"));

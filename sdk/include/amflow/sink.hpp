@@ -17,7 +17,7 @@
 ///   amflow::SinkReport finish(amflow::Time end) override { ... }
 /// };
 /// AMFLOW_PLUGIN(my_plugin, "1.0.0", ...)
-/// AMFLOW_PLUGIN_SINKS(amflow::sink<CsvSink>("csv"))
+/// AMFLOW_PLUGIN_SINKS(amflow::sink<CsvSink>("csv"));
 /// ```
 ///
 /// `amflow run` (and `compare`, for every run it starts) then has the flag

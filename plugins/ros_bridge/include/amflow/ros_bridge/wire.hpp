@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The record stream from amflow's BagRecorder (framework/src/bag_recorder.cpp)
+/// The record stream from ros_bridge's bag sink (src/bag_recorder.cpp)
 /// to its writer process, amflow-bag-writer (plugins/ros_bridge/src/
 /// bag_writer_main.cpp), which writes the ROS 1 bag. One header for both
 /// ends: C++17 and C++20 clean, no ROS and no SDK include.
