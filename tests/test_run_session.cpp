@@ -2,9 +2,12 @@
 // alone (no CLI), its run folder and sinks, determinism, and what it refuses.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <fstream>
 #include <sstream>
 
+#include "amflow/framework/run_db.hpp"
 #include "amflow/framework/run_session.hpp"
 #include "test_support.hpp"
 
