@@ -116,6 +116,20 @@ if(AMFLOW_FUZZ)
   return()
 endif()
 
+# The plugin index, lib/amflow/plugins/index.json (plugin_index.hpp): what
+# each plugin offers, written after the plugins so that `amflow --help`, the
+# sinks' flags and the search for a node type load no plugin. A build of
+# some targets only (`--target main_job`) leaves it out or stale; amflow then
+# loads the plugins whose entries are stale and rewrites it itself.
+get_property(AMFLOW_PLUGIN_TARGETS GLOBAL PROPERTY AMFLOW_PLUGIN_TARGETS)
+add_custom_command(OUTPUT ${AMFLOW_PLUGIN_OUTPUT_DIR}/index.json
+  COMMAND ${CMAKE_COMMAND} -E env --unset=AMFLOW_PLUGIN_PATH $<TARGET_FILE:amflow> plugins
+    --write-index
+  DEPENDS amflow ${AMFLOW_PLUGIN_TARGETS}
+  COMMENT "Writing the plugin index lib/amflow/plugins/index.json"
+  VERBATIM)
+add_custom_target(amflow_plugin_index ALL DEPENDS ${AMFLOW_PLUGIN_OUTPUT_DIR}/index.json)
+
 # `main_job`: the amflow command and the plugins that the main job's
 # pipeline and the file it includes name, read from the YAML so that the
 # list cannot drift. scripts/quickstart.sh builds only this.
@@ -159,3 +173,14 @@ write_basic_package_version_file(${CMAKE_BINARY_DIR}/amflowConfigVersion.cmake
 install(FILES ${CMAKE_BINARY_DIR}/amflowConfig.cmake ${CMAKE_BINARY_DIR}/amflowConfigVersion.cmake
   cmake/AmflowPlugin.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/amflow)
 install(DIRECTORY pipelines/ DESTINATION ${AMFLOW_DATA_INSTALL_DIR}/pipelines)
+# Last, once amflow and every plugin are installed: the installed plugins'
+# index, written by the installed amflow (a prefix that is not writable
+# later still has one).
+install(CODE "
+  execute_process(COMMAND \${CMAKE_COMMAND} -E env --unset=AMFLOW_PLUGIN_PATH
+    \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}/amflow\" plugins --write-index
+    RESULT_VARIABLE amflow_index_rc)
+  if(NOT amflow_index_rc EQUAL 0)
+    message(WARNING \"amflow plugins --write-index failed (\${amflow_index_rc}): amflow will load \"
+      \"every plugin to list them\")
+  endif()")

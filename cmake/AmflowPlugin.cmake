@@ -16,6 +16,8 @@ function(amflow_add_plugin name)
     VISIBILITY_INLINES_HIDDEN ON)
   if(DEFINED AMFLOW_PLUGIN_OUTPUT_DIR)
     set_target_properties(${target} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${AMFLOW_PLUGIN_OUTPUT_DIR}")
+    # In-tree: the plugin index (amflow_plugin_index) is written after it.
+    set_property(GLOBAL APPEND PROPERTY AMFLOW_PLUGIN_TARGETS ${target})
   endif()
   # In-tree plugins install where the engine looks; out-of-tree ones into
   # their own prefix's lib/amflow/plugins (add it to AMFLOW_PLUGIN_PATH).

@@ -24,6 +24,7 @@ add_executable(test_engine
   test_pipeline_fixtures.cpp
   test_pipeline_loader.cpp
   test_plugin_loader.cpp
+  test_plugin_index.cpp
   test_engine.cpp
   test_ages.cpp
   test_faults.cpp

@@ -166,7 +166,7 @@ TEST(PluginLoader, ReadsContributedCommandsWithoutRunningThem) {
   ASSERT_EQ(cmds.size(), 1u);
   EXPECT_EQ(cmds[0].name, "testkit-echo");
   EXPECT_EQ(cmds[0].help, "Print the arguments (a test command)");
-  EXPECT_EQ(cmds[0].plugin->name, "testkit");
+  EXPECT_EQ(cmds[0].plugin, "testkit");
   EXPECT_TRUE(plugin_commands(reg.load("basic")).empty());  // no table: no commands
 }
 

@@ -8,6 +8,7 @@
 
 #include "amflow/framework/commands.hpp"
 #include "amflow/framework/graph.hpp"
+#include "amflow/framework/plugin_index.hpp"
 #include "amflow/framework/plugin_registry.hpp"
 #include "cli.hpp"
 
@@ -137,18 +138,46 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
   return errors.empty() ? kExitOk : kExitInvalid;
 }
 
+// `amflow plugins --write-index`: the index of every folder of the search
+// path (--path folders first) that holds plugins, each plugin loaded.
+int write_indexes(const std::vector<std::string>& extra) {
+  std::vector<fs::path> dirs(extra.begin(), extra.end());
+  for (auto& d : PluginRegistry::default_search_path({})) dirs.push_back(std::move(d));
+  int rc = kExitOk;
+  for (const auto& d : dirs) {
+    if (PluginRegistry::plugin_files({d}).empty()) continue;
+    try {
+      const auto entries = PluginIndex::write(d);
+      std::size_t refused = 0;
+      for (const auto& e : entries) refused += e.error.empty() ? 0 : 1;
+      std::printf("%s: %zu plugins%s\n", (d / PluginIndex::kFileName).c_str(), entries.size(),
+                  refused ? (" (" + std::to_string(refused) + " refused)").c_str() : "");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      rc = kExitRunFailed;
+    }
+  }
+  return rc;
+}
+
 }  // namespace
 
 Command add_plugins(CLI::App& app) {
   struct Args {
     bool json = false;
+    bool write_index = false;
     std::vector<std::string> dirs;
   };
   auto a = std::make_shared<Args>();
   auto* plugins = app.add_subcommand("plugins", "List plugins, node types, ports and parameters");
   plugins->add_flag("--json", a->json, "Machine-readable output");
   plugins->add_option("--path", a->dirs, "Extra folder to search first (repeatable)");
-  return {plugins, [a] { return cmd_plugins(a->json, a->dirs); }};
+  plugins->add_flag("--write-index", a->write_index,
+                    "Write index.json (what each plugin offers, so that listing commands, sinks "
+                    "and node types loads no plugin) in every folder of the search path that "
+                    "holds plugins; the build and `cmake --install` do it");
+  return {plugins,
+          [a] { return a->write_index ? write_indexes(a->dirs) : cmd_plugins(a->json, a->dirs); }};
 }
 
 }  // namespace amflow::cli

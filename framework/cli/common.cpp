@@ -232,7 +232,7 @@ std::string sink_help() {
   std::string s = "Sinks from plugins (each --NAME turns one on):";
   if (sink_catalog().sinks.empty()) return s + " none found (see `amflow plugins`)";
   for (const PluginSink& k : sink_catalog().sinks) {
-    s += "\n  --" + k.name + "  " + k.spec.doc() + " [plugin " + k.plugin->name + "]";
+    s += "\n  --" + k.name + "  " + k.spec.doc() + " [plugin " + k.plugin + "]";
     for (const ParamSpec& o : k.spec.options())
       s += "\n    --" + k.name + "-" + o.name + " " +
            (o.choices.empty() ? "TEXT" : "{" + join(o.choices) + "}") + "  " + o.doc +

@@ -7,9 +7,10 @@
 
 namespace amflow::cli {
 
-// The commands plugins contribute, from the default search path (every
-// plugin there is loaded; their node types are not used). Plugins that fail
-// to load contribute nothing; `amflow plugins` reports them.
+// The commands plugins contribute, from the default search path: from the
+// plugin index beside the plugins (no plugin is loaded while it is fresh),
+// else by loading them. Plugins that fail to load contribute nothing;
+// `amflow plugins` reports them.
 namespace {
 
 CommandCatalog contributed_commands() {
@@ -38,7 +39,7 @@ std::string contributed_help(const CLI::App& app) {
   std::string s = "Commands from plugins (amflow NAME --help for their options):";
   for (const auto* cmd : shown)
     s += "\n  " + cmd->name + std::string(width - cmd->name.size() + 2, ' ') + cmd->help +
-         " [plugin " + cmd->plugin->name + "]";
+         " [plugin " + cmd->plugin + "]";
   return s;
 }
 
@@ -59,7 +60,7 @@ int run_contributed(const CLI::App& app, int argc, char** argv) {
   for (const auto& cmd : catalog.commands)
     if (!is_builtin(app, cmd.name)) {
       names.push_back(cmd.name);
-      shown.push_back(cmd.name + " (" + cmd.plugin->name + ")");
+      shown.push_back(cmd.name + " (" + cmd.plugin + ")");
     }
   std::fprintf(stderr, "error: unknown command '%s'%s\n  commands: %s\n  (amflow --help)\n",
                name.c_str(), did_you_mean(name, names).c_str(), join(shown).c_str());

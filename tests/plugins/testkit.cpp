@@ -1,7 +1,8 @@
 // Nodes for engine tests: deterministic sources, sinks that report what
 // they saw as metrics, feedthrough and non-feedthrough relays, a node that
 // publishes a non-finite command, and nodes that fail on purpose; and a
-// command contributed to the CLI (`amflow testkit-echo`).
+// command contributed to the CLI (`amflow testkit-echo`) and a sink (`--count-taps`).
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +12,7 @@
 
 #include "amflow/command.hpp"
 #include "amflow/sdk.hpp"
+#include "amflow/sink.hpp"
 
 namespace amflow::testkit {
 
@@ -729,7 +731,39 @@ int echo_command(int argc, char** argv) {
   return status;
 }
 
+/// A sink (`amflow run --count-taps`) that counts the messages of the
+/// outputs it taps: those of `outputs`, or the recorded ones (the sink and
+/// plugin index tests').
+class CountTaps final : public amflow::Sink {
+ public:
+  static void describe(SinkSpec& s) {
+    s.doc("Count the messages of some outputs (a test sink)");
+    s.option("outputs", "", "NODE.OUTPUT,... to count (default: the record: ones)");
+    s.option("report", "line", "what finish() reports", {"line", "none"});
+  }
+  void open(SinkContext& ctx) override {
+    report_ = std::get<std::string>(ctx.option("report"));
+    const std::string list = "," + std::get<std::string>(ctx.option("outputs")) + ",";
+    for (std::size_t i = 0; i < ctx.outputs().size(); ++i) {
+      const SinkOutput& o = ctx.outputs()[i];
+      if (list == ",," ? o.recorded : list.find("," + o.topic() + ",") != std::string::npos)
+        ctx.tap(i);
+    }
+  }
+  void on_message(std::size_t, std::shared_ptr<const void>) override { ++count_; }
+  SinkReport finish(Time) override {
+    if (report_ != "line") return {};
+    return {"count-taps: " + std::to_string(count_.load()) + " messages", {}};
+  }
+
+ private:
+  std::string report_;
+  std::atomic<std::uint64_t> count_{0};
+};
+
 }  // namespace amflow::testkit
+
+AMFLOW_PLUGIN_SINKS(amflow::sink<amflow::testkit::CountTaps>("count-taps"));
 
 AMFLOW_PLUGIN_COMMANDS(amflow::command("testkit-echo", "Print the arguments (a test command)",
                                        &amflow::testkit::echo_command));

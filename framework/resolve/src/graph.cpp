@@ -8,6 +8,7 @@
 #include <map>
 #include <set>
 
+#include "amflow/framework/plugin_index.hpp"
 #include "amflow/msgs/image.hpp"
 #include "amflow/msgs/task_status.hpp"
 #include "graph_internal.hpp"
@@ -73,7 +74,9 @@ struct Resolver {
     r.type = registry.find_type(n.type);
     // After a plugin failed to load, unknown types are its consequence.
     if (r.type || n.type.empty() || plugins_failed) return;
-    const auto known = registry.type_names();
+    // Those of every plugin on the search path, from its index: the plugins
+    // that do not have the type were not loaded to find that out.
+    const auto known = registry.known_type_names();
     error(n.type_loc, "nodes." + n.name + ".type",
           "unknown node type '" + n.type + "'" + did_you_mean(n.type, known) +
               "; known: " + (known.empty() ? "(none)" : join(known)) +
@@ -220,8 +223,9 @@ struct Resolver {
       std::snprintf(fa, sizeof fa, "0x%016llx", static_cast<unsigned long long>(ft->fingerprint));
       std::snprintf(fb, sizeof fb, "0x%016llx", static_cast<unsigned long long>(tt->fingerprint));
       error(in.loc, path,
-            "both ends use " + std::string(ft->name) + " but with different layouts (fingerprints " +
-                fa + " and " + fb + "): the plugins were built against different SDK versions");
+            "both ends use " + std::string(ft->name) +
+                " but with different layouts (fingerprints " + fa + " and " + fb +
+                "): the plugins were built against different SDK versions");
       return;
     }
     fed[{re.to_node, re.to_port}] = &e;
@@ -312,9 +316,8 @@ struct Resolver {
         g.video.views.push_back(std::move(r));
     }
     if (v.has_status)
-      g.video.has_status = typed_output(v.status, "video.status",
-                                        message_type<msgs::TaskStatus>(), "a task status",
-                                        g.video.status);
+      g.video.has_status = typed_output(v.status, "video.status", message_type<msgs::TaskStatus>(),
+                                        "a task status", g.video.status);
   }
 
   ResolvedGraph run() {
@@ -339,6 +342,21 @@ struct Resolver {
   }
 };
 
+/// Whether plugin `name` (not listed) may have one of the `missing` types:
+/// not if it is loaded already, or if the plugin index says it has none of
+/// them or was refused. A plugin the index does not describe freshly is
+/// loaded to find out (PluginIndex::read did that already).
+bool worth_loading(const PluginRegistry& registry, const std::string& name,
+                   const std::map<std::string, const NodeConfig*>& missing) {
+  if (std::any_of(registry.plugins().begin(), registry.plugins().end(),
+                  [&](const auto& p) { return p->name == name; }))
+    return false;
+  const PluginIndexEntry* e = registry.index().find_file("amflow_" + name + ".so");
+  if (!e) return true;
+  return e->error.empty() && std::any_of(e->node_types.begin(), e->node_types.end(),
+                                         [&](const std::string& t) { return missing.count(t); });
+}
+
 }  // namespace
 
 bool load_plugins(const PipelineConfig& cfg, PluginRegistry& registry,
@@ -359,11 +377,10 @@ bool load_plugins(const PipelineConfig& cfg, PluginRegistry& registry,
   std::map<std::string, const NodeConfig*> missing;
   for (const auto& n : cfg.nodes)
     if (n.valid && !n.type.empty() && !registry.find_type(n.type)) missing.emplace(n.type, &n);
+  if (missing.empty()) return true;
   for (const auto& name : registry.available()) {
     if (missing.empty()) break;
-    const bool loaded = std::any_of(registry.plugins().begin(), registry.plugins().end(),
-                                    [&](const auto& p) { return p->name == name; });
-    if (loaded) continue;
+    if (!worth_loading(registry, name, missing)) continue;
     try {
       const auto plugin = registry.load(name);
       for (const auto& t : plugin->node_types) {

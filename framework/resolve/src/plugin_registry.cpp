@@ -8,6 +8,7 @@
 #include <set>
 
 #include "amflow/framework/diagnostics.hpp"
+#include "amflow/framework/plugin_index.hpp"
 #include "amflow/msgs/all.hpp"
 
 namespace fs = std::filesystem;
@@ -304,6 +305,18 @@ void PluginRegistry::check_message_layouts(const std::map<std::string, NodeTypeE
 const NodeTypeEntry* PluginRegistry::find_type(const std::string& type) const {
   const auto it = types_.find(type);
   return it == types_.end() ? nullptr : &it->second;
+}
+
+const PluginIndex& PluginRegistry::index() const {
+  if (!index_) index_ = std::make_shared<const PluginIndex>(PluginIndex::read(dirs_));
+  return *index_;
+}
+
+std::vector<std::string> PluginRegistry::known_type_names() const {
+  std::set<std::string> names;
+  for (const auto& [k, v] : types_) names.insert(k);
+  for (auto& n : index().type_names()) names.insert(std::move(n));
+  return {names.begin(), names.end()};
 }
 
 std::vector<std::string> PluginRegistry::type_names() const {

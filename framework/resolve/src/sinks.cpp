@@ -4,6 +4,8 @@
 #include <boost/dll/shared_library.hpp>
 #include <set>
 
+#include "amflow/framework/plugin_index.hpp"
+
 namespace fs = std::filesystem;
 
 namespace amflow {
@@ -19,20 +21,13 @@ bool valid_name(const std::string& n) {
   return true;
 }
 
-}  // namespace
-
-std::shared_ptr<Sink> PluginSink::create() const {
-  Sink* raw = info->create();
-  // The deleter holds the plugin: its code must outlive the object.
-  return std::shared_ptr<Sink>(raw, [keep = plugin](Sink* s) { delete s; });
-}
-
-std::vector<PluginSink> plugin_sinks(const std::shared_ptr<LoadedPlugin>& plugin) {
-  std::vector<PluginSink> out;
-  const auto lib = std::static_pointer_cast<boost::dll::shared_library>(plugin->library);
-  if (!lib || !lib->has(kSinksSymbol)) return out;
+/// The sink table of a loaded plugin, checked; null if it has none.
+/// @throws PluginError (see plugin_sinks).
+const SinkTable* sink_table(const LoadedPlugin& plugin) {
+  const auto lib = std::static_pointer_cast<boost::dll::shared_library>(plugin.library);
+  if (!lib || !lib->has(kSinksSymbol)) return nullptr;
   const auto& t = lib->get<const SinkTable>(kSinksSymbol);
-  const std::string where = "plugin '" + plugin->path.string() + "'";
+  const std::string where = "plugin '" + plugin.path.string() + "'";
   if (t.magic != kSinkTableMagic)
     throw PluginError(where + ": corrupt sink table (bad magic number)");
   if (t.version != kSinkTableVersion)
@@ -49,8 +44,32 @@ std::vector<PluginSink> plugin_sinks(const std::shared_ptr<LoadedPlugin>& plugin
       throw PluginError(where + ": sink name '" + name +
                         "' is not lower case letters, digits and '-'");
     if (!seen.insert(name).second) throw PluginError(where + " declares sink '" + name + "' twice");
-    PluginSink ps{name, {}, &s, plugin};
-    s.describe(ps.spec);
+  }
+  return &t;
+}
+
+}  // namespace
+
+std::shared_ptr<Sink> PluginSink::create() const {
+  PluginRegistry reg({});
+  const std::shared_ptr<LoadedPlugin> plugin = reg.load(file.string());
+  const SinkTable* t = sink_table(*plugin);
+  for (std::uint32_t i = 0; t && i < t->num_sinks; ++i) {
+    if (name != t->sinks[i].name) continue;
+    Sink* raw = t->sinks[i].create();
+    // The deleter holds the plugin: its code must outlive the object.
+    return std::shared_ptr<Sink>(raw, [keep = plugin](Sink* s) { delete s; });
+  }
+  throw PluginError("plugin '" + plugin->path.string() + "' no longer has sink '" + name + "'");
+}
+
+std::vector<PluginSink> plugin_sinks(const std::shared_ptr<LoadedPlugin>& plugin) {
+  std::vector<PluginSink> out;
+  const SinkTable* t = sink_table(*plugin);
+  if (!t) return out;
+  for (std::uint32_t i = 0; i < t->num_sinks; ++i) {
+    PluginSink ps{t->sinks[i].name, {}, plugin->name, plugin->path};
+    t->sinks[i].describe(ps.spec);
     out.push_back(std::move(ps));
   }
   return out;
@@ -64,14 +83,14 @@ const PluginSink* SinkCatalog::find(const std::string& name) const {
 
 SinkCatalog find_sinks(const std::vector<fs::path>& search_dirs) {
   SinkCatalog cat;
-  for (const auto& f : PluginRegistry::plugin_files(search_dirs)) {
-    try {
-      PluginRegistry reg({});
-      for (auto& s : plugin_sinks(reg.load(f.string())))
-        if (!cat.find(s.name)) cat.sinks.push_back(std::move(s));
-    } catch (const PluginError& e) {
-      cat.errors.push_back(e.what());
+  const PluginIndex index = PluginIndex::read(search_dirs);
+  for (const PluginIndexEntry& p : index.plugins()) {
+    if (!p.error.empty() || !p.sinks_error.empty()) {
+      cat.errors.push_back(p.error.empty() ? p.sinks_error : p.error);
+      continue;
     }
+    for (const auto& s : p.sinks)
+      if (!cat.find(s.name)) cat.sinks.push_back({s.name, s.spec, p.name, p.path});
   }
   return cat;
 }

@@ -103,7 +103,7 @@ void RunSession::Impl::add_sinks(const RunRequest& req) {
     const PluginSink* ps = catalog->find(s.name);
     if (!ps) {
       std::vector<std::string> names{"video"};
-      for (const auto& c : catalog->sinks) names.push_back(c.name + " (" + c.plugin->name + ")");
+      for (const auto& c : catalog->sinks) names.push_back(c.name + " (" + c.plugin + ")");
       std::string why = "no sink '" + s.name + "'; sinks: " + join(names);
       for (const auto& e : catalog->errors) why += "\n  (a plugin was refused: " + e + ")";
       throw RunRefused(2, why);

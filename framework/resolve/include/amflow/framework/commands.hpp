@@ -12,12 +12,13 @@
 
 namespace amflow {
 
-/// One command of a loaded plugin.
+/// One command a plugin contributes. Found without loading the plugin when
+/// the plugin index has it (plugin_index.hpp); run_command() loads it.
 struct PluginCommand {
   std::string name;
   std::string help;
-  const CommandInfo* info = nullptr;
-  std::shared_ptr<LoadedPlugin> plugin;  ///< keeps the library loaded
+  std::string plugin;          ///< the plugin's name
+  std::filesystem::path file;  ///< the plugin's file
 };
 
 /// The commands of a loaded plugin, in the order it declares them (none if it
@@ -35,14 +36,17 @@ struct CommandCatalog {
   const PluginCommand* find(const std::string& name) const;
 };
 
-/// Loads every amflow_*.so in `search_dirs` (in order, files sorted; the
-/// first of a file name wins, as for node types) and reads its commands.
-/// Each plugin is loaded into a registry of its own, so that two plugins
-/// that offer the same node type still both contribute their commands.
+/// The commands of every amflow_*.so in `search_dirs` (in order, files
+/// sorted; the first of a file name wins, as for node types), from the
+/// folders' plugin index where it is fresh; a plugin it does not describe
+/// is loaded, into a registry of its own (so that two plugins that offer
+/// the same node type still both contribute their commands).
 CommandCatalog find_commands(const std::vector<std::filesystem::path>& search_dirs);
 
-/// Runs a command: `args` are the arguments after its name. Returns its exit
-/// status; an exception that escapes it is reported on stderr and gives 1.
+/// Runs a command: loads its plugin, then calls it with `args`, the
+/// arguments after its name. Returns its exit status; an exception that
+/// escapes it is reported on stderr and gives 1. @throws PluginError if the
+/// plugin cannot be loaded or no longer has the command.
 int run_command(const PluginCommand& command, const std::vector<std::string>& args);
 
 }  // namespace amflow

@@ -22,6 +22,7 @@ class PluginError : public std::runtime_error {
 };
 
 struct LoadedPlugin;
+class PluginIndex;
 
 /// One node type offered by a loaded plugin.
 struct NodeTypeEntry {
@@ -86,6 +87,12 @@ class PluginRegistry {
       const std::vector<std::filesystem::path>& dirs);
   /// Names of the plugin files present in the search path.
   std::vector<std::string> available() const;
+  /// The plugin index of the search path (plugin_index.hpp): what every
+  /// plugin there offers, loaded or not. Read on the first call.
+  const PluginIndex& index() const;
+  /// The node types of the loaded plugins and those the index lists for the
+  /// others on the search path, sorted (for "did you mean" and "known:").
+  std::vector<std::string> known_type_names() const;
 
  private:
   /// Who defined a message type name first, and with which layout.
@@ -100,6 +107,7 @@ class PluginRegistry {
   std::vector<std::shared_ptr<LoadedPlugin>> plugins_;
   std::map<std::string, NodeTypeEntry> types_;
   std::map<std::string, MessageOrigin, std::less<>> message_types_;
+  mutable std::shared_ptr<const PluginIndex> index_;
 };
 
 /// The message types the framework itself was compiled with (amflow.msgs.*).

@@ -13,13 +13,16 @@
 
 namespace amflow {
 
-/// One sink type of a loaded plugin.
+/// One sink type a plugin contributes. Found without loading the plugin
+/// when the plugin index has it (plugin_index.hpp); create() loads it.
 struct PluginSink {
   std::string name;
   SinkSpec spec;
-  const SinkTypeInfo* info = nullptr;
-  std::shared_ptr<LoadedPlugin> plugin;  ///< keeps the library loaded
-  /// A new sink (the plugin stays loaded as long as the sink lives).
+  std::string plugin;          ///< the plugin's name
+  std::filesystem::path file;  ///< the plugin's file
+  /// A new sink, from the plugin (loaded now if it is not yet; it stays
+  /// loaded as long as the sink lives). @throws PluginError if the plugin
+  /// cannot be loaded or no longer has the sink.
   std::shared_ptr<Sink> create() const;
 };
 
@@ -38,8 +41,8 @@ struct SinkCatalog {
   const PluginSink* find(const std::string& name) const;
 };
 
-/// Loads every amflow_*.so in `search_dirs` (as find_commands does) and reads
-/// its sinks.
+/// The sinks of every amflow_*.so in `search_dirs`, from the plugin index
+/// where it is fresh, else by loading the plugin (as find_commands does).
 SinkCatalog find_sinks(const std::vector<std::filesystem::path>& search_dirs);
 
 }  // namespace amflow
