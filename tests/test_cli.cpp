@@ -1,5 +1,6 @@
 // The amflow command as a user runs it: exit statuses and what it prints.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <array>
 #include <cmath>
@@ -32,6 +33,38 @@ TEST(Cli, InvalidPipelineExitsWith2AndShowsTheLine) {
       << r.output;
   EXPECT_NE(r.output.find("src: { type: countr, rate: 10 }"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("nothing was run"), std::string::npos);
+}
+
+TEST(Cli, AMissingPipelineFileIsNamedWithTheNearestOne) {
+  // As a user types it, from the repository's root.
+  const std::string cmd = "cd " + std::string(AMFLOW_SOURCE_DIR) +
+                          " && " AMFLOW_EXE " run pipelines/peg_in_hole_outdor.yaml 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int st = pclose(p);
+  EXPECT_EQ(WEXITSTATUS(st), 2) << out;
+  EXPECT_EQ(out,
+            "pipelines/peg_in_hole_outdor.yaml: error: pipeline file not found; did you mean "
+            "'pipelines/peg_in_hole_outdoor.yaml'?\n1 error; nothing was run.\n");
+  // Nothing near: no suggestion.
+  const auto r = run("check " + kFixtures + "/zzzz.yaml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.output, kFixtures +
+                          "/zzzz.yaml: error: pipeline file not found\n"
+                          "1 error; nothing was run.\n");
+  // An included file: the nearest of the including file's folder.
+  const auto dir = amflow::test::temp_dir("include");
+  amflow::test::write_file(dir / "base.yaml", "amflow: 2\nnodes: {}\n");
+  const auto main =
+      amflow::test::write_file(dir / "main.yaml", "amflow: 2\ninclude: [bsae.yaml]\n");
+  const auto i = run("check " + main.string());
+  EXPECT_NE(i.output.find("main.yaml:2:11: error: include: included file '" +
+                          (dir / "bsae.yaml").string() + "' not found; did you mean '" +
+                          (dir / "base.yaml").string() + "'?"),
+            std::string::npos)
+      << i.output;
 }
 
 TEST(Cli, RunWritesTheRunFolderAndPrintsASummary) {
@@ -143,12 +176,12 @@ TEST(Cli, CompareOfSeedIndependentRunsSaysThereIsNoRandomnessToTest) {
   // pid_mass has no noise: soft and stiff differ by the same amount on every
   // seed, which is no evidence of anything a p-value could measure.
   const auto out = amflow::test::temp_dir("cmp");
-  const auto r = run("compare " + kExample + " --variants soft,stiff --seeds 3 -j 2 --out " +
-                     out.string());
+  const auto r =
+      run("compare " + kExample + " --variants soft,stiff --seeds 3 -j 2 --out " + out.string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("on every seed: no randomness to test"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find(" * |"), std::string::npos) << r.output;  // no star anywhere
-  EXPECT_EQ(r.output.find("t(2)"), std::string::npos) << r.output;   // no t-test of rms_error
+  EXPECT_EQ(r.output.find("t(2)"), std::string::npos) << r.output;  // no t-test of rms_error
 }
 
 TEST(Cli, GraphPrintsDot) {
@@ -348,10 +381,10 @@ TEST(Cli, TumExportReproducesTheRunsAteThroughAnEvoStyleScript) {
     EXPECT_TRUE(std::regex_match(line, std::regex("([-0-9.]+ ){7}[-0-9.]+"))) << line;
   }
   const std::string script = std::string(AMFLOW_SOURCE_DIR) + "/share/tum_ate.py";
-  FILE* p = popen(("/usr/bin/python3 " + script + " " + gt.string() + " " + est.string() +
-                   " --json 2>&1")
-                      .c_str(),
-                  "r");
+  FILE* p =
+      popen(("/usr/bin/python3 " + script + " " + gt.string() + " " + est.string() + " --json 2>&1")
+                .c_str(),
+            "r");
   std::string out;
   std::array<char, 4096> buf{};
   while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
@@ -376,8 +409,8 @@ TEST(Cli, TumExportReproducesTheRunsAteThroughAnEvoStyleScript) {
       << unknown.output;
   const auto scalar = run_shipped("export tum " + dir.string() + " --series lio.solve_time");
   EXPECT_EQ(scalar.status, 2);
-  EXPECT_TRUE(std::regex_search(scalar.output,
-                                std::regex("series 'lio.solve_time' is amflow.msgs.Scalar, not a pose")))
+  EXPECT_TRUE(std::regex_search(
+      scalar.output, std::regex("series 'lio.solve_time' is amflow.msgs.Scalar, not a pose")))
       << scalar.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
 }
@@ -399,12 +432,12 @@ TEST(Cli, AUmiStoreImportsAndTrains) {
                             .c_str()),
             0);
   const auto h5 = dir / "imported.h5";
-  const auto imp = run_shipped("import umi " + store + ".zip -o " + h5.string() +
-                               " --every 1 --size 16x16");
+  const auto imp =
+      run_shipped("import umi " + store + ".zip -o " + h5.string() + " --every 1 --size 16x16");
   ASSERT_EQ(imp.status, 0) << imp.output;
-  EXPECT_TRUE(std::regex_search(imp.output,
-                                std::regex("imported 2 episodes from .*store.zarr.zip into .*imported.h5 "
-                                           "\\(60 Hz, 16x16 images\\)")))
+  EXPECT_TRUE(std::regex_search(
+      imp.output, std::regex("imported 2 episodes from .*store.zarr.zip into .*imported.h5 "
+                             "\\(60 Hz, 16x16 images\\)")))
       << imp.output;
   const auto again = run_shipped("import umi " + store + " -o " + h5.string());
   EXPECT_EQ(again.status, 1);

@@ -21,6 +21,26 @@ bool same_loc(const Loc& a, const Loc& b) {
   if (!a.file || !b.file) return a.file == b.file;
   return a.file == b.file || *a.file == *b.file;
 }
+
+// "; did you mean 'pipelines/peg_in_hole_outdoor.yaml'?" for a missing
+// file: the nearest *.yaml of its folder by name (as for unknown keys),
+// named as the user wrote its folder; "" if none is near.
+std::string nearest_yaml(const fs::path& file) {
+  const fs::path dir = file.parent_path();
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir.empty() ? fs::path(".") : dir, ec)) {
+    const auto ext = e.path().extension();
+    if ((ext == ".yaml" || ext == ".yml") && e.is_regular_file(ec))
+      names.push_back(e.path().filename().string());
+  }
+  std::sort(names.begin(), names.end());
+  const std::string hint = did_you_mean(file.filename().string(), names);
+  if (hint.empty()) return "";
+  // "; did you mean 'NAME'?": NAME with its folder.
+  const auto a = hint.find('\'') + 1;
+  return "; did you mean '" + (dir / hint.substr(a, hint.rfind('\'') - a)).string() + "'?";
+}
 }  // namespace
 
 namespace detail {
@@ -111,9 +131,10 @@ YNode load_included(const fs::path& file, std::vector<fs::path>& stack, const Lo
   std::error_code ec;
   const fs::path canon = fs::weakly_canonical(file, ec);
   if (!fs::exists(canon)) {
-    if (from.known()) fail(from, "include", "included file '" + file.string() + "' not found");
+    if (from.known())
+      fail(from, "include", "included file '" + file.string() + "' not found" + nearest_yaml(file));
     fail(Loc{std::make_shared<const std::string>(file.string()), 0, 0}, "",
-         "pipeline file not found");
+         "pipeline file not found" + nearest_yaml(file));
   }
   if (std::find(stack.begin(), stack.end(), canon) != stack.end()) {
     std::string chain;
