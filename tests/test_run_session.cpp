@@ -1,7 +1,6 @@
 // RunSession, the library face of a run: the main job driven through it
 // alone (no CLI), its run folder and sinks, determinism, and what it refuses.
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <fstream>
@@ -124,8 +123,7 @@ TEST(RunSession, RefusesTheVideoOfAPipelineWithoutAVideoSection) {
     FAIL() << "no refusal";
   } catch (const RunRefused& e) {
     EXPECT_EQ(e.exit_status(), 2);
-    EXPECT_NE(std::string(e.what()).find("the pipeline has no 'video:' section"),
-              std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("the pipeline has no 'video:' section"), std::string::npos)
         << e.what();
   }
 }
@@ -139,7 +137,72 @@ TEST(RunSession, ABadPipelineIsALocatedConfigurationError) {
     FAIL() << "no error";
   } catch (const ConfigurationError& e) {
     ASSERT_FALSE(e.diagnostics().empty());
-    EXPECT_NE(e.diagnostics()[0].str().find("kpp"), std::string::npos)
-        << e.diagnostics()[0].str();
+    EXPECT_NE(e.diagnostics()[0].str().find("kpp"), std::string::npos) << e.diagnostics()[0].str();
+  }
+}
+
+namespace {
+
+// A pipeline whose node writes into the run folder through ${run_dir}.
+RunRequest run_dir_writer(const fs::path& dir) {
+  RunRequest req;
+  req.pipeline = test::write_file(dir / "writer.yaml", R"(amflow: 2
+name: writer
+plugins: [testkit]
+clock: { duration: 0.5 }
+vars: { base: map }
+nodes:
+  w: { type: file_writer, params: { file: ${run_dir}/${base}.pcd } }
+)");
+  req.plugin_dirs = test::plugin_dirs();
+  return req;
+}
+
+}  // namespace
+
+TEST(RunSession, RunDirInAFileParameterIsTheRunFolder) {
+  TempDir tmp;
+  RunRequest req = run_dir_writer(tmp.path);
+  req.out_root = tmp.path / "runs";  // relative or not, ${run_dir} is absolute
+  RunSession session(req);
+  const RunOutcome& out = session.run();
+  ASSERT_EQ(out.exit_status(), 0) << out.result.message;
+  ASSERT_FALSE(out.folder.empty());
+  EXPECT_EQ(slurp(out.folder / "map.pcd"), "written by w\n");
+  EXPECT_EQ(out.result.metrics.at("w.written"), 1.0);
+  // The resolved pipeline keeps the variable, not one run's folder.
+  EXPECT_NE(slurp(out.folder / "pipeline.yaml").find("${run_dir}/map.pcd"), std::string::npos);
+}
+
+TEST(RunSession, RunDirWithoutARunFolderIsALocatedError) {
+  TempDir tmp;
+  RunRequest req = run_dir_writer(tmp.path);
+  req.write_folder = false;
+  RunSession session(req);
+  try {
+    session.run();
+    FAIL() << "no error";
+  } catch (const ConfigurationError& e) {
+    ASSERT_EQ(e.diagnostics().size(), 1u);
+    EXPECT_EQ(e.diagnostics()[0].str(),
+              (tmp.path / "writer.yaml").string() +
+                  ":7:43: error: nodes.w.params.file: '${run_dir}/map.pcd' names ${run_dir}, the "
+                  "run's folder, but this run has none (it writes no run folder); give the "
+                  "parameter a path of its own");
+  }
+  EXPECT_FALSE(fs::exists(tmp.path / "map.pcd"));
+}
+
+TEST(RunSession, RunDirIsNoVariableAPipelineMayDefine) {
+  TempDir tmp;
+  RunRequest req = run_dir_writer(tmp.path);
+  req.load.sets = {"vars.run_dir=/tmp"};
+  try {
+    RunSession session(req);
+    FAIL() << "no error";
+  } catch (const ConfigurationError& e) {
+    EXPECT_NE(std::string(e.what()).find("vars.run_dir: 'run_dir' is set by the run"),
+              std::string::npos)
+        << e.what();
   }
 }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <stdexcept>
 
@@ -389,6 +390,26 @@ class PathProbe final : public Node {
       throw ConfigError("file", "resolved to '" + context().resolve_path("file") + "'");
   }
   void step(Time) override {}
+};
+
+/// Writes one line naming itself to the file its `file` parameter names,
+/// when the run stops (the `${run_dir}` tests: a node's output in the run
+/// folder).
+class FileWriter final : public Node {
+ public:
+  static void describe(NodeSpec& s) {
+    s.doc("Writes a line to `file` at stop().").default_rate(1);
+    s.required_param<std::string>("file", "the file written (relative: to the pipeline's folder)");
+  }
+  void configure() override { path_ = context().resolve_path("file"); }
+  void step(Time) override {}
+  void stop() override {
+    std::ofstream(path_) << "written by " << name() << "\n";
+    set_metric(name() + ".written", 1.0);
+  }
+
+ private:
+  std::string path_;
 };
 
 /// Records every message it sees (up to `max_samples`) as metrics:
@@ -784,6 +805,7 @@ AMFLOW_PLUGIN(testkit, "1.0.0", amflow::node_type<amflow::testkit::Counter>("cou
               amflow::node_type<amflow::testkit::ConfigFail>("config_fail"),
               amflow::node_type<amflow::testkit::ClockProbe>("clock_probe"),
               amflow::node_type<amflow::testkit::PathProbe>("path_probe"),
+              amflow::node_type<amflow::testkit::FileWriter>("file_writer"),
               amflow::node_type<amflow::testkit::Probe>("probe"),
               amflow::node_type<amflow::testkit::ImuProbe>("imu_probe"),
               amflow::node_type<amflow::testkit::CloudSource>("cloud_source"),

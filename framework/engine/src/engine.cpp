@@ -104,7 +104,8 @@ void Engine::Impl::build_age_probes() {
       for (const auto& e : graph.edges) {
         if (e.to_node != static_cast<int>(n) || e.to_port != static_cast<int>(i)) continue;
         if (!producer.empty()) producer += ",";
-        producer += nodes[e.from_node]->name + "." + nodes[e.from_node]->outputs[e.from_port]->name();
+        producer +=
+            nodes[e.from_node]->name + "." + nodes[e.from_node]->outputs[e.from_port]->name();
       }
       rt.ages.push_back(AgeProbe{&in, 0, std::move(producer), {}});
     }
@@ -137,6 +138,7 @@ void Engine::Impl::build() {
   std::vector<Diagnostic> diags;
   for (const auto& r : graph.nodes) {
     auto rt = make_runtime(r);
+    substitute_run_dir(*rt, diags);
     rt->ctx = std::make_unique<NodeContext>(*this, *rt);
     rt->logger = std::make_unique<NodeLogger>(opts.log, rt->name, rt->now);
     create_node(*rt, diags);
@@ -190,8 +192,9 @@ RunResult Engine::run() {
   Impl& e = *impl_;
   e.start_nodes();
   e.wall_start = std::chrono::steady_clock::now();
-  e.next_checkpoint = e.wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                         std::chrono::duration<double>(e.opts.checkpoint_period));
+  e.next_checkpoint =
+      e.wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                         std::chrono::duration<double>(e.opts.checkpoint_period));
   const std::uint64_t cycles_start = cycles();
   if (!e.stop) {
     if (e.realtime)

@@ -164,6 +164,8 @@ struct NodeRuntime {
   std::shared_ptr<LoadedPlugin> plugin;
   const ResolvedNode* res = nullptr;
   std::string name;
+  /// String parameters with `${run_dir}` replaced (the others: res->params).
+  std::map<std::string, ParamValue, std::less<>> substituted;
   std::vector<std::unique_ptr<InputPortImpl>> inputs;
   std::vector<std::unique_ptr<OutputPortImpl>> outputs;
   std::vector<std::uint64_t> rejected_seen;
@@ -252,6 +254,8 @@ struct Engine::Impl {
   void create_node(NodeRuntime& rt, std::vector<Diagnostic>& diags) const;
   void wire();
   void configure_node(NodeRuntime& rt, std::vector<Diagnostic>& diags);
+  /// `${run_dir}` in the node's string parameters (node_context.cpp).
+  void substitute_run_dir(NodeRuntime& rt, std::vector<Diagnostic>& diags) const;
   void start_nodes();
   void stop_nodes();
   void build_age_probes();

@@ -84,6 +84,8 @@ void NodeContext::end_run(std::string_view reason) {
 double NodeContext::rate() const { return rt_.rate; }
 
 const ParamValue& NodeContext::param_value(std::string_view name) const {
+  if (const auto s = rt_.substituted.find(name); s != rt_.substituted.end()) [[unlikely]]
+    return s->second;
   const auto it = rt_.res->params.find(name);
   if (it == rt_.res->params.end())
     throw ConfigError(std::string(name), "node type '" + rt_.res->config->type +
@@ -127,6 +129,33 @@ std::uint64_t NodeContext::seed() const { return eng_.graph.pipeline->clock.seed
 
 void NodeContext::set_metric(std::string_view key, double value) {
   rt_.metrics[std::string(key)] = value;
+}
+
+// `${run_dir}` is the one variable load leaves for the engine (it alone
+// knows the folder): every string parameter that names it gets the run
+// folder's absolute path, before the node's configure() reads it.
+void Engine::Impl::substitute_run_dir(NodeRuntime& rt, std::vector<Diagnostic>& diags) const {
+  static constexpr std::string_view kVar = "${run_dir}";
+  for (const auto& [key, value] : rt.res->params) {
+    const auto* s = std::get_if<std::string>(&value);
+    if (!s || s->find(kVar) == std::string::npos) continue;
+    if (opts.run_dir.empty()) {
+      const auto loc = rt.res->param_locs.find(key);
+      diags.push_back({loc != rt.res->param_locs.end() ? loc->second : rt.res->config->loc,
+                       "nodes." + rt.name + ".params." + key,
+                       "'" + *s +
+                           "' names ${run_dir}, the run's folder, but this run has "
+                           "none (it writes no run folder); give the parameter a path of its own"});
+      continue;
+    }
+    std::error_code ec;
+    const fs::path abs = fs::absolute(opts.run_dir, ec);
+    const std::string dir = (ec ? opts.run_dir : abs).string();
+    std::string out = *s;
+    for (auto p = out.find(kVar); p != std::string::npos; p = out.find(kVar, p + dir.size()))
+      out.replace(p, kVar.size(), dir);
+    rt.substituted.emplace(key, std::move(out));
+  }
 }
 
 std::string resolve_param_path(const ResolvedNode& node, std::string_view param_name,

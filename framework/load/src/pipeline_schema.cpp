@@ -41,6 +41,10 @@ std::regex& var_regex() {
   return re;
 }
 
+// Variables only the run knows, left as they are for the engine: the run's
+// folder (EngineOptions::run_dir).
+bool run_time_variable(const std::string& name) { return name == "run_dir"; }
+
 std::string unknown_variable(const std::string& name, const YNode& vars) {
   return "unknown variable '${" + name + "}'" + did_you_mean(name, vars.keys()) +
          "; defined: " + (vars.keys().empty() ? "(none)" : join(vars.keys()));
@@ -54,7 +58,7 @@ void substitute(YNode& n, const YNode& vars, const std::string& path,
     std::smatch m;
     // A scalar that is exactly one variable takes the variable's value (and
     // so its type: a number stays a number).
-    if (std::regex_match(t, m, var_regex())) {
+    if (std::regex_match(t, m, var_regex()) && !run_time_variable(m[1].str())) {
       const YNode* v = vars.find(m[1].str());
       if (!v) {
         diags.push_back({n.loc(), path, unknown_variable(m[1].str(), vars)});
@@ -64,6 +68,9 @@ void substitute(YNode& n, const YNode& vars, const std::string& path,
       const Loc keep = n.loc();
       n = *v;
       n.set_loc(keep);
+      // A variable whose value names ${run_dir} (vars are not substituted).
+      if (n.is_scalar() && n.text().find("$(run_dir)") != std::string::npos)
+        n.set_text(std::regex_replace(n.text(), std::regex(R"(\$\(run_dir\))"), "$${run_dir}"));
       return;
     }
     std::string out;
@@ -71,14 +78,18 @@ void substitute(YNode& n, const YNode& vars, const std::string& path,
     for (std::sregex_iterator it(t.begin(), t.end(), var_regex()), end; it != end; ++it) {
       const auto& mm = *it;
       out.append(begin, mm[0].first);
+      begin = mm[0].second;
+      if (run_time_variable(mm[1].str())) {
+        out += "${" + mm[1].str() + "}";
+        continue;
+      }
       const YNode* v = vars.find(mm[1].str());
       if (!v || !v->is_scalar()) {
         diags.push_back({n.loc(), path, unknown_variable(mm[1].str(), vars)});
         reported.insert(path);
         return;
       }
-      out += v->text();
-      begin = mm[0].second;
+      out += std::regex_replace(v->text(), std::regex(R"(\$\(run_dir\))"), "$${run_dir}");
     }
     out.append(begin, t.cend());
     n.set_text(out);
@@ -106,6 +117,10 @@ void substitute_variables(YNode& doc, std::vector<Diagnostic>& diags,
         if (!is_identifier(e.key))
           diags.push_back({e.key_loc, "vars." + e.key,
                            "variable names are identifiers ([A-Za-z_][A-Za-z0-9_]*)"});
+        else if (run_time_variable(e.key))
+          diags.push_back({e.key_loc, "vars." + e.key,
+                           "'" + e.key + "' is set by the run (${" + e.key +
+                               "}: the run's folder); choose another name"});
     }
   }
   for (auto& e : doc.entries())

@@ -119,6 +119,7 @@ EngineOptions RunSession::Impl::engine_options(const RunRequest& req) {
   eo.interrupted = req.interrupted;
   eo.progress = req.progress;
   if (dir) {
+    eo.run_dir = dir->path();  // ${run_dir} in the nodes' parameters
     if (req.record_while_running)
       eo.checkpoint = [this](const RunResult& so_far) { dir->checkpoint(so_far); };
     eo.fault_event = [this](const FaultEvent& ev) { dir->fault_event(ev); };

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <memory>
@@ -39,7 +40,7 @@ struct NodeStats {
 /// message's stamp; see AgeHistogram for the quantiles' resolution).
 struct InputAgeStats {
   std::string node, input;
-  std::string producer;  ///< "node.output" feeding it
+  std::string producer;        ///< "node.output" feeding it
   std::uint64_t count = 0;     ///< messages measured (each once)
   std::uint64_t negative = 0;  ///< of them, stamped after the step started
   double mean_ms = 0.0, p50_ms = 0.0, p90_ms = 0.0, p99_ms = 0.0, max_ms = 0.0;  ///< NaN if none
@@ -104,6 +105,11 @@ struct EngineOptions {
   /// Called on the main thread as each fault event happens (in time order
   /// per fault; deterministic in sim mode).
   std::function<void(const FaultEvent&)> fault_event;
+  /// The run's folder, what `${run_dir}` stands for in a node's string
+  /// parameters (`file: ${run_dir}/map.pcd`); made absolute. Empty: the run
+  /// has no folder, and a parameter that names it is a ConfigurationError
+  /// located at the parameter.
+  std::filesystem::path run_dir;
 };
 
 /// A graph instantiated and ready to run. Construction constructs and
