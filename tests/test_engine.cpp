@@ -281,8 +281,8 @@ TEST(RealtimeExecutor, UnderACpuHogMissesAreCountedTheClockKeepsTimeAndSlowAsync
   EXPECT_LT(std::abs(r.metrics.at("probe.lag_last") - r.metrics.at("probe.lag_first")), 0.05);
   EXPECT_LT(r.metrics.at("probe.max_lag"), 0.15);
   EXPECT_LT(r.metrics.at("probe.max_gap"), 0.15);  // never the 300 ms step
-  EXPECT_GT(r.nodes[2].overruns, 0u);  // the async node skipped activations while busy
-  EXPECT_GE(r.metrics.at("dst.count"), 5.0);  // and its outputs still arrived
+  EXPECT_GT(r.nodes[2].overruns, 0u);              // the async node skipped activations while busy
+  EXPECT_GE(r.metrics.at("dst.count"), 5.0);       // and its outputs still arrived
 }
 
 TEST(RealtimeExecutor, AsyncNodeRunsOnItsOwnThreadAndSkipsWhileBusy) {
@@ -295,6 +295,31 @@ TEST(RealtimeExecutor, AsyncNodeRunsOnItsOwnThreadAndSkipsWhileBusy) {
   EXPECT_GT(r.nodes[0].overruns, 20u);  // 50 ms of work at 100 Hz: most activations skipped
   EXPECT_GE(r.metrics.at("dst.count"), 2.0);
   EXPECT_GE(r.metrics.at("dst.min_delay"), 0.0);
+}
+
+TEST(RealtimeExecutor, SettlesTheLastAsynchronousStepsWhenTheRunEnds) {
+  // 20 Hz for 0.5 s: steps at 0, 0.05, ..., 0.45. The tick at 0.45 hands the
+  // last steps to the workers and the loop ends at once (0.5 is the end):
+  // those steps must still be settled, their outputs delivered (here to
+  // the recorder) and their faults counted.
+  auto l = test::load_text(pipeline("{ mode: realtime, duration: 0.5 }", R"(nodes:
+  src: { type: counter, rate: 20, latency: 0.01 }
+  thrower: { type: thrower, rate: 20, latency: 0.01, on_fault: hold_last,
+             params: { throw_at_step: 9 } }
+record: [src.out]
+)"));
+  const RunResult r = l->run();
+  ASSERT_EQ(r.status, RunStatus::kCompleted) << r.message;
+  ASSERT_EQ(r.nodes[0].name, "src");
+  EXPECT_EQ(r.nodes[0].steps, 10u);
+  const Series& s = test::series(l->recorder, "src.out");
+  ASSERT_EQ(s.rows(), 10u);  // the step at 0.45 too
+  EXPECT_DOUBLE_EQ(s.t.back(), 0.45);
+  EXPECT_EQ(test::at(s, 9, "value"), 9.0);
+  ASSERT_EQ(r.nodes[1].name, "thrower");
+  EXPECT_EQ(r.nodes[1].steps, 10u);
+  EXPECT_EQ(r.nodes[1].faults, 1u);  // its last step threw
+  EXPECT_EQ(r.metrics.at("engine.faults.thrower"), 1.0);
 }
 
 TEST(RunDirectory, WritesMetricsPipelineAndSeriesToSqlite) {

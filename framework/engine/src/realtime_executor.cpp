@@ -15,6 +15,10 @@ class RealtimeExecutor {
     for (auto& rt : e_.nodes)
       if (rt->async) start_worker(*rt);
     loop();
+    // The steps handed over last (the run's final tick hands them and ends
+    // without waiting): each worker finishes its job before it quits, and
+    // the steps are settled here, so that their outputs reach the inputs
+    // and sinks and their faults count.
     stop_workers(e_);
     poll_workers();
   }
@@ -115,7 +119,7 @@ class RealtimeExecutor {
       std::unique_lock lock(rt.m);
       while (true) {
         rt.cv.wait(lock, [&] { return rt.quit || (rt.job && !rt.job_done); });
-        if (rt.quit) return;
+        if (!rt.job || rt.job_done) return;  // quit, and no step handed over
         const Time t = rt.job_time;
         const StepFault sf = rt.job_fault;
         lock.unlock();
@@ -152,11 +156,11 @@ class RealtimeExecutor {
     });
   }
 
-  /// Settles the steps the workers have finished.
+  /// Settles the steps the workers have finished (also once they are joined).
   void poll_workers() {
     for (auto& p : e_.nodes) {
       NodeRuntime& rt = *p;
-      if (!rt.async || !rt.worker.joinable()) continue;
+      if (!rt.async) continue;
       std::unique_lock lock(rt.m);
       if (!rt.job || !rt.job_done) continue;
       rt.job = false;
