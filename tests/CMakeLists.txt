@@ -80,6 +80,12 @@ add_test(NAME framework_layers COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_D
   ${PROJECT_SOURCE_DIR})
 add_test(NAME framework_layers_self_test
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py --self-test)
+# Every function in framework/**/*.cpp at most 80 lines, signature to closing
+# brace (a brace-matching scan; --list prints the long ones).
+add_test(NAME framework_function_length
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_function_length.py ${PROJECT_SOURCE_DIR})
+add_test(NAME framework_function_length_self_test
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_function_length.py --self-test)
 
 # The build-identity script (cmake/amflow_build_info.cmake): the commit of a
 # checkout, "unknown" outside one, and no rewrite when nothing changed.

@@ -575,7 +575,8 @@ int summarize_partial(const CompareOptions& opts, const fs::path& dir, fs::path*
   std::size_t complete = 0;
   while (complete < plan.nseeds) {
     bool all = true;
-    for (std::size_t v = 0; v < nv; ++v) all = all && cmp::read_status(plan.jobs[complete * nv + v]);
+    for (std::size_t v = 0; v < nv; ++v)
+      all = all && cmp::read_status(plan.jobs[complete * nv + v]);
     if (!all) break;
     ++complete;
   }
@@ -586,6 +587,31 @@ int summarize_partial(const CompareOptions& opts, const fs::path& dir, fs::path*
   plan.nseeds = complete;
   plan.jobs.resize(complete * nv);
   return cmp::write_summary(plan) == 0 ? 0 : 1;
+}
+
+/// What is left of a plan: runs without a status, and failures if
+/// `rerun_failed` (both reset: what an interrupted run left is removed).
+/// `kept_failures` counts the failed runs kept.
+std::vector<std::size_t> jobs_to_run(Plan& plan, bool rerun_failed, std::size_t& kept_failures) {
+  std::vector<std::size_t> todo;
+  for (std::size_t i = 0; i < plan.jobs.size(); ++i) {
+    Job& j = plan.jobs[i];
+    const bool ended = cmp::read_status(j);
+    const bool failed = ended && (j.status != 0 || !fs::exists(j.dir / "metrics.json"));
+    if (!ended || (failed && rerun_failed)) {
+      std::error_code ec;
+      fs::remove_all(j.dir, ec);  // what an interrupted run left
+      Job fresh;
+      fresh.variant = j.variant;
+      fresh.seed = j.seed;
+      fresh.dir = j.dir;
+      j = fresh;
+      todo.push_back(i);
+    } else if (failed) {
+      ++kept_failures;
+    }
+  }
+  return todo;
 }
 
 }  // namespace
@@ -621,26 +647,8 @@ int run_compare(const CompareOptions& opts, fs::path* folder) {
   plan.focus = opts.metrics;
   plan.run_flags = opts.run_flags;
 
-  // What is left: runs without a status, and failures on request.
-  std::vector<std::size_t> todo;
   std::size_t kept_failures = 0;
-  for (std::size_t i = 0; i < plan.jobs.size(); ++i) {
-    Job& j = plan.jobs[i];
-    const bool ended = cmp::read_status(j);
-    const bool failed = ended && (j.status != 0 || !fs::exists(j.dir / "metrics.json"));
-    if (!ended || (failed && opts.rerun_failed)) {
-      std::error_code ec;
-      fs::remove_all(j.dir, ec);  // what an interrupted run left
-      Job fresh;
-      fresh.variant = j.variant;
-      fresh.seed = j.seed;
-      fresh.dir = j.dir;
-      j = fresh;
-      todo.push_back(i);
-    } else if (failed) {
-      ++kept_failures;
-    }
-  }
+  const std::vector<std::size_t> todo = jobs_to_run(plan, opts.rerun_failed, kept_failures);
   if (opts.progress && resume)
     std::fprintf(stderr, "%s: %zu of %zu runs done, %zu to run%s\n", plan.dir.c_str(),
                  plan.jobs.size() - todo.size(), plan.jobs.size(), todo.size(),

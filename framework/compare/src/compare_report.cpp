@@ -94,11 +94,11 @@ Metrics collect_metrics(const Plan& plan) {
   // in its order, or all.
   for (const auto& k : plan.focus)
     if (!keys.count(k))
-      throw ConfigurationError(
-          cli_loc("--metrics"), "",
-          "no run wrote metric '" + k + "'" + did_you_mean(k, m.order) + " (the runs wrote: " +
-              join(m.order) + "). The runs are kept: summarise with amflow compare " +
-              plan.dir.string() + " --summary-only --metrics ...");
+      throw ConfigurationError(cli_loc("--metrics"), "",
+                               "no run wrote metric '" + k + "'" + did_you_mean(k, m.order) +
+                                   " (the runs wrote: " + join(m.order) +
+                                   "). The runs are kept: summarise with amflow compare " +
+                                   plan.dir.string() + " --summary-only --metrics ...");
   m.tested = plan.focus.empty() ? m.order : plan.focus;
   return m;
 }
@@ -476,15 +476,11 @@ std::string value_cell(const std::string& k, const std::vector<double>& values) 
 
 std::string signed_fmt(double v) { return (v > 0 ? "+" : "") + fmt(v); }
 
-/// compare.md: the table of every variant's metrics, one results table per
-/// variant against the baseline, and the failed runs.
-std::string comparison_markdown(const Plan& plan, const Metrics& m,
-                                const std::vector<std::vector<MetricTest>>& tests) {
-  const auto& variants = plan.variants;
+/// compare.md's head: what was compared, and a warning if it is partial.
+void header_markdown(std::ostringstream& md, const Plan& plan, const Metrics& m) {
   const std::size_t nseeds = plan.nseeds;
-  std::ostringstream md;
   md << "# Comparison: " << plan.name << "\n\n"
-     << "Pipeline `" << plan.pipeline << "`, " << variants.size() << " variants x " << nseeds
+     << "Pipeline `" << plan.pipeline << "`, " << plan.variants.size() << " variants x " << nseeds
      << " paired seeds (" << plan.seed0 << " to " << plan.seed0 + nseeds - 1 << "), "
      << m.failed.size() << " failed runs.\n\n";
   if (plan.planned_seeds > nseeds)
@@ -493,6 +489,11 @@ std::string comparison_markdown(const Plan& plan, const Metrics& m,
        << plan.seed0 + plan.planned_seeds - 1
        << "); the comparison is still running or was interrupted. Decide on the "
           "planned number of seeds, not on a partial one.\n\n";
+}
+
+/// The table of every variant's metrics.
+void metrics_table_markdown(std::ostringstream& md, const Plan& plan, const Metrics& m) {
+  const auto& variants = plan.variants;
   md << "| metric |";
   for (const auto& v : variants) md << " " << v.name << " |";
   md << "\n| --- |";
@@ -520,77 +521,98 @@ std::string comparison_markdown(const Plan& plan, const Metrics& m,
   if (m.tested.size() < m.order.size())
     md << " The metrics of `--metrics`; compare.json has all " << m.order.size() << ".";
   md << "\n";
-  for (std::size_t v = 1; v < variants.size(); ++v) {
-    const auto& a = variants[0].name;
-    const auto& b = variants[v].name;
-    md << "\n## " << b << " − " << a << " (paired by seed)\n\n"
-       << "| metric | " << a << " | " << b << " | " << b << " − " << a
-       << " [95% bootstrap CI] | test | p | Holm p | Wilcoxon p | seeds for 80% power |\n"
-       << "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
-    for (const auto& r : tests[v - 1]) {
-      md << "| " << r.key << " | " << value_cell(r.key, m.values[0].at(r.key)) << " | "
-         << value_cell(r.key, m.values[v].at(r.key)) << " | " << signed_fmt(r.diff.mean);
-      if (r.n >= 2) md << " [" << fmt(r.boot.low) << ", " << fmt(r.boot.high) << "]";
-      md << " | ";
-      switch (r.kind) {
-        case MetricTest::Kind::kNone:
-          md << r.why_not << " | — | — | — | n/a |\n";
-          continue;
-        case MetricTest::Kind::kPairedT:
-          md << "paired t, t(" << r.t.dof << ") = " << fmt(r.t.t, 3);
-          break;
-        case MetricTest::Kind::kMcNemar:
-          md << "exact McNemar, " << r.mc.b << " vs " << r.mc.c << " discordant";
-          break;
-      }
-      md << " | " << fmt(r.p, 3) << " | " << fmt(r.p_holm, 3) << (r.p_holm < kAlpha ? " *" : "")
-         << " | ";
-      if (r.kind == MetricTest::Kind::kPairedT)
-        md << fmt(r.w.p_value, 3) << " (" << (r.w.exact ? "exact" : "normal approx.") << ")";
-      else
-        md << "—";
-      md << " | " << (std::isfinite(r.seeds80) ? fmt(r.seeds80, 6) : "n/a") << " |\n";
-    }
-    md << "\nDifferences are " << b << " minus " << a
-       << " on the same seed, mean over the seeds [95% percentile bootstrap interval, "
-       << stats::kBootstrapResamples << " resamples, seed " << stats::kBootstrapSeed
-       << "]. Test: exact McNemar for 0/1 metrics (discordant seeds: " << a << " only vs " << b
-       << " only), the paired t-test otherwise, with the Wilcoxon signed-rank test alongside "
-          "(no normality assumed). p is two-sided; Holm p is adjusted across the tested metrics "
-          "of this table; `*`: Holm p < 0.05. Seeds for 80% power: the paired seeds a new "
-          "comparison needs to detect this difference at two-sided α = 0.05 "
-          "(docs/controllers.md, Statistics).\n";
+}
+
+/// One row of a results table: metric `r` of variant `v` against the baseline.
+void test_row_markdown(std::ostringstream& md, const Metrics& m, std::size_t v,
+                       const MetricTest& r) {
+  md << "| " << r.key << " | " << value_cell(r.key, m.values[0].at(r.key)) << " | "
+     << value_cell(r.key, m.values[v].at(r.key)) << " | " << signed_fmt(r.diff.mean);
+  if (r.n >= 2) md << " [" << fmt(r.boot.low) << ", " << fmt(r.boot.high) << "]";
+  md << " | ";
+  switch (r.kind) {
+    case MetricTest::Kind::kNone:
+      md << r.why_not << " | — | — | — | n/a |\n";
+      return;
+    case MetricTest::Kind::kPairedT:
+      md << "paired t, t(" << r.t.dof << ") = " << fmt(r.t.t, 3);
+      break;
+    case MetricTest::Kind::kMcNemar:
+      md << "exact McNemar, " << r.mc.b << " vs " << r.mc.c << " discordant";
+      break;
   }
+  md << " | " << fmt(r.p, 3) << " | " << fmt(r.p_holm, 3) << (r.p_holm < kAlpha ? " *" : "")
+     << " | ";
+  if (r.kind == MetricTest::Kind::kPairedT)
+    md << fmt(r.w.p_value, 3) << " (" << (r.w.exact ? "exact" : "normal approx.") << ")";
+  else
+    md << "—";
+  md << " | " << (std::isfinite(r.seeds80) ? fmt(r.seeds80, 6) : "n/a") << " |\n";
+}
+
+/// The results table of variant `v` against the baseline (variant 0).
+void results_markdown(std::ostringstream& md, const Plan& plan, const Metrics& m, std::size_t v,
+                      const std::vector<MetricTest>& tests) {
+  const auto& a = plan.variants[0].name;
+  const auto& b = plan.variants[v].name;
+  md << "\n## " << b << " − " << a << " (paired by seed)\n\n"
+     << "| metric | " << a << " | " << b << " | " << b << " − " << a
+     << " [95% bootstrap CI] | test | p | Holm p | Wilcoxon p | seeds for 80% power |\n"
+     << "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const auto& r : tests) test_row_markdown(md, m, v, r);
+  md << "\nDifferences are " << b << " minus " << a
+     << " on the same seed, mean over the seeds [95% percentile bootstrap interval, "
+     << stats::kBootstrapResamples << " resamples, seed " << stats::kBootstrapSeed
+     << "]. Test: exact McNemar for 0/1 metrics (discordant seeds: " << a << " only vs " << b
+     << " only), the paired t-test otherwise, with the Wilcoxon signed-rank test alongside "
+        "(no normality assumed). p is two-sided; Holm p is adjusted across the tested metrics "
+        "of this table; `*`: Holm p < 0.05. Seeds for 80% power: the paired seeds a new "
+        "comparison needs to detect this difference at two-sided α = 0.05 "
+        "(docs/controllers.md, Statistics).\n";
+}
+
+/// The failed runs, each with how it ended and the last lines of its output.
+void failed_runs_markdown(std::ostringstream& md, const Plan& plan, const Metrics& m) {
+  md << "\n## Failed runs\n\n"
+     << "Run them again with `amflow compare " << plan.dir.string() << " --rerun-failed`.\n\n";
+  if (!m.binary_task.empty()) {
+    md << "Counted as failures (0) in";
+    for (const auto& k : m.binary_task) md << " `" << k << "`";
+    md << "; missing in the other metrics.\n\n";
+  }
+  for (std::size_t i : m.failed) {
+    const auto& j = plan.jobs[i];
+    md << "- `" << plan.variants[j.variant].name << "` seed " << j.seed << ": ";
+    if (!j.lost.empty())
+      md << j.lost;
+    else if (j.timed_out)
+      md << "timed out, exit status " << j.status;
+    else
+      md << "exit status " << j.status;
+    md << (m.wrote[i] ? "" : ", no metrics.json") << " (`"
+       << fs::relative(output_file(j), plan.dir).string() << "`)";
+    const auto tail = output_tail(output_file(j));
+    if (tail.empty()) {
+      md << ", no output\n";
+    } else {
+      md << ", last lines:\n\n  ```\n";
+      for (const auto& l : tail) md << "  " << l << "\n";
+      md << "  ```\n";
+    }
+  }
+}
+
+/// compare.md: the table of every variant's metrics, one results table per
+/// variant against the baseline, and the failed runs.
+std::string comparison_markdown(const Plan& plan, const Metrics& m,
+                                const std::vector<std::vector<MetricTest>>& tests) {
+  std::ostringstream md;
+  header_markdown(md, plan, m);
+  metrics_table_markdown(md, plan, m);
+  for (std::size_t v = 1; v < plan.variants.size(); ++v)
+    results_markdown(md, plan, m, v, tests[v - 1]);
   provenance_markdown(md, plan);
-  if (!m.failed.empty()) {
-    md << "\n## Failed runs\n\n"
-       << "Run them again with `amflow compare " << plan.dir.string() << " --rerun-failed`.\n\n";
-    if (!m.binary_task.empty()) {
-      md << "Counted as failures (0) in";
-      for (const auto& k : m.binary_task) md << " `" << k << "`";
-      md << "; missing in the other metrics.\n\n";
-    }
-    for (std::size_t i : m.failed) {
-      const auto& j = plan.jobs[i];
-      md << "- `" << variants[j.variant].name << "` seed " << j.seed << ": ";
-      if (!j.lost.empty())
-        md << j.lost;
-      else if (j.timed_out)
-        md << "timed out, exit status " << j.status;
-      else
-        md << "exit status " << j.status;
-      md << (m.wrote[i] ? "" : ", no metrics.json") << " (`"
-         << fs::relative(output_file(j), plan.dir).string() << "`)";
-      const auto tail = output_tail(output_file(j));
-      if (tail.empty()) {
-        md << ", no output\n";
-      } else {
-        md << ", last lines:\n\n  ```\n";
-        for (const auto& l : tail) md << "  " << l << "\n";
-        md << "  ```\n";
-      }
-    }
-  }
+  if (!m.failed.empty()) failed_runs_markdown(md, plan, m);
   return md.str();
 }
 

@@ -131,102 +131,115 @@ void nap(double s) {
 
 constexpr std::size_t kMaxArray = 1000;  ///< Slurm's default MaxArraySize is 1001
 
-}  // namespace
+/// Slurm's client commands, found on the PATH.
+struct SlurmCommands {
+  fs::path sbatch, squeue, scancel, scontrol;
+};
 
-bool execute_slurm(const CompareOptions& opts, Plan& plan, const std::vector<std::size_t>& todo) {
-  const fs::path sbatch = find_on_path("sbatch"), squeue = find_on_path("squeue"),
-                 scancel = find_on_path("scancel"), scontrol = find_on_path("scontrol");
-  if (sbatch.empty() || squeue.empty() || scancel.empty() || scontrol.empty())
+/// @throws ConfigurationError naming the first command missing.
+SlurmCommands find_slurm() {
+  SlurmCommands c{find_on_path("sbatch"), find_on_path("squeue"), find_on_path("scancel"),
+                  find_on_path("scontrol")};
+  if (c.sbatch.empty() || c.squeue.empty() || c.scancel.empty() || c.scontrol.empty())
     throw ConfigurationError(
         cli_loc("--executor slurm"), "",
         std::string("no ") +
-            (sbatch.empty()    ? "sbatch"
-             : squeue.empty()  ? "squeue"
-             : scancel.empty() ? "scancel"
-                               : "scontrol") +
+            (c.sbatch.empty()    ? "sbatch"
+             : c.squeue.empty()  ? "squeue"
+             : c.scancel.empty() ? "scancel"
+                                 : "scontrol") +
             " on the PATH (" + (std::getenv("PATH") ? std::getenv("PATH") : "") +
             "): the Slurm executor needs Slurm's client commands (Debian: slurm-client; on a "
             "cluster, its module); or use --executor local");
-  const fs::path sdir = fs::absolute(plan.dir) / "slurm";
-  fs::create_directories(sdir);
-  int batch = 0;
-  while (fs::exists(sdir / ("tasks-" + std::to_string(batch) + ".json"))) ++batch;
+  return c;
+}
 
-  // Submit: one array per kMaxArray runs.
-  struct Array {
-    std::string id, tag;
-    std::vector<std::size_t> jobs;  // indices into plan.jobs, by task index
-  };
-  std::vector<Array> arrays;
-  const fs::path exe = fs::absolute(opts.exe);
-  for (std::size_t first = 0; first < todo.size(); first += kMaxArray, ++batch) {
-    Array a;
-    a.jobs.assign(todo.begin() + static_cast<long>(first),
-                  todo.begin() + static_cast<long>(std::min(todo.size(), first + kMaxArray)));
-    const std::string tag = std::to_string(batch);
-    a.tag = tag;
-    nlohmann::ordered_json tasks;
-    tasks["comparison"] = fs::absolute(plan.dir).string();
-    tasks["jobs"] = nlohmann::json::array();
-    for (std::size_t i : a.jobs) {
-      Job& j = plan.jobs[i];
-      Job abs = j;
-      abs.dir = fs::absolute(j.dir);
-      tasks["jobs"].push_back({{"variant", plan.variants[j.variant].name},
-                               {"seed", j.seed},
-                               {"dir", abs.dir.string()},
-                               {"argv", run_argv(exe, plan, abs)}});
-    }
-    const fs::path tasks_file = sdir / ("tasks-" + tag + ".json");
-    std::ofstream(tasks_file) << tasks.dump(2) << "\n";
-    std::ostringstream script;
-    script << "#!/bin/sh\n"
-           << "# amflow compare: " << a.jobs.size() << " runs of " << plan.name
-           << ", one per array task (" << tasks_file.filename().string() << ")\n"
-           << "#SBATCH --job-name=" << sh_quote("amflow-" + plan.name) << "\n"
-           << "#SBATCH --array=0-" << a.jobs.size() - 1
-           << (opts.exec.array_limit > 0 ? "%" + std::to_string(opts.exec.array_limit) : "") << "\n"
-           << "#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=1\n"
-           << "#SBATCH --output=" << (sdir / (tag + "-%a.out")).string() << "\n";
-    if (opts.exec.timeout_s > 0)
-      script << "#SBATCH --time=" << static_cast<long>(std::ceil(opts.exec.timeout_s / 60.0))
-             << "\n";
-    if (!opts.exec.partition.empty())
-      script << "#SBATCH --partition=" << opts.exec.partition << "\n";
-    const fs::path runner = opts.exec.task_exe.empty() ? exe : fs::absolute(opts.exec.task_exe);
-    script << "exec " << sh_quote(runner.string()) << " compare-task "
-           << sh_quote(tasks_file.string()) << " \"$SLURM_ARRAY_TASK_ID\"\n";
-    const fs::path script_file = sdir / ("array-" + tag + ".sh");
-    std::ofstream(script_file) << script.str();
-    fs::permissions(script_file,
-                    fs::perms::owner_all | fs::perms::group_read | fs::perms::others_read);
-    std::vector<std::string> argv = {sbatch.string(), "--parsable"};
-    argv.insert(argv.end(), opts.exec.sbatch_args.begin(), opts.exec.sbatch_args.end());
-    argv.push_back(script_file.string());
-    const auto c = capture(argv);
-    const std::string out = trim(c.out);
-    if (c.status != 0 || out.empty() || !std::isdigit(static_cast<unsigned char>(out[0]))) {
-      for (const auto& prev : arrays) capture({scancel.string(), prev.id});
-      throw ConfigurationError(
-          cli_loc(script_file.string()), "",
-          "sbatch refused the job array (exit status " + std::to_string(c.status) + "): " + out);
-    }
-    a.id = out.substr(0, out.find(';'));  // "ID" or "ID;cluster"
-    std::ofstream(sdir / ("array-" + tag + ".id")) << a.id << "\n";
-    if (opts.progress)
-      std::fprintf(stderr, "submitted %zu runs as Slurm job array %s (%s)\n", a.jobs.size(),
-                   a.id.c_str(), script_file.c_str());
-    arrays.push_back(std::move(a));
+/// One submitted job array.
+struct Array {
+  std::string id, tag;
+  std::vector<std::size_t> jobs;  // indices into plan.jobs, by task index
+};
+
+/// tasks-TAG.json: what each task of an array runs (compare-task reads it).
+fs::path write_tasks(const Plan& plan, const Array& a, const fs::path& exe, const fs::path& sdir) {
+  nlohmann::ordered_json tasks;
+  tasks["comparison"] = fs::absolute(plan.dir).string();
+  tasks["jobs"] = nlohmann::json::array();
+  for (std::size_t i : a.jobs) {
+    const Job& j = plan.jobs[i];
+    Job abs = j;
+    abs.dir = fs::absolute(j.dir);
+    tasks["jobs"].push_back({{"variant", plan.variants[j.variant].name},
+                             {"seed", j.seed},
+                             {"dir", abs.dir.string()},
+                             {"argv", run_argv(exe, plan, abs)}});
   }
+  const fs::path tasks_file = sdir / ("tasks-" + a.tag + ".json");
+  std::ofstream(tasks_file) << tasks.dump(2) << "\n";
+  return tasks_file;
+}
 
-  // Follow: until no task of the arrays is in the queue.
+/// array-TAG.sh: the batch script of an array, one run per task.
+fs::path write_array_script(const CompareOptions& opts, const Plan& plan, const Array& a,
+                            const fs::path& exe, const fs::path& tasks_file, const fs::path& sdir) {
+  std::ostringstream script;
+  script << "#!/bin/sh\n"
+         << "# amflow compare: " << a.jobs.size() << " runs of " << plan.name
+         << ", one per array task (" << tasks_file.filename().string() << ")\n"
+         << "#SBATCH --job-name=" << sh_quote("amflow-" + plan.name) << "\n"
+         << "#SBATCH --array=0-" << a.jobs.size() - 1
+         << (opts.exec.array_limit > 0 ? "%" + std::to_string(opts.exec.array_limit) : "") << "\n"
+         << "#SBATCH --ntasks=1\n#SBATCH --cpus-per-task=1\n"
+         << "#SBATCH --output=" << (sdir / (a.tag + "-%a.out")).string() << "\n";
+  if (opts.exec.timeout_s > 0)
+    script << "#SBATCH --time=" << static_cast<long>(std::ceil(opts.exec.timeout_s / 60.0)) << "\n";
+  if (!opts.exec.partition.empty()) script << "#SBATCH --partition=" << opts.exec.partition << "\n";
+  const fs::path runner = opts.exec.task_exe.empty() ? exe : fs::absolute(opts.exec.task_exe);
+  script << "exec " << sh_quote(runner.string()) << " compare-task "
+         << sh_quote(tasks_file.string()) << " \"$SLURM_ARRAY_TASK_ID\"\n";
+  const fs::path script_file = sdir / ("array-" + a.tag + ".sh");
+  std::ofstream(script_file) << script.str();
+  fs::permissions(script_file,
+                  fs::perms::owner_all | fs::perms::group_read | fs::perms::others_read);
+  return script_file;
+}
+
+/// Submits one array of `a.jobs` with sbatch and sets its id. On refusal,
+/// cancels the arrays submitted before it and throws ConfigurationError.
+void submit_array(const CompareOptions& opts, const Plan& plan, const SlurmCommands& slurm,
+                  const fs::path& sdir, const std::vector<Array>& before, Array& a) {
+  const fs::path exe = fs::absolute(opts.exe);
+  const fs::path tasks_file = write_tasks(plan, a, exe, sdir);
+  const fs::path script_file = write_array_script(opts, plan, a, exe, tasks_file, sdir);
+  std::vector<std::string> argv = {slurm.sbatch.string(), "--parsable"};
+  argv.insert(argv.end(), opts.exec.sbatch_args.begin(), opts.exec.sbatch_args.end());
+  argv.push_back(script_file.string());
+  const auto c = capture(argv);
+  const std::string out = trim(c.out);
+  if (c.status != 0 || out.empty() || !std::isdigit(static_cast<unsigned char>(out[0]))) {
+    for (const auto& prev : before) capture({slurm.scancel.string(), prev.id});
+    throw ConfigurationError(
+        cli_loc(script_file.string()), "",
+        "sbatch refused the job array (exit status " + std::to_string(c.status) + "): " + out);
+  }
+  a.id = out.substr(0, out.find(';'));  // "ID" or "ID;cluster"
+  std::ofstream(sdir / ("array-" + a.tag + ".id")) << a.id << "\n";
+  if (opts.progress)
+    std::fprintf(stderr, "submitted %zu runs as Slurm job array %s (%s)\n", a.jobs.size(),
+                 a.id.c_str(), script_file.c_str());
+}
+
+/// Follows the queue until no task of the arrays is in it. Returns false
+/// (the arrays cancelled) if interrupted.
+bool follow_queue(const CompareOptions& opts, const Plan& plan, const SlurmCommands& slurm,
+                  const std::vector<Array>& arrays, std::size_t runs) {
   const bool tty = opts.progress && isatty(STDERR_FILENO);
   std::size_t last_done = static_cast<std::size_t>(-1);
   int queue_errors = 0;
   for (;;) {
     nap(opts.exec.poll_s);
     if (g_interrupted) {
-      for (const auto& a : arrays) capture({scancel.string(), a.id});
+      for (const auto& a : arrays) capture({slurm.scancel.string(), a.id});
       if (tty) std::fprintf(stderr, "\n");
       std::fprintf(stderr, "cancelled the Slurm job arrays");
       for (const auto& a : arrays) std::fprintf(stderr, " %s", a.id.c_str());
@@ -235,7 +248,7 @@ bool execute_slurm(const CompareOptions& opts, Plan& plan, const std::vector<std
     }
     std::string ids;
     for (const auto& a : arrays) ids += (ids.empty() ? "" : ",") + a.id;
-    const auto q = capture({squeue.string(), "-h", "-j", ids, "-o", "%i %T"});
+    const auto q = capture({slurm.squeue.string(), "-h", "-j", ids, "-o", "%i %T"});
     if (q.status != 0) {
       // A controller restarting, or the jobs aged out of its memory: the
       // status files say which runs ended; give up after a minute of errors.
@@ -251,7 +264,7 @@ bool execute_slurm(const CompareOptions& opts, Plan& plan, const std::vector<std
     for (const auto& a : arrays)
       for (std::size_t i : a.jobs) done += fs::exists(status_file(plan.jobs[i]));
     if (opts.progress && done != last_done) {
-      std::fprintf(stderr, "%s  Slurm: %zu of %zu runs ended%s", tty ? "\r" : "", done, todo.size(),
+      std::fprintf(stderr, "%s  Slurm: %zu of %zu runs ended%s", tty ? "\r" : "", done, runs,
                    tty ? "" : "\n");
       std::fflush(stderr);
       last_done = done;
@@ -259,14 +272,18 @@ bool execute_slurm(const CompareOptions& opts, Plan& plan, const std::vector<std
     if (trim(q.out).empty()) break;
   }
   if (tty) std::fprintf(stderr, "\n");
+  return true;
+}
 
-  // Collect: a task without a status gets Slurm's verdict.
+/// A task without a status gets Slurm's verdict as its status.
+void collect_verdicts(Plan& plan, const SlurmCommands& slurm, const std::vector<Array>& arrays,
+                      const fs::path& sdir) {
   for (const auto& a : arrays)
     for (std::size_t t = 0; t < a.jobs.size(); ++t) {
       Job& j = plan.jobs[a.jobs[t]];
       if (read_status(j)) continue;
       const std::string task = a.id + "_" + std::to_string(t);
-      const Verdict v = task_verdict(scontrol, task);
+      const Verdict v = task_verdict(slurm.scontrol, task);
       RunStatus s;
       s.executor = "slurm";
       s.exit_status = v.signal ? 128 + v.signal : v.exit_code;
@@ -280,6 +297,28 @@ bool execute_slurm(const CompareOptions& opts, Plan& plan, const std::vector<std
       write_status(status_file(j), s);
       read_status(j);
     }
+}
+
+}  // namespace
+
+bool execute_slurm(const CompareOptions& opts, Plan& plan, const std::vector<std::size_t>& todo) {
+  const SlurmCommands slurm = find_slurm();
+  const fs::path sdir = fs::absolute(plan.dir) / "slurm";
+  fs::create_directories(sdir);
+  int batch = 0;
+  while (fs::exists(sdir / ("tasks-" + std::to_string(batch) + ".json"))) ++batch;
+  // Submit: one array per kMaxArray runs.
+  std::vector<Array> arrays;
+  for (std::size_t first = 0; first < todo.size(); first += kMaxArray, ++batch) {
+    Array a;
+    a.jobs.assign(todo.begin() + static_cast<long>(first),
+                  todo.begin() + static_cast<long>(std::min(todo.size(), first + kMaxArray)));
+    a.tag = std::to_string(batch);
+    submit_array(opts, plan, slurm, sdir, arrays, a);
+    arrays.push_back(std::move(a));
+  }
+  if (!follow_queue(opts, plan, slurm, arrays, todo.size())) return false;
+  collect_verdicts(plan, slurm, arrays, sdir);
   return true;
 }
 

@@ -293,6 +293,73 @@ void RunDatabase::finish(Recorder& rec, const RunResult& r,
   db_.reset();
 }
 
+namespace {
+
+/// Creates the tables of the batch's new series (their names into `tables`,
+/// by series index) and inserts its rows, counting them in `rows`.
+void write_series(RunDatabase::Db& db, const RunDatabase::Batch& b,
+                  std::vector<std::string>& tables, std::uint64_t& rows) {
+  for (const auto& t : b.tables) {
+    if (tables.size() <= t.series) tables.resize(t.series + 1);
+    std::string cols = "t REAL";
+    for (const auto& c : t.columns) cols += ", " + quote_ident(c) + " REAL";
+    db.exec("CREATE TABLE " + quote_ident(t.table) + " (" + cols + ")");
+    Stmt meta(db, "INSERT INTO series VALUES (?, ?, ?, 0, ?)");
+    meta.text(1, t.topic)
+        .text(2, t.type)
+        .text(3, t.table)
+        .text(4, nlohmann::json(t.columns).dump());
+    meta.run();
+    tables[t.series] = t.table;
+  }
+  for (const auto& r : b.rows) {
+    const std::string& table = tables.at(r.series);
+    const std::size_t nc = r.t.empty() ? 0 : r.values.size() / r.t.size();
+    std::string qs = "?";
+    for (std::size_t c = 0; c < nc; ++c) qs += ", ?";
+    Stmt s(db, "INSERT INTO " + quote_ident(table) + " VALUES (" + qs + ")");
+    for (std::size_t row = 0; row < r.t.size(); ++row) {
+      s.real(1, r.t[row]);
+      for (std::size_t c = 0; c < nc; ++c) s.real(static_cast<int>(c + 2), r.values[row * nc + c]);
+      s.run();
+    }
+    rows += r.t.size();
+  }
+  Stmt s(db, "UPDATE series SET rows = ? WHERE table_name = ?");
+  for (std::size_t i = 0; i < b.row_totals.size() && i < tables.size(); ++i) {
+    if (tables[i].empty()) continue;
+    s.integer(1, b.row_totals[i]).text(2, tables[i]);
+    s.run();
+  }
+}
+
+/// One commit: the batch's series, fault events, result and run info, and
+/// its row in `commits`; the rows written are counted in `rows`. @throws on
+/// a failure (the caller rolls back).
+void write_batch(RunDatabase::Db& db, const RunDatabase::Batch& b, std::vector<std::string>& tables,
+                 std::uint64_t& rows) {
+  db.exec("BEGIN;");
+  write_series(db, b, tables, rows);
+  if (!b.events.empty()) {
+    Stmt s(db, "INSERT INTO faults VALUES (?, ?, ?, ?)");
+    for (const auto& ev : b.events) {
+      s.real(1, ev.t.seconds()).text(2, ev.fault).text(3, ev.target).text(4, ev.action);
+      s.run();
+    }
+  }
+  if (b.result) write_result(db, *b.result);
+  auto info = b.info;
+  info["sim_time"] = number(b.sim_time);
+  info["wall_seconds"] = number(b.wall_seconds);
+  write_info(db, info);
+  Stmt c(db, "INSERT INTO commits VALUES (?, ?, ?)");
+  c.real(1, b.wall_seconds).real(2, b.sim_time).integer(3, rows);
+  c.run();
+  db.exec("COMMIT;");
+}
+
+}  // namespace
+
 void RunDatabase::writer_loop() {
   std::unique_lock lock(m_);
   std::vector<std::string> tables;  // per series, once created
@@ -307,55 +374,7 @@ void RunDatabase::writer_loop() {
     std::uint64_t rows = 0;
     std::string error;
     try {
-      Db& db = *db_;
-      db.exec("BEGIN;");
-      for (const auto& t : b->tables) {
-        if (tables.size() <= t.series) tables.resize(t.series + 1);
-        std::string cols = "t REAL";
-        for (const auto& c : t.columns) cols += ", " + quote_ident(c) + " REAL";
-        db.exec("CREATE TABLE " + quote_ident(t.table) + " (" + cols + ")");
-        Stmt meta(db, "INSERT INTO series VALUES (?, ?, ?, 0, ?)");
-        meta.text(1, t.topic).text(2, t.type).text(3, t.table).text(4, nlohmann::json(t.columns).dump());
-        meta.run();
-        tables[t.series] = t.table;
-      }
-      for (const auto& r : b->rows) {
-        const std::string& table = tables.at(r.series);
-        const std::size_t nc = r.t.empty() ? 0 : r.values.size() / r.t.size();
-        std::string qs = "?";
-        for (std::size_t c = 0; c < nc; ++c) qs += ", ?";
-        Stmt s(db, "INSERT INTO " + quote_ident(table) + " VALUES (" + qs + ")");
-        for (std::size_t row = 0; row < r.t.size(); ++row) {
-          s.real(1, r.t[row]);
-          for (std::size_t c = 0; c < nc; ++c) s.real(static_cast<int>(c + 2), r.values[row * nc + c]);
-          s.run();
-        }
-        rows += r.t.size();
-      }
-      {
-        Stmt s(db, "UPDATE series SET rows = ? WHERE table_name = ?");
-        for (std::size_t i = 0; i < b->row_totals.size() && i < tables.size(); ++i) {
-          if (tables[i].empty()) continue;
-          s.integer(1, b->row_totals[i]).text(2, tables[i]);
-          s.run();
-        }
-      }
-      if (!b->events.empty()) {
-        Stmt s(db, "INSERT INTO faults VALUES (?, ?, ?, ?)");
-        for (const auto& ev : b->events) {
-          s.real(1, ev.t.seconds()).text(2, ev.fault).text(3, ev.target).text(4, ev.action);
-          s.run();
-        }
-      }
-      if (b->result) write_result(db, *b->result);
-      auto info = b->info;
-      info["sim_time"] = number(b->sim_time);
-      info["wall_seconds"] = number(b->wall_seconds);
-      write_info(db, info);
-      Stmt c(db, "INSERT INTO commits VALUES (?, ?, ?)");
-      c.real(1, b->wall_seconds).real(2, b->sim_time).integer(3, rows);
-      c.run();
-      db.exec("COMMIT;");
+      write_batch(*db_, *b, tables, rows);
     } catch (const std::exception& e) {
       error = e.what();
       try {
@@ -471,20 +490,19 @@ RunFolderSummary read_run_folder(const fs::path& folder) {
     if (!r.has_table(t))
       throw std::runtime_error(db.string() + " is not an amflow run database: no table '" + t +
                                "'");
-  r.query("SELECT key, value FROM run", [&](sqlite3_stmt* st) {
-    s.info[column_text(st, 0)] = column_text(st, 1);
-  });
+  r.query("SELECT key, value FROM run",
+          [&](sqlite3_stmt* st) { s.info[column_text(st, 0)] = column_text(st, 1); });
   const std::string status = s.info.count("status") ? s.info["status"] : "";
   s.status = status == "running" ? "killed" : status;
   s.message = s.info.count("message") ? s.info["message"] : "";
   if (s.status == "killed")
-    s.message = "the process ended without finishing the run (killed or crashed); run.db holds "
-                "what was recorded up to its last commit";
+    s.message =
+        "the process ended without finishing the run (killed or crashed); run.db holds "
+        "what was recorded up to its last commit";
   s.sim_time = s.info.count("sim_time") ? to_number(s.info["sim_time"]) : 0.0;
   s.wall_seconds = s.info.count("wall_seconds") ? to_number(s.info["wall_seconds"]) : 0.0;
-  r.query("SELECT key, value FROM metrics", [&](sqlite3_stmt* st) {
-    s.metrics[column_text(st, 0)] = column_real(st, 1);
-  });
+  r.query("SELECT key, value FROM metrics",
+          [&](sqlite3_stmt* st) { s.metrics[column_text(st, 0)] = column_real(st, 1); });
   std::vector<std::pair<std::string, std::string>> tables;
   r.query("SELECT topic, type, table_name FROM series ORDER BY rowid", [&](sqlite3_stmt* st) {
     s.series.push_back({column_text(st, 0), column_text(st, 1), 0, std::nan("")});
@@ -493,11 +511,10 @@ RunFolderSummary read_run_folder(const fs::path& folder) {
   for (std::size_t i = 0; i < s.series.size(); ++i) {
     // Counted from the table itself: the truth after a crash, whatever the
     // series table's count says.
-    r.query("SELECT COUNT(*), MAX(t) FROM " + quote_ident(tables[i].first),
-            [&](sqlite3_stmt* st) {
-              s.series[i].rows = static_cast<std::uint64_t>(sqlite3_column_int64(st, 0));
-              s.series[i].last_t = column_real(st, 1);
-            });
+    r.query("SELECT COUNT(*), MAX(t) FROM " + quote_ident(tables[i].first), [&](sqlite3_stmt* st) {
+      s.series[i].rows = static_cast<std::uint64_t>(sqlite3_column_int64(st, 0));
+      s.series[i].last_t = column_real(st, 1);
+    });
   }
   if (r.has_table("commits"))
     r.query("SELECT COUNT(*) FROM commits", [&](sqlite3_stmt* st) {
@@ -533,8 +550,8 @@ SeriesData read_series(const fs::path& folder, const std::string& topic) {
   if (d.topic.empty()) {
     std::string list;
     for (const auto& t : topics) list += (list.empty() ? "" : ", ") + t;
-    throw std::runtime_error(db.string() + " records no series '" + topic + "'; it records: " +
-                             (list.empty() ? "none" : list));
+    throw std::runtime_error(db.string() + " records no series '" + topic +
+                             "'; it records: " + (list.empty() ? "none" : list));
   }
   const auto cols = nlohmann::json::parse(columns, nullptr, false);
   if (!cols.is_array())
@@ -544,7 +561,8 @@ SeriesData read_series(const fs::path& folder, const std::string& topic) {
   const std::size_t nc = d.columns.size();
   r.query("SELECT * FROM " + quote_ident(table) + " ORDER BY rowid", [&](sqlite3_stmt* st) {
     d.t.push_back(column_real(st, 0));
-    for (std::size_t c = 0; c < nc; ++c) d.values.push_back(column_real(st, static_cast<int>(c + 1)));
+    for (std::size_t c = 0; c < nc; ++c)
+      d.values.push_back(column_real(st, static_cast<int>(c + 1)));
   });
   return d;
 }

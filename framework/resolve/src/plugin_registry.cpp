@@ -171,12 +171,11 @@ std::vector<std::string> PluginRegistry::load_all() {
   return errors;
 }
 
-std::shared_ptr<LoadedPlugin> PluginRegistry::load_file(const fs::path& file) {
-  std::error_code ec;
-  const fs::path canon = fs::weakly_canonical(file, ec);
-  for (const auto& p : plugins_)
-    if (p->path == canon) return p;
+namespace {
 
+/// Opens a plugin file and checks its manifest (magic, ABI, toolchain)
+/// before anything in it is called. @throws PluginError
+std::shared_ptr<LoadedPlugin> open_plugin(const fs::path& canon) {
   auto lib = std::make_shared<boost::dll::shared_library>();
   try {
     lib->load(canon, boost::dll::load_mode::rtld_now | boost::dll::load_mode::rtld_local);
@@ -204,14 +203,53 @@ std::shared_ptr<LoadedPlugin> PluginRegistry::load_file(const fs::path& file) {
         ", but this amflow was built with " AMFLOW_COMPILER_ID " / " AMFLOW_STDLIB_ID
         ": C++ objects cannot cross that boundary; rebuild the plugin with the same toolchain");
   }
-
   auto plugin = std::make_shared<LoadedPlugin>();
   plugin->name = m.plugin_name;
   plugin->version = m.plugin_version;
   plugin->path = canon;
   plugin->manifest = &m;
   plugin->library = lib;
+  return plugin;
+}
 
+/// Calls a node type's describe() and checks that it names no port or
+/// parameter twice. @throws PluginError
+void describe_type(const std::string& where, const std::string& tname, NodeTypeEntry& e) {
+  try {
+    e.info->describe(e.spec);
+  } catch (const std::exception& ex) {
+    throw PluginError(where + ": describe() of node type '" + tname + "' threw: " + ex.what());
+  } catch (...) {
+    throw PluginError(where + ": describe() of node type '" + tname +
+                      "' threw a non-standard exception");
+  }
+  std::set<std::string> ports;
+  for (const auto& in : e.spec.inputs())
+    if (!ports.insert("in:" + in.name).second)
+      throw PluginError(where + ": node type '" + tname + "' declares input '" + in.name +
+                        "' twice");
+  for (const auto& out : e.spec.outputs())
+    if (!ports.insert("out:" + out.name).second)
+      throw PluginError(where + ": node type '" + tname + "' declares output '" + out.name +
+                        "' twice");
+  std::set<std::string> params;
+  for (const auto& p : e.spec.params())
+    if (!params.insert(p.name).second)
+      throw PluginError(where + ": node type '" + tname + "' declares parameter '" + p.name +
+                        "' twice");
+}
+
+}  // namespace
+
+std::shared_ptr<LoadedPlugin> PluginRegistry::load_file(const fs::path& file) {
+  std::error_code ec;
+  const fs::path canon = fs::weakly_canonical(file, ec);
+  for (const auto& p : plugins_)
+    if (p->path == canon) return p;
+
+  auto plugin = open_plugin(canon);
+  const PluginManifest& m = *plugin->manifest;
+  const std::string where = "plugin '" + canon.string() + "'";
   for (const auto& p : plugins_) {
     if (p->name == plugin->name)
       throw PluginError(where + " is named '" + plugin->name + "', like the already loaded '" +
@@ -233,28 +271,7 @@ std::shared_ptr<LoadedPlugin> PluginRegistry::load_file(const fs::path& file) {
     e.name = tname;
     e.info = &info;
     e.plugin = plugin;
-    try {
-      info.describe(e.spec);
-    } catch (const std::exception& ex) {
-      throw PluginError(where + ": describe() of node type '" + tname + "' threw: " + ex.what());
-    } catch (...) {
-      throw PluginError(where + ": describe() of node type '" + tname +
-                        "' threw a non-standard exception");
-    }
-    std::set<std::string> ports;
-    for (const auto& in : e.spec.inputs())
-      if (!ports.insert("in:" + in.name).second)
-        throw PluginError(where + ": node type '" + tname + "' declares input '" + in.name +
-                          "' twice");
-    for (const auto& out : e.spec.outputs())
-      if (!ports.insert("out:" + out.name).second)
-        throw PluginError(where + ": node type '" + tname + "' declares output '" + out.name +
-                          "' twice");
-    std::set<std::string> params;
-    for (const auto& p : e.spec.params())
-      if (!params.insert(p.name).second)
-        throw PluginError(where + ": node type '" + tname + "' declares parameter '" + p.name +
-                          "' twice");
+    describe_type(where, tname, e);
     mine.emplace(tname, std::move(e));
   }
   check_message_layouts(mine, *plugin);
