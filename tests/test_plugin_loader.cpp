@@ -47,9 +47,9 @@ TEST(PluginLoader, RejectsLibraryWithoutManifest) {
 TEST(PluginLoader, RejectsWrongAbiNamingBothVersionsWithoutCallingIt) {
   // The plugin's describe() and create() throw: reaching them would show
   // in the message instead of the ABI text.
-  EXPECT_MATCH(
-      load_error("broken_wrong_abi"),
-      "built against amflow SDK ABI version 999, but this amflow uses ABI version 3: rebuild");
+  EXPECT_MATCH(load_error("broken_wrong_abi"),
+               "built against amflow SDK ABI version 999, but this amflow uses ABI version " +
+                   std::to_string(AMFLOW_SDK_ABI_VERSION) + ": rebuild");
 }
 
 TEST(PluginLoader, RejectsOtherCompilerOrStandardLibrary) {
