@@ -14,8 +14,8 @@ namespace {
 std::map<std::string, std::string> inputs_of(const ResolvedGraph& g, const std::string& node) {
   std::map<std::string, std::string> out;
   for (const auto& e : g.edges)
-    if (e.config->to_node == node)
-      out[e.config->to_port] = e.config->from_node + "." + e.config->from_port;
+    if (g.nodes[e.to_node].config->name == node)
+      out[e.input->port] = e.input->from_node + "." + e.input->from_port;
   return out;
 }
 

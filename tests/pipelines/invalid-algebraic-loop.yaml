@@ -1,4 +1,4 @@
-# expect-error: invalid-algebraic-loop.yaml:8:45 algebraic loop: .*\n    a.out -> b.in .*\n    b.out -> a.in
+# expect-error: invalid-algebraic-loop.yaml:8:45 nodes.b.inputs.in: algebraic loop: .*\n    a.out -> b.in .*\n    b.out -> a.in
 amflow: 2
 plugins: [testkit]
 clock: { duration: 1.0 }

@@ -361,10 +361,6 @@ void read_nodes(const YNode& doc, PipelineConfig& cfg, std::vector<Diagnostic>& 
     read_inputs(m, base, n, diags, cfg.reported);
     cfg.nodes.push_back(std::move(n));
   }
-  // The engine's view of the wiring: one edge per connected input.
-  for (const auto& n : cfg.nodes)
-    for (const auto& in : n.inputs)
-      cfg.edges.push_back({in.from_node, in.from_port, n.name, in.port, in.loc});
 }
 
 void read_record(const YNode& doc, PipelineConfig& cfg, std::vector<Diagnostic>& diags) {

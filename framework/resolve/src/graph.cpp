@@ -21,6 +21,15 @@ int ResolvedGraph::find_node(const std::string& name) const {
   return -1;
 }
 
+std::string ResolvedGraph::edge_text(const ResolvedEdge& e) const {
+  return e.input->from_node + "." + e.input->from_port + " -> " + nodes[e.to_node].config->name +
+         "." + e.input->port;
+}
+
+std::string ResolvedGraph::edge_key(const ResolvedEdge& e) const {
+  return "nodes." + nodes[e.to_node].config->name + ".inputs." + e.input->port;
+}
+
 using detail::bare_names;
 using detail::port_index;
 using detail::port_names;
@@ -164,30 +173,28 @@ struct Resolver {
     return -1;
   }
 
-  void inputs(std::map<std::pair<int, int>, const EdgeConfig*>& fed) {
-    std::size_t k = 0;  // cfg.edges lists the nodes' inputs in order
+  void inputs(std::map<std::pair<int, int>, const InputConfig*>& fed) {
     for (std::size_t i = 0; i < g.nodes.size(); ++i) {
       const NodeConfig& n = *g.nodes[i].config;
       for (const auto& in : n.inputs) {
-        const EdgeConfig& e = cfg.edges[k++];
         const std::string path = "nodes." + n.name + ".inputs." + in.port;
         const ResolvedNode& to = g.nodes[i];
         if (cfg.already_reported(path)) continue;
         const int from = producer(n, in, path);
         if (from < 0 || !to.type) continue;
-        input(static_cast<int>(i), from, in, e, path, fed);
+        input(static_cast<int>(i), from, in, path, fed);
       }
     }
   }
 
-  void input(int to_idx, int from_idx, const InputConfig& in, const EdgeConfig& e,
-             const std::string& path, std::map<std::pair<int, int>, const EdgeConfig*>& fed) {
+  void input(int to_idx, int from_idx, const InputConfig& in, const std::string& path,
+             std::map<std::pair<int, int>, const InputConfig*>& fed) {
     const ResolvedNode& to = g.nodes[to_idx];
     const ResolvedNode& from = g.nodes[from_idx];
     const NodeSpec& ts = to.type->spec;
     const NodeSpec& fs = from.type->spec;
     ResolvedEdge re{from_idx, port_index(fs.outputs(), in.from_port), to_idx,
-                    port_index(ts.inputs(), in.port), &e};
+                    port_index(ts.inputs(), in.port), &in};
     if (re.to_port < 0) {
       if (const TypeChange* c =
               inherited_through(cfg, to.config->name, "inputs", in.port, in.loc)) {
@@ -202,10 +209,10 @@ struct Resolver {
     }
     if (re.from_port < 0) {
       error(in.loc, path,
-            "input '" + to.config->name + "." + in.port + "' takes '" + e.from_node + "." +
-                e.from_port + "', but node '" + e.from_node + "' (" + from.config->type +
-                ") has no output '" + e.from_port + "'" +
-                did_you_mean(e.from_port, bare_names(fs.outputs())) +
+            "input '" + to.config->name + "." + in.port + "' takes '" + in.from_node + "." +
+                in.from_port + "', but node '" + in.from_node + "' (" + from.config->type +
+                ") has no output '" + in.from_port + "'" +
+                did_you_mean(in.from_port, bare_names(fs.outputs())) +
                 "; outputs: " + (fs.outputs().empty() ? "(none)" : join(port_names(fs.outputs()))));
       return;
     }
@@ -213,8 +220,8 @@ struct Resolver {
     const MessageType* tt = ts.inputs()[re.to_port].type;
     if (ft->name != tt->name) {
       error(in.loc, path,
-            "type mismatch: output '" + e.from_node + "." + e.from_port + "' sends " +
-                std::string(ft->name) + " but input '" + e.to_node + "." + e.to_port +
+            "type mismatch: output '" + in.from_node + "." + in.from_port + "' sends " +
+                std::string(ft->name) + " but input '" + to.config->name + "." + in.port +
                 "' expects " + std::string(tt->name));
       return;
     }
@@ -228,11 +235,11 @@ struct Resolver {
                 "): the plugins were built against different SDK versions");
       return;
     }
-    fed[{re.to_node, re.to_port}] = &e;
+    fed[{re.to_node, re.to_port}] = &in;
     g.edges.push_back(re);
   }
 
-  void required_inputs(const std::map<std::pair<int, int>, const EdgeConfig*>& fed) {
+  void required_inputs(const std::map<std::pair<int, int>, const InputConfig*>& fed) {
     for (std::size_t i = 0; i < g.nodes.size(); ++i) {
       const auto& r = g.nodes[i];
       if (!r.type) continue;
@@ -332,7 +339,7 @@ struct Resolver {
       }
       g.nodes.push_back(std::move(r));
     }
-    std::map<std::pair<int, int>, const EdgeConfig*> fed;
+    std::map<std::pair<int, int>, const InputConfig*> fed;
     inputs(fed);
     required_inputs(fed);
     record();

@@ -15,8 +15,8 @@ void order_nodes(ResolvedGraph& g) {
     if (!in.options.feedthrough || e.from_node == e.to_node) {
       if (e.from_node == e.to_node && in.options.feedthrough) {
         throw ConfigurationError(
-            e.config->loc, "edges",
-            "algebraic loop: '" + e.config->text() + "' feeds a node's own feedthrough input");
+            e.input->loc, g.edge_key(e),
+            "algebraic loop: '" + g.edge_text(e) + "' feeds a node's own feedthrough input");
       }
       continue;
     }
@@ -64,9 +64,10 @@ void order_nodes(ResolvedGraph& g) {
       if (!done[i] && state[i] == 0) dfs(static_cast<int>(i));
     std::string path;
     for (const auto* e : cycle)
-      path += "\n    " + e->config->text() + "   (" + e->config->loc.str() + ")";
+      path += "\n    " + g.edge_text(*e) + "   (" + e->input->loc.str() + ")";
     throw ConfigurationError(
-        cycle.empty() ? Loc{} : cycle.front()->config->loc, "edges",
+        cycle.empty() ? Loc{} : cycle.front()->input->loc,
+        cycle.empty() ? std::string("nodes") : g.edge_key(*cycle.front()),
         "algebraic loop: these edges all feed direct-feedthrough inputs, so no node "
         "can run first:" +
             path +

@@ -25,7 +25,7 @@ YNode node_document(const ResolvedGraph& g, const ResolvedNode& r) {
   YNode inputs = YNode::map(none);
   for (const auto& e : g.edges)
     if (g.nodes[e.to_node].config == r.config)
-      inputs.set(e.config->to_port, none, scalar(e.config->from_node + "." + e.config->from_port));
+      inputs.set(e.input->port, none, scalar(e.input->from_node + "." + e.input->from_port));
   if (!inputs.entries().empty()) n.set("inputs", none, inputs);
   YNode params = YNode::map(none);
   for (const auto& spec : r.type->spec.params()) {
@@ -158,9 +158,9 @@ std::string to_dot(const ResolvedGraph& g) {
   for (const auto& e : g.edges) {
     const auto& in = g.nodes[e.to_node].type->spec.inputs()[e.to_port];
     const auto& out = g.nodes[e.from_node].type->spec.outputs()[e.from_port];
-    os << "  \"" << e.config->from_node << "\":o_" << e.config->from_port << " -> \""
-       << e.config->to_node << "\":i_" << e.config->to_port << " [label=\"" << out.type->name
-       << "\"" << (in.options.feedthrough ? "" : ", style=dashed") << "];\n";
+    os << "  \"" << e.input->from_node << "\":o_" << e.input->from_port << " -> \""
+       << g.nodes[e.to_node].config->name << "\":i_" << e.input->port << " [label=\""
+       << out.type->name << "\"" << (in.options.feedthrough ? "" : ", style=dashed") << "];\n";
   }
   os << "}\n";
   return os.str();

@@ -63,15 +63,6 @@ struct NodeConfig {
   bool valid = true;
 };
 
-/// An edge, derived from a node's `inputs:` (the engine's view).
-struct EdgeConfig {
-  std::string from_node, from_port, to_node, to_port;
-  Loc loc;
-  std::string text() const {
-    return from_node + "." + from_port + " -> " + to_node + "." + to_port;
-  }
-};
-
 /// What an injected fault does (docs/pipelines.md, "Faults"). Edge kinds
 /// act on the messages of one connection, value kinds change a copy of a
 /// standard message (amflow.msgs.*), node kinds act on a node's steps.
@@ -178,7 +169,6 @@ struct PipelineConfig {
   std::vector<std::pair<std::string, Loc>> plugins;
   ClockConfig clock;
   std::vector<NodeConfig> nodes;
-  std::vector<EdgeConfig> edges;
   std::vector<RecordConfig> record;
   VideoConfig video;
   std::vector<FaultConfig> faults;  ///< every fault, enabled or not, in file order

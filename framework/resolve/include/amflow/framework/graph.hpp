@@ -26,9 +26,10 @@ struct ResolvedNode {
   int trigger_input = -1;                                 ///< index into type->spec.inputs(), or -1
 };
 
+/// A connection, from the consumer's `inputs:` entry that makes it.
 struct ResolvedEdge {
   int from_node = -1, from_port = -1, to_node = -1, to_port = -1;
-  const EdgeConfig* config = nullptr;
+  const InputConfig* input = nullptr;  ///< the entry, in the consumer's NodeConfig
 };
 
 struct ResolvedRecord {
@@ -75,6 +76,10 @@ struct ResolvedGraph {
   /// inherited from its previous type that its new type does not declare.
   std::vector<Diagnostic> notes;
   int find_node(const std::string& name) const;
+  /// "producer.output -> consumer.input".
+  std::string edge_text(const ResolvedEdge& e) const;
+  /// The consumer's input key path, "nodes.NODE.inputs.INPUT".
+  std::string edge_key(const ResolvedEdge& e) const;
 };
 
 /// Loads the plugins the pipeline lists into `registry` (the only step with
