@@ -1,6 +1,7 @@
 # engine: a resolved graph instantiated, wired and executed.
 add_library(amflow_engine STATIC
   src/engine.cpp
+  src/node_runtime.cpp
   src/node_context.cpp
   src/stepping.cpp
   src/sim_executor.cpp

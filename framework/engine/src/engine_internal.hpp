@@ -1,5 +1,6 @@
 #pragma once
 // Engine internals shared by the engine's source files (not installed):
+//   node_runtime.hpp/.cpp  one node's runtime: setup, step-loop state, statistics
 //   engine.cpp             build and wiring, run orchestration
 //   node_context.cpp       the Context a node sees, and its logger
 //   stepping.cpp           stepping code both executors share
@@ -19,29 +20,13 @@
 #include <thread>
 #include <vector>
 
-#include "amflow/framework/age_histogram.hpp"
 #include "amflow/framework/engine.hpp"
 #include "amflow/framework/ports_impl.hpp"
-
-#if defined(__x86_64__) || defined(__i386__)
-#include <x86intrin.h>
-#endif
+#include "node_runtime.hpp"
 
 namespace amflow {
 
-struct NodeRuntime;
 class FaultInjector;
-
-// Step timing on every step of every node must cost little next to a
-// trivial step: a cycle counter where there is one (a few ns; a VM's
-// clock_gettime can cost 30+ ns), converted to seconds at the end.
-inline std::uint64_t cycles() {
-#if defined(__x86_64__) || defined(__i386__)
-  return __rdtsc();
-#else
-  return static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
-#endif
-}
 
 // ------------------------------------------------------------ node_context.cpp
 
@@ -150,66 +135,6 @@ struct DelayedDelivery {
 
 // ------------------------------------------------------------ the run's state
 
-/// Realtime mode: the ages of one input's messages at its consumer.
-struct AgeProbe {
-  InputPortImpl* port = nullptr;
-  std::uint64_t mark = 0;  ///< port->received() when last measured
-  std::string producer;    ///< "node.output"
-  AgeHistogram hist;
-};
-
-/// One node instance and everything the executors keep about it.
-struct NodeRuntime {
-  // Declared first so that it is destroyed last: the node's code lives in it.
-  std::shared_ptr<LoadedPlugin> plugin;
-  const ResolvedNode* res = nullptr;
-  std::string name;
-  /// String parameters with `${run_dir}` replaced (the others: res->params).
-  std::map<std::string, ParamValue, std::less<>> substituted;
-  std::vector<std::unique_ptr<InputPortImpl>> inputs;
-  std::vector<std::unique_ptr<OutputPortImpl>> outputs;
-  std::vector<std::uint64_t> rejected_seen;
-  Time now;
-  std::unique_ptr<NodeContext> ctx;
-  std::unique_ptr<NodeLogger> logger;
-  Rng rng;
-  std::map<std::string, double> metrics;
-  bool periodic = false;
-  double rate = 0.0;
-  std::int64_t period_ns = 0;  ///< exact period if 1e9 / rate is an integer, else 0
-  std::int64_t k = 0;
-  Time next;
-  int trigger = -1;
-  bool async = false;
-  Time latency;
-  Time busy_until;
-  FaultPolicy policy = FaultPolicy::kStop;
-  bool deferred = false;  ///< outputs held until the step returns
-  bool disabled = false;
-  std::vector<FaultRuntime*> node_faults;  ///< throw/overrun faults of this node (usually none)
-  NodeStats stats;
-  /// A triggered node's trigger messages up to its last counted overrun: a
-  /// trigger that waits while the node is busy is one overrun, not one per
-  /// tick it waits (count_overrun).
-  std::uint64_t overrun_seen = 0;
-  // Step timing (see step_node): cycles summed over the timed steps.
-  std::uint64_t timed_cycles = 0, timed_steps = 0, max_cycles = 0;
-  bool time_every_step = false;
-  std::unique_ptr<Node> node;  // destroyed before the plugin (declared after it)
-  /// Realtime mode: the inputs whose message ages are measured (written by
-  /// the thread that steps the node, read after the run).
-  std::vector<AgeProbe> ages;
-
-  // Realtime worker of an asynchronous node.
-  std::thread worker;
-  std::mutex m;
-  std::condition_variable cv;
-  bool job = false, job_done = false, quit = false;
-  Time job_time;
-  StepFault job_fault;
-  std::string job_error;
-};
-
 struct Engine::Impl {
   const ResolvedGraph& graph;
   EngineOptions opts;
@@ -250,7 +175,6 @@ struct Engine::Impl {
 
   // engine.cpp
   void build();
-  std::unique_ptr<NodeRuntime> make_runtime(const ResolvedNode& r) const;
   void create_node(NodeRuntime& rt, std::vector<Diagnostic>& diags) const;
   void wire();
   void configure_node(NodeRuntime& rt, std::vector<Diagnostic>& diags);
@@ -261,42 +185,16 @@ struct Engine::Impl {
   void build_age_probes();
 };
 
-/// Realtime mode: measures, at the start of a step of `rt`, the age of
-/// every message its inputs received since its last step (see
-/// AgeProbe; `now_ns()`, the time since the run's start, is read once and
-/// only if there is one).
-template <class Clock>
-void measure_ages(NodeRuntime& rt, Clock&& now_ns) {
-  std::int64_t now = INT64_MIN;
-  for (AgeProbe& a : rt.ages) {
-    const auto stamp = a.port->type().stamp;
-    a.port->for_each_new(a.mark, [&](const void* m) {
-      if (now == INT64_MIN) now = now_ns();
-      a.hist.add(now - stamp(m).ns);
-    });
-  }
-}
-
 // ------------------------------------------------------------ stepping.cpp
 
 /// Records a fault of `rt` at `t` and applies its policy (stop the run, hold
 /// its last outputs, or disable it).
 void fault(Engine::Impl& e, NodeRuntime& rt, Time t, const std::string& what);
 
-/// Runs one step of `rt` at `t` on this thread, timing it (every step, or
-/// one in 16 for short steps). Returns false, with `error` set, if it threw.
-bool step_node(NodeRuntime& rt, Time t, std::string& error);
-/// The same, then sleeps `sleep_s` more inside the timed part (a realtime
-/// overrun fault), if `sleep_s` > 0.
-bool step_node(NodeRuntime& rt, Time t, std::string& error, double sleep_s);
-
 /// After a step: the fault it raised (`error`, or null), the non-finite
 /// messages its outputs refused, its inputs marked seen. Returns whether
 /// the step's held outputs may be delivered.
 bool settle_step(Engine::Impl& e, NodeRuntime& rt, Time t, const std::string* error);
-
-/// Delivers (or, after a faulted step, drops) the messages `rt` held.
-void flush_outputs(NodeRuntime& rt, bool deliver);
 
 /// The earliest activation time of the periodic nodes.
 Time first_activation(const Engine::Impl& e);
@@ -326,27 +224,6 @@ class ProgressReport {
 /// True (result set) if a node asked to end the run (Context::end_run).
 bool end_requested_at(Engine::Impl& e, Time t);
 
-/// Counts an activation of a busy node as an overrun: every one of a
-/// periodic node's, a triggered node's once per trigger message (its trigger
-/// stays pending, and is activated again each tick, until the node is free).
-inline void count_overrun(NodeRuntime& rt) {
-  if (rt.periodic) {
-    ++rt.stats.overruns;
-    return;
-  }
-  const std::uint64_t received = rt.inputs[rt.trigger]->received();
-  if (received != rt.overrun_seen) {
-    rt.overrun_seen = received;
-    ++rt.stats.overruns;
-  }
-}
-
-/// A busy node's activation is about to start a step: the trigger messages
-/// so far are that step's, none of them an overrun.
-inline void note_step_started(NodeRuntime& rt) {
-  if (!rt.periodic) rt.overrun_seen = rt.inputs[rt.trigger]->received();
-}
-
 /// One tick at `t`: runs the periodic nodes due now and the triggered nodes
 /// whose trigger input received, in execution order, then the triggered
 /// nodes fed by nodes later in the order (through non-feedthrough inputs)
@@ -357,24 +234,22 @@ template <class Executor>
 Time run_tick(Engine::Impl& e, Time t, Executor& x) {
   Time next{INT64_MAX};
   for (NodeRuntime* rt : e.order) {
-    if (rt->disabled || e.stop) continue;
-    if (rt->periodic) {
-      if (rt->next == t) {
+    if (rt->disabled() || e.stop) continue;
+    if (rt->periodic()) {
+      if (rt->due(t)) {
         x.activate(*rt, t);
-        ++rt->k;
-        rt->next =
-            rt->period_ns ? Time{rt->next.ns + rt->period_ns} : activation_time(rt->k, rt->rate);
+        rt->advance_schedule();
         x.after_periodic(*rt);
       }
-      if (!rt->disabled) next = std::min(next, rt->next);
-    } else if (rt->inputs[rt->trigger]->updated()) {
+      if (!rt->disabled()) next = std::min(next, rt->next());
+    } else if (rt->trigger_updated()) {
       x.activate(*rt, t);
     }
   }
   for (std::size_t pass = 0; pass < e.triggered.size() && !e.stop; ++pass) {
     bool any = false;
     for (NodeRuntime* rt : e.triggered) {
-      if (!rt->disabled && rt->inputs[rt->trigger]->updated()) {
+      if (!rt->disabled() && rt->trigger_updated()) {
         x.activate(*rt, t);
         any = true;
       }
@@ -390,10 +265,9 @@ Time run_tick(Engine::Impl& e, Time t, Executor& x) {
 void run_sim(Engine::Impl& e);
 
 /// realtime_executor.cpp: runs the graph against the wall clock, each
-/// asynchronous node on a worker thread of its own.
+/// asynchronous node on a worker thread of its own (the executor's: joined
+/// when it returns or throws).
 void run_realtime(Engine::Impl& e);
-/// Ends and joins the worker threads (also on destruction after a throw).
-void stop_workers(Engine::Impl& e);
 
 // ------------------------------------------------------------ run_record.cpp
 

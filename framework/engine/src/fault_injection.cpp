@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "engine_internal.hpp"
 #include "amflow/framework/fault_values.hpp"
+#include "engine_internal.hpp"
 
 namespace amflow {
 
@@ -150,15 +150,9 @@ void Engine::Impl::build_faults(std::vector<InputPortImpl*>& entry) {
     const std::uint64_t seed = graph.pipeline->clock.seed;
     f->rng = Rng(Rng::derive_seed(seed, "faults." + rf.config->name + ".decisions"));
     f->value_rng = Rng(Rng::derive_seed(seed, "faults." + rf.config->name + ".values"));
-    if (rf.edges.empty()) {
-      NodeRuntime& rt = *nodes[rf.node];
-      rt.node_faults.push_back(f.get());
-      // An overrun's outputs appear late: they must be held until then.
-      if (rf.config->kind == FaultKind::kOverrun && !rt.deferred) {
-        rt.deferred = true;
-        for (auto& out : rt.outputs) out->set_deferred(true);
-      }
-    }
+    // A node fault; an overrun's outputs appear late: they are held until then.
+    if (rf.edges.empty())
+      nodes[rf.node]->add_node_fault(f.get(), rf.config->kind == FaultKind::kOverrun);
     faults.push_back(std::move(f));
   }
   // Splice the injectors, innermost first: input faults (one edge each),
@@ -205,7 +199,7 @@ void Engine::Impl::deliver_delayed(Time t) {
 
 StepFault Engine::Impl::decide_node_faults(NodeRuntime& rt, Time t) {
   StepFault s;
-  for (FaultRuntime* f : rt.node_faults) {
+  for (FaultRuntime* f : rt.node_faults()) {
     if (!f->decide(*this, t)) continue;
     ++f->applied;
     const bool per_step = !continuous(*f->cfg);

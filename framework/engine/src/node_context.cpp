@@ -72,77 +72,74 @@ void NodeLogger::write(LogLevel level, std::string_view text) {
 
 // ------------------------------------------------------------ context
 
-const std::string& NodeContext::node_name() const { return rt_.name; }
+const std::string& NodeContext::node_name() const { return rt_.name(); }
 
 void NodeContext::end_run(std::string_view reason) {
   std::lock_guard lock(eng_.end_mutex);
   if (eng_.end_requested.load()) return;
-  eng_.end_reason = rt_.name + ": " + std::string(reason);
+  eng_.end_reason = rt_.name() + ": " + std::string(reason);
   eng_.end_requested.store(true);
 }
 
-double NodeContext::rate() const { return rt_.rate; }
+double NodeContext::rate() const { return rt_.setup().rate; }
 
 const ParamValue& NodeContext::param_value(std::string_view name) const {
-  if (const auto s = rt_.substituted.find(name); s != rt_.substituted.end()) [[unlikely]]
-    return s->second;
-  const auto it = rt_.res->params.find(name);
-  if (it == rt_.res->params.end())
-    throw ConfigError(std::string(name), "node type '" + rt_.res->config->type +
-                                             "' reads parameter '" + std::string(name) +
-                                             "' that its describe() does not declare");
-  return it->second;
+  if (const ParamValue* v = rt_.param(name)) return *v;
+  throw ConfigError(std::string(name), "node type '" + rt_.resolved().config->type +
+                                           "' reads parameter '" + std::string(name) +
+                                           "' that its describe() does not declare");
 }
 
 InputPort& NodeContext::input_port(std::string_view name, const MessageType& type) {
-  for (auto& in : rt_.inputs) {
-    if (in->name() == name) {
-      if (in->type().name != type.name)
+  for (std::size_t i = 0; i < rt_.num_inputs(); ++i) {
+    InputPortImpl& in = rt_.input(i);
+    if (in.name() == name) {
+      if (in.type().name != type.name)
         throw ConfigError("", "input '" + std::string(name) + "' is declared as " +
-                                  std::string(in->type().name) + " but bound as " +
+                                  std::string(in.type().name) + " but bound as " +
                                   std::string(type.name));
-      return *in;
+      return in;
     }
   }
   throw ConfigError("", "input '" + std::string(name) + "' is not declared by node type '" +
-                            rt_.res->config->type + "'");
+                            rt_.resolved().config->type + "'");
 }
 
 OutputPort& NodeContext::output_port(std::string_view name, const MessageType& type) {
-  for (auto& out : rt_.outputs) {
-    if (out->name() == name) {
-      if (out->type().name != type.name)
+  for (std::size_t i = 0; i < rt_.num_outputs(); ++i) {
+    OutputPortImpl& out = rt_.output(i);
+    if (out.name() == name) {
+      if (out.type().name != type.name)
         throw ConfigError("", "output '" + std::string(name) + "' is declared as " +
-                                  std::string(out->type().name) + " but bound as " +
+                                  std::string(out.type().name) + " but bound as " +
                                   std::string(type.name));
-      return *out;
+      return out;
     }
   }
   throw ConfigError("", "output '" + std::string(name) + "' is not declared by node type '" +
-                            rt_.res->config->type + "'");
+                            rt_.resolved().config->type + "'");
 }
 
-Time NodeContext::now() const { return rt_.now; }
-Logger& NodeContext::log() { return *rt_.logger; }
-Rng& NodeContext::rng() { return rt_.rng; }
+Time NodeContext::now() const { return rt_.now(); }
+Logger& NodeContext::log() { return rt_.log(); }
+Rng& NodeContext::rng() { return rt_.rng(); }
 std::uint64_t NodeContext::seed() const { return eng_.graph.pipeline->clock.seed; }
 
-void NodeContext::set_metric(std::string_view key, double value) {
-  rt_.metrics[std::string(key)] = value;
-}
+void NodeContext::set_metric(std::string_view key, double value) { rt_.set_metric(key, value); }
 
 // `${run_dir}` is the one variable load leaves for the engine (it alone
 // knows the folder): every string parameter that names it gets the run
 // folder's absolute path, before the node's configure() reads it.
 void Engine::Impl::substitute_run_dir(NodeRuntime& rt, std::vector<Diagnostic>& diags) const {
   static constexpr std::string_view kVar = "${run_dir}";
-  for (const auto& [key, value] : rt.res->params) {
+  const ResolvedNode& r = rt.resolved();
+  for (const auto& [key, value] : r.params) {
     const auto* s = std::get_if<std::string>(&value);
     if (!s || s->find(kVar) == std::string::npos) continue;
     if (opts.run_dir.empty()) {
-      const auto loc = rt.res->param_locs.find(key);
-      diags.push_back({loc != rt.res->param_locs.end() ? loc->second : rt.res->config->loc,
-                       "nodes." + rt.name + ".params." + key,
+      const auto loc = r.param_locs.find(key);
+      diags.push_back({loc != r.param_locs.end() ? loc->second : r.config->loc,
+                       "nodes." + rt.name() + ".params." + key,
                        "'" + *s +
                            "' names ${run_dir}, the run's folder, but this run has "
                            "none (it writes no run folder); give the parameter a path of its own"});
@@ -154,7 +151,7 @@ void Engine::Impl::substitute_run_dir(NodeRuntime& rt, std::vector<Diagnostic>& 
     std::string out = *s;
     for (auto p = out.find(kVar); p != std::string::npos; p = out.find(kVar, p + dir.size()))
       out.replace(p, kVar.size(), dir);
-    rt.substituted.emplace(key, std::move(out));
+    rt.substitute(key, std::move(out));
   }
 }
 
@@ -174,7 +171,7 @@ std::string NodeContext::resolve_path(std::string_view param_name) const {
   if (!s)
     throw ConfigError(std::string(param_name),
                       "parameter '" + std::string(param_name) + "' is not a path");
-  return resolve_param_path(*rt_.res, param_name, *s);
+  return resolve_param_path(rt_.resolved(), param_name, *s);
 }
 
 }  // namespace amflow

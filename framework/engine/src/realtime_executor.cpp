@@ -7,51 +7,66 @@ namespace amflow {
 
 namespace {
 
+/// The worker thread of an asynchronous node and the step it was handed:
+/// the main loop hands a step over (job), the worker runs it and says so
+/// (job_done, with its error and wall time), the main loop settles it.
+struct Worker {
+  std::thread thread;
+  std::mutex m;
+  std::condition_variable cv;
+  bool job = false, job_done = false, quit = false;
+  Time job_time;
+  StepFault job_fault;
+  std::string job_error;
+  double job_seconds = 0.0;
+};
+
 class RealtimeExecutor {
  public:
-  explicit RealtimeExecutor(Engine::Impl& e) : e_(e) {}
+  explicit RealtimeExecutor(Engine::Impl& e) : e_(e), workers_(e.nodes.size()) {}
+  // Also when the run throws: no worker outlives the executor.
+  ~RealtimeExecutor() { stop_workers(); }
 
   void run() {
     for (auto& rt : e_.nodes)
-      if (rt->async) start_worker(*rt);
+      if (rt->async()) start_worker(*rt);
     loop();
     // The steps handed over last (the run's final tick hands them and ends
     // without waiting): each worker finishes its job before it quits, and
     // the steps are settled here, so that their outputs reach the inputs
     // and sinks and their faults count.
-    stop_workers(e_);
+    stop_workers();
     poll_workers();
   }
 
   // run_tick's executor interface.
   void activate(NodeRuntime& rt, Time t) {
-    if (rt.async) {
+    if (rt.async()) {
       hand_to_worker(rt, t);
       return;
     }
-    if (!rt.ages.empty()) measure_ages(rt, [this] { return since_start(); });
+    if (rt.measures_ages()) rt.measure_ages([this] { return since_start(); });
     std::string error;
     bool threw;
-    if (rt.node_faults.empty()) [[likely]] {
-      threw = !step_node(rt, t, error);
+    if (!rt.has_node_faults()) [[likely]] {
+      threw = !rt.step(t, error);
     } else {
       // Node faults: an injected throw replaces the step, an overrun
       // really sleeps inside it.
       const StepFault sf = e_.decide_node_faults(rt, t);
       if (sf.thrown) {
-        rt.now = t;  // the fault's log line carries the step's time
+        rt.count_replaced_step(t);
         error = sf.error;
-        ++rt.stats.steps;
         threw = true;
       } else {
-        threw = !step_node(rt, t, error, sf.overrun);
+        threw = !rt.step(t, error, sf.overrun);
       }
     }
     finish(rt, t, threw ? &error : nullptr);
   }
   void after_periodic(NodeRuntime& rt) {
-    if (!rt.async && std::chrono::steady_clock::now() > wall_time(rt.next))
-      ++rt.stats.deadline_misses;
+    if (!rt.async() && std::chrono::steady_clock::now() > wall_time(rt.next()))
+      rt.count_deadline_miss();
   }
 
  private:
@@ -87,71 +102,78 @@ class RealtimeExecutor {
 
   void finish(NodeRuntime& rt, Time t, const std::string* error) {
     const bool ok = settle_step(e_, rt, t, error);
-    if (rt.deferred) flush_outputs(rt, ok);
+    if (rt.deferred()) rt.flush_outputs(ok);
   }
 
   /// Starts an asynchronous node's step on its worker, unless the previous
   /// one is still running (an overrun).
   void hand_to_worker(NodeRuntime& rt, Time t) {
-    if (t < rt.busy_until || rt.job) {
-      count_overrun(rt);
+    Worker& w = *workers_[rt.index()];
+    if (rt.busy_at(t) || w.job) {
+      rt.count_overrun();
       return;
     }
-    rt.busy_until = t + rt.latency;
-    note_step_started(rt);
+    rt.set_busy_until(t + rt.latency());
+    rt.note_step_started();
     // Node faults are decided here, on the main thread, for determinism
     // of the fault's stream and for its events; the worker carries them out.
     StepFault sf;
-    if (!rt.node_faults.empty()) [[unlikely]]
+    if (rt.has_node_faults()) [[unlikely]]
       sf = e_.decide_node_faults(rt, t);
     {
-      std::lock_guard lock(rt.m);
-      rt.job = true;
-      rt.job_done = false;
-      rt.job_time = t;
-      rt.job_fault = std::move(sf);
+      std::lock_guard lock(w.m);
+      w.job = true;
+      w.job_done = false;
+      w.job_time = t;
+      w.job_fault = std::move(sf);
     }
-    rt.cv.notify_one();
+    w.cv.notify_one();
+  }
+
+  /// One step on the worker's thread: the node's own step(), or what its
+  /// node faults make of it. Returns its error ("" if none).
+  static std::string run_job(NodeRuntime& rt, Time t, const StepFault& sf) {
+    try {
+      if (sf.thrown) throw std::runtime_error(sf.error);
+      rt.node().step(t);
+      if (sf.overrun > 0) std::this_thread::sleep_for(std::chrono::duration<double>(sf.overrun));
+    } catch (const std::runtime_error& e) {
+      return sf.thrown ? sf.error : std::string("step threw: ") + e.what();
+    } catch (const std::exception& e) {
+      return std::string("step threw: ") + e.what();
+    } catch (...) {
+      return "step threw a non-standard exception";
+    }
+    return {};
   }
 
   void start_worker(NodeRuntime& rt) {
-    rt.worker = std::thread([&rt, wall_start = e_.wall_start] {
-      std::unique_lock lock(rt.m);
+    workers_[rt.index()] = std::make_unique<Worker>();
+    Worker& w = *workers_[rt.index()];
+    w.thread = std::thread([&rt, &w, wall_start = e_.wall_start] {
+      std::unique_lock lock(w.m);
       while (true) {
-        rt.cv.wait(lock, [&] { return rt.quit || (rt.job && !rt.job_done); });
-        if (!rt.job || rt.job_done) return;  // quit, and no step handed over
-        const Time t = rt.job_time;
-        const StepFault sf = rt.job_fault;
+        w.cv.wait(lock, [&] { return w.quit || (w.job && !w.job_done); });
+        if (!w.job || w.job_done) return;  // quit, and no step handed over
+        const Time t = w.job_time;
+        const StepFault sf = w.job_fault;
         lock.unlock();
-        rt.now = t;
+        rt.set_now(t);
         // The ages of what this step sees, at its actual start on the worker.
-        if (!rt.ages.empty())
-          measure_ages(rt, [wall_start] {
+        if (rt.measures_ages())
+          rt.measure_ages([wall_start] {
             return std::chrono::duration_cast<std::chrono::nanoseconds>(
                        std::chrono::steady_clock::now() - wall_start)
                 .count();
           });
-        std::string error;
         const auto w0 = std::chrono::steady_clock::now();
-        try {
-          if (sf.thrown) throw std::runtime_error(sf.error);
-          rt.node->step(t);
-          if (sf.overrun > 0)
-            std::this_thread::sleep_for(std::chrono::duration<double>(sf.overrun));
-        } catch (const std::runtime_error& e) {
-          error = sf.thrown ? sf.error : std::string("step threw: ") + e.what();
-        } catch (const std::exception& e) {
-          error = std::string("step threw: ") + e.what();
-        } catch (...) {
-          error = "step threw a non-standard exception";
-        }
+        std::string error = run_job(rt, t, sf);
         const double dt =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
         lock.lock();
-        rt.stats.exec_seconds += dt;
-        rt.stats.max_step_seconds = std::max(rt.stats.max_step_seconds, dt);
-        rt.job_error = error;
-        rt.job_done = true;
+        w.job_seconds = dt;
+        w.job_error = std::move(error);
+        w.job_done = true;
       }
     });
   }
@@ -160,35 +182,39 @@ class RealtimeExecutor {
   void poll_workers() {
     for (auto& p : e_.nodes) {
       NodeRuntime& rt = *p;
-      if (!rt.async) continue;
-      std::unique_lock lock(rt.m);
-      if (!rt.job || !rt.job_done) continue;
-      rt.job = false;
-      const std::string error = rt.job_error;
-      const Time t = rt.job_time;
+      if (!rt.async()) continue;
+      Worker& w = *workers_[rt.index()];
+      std::unique_lock lock(w.m);
+      if (!w.job || !w.job_done) continue;
+      w.job = false;
+      const std::string error = w.job_error;
+      const Time t = w.job_time;
+      const double seconds = w.job_seconds;
       lock.unlock();
-      ++rt.stats.steps;
+      rt.count_worker_step(seconds);
       finish(rt, t, error.empty() ? nullptr : &error);
     }
   }
 
+  /// Ends and joins the worker threads.
+  void stop_workers() {
+    for (auto& w : workers_) {
+      if (!w || !w->thread.joinable()) continue;
+      {
+        std::lock_guard lock(w->m);
+        w->quit = true;
+      }
+      w->cv.notify_one();
+      w->thread.join();
+    }
+  }
+
   Engine::Impl& e_;
+  std::vector<std::unique_ptr<Worker>> workers_;  // by node index; null if not asynchronous
 };
 
 }  // namespace
 
 void run_realtime(Engine::Impl& e) { RealtimeExecutor(e).run(); }
-
-void stop_workers(Engine::Impl& e) {
-  for (auto& p : e.nodes) {
-    if (!p->worker.joinable()) continue;
-    {
-      std::lock_guard lock(p->m);
-      p->quit = true;
-    }
-    p->cv.notify_one();
-    p->worker.join();
-  }
-}
 
 }  // namespace amflow

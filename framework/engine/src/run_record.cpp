@@ -39,36 +39,36 @@ double cycles_per_second(std::chrono::steady_clock::time_point w0, std::uint64_t
 /// another node is a conflict, and the first node keeps it.
 void collect_node_metrics(Engine::Impl& e, const NodeRuntime& rt,
                           std::map<std::string, std::string>& owner) {
-  for (const auto& [k, v] : rt.metrics) {
+  for (const auto& [k, v] : rt.metrics()) {
     if (const auto it = owner.find(k); it != owner.end()) {
       e.result.metric_conflicts.push_back("metric '" + k + "' set by both '" + it->second +
-                                          "' and '" + rt.name + "'");
+                                          "' and '" + rt.name() + "'");
       continue;
     }
-    owner[k] = rt.name;
+    owner[k] = rt.name();
     e.result.metrics[k] = v;
   }
 }
 
 /// The engine's per-node metrics and the node's NodeStats.
 void collect_node_stats(Engine::Impl& e, const NodeRuntime& rt) {
-  if (rt.stats.faults)
-    e.result.metrics["engine.faults." + rt.name] = static_cast<double>(rt.stats.faults);
-  if (rt.stats.overruns)
-    e.result.metrics["engine.overruns." + rt.name] = static_cast<double>(rt.stats.overruns);
+  const NodeStats& s = rt.stats();
+  if (s.faults) e.result.metrics["engine.faults." + rt.name()] = static_cast<double>(s.faults);
+  if (s.overruns)
+    e.result.metrics["engine.overruns." + rt.name()] = static_cast<double>(s.overruns);
   if (e.realtime)
-    e.result.metrics["engine.deadline_misses." + rt.name] =
-        static_cast<double>(rt.stats.deadline_misses);
-  e.result.nodes.push_back(rt.stats);
+    e.result.metrics["engine.deadline_misses." + rt.name()] =
+        static_cast<double>(s.deadline_misses);
+  e.result.nodes.push_back(s);
 }
 
 /// Realtime mode: the ages of one node's inputs, into the result and the
 /// metrics engine.age.<node>.<input>.* (only .count when none was measured).
 void collect_node_ages(Engine::Impl& e, const NodeRuntime& rt) {
-  for (const AgeProbe& a : rt.ages) {
+  for (const AgeProbe& a : rt.ages()) {
     const AgeHistogram& h = a.hist;
     InputAgeStats s;
-    s.node = rt.name;
+    s.node = rt.name();
     s.input = a.port->name();
     s.producer = a.producer;
     s.count = h.count();
@@ -97,14 +97,7 @@ void collect_node_ages(Engine::Impl& e, const NodeRuntime& rt) {
 
 void fold_step_timing(Engine::Impl& e, std::uint64_t cycles_start) {
   const double hz = cycles_per_second(e.wall_start, cycles_start);
-  for (auto& rt : e.nodes) {
-    if (rt->timed_steps)
-      rt->stats.exec_seconds +=
-          static_cast<double>(rt->timed_cycles) / hz *
-          (static_cast<double>(rt->stats.steps) / static_cast<double>(rt->timed_steps));
-    rt->stats.max_step_seconds =
-        std::max(rt->stats.max_step_seconds, static_cast<double>(rt->max_cycles) / hz);
-  }
+  for (auto& rt : e.nodes) rt->fold_step_timing(hz);
 }
 
 void assemble_run_record(Engine::Impl& e) {
@@ -112,7 +105,7 @@ void assemble_run_record(Engine::Impl& e) {
   std::uint64_t faults = 0;
   for (const auto& rt : e.nodes) {
     collect_node_metrics(e, *rt, owner);
-    faults += rt->stats.faults;
+    faults += rt->stats().faults;
     collect_node_stats(e, *rt);
     if (e.realtime) collect_node_ages(e, *rt);
   }
@@ -131,20 +124,16 @@ RunResult snapshot_run_record(const Engine::Impl& e) {
   std::uint64_t faults = 0;
   for (const auto& rt : e.nodes) {
     // An asynchronous node's step runs on a worker in realtime mode and may
-    // be setting a metric right now: its metrics wait for the end.
-    if (!(e.realtime && rt->async))
-      for (const auto& [k, v] : rt->metrics) r.metrics.emplace(k, v);
-    NodeStats s;
-    if (e.realtime && rt->async) {
-      std::lock_guard lock(rt->m);  // its worker updates the step timing
-      s = rt->stats;
-    } else {
-      s = rt->stats;
-    }
+    // be setting a metric right now: its metrics wait for the end. Its
+    // statistics are the run's thread's (the worker's step time is counted
+    // when the step is settled).
+    if (!(e.realtime && rt->async()))
+      for (const auto& [k, v] : rt->metrics()) r.metrics.emplace(k, v);
+    NodeStats s = rt->stats();
     faults += s.faults;
     s.exec_seconds = 0.0;  // folded from cycle counts at the end only
     s.max_step_seconds = 0.0;
-    if (s.faults) r.metrics["engine.faults." + rt->name] = static_cast<double>(s.faults);
+    if (s.faults) r.metrics["engine.faults." + rt->name()] = static_cast<double>(s.faults);
     r.nodes.push_back(std::move(s));
   }
   r.metrics["engine.faults"] = static_cast<double>(faults);

@@ -44,18 +44,18 @@ class SimExecutor {
 
   // run_tick's executor interface.
   void activate(NodeRuntime& rt, Time t) {
-    if (!rt.node_faults.empty()) [[unlikely]]
+    if (rt.has_node_faults()) [[unlikely]]
       return activate_faulted(rt, t);
-    if (rt.async) {
-      if (t < rt.busy_until) {
-        count_overrun(rt);
+    if (rt.async()) {
+      if (rt.busy_at(t)) {
+        rt.count_overrun();
         return;
       }
-      rt.busy_until = t + rt.latency;
-      note_step_started(rt);
+      rt.set_busy_until(t + rt.latency());
+      rt.note_step_started();
     }
     std::string error;
-    const bool threw = !step_node(rt, t, error);
+    const bool threw = !rt.step(t, error);
     finish(rt, t, threw ? &error : nullptr);
   }
   void after_periodic(NodeRuntime&) {}
@@ -65,49 +65,49 @@ class SimExecutor {
   /// overrun keeps the node busy `duration` longer (activations meanwhile
   /// are overruns, as for an asynchronous node) and its outputs late.
   [[gnu::noinline]] void activate_faulted(NodeRuntime& rt, Time t) {
-    if (t < rt.busy_until) {
-      count_overrun(rt);
+    if (rt.busy_at(t)) {
+      rt.count_overrun();
       return;
     }
     const StepFault sf = e_.decide_node_faults(rt, t);
     const Time extra = Time::from_seconds(sf.overrun);
-    rt.busy_until = t + rt.latency + extra;
-    note_step_started(rt);
+    rt.set_busy_until(t + rt.latency() + extra);
+    rt.note_step_started();
     std::string error;
     bool threw = true;
     if (sf.thrown) {
-      rt.now = t;  // the fault's log line carries the step's time
+      rt.count_replaced_step(t);
       error = sf.error;
-      ++rt.stats.steps;
     } else {
-      threw = !step_node(rt, t, error);
+      threw = !rt.step(t, error);
     }
     const bool ok = settle_step(e_, rt, t, threw ? &error : nullptr);
-    if (!rt.deferred) return;
-    if (rt.async || extra.ns > 0)
-      hold_until(rt, t + rt.latency + extra, ok);
+    if (!rt.deferred()) return;
+    if (rt.async() || extra.ns > 0)
+      hold_until(rt, t + rt.latency() + extra, ok);
     else
-      flush_outputs(rt, ok);
+      rt.flush_outputs(ok);
   }
 
   void finish(NodeRuntime& rt, Time t, const std::string* error) {
     const bool ok = settle_step(e_, rt, t, error);
-    if (!rt.deferred) return;
-    if (rt.async)
-      hold_until(rt, t + rt.latency, ok);
+    if (!rt.deferred()) return;
+    if (rt.async())
+      hold_until(rt, t + rt.latency(), ok);
     else
-      flush_outputs(rt, ok);
+      rt.flush_outputs(ok);
   }
 
   /// Modelled latency: the outputs appear at `due` (the step's time plus
   /// the node's latency and any overrun).
   void hold_until(NodeRuntime& rt, Time due, bool ok) {
-    for (auto& out : rt.outputs) {
+    for (std::size_t i = 0; i < rt.num_outputs(); ++i) {
+      OutputPortImpl& out = rt.output(i);
       scratch_.clear();
-      out->take_pending(scratch_);
+      out.take_pending(scratch_);
       if (!ok) continue;
       for (auto& m : scratch_) {
-        Release r{due, release_seq_++, out.get(), std::move(m)};
+        Release r{due, release_seq_++, &out, std::move(m)};
         const auto pos = std::upper_bound(releases_.begin(), releases_.end(), r,
                                           [](const Release& a, const Release& b) {
                                             return a.t != b.t ? a.t < b.t : a.seq < b.seq;

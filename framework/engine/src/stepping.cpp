@@ -7,79 +7,74 @@
 namespace amflow {
 
 void fault(Engine::Impl& e, NodeRuntime& rt, Time t, const std::string& what) {
-  ++rt.stats.faults;
-  rt.logger->write(LogLevel::kError,
-                   "fault (policy " + std::string(to_string(rt.policy)) + "): " + what);
-  switch (rt.policy) {
+  rt.count_fault();
+  rt.log().write(LogLevel::kError,
+                 "fault (policy " + std::string(to_string(rt.policy())) + "): " + what);
+  switch (rt.policy()) {
     case FaultPolicy::kStop:
       if (!e.stop) {
         e.stop = true;
         e.result.status = RunStatus::kFaulted;
-        e.result.message = "node '" + rt.name + "' (" + rt.res->config->type +
+        e.result.message = "node '" + rt.name() + "' (" + rt.resolved().config->type +
                            ") failed at t = " + std::to_string(t.seconds()) + " s: " + what;
       }
       break;
     case FaultPolicy::kHoldLast:
       break;
     case FaultPolicy::kDisable:
-      rt.disabled = true;
-      rt.stats.disabled = true;
+      rt.disable(/*record=*/true);
       break;
   }
 }
 
 template <bool kOverrun>
-bool step_node_impl(NodeRuntime& rt, Time t, std::string& error, double sleep_s) {
-  rt.now = t;
+bool NodeRuntime::step_impl(Time t, std::string& error, double sleep_s) {
+  loop_.now = t;
   // Reading the cycle counter costs ~17 ns in a VM: more than a trivial
   // node's step. Nodes time every step when their steps are long (the
   // first 16 decide: mean above ~1 us) or in realtime mode, else one step
   // in 16; exec time is extrapolated, the max is over the timed steps.
-  const bool timed = kOverrun || rt.time_every_step || (rt.stats.steps & 15u) == 0;
+  const bool timed = kOverrun || timing_.every_step || (stats_.steps & 15u) == 0;
   const std::uint64_t c0 = timed ? cycles() : 0;
   try {
-    rt.node->step(t);
+    node_->step(t);
     // A realtime overrun fault: the step really takes that much longer.
     if constexpr (kOverrun) std::this_thread::sleep_for(std::chrono::duration<double>(sleep_s));
   } catch (const std::exception& ex) {
     error = std::string("step threw: ") + ex.what();
-    ++rt.stats.steps;
+    ++stats_.steps;
     return false;
   } catch (...) {
     error = "step threw a non-standard exception";
-    ++rt.stats.steps;
+    ++stats_.steps;
     return false;
   }
   if (timed) {
     const std::uint64_t dc = cycles() - c0;
-    rt.timed_cycles += dc;
-    ++rt.timed_steps;
-    rt.max_cycles = std::max(rt.max_cycles, dc);
-    if (rt.timed_steps == 2 && !rt.time_every_step)
-      rt.time_every_step = rt.timed_cycles / rt.timed_steps > 3000;  // ~1 us at 3 GHz
+    timing_.cycles += dc;
+    ++timing_.steps;
+    timing_.max_cycles = std::max(timing_.max_cycles, dc);
+    if (timing_.steps == 2 && !timing_.every_step)
+      timing_.every_step = timing_.cycles / timing_.steps > 3000;  // ~1 us at 3 GHz
   }
-  ++rt.stats.steps;
+  ++stats_.steps;
   return true;
 }
 
 // Two instances, so that the step path of nodes without faults is the one
 // it always was.
-bool step_node(NodeRuntime& rt, Time t, std::string& error) {
-  return step_node_impl<false>(rt, t, error, 0.0);
-}
-bool step_node(NodeRuntime& rt, Time t, std::string& error, double sleep_s) {
-  return sleep_s > 0 ? step_node_impl<true>(rt, t, error, sleep_s)
-                     : step_node_impl<false>(rt, t, error, 0.0);
+bool NodeRuntime::step(Time t, std::string& error) { return step_impl<false>(t, error, 0.0); }
+bool NodeRuntime::step(Time t, std::string& error, double sleep_s) {
+  return sleep_s > 0 ? step_impl<true>(t, error, sleep_s) : step_impl<false>(t, error, 0.0);
 }
 
 bool settle_step(Engine::Impl& e, NodeRuntime& rt, Time t, const std::string* error) {
   bool ok = error == nullptr;
   if (!ok) fault(e, rt, t, *error);
-  for (std::size_t i = 0; i < rt.outputs.size(); ++i) {
-    auto& out = *rt.outputs[i];
-    if (out.rejected() == rt.rejected_seen[i]) [[likely]]
+  for (std::size_t i = 0; i < rt.num_outputs(); ++i) {
+    if (!rt.output_rejected(i)) [[likely]]
       continue;
-    rt.rejected_seen[i] = out.rejected();
+    const OutputPortImpl& out = rt.output(i);
     if (ok)
       fault(e, rt, t,
             "published a non-finite value on output '" + out.name() + "' (" +
@@ -88,18 +83,14 @@ bool settle_step(Engine::Impl& e, NodeRuntime& rt, Time t, const std::string* er
                 "); the message was not delivered");
     ok = false;
   }
-  for (auto& in : rt.inputs) in->mark_seen();
+  rt.mark_inputs_seen();
   return ok;
-}
-
-void flush_outputs(NodeRuntime& rt, bool deliver) {
-  for (auto& out : rt.outputs) out->flush(deliver);  // a faulted step publishes nothing
 }
 
 Time first_activation(const Engine::Impl& e) {
   Time t{INT64_MAX};
   for (const NodeRuntime* rt : e.order)
-    if (rt->periodic) t = std::min(t, rt->next);
+    if (rt->periodic()) t = std::min(t, rt->next());
   return t;
 }
 
