@@ -29,14 +29,16 @@ Eigen::Matrix<double, N, 1> vec(const std::vector<double>& v) {
   for (int i = 0; i < N; ++i) out(i) = v[static_cast<std::size_t>(i)];
   return out;
 }
+
+template <class V>
+std::vector<double> as_list(const V& v) {
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
 }  // namespace
 
 class WbmpcNode final : public Node {
  public:
   static void describe(NodeSpec& s) {
-    const auto& arm = arm::default_arm();
-    const Options d = Options::with_default_bounds();
-    auto list = [](const auto& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
     s.doc(
          "Whole-body MPC (paper eqs. mpc_ocp, mpc_dynamics, mpc_stage_cost): state [p, v, eta, "
          "omega, q], control [f, tau, q_ref], EE tracking through whole-body FK, solved by SQP-RTI "
@@ -56,6 +58,96 @@ class WbmpcNode final : public Node {
         .output<msgs::Scalar>("mode",
                               "what flew this step: 0 MPC, 1 QP fallback (PD, or cross-fading), "
                               "2 guard hold, 3 guard descent");
+    // The parameters, by subject, in the order `amflow plugins` lists them.
+    describe_model_params(s);
+    describe_bound_params(s);
+    describe_observer_params(s);
+    describe_governor_params(s);
+    describe_fallback_params(s);
+    control::describe_safety_params(s);
+  }
+
+  void configure() override {
+    state_ = input<msgs::BaseState>("state");
+    joints_ = input<msgs::JointState>("joints");
+    ref_ = input<msgs::EePlan>("ee_reference");
+    cmd_ = output<msgs::WholeBodyCommand>("command");
+    solve_time_ = output<msgs::Scalar>("solve_time");
+
+    const Options o = read_options();
+    mpc_ = std::make_unique<WholeBodyMpc>(o, arm::default_arm());
+    kin_ = std::make_unique<arm::WholeBodyKinematics>(arm::default_arm());
+    targets_.assign(static_cast<std::size_t>(o.horizon + 1), math::EeTarget{});
+    dt_ = Time::from_seconds(o.dt);
+    configure_observers(o);
+    configure_fallback(o);
+    configure_limits_and_guards(o);
+  }
+
+  // One control step: the inputs and the guards first, then the normal law
+  // (the MPC, or its QP fallback) where the state allows, the guards'
+  // reaction and the held arm over it, and what flew is sent and kept for
+  // the next step. The pieces below are in the order they run.
+  void step(Time now) override {
+    const StepInputs in = read_inputs();
+    if (!initialized_ && !ready_to_start(in)) return;
+    const double h = step_interval(now);
+    const control::GuardStep g =
+        control::step_guards(safety_, log(), now, in.state.get(), in.state_ok, in.joints.get(),
+                             in.joints_ok, in.plan, plan_);
+    if (in.state && !in.state_ok && !in.state->p.allFinite()) ++bad_inputs_;
+    const bool fresh_joints = update_joint_state(in, h);
+    if (in.state_ok) last_good_ = *in.state;
+    // Within the timeout a bad sample changes nothing: the last command stands.
+    if (!g.guard && !in.state_ok && guard_blend_.weight() == 0.0) return;
+    latch_holds(g);
+
+    NormalLaw law{g.guard ? u_frozen_ : u_applied_, last_gripper_, 0.0};
+    if (in.state_ok) {
+      run_mpc(now, *in.state, in.joints.get(), fresh_joints, h, &law);
+    } else {
+      mpc_stale_ = true;  // it restarts from the next good state (start_mpc())
+    }
+    ControlVector u_cmd = blend_guard_reaction(now, in.state.get(), g, h, &law);
+    blend_held_arm(h, &u_cmd);
+    keep_applied(u_cmd, law.gripper, in.state_ok, g, h);
+    publish_command(now, u_cmd, law.gripper, in);
+    if (fresh_joints) {  // the servo-offset observer's previous sample
+      prev_q_ = q_last_;
+      prev_t_ = now;
+    }
+    publish_diagnostics(now, law.solve_seconds, in.state_ok, g);
+  }
+
+  void stop() override {
+    if (!mpc_) return;
+    for (int j = 0; j < kNq; ++j)
+      set_metric(name() + ".servo_offset[" + std::to_string(j) + "]", offset_(j));
+    for (int i = 0; i < 3; ++i)
+      set_metric(name() + ".force_disturbance[" + std::to_string(i) + "]",
+                 force_obs_->estimate()(i));
+    set_metric(name() + ".fallbacks", mpc_->summary().fallback_count);
+    set_metric(name() + ".qp_iterations_mean",
+               steps_ ? static_cast<double>(qp_iterations_) / static_cast<double>(steps_) : 0.0);
+    set_metric(name() + ".bad_inputs", static_cast<double>(bad_inputs_));
+    set_metric(name() + ".joint_steps_predicted", static_cast<double>(joints_predicted_));
+    set_metric(name() + ".reference_clamped_fraction",
+               steps_ ? static_cast<double>(clamped_steps_) / static_cast<double>(steps_) : 0.0);
+    set_metric(name() + ".observer_blocked_fraction",
+               steps_ ? static_cast<double>(blocked_steps_) / static_cast<double>(steps_) : 0.0);
+    set_metric(name() + ".waited_for_estimator", static_cast<double>(waited_unreliable_));
+    set_metric(name() + ".fallback_seconds", fallback_seconds_);
+    set_metric(name() + ".commands_clamped", static_cast<double>(commands_clamped_));
+    control::write_guard_metrics(context(), name() + ".", safety_, hold_seconds_, descend_seconds_);
+  }
+
+ private:
+  // describe()'s parameters, by subject.
+
+  /// The OCP: horizon, dynamics model, stage and control weights, posture.
+  static void describe_model_params(NodeSpec& s) {
+    const auto& arm = arm::default_arm();
+    const Options d = Options::with_default_bounds();
     s.param("horizon", d.horizon, "shooting intervals N").range(1, 200);
     s.param("dt", d.dt, "interval length").unit("s").range(1e-3, 1.0);
     s.param("mass", 3.9, "total mass m (the simulator's vehicle with arm: ~3.9 kg)")
@@ -68,35 +160,44 @@ class WbmpcNode final : public Node {
         .size(3)
         .min(1e-4);
     s.param("k_q", 1.0 / arm.servo_time_constant, "joint servo bandwidth k_q").unit("1/s").min(0.0);
-    s.param("w_ee_position", list(d.stage.ee_position), "Q_p").size(3).min(0.0);
-    s.param("w_ee_orientation", list(d.stage.ee_orientation), "Q_eta (on log(R_d^T R))")
+    s.param("w_ee_position", as_list(d.stage.ee_position), "Q_p").size(3).min(0.0);
+    s.param("w_ee_orientation", as_list(d.stage.ee_orientation), "Q_eta (on log(R_d^T R))")
         .size(3)
         .min(0.0);
-    s.param("w_velocity", list(d.stage.velocity), "Q_v").size(3).min(0.0);
-    s.param("w_attitude", list(d.stage.attitude), "Q_B on eta - (0, 0, yaw of the EE reference)")
+    s.param("w_velocity", as_list(d.stage.velocity), "Q_v").size(3).min(0.0);
+    s.param("w_attitude", as_list(d.stage.attitude), "Q_B on eta - (0, 0, yaw of the EE reference)")
         .size(3)
         .min(0.0);
-    s.param("w_angular_velocity", list(d.stage.angular_velocity), "Q_omega").size(3).min(0.0);
-    s.param("w_joints", list(d.stage.joints), "Q_q on q - q0").size(4).min(0.0);
+    s.param("w_angular_velocity", as_list(d.stage.angular_velocity), "Q_omega").size(3).min(0.0);
+    s.param("w_joints", as_list(d.stage.joints), "Q_q on q - q0").size(4).min(0.0);
     s.param("terminal_scale", 1.0, "terminal weights = this x the stage state weights").min(0.0);
-    s.param("w_control", list(d.control_weight), "R on u - u0 (u0 = hover)").size(10).min(0.0);
-    s.param("w_control_rate", list(d.control_rate_weight), "R_Delta on u_k - u_{k-1}")
+    s.param("w_control", as_list(d.control_weight), "R on u - u0 (u0 = hover)").size(10).min(0.0);
+    s.param("w_control_rate", as_list(d.control_rate_weight), "R_Delta on u_k - u_{k-1}")
         .size(10)
         .min(0.0);
     s.param("q0", arm.q_nominal, "nominal arm posture q0 (default: the arm description's)")
         .unit("rad")
         .size(4);
+  }
+
+  /// The OCP's state and control bounds.
+  static void describe_bound_params(NodeSpec& s) {
+    const Options d = Options::with_default_bounds();
     s.param("max_velocity", d.x_upper(kIdxV), "bound on |v_i|").unit("m/s").min(0.0);
     s.param("max_tilt", d.x_upper(kIdxEta), "bound on |roll|, |pitch|").unit("rad").range(0.0, 1.5);
     s.param("max_body_rate", d.x_upper(kIdxOmega), "bound on |omega_i|").unit("rad/s").min(0.0);
-    s.param("max_force", list(d.u_upper.segment<3>(kIdxF)), "bound on |f_i| (gravity excluded)")
+    s.param("max_force", as_list(d.u_upper.segment<3>(kIdxF)), "bound on |f_i| (gravity excluded)")
         .unit("N")
         .size(3)
         .min(0.0);
-    s.param("max_torque", list(d.u_upper.segment<3>(kIdxTau)), "bound on |tau_i|")
+    s.param("max_torque", as_list(d.u_upper.segment<3>(kIdxTau)), "bound on |tau_i|")
         .unit("N m")
         .size(3)
         .min(0.0);
+  }
+
+  /// Offset-free tracking: the servo-offset and external-force observers.
+  static void describe_observer_params(NodeSpec& s) {
     s.param("servo_offset_time_constant", 0.5,
             "offset-free tracking: time constant of the estimate of each joint servo's steady "
             "offset (gravity sag) d, q_ss = q_ref + d, removed from the q_ref sent; 0 turns it off")
@@ -117,6 +218,10 @@ class WbmpcNode final : public Node {
         .unit("N")
         .size(3)
         .min(0.0);
+  }
+
+  /// The reference and contact governors (how hard the EE may push).
+  static void describe_governor_params(NodeSpec& s) {
     s.param("max_ee_error", 0.02,
             "reference governor: when the plan's current EE position is farther than this from "
             "the measured EE (the stick blocked by the wall, or a jump in the plan), the whole "
@@ -150,6 +255,11 @@ class WbmpcNode final : public Node {
             "torque can hold at the stick tip; 0: only max_ee_error")
         .unit("m")
         .range(0.0, 1.0);
+  }
+
+  /// The QP, what flies while it fails, the cross-fades, and fault injection.
+  static void describe_fallback_params(NodeSpec& s) {
+    const Options d = Options::with_default_bounds();
     s.param("qp_max_iterations", d.qp.max_iterations, "interior-point iterations per RTI step")
         .range(1, 200);
     s.param("qp_tolerance", 1e-6, "QP residual tolerance").range(1e-12, 1.0);
@@ -193,16 +303,13 @@ class WbmpcNode final : public Node {
         .unit("s")
         .size(2)
         .min(0.0);
-    control::describe_safety_params(s);
   }
 
-  void configure() override {
-    state_ = input<msgs::BaseState>("state");
-    joints_ = input<msgs::JointState>("joints");
-    ref_ = input<msgs::EePlan>("ee_reference");
-    cmd_ = output<msgs::WholeBodyCommand>("command");
-    solve_time_ = output<msgs::Scalar>("solve_time");
+  // configure()'s pieces, in the order it calls them.
 
+  /// The MPC's options from the parameters; throws ConfigError on a q0
+  /// outside the joint limits or options the MPC refuses.
+  Options read_options() {
     Options o = Options::with_default_bounds();
     o.horizon = param<int>("horizon");
     o.dt = param<double>("dt");
@@ -233,6 +340,17 @@ class WbmpcNode final : public Node {
                               " rad is outside joint '" + jn.name + "' limits [" +
                               std::to_string(jn.lower) + ", " + std::to_string(jn.upper) + "]");
     }
+    read_bounds(o);
+    o.qp.max_iterations = param<int>("qp_max_iterations");
+    const double tol = param<double>("qp_tolerance");
+    o.qp.tol_stationarity = o.qp.tol_feasibility = o.qp.tol_complementarity = tol;
+    std::string why;
+    if (!o.is_valid(&why)) throw ConfigError(why);
+    return o;
+  }
+
+  /// The symmetric state and control bounds of the parameters into `o`.
+  void read_bounds(Options& o) {
     for (int i = 0; i < 3; ++i) {
       o.x_lower(kIdxV + i) = -param<double>("max_velocity");
       o.x_upper(kIdxV + i) = param<double>("max_velocity");
@@ -249,15 +367,11 @@ class WbmpcNode final : public Node {
       o.x_lower(kIdxEta + i) = -param<double>("max_tilt");
       o.x_upper(kIdxEta + i) = param<double>("max_tilt");
     }
-    o.qp.max_iterations = param<int>("qp_max_iterations");
-    const double tol = param<double>("qp_tolerance");
-    o.qp.tol_stationarity = o.qp.tol_feasibility = o.qp.tol_complementarity = tol;
-    std::string why;
-    if (!o.is_valid(&why)) throw ConfigError(why);
-    mpc_ = std::make_unique<WholeBodyMpc>(o, arm);
-    kin_ = std::make_unique<arm::WholeBodyKinematics>(arm);
-    targets_.assign(static_cast<std::size_t>(o.horizon + 1), math::EeTarget{});
-    dt_ = Time::from_seconds(o.dt);
+  }
+
+  /// The offset-free observers and the governors; throws ConfigError on a
+  /// contact governor that would chatter.
+  void configure_observers(const Options& o) {
     offset_tau_ = param<double>("servo_offset_time_constant");
     offset_from_reference_ = param<bool>("servo_offset_from_reference");
     max_ee_error_ = param<double>("max_ee_error");
@@ -277,6 +391,10 @@ class WbmpcNode final : public Node {
     f_max_ = o.u_upper.segment<3>(kIdxF);
     force_obs_.emplace(o.model.mass, param<double>("force_disturbance_time_constant"),
                        vec<3>(param<std::vector<double>>("max_force_disturbance")));
+  }
+
+  /// The QP fallback: its PD, within the MPC's bounds, and the cross-fades.
+  void configure_fallback(const Options& o) {
     mode_ = output<msgs::Scalar>("mode");
     pd_fallback_ = param<std::string>("fallback") == "pd";
     blend_time_ = param<double>("fallback_blend_time");
@@ -297,6 +415,11 @@ class WbmpcNode final : public Node {
     pp.max_torque =
         o.u_upper.segment<3>(kIdxTau).cwiseMin(-o.u_lower.segment<3>(kIdxTau)).minCoeff();
     pd_ = control::BasePd(pp);
+  }
+
+  /// The last clamp before a command is sent, the guards, the injected QP
+  /// failures, and the holds and command before the first step.
+  void configure_limits_and_guards(const Options& o) {
     limits_.max_force = f_max_;
     limits_.max_torque = o.u_upper.segment<3>(kIdxTau);
     // q_ref is sent minus the servo-offset estimate (bounded by
@@ -307,8 +430,8 @@ class WbmpcNode final : public Node {
     }
     const control::SafetyOptions so = control::read_safety_params(
         param<bool>("guards"), [&](const char* k) { return param<double>(k); });
-    std::string why2;
-    if (!so.is_valid(&why2)) throw ConfigError(why2);
+    std::string why;
+    if (!so.is_valid(&why)) throw ConfigError(why);
     safety_ = control::SafetySupervisor(so);
     const auto win = param<std::vector<double>>("inject_qp_failure_window");
     fail_from_ = Time::from_seconds(win[0]);
@@ -317,179 +440,264 @@ class WbmpcNode final : public Node {
     u_applied_ = mpc_->hover_control();
   }
 
-  void step(Time now) override {
-    const auto state = state_.latest();
-    const auto joints = joints_.latest();
-    const auto plan = ref_.latest();
-    const bool state_ok = state && control::good_state(*state);
-    const bool joints_ok = joints && control::good_joints(*joints, kNq);
-    if (!initialized_) {
-      if (!state || !joints_ok) return;
-      if (!(state->p.allFinite() && state->v.allFinite() && state->eta.allFinite() &&
-            state->omega.allFinite())) {
-        ++bad_inputs_;
-        return;  // the estimator sent garbage: hold the last command downstream
-      }
-      // An estimator that has not initialised yet (LIO's static alignment)
-      // flags its state unreliable: do not latch the hold pose or start the
-      // MPC from it; the vehicle keeps its hover command until it is ready.
-      if (state->flags & msgs::BaseState::kUnreliable) {
-        ++waited_unreliable_;
-        return;
-      }
+  // The pieces of step(), in the order it runs them.
+
+  /// One step's inputs, read once, and whether each passes the guards' checks.
+  struct StepInputs {
+    std::shared_ptr<const msgs::BaseState> state;
+    std::shared_ptr<const msgs::JointState> joints;
+    std::shared_ptr<const msgs::EePlan> plan;
+    bool state_ok = false, joints_ok = false;
+  };
+
+  StepInputs read_inputs() const {
+    StepInputs in{state_.latest(), joints_.latest(), ref_.latest(), false, false};
+    in.state_ok = in.state && control::good_state(*in.state);
+    in.joints_ok = in.joints && control::good_joints(*in.joints, kNq);
+    return in;
+  }
+
+  /// Before the first command: whether the inputs can start the controller.
+  /// Until they can, nothing is sent and the vehicle keeps its hover command.
+  bool ready_to_start(const StepInputs& in) {
+    if (!in.state || !in.joints_ok) return false;
+    const msgs::BaseState& s = *in.state;
+    if (!(s.p.allFinite() && s.v.allFinite() && s.eta.allFinite() && s.omega.allFinite())) {
+      ++bad_inputs_;
+      return false;  // the estimator sent garbage: hold the last command downstream
     }
+    // An estimator that has not initialised yet (LIO's static alignment)
+    // flags its state unreliable: do not latch the hold pose or start the
+    // MPC from it; the vehicle keeps its hover command until it is ready.
+    if (s.flags & msgs::BaseState::kUnreliable) {
+      ++waited_unreliable_;
+      return false;
+    }
+    return true;
+  }
+
+  /// The time since the last step, s: one dt at the first (or when the
+  /// clock did not advance), so that the blends and observers always move.
+  double step_interval(Time now) {
     const double h =
         have_stepped_ && now > last_step_ ? (now - last_step_).seconds() : dt_.seconds();
     have_stepped_ = true;
     last_step_ = now;
+    return h;
+  }
 
-    const auto [was_guard, guard, phase] = control::step_guards(
-        safety_, log(), now, state.get(), state_ok, joints.get(), joints_ok, plan, plan_);
-    if (state && !state_ok && !state->p.allFinite()) ++bad_inputs_;
-    // A new encoder sample replaces the joint state; without one (servos
-    // silent, a dropped message) it is predicted with the servo model the
-    // MPC plans with, toward the reference that flew: a stale reading taken
-    // for the present made the MPC push the arm ever harder, then swing it
-    // when the encoders came back.
+  /// A new encoder sample replaces the joint state; without one (servos
+  /// silent, a dropped message) it is predicted with the servo model the
+  /// MPC plans with, toward the reference that flew: a stale reading taken
+  /// for the present made the MPC push the arm ever harder, then swing it
+  /// when the encoders came back. Returns whether the sample was new.
+  bool update_joint_state(const StepInputs& in, double h) {
     const bool fresh_joints =
-        joints_ok && (!have_joint_stamp_ || joints->stamp != last_joint_stamp_);
+        in.joints_ok && (!have_joint_stamp_ || in.joints->stamp != last_joint_stamp_);
     if (fresh_joints) {
-      q_last_ = vec<4>(joints->position);
-      last_joint_stamp_ = joints->stamp;
+      q_last_ = vec<4>(in.joints->position);
+      last_joint_stamp_ = in.joints->stamp;
       have_joint_stamp_ = true;
     } else if (initialized_) {
       q_last_ += (1.0 - std::exp(-k_q_ * h)) * (u_applied_.segment<kNq>(kIdxQref) - q_last_);
       ++joints_predicted_;
     }
-    if (state_ok) last_good_ = *state;
-    // Within the timeout a bad sample changes nothing: the last command stands.
-    if (!guard && !state_ok && guard_blend_.weight() == 0.0) return;
-    if (guard && !was_guard) {
+    return fresh_joints;
+  }
+
+  /// What a guard holds from the step it takes over: the base anchor, the
+  /// command that flew and the arm's reference; and the arm alone when the
+  /// encoders fall silent. While the arm is held the MPC plans with it held
+  /// (base-only tracking), so its plan is what flies and it resumes from the
+  /// held arm.
+  void latch_holds(const control::GuardStep& g) {
+    if (g.guard && !g.was_guard) {
       anchor_ = {last_good_.p, last_good_.eta.z(), last_good_.v, tau_trim_};
       u_frozen_ = u_applied_;
       q_guard_ = u_applied_.segment<kNq>(kIdxQref);
     }
     if (safety_.joints().entered()) q_arm_hold_ = u_applied_.segment<kNq>(kIdxQref);
-    // While the arm is held the MPC plans with it held (base-only tracking),
-    // so its plan is what flies and it resumes from the held arm.
     if (safety_.hold_arm()) {
       mpc_->set_arm_hold(q_arm_hold_);
     } else {
       mpc_->release_arm();
     }
+  }
 
-    ControlVector u_normal = guard ? u_frozen_ : u_applied_;
-    double gripper = last_gripper_;
-    double solve = 0.0;
-    bool qp_failed = false;
-    if (state_ok) {
-      StateVector x;
-      x << state->p, state->v, state->eta, state->omega, q_last_;
-      // Stage k tracks the plan at now + k dt; without a plan, hold the EE
-      // where it was when the controller started.
-      arm::WholeBodyFkDerivatives fk;
-      kin_->evaluate(state->p, state->eta, q_last_.data(), &fk);
-      bool clamped = sample_references(now, plan_.get(), fk.position);
-      if (clamped) ++clamped_steps_;
-      if (fresh_joints) update_servo_offset(now, x.segment<kNq>(kIdxQ), !clamped);
-      const Eigen::Vector3d blocked = held_back_direction(now, fk.position);
-      if (blocked.squaredNorm() > 0) {
-        ++blocked_steps_;
-        if (limit_push(blocked, fk.position)) clamped = true;
-      }
-      if (have_sent_) force_obs_->update(now.seconds(), state->v, f_sent_, !clamped, blocked);
-      if (!initialized_) {
-        // At rest before the first command each servo holds its goal, sagged
-        // by the load: that is the offset d of q_ss = q_ref + d the observer
-        // would otherwise take ~3 time constants to learn, while the arm drops.
-        if (offset_tau_ > 0 && offset_from_reference_ &&
-            joints->reference.size() == static_cast<std::size_t>(kNq)) {
-          const Eigen::Matrix<double, kNq, 1> held = vec<4>(joints->reference);
-          if (held.allFinite())
-            offset_ =
-                (x.segment<kNq>(kIdxQ) - held).cwiseMax(-kMaxServoOffset).cwiseMin(kMaxServoOffset);
-        }
-        mpc_->initialize(x);
-        hold_position_ = fk.position;
-        hold_rotation_ = fk.rotation;
-        initialized_ = true;
-      } else if (mpc_stale_) {
-        mpc_->initialize(x);  // its iterate is from before the state was lost
-        mpc_->set_previous_control(u_applied_);
-      }
-      mpc_stale_ = false;
-      for (int k = 0; k <= mpc_->horizon(); ++k) {
-        const math::EeTarget& t = targets_[static_cast<std::size_t>(k)];
-        if (t.valid) {
-          mpc_->set_reference(k, t.position, t.orientation.toRotationMatrix());
-          if (k == 0) gripper = t.gripper_width;
-        } else {
-          mpc_->set_reference(k, hold_position_, hold_rotation_);
-        }
-      }
-      mpc_->set_forced_failure(now >= fail_from_ && now < fail_until_);
-      const auto w0 = std::chrono::steady_clock::now();
-      mpc_->prepare();
-      const ControlVector& u = mpc_->feedback(x);
-      solve = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
-      mpc_->advance();
-      ++steps_;
-      qp_iterations_ += mpc_->summary().qp.iterations;
-      qp_failed = mpc_->summary().status != MpcStatus::kOk;
-      if (qp_failed) fallback_seconds_ += h;
-      u_normal = u;
-      if (pd_fallback_) {
-        if (qp_failed && fb_blend_.weight() == 0.0) {
-          // The arm stays at the reference it had; the base flies to where
-          // that arm reaches the MPC's reference.
-          q_hold_ = u_applied_.segment<kNq>(kIdxQref);
-          fb_hold_ = {state->p, state->eta.z()};
-          base_T_ee_hold_ = arm::forward_kinematics(arm::default_arm(), q_hold_.data());
-          log().info("QP failed at t = ", now.seconds(), " s (", mpc_->summary().brief_report(),
-                     "): PD fallback");
-        }
-        const bool was_fb = fb_blend_.weight() > 0.0;
-        fb_blend_.update(qp_failed, h);
-        if (mpc_->summary().status == MpcStatus::kFallbackHover) fb_blend_.set(1.0);
-        if (fb_blend_.weight() > 0.0) {
-          const FallbackControl fb = fallback_control(pd_, x, mpc_->reference(0), base_T_ee_hold_,
-                                                      q_hold_, fb_hold_, max_ref_distance_);
-          u_normal = fb_blend_.mix(ControlVector(u), fb.u);
-        } else if (was_fb) {
-          log().info("QP fallback: back on the MPC at t = ", now.seconds(), " s");
-        }
-      }
-    } else {
-      mpc_stale_ = true;
+  /// What the normal law (the MPC, or its QP fallback) asks for this step.
+  struct NormalLaw {
+    ControlVector u;
+    double gripper;
+    double solve_seconds = 0.0;  ///< wall time of prepare + feedback
+  };
+
+  /// The normal law from a good state: references, observers, one RTI.
+  void run_mpc(Time now, const msgs::BaseState& state, const msgs::JointState* joints,
+               bool fresh_joints, double h, NormalLaw* law) {
+    StateVector x;
+    x << state.p, state.v, state.eta, state.omega, q_last_;
+    arm::WholeBodyFkDerivatives fk;
+    kin_->evaluate(state.p, state.eta, q_last_.data(), &fk);
+    update_references_and_observers(now, state, x, fk.position, fresh_joints);
+    start_mpc(x, fk, joints);
+    load_references(&law->gripper);
+    solve_rti(now, state, x, h, law);
+  }
+
+  /// The stage targets, governed (sample_references(), limit_push()), and
+  /// the observers that must know whether they were: an offset seen while
+  /// the plan is clamped is a contact, not a sag or a wind.
+  void update_references_and_observers(Time now, const msgs::BaseState& state, const StateVector& x,
+                                       const Eigen::Vector3d& ee, bool fresh_joints) {
+    bool clamped = sample_references(now, plan_.get(), ee);
+    if (clamped) ++clamped_steps_;
+    if (fresh_joints) update_servo_offset(now, x.segment<kNq>(kIdxQ), !clamped);
+    const Eigen::Vector3d blocked = held_back_direction(now, ee);
+    if (blocked.squaredNorm() > 0) {
+      ++blocked_steps_;
+      if (limit_push(blocked, ee)) clamped = true;
     }
+    if (have_sent_) force_obs_->update(now.seconds(), state.v, f_sent_, !clamped, blocked);
+  }
 
-    guard_blend_.update(guard, h);
-    ControlVector u_cmd = u_normal;
+  /// The MPC starts from the first good state, where the EE is then held
+  /// without a plan; after the state was lost it restarts from the new one.
+  void start_mpc(const StateVector& x, const arm::WholeBodyFkDerivatives& fk,
+                 const msgs::JointState* joints) {
+    if (!initialized_) {
+      // At rest before the first command each servo holds its goal, sagged
+      // by the load: that is the offset d of q_ss = q_ref + d the observer
+      // would otherwise take ~3 time constants to learn, while the arm drops.
+      if (offset_tau_ > 0 && offset_from_reference_ &&
+          joints->reference.size() == static_cast<std::size_t>(kNq)) {
+        const Eigen::Matrix<double, kNq, 1> held = vec<4>(joints->reference);
+        if (held.allFinite())
+          offset_ =
+              (x.segment<kNq>(kIdxQ) - held).cwiseMax(-kMaxServoOffset).cwiseMin(kMaxServoOffset);
+      }
+      mpc_->initialize(x);
+      hold_position_ = fk.position;
+      hold_rotation_ = fk.rotation;
+      initialized_ = true;
+    } else if (mpc_stale_) {
+      mpc_->initialize(x);  // its iterate is from before the state was lost
+      mpc_->set_previous_control(u_applied_);
+    }
+    mpc_stale_ = false;
+  }
+
+  /// Stage k tracks the plan at now + k dt; without a plan, hold the EE
+  /// where it was when the controller started. The gripper follows the
+  /// current stage's target.
+  void load_references(double* gripper) {
+    for (int k = 0; k <= mpc_->horizon(); ++k) {
+      const math::EeTarget& t = targets_[static_cast<std::size_t>(k)];
+      if (t.valid) {
+        mpc_->set_reference(k, t.position, t.orientation.toRotationMatrix());
+        if (k == 0) *gripper = t.gripper_width;
+      } else {
+        mpc_->set_reference(k, hold_position_, hold_rotation_);
+      }
+    }
+  }
+
+  /// One SQP-RTI iteration (prepare + feedback, timed; advance), and the
+  /// PD fallback cross-faded over it when its QP fails.
+  void solve_rti(Time now, const msgs::BaseState& state, const StateVector& x, double h,
+                 NormalLaw* law) {
+    mpc_->set_forced_failure(now >= fail_from_ && now < fail_until_);
+    const auto w0 = std::chrono::steady_clock::now();
+    mpc_->prepare();
+    const ControlVector& u = mpc_->feedback(x);
+    law->solve_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    mpc_->advance();
+    ++steps_;
+    qp_iterations_ += mpc_->summary().qp.iterations;
+    const bool qp_failed = mpc_->summary().status != MpcStatus::kOk;
+    if (qp_failed) fallback_seconds_ += h;
+    law->u = u;
+    if (pd_fallback_) blend_pd_fallback(now, state, x, u, qp_failed, h, &law->u);
+  }
+
+  /// The PD fallback: from a QP failure on, the base flies with the IK
+  /// baseline's PD toward the MPC's reference, the arm held; cross-faded in
+  /// and back out over fallback_blend_time. Overwrites *u_normal while it
+  /// has any weight.
+  void blend_pd_fallback(Time now, const msgs::BaseState& state, const StateVector& x,
+                         const ControlVector& u, bool qp_failed, double h,
+                         ControlVector* u_normal) {
+    if (qp_failed && fb_blend_.weight() == 0.0) {
+      // The arm stays at the reference it had; the base flies to where
+      // that arm reaches the MPC's reference.
+      q_hold_ = u_applied_.segment<kNq>(kIdxQref);
+      fb_hold_ = {state.p, state.eta.z()};
+      base_T_ee_hold_ = arm::forward_kinematics(arm::default_arm(), q_hold_.data());
+      log().info("QP failed at t = ", now.seconds(), " s (", mpc_->summary().brief_report(),
+                 "): PD fallback");
+    }
+    const bool was_fb = fb_blend_.weight() > 0.0;
+    fb_blend_.update(qp_failed, h);
+    if (mpc_->summary().status == MpcStatus::kFallbackHover) fb_blend_.set(1.0);
+    if (fb_blend_.weight() > 0.0) {
+      const FallbackControl fb = fallback_control(pd_, x, mpc_->reference(0), base_T_ee_hold_,
+                                                  q_hold_, fb_hold_, max_ref_distance_);
+      *u_normal = fb_blend_.mix(ControlVector(u), fb.u);
+    } else if (was_fb) {
+      log().info("QP fallback: back on the MPC at t = ", now.seconds(), " s");
+    }
+  }
+
+  /// The guards' reaction cross-faded over the normal law: the safe wrench
+  /// (hold the anchor, then descend) from the freshest state it may use, the
+  /// arm at its reference when the guard began, the gripper as it was.
+  ControlVector blend_guard_reaction(Time now, const msgs::BaseState* state,
+                                     const control::GuardStep& g, double h, NormalLaw* law) {
+    guard_blend_.update(g.guard, h);
+    ControlVector u_cmd = law->u;
     if (guard_blend_.weight() > 0.0) {
-      const control::StateUse use = control::state_use(safety_.state(), state.get());
+      const control::StateUse use = control::state_use(safety_.state(), state);
       const msgs::BaseState& s = state && use != control::StateUse::kNone ? *state : last_good_;
       const control::BaseWrench w = control::safe_wrench(
-          pd_, use, s, anchor_, phase, safety_.descent_time(now), safety_.options());
+          pd_, use, s, anchor_, g.phase, safety_.descent_time(now), safety_.options());
       ControlVector us;
       us << w.f, w.tau, q_guard_;
-      u_cmd = guard_blend_.mix(u_normal, us);
-      gripper = last_gripper_;
+      u_cmd = guard_blend_.mix(law->u, us);
+      law->gripper = last_gripper_;
     }
-    // The held arm: at once when the encoders fall silent (the MPC is pinned
-    // there too), faded back to the MPC's reference over guard_blend_time
-    // when they answer again.
+    return u_cmd;
+  }
+
+  /// The held arm: at once when the encoders fall silent (the MPC is pinned
+  /// there too), faded back to the MPC's reference over guard_blend_time
+  /// when they answer again.
+  void blend_held_arm(double h, ControlVector* u_cmd) {
     arm_blend_.update(safety_.hold_arm(), h);
     if (safety_.hold_arm()) arm_blend_.set(1.0);
     if (arm_blend_.weight() > 0.0)
-      u_cmd.segment<kNq>(kIdxQref) =
-          arm_blend_.mix(Eigen::Matrix<double, kNq, 1>(u_cmd.segment<kNq>(kIdxQref)), q_arm_hold_);
-    if (phase == control::SafetyPhase::kHold) hold_seconds_ += h;
-    if (phase == control::SafetyPhase::kDescend) descend_seconds_ += h;
+      u_cmd->segment<kNq>(kIdxQref) =
+          arm_blend_.mix(Eigen::Matrix<double, kNq, 1>(u_cmd->segment<kNq>(kIdxQref)), q_arm_hold_);
+  }
+
+  /// What flew is the next step's starting point: the guards' metrics, the
+  /// command a guard or the predicted arm starts from, the torque trim, and
+  /// the MPC's rate penalty.
+  void keep_applied(const ControlVector& u_cmd, double gripper, bool state_ok,
+                    const control::GuardStep& g, double h) {
+    if (g.phase == control::SafetyPhase::kHold) hold_seconds_ += h;
+    if (g.phase == control::SafetyPhase::kDescend) descend_seconds_ += h;
     u_applied_ = u_cmd;
-    if (state_ok && !guard) control::update_trim(tau_trim_, u_cmd.segment<3>(kIdxTau), h);
+    if (state_ok && !g.guard) control::update_trim(tau_trim_, u_cmd.segment<3>(kIdxTau), h);
     // The rate penalty starts from what flew, not from the MPC's own output.
     mpc_->set_previous_control(u_cmd);
     last_gripper_ = gripper;
+  }
+
+  /// Sends u_cmd as the vehicle needs it: less the observed external force
+  /// and servo offset, clamped to the command limits (a non-finite value
+  /// falls back to the last reference sent); the force observer learns what
+  /// was sent.
+  void publish_command(Time now, const ControlVector& u_cmd, double gripper, const StepInputs& in) {
     auto c = cmd_.loan();
     c->stamp = now;
     // The MPC plans with m v' = f; the vehicle obeys m v' = f + d.
@@ -503,19 +711,19 @@ class WbmpcNode final : public Node {
       ++commands_clamped_;
     f_sent_ = f;
     q_ref_sent_ = q;
-    if (!have_sent_ && state_ok) force_obs_->update(now.seconds(), state->v, f_sent_);
+    if (!have_sent_ && in.state_ok) force_obs_->update(now.seconds(), in.state->v, f_sent_);
     force_obs_->set_last_force(f_sent_);
     c->f = f_sent_;
     c->tau = tau;
     c->q_ref.resize(kNq);  // capacity kept by the pool after the first loans
     for (int j = 0; j < kNq; ++j) c->q_ref[static_cast<std::size_t>(j)] = q_ref_sent_(j);
     have_sent_ = true;
-    if (fresh_joints) {
-      prev_q_ = q_last_;
-      prev_t_ = now;
-    }
     c->gripper_width = std::isfinite(gripper) ? gripper : 0.0;
     cmd_.publish(std::move(c));
+  }
+
+  /// The solve time (wall clock) and what flew, where they are connected.
+  void publish_diagnostics(Time now, double solve, bool state_ok, const control::GuardStep& g) {
     if (solve_time_.connected() && state_ok) {
       auto st = solve_time_.loan();
       st->stamp = now;
@@ -525,37 +733,15 @@ class WbmpcNode final : public Node {
     if (mode_.connected()) {
       auto m = mode_.loan();
       m->stamp = now;
-      m->value = phase == control::SafetyPhase::kDescend ? 3.0
-                 : guard                                 ? 2.0
-                 : fb_blend_.weight() > 0.0              ? 1.0
-                                                         : 0.0;
+      m->value = g.phase == control::SafetyPhase::kDescend ? 3.0
+                 : g.guard                                 ? 2.0
+                 : fb_blend_.weight() > 0.0                ? 1.0
+                                                           : 0.0;
       mode_.publish(std::move(m));
     }
   }
 
-  void stop() override {
-    if (!mpc_) return;
-    for (int j = 0; j < kNq; ++j)
-      set_metric(name() + ".servo_offset[" + std::to_string(j) + "]", offset_(j));
-    for (int i = 0; i < 3; ++i)
-      set_metric(name() + ".force_disturbance[" + std::to_string(i) + "]",
-                 force_obs_->estimate()(i));
-    set_metric(name() + ".fallbacks", mpc_->summary().fallback_count);
-    set_metric(name() + ".qp_iterations_mean",
-               steps_ ? static_cast<double>(qp_iterations_) / static_cast<double>(steps_) : 0.0);
-    set_metric(name() + ".bad_inputs", static_cast<double>(bad_inputs_));
-    set_metric(name() + ".joint_steps_predicted", static_cast<double>(joints_predicted_));
-    set_metric(name() + ".reference_clamped_fraction",
-               steps_ ? static_cast<double>(clamped_steps_) / static_cast<double>(steps_) : 0.0);
-    set_metric(name() + ".observer_blocked_fraction",
-               steps_ ? static_cast<double>(blocked_steps_) / static_cast<double>(steps_) : 0.0);
-    set_metric(name() + ".waited_for_estimator", static_cast<double>(waited_unreliable_));
-    set_metric(name() + ".fallback_seconds", fallback_seconds_);
-    set_metric(name() + ".commands_clamped", static_cast<double>(commands_clamped_));
-    control::write_guard_metrics(context(), name() + ".", safety_, hold_seconds_, descend_seconds_);
-  }
-
- private:
+  // The governors and observers that the step's pieces use.
   /// Samples the plan for every stage into targets_ (invalid: no plan yet).
   /// Reference governor: if the current stage's target is farther than
   /// max_ee_error_ from the measured EE position, shifts every stage's
