@@ -198,79 +198,95 @@ void sync_file(const std::string& path) {
   ::close(fd);
 }
 
-// Writes the next demo into the open file; returns its group's name.
-std::string write_demo(H5::H5File& file, const Demo& demo, const DatasetInfo& info) {
-  H5::Group data = exists(file, "data") ? file.openGroup("data") : file.createGroup("data");
-  std::int64_t n = 0, total = 0;
-  if (data.attrExists("num_demos")) {
-    const std::int64_t version =
-        data.attrExists("format_version") ? read_int_attr(data, "format_version") : 0;
-    if (!data.attrExists("format") || read_string_attr(data, "format") != kFormat ||
-        version != kFormatVersion)
-      throw std::runtime_error("/data is not amflow's format version " +
-                               std::to_string(kFormatVersion) + " (format_version " +
-                               std::to_string(version) +
-                               "): appending would mix layouts; write to a new file");
-    n = read_int_attr(data, "num_demos");
-    total = read_int_attr(data, "total");
-    for (const char* key : {"obs_rate_hz", "action_rate_hz"}) {
-      const double file_rate = read_double_attr(data, key);
-      const double mine =
-          std::string(key) == "obs_rate_hz" ? info.obs_rate_hz : info.action_rate_hz;
-      if (std::abs(file_rate - mine) > 1e-9)
-        throw std::runtime_error("/data attribute " + std::string(key) + " is " +
-                                 std::to_string(file_rate) + " Hz but this demo's is " +
-                                 std::to_string(mine) + " Hz");
-    }
-  } else {
-    write_string_attr(data, "format", kFormat);
-    write_scalar_attr(data, "format_version", H5::PredType::NATIVE_INT64,
-                      static_cast<std::int64_t>(kFormatVersion));
-    write_string_attr(data, "env", info.env);
-    write_scalar_attr(data, "obs_rate_hz", H5::PredType::NATIVE_DOUBLE, info.obs_rate_hz);
-    write_scalar_attr(data, "action_rate_hz", H5::PredType::NATIVE_DOUBLE, info.action_rate_hz);
-    write_string_attr(data, "frames", kFrames);
-    write_string_attr(data, "action_layout", kActionLayout);
-    // robomimic's environment metadata (FileUtils.get_env_metadata_from_dataset).
-    // There is no robomimic environment wrapper for amflow: type 2 (gym) is a
-    // placeholder that lets robomimic load the data, not run rollouts.
-    nlohmann::json env_args = {{"env_name", info.env},
-                               {"type", 2},
-                               {"env_kwargs",
-                                {{"control_freq", info.obs_rate_hz},
-                                 {"obs_rate_hz", info.obs_rate_hz},
-                                 {"action_rate_hz", info.action_rate_hz},
-                                 {"source", "amflow"}}}};
-    write_string_attr(data, "env_args", env_args.dump());
+// Before appending to /data: it must be amflow's current layout, else the
+// file would mix layouts.
+void check_appendable_format(const H5::Group& data) {
+  const std::int64_t version =
+      data.attrExists("format_version") ? read_int_attr(data, "format_version") : 0;
+  if (!data.attrExists("format") || read_string_attr(data, "format") != kFormat ||
+      version != kFormatVersion)
+    throw std::runtime_error("/data is not amflow's format version " +
+                             std::to_string(kFormatVersion) + " (format_version " +
+                             std::to_string(version) +
+                             "): appending would mix layouts; write to a new file");
+}
+
+// ... and its samples must come at this demo's rates.
+void check_appendable_rates(const H5::Group& data, const DatasetInfo& info) {
+  for (const char* key : {"obs_rate_hz", "action_rate_hz"}) {
+    const double file_rate = read_double_attr(data, key);
+    const double mine = std::string(key) == "obs_rate_hz" ? info.obs_rate_hz : info.action_rate_hz;
+    if (std::abs(file_rate - mine) > 1e-9)
+      throw std::runtime_error("/data attribute " + std::string(key) + " is " +
+                               std::to_string(file_rate) + " Hz but this demo's is " +
+                               std::to_string(mine) + " Hz");
   }
-  const std::string name = "demo_" + std::to_string(n);
-  H5::Group g = data.createGroup(name);
-  H5::Group obs = g.createGroup("obs");
-  const auto T = static_cast<hsize_t>(demo.size());
-  write_array(obs, "camera0_rgb", H5::PredType::NATIVE_UINT8, demo.rgb,
-              {T, static_cast<hsize_t>(demo.height), static_cast<hsize_t>(demo.width), 3}, true);
+}
+
+// A new /data's attributes: amflow's format, rates and frames, and
+// robomimic's env_args, so that robomimic's loaders open the file.
+void write_data_attrs(H5::Group& data, const DatasetInfo& info) {
+  write_string_attr(data, "format", kFormat);
+  write_scalar_attr(data, "format_version", H5::PredType::NATIVE_INT64,
+                    static_cast<std::int64_t>(kFormatVersion));
+  write_string_attr(data, "env", info.env);
+  write_scalar_attr(data, "obs_rate_hz", H5::PredType::NATIVE_DOUBLE, info.obs_rate_hz);
+  write_scalar_attr(data, "action_rate_hz", H5::PredType::NATIVE_DOUBLE, info.action_rate_hz);
+  write_string_attr(data, "frames", kFrames);
+  write_string_attr(data, "action_layout", kActionLayout);
+  // robomimic's environment metadata (FileUtils.get_env_metadata_from_dataset).
+  // There is no robomimic environment wrapper for amflow: type 2 (gym) is a
+  // placeholder that lets robomimic load the data, not run rollouts.
+  nlohmann::json env_args = {{"env_name", info.env},
+                             {"type", 2},
+                             {"env_kwargs",
+                              {{"control_freq", info.obs_rate_hz},
+                               {"obs_rate_hz", info.obs_rate_hz},
+                               {"action_rate_hz", info.action_rate_hz},
+                               {"source", "amflow"}}}};
+  write_string_attr(data, "env_args", env_args.dump());
+}
+
+// A demo's rotations as the file stores them, rotation vectors (so that
+// other tools need not know amflow's rot6d): the EE's [T, 3], and the
+// actions [T, 7] = position, rotation vector, gripper width.
+struct FileRows {
   std::vector<float> rotvec, actions;
-  std::vector<double> rewards(T, 0.0);
-  std::vector<std::int64_t> dones(T, 0);
-  rotvec.reserve(3 * T);
-  actions.reserve(7 * T);
+};
+
+FileRows file_rows(const Demo& demo) {
+  const auto T = static_cast<hsize_t>(demo.size());
+  FileRows rows;
+  rows.rotvec.reserve(3 * T);
+  rows.actions.reserve(7 * T);
   for (hsize_t t = 0; t < T; ++t) {
     const Eigen::Vector3d r = rot6d_to_rotvec(&demo.eef_rot6d[6 * t]);
     const Eigen::Vector3d ra = rot6d_to_rotvec(&demo.actions[kActionDim * t + 3]);
-    for (int i = 0; i < 3; ++i) rotvec.push_back(static_cast<float>(r(i)));
-    for (int i = 0; i < 3; ++i) actions.push_back(demo.actions[kActionDim * t + i]);
-    for (int i = 0; i < 3; ++i) actions.push_back(static_cast<float>(ra(i)));
-    actions.push_back(demo.actions[kActionDim * t + 9]);
+    for (int i = 0; i < 3; ++i) rows.rotvec.push_back(static_cast<float>(r(i)));
+    for (int i = 0; i < 3; ++i) rows.actions.push_back(demo.actions[kActionDim * t + i]);
+    for (int i = 0; i < 3; ++i) rows.actions.push_back(static_cast<float>(ra(i)));
+    rows.actions.push_back(demo.actions[kActionDim * t + 9]);
   }
+  return rows;
+}
+
+// The demo's arrays and attributes into its new group g and g/obs.
+void write_demo_group(H5::Group& g, H5::Group& obs, const Demo& demo) {
+  const auto T = static_cast<hsize_t>(demo.size());
+  write_array(obs, "camera0_rgb", H5::PredType::NATIVE_UINT8, demo.rgb,
+              {T, static_cast<hsize_t>(demo.height), static_cast<hsize_t>(demo.width), 3}, true);
+  const FileRows rows = file_rows(demo);
+  std::vector<double> rewards(T, 0.0);
+  std::vector<std::int64_t> dones(T, 0);
   if (T > 0) {
     dones[T - 1] = 1;                           // robomimic: 1 where the episode ends
     rewards[T - 1] = demo.success ? 1.0 : 0.0;  // a sparse task reward
   }
   write_array(obs, "robot0_eef_pos", H5::PredType::NATIVE_FLOAT, demo.eef_pos, {T, 3});
-  write_array(obs, "robot0_eef_rot_axis_angle", H5::PredType::NATIVE_FLOAT, rotvec, {T, 3});
+  write_array(obs, "robot0_eef_rot_axis_angle", H5::PredType::NATIVE_FLOAT, rows.rotvec, {T, 3});
   write_array(obs, "robot0_gripper_width", H5::PredType::NATIVE_FLOAT, demo.gripper_width, {T, 1});
   write_array(obs, "timestamp", H5::PredType::NATIVE_DOUBLE, demo.timestamp, {T});
-  write_array(g, "actions", H5::PredType::NATIVE_FLOAT, actions, {T, 7});
+  write_array(g, "actions", H5::PredType::NATIVE_FLOAT, rows.actions, {T, 7});
   write_array(g, "rewards", H5::PredType::NATIVE_DOUBLE, rewards, {T});
   write_array(g, "dones", H5::PredType::NATIVE_INT64, dones, {T});
   write_scalar_attr(g, "num_samples", H5::PredType::NATIVE_INT64, static_cast<std::int64_t>(T));
@@ -283,6 +299,25 @@ std::string write_demo(H5::H5File& file, const Demo& demo, const DatasetInfo& in
     g.createAttribute("hole_center", H5::PredType::NATIVE_DOUBLE, H5::DataSpace(1, &three))
         .write(H5::PredType::NATIVE_DOUBLE, demo.hole_center);
   }
+}
+
+// Writes the next demo into the open file; returns its group's name.
+std::string write_demo(H5::H5File& file, const Demo& demo, const DatasetInfo& info) {
+  H5::Group data = exists(file, "data") ? file.openGroup("data") : file.createGroup("data");
+  std::int64_t n = 0, total = 0;
+  if (data.attrExists("num_demos")) {
+    check_appendable_format(data);
+    n = read_int_attr(data, "num_demos");
+    total = read_int_attr(data, "total");
+    check_appendable_rates(data, info);
+  } else {
+    write_data_attrs(data, info);
+  }
+  const std::string name = "demo_" + std::to_string(n);
+  H5::Group g = data.createGroup(name);
+  H5::Group obs = g.createGroup("obs");
+  write_demo_group(g, obs, demo);
+  const auto T = static_cast<hsize_t>(demo.size());
   write_scalar_attr(data, "num_demos", H5::PredType::NATIVE_INT64, n + 1);
   write_scalar_attr(data, "total", H5::PredType::NATIVE_INT64,
                     total + static_cast<std::int64_t>(T));
@@ -435,6 +470,248 @@ double foreign_rate(const H5::Group& data) {
   return f->get<double>();
 }
 
+// amflow's own files name their format: it must be amflow's, in a version
+// this reader knows.
+void check_amflow_format(const H5::Group& data) {
+  const std::string format = read_string_attr(data, "format");
+  if (format != kFormat)
+    throw std::runtime_error("/data attribute format is '" + format + "', expected '" +
+                             std::string(kFormat) + "' (or none: robomimic's layout)");
+  const std::int64_t version = read_int_attr(data, "format_version");
+  if (version != 1 && version != 2)
+    throw std::runtime_error("/data has format_version " + std::to_string(version) +
+                             "; this amflow reads 1 and 2");
+}
+
+// The dataset's environment and rates: amflow's attributes, or a foreign
+// file's obs_rate_hz or robomimic's env_args (one rate for both).
+DatasetInfo read_info(const H5::Group& data, bool amflow) {
+  DatasetInfo meta;
+  if (amflow) {
+    meta.env = read_string_attr(data, "env");
+    meta.obs_rate_hz = read_double_attr(data, "obs_rate_hz");
+    meta.action_rate_hz = read_double_attr(data, "action_rate_hz");
+  } else {
+    meta.obs_rate_hz = meta.action_rate_hz =
+        data.attrExists("obs_rate_hz") ? read_double_attr(data, "obs_rate_hz") : foreign_rate(data);
+    meta.env = "robomimic layout";
+    if (data.attrExists("env_args")) {
+      const auto j = nlohmann::json::parse(read_string_attr(data, "env_args"), nullptr, false);
+      if (j.is_object() && j.contains("env_name") && j["env_name"].is_string())
+        meta.env = j["env_name"].get<std::string>();
+    }
+  }
+  if (!(meta.obs_rate_hz > 0) || !(meta.obs_rate_hz < 1e6))
+    throw std::runtime_error("/data has a rate of " + std::to_string(meta.obs_rate_hz) +
+                             " Hz; expected a positive rate");
+  return meta;
+}
+
+// The names a demo's observations go by, in the order they are looked for:
+// amflow's (robomimic's), UMI's, then robomimic's other forms.
+constexpr std::initializer_list<const char*> kGripperKeys = {
+    "robot0_gripper_width", "gripper_width", "robot0_gripper_qpos"};
+constexpr std::initializer_list<const char*> kPosKeys = {"robot0_eef_pos", "eef_pos"};
+constexpr std::initializer_list<const char*> kRotKeys = {"robot0_eef_rot_axis_angle", "eef_rot6d",
+                                                         "robot0_eef_quat"};
+
+H5::Group open_group(const H5::Group& parent, const std::string& name, const std::string& where) {
+  if (!exists(parent, name)) throw std::runtime_error("missing group " + where);
+  return parent.openGroup(name);
+}
+
+// One demonstration group, /data/<name>, into amflow's Demo (rotations as
+// rot6d, actions [T, 10]) from whichever names and rotation forms the file
+// uses. With Depth::metadata every array's presence, shape and size is
+// checked but no element is read. Each read_* is one of the demo's arrays.
+class DemoReader {
+ public:
+  DemoReader(const H5::Group& data, const std::string& name, std::size_t cap, Depth depth)
+      : where_("/data/" + name),
+        wobs_(where_ + "/obs"),
+        cap_(cap),
+        depth_(depth),
+        g_(open_group(data, name, where_)),
+        obs_(open_group(g_, "obs", wobs_)) {}
+
+  Demo read(const ReadOptions& opts, double obs_rate_hz) {
+    Demo d;
+    read_gripper(d);
+    read_image(d, image_key(opts));
+    d.eef_pos = read_array<float>(obs_, need(kPosKeys, "the EE position"),
+                                  H5::PredType::NATIVE_FLOAT, {T_, 3}, wobs_, cap_, depth_);
+    read_orientation(d);
+    read_timestamps(d, obs_rate_hz);
+    read_actions(d);
+    read_attributes(d);
+    return d;
+  }
+
+ private:
+  // The first of `names` that obs/ has; throws naming them all if none.
+  std::string need(std::initializer_list<const char*> names, const char* what) const {
+    const std::string k = first_of(obs_, names);
+    if (k.empty())
+      throw std::runtime_error("missing dataset " + wobs_ + "/" + *names.begin() + " (" + what +
+                               "; any of: " + join(names) + ")");
+    return k;
+  }
+
+  // The sample count comes from the gripper's extent (read even when only
+  // the metadata is, so the other arrays' shapes are checked).
+  void read_gripper(Demo& d) {
+    const std::string gk = need(kGripperKeys, "the gripper width");
+    const bool qpos = gk == "robot0_gripper_qpos";
+    const auto gdims = extent(obs_, gk);
+    if (gdims.size() != 2)
+      throw std::runtime_error("dataset " + wobs_ + "/" + gk + " is not [T, " + (qpos ? "2" : "1") +
+                               "]");
+    T_ = gdims[0];
+    auto gw = read_array<float>(obs_, gk, H5::PredType::NATIVE_FLOAT, {T_, qpos ? 2u : 1u}, wobs_,
+                                cap_, depth_);
+    if (qpos) {  // robomimic: the two fingers' joint positions; the width is their distance
+      for (hsize_t t = 0; t < T_ && !gw.empty(); ++t) gw[t] = std::abs(gw[2 * t] - gw[2 * t + 1]);
+      gw.resize(gw.empty() ? 0 : T_);
+    }
+    d.gripper_width = std::move(gw);
+  }
+
+  // The camera: the one named, else camera0_rgb, else the only [T, H, W, 3]
+  // dataset (a file with several must name one).
+  std::string image_key(const ReadOptions& opts) const {
+    std::string ik = opts.image_key;
+    if (ik.empty()) {
+      ik = exists(obs_, "camera0_rgb") ? "camera0_rgb" : "";
+      if (ik.empty()) {
+        std::vector<std::string> candidates;
+        for (hsize_t i = 0; i < obs_.getNumObjs(); ++i) {
+          const std::string m = obs_.getObjnameByIdx(i);
+          if (obs_.getObjTypeByIdx(i) != H5G_DATASET) continue;
+          const auto e = extent(obs_, m);
+          if (e.size() == 4 && e[3] == 3) candidates.push_back(m);
+        }
+        if (candidates.size() != 1) {
+          std::string list;
+          for (const auto& c : candidates) list += (list.empty() ? "" : ", ") + c;
+          throw std::runtime_error(
+              "missing dataset " + wobs_ + "/camera0_rgb, and " +
+              (candidates.empty() ? std::string("no other [T, H, W, 3] image")
+                                  : "several [T, H, W, 3] images (" + list + ")") +
+              ": name the camera (ReadOptions::image_key, `dataset_image_key` when training)");
+        }
+        ik = candidates[0];
+      }
+    }
+    return ik;
+  }
+
+  void read_image(Demo& d, const std::string& ik) {
+    if (!exists(obs_, ik)) throw std::runtime_error("missing dataset " + wobs_ + "/" + ik);
+    const auto dims = extent(obs_, ik);
+    if (dims.size() != 4 || dims[3] != 3)
+      throw std::runtime_error("dataset " + wobs_ + "/" + ik + " is not [T, H, W, 3]");
+    // An int image size: larger extents would wrap (to 0 or below).
+    if (dims[1] < 1 || dims[2] < 1 || dims[1] > 65535 || dims[2] > 65535)
+      throw std::runtime_error("dataset " + wobs_ + "/" + ik + " has an image size of " +
+                               std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
+                               "; expected 1 to 65535 pixels each way");
+    if (obs_.openDataSet(ik).getDataType().getSize() != 1)
+      throw std::runtime_error("dataset " + wobs_ + "/" + ik +
+                               " is not of 8-bit pixels (robomimic stores images as uint8)");
+    d.height = static_cast<int>(dims[1]);
+    d.width = static_cast<int>(dims[2]);
+    d.rgb = read_array<std::uint8_t>(obs_, ik, H5::PredType::NATIVE_UINT8,
+                                     {T_, dims[1], dims[2], 3}, wobs_, cap_, depth_);
+  }
+
+  // The EE orientation as rot6d, from rot6d, a quaternion or a rotation
+  // vector, each sample checked to be a rotation.
+  void read_orientation(Demo& d) {
+    const std::string rk = need(kRotKeys, "the EE orientation");
+    const hsize_t width = rk == "eef_rot6d" ? 6 : rk == "robot0_eef_quat" ? 4 : 3;
+    const auto r =
+        read_array<float>(obs_, rk, H5::PredType::NATIVE_FLOAT, {T_, width}, wobs_, cap_, depth_);
+    for (std::size_t t = 0; t < r.size() / width; ++t) {
+      const float* v = &r[width * t];
+      const std::string at = wobs_ + "/" + rk + " sample " + std::to_string(t);
+      if (width == 6) {
+        if (!(rot6d_error(v) <= kRotTolerance))
+          throw std::runtime_error(at + " is not a rotation (rot6d)");
+        d.eef_rot6d.insert(d.eef_rot6d.end(), v, v + 6);
+      } else if (width == 4) {  // robomimic/robosuite: x y z w
+        const Eigen::Quaterniond q(v[3], v[0], v[1], v[2]);
+        if (!(std::abs(q.norm() - 1) < 1e-2))
+          throw std::runtime_error(at + " is not a unit quaternion (norm " +
+                                   std::to_string(q.norm()) + ")");
+        put_rot6d(q.normalized().toRotationMatrix(), d.eef_rot6d);
+      } else {
+        const Eigen::Vector3d w(v[0], v[1], v[2]);
+        if (!w.allFinite() || w.norm() > 1e3)
+          throw std::runtime_error(at + " is not a rotation vector");
+        put_rot6d(math::so3_exp(w), d.eef_rot6d);
+      }
+    }
+  }
+
+  // The file's timestamps, or the sample times at the dataset's rate.
+  void read_timestamps(Demo& d, double obs_rate_hz) {
+    if (exists(obs_, "timestamp")) {
+      d.timestamp = read_array<double>(obs_, "timestamp", H5::PredType::NATIVE_DOUBLE, {T_}, wobs_,
+                                       cap_, depth_);
+    } else if (depth_ == Depth::full) {
+      for (hsize_t t = 0; t < T_; ++t) d.timestamp.push_back(static_cast<double>(t) / obs_rate_hz);
+    }
+  }
+
+  // The actions as amflow's [T, 10] rows, from robomimic's [T, 7] (rotation
+  // vector) or amflow's own, each rotation checked.
+  void read_actions(Demo& d) {
+    if (!exists(g_, "actions")) throw std::runtime_error("missing dataset " + where_ + "/actions");
+    const auto adims = extent(g_, "actions");
+    const hsize_t aw = adims.size() == 2 ? adims[1] : 0;
+    if (aw != 7 && aw != static_cast<hsize_t>(kActionDim))
+      throw std::runtime_error("dataset " + where_ +
+                               "/actions is not [T, 7] (position, rotation vector, gripper "
+                               "width) or amflow's [T, 10]");
+    const auto a = read_array<float>(g_, "actions", H5::PredType::NATIVE_FLOAT, {T_, aw}, where_,
+                                     cap_, depth_);
+    for (std::size_t t = 0; t < a.size() / aw; ++t) {
+      const float* v = &a[aw * t];
+      const std::string at = where_ + "/actions sample " + std::to_string(t);
+      d.actions.insert(d.actions.end(), v, v + 3);
+      if (aw == 7) {
+        const Eigen::Vector3d w(v[3], v[4], v[5]);
+        if (!w.allFinite() || w.norm() > 1e3)
+          throw std::runtime_error(at + " has no rotation vector in columns 3 to 5");
+        put_rot6d(math::so3_exp(w), d.actions);
+        d.actions.push_back(v[6]);
+      } else {
+        if (!(rot6d_error(v + 3) <= kRotTolerance))
+          throw std::runtime_error(at + " has no rotation (rot6d) in columns 3 to 8");
+        d.actions.insert(d.actions.end(), v + 3, v + 10);
+      }
+    }
+  }
+
+  // amflow's episode attributes, where the file has them.
+  void read_attributes(Demo& d) const {
+    if (g_.attrExists("seed")) {
+      std::uint64_t s = 0;
+      g_.openAttribute("seed").read(H5::PredType::NATIVE_UINT64, &s);
+      d.seed = s;
+    }
+    if (g_.attrExists("success")) d.success = read_int_attr(g_, "success") != 0;
+    if (g_.attrExists("hole_center"))
+      g_.openAttribute("hole_center").read(H5::PredType::NATIVE_DOUBLE, d.hole_center);
+  }
+
+  const std::string where_, wobs_;  // the group's and its obs/'s paths, for messages
+  const std::size_t cap_;           // max_dataset_bytes() of the file
+  const Depth depth_;
+  const H5::Group g_, obs_;
+  hsize_t T_ = 0;  // the sample count, from the gripper's extent
+};
+
 std::vector<Demo> read_demos_in_process(const std::string& path, DatasetInfo* info,
                                         const ReadOptions& opts, Depth depth) {
   H5::Exception::dontPrint();
@@ -447,191 +724,14 @@ std::vector<Demo> read_demos_in_process(const std::string& path, DatasetInfo* in
     // amflow's own files name their format; any other file is read as
     // robomimic's layout, with UMI's or robomimic's observation names.
     const bool amflow = data.attrExists("format");
-    std::int64_t version = 0;
-    if (amflow) {
-      const std::string format = read_string_attr(data, "format");
-      if (format != kFormat)
-        throw std::runtime_error("/data attribute format is '" + format + "', expected '" +
-                                 std::string(kFormat) + "' (or none: robomimic's layout)");
-      version = read_int_attr(data, "format_version");
-      if (version != 1 && version != 2)
-        throw std::runtime_error("/data has format_version " + std::to_string(version) +
-                                 "; this amflow reads 1 and 2");
-    }
-    DatasetInfo meta;
-    if (amflow) {
-      meta.env = read_string_attr(data, "env");
-      meta.obs_rate_hz = read_double_attr(data, "obs_rate_hz");
-      meta.action_rate_hz = read_double_attr(data, "action_rate_hz");
-    } else {
-      meta.obs_rate_hz = meta.action_rate_hz = data.attrExists("obs_rate_hz")
-                                                   ? read_double_attr(data, "obs_rate_hz")
-                                                   : foreign_rate(data);
-      meta.env = "robomimic layout";
-      if (data.attrExists("env_args")) {
-        const auto j = nlohmann::json::parse(read_string_attr(data, "env_args"), nullptr, false);
-        if (j.is_object() && j.contains("env_name") && j["env_name"].is_string())
-          meta.env = j["env_name"].get<std::string>();
-      }
-    }
-    if (!(meta.obs_rate_hz > 0) || !(meta.obs_rate_hz < 1e6))
-      throw std::runtime_error("/data has a rate of " + std::to_string(meta.obs_rate_hz) +
-                               " Hz; expected a positive rate");
+    if (amflow) check_amflow_format(data);
+    const DatasetInfo meta = read_info(data, amflow);
     if (info) *info = meta;
     const std::vector<std::string> names = demo_names(data, amflow);
     std::vector<Demo> demos;
     demos.reserve(names.size());
-    static constexpr std::initializer_list<const char*> kGripper = {
-        "robot0_gripper_width", "gripper_width", "robot0_gripper_qpos"};
-    static constexpr std::initializer_list<const char*> kPos = {"robot0_eef_pos", "eef_pos"};
-    static constexpr std::initializer_list<const char*> kRot = {"robot0_eef_rot_axis_angle",
-                                                                "eef_rot6d", "robot0_eef_quat"};
     for (const std::string& name : names) {
-      const std::string where = "/data/" + name;
-      if (!exists(data, name)) throw std::runtime_error("missing group " + where);
-      const H5::Group g = data.openGroup(name);
-      if (!exists(g, "obs")) throw std::runtime_error("missing group " + where + "/obs");
-      const H5::Group obs = g.openGroup("obs");
-      const std::string wobs = where + "/obs";
-      auto need = [&](std::initializer_list<const char*> names_, const char* what) {
-        const std::string k = first_of(obs, names_);
-        if (k.empty())
-          throw std::runtime_error("missing dataset " + wobs + "/" + *names_.begin() + " (" + what +
-                                   "; any of: " + join(names_) + ")");
-        return k;
-      };
-      Demo d;
-      // The sample count comes from the gripper's extent (read even when
-      // only the metadata is, so the other arrays' shapes are checked).
-      const std::string gk = need(kGripper, "the gripper width");
-      const bool qpos = gk == "robot0_gripper_qpos";
-      const auto gdims = extent(obs, gk);
-      if (gdims.size() != 2)
-        throw std::runtime_error("dataset " + wobs + "/" + gk + " is not [T, " +
-                                 (qpos ? "2" : "1") + "]");
-      const hsize_t T = gdims[0];
-      {
-        auto gw = read_array<float>(obs, gk, H5::PredType::NATIVE_FLOAT, {T, qpos ? 2u : 1u}, wobs,
-                                    cap, depth);
-        if (qpos) {  // robomimic: the two fingers' joint positions; the width is their distance
-          for (hsize_t t = 0; t < T && !gw.empty(); ++t)
-            gw[t] = std::abs(gw[2 * t] - gw[2 * t + 1]);
-          gw.resize(gw.empty() ? 0 : T);
-        }
-        d.gripper_width = std::move(gw);
-      }
-      {
-        std::string ik = opts.image_key;
-        if (ik.empty()) {
-          ik = exists(obs, "camera0_rgb") ? "camera0_rgb" : "";
-          if (ik.empty()) {
-            std::vector<std::string> candidates;
-            for (hsize_t i = 0; i < obs.getNumObjs(); ++i) {
-              const std::string m = obs.getObjnameByIdx(i);
-              if (obs.getObjTypeByIdx(i) != H5G_DATASET) continue;
-              const auto e = extent(obs, m);
-              if (e.size() == 4 && e[3] == 3) candidates.push_back(m);
-            }
-            if (candidates.size() != 1) {
-              std::string list;
-              for (const auto& c : candidates) list += (list.empty() ? "" : ", ") + c;
-              throw std::runtime_error(
-                  "missing dataset " + wobs + "/camera0_rgb, and " +
-                  (candidates.empty() ? std::string("no other [T, H, W, 3] image")
-                                      : "several [T, H, W, 3] images (" + list + ")") +
-                  ": name the camera (ReadOptions::image_key, `dataset_image_key` when training)");
-            }
-            ik = candidates[0];
-          }
-        }
-        if (!exists(obs, ik)) throw std::runtime_error("missing dataset " + wobs + "/" + ik);
-        const auto dims = extent(obs, ik);
-        if (dims.size() != 4 || dims[3] != 3)
-          throw std::runtime_error("dataset " + wobs + "/" + ik + " is not [T, H, W, 3]");
-        // An int image size: larger extents would wrap (to 0 or below).
-        if (dims[1] < 1 || dims[2] < 1 || dims[1] > 65535 || dims[2] > 65535)
-          throw std::runtime_error("dataset " + wobs + "/" + ik + " has an image size of " +
-                                   std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
-                                   "; expected 1 to 65535 pixels each way");
-        if (obs.openDataSet(ik).getDataType().getSize() != 1)
-          throw std::runtime_error("dataset " + wobs + "/" + ik +
-                                   " is not of 8-bit pixels (robomimic stores images as uint8)");
-        d.height = static_cast<int>(dims[1]);
-        d.width = static_cast<int>(dims[2]);
-        d.rgb = read_array<std::uint8_t>(obs, ik, H5::PredType::NATIVE_UINT8,
-                                         {T, dims[1], dims[2], 3}, wobs, cap, depth);
-      }
-      d.eef_pos = read_array<float>(obs, need(kPos, "the EE position"), H5::PredType::NATIVE_FLOAT,
-                                    {T, 3}, wobs, cap, depth);
-      {
-        const std::string rk = need(kRot, "the EE orientation");
-        const hsize_t width = rk == "eef_rot6d" ? 6 : rk == "robot0_eef_quat" ? 4 : 3;
-        const auto r =
-            read_array<float>(obs, rk, H5::PredType::NATIVE_FLOAT, {T, width}, wobs, cap, depth);
-        for (std::size_t t = 0; t < r.size() / width; ++t) {
-          const float* v = &r[width * t];
-          const std::string at = wobs + "/" + rk + " sample " + std::to_string(t);
-          if (width == 6) {
-            if (!(rot6d_error(v) <= kRotTolerance))
-              throw std::runtime_error(at + " is not a rotation (rot6d)");
-            d.eef_rot6d.insert(d.eef_rot6d.end(), v, v + 6);
-          } else if (width == 4) {  // robomimic/robosuite: x y z w
-            const Eigen::Quaterniond q(v[3], v[0], v[1], v[2]);
-            if (!(std::abs(q.norm() - 1) < 1e-2))
-              throw std::runtime_error(at + " is not a unit quaternion (norm " +
-                                       std::to_string(q.norm()) + ")");
-            put_rot6d(q.normalized().toRotationMatrix(), d.eef_rot6d);
-          } else {
-            const Eigen::Vector3d w(v[0], v[1], v[2]);
-            if (!w.allFinite() || w.norm() > 1e3)
-              throw std::runtime_error(at + " is not a rotation vector");
-            put_rot6d(math::so3_exp(w), d.eef_rot6d);
-          }
-        }
-      }
-      if (exists(obs, "timestamp")) {
-        d.timestamp = read_array<double>(obs, "timestamp", H5::PredType::NATIVE_DOUBLE, {T}, wobs,
-                                         cap, depth);
-      } else if (depth == Depth::full) {
-        for (hsize_t t = 0; t < T; ++t)
-          d.timestamp.push_back(static_cast<double>(t) / meta.obs_rate_hz);
-      }
-      {
-        if (!exists(g, "actions"))
-          throw std::runtime_error("missing dataset " + where + "/actions");
-        const auto adims = extent(g, "actions");
-        const hsize_t aw = adims.size() == 2 ? adims[1] : 0;
-        if (aw != 7 && aw != static_cast<hsize_t>(kActionDim))
-          throw std::runtime_error("dataset " + where +
-                                   "/actions is not [T, 7] (position, rotation vector, gripper "
-                                   "width) or amflow's [T, 10]");
-        const auto a =
-            read_array<float>(g, "actions", H5::PredType::NATIVE_FLOAT, {T, aw}, where, cap, depth);
-        for (std::size_t t = 0; t < a.size() / aw; ++t) {
-          const float* v = &a[aw * t];
-          const std::string at = where + "/actions sample " + std::to_string(t);
-          d.actions.insert(d.actions.end(), v, v + 3);
-          if (aw == 7) {
-            const Eigen::Vector3d w(v[3], v[4], v[5]);
-            if (!w.allFinite() || w.norm() > 1e3)
-              throw std::runtime_error(at + " has no rotation vector in columns 3 to 5");
-            put_rot6d(math::so3_exp(w), d.actions);
-            d.actions.push_back(v[6]);
-          } else {
-            if (!(rot6d_error(v + 3) <= kRotTolerance))
-              throw std::runtime_error(at + " has no rotation (rot6d) in columns 3 to 8");
-            d.actions.insert(d.actions.end(), v + 3, v + 10);
-          }
-        }
-      }
-      if (g.attrExists("seed")) {
-        std::uint64_t s = 0;
-        g.openAttribute("seed").read(H5::PredType::NATIVE_UINT64, &s);
-        d.seed = s;
-      }
-      if (g.attrExists("success")) d.success = read_int_attr(g, "success") != 0;
-      if (g.attrExists("hole_center"))
-        g.openAttribute("hole_center").read(H5::PredType::NATIVE_DOUBLE, d.hole_center);
+      Demo d = DemoReader(data, name, cap, depth).read(opts, meta.obs_rate_hz);
       if (depth == Depth::full) demos.push_back(std::move(d));
     }
     return demos;
