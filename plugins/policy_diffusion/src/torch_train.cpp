@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "amflow/policy/archive_check.hpp"
 #include "amflow/policy/ddim.hpp"
 #include "amflow/policy/representation.hpp"
-#include "amflow/policy/archive_check.hpp"
 #include "amflow/policy/trainer.hpp"
 #include "amflow/rng.hpp"
 #include "torch_nets.hpp"
@@ -123,6 +123,264 @@ void read_params(torch::serialize::InputArchive& a, torch::nn::Module& m, const 
   }
 }
 
+// The demonstrations to train on when none are given: the configured
+// dataset's first max_demos, whose action rate sets the model's action_dt.
+std::vector<Demo> read_training_demos(const TrainConfig& cfg, PolicyConfig* mc) {
+  DatasetInfo info;
+  ReadOptions opts;
+  opts.image_key = cfg.dataset_image_key;
+  std::vector<Demo> loaded = read_demos(cfg.dataset, &info, opts);
+  mc->action_dt = 1.0 / info.action_rate_hz;  // actions are the dataset's samples
+  if (cfg.max_demos > 0 && static_cast<std::size_t>(cfg.max_demos) < loaded.size())
+    loaded.resize(static_cast<std::size_t>(cfg.max_demos));
+  return loaded;
+}
+
+// The schedule's alpha-bar of each diffusion step, as a tensor to index by
+// the batch's steps.
+torch::Tensor alphas_cumprod(const PolicyConfig& mc) {
+  const NoiseSchedule schedule(NoiseScheduleConfig{.num_train_timesteps = mc.num_train_timesteps});
+  return nets::vec_tensor(schedule.alphas_cumprod());
+}
+
+// One step's batch: the samples' cropped (and jittered) frames and
+// normalised observations, the noise drawn, its diffusion steps t and the
+// actions noised to them.
+struct Batch {
+  torch::Tensor imgs, lowdim, noise, t, noisy;
+};
+
+// The losses since the last report; their mean is what is reported.
+struct LossWindow {
+  double sum = 0.0;
+  int n = 0;
+  bool first = true;  // no report yet
+
+  void add(double l) {
+    sum += l;
+    ++n;
+  }
+  double take_mean() {
+    const double mean = sum / n;
+    sum = 0.0;
+    n = 0;
+    return mean;
+  }
+};
+
+// One training run: the network, its EMA and optimiser, and the files they
+// are saved to, so that a step, a report and a checkpoint each read as one
+// method. The samples and configs are the caller's and outlive it.
+class TrainingRun {
+ public:
+  using Clock = std::chrono::steady_clock;
+
+  // net and ema come initialised (from the seeded global generator, in
+  // that order), ema a copy of net.
+  TrainingRun(const TrainConfig& cfg, const PolicyConfig& mc, const Samples& s, nets::PolicyNet net,
+              nets::PolicyNet ema)
+      : cfg_(cfg),
+        mc_(mc),
+        s_(s),
+        net_(std::move(net)),
+        ema_(std::move(ema)),
+        opt_(
+            net_->parameters(),
+            torch::optim::AdamWOptions(cfg.lr).betas({0.95, 0.999}).weight_decay(cfg.weight_decay)),
+        abar_(alphas_cumprod(mc)),
+        state_path_((fs::path(cfg.output_dir) / "train_state.pt").string()),
+        policy_path_((fs::path(cfg.output_dir) / "policy.pt").string()) {
+    fs::create_directories(cfg.output_dir);
+  }
+
+  // From the saved step (or 0) to stop_at or steps: a batch, an optimiser
+  // step and the loss's check per step, a report every log_every steps and
+  // a checkpoint every checkpoint_every, at the end and when stopped.
+  TrainSummary run(const std::function<void(const TrainProgress&)>& on_progress,
+                   const std::function<bool()>& should_stop) {
+    TrainSummary sum;
+    int step = resume();
+    sum.start_step = step;
+    for (const auto& p : net_->parameters()) sum.parameters += static_cast<std::size_t>(p.numel());
+    sum.samples = s_.n;
+    const auto t_start = Clock::now();
+    LossWindow window;
+    net_->train();
+    const int end = cfg_.stop_at > 0 ? std::min(cfg_.stop_at, cfg_.steps) : cfg_.steps;
+    for (; step < end; ++step) {
+      if (should_stop && should_stop()) {
+        if (step > sum.start_step) save(step);
+        sum.interrupted = true;
+        break;
+      }
+      const Batch batch = draw_batch(step);
+      const double lr = lr_at(cfg_, step);
+      const double l = optimise(batch, lr, step);
+      if (!std::isfinite(l))
+        throw std::runtime_error("training diverged at step " + std::to_string(step) + " (loss " +
+                                 std::to_string(l) + ")");
+      window.add(l);
+      const bool last = step + 1 == end;
+      if ((step + 1) % std::max(1, cfg_.log_every) == 0 || last) {
+        const double mean = window.take_mean();
+        if (window.first) sum.first_loss = mean;
+        window.first = false;
+        sum.last_loss = mean;
+        const double el = std::chrono::duration<double>(Clock::now() - t_start).count();
+        if (on_progress) on_progress(progress(step, mean, lr, el, sum.start_step));
+      }
+      if ((cfg_.checkpoint_every > 0 && (step + 1) % cfg_.checkpoint_every == 0) || last)
+        save(step + 1);
+    }
+    if (sum.start_step >= end) save(step);
+    sum.steps_done = step - sum.start_step;
+    sum.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
+    return sum;
+  }
+
+ private:
+  // Continues from train_state.pt, when resuming and it is there (of the
+  // same model config only): networks, optimiser and step. Returns the
+  // step to start at.
+  int resume() {
+    if (!cfg_.resume || !fs::exists(state_path_)) return 0;
+    // Before libtorch trusts its lengths.
+    check_torch_archive_file(state_path_, "training state '" + state_path_ + "'");
+    torch::serialize::InputArchive a;
+    a.load_from(state_path_);
+    c10::IValue v;
+    a.read("config", v);
+    if (v.toStringRef() != mc_.to_text())
+      throw std::runtime_error(
+          "'" + state_path_ +
+          "' was trained with another model config: delete it or set resume: false");
+    a.read("step", v);
+    const int step = static_cast<int>(v.toInt());
+    read_params(a, *net_, "model.", state_path_);
+    read_params(a, *ema_, "ema.", state_path_);
+    torch::serialize::InputArchive oa;
+    a.read("optimizer", oa);
+    opt_.load(oa);
+    resumed_ = true;
+    return step;
+  }
+
+  // The training state (to resume at at_step) and the EMA's inference
+  // checkpoint, each written aside and renamed into place.
+  void save(int at_step) {
+    torch::serialize::OutputArchive a;
+    a.write("config", c10::IValue(mc_.to_text()));
+    a.write("step", c10::IValue(static_cast<int64_t>(at_step)));
+    nets::write_params(a, *net_, "model.");
+    nets::write_params(a, *ema_, "ema.");
+    torch::serialize::OutputArchive oa;
+    opt_.save(oa);
+    a.write("optimizer", oa);
+    const std::string tmp = state_path_ + ".tmp";
+    a.save_to(tmp);
+    fs::rename(tmp, state_path_);
+    const std::string ptmp = policy_path_ + ".tmp";
+    nets::save_policy(ptmp, *ema_, s_.norm);
+    fs::rename(ptmp, policy_path_);
+  }
+
+  // Per-step generators derived from (seed, step): a resumed run draws the
+  // same batches as an uninterrupted one.
+  Batch draw_batch(int step) const {
+    const int B = cfg_.batch_size;
+    Rng rng(Rng::derive_seed(cfg_.seed, "train.step." + std::to_string(step)));
+    auto gen = at::detail::createCPUGenerator(rng.bits());
+    std::vector<std::int64_t> idx(static_cast<std::size_t>(B));
+    for (auto& i : idx) i = rng.uniform_int(0, static_cast<std::int64_t>(s_.n) - 1);
+    const torch::Tensor bi = torch::from_blob(idx.data(), {B}, torch::kInt64).clone();
+    Batch b;
+    b.imgs = crop_frames(bi, rng);
+    if (cfg_.color_jitter.enabled()) jitter(b.imgs, step);
+    b.lowdim = s_.lowdim.index_select(0, bi);
+    const torch::Tensor x0 = s_.actions.index_select(0, bi);
+    b.noise = torch::randn(x0.sizes(), gen, torch::kFloat32);
+    b.t = torch::randint(mc_.num_train_timesteps, {B}, gen, torch::kInt64);
+    const torch::Tensor ab = abar_.index_select(0, b.t).view({B, 1, 1});
+    b.noisy = ab.sqrt() * x0 + (1 - ab).sqrt() * b.noise;
+    return b;
+  }
+
+  // The observation frames of the samples bi, each sample's frames cropped
+  // at one random place, as floats in [0, 1]: [B, oh, 3, crop, crop].
+  torch::Tensor crop_frames(const torch::Tensor& bi, Rng& rng) const {
+    const int B = cfg_.batch_size, oh = mc_.obs_horizon, crop = mc_.crop;
+    const int max_y = mc_.image_height - crop, max_x = mc_.image_width - crop;
+    const torch::Tensor fi = s_.frame_idx.index_select(0, bi).reshape({B * oh});
+    const torch::Tensor raw = s_.frames.index_select(0, fi);  // [B*oh, 3, H, W]
+    std::vector<torch::Tensor> crops;
+    crops.reserve(static_cast<std::size_t>(B * oh));
+    for (int b = 0; b < B; ++b) {
+      const auto y = rng.uniform_int(0, max_y),
+                 x = rng.uniform_int(0, max_x);  // same crop for a sample's frames
+      for (int j = 0; j < oh; ++j)
+        crops.push_back(raw[b * oh + j].slice(1, y, y + crop).slice(2, x, x + crop));
+    }
+    return torch::stack(crops).to(torch::kFloat32).div_(255.0f).reshape({B, oh, 3, crop, crop});
+  }
+
+  // Colour jitter, in place, one draw per sample. Its own generator:
+  // switching the jitter on or off leaves the batches, crops and noise of
+  // every step as they were.
+  void jitter(const torch::Tensor& imgs, int step) const {
+    const int B = cfg_.batch_size, oh = mc_.obs_horizon, crop = mc_.crop;
+    Rng jr(Rng::derive_seed(cfg_.seed, "train.jitter." + std::to_string(step)));
+    float* px = imgs.data_ptr<float>();
+    for (int b = 0; b < B; ++b) {
+      const JitterFactors f = draw_jitter(cfg_.color_jitter, [&] { return jr.uniform(); });
+      for (int j = 0; j < oh; ++j)
+        apply_color_jitter(px + static_cast<std::ptrdiff_t>(b * oh + j) * 3 * crop * crop, crop,
+                           crop, f);
+    }
+  }
+
+  // One AdamW step at the learning rate lr on DDPM's noise-prediction
+  // loss, then the EMA's update; returns the loss.
+  double optimise(const Batch& b, double lr, int step) {
+    for (auto& g : opt_.param_groups())
+      static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
+    const torch::Tensor pred = net_->unet(b.noisy, b.t, net_->condition(b.imgs, b.lowdim));
+    const torch::Tensor loss = torch::mse_loss(pred, b.noise);
+    opt_.zero_grad();
+    loss.backward();
+    opt_.step();
+    {
+      torch::NoGradGuard ng;
+      const double d = ema_decay(cfg_, step);
+      auto src = net_->parameters();
+      auto dst = ema_->parameters();
+      for (std::size_t i = 0; i < src.size(); ++i) dst[i].mul_(d).add_(src[i], 1.0 - d);
+    }
+    return loss.item<double>();
+  }
+
+  TrainProgress progress(int step, double mean, double lr, double el, int start_step) const {
+    TrainProgress p;
+    p.step = step + 1;
+    p.total = cfg_.steps;
+    p.loss = mean;
+    p.lr = lr;
+    p.elapsed_s = el;
+    p.samples_per_s =
+        el > 0 ? (step + 1 - start_step) * static_cast<double>(cfg_.batch_size) / el : 0.0;
+    p.resumed = resumed_;
+    return p;
+  }
+
+  const TrainConfig& cfg_;
+  const PolicyConfig& mc_;
+  const Samples& s_;
+  nets::PolicyNet net_, ema_;
+  torch::optim::AdamW opt_;
+  const torch::Tensor abar_;  // alpha-bar of each diffusion step
+  const std::string state_path_, policy_path_;
+  bool resumed_ = false;
+};
+
 }  // namespace
 
 TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& given,
@@ -135,175 +393,15 @@ TrainSummary train(const TrainConfig& cfg, const std::vector<Demo>& given,
   at::set_num_threads(std::max(1, cfg.threads));
   std::vector<Demo> loaded;
   PolicyConfig mc = cfg.model;
-  if (given.empty()) {
-    DatasetInfo info;
-    ReadOptions opts;
-    opts.image_key = cfg.dataset_image_key;
-    loaded = read_demos(cfg.dataset, &info, opts);
-    mc.action_dt = 1.0 / info.action_rate_hz;  // actions are the dataset's samples
-    if (cfg.max_demos > 0 && static_cast<std::size_t>(cfg.max_demos) < loaded.size())
-      loaded.resize(static_cast<std::size_t>(cfg.max_demos));
-  }
+  if (given.empty()) loaded = read_training_demos(cfg, &mc);
   const std::vector<Demo>& demos = given.empty() ? loaded : given;
-  Samples S = prepare(demos, mc);
+  const Samples S = prepare(demos, mc);
 
   torch::manual_seed(Rng::derive_seed(cfg.seed, "train.init"));  // weight initialisation
   nets::PolicyNet net(mc), ema(mc);
   copy_params(*net, *ema);
-  torch::optim::AdamW opt(
-      net->parameters(),
-      torch::optim::AdamWOptions(cfg.lr).betas({0.95, 0.999}).weight_decay(cfg.weight_decay));
-  const NoiseSchedule schedule(NoiseScheduleConfig{.num_train_timesteps = mc.num_train_timesteps});
-  const torch::Tensor abar = nets::vec_tensor(schedule.alphas_cumprod());
-
-  fs::create_directories(cfg.output_dir);
-  const std::string state_path = (fs::path(cfg.output_dir) / "train_state.pt").string();
-  const std::string policy_path = (fs::path(cfg.output_dir) / "policy.pt").string();
-  TrainSummary sum;
-  int step = 0;
-  bool resumed = false;
-  if (cfg.resume && fs::exists(state_path)) {
-    // Before libtorch trusts its lengths.
-    check_torch_archive_file(state_path, "training state '" + state_path + "'");
-    torch::serialize::InputArchive a;
-    a.load_from(state_path);
-    c10::IValue v;
-    a.read("config", v);
-    if (v.toStringRef() != mc.to_text())
-      throw std::runtime_error(
-          "'" + state_path +
-          "' was trained with another model config: delete it or set resume: false");
-    a.read("step", v);
-    step = static_cast<int>(v.toInt());
-    read_params(a, *net, "model.", state_path);
-    read_params(a, *ema, "ema.", state_path);
-    torch::serialize::InputArchive oa;
-    a.read("optimizer", oa);
-    opt.load(oa);
-    resumed = true;
-  }
-  sum.start_step = step;
-  for (const auto& p : net->parameters()) sum.parameters += static_cast<std::size_t>(p.numel());
-  sum.samples = S.n;
-
-  auto save = [&](int at_step) {
-    torch::serialize::OutputArchive a;
-    a.write("config", c10::IValue(mc.to_text()));
-    a.write("step", c10::IValue(static_cast<int64_t>(at_step)));
-    nets::write_params(a, *net, "model.");
-    nets::write_params(a, *ema, "ema.");
-    torch::serialize::OutputArchive oa;
-    opt.save(oa);
-    a.write("optimizer", oa);
-    const std::string tmp = state_path + ".tmp";
-    a.save_to(tmp);
-    fs::rename(tmp, state_path);
-    const std::string ptmp = policy_path + ".tmp";
-    nets::save_policy(ptmp, *ema, S.norm);
-    fs::rename(ptmp, policy_path);
-  };
-
-  const auto t_start = std::chrono::steady_clock::now();
-  const int B = cfg.batch_size, oh = mc.obs_horizon, crop = mc.crop;
-  const int max_y = mc.image_height - crop, max_x = mc.image_width - crop;
-  double window = 0.0;
-  int window_n = 0;
-  bool first_window = true;
-  net->train();
-  const int end = cfg.stop_at > 0 ? std::min(cfg.stop_at, cfg.steps) : cfg.steps;
-  for (; step < end; ++step) {
-    if (should_stop && should_stop()) {
-      if (step > sum.start_step) save(step);
-      sum.interrupted = true;
-      break;
-    }
-    // Per-step generators derived from (seed, step): a resumed run draws the
-    // same batches as an uninterrupted one.
-    Rng rng(Rng::derive_seed(cfg.seed, "train.step." + std::to_string(step)));
-    auto gen = at::detail::createCPUGenerator(rng.bits());
-    std::vector<std::int64_t> idx(static_cast<std::size_t>(B));
-    for (auto& i : idx) i = rng.uniform_int(0, static_cast<std::int64_t>(S.n) - 1);
-    const torch::Tensor bi = torch::from_blob(idx.data(), {B}, torch::kInt64).clone();
-    const torch::Tensor fi = S.frame_idx.index_select(0, bi).reshape({B * oh});
-    const torch::Tensor raw = S.frames.index_select(0, fi);  // [B*oh, 3, H, W]
-    std::vector<torch::Tensor> crops;
-    crops.reserve(static_cast<std::size_t>(B * oh));
-    for (int b = 0; b < B; ++b) {
-      const auto y = rng.uniform_int(0, max_y),
-                 x = rng.uniform_int(0, max_x);  // same crop for a sample's frames
-      for (int j = 0; j < oh; ++j)
-        crops.push_back(raw[b * oh + j].slice(1, y, y + crop).slice(2, x, x + crop));
-    }
-    const torch::Tensor imgs =
-        torch::stack(crops).to(torch::kFloat32).div_(255.0f).reshape({B, oh, 3, crop, crop});
-    if (cfg.color_jitter.enabled()) {
-      // Its own generator: switching the jitter on or off leaves the batches,
-      // crops and noise of every step as they were.
-      Rng jr(Rng::derive_seed(cfg.seed, "train.jitter." + std::to_string(step)));
-      float* px = imgs.data_ptr<float>();
-      for (int b = 0; b < B; ++b) {
-        const JitterFactors f = draw_jitter(cfg.color_jitter, [&] { return jr.uniform(); });
-        for (int j = 0; j < oh; ++j)
-          apply_color_jitter(px + static_cast<std::ptrdiff_t>(b * oh + j) * 3 * crop * crop, crop,
-                             crop, f);
-      }
-    }
-    const torch::Tensor lowdim = S.lowdim.index_select(0, bi);
-    const torch::Tensor x0 = S.actions.index_select(0, bi);
-    const torch::Tensor noise = torch::randn(x0.sizes(), gen, torch::kFloat32);
-    const torch::Tensor t = torch::randint(mc.num_train_timesteps, {B}, gen, torch::kInt64);
-    const torch::Tensor ab = abar.index_select(0, t).view({B, 1, 1});
-    const torch::Tensor noisy = ab.sqrt() * x0 + (1 - ab).sqrt() * noise;
-
-    const double lr = lr_at(cfg, step);
-    for (auto& g : opt.param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
-    const torch::Tensor pred = net->unet(noisy, t, net->condition(imgs, lowdim));
-    const torch::Tensor loss = torch::mse_loss(pred, noise);
-    opt.zero_grad();
-    loss.backward();
-    opt.step();
-    {
-      torch::NoGradGuard ng;
-      const double d = ema_decay(cfg, step);
-      auto src = net->parameters();
-      auto dst = ema->parameters();
-      for (std::size_t i = 0; i < src.size(); ++i) dst[i].mul_(d).add_(src[i], 1.0 - d);
-    }
-    const double l = loss.item<double>();
-    if (!std::isfinite(l))
-      throw std::runtime_error("training diverged at step " + std::to_string(step) + " (loss " +
-                               std::to_string(l) + ")");
-    window += l;
-    ++window_n;
-    const bool last = step + 1 == end;
-    if ((step + 1) % std::max(1, cfg.log_every) == 0 || last) {
-      const double mean = window / window_n;
-      if (first_window) sum.first_loss = mean;
-      first_window = false;
-      sum.last_loss = mean;
-      const double el =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-      if (on_progress) {
-        TrainProgress p;
-        p.step = step + 1;
-        p.total = cfg.steps;
-        p.loss = mean;
-        p.lr = lr;
-        p.elapsed_s = el;
-        p.samples_per_s = el > 0 ? (step + 1 - sum.start_step) * static_cast<double>(B) / el : 0.0;
-        p.resumed = resumed;
-        on_progress(p);
-      }
-      window = 0.0;
-      window_n = 0;
-    }
-    if ((cfg.checkpoint_every > 0 && (step + 1) % cfg.checkpoint_every == 0) || last)
-      save(step + 1);
-  }
-  if (sum.start_step >= end) save(step);
-  sum.steps_done = step - sum.start_step;
-  sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  return sum;
+  TrainingRun run(cfg, mc, S, net, ema);
+  return run.run(on_progress, should_stop);
 }
 
 }  // namespace amflow::policy
