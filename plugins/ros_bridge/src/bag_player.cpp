@@ -109,6 +109,7 @@ struct BagPlayer::Track {
   std::int64_t last_ns = std::numeric_limits<std::int64_t>::min();  // bag order check
   std::int64_t first_ooo_ns = 0, first_ooo_prev_ns = 0;
   virtual ~Track() = default;
+  virtual bool connected() const = 0;
   virtual std::size_t size() const = 0;
   virtual std::int64_t first_stamp() const = 0;  // bag ns; only when size() > 0
   /// Drops what precedes `origin`, restamps, computes the due times.
@@ -123,6 +124,7 @@ struct TypedTrack final : BagPlayer::Track {
   Output<T> out;
   std::vector<std::shared_ptr<T>> building;  // bag stamps, until finish()
   std::vector<std::shared_ptr<const T>> msgs;
+  bool connected() const override { return out.connected(); }
   std::size_t size() const override { return building.size() + msgs.size(); }
   std::int64_t first_stamp() const override { return building.front()->stamp.ns; }
 
@@ -165,7 +167,78 @@ struct TypedTrack final : BagPlayer::Track {
   void publish(std::size_t i) override { out.publish(msgs[i]); }
 };
 
+// Converts a single-topic payload into its track's message, counting the
+// scans without per-point times and the points the converter dropped.
+struct PayloadSink {
+  double lidar_duration = 0.0;  // s; 0: the scan's own
+  std::size_t timeless_clouds = 0, dropped_points = 0;
+
+  void add(BagPlayer::Track* t, const BagPayload& payload) {
+    std::visit(
+        [&](const auto& d) {
+          using D = std::decay_t<decltype(d)>;
+          if constexpr (std::is_same_v<D, WrenchData> || std::is_same_v<D, TfData>) {
+            // not an output's payload: excluded by BagTopics::check
+          } else {
+            using M = decltype(from_plain(d));
+            auto* tt = dynamic_cast<TypedTrack<M>*>(t);
+            if (!tt) return;
+            if constexpr (std::is_same_v<D, CloudData>) {
+              if (d.time_field.empty()) ++timeless_clouds;
+              dropped_points += d.dropped_points;
+            }
+            M msg = from_plain(d);
+            if constexpr (std::is_same_v<D, CloudData>)
+              if (lidar_duration > 0) msg.duration = lidar_duration;
+            tt->add(std::move(msg));
+          }
+        },
+        payload);
+  }
+};
+
 }  // namespace
+
+/// The bag's topics by name, and the check of a topic parameter against them.
+class BagPlayer::BagTopics {
+ public:
+  BagTopics(const BagReader& reader, std::string who) : who_(std::move(who)) {
+    for (const TopicInfo& t : reader.topics()) {
+      topics_[t.topic] = t;
+      listing_ += (listing_.empty() ? "" : ", ") + t.topic + " (" + t.type + ")";
+    }
+    if (listing_.empty()) listing_ = "no topics";
+  }
+
+  bool has(const std::string& topic) const { return topics_.count(topic) > 0; }
+
+  /// The topic `key` names. @throws ConfigError on `key` if the bag has no
+  /// such topic (listing those it has) or it is not of a type `kind` reads.
+  const TopicInfo& check(const std::string& key, const std::string& topic, Kind kind,
+                         const char* expected) const {
+    const auto it = topics_.find(topic);
+    if (it == topics_.end())
+      throw ConfigError(
+          key, who_ + key + " '" + topic + "': the bag has no such topic; it has: " + listing_);
+    if (!accepts(kind, it->second.type))
+      throw ConfigError(key, who_ + key + " '" + topic + "': the topic is " + it->second.type +
+                                 ", expected " + expected);
+    return it->second;
+  }
+
+ private:
+  std::string who_, listing_;
+  std::map<std::string, TopicInfo> topics_;
+};
+
+/// What plan_tracks() chose: the tracks read from one topic each, by topic,
+/// and the two made of a pair of topics.
+struct BagPlayer::Plan {
+  std::map<std::string, std::vector<Track*>> by_topic;
+  Track* joints = nullptr;
+  Track* command = nullptr;
+  std::string joints_reference, command_joints;  // their second topics
+};
 
 BagPlayer::BagPlayer() = default;
 BagPlayer::~BagPlayer() = default;
@@ -234,12 +307,25 @@ void BagPlayer::describe(NodeSpec& s) {
       .choices({"ns", "s"});
 }
 
+// configure() reads the bag once, in five steps: the options, the bag, the
+// played outputs and their topics, the messages, and node time 0.
 void BagPlayer::configure() {
-  const std::string who = "bag_player '" + name() + "': ";
+  const ConvertOptions co = read_options();
+  const std::unique_ptr<BagReader> reader = open_bag(co);
+  const BagTopics topics(*reader, who());
+  const Plan plan = plan_tracks(topics);
+  read_single_topics(*reader, plan);
+  read_paired_topics(*reader, plan);
+  place_on_node_time();
+}
+
+std::string BagPlayer::who() const { return "bag_player '" + name() + "': "; }
+
+ConvertOptions BagPlayer::read_options() {
   const std::string bag_param = param<std::string>("bag");
   if (bag_param.empty())
     throw ConfigError(
-        "bag", who + "no bag given; set one: --set nodes." + name() + ".params.bag=RUN/run.bag");
+        "bag", who() + "no bag given; set one: --set nodes." + name() + ".params.bag=RUN/run.bag");
   bag_path_ = context().resolve_path("bag");
   end_run_ = param<std::string>("at_end") == "end_run";
 
@@ -253,97 +339,66 @@ void BagPlayer::configure() {
     std::string key;
     for (const char* k : {"joint_names", "gripper_joint_name"})
       if (why.find(k) != std::string::npos) key = k;
-    throw ConfigError(key, who + why);
+    throw ConfigError(key, who() + why);
   }
+  return co;
+}
 
-  std::unique_ptr<BagReader> reader;
+std::unique_ptr<BagReader> BagPlayer::open_bag(const ConvertOptions& co) const {
   try {
-    reader = std::make_unique<BagReader>(bag_path_, co);
+    return std::make_unique<BagReader>(bag_path_, co);
   } catch (const std::exception& e) {
-    throw ConfigError("bag", who + "bag '" + bag_path_ + "': " + e.what());
+    throw ConfigError("bag", who() + "bag '" + bag_path_ + "': " + e.what());
   }
-  std::map<std::string, TopicInfo> topics;
-  std::string listing;
-  for (const TopicInfo& t : reader->topics()) {
-    topics[t.topic] = t;
-    listing += (listing.empty() ? "" : ", ") + t.topic + " (" + t.type + ")";
-  }
-  if (listing.empty()) listing = "no topics";
-  auto check_topic = [&](const std::string& key, const std::string& topic, Kind kind,
-                         const char* expected) -> const TopicInfo& {
-    const auto it = topics.find(topic);
-    if (it == topics.end())
-      throw ConfigError(
-          key, who + key + " '" + topic + "': the bag has no such topic; it has: " + listing);
-    if (!accepts(kind, it->second.type))
-      throw ConfigError(key, who + key + " '" + topic + "': the topic is " + it->second.type +
-                                 ", expected " + expected);
-    return it->second;
-  };
+}
 
-  // The played outputs: connected, with a topic.
-  Track* joints_track = nullptr;
-  Track* command_track = nullptr;
-  std::string joints_ref, command_joints;
-  std::map<std::string, std::vector<Track*>> by_topic;  // the topics for_each reads
-  for (const OutputDef& o : kOutputs) {
+std::unique_ptr<BagPlayer::Track> BagPlayer::make_track(std::size_t output_index) const {
+  const OutputDef& o = kOutputs[output_index];
+  auto make = [&]<class T>(std::type_identity<T>) -> std::unique_ptr<Track> {
+    auto t = std::make_unique<TypedTrack<T>>();
+    t->out = output<T>(o.name);
+    return t;
+  };
+  switch (o.kind) {
+    case Kind::kImu:
+      return make(std::type_identity<msgs::Imu>{});
+    case Kind::kCloud:
+      return make(std::type_identity<msgs::PointCloud>{});
+    case Kind::kImage:
+      return make(std::type_identity<msgs::Image>{});
+    case Kind::kJoints:
+      return make(std::type_identity<msgs::JointState>{});
+    case Kind::kBaseState:
+      return make(std::type_identity<msgs::BaseState>{});
+    case Kind::kPose:
+      return make(std::type_identity<msgs::Pose>{});
+    case Kind::kPlan:
+      return make(std::type_identity<msgs::EePlan>{});
+    case Kind::kCommand:
+      return make(std::type_identity<msgs::WholeBodyCommand>{});
+  }
+  return nullptr;
+}
+
+// The played outputs: connected, with a topic; the joints' and the
+// command's companion topics are checked even when they are not played.
+BagPlayer::Plan BagPlayer::plan_tracks(const BagTopics& topics) {
+  Plan plan;
+  for (std::size_t i = 0; i < std::size(kOutputs); ++i) {
+    const OutputDef& o = kOutputs[i];
     const std::string key = std::string(o.name) + "_topic";
     const std::string topic = param<std::string>(key);
-    std::unique_ptr<Track> t;
-    bool connected = false;
-    auto make = [&]<class T>(std::type_identity<T>) {
-      auto tt = std::make_unique<TypedTrack<T>>();
-      tt->out = output<T>(o.name);
-      connected = tt->out.connected();
-      t = std::move(tt);
-    };
-    switch (o.kind) {
-      case Kind::kImu:
-        make(std::type_identity<msgs::Imu>{});
-        break;
-      case Kind::kCloud:
-        make(std::type_identity<msgs::PointCloud>{});
-        break;
-      case Kind::kImage:
-        make(std::type_identity<msgs::Image>{});
-        break;
-      case Kind::kJoints:
-        make(std::type_identity<msgs::JointState>{});
-        break;
-      case Kind::kBaseState:
-        make(std::type_identity<msgs::BaseState>{});
-        break;
-      case Kind::kPose:
-        make(std::type_identity<msgs::Pose>{});
-        break;
-      case Kind::kPlan:
-        make(std::type_identity<msgs::EePlan>{});
-        break;
-      case Kind::kCommand:
-        make(std::type_identity<msgs::WholeBodyCommand>{});
-        break;
-    }
+    std::unique_ptr<Track> t = make_track(i);
+    const bool connected = t->connected();
     if (topic.empty()) {
       if (connected)
-        throw ConfigError(key, who + "output '" + std::string(o.name) + "' is connected but " +
+        throw ConfigError(key, who() + "output '" + std::string(o.name) + "' is connected but " +
                                    key + " is empty: name the bag topic it plays");
       continue;
     }
-    const TopicInfo& info = check_topic(key, topic, o.kind, o.ros_types);
-    if (o.kind == Kind::kJoints) {
-      const std::string rkey = "joints_reference_topic";
-      joints_ref = param<std::string>(rkey);
-      if (!joints_ref.empty())
-        check_topic(rkey, joints_ref, Kind::kJoints, "sensor_msgs/JointState");
-      else if (topics.count(topic + "/reference"))
-        joints_ref = topic + "/reference";
-    }
-    if (o.kind == Kind::kCommand) {
-      const std::string ckey = "command_joints_topic";
-      command_joints = param<std::string>(ckey);
-      if (command_joints.empty()) command_joints = topic + "/joints";
-      check_topic(ckey, command_joints, Kind::kJoints, "sensor_msgs/JointState");
-    }
+    const TopicInfo& info = topics.check(key, topic, o.kind, o.ros_types);
+    if (o.kind == Kind::kJoints) plan.joints_reference = joints_reference_topic(topics, topic);
+    if (o.kind == Kind::kCommand) plan.command_joints = command_joints_topic(topics, topic);
     if (!connected) {
       log().info(key, " '", topic, "': output '", o.name, "' is not connected; not played");
       continue;
@@ -354,87 +409,95 @@ void BagPlayer::configure() {
     t->type = info.type;
     t->latency = param<double>(std::string(o.name) + "_latency");
     if (o.kind == Kind::kJoints)
-      joints_track = t.get();
+      plan.joints = t.get();
     else if (o.kind == Kind::kCommand)
-      command_track = t.get();
+      plan.command = t.get();
     else
-      by_topic[topic].push_back(t.get());
+      plan.by_topic[topic].push_back(t.get());
     tracks_.push_back(std::move(t));
   }
+  return plan;
+}
 
-  // Read: the single-topic outputs in one pass in record order; a message
-  // that does not convert is skipped and counted.
+std::string BagPlayer::joints_reference_topic(const BagTopics& topics,
+                                              const std::string& joints_topic) const {
+  const std::string key = "joints_reference_topic";
+  const std::string ref = param<std::string>(key);
+  if (!ref.empty()) {
+    topics.check(key, ref, Kind::kJoints, "sensor_msgs/JointState");
+    return ref;
+  }
+  return topics.has(joints_topic + "/reference") ? joints_topic + "/reference" : "";
+}
+
+std::string BagPlayer::command_joints_topic(const BagTopics& topics,
+                                            const std::string& command_topic) const {
+  const std::string key = "command_joints_topic";
+  std::string joints = param<std::string>(key);
+  if (joints.empty()) joints = command_topic + "/joints";
+  topics.check(key, joints, Kind::kJoints, "sensor_msgs/JointState");
+  return joints;
+}
+
+// The single-topic outputs in one pass in record order; a message that does
+// not convert is skipped and counted.
+void BagPlayer::read_single_topics(const BagReader& reader, const Plan& plan) {
   std::vector<std::string> names;
-  for (const auto& [topic, ts] : by_topic) names.push_back(topic);
-  std::size_t timeless_clouds = 0, dropped_points = 0;
-  const double lidar_duration = param<double>("lidar_duration");
-  auto fail = [&](const std::string& key, const std::string& topic, const std::exception& e) {
-    throw ConfigError(key, who + key + " '" + topic + "': " + e.what());
-  };
-  if (!names.empty()) {
-    try {
-      reader->for_each(
-          names,
-          [&](const BagMessage& m) {
-            for (Track* t : by_topic[m.topic]) {
-              std::visit(
-                  [&](const auto& d) {
-                    using D = std::decay_t<decltype(d)>;
-                    if constexpr (std::is_same_v<D, WrenchData> || std::is_same_v<D, TfData>) {
-                      // not an output's payload: excluded by check_topic
-                    } else {
-                      using M = decltype(from_plain(d));
-                      auto* tt = dynamic_cast<TypedTrack<M>*>(t);
-                      if (!tt) return;
-                      if constexpr (std::is_same_v<D, CloudData>) {
-                        if (d.time_field.empty()) ++timeless_clouds;
-                        dropped_points += d.dropped_points;
-                      }
-                      M msg = from_plain(d);
-                      if constexpr (std::is_same_v<D, CloudData>)
-                        if (lidar_duration > 0) msg.duration = lidar_duration;
-                      tt->add(std::move(msg));
-                    }
-                  },
-                  m.payload);
-            }
-          },
-          [&](const std::string& topic, std::int64_t record_ns, const std::string& why) {
-            if (conversion_errors_++ == 0)
-              log().warn("topic '", topic, "': the message recorded at ", seconds(record_ns),
-                         " does not convert; skipped (counted in conversion_errors): ", why);
-          });
-    } catch (const ConfigError&) {
-      throw;
-    } catch (const std::exception& e) {
-      fail("bag", bag_path_, e);
-    }
+  for (const auto& [topic, ts] : plan.by_topic) names.push_back(topic);
+  if (names.empty()) return;
+  PayloadSink sink{param<double>("lidar_duration")};
+  try {
+    reader.for_each(
+        names,
+        [&](const BagMessage& m) {
+          for (Track* t : plan.by_topic.at(m.topic)) sink.add(t, m.payload);
+        },
+        [&](const std::string& topic, std::int64_t record_ns, const std::string& why) {
+          if (conversion_errors_++ == 0)
+            log().warn("topic '", topic, "': the message recorded at ", seconds(record_ns),
+                       " does not convert; skipped (counted in conversion_errors): ", why);
+        });
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw ConfigError("bag", who() + "bag '" + bag_path_ + "': " + e.what());
   }
-  if (joints_track) {
-    try {
-      auto* tt = static_cast<TypedTrack<msgs::JointState>*>(joints_track);
-      for (const auto& d : reader->read_joint_states(joints_track->topic, joints_ref))
-        tt->add(from_plain(d));
-    } catch (const std::exception& e) {
-      fail("joints_topic", joints_track->topic, e);
-    }
-  }
-  if (command_track) {
-    try {
-      auto* tt = static_cast<TypedTrack<msgs::WholeBodyCommand>*>(command_track);
-      for (const auto& d : reader->read_whole_body_commands(command_track->topic, command_joints))
-        tt->add(from_plain(d));
-    } catch (const std::exception& e) {
-      fail("command_topic", command_track->topic, e);
-    }
-  }
-  if (timeless_clouds > 0)
-    log().warn(timeless_clouds,
+  if (sink.timeless_clouds > 0)
+    log().warn(sink.timeless_clouds,
                " scans have no per-point time field (t, offset_time, timestamp, time): their "
                "offsets are 0, no undistortion is possible");
-  cloud_points_dropped_ = dropped_points;
+  cloud_points_dropped_ = sink.dropped_points;
+}
 
-  // Node time 0: the first stamp among the played topics, plus start_offset.
+// The outputs made of two topics matched by stamp: joint states with their
+// references, wrenches with their joint references.
+void BagPlayer::read_paired_topics(const BagReader& reader, const Plan& plan) const {
+  auto fail = [&](const std::string& key, const std::string& topic, const std::exception& e) {
+    throw ConfigError(key, who() + key + " '" + topic + "': " + e.what());
+  };
+  if (plan.joints) {
+    try {
+      auto* tt = static_cast<TypedTrack<msgs::JointState>*>(plan.joints);
+      for (const auto& d : reader.read_joint_states(plan.joints->topic, plan.joints_reference))
+        tt->add(from_plain(d));
+    } catch (const std::exception& e) {
+      fail("joints_topic", plan.joints->topic, e);
+    }
+  }
+  if (plan.command) {
+    try {
+      auto* tt = static_cast<TypedTrack<msgs::WholeBodyCommand>*>(plan.command);
+      for (const auto& d :
+           reader.read_whole_body_commands(plan.command->topic, plan.command_joints))
+        tt->add(from_plain(d));
+    } catch (const std::exception& e) {
+      fail("command_topic", plan.command->topic, e);
+    }
+  }
+}
+
+// Node time 0: the first stamp among the played topics, plus start_offset.
+void BagPlayer::place_on_node_time() {
   std::int64_t first = std::numeric_limits<std::int64_t>::max();
   for (const auto& t : tracks_)
     if (t->size() > 0) first = std::min(first, t->first_stamp());

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "amflow/ros_bridge/bag.hpp"
 #include "amflow/sdk.hpp"
 
 namespace amflow::ros_bridge {
@@ -30,6 +31,22 @@ class BagPlayer final : public Node {
   struct Track;
 
  private:
+  class BagTopics;
+  struct Plan;
+
+  // configure()'s steps, in order (bag_player.cpp).
+  std::string who() const;  ///< "bag_player '<name>': ", the start of every error
+  ConvertOptions read_options();
+  std::unique_ptr<BagReader> open_bag(const ConvertOptions& co) const;
+  std::unique_ptr<Track> make_track(std::size_t output_index) const;
+  Plan plan_tracks(const BagTopics& topics);
+  std::string joints_reference_topic(const BagTopics& topics,
+                                     const std::string& joints_topic) const;
+  std::string command_joints_topic(const BagTopics& topics, const std::string& command_topic) const;
+  void read_single_topics(const BagReader& reader, const Plan& plan);
+  void read_paired_topics(const BagReader& reader, const Plan& plan) const;
+  void place_on_node_time();
+
   std::vector<std::unique_ptr<Track>> tracks_;
   std::string bag_path_;
   bool end_run_ = false;
