@@ -8,7 +8,7 @@
 # nor the SDK; amflow_adapter.hpp (C++20) maps amflow::msgs onto them.
 set(AMFLOW_ROS1_HEADERS ros/time.h rosbag/bag.h sensor_msgs/PointCloud2.h nav_msgs/Odometry.h
   geometry_msgs/WrenchStamped.h tf2_msgs/TFMessage.h rosgraph_msgs/Clock.h)
-set(AMFLOW_ROS1_LIBS rosbag rosbag_storage roscpp rostime roscpp_serialization rosconsole xmlrpcpp
+set(AMFLOW_ROS1_LIBS rosbag rosbag_storage roslz4 roscpp rostime roscpp_serialization rosconsole xmlrpcpp
   cpp_common boost_system console_bridge class_loader rcpputils rcutils ament_index_cpp)
 set(missing "")
 foreach(h IN LISTS AMFLOW_ROS1_HEADERS)
@@ -28,8 +28,12 @@ foreach(l IN LISTS AMFLOW_ROS1_LIBS)
 endforeach()
 find_package(JPEG QUIET)
 find_package(PNG QUIET)
+find_package(BZip2 QUIET)  # librosbag-storage-dev brings it and roslz4
 if(NOT JPEG_FOUND)
   list(APPEND missing libjpeg)
+endif()
+if(NOT BZIP2_FOUND)
+  list(APPEND missing libbz2)
 endif()
 if(NOT PNG_FOUND)
   list(APPEND missing libpng)
@@ -56,11 +60,12 @@ add_library(amflow_ros_convert STATIC
   src/compressed_image.cpp
   src/convert_state.cpp
   src/bag.cpp
+  src/bag_scan.cpp
   src/live.cpp)
 add_library(amflow::ros_convert ALIAS amflow_ros_convert)
 target_include_directories(amflow_ros_convert PUBLIC include)
 target_link_libraries(amflow_ros_convert PRIVATE amflow_ros1 Eigen3::Eigen JPEG::JPEG PNG::PNG
-  INTERFACE amflow_ros1)
+  BZip2::BZip2 INTERFACE amflow_ros1)
 set_target_properties(amflow_ros_convert PROPERTIES
   CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON POSITION_INDEPENDENT_CODE ON)
 

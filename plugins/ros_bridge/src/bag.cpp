@@ -1,18 +1,25 @@
 // BagWriter and BagReader over rosbag's C++ API. rosbag's exceptions
 // (rosbag::BagException and its kin, all ros::Exception) are caught at this
-// boundary and rethrown as std::runtime_error naming the file and topic.
+// boundary and rethrown as std::runtime_error naming the file and topic. A
+// bag whose index rosbag cannot read is read by bag_scan (its whole chunks)
+// and deserialized here, through the same conversions.
 
 #include "amflow/ros_bridge/bag.hpp"
 
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 
+#include <algorithm>
+#include <boost/make_shared.hpp>
 #include <filesystem>
 #include <map>
+#include <numeric>
+#include <set>
 #include <stdexcept>
 #include <string>
 
 #include "amflow/ros_bridge/convert.hpp"
+#include "bag_scan.hpp"
 
 namespace amflow::ros_bridge {
 namespace {
@@ -183,11 +190,71 @@ const std::string& BagWriter::path() const { return impl_->path; }
 
 // ================================================================ reader
 
+namespace {
+
+// A message of a bag read without its index: the part of
+// rosbag::MessageInstance's interface that BagReader uses.
+struct RawMessage {
+  const bag_scan::Connection* connection;
+  ros::Time time;
+  const std::uint8_t* data;
+  std::uint32_t size;
+
+  const std::string& getTopic() const { return connection->topic; }
+  const std::string& getDataType() const { return connection->type; }
+  const std::string& getMD5Sum() const { return connection->md5sum; }
+  const ros::Time& getTime() const { return time; }
+
+  // Null for another definition of the type, as MessageInstance's.
+  template <class M>
+  boost::shared_ptr<M> instantiate() const {
+    const std::string md5 = ros::message_traits::md5sum<M>();
+    if (md5 != "*" && connection->md5sum != "*" && md5 != connection->md5sum) return nullptr;
+    auto msg = boost::make_shared<M>();
+    ros::serialization::IStream in(const_cast<std::uint8_t*>(data), size);
+    ros::serialization::deserialize(in, *msg);
+    return msg;
+  }
+};
+
+// What the file header says of the index that rosbag could not read.
+std::string index_cause(const bag_scan::FileHeader& h) {
+  if (h.index_pos == 0) return "has no index (its writer never closed it)";
+  if (h.index_pos >= h.file_size)
+    return "is cut off before its index (the file has " + std::to_string(h.file_size) +
+           " bytes; its index was to start at byte " + std::to_string(h.index_pos) + ")";
+  return "has a cut-off or damaged index (from byte " + std::to_string(h.index_pos) + " of its " +
+         std::to_string(h.file_size) + " bytes)";
+}
+
+}  // namespace
+
+std::string BagRecovery::lost() const {
+  if (lost_bytes == 0) return "nothing";
+  std::string s = "the last " + std::to_string(lost_bytes) + " bytes, from byte " +
+                  std::to_string(lost_from) + ": " + lost_what;
+  if (!lost_messages_counted) return s + ", whose messages cannot be counted";
+  return s + ", " +
+         (lost_messages == 0   ? std::string("no whole message")
+          : lost_messages == 1 ? std::string("1 whole message")
+                               : std::to_string(lost_messages) + " whole messages");
+}
+
 struct BagReader::Impl {
   std::string path;
   ResolvedOptions o;
   rosbag::Bag bag;
   std::map<std::string, TopicInfo> topics;
+  BagRecovery recovery;
+
+  // A bag read without its index: its whole chunks, their messages in
+  // record-time order (file order among equal times, a stable sort).
+  struct Recovered {
+    bag_scan::Scan scan;
+    std::vector<std::size_t> order;  // into scan.messages
+    std::unique_ptr<bag_scan::ChunkReader> chunks;
+  };
+  std::unique_ptr<Recovered> recovered;
 
   std::string where() const { return "BagReader('" + path + "'): "; }
 
@@ -205,9 +272,10 @@ struct BagReader::Impl {
     return it->second;
   }
 
-  template <class M>
-  boost::shared_ptr<M> instantiate(const rosbag::MessageInstance& m) const {
-    boost::shared_ptr<M> msg = m.instantiate<M>();
+  // Msg: rosbag::MessageInstance or RawMessage.
+  template <class M, class Msg>
+  boost::shared_ptr<M> instantiate(const Msg& m) const {
+    boost::shared_ptr<M> msg = m.template instantiate<M>();
     if (!msg)
       throw std::runtime_error(where() + "topic '" + m.getTopic() + "': " + m.getDataType() +
                                " with md5sum " + m.getMD5Sum() +
@@ -215,7 +283,8 @@ struct BagReader::Impl {
     return msg;
   }
 
-  BagPayload convert(const rosbag::MessageInstance& m) const {
+  template <class Msg>
+  BagPayload convert(const Msg& m) const {
     const std::string& type = m.getDataType();
     std::string why;
     bool ok = false;
@@ -275,18 +344,102 @@ struct BagReader::Impl {
     return out;
   }
 
-  // Iterates the messages of `names` (all when empty) in record-time order;
-  // rosbag errors met while reading (a damaged chunk) become located errors.
+  // Iterates the messages of `names` (all when empty) in record-time order,
+  // as rosbag::MessageInstance or (a recovered bag) RawMessage; rosbag
+  // errors met while reading (a damaged chunk) become located errors.
   template <class F>
   void iterate(const std::vector<std::string>& names, F&& f) const {
     for (const auto& n : names) topic(n);  // absent topics fail before anything is read
     try {
+      if (recovered) return iterate_recovered(names, f);
       rosbag::View view =
           names.empty() ? rosbag::View(bag) : rosbag::View(bag, rosbag::TopicQuery(names));
       for (const rosbag::MessageInstance& m : view) f(m);
     } catch (const ros::Exception& e) {  // rosbag::BagException and its kin
       throw std::runtime_error(where() + "reading: " + e.what());
     }
+  }
+
+  template <class F>
+  void iterate_recovered(const std::vector<std::string>& names, F& f) const {
+    std::set<std::uint32_t> wanted;
+    for (const auto& [id, c] : recovered->scan.connections)
+      if (names.empty() || std::find(names.begin(), names.end(), c.topic) != names.end())
+        wanted.insert(id);
+    for (const std::size_t i : recovered->order) {
+      const bag_scan::MessageRef& m = recovered->scan.messages[i];
+      if (!wanted.count(m.conn)) continue;
+      const std::uint8_t* data = nullptr;
+      try {
+        data = recovered->chunks->data(m);
+      } catch (const std::exception& e) {
+        throw std::runtime_error(where() + "reading: " + e.what());
+      }
+      f(RawMessage{&recovered->scan.connections.at(m.conn), ros::Time(m.sec, m.nsec), data,
+                   m.size});
+    }
+  }
+
+  void add_topic(const std::string& name, const std::string& type) {
+    TopicInfo& t = topics[name];
+    if (!t.type.empty() && t.type != type)
+      throw std::runtime_error("topic '" + name + "' holds both " + t.type + " and " + type);
+    t.topic = name;
+    t.type = type;
+  }
+
+  // Through rosbag's index.
+  void read_index() {
+    rosbag::View view(bag);
+    for (const rosbag::ConnectionInfo* c : view.getConnections()) add_topic(c->topic, c->datatype);
+    for (auto& [name, t] : topics) t.count = rosbag::View(bag, rosbag::TopicQuery(name)).size();
+  }
+
+  // Without it: the whole chunks, read in file order (bag_scan).
+  void recover(const bag_scan::FileHeader& header, const std::string& rosbag_error) {
+    const std::string bag_name = "BagReader: '" + path + "' ";
+    auto r = std::make_unique<Recovered>();
+    try {
+      r->scan = bag_scan::scan(path, header);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(bag_name + index_cause(header) + " (rosbag: " + rosbag_error +
+                               "), and reading its chunks in order failed: " + e.what());
+    }
+    const bag_scan::Scan& s = r->scan;
+    if (!s.index_missing)  // a whole index that rosbag refused: not a cut-off bag
+      throw std::runtime_error(bag_name + "is not a readable ROS 1 bag: " + rosbag_error);
+    recovery.recovered = true;
+    recovery.cause = index_cause(header);
+    recovery.file_bytes = header.file_size;
+    recovery.chunks = s.chunks.size();
+    recovery.messages = s.messages.size();
+    recovery.lost_from = s.lost_from;
+    recovery.lost_bytes = header.file_size - s.lost_from;
+    recovery.lost_what = s.lost_what;
+    recovery.lost_messages = s.lost_messages;
+    recovery.lost_messages_counted = s.lost_messages_counted;
+    recovery.cut_after_chunk = s.cut_after_chunk;
+    if (s.chunks.empty())
+      throw std::runtime_error(
+          bag_name + recovery.cause +
+          " and has no whole chunk, so no message to read; lost: " + recovery.lost());
+    for (const auto& [id, c] : s.connections) add_topic(c.topic, c.type);
+    std::map<std::uint32_t, std::size_t> per_connection;
+    for (const auto& m : s.messages) ++per_connection[m.conn];
+    for (const auto& [id, n] : per_connection) topics[s.connections.at(id).topic].count += n;
+    r->order.resize(s.messages.size());
+    std::iota(r->order.begin(), r->order.end(), std::size_t{0});
+    std::stable_sort(r->order.begin(), r->order.end(), [&](std::size_t a, std::size_t b) {
+      const auto& x = s.messages[a];
+      const auto& y = s.messages[b];
+      return std::pair(x.sec, x.nsec) < std::pair(y.sec, y.nsec);
+    });
+    try {
+      r->chunks = std::make_unique<bag_scan::ChunkReader>(path, r->scan.chunks);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(bag_name + e.what());
+    }
+    recovered = std::move(r);
   }
 };
 
@@ -297,26 +450,42 @@ BagReader::BagReader(const std::string& path, const ConvertOptions& options)
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw std::runtime_error("BagReader: '" + path + "' does not exist or is not a file");
+  bag_scan::FileHeader header;
+  try {
+    header = bag_scan::read_file_header(path);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("BagReader: '" + path + "': " + e.what());
+  }
+  if (header.is_v2 && !header.whole)
+    throw std::runtime_error("BagReader: '" + path + "' " + header.cut);
+  bool opened = false, unindexed = false;
+  std::string rosbag_error;  // why rosbag cannot open it
   try {
     impl_->bag.open(path, rosbag::bagmode::Read);
-    rosbag::View view(impl_->bag);
-    for (const rosbag::ConnectionInfo* c : view.getConnections()) {
-      TopicInfo& t = impl_->topics[c->topic];
-      if (!t.type.empty() && t.type != c->datatype)
-        throw std::runtime_error("topic '" + c->topic + "' holds both " + t.type + " and " +
-                                 c->datatype);
-      t.topic = c->topic;
-      t.type = c->datatype;
-    }
-    for (auto& [name, t] : impl_->topics)
-      t.count = rosbag::View(impl_->bag, rosbag::TopicQuery(name)).size();
+    opened = true;
   } catch (const rosbag::BagUnindexedException& e) {
+    rosbag_error = e.what();
+    unindexed = true;
+  } catch (const std::exception& e) {
+    rosbag_error = e.what();
+  }
+  if (opened) {
+    try {
+      impl_->read_index();
+    } catch (const std::exception& e) {
+      throw std::runtime_error("BagReader: '" + path +
+                               "' is not a readable ROS 1 bag: " + e.what());
+    }
+  } else if (header.is_v2) {
+    impl_->recover(header, rosbag_error);  // cut off, or never closed: its whole chunks
+  } else if (unindexed) {  // a bag 1.2 (rosbag reads those too, when they have an index)
     throw std::runtime_error("BagReader: '" + path +
                              "' has no index (truncated, or its writer never closed it; "
                              "`rosbag reindex` may repair it): " +
-                             e.what());
-  } catch (const std::exception& e) {
-    throw std::runtime_error("BagReader: '" + path + "' is not a readable ROS 1 bag: " + e.what());
+                             rosbag_error);
+  } else {
+    throw std::runtime_error("BagReader: '" + path +
+                             "' is not a readable ROS 1 bag: " + rosbag_error);
   }
 }
 
@@ -330,7 +499,7 @@ std::vector<TopicInfo> BagReader::topics() const {
 
 void BagReader::for_each(const std::vector<std::string>& topics,
                          const std::function<void(const BagMessage&)>& f) const {
-  impl_->iterate(topics, [&](const rosbag::MessageInstance& m) {
+  impl_->iterate(topics, [&](const auto& m) {
     BagMessage msg{m.getTopic(), m.getDataType(), 0, impl_->convert(m)};
     msg.record_ns = from_ros_time(m.getTime(), impl_->o);
     f(msg);
@@ -350,7 +519,7 @@ void BagReader::for_each(const std::vector<std::string>& topics,
                                ", which ros_bridge does not convert (it converts " +
                                convertible_types() + ")");
   }
-  impl_->iterate(topics, [&](const rosbag::MessageInstance& m) {
+  impl_->iterate(topics, [&](const auto& m) {
     const std::int64_t record_ns = from_ros_time(m.getTime(), impl_->o);
     BagPayload payload;
     try {
@@ -372,7 +541,7 @@ void BagReader::read_into(const std::string& topic, std::size_t expected_index,
   if (!payload_accepts(expected_index, t.type))
     throw std::runtime_error(impl_->where() + "topic '" + topic + "' is " + t.type + ", expected " +
                              expected_types(expected_index));
-  impl_->iterate({topic}, [&](const rosbag::MessageInstance& m) { f(impl_->convert(m)); });
+  impl_->iterate({topic}, [&](const auto& m) { f(impl_->convert(m)); });
 }
 
 std::vector<JointStateData> BagReader::read_joint_states(const std::string& topic,
@@ -399,7 +568,7 @@ std::vector<WholeBodyCommandData> BagReader::read_whole_body_commands(
   }
   std::vector<boost::shared_ptr<geometry_msgs::WrenchStamped>> wrenches;
   std::map<std::uint64_t, boost::shared_ptr<sensor_msgs::JointState>> joints;
-  impl_->iterate({wrench_topic, joints_topic}, [&](const rosbag::MessageInstance& m) {
+  impl_->iterate({wrench_topic, joints_topic}, [&](const auto& m) {
     if (m.getTopic() == wrench_topic) {
       wrenches.push_back(impl_->instantiate<geometry_msgs::WrenchStamped>(m));
     } else {
@@ -427,5 +596,7 @@ std::vector<WholeBodyCommandData> BagReader::read_whole_body_commands(
 }
 
 const std::string& BagReader::path() const { return impl_->path; }
+
+const BagRecovery& BagReader::recovery() const { return impl_->recovery; }
 
 }  // namespace amflow::ros_bridge

@@ -7,8 +7,12 @@ gtest_discover_tests(test_ros_convert TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOU
 
 # Bag round trips of amflow's own messages (C++20: the SDK) and the
 # independent reader and writer (python3-rosbag under /usr/bin/python3).
-add_executable(test_ros_bag test_bag_roundtrip.cpp test_bag_errors.cpp test_bag_python.cpp)
-target_link_libraries(test_ros_bag PRIVATE amflow_ros_convert amflow::sdk GTest::gmock GTest::gtest_main)
+# Bags cut off mid-recording against python3-rosbag and `rosbag reindex`
+# (bag_layout.py).
+add_executable(test_ros_bag test_bag_roundtrip.cpp test_bag_errors.cpp test_bag_python.cpp
+  test_bag_truncated.cpp)
+target_link_libraries(test_ros_bag PRIVATE amflow_ros_convert amflow::sdk GTest::gmock GTest::gtest_main
+  nlohmann_json::nlohmann_json)
 target_compile_definitions(test_ros_bag PRIVATE
   AMFLOW_ROS_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 gtest_discover_tests(test_ros_bag TEST_PREFIX "ros_bridge." DISCOVERY_TIMEOUT 30)

@@ -51,24 +51,40 @@ TEST(RosBagErrors, NotABagSaysSo) {
   fs::remove(path);
 }
 
-TEST(RosBagErrors, TruncatedBagIsANamedErrorNotACrash) {
+// Cut anywhere, a bag is read as its whole chunks or is a located error
+// (test_bag_truncated.cpp checks both against python3-rosbag): this one is
+// a single chunk and its index, so a cut in the chunk leaves nothing to read
+// and a cut in the index loses no message.
+TEST(RosBagErrors, TruncatedBagIsANamedErrorOrItsWholeChunksNeverACrash) {
   const fs::path path = small_bag("whole.bag");
   const auto size = fs::file_size(path);
-  for (const double keep : {0.1, 0.5, 0.9, 0.999}) {
-    const fs::path cut = temp_bag("truncated.bag");
+  const fs::path cut = temp_bag("truncated.bag");
+  int errors = 0, read = 0;
+  for (int i = 1; i < 100; ++i) {
+    const auto keep = size * i / 100;
     fs::copy_file(path, cut, fs::copy_options::overwrite_existing);
-    fs::resize_file(cut, static_cast<std::uintmax_t>(static_cast<double>(size) * keep));
-    EXPECT_THAT(
-        error_of<std::runtime_error>([&] {
-          BagReader r(cut.string());
-          r.for_each({}, [](const BagMessage&) {});
-        }),
-        ContainsRegex("BagReader: '" + cut.string() +
-                      "' (has no index \\(truncated, or its writer never closed it|is not a "
-                      "readable ROS 1 bag)"))
-        << "kept " << keep;
-    fs::remove(cut);
+    fs::resize_file(cut, keep);
+    std::size_t n = 0;
+    const std::string e = error_of<std::runtime_error>([&] {
+      BagReader r(cut.string());
+      r.for_each({}, [&](const BagMessage&) { ++n; });
+      EXPECT_TRUE(r.recovery().recovered) << "kept " << keep;
+      EXPECT_EQ(r.recovery().lost_messages, 0u) << "kept " << keep;
+    });
+    if (e == "<no exception thrown>") {
+      EXPECT_EQ(n, 12u) << "kept " << keep;
+      ++read;
+    } else {
+      EXPECT_THAT(e, ContainsRegex("^BagReader: '" + cut.string() +
+                                   "' is cut off (inside its file header: |before its index .* "
+                                   "and has no whole chunk, so no message to read; lost: )"))
+          << "kept " << keep;
+      ++errors;
+    }
   }
+  EXPECT_GT(errors, 0);
+  EXPECT_GT(read, 0);
+  fs::remove(cut);
   fs::remove(path);
 }
 

@@ -17,8 +17,9 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "test_support.hpp"
 #include "amflow/ros_bridge/bag.hpp"
+#include "recording_bag.hpp"
+#include "test_support.hpp"
 
 namespace amflow::ros_bridge {
 namespace {
@@ -226,22 +227,30 @@ TEST_F(BagPlayerErrors, NotABag) {
                 p.string() + "': BagReader: '" + p.string() + "' is not a readable ROS 1 bag: "));
 }
 
-TEST_F(BagPlayerErrors, TruncatedBag) {
-  const auto size = fs::file_size(small_);
-  for (const double keep : {0.1, 0.5, 0.9, 0.999}) {
-    const fs::path cut = dir_ / "truncated.bag";
-    fs::copy_file(small_, cut, fs::copy_options::overwrite_existing);
-    fs::resize_file(cut, static_cast<std::uintmax_t>(static_cast<double>(size) * keep));
-    const Result r = check(with_bag(cut));
-    EXPECT_EQ(r.rc, 2) << r.output;
-    EXPECT_THAT(error_line(r.output),
-                ContainsRegex("^nodes\\.replay\\.params\\.bag: configure failed: bag_player "
-                              "'replay': bag '" +
-                              cut.string() + "': BagReader: '" + cut.string() +
-                              "' (has no index \\(truncated, or its writer never closed it; "
-                              "`rosbag reindex` may repair it\\)|is not a readable ROS 1 bag)"))
-        << "kept " << keep;
-  }
+// Cut off before its first whole chunk, a bag leaves nothing to play: a
+// located error that says where it ends (a bag cut later plays: below).
+TEST_F(BagPlayerErrors, BagCutInsideItsHeaderOrOnlyChunkIsALocatedError) {
+  const fs::path cut = dir_ / "truncated.bag";
+  const std::string where =
+      "nodes.replay.params.bag: configure failed: bag_player 'replay': bag '" + cut.string() +
+      "': BagReader: '" + cut.string() + "' ";
+  test::copy_head(small_, cut, 1000);
+  Result r = check(with_bag(cut));
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_EQ(error_line(r.output), where +
+                                      "is cut off inside its file header: the file has 1000 "
+                                      "bytes, the header record ends at byte 4117; no chunk is "
+                                      "left to read");
+  test::copy_head(small_, cut, 4117 + 500);
+  r = check(with_bag(cut));
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_THAT(
+      error_line(r.output),
+      ContainsRegex("^" + where +
+                    "is cut off before its index \\(the file has 4617 bytes; its index was "
+                    "to start at byte [0-9]+\\) and has no whole chunk, so no message to "
+                    "read; lost: the last 500 bytes, from byte 4117: a chunk cut off after "
+                    "[0-9]+ of its [0-9]+ bytes, (no whole message|[0-9]+ whole messages?)$"));
 }
 
 TEST_F(BagPlayerErrors, AbsentTopicListsTheBagsTopics) {

@@ -4,10 +4,12 @@
 /// C++17 with no ROS include: C++20 code (nodes, tests) uses it directly.
 ///
 /// Errors: every failure (a file that cannot be opened or is not a bag, a
-/// truncated bag, a topic the bag does not have, a topic of another type, a
-/// message that does not convert) throws std::runtime_error naming the file,
-/// the topic and the expected and actual types; rosbag's own exceptions never
-/// escape. Options are validated in the constructors (std::invalid_argument).
+/// bag cut off before its first whole chunk, a topic the bag does not have, a
+/// topic of another type, a message that does not convert) throws
+/// std::runtime_error naming the file, the topic and the expected and actual
+/// types; rosbag's own exceptions never escape. A bag cut off later, or never
+/// closed, is read as its whole chunks (BagRecovery). Options are validated
+/// in the constructors (std::invalid_argument).
 
 #include <cstdint>
 #include <functional>
@@ -101,11 +103,49 @@ class BagWriter {
   std::unique_ptr<Impl> impl_;
 };
 
+/// How BagReader reads a bag whose index rosbag cannot read: one cut off
+/// mid-recording (a robot that lost power, a copy that stopped) or whose
+/// writer never closed it. Such a bag is read as `rosbag reindex` reads it:
+/// its chunk records in file order from the start, keeping the whole ones
+/// (and their messages in record-time order); what follows the last whole
+/// chunk is lost and described here.
+struct BagRecovery {
+  bool recovered = false;  ///< false: the bag was read through its index; nothing below applies
+  /// Why the index cannot be read, as a clause after the bag's name: "has no
+  /// index (its writer never closed it)", "is cut off before its index (...)",
+  /// "has a cut-off or damaged index (...)".
+  std::string cause;
+  std::uint64_t file_bytes = 0;
+  std::uint64_t chunks = 0;     ///< whole chunks read
+  std::uint64_t messages = 0;   ///< messages in them
+  std::uint64_t lost_from = 0;  ///< the first byte after them in no whole record (file_bytes: none)
+  std::uint64_t lost_bytes = 0;  ///< file_bytes - lost_from
+  /// What the lost bytes are: "a chunk cut off after 40000 of its 786432
+  /// bytes", "an unfinished chunk (...)", "the index"...; empty if none.
+  std::string lost_what;
+  /// Whole message records in the lost bytes (a cut-off uncompressed
+  /// chunk's): at least that many messages are lost; what the file lacks
+  /// past the cut cannot be counted.
+  std::uint64_t lost_messages = 0;
+  bool lost_messages_counted = true;  ///< false: the cut-off chunk is compressed, not counted
+  /// The file ends in the records that follow the last whole chunk (its
+  /// index records, or the index), not inside a chunk: `rosbag reindex` then
+  /// drops that chunk too (it stops at the first record it cannot read).
+  bool cut_after_chunk = false;
+
+  /// The lost bytes in words: "nothing", or "the last 123 bytes, from byte
+  /// 4567: a chunk cut off after 40000 of its 786432 bytes, 12 whole messages".
+  std::string lost() const;
+};
+
 /// Reads a bag and converts its messages back.
 class BagReader {
  public:
-  /// Opens `path`. @throws std::invalid_argument for bad options,
-  /// std::runtime_error if the file is missing, not a bag or truncated.
+  /// Opens `path`. A bag whose index cannot be read (cut off, or never
+  /// closed) is read as its whole chunks (recovery() says what was lost).
+  /// @throws std::invalid_argument for bad options, std::runtime_error if the
+  /// file is missing or not a bag, or is cut off before its first whole
+  /// chunk (inside its file header, or its first chunk).
   explicit BagReader(const std::string& path, const ConvertOptions& options = {});
   ~BagReader();
   BagReader(const BagReader&) = delete;
@@ -155,6 +195,9 @@ class BagReader {
                                                              const std::string& joints_topic) const;
 
   const std::string& path() const;
+
+  /// Whether the bag was read without its index, and what it lost.
+  const BagRecovery& recovery() const;
 
  private:
   /// Calls `f` for each message of `topic`, which must convert to the
