@@ -79,6 +79,10 @@ std::string seconds(std::int64_t ns) {
   return b;
 }
 
+std::string count_of(std::uint64_t n, const std::string& what) {
+  return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
+}
+
 std::vector<std::string> split_names(const std::string& s) {
   std::vector<std::string> out;
   std::stringstream in(s);
@@ -208,6 +212,9 @@ class BagPlayer::BagTopics {
       listing_ += (listing_.empty() ? "" : ", ") + t.topic + " (" + t.type + ")";
     }
     if (listing_.empty()) listing_ = "no topics";
+    if (const BagRecovery& r = reader.recovery(); r.recovered)
+      listing_ +=
+          " (those of its " + count_of(r.chunks, "whole chunk") + ": the bag " + r.cause + ")";
   }
 
   bool has(const std::string& topic) const { return topics_.count(topic) > 0; }
@@ -250,7 +257,9 @@ void BagPlayer::describe(NodeSpec& s) {
        "its topic whose stamp minus the bag's origin (plus the output's latency; a scan: plus its "
        "duration) is at or before t, not yet published, restamped onto node time. A message "
        "stamped earlier than the previous one of its topic is dropped and counted "
-       "(out_of_order). Outputs whose topic is empty are not played.")
+       "(out_of_order). Outputs whose topic is empty are not played. A bag cut off "
+       "mid-recording, or never closed, plays its whole chunks; a warning says what is lost "
+       "(bag_lost_bytes, bag_lost_messages).")
       .default_rate(1000.0)
       .output<msgs::Imu>("imu", kOutputs[0].doc)
       .output<msgs::PointCloud>("lidar", kOutputs[1].doc)
@@ -312,6 +321,7 @@ void BagPlayer::describe(NodeSpec& s) {
 void BagPlayer::configure() {
   const ConvertOptions co = read_options();
   const std::unique_ptr<BagReader> reader = open_bag(co);
+  report_recovery(reader->recovery());
   const BagTopics topics(*reader, who());
   const Plan plan = plan_tracks(topics);
   read_single_topics(*reader, plan);
@@ -350,6 +360,24 @@ std::unique_ptr<BagReader> BagPlayer::open_bag(const ConvertOptions& co) const {
   } catch (const std::exception& e) {
     throw ConfigError("bag", who() + "bag '" + bag_path_ + "': " + e.what());
   }
+}
+
+// A bag cut off mid-recording (or never closed) plays its whole chunks:
+// say what is lost, once, and count it.
+void BagPlayer::report_recovery(const BagRecovery& r) {
+  const std::string p = name() + ".";
+  set_metric(p + "bag_recovered", r.recovered ? 1.0 : 0.0);
+  set_metric(p + "bag_lost_bytes", static_cast<double>(r.lost_bytes));
+  set_metric(p + "bag_lost_messages", r.lost_messages_counted
+                                          ? static_cast<double>(r.lost_messages)
+                                          : std::numeric_limits<double>::quiet_NaN());
+  if (!r.recovered) return;
+  log().warn(
+      "bag '", bag_path_, "' ", r.cause, ": playing its ", count_of(r.chunks, "whole chunk"), " (",
+      count_of(r.messages, "message"), " on all topics); lost: ", r.lost(), " (counted in ", p,
+      "bag_lost_bytes and ", p, "bag_lost_messages); `rosbag reindex` repairs its index, ",
+      r.cut_after_chunk ? "of these chunks but the last (it drops a chunk whose next record is cut)"
+                        : "of these same chunks");
 }
 
 std::unique_ptr<BagPlayer::Track> BagPlayer::make_track(std::size_t output_index) const {

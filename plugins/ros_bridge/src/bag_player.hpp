@@ -38,6 +38,7 @@ class BagPlayer final : public Node {
   std::string who() const;  ///< "bag_player '<name>': ", the start of every error
   ConvertOptions read_options();
   std::unique_ptr<BagReader> open_bag(const ConvertOptions& co) const;
+  void report_recovery(const BagRecovery& r);
   std::unique_ptr<Track> make_track(std::size_t output_index) const;
   Plan plan_tracks(const BagTopics& topics);
   std::string joints_reference_topic(const BagTopics& topics,

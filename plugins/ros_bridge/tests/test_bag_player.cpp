@@ -3,7 +3,9 @@
 // lio_replay.yaml) reproduces that run's estimator.state exactly, compared
 // in both run.db files with sqlite3 (compare_series.py, no amflow code); a
 // bag written by python3-rosbag plays on every output; bad input is a located
-// configuration error or a flagged, counted condition.
+// configuration error or a flagged, counted condition; a bag cut off
+// mid-recording plays its whole chunks (counts from `rosbag reindex` of the
+// same file) and says what is lost.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -322,6 +324,91 @@ TEST_F(BagPlayerErrors, StampGoingBackwardsAndBadMessagesAreCountedAndDropped) {
                              "topic were dropped (the first at 0.105 s, after 0.11 s)"));
   EXPECT_THAT(log, HasSubstr("topic '/cam': the message recorded at 0.11 s does not convert; "
                              "skipped (counted in conversion_errors): "));
+}
+
+// ------------------------------------------ a bag cut off mid-recording
+
+// The first 40% of a recording (a robot that lost power, a copy that
+// stopped): played are its whole chunks, exactly what `rosbag reindex` of
+// the same file keeps; the warning says what is lost, the metrics count it.
+TEST(BagPlayer, ABagCutOffMidRecordingPlaysItsWholeChunksAndSaysWhatIsLost) {
+  if (const std::string why = python_rosbag_missing(); !why.empty())
+    GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
+  const fs::path dir = kRoot.fresh("cut_recording");
+  fs::create_directories(dir);
+  const fs::path whole = dir / "recording.bag", cut_bag = dir / "cut.bag";
+  test::write_recording(whole);
+  json layout;
+  std::string why;
+  const std::uintmax_t cut = test::cut_inside_a_chunk(whole, 0.4, &layout, &why);
+  test::copy_head(whole, cut_bag, cut);
+  ASSERT_TRUE(layout.is_object()) << why;
+  ASSERT_TRUE(layout["cut_chunk"].is_number()) << "no cut inside a chunk: " << why;
+  const std::size_t k = layout["cut_chunk"];
+  const json& c = layout["chunks"][k];
+  const auto pos = c["pos"].get<std::uint64_t>();
+
+  const fs::path pipe = dir / "play.yaml";
+  std::ofstream(pipe) << "amflow: 2\nname: play_cut\nplugins: [ros_bridge]\n"
+                         "clock: { mode: sim, duration: 60 }\n"
+                         "nodes:\n  replay:\n    type: bag_player\n    params:\n"
+                         "      bag: "
+                      << cut_bag.string()
+                      << "\n      imu_topic: /imu\n      lidar_topic: /lidar\n"
+                         "      at_end: end_run\n"
+                         "record: [replay.imu, replay.lidar]\n";
+  const fs::path run = dir / "run";
+  const Result r = amflow("run " + pipe.string() + " -q --run-dir " + run.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const json m = metrics(run);
+  const json& kept = layout["reindexed"];
+  EXPECT_EQ(metric(m, "replay.messages.imu"), kept["/imu"].get<double>());
+  EXPECT_EQ(metric(m, "replay.messages.lidar"), kept["/lidar"].get<double>());
+  EXPECT_GT(kept["/imu"].get<int>(), 100);
+  EXPECT_EQ(metric(m, "replay.end_of_bag"), 1);
+  EXPECT_EQ(metric(m, "replay.bag_recovered"), 1);
+  EXPECT_EQ(metric(m, "replay.bag_lost_bytes"), static_cast<double>(cut - pos));
+  const auto lost = c["whole_before_cut"].get<std::uint64_t>();
+  EXPECT_EQ(metric(m, "replay.bag_lost_messages"), static_cast<double>(lost));
+  const std::uint64_t played =
+      kept["/imu"].get<std::uint64_t>() + kept["/lidar"].get<std::uint64_t>();
+  EXPECT_THAT(
+      read_text(run / "log.txt"),
+      HasSubstr("bag '" + cut_bag.string() + "' is cut off before its index (the file has " +
+                std::to_string(cut) + " bytes; its index was to start at byte " +
+                std::to_string(layout["index_pos"].get<std::uint64_t>()) + "): playing its " +
+                std::to_string(k) + " whole chunks (" + std::to_string(played) +
+                " messages on all topics); lost: the last " + std::to_string(cut - pos) +
+                " bytes, from byte " + std::to_string(pos) + ": a chunk cut off after " +
+                std::to_string(cut - c["data_pos"].get<std::uint64_t>()) + " of its " +
+                std::to_string(c["data_size"].get<std::uint64_t>()) + " bytes, " +
+                std::to_string(lost) +
+                " whole messages (counted in replay.bag_lost_bytes and "
+                "replay.bag_lost_messages); `rosbag reindex` repairs its index, of these same "
+                "chunks"));
+  // A topic the whole chunks do not hold: absent, and the list says whose
+  // topics it is.
+  const Result absent =
+      amflow("check " + pipe.string() + " --set nodes.replay.params.imu_topic=/x");
+  EXPECT_EQ(absent.rc, 2) << absent.output;
+  EXPECT_THAT(
+      error_line(absent.output),
+      HasSubstr("imu_topic '/x': the bag has no such topic; it has: /imu (sensor_msgs/Imu), "
+                "/lidar (sensor_msgs/PointCloud2) (those of its " +
+                std::to_string(k) + " whole chunks: the bag is cut off before its index ("));
+  // The IMU samples played are the recording's first ones, 5 ms apart from
+  // node time 0 (the first).
+  const Result q = sh(std::string(kPython) + " -c \"import sqlite3; d = sqlite3.connect('" +
+                      (run / "run.db").string() +
+                      "'); t = [t for (t,) in d.execute('SELECT t FROM \\\"ts:replay.imu\\\"')]; "
+                      "print(len(t), max(abs(x - 0.005 * k) for k, x in enumerate(t)))\"");
+  ASSERT_EQ(q.rc, 0) << q.output;
+  std::size_t rows = 0;
+  double worst = 1.0;
+  ASSERT_EQ(std::sscanf(q.output.c_str(), "%zu %lf", &rows, &worst), 2) << q.output;
+  EXPECT_EQ(rows, kept["/imu"].get<std::size_t>());
+  EXPECT_LT(worst, 1e-12);
+  fs::remove_all(dir);
 }
 
 }  // namespace
