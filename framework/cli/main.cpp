@@ -1055,14 +1055,20 @@ int main(int argc, char** argv) {
   std::string tum_out;
   std::vector<std::string> tum_series;
   double tum_from = 0.0;
+  std::string tum_stamps = "node";
   exp_tum->add_option("run", tum_run, "Run folder (with run.db)")
       ->required()
       ->check(CLI::ExistingDirectory);
   exp_tum->add_option("--series", tum_series,
                       "Recorded topic to write (repeatable; default: every pose series)");
-  exp_tum->add_option("--from", tum_from, "Leave out samples before this time, s")
+  exp_tum->add_option("--from", tum_from, "Leave out samples before this run time, s")
       ->check(CLI::NonNegativeNumber);
   exp_tum->add_option("--dir", tum_out, "Output folder (default: RUN/tum)");
+  exp_tum
+      ->add_option("--stamps", tum_stamps,
+                   "Time of t: node (the run's, from 0), bag (the stamps of the bag that the "
+                   "run's bag_player replayed, exact to the ns) or bag:<node>")
+      ->capture_default_str();
   auto* plugins = app.add_subcommand("plugins", "List plugins, node types, ports and parameters");
   plugins->add_flag("--json", json, "Machine-readable output");
   plugins->add_option("--path", plugin_dirs, "Extra folder to search first (repeatable)");
@@ -1090,9 +1096,11 @@ int main(int argc, char** argv) {
     if (*exp_tum) {
       const fs::path out = tum_out.empty() ? tum_run / "tum" : fs::path(tum_out);
       try {
-        for (const TumFile& f : export_tum(tum_run, out, tum_series, tum_from))
-          std::printf("wrote %s: %zu poses of %s%s\n", f.file.c_str(), f.rows, f.topic.c_str(),
-                      f.skipped ? (" (" + std::to_string(f.skipped) + " left out)").c_str() : "");
+        for (const TumFile& f : export_tum(tum_run, out, tum_series, tum_from, tum_stamps))
+          std::printf(
+              "wrote %s: %zu poses of %s%s%s\n", f.file.c_str(), f.rows, f.topic.c_str(),
+              f.skipped ? (" (" + std::to_string(f.skipped) + " left out)").c_str() : "",
+              f.bag_node.empty() ? "" : (", t: the stamps of " + f.bag_node + "'s bag").c_str());
       } catch (const std::runtime_error& e) {
         std::fprintf(stderr, "error: %s\n", e.what());
         return kExitInvalid;

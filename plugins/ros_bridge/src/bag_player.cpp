@@ -79,6 +79,21 @@ std::string seconds(std::int64_t ns) {
   return b;
 }
 
+// A bag time exactly, to the ns: "1700000000.005000000 s" (a double's
+// 9 significant digits would round it to the second).
+std::string exact_seconds(std::int64_t ns) {
+  const std::int64_t sec = ns / 1000000000, rem = ns % 1000000000;
+  char b[48];
+  std::snprintf(b, sizeof b, "%s%lld.%09lld s", ns < 0 ? "-" : "",
+                static_cast<long long>(sec < 0 ? -sec : sec),
+                static_cast<long long>(rem < 0 ? -rem : rem));
+  return b;
+}
+
+std::int64_t floor_div(std::int64_t a, std::int64_t b) {
+  return a / b - ((a % b != 0) && ((a < 0) != (b < 0)) ? 1 : 0);
+}
+
 std::string count_of(std::uint64_t n, const std::string& what) {
   return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
 }
@@ -257,9 +272,11 @@ void BagPlayer::describe(NodeSpec& s) {
        "its topic whose stamp minus the bag's origin (plus the output's latency; a scan: plus its "
        "duration) is at or before t, not yet published, restamped onto node time. A message "
        "stamped earlier than the previous one of its topic is dropped and counted "
-       "(out_of_order). Outputs whose topic is empty are not played. A bag cut off "
-       "mid-recording, or never closed, plays its whole chunks; a warning says what is lost "
-       "(bag_lost_bytes, bag_lost_messages).")
+       "(out_of_order). Outputs whose topic is empty are not played. The bag time of node time 0 "
+       "is recorded exactly as the metrics bag_time_origin.sec and .nsec (`amflow export tum "
+       "--stamps bag` writes the bag's stamps). A bag cut off mid-recording, or never closed, "
+       "plays its whole chunks; a warning says what is lost (bag_lost_bytes, "
+       "bag_lost_messages).")
       .default_rate(1000.0)
       .output<msgs::Imu>("imu", kOutputs[0].doc)
       .output<msgs::PointCloud>("lidar", kOutputs[1].doc)
@@ -531,6 +548,12 @@ void BagPlayer::place_on_node_time() {
     if (t->size() > 0) first = std::min(first, t->first_stamp());
   if (first == std::numeric_limits<std::int64_t>::max()) first = 0;
   origin_ns_ = first + static_cast<std::int64_t>(std::llround(param<double>("start_offset") * 1e9));
+  // The bag's stamps are node time plus this (`amflow export tum --stamps
+  // bag`): whole seconds and ns, each exact in a double, as ROS time is.
+  const std::string p = name() + ".";
+  set_metric(p + "bag_time_origin.sec", static_cast<double>(floor_div(origin_ns_, 1000000000)));
+  set_metric(p + "bag_time_origin.nsec",
+             static_cast<double>(origin_ns_ - floor_div(origin_ns_, 1000000000) * 1000000000));
   last_due_ns_ = 0;
   std::string summary;
   for (const auto& t : tracks_) {
@@ -544,7 +567,7 @@ void BagPlayer::place_on_node_time() {
                  "first at ",
                  seconds(t->first_ooo_ns), ", after ", seconds(t->first_ooo_prev_ns), ")");
   }
-  log().info("bag ", bag_path_, ": node time 0 = bag time ", seconds(origin_ns_),
+  log().info("bag ", bag_path_, ": node time 0 = bag time ", exact_seconds(origin_ns_),
              ", last message at ", seconds(last_due_ns_), "; ",
              summary.empty() ? "nothing played" : summary);
 }

@@ -5,7 +5,8 @@
 // bag written by python3-rosbag plays on every output; bad input is a located
 // configuration error or a flagged, counted condition; a bag cut off
 // mid-recording plays its whole chunks (counts from `rosbag reindex` of the
-// same file) and says what is lost.
+// same file) and says what is lost; `amflow export tum --stamps bag` writes
+// the bag's own header stamps, to the ns.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -408,6 +409,115 @@ TEST(BagPlayer, ABagCutOffMidRecordingPlaysItsWholeChunksAndSaysWhatIsLost) {
   ASSERT_EQ(std::sscanf(q.output.c_str(), "%zu %lf", &rows, &worst), 2) << q.output;
   EXPECT_EQ(rows, kept["/imu"].get<std::size_t>());
   EXPECT_LT(worst, 1e-12);
+  fs::remove_all(dir);
+}
+
+// ------------------------------------------------ the bag's own stamps
+
+// `amflow export tum --stamps bag`: the files' t are the bag's header stamps,
+// digit for digit (a robot's clock, ns that a double in s would round off),
+// for the played messages (start_offset drops the first ones).
+TEST(BagPlayer, ExportTumWithBagStampsWritesTheBagsHeaderStamps) {
+  if (const std::string why = python_rosbag_missing(); !why.empty())
+    GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
+  const fs::path dir = kRoot.fresh("tum_stamps");
+  fs::create_directories(dir);
+  const fs::path bag = dir / "robot.bag", py = dir / "write.py";
+  // Odometry every 10 ms + 1 ns from 1700000000.123456789 s, poses 3 ms
+  // after each; x = k. Prints every stamp in ns.
+  std::ofstream(py) << "import json, rosbag, rospy, sys\n"
+                       "from nav_msgs.msg import Odometry\n"
+                       "from geometry_msgs.msg import PoseStamped\n"
+                       "out = {'/odom': [], '/pose': []}\n"
+                       "with rosbag.Bag(sys.argv[1], 'w') as b:\n"
+                       "    for k in range(30):\n"
+                       "        ns = 1700000000123456789 + k * 10000001\n"
+                       "        o = Odometry(); o.header.stamp = rospy.Time(0, ns)\n"
+                       "        o.pose.pose.position.x = k; o.pose.pose.orientation.w = 1\n"
+                       "        b.write('/odom', o, o.header.stamp)\n"
+                       "        p = PoseStamped(); p.header.stamp = rospy.Time(0, ns + 3000000)\n"
+                       "        p.pose.position.x = k; p.pose.orientation.w = 1\n"
+                       "        b.write('/pose', p, p.header.stamp)\n"
+                       "        out['/odom'].append(o.header.stamp.to_nsec())\n"
+                       "        out['/pose'].append(p.header.stamp.to_nsec())\n"
+                       "print(json.dumps(out))\n";
+  Result r = sh(std::string(kPython) + " " + py.string() + " " + bag.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const json stamps = json::parse(r.output, nullptr, false);
+  ASSERT_TRUE(stamps.is_object()) << r.output;
+  const fs::path pipe = dir / "play.yaml";
+  std::ofstream(pipe) << "amflow: 2\nname: tum_stamps\nplugins: [ros_bridge]\n"
+                         "clock: { mode: sim, duration: 60 }\n"
+                         "nodes:\n  replay:\n    type: bag_player\n    params:\n"
+                         "      bag: robot.bag\n      state_topic: /odom\n      pose_topic: /pose\n"
+                         "      start_offset: 0.025\n      at_end: end_run\n"
+                         "record: [replay.state, replay.pose]\n";
+  const fs::path run = dir / "run";
+  r = amflow("run " + pipe.string() + " -q --run-dir " + run.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  // Node time 0 is the first stamp plus start_offset, recorded exactly.
+  const std::int64_t origin = stamps["/odom"][0].get<std::int64_t>() + 25000000;
+  const json m = metrics(run);
+  EXPECT_EQ(metric(m, "replay.bag_time_origin.sec"), static_cast<double>(origin / 1000000000));
+  EXPECT_EQ(metric(m, "replay.bag_time_origin.nsec"), static_cast<double>(origin % 1000000000));
+
+  auto first_column = [](const fs::path& file) {
+    std::vector<std::string> out;
+    std::ifstream in(file);
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty() && line[0] != '#') out.push_back(line.substr(0, line.find(' ')));
+    return out;
+  };
+  auto format = [](std::int64_t ns, bool bag_time) {
+    char b[40];
+    if (bag_time)
+      std::snprintf(b, sizeof b, "%lld.%09lld", static_cast<long long>(ns / 1000000000),
+                    static_cast<long long>(ns % 1000000000));
+    else
+      std::snprintf(b, sizeof b, "%.9f", static_cast<double>(ns) * 1e-9);
+    return std::string(b);
+  };
+  for (const bool bag_time : {true, false}) {
+    const fs::path out = dir / (bag_time ? "tum_bag" : "tum_node");
+    r = amflow("export tum " + run.string() + " --dir " + out.string() +
+               (bag_time ? " --stamps bag" : ""));
+    ASSERT_EQ(r.rc, 0) << r.output;
+    for (const auto& [topic, series] :
+         {std::pair{"/odom", "replay.state"}, std::pair{"/pose", "replay.pose"}}) {
+      std::vector<std::string> expected;
+      for (const auto& ns : stamps[topic])
+        if (ns.get<std::int64_t>() >= origin)
+          expected.push_back(format(ns.get<std::int64_t>() - (bag_time ? 0 : origin), bag_time));
+      ASSERT_EQ(expected.size(), 27u) << topic;  // k = 3 .. 29
+      EXPECT_EQ(first_column(out / (std::string(series) + ".tum")), expected)
+          << series << (bag_time ? " in bag time" : " in node time");
+      EXPECT_THAT(r.output,
+                  HasSubstr("wrote " + (out / series).string() + ".tum: 27 poses of " + series +
+                            (bag_time ? ", t: the stamps of replay's bag" : "") + "\n"));
+    }
+  }
+  EXPECT_EQ(first_column(dir / "tum_bag" / "replay.state.tum").front(), "1700000000.153456792");
+
+  // A node that replayed no bag, and a time that is none of these.
+  r = amflow("export tum " + run.string() + " --stamps bag:estimator");
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("error: " + run.string() +
+                                  ": --stamps bag:estimator: node 'estimator' replayed no bag; "
+                                  "the nodes that did: replay\n"));
+  r = amflow("export tum " + run.string() + " --stamps utc");
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("error: --stamps 'utc': not one of: node, bag, bag:<node>\n"));
+  // A run that replays no bag (the main job, 0.1 s).
+  const fs::path sim_run = dir / "sim_run";
+  r = amflow("run " + kSource + "/pipelines/peg_in_hole_indoor.yaml -q --set clock.duration=0.1 " +
+             "--run-dir " + sim_run.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  r = amflow("export tum " + sim_run.string() + " --stamps bag");
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_THAT(r.output,
+              HasSubstr("error: " + sim_run.string() +
+                        ": --stamps bag: the run replays no bag (no bag_player recorded "
+                        "the metric <node>.bag_time_origin.sec); valid: --stamps node\n"));
   fs::remove_all(dir);
 }
 
