@@ -103,7 +103,7 @@ TumFile write_tum(const fs::path& run, const SeriesData& d, const fs::path& out_
     if (!os) throw std::runtime_error("cannot write " + tmp.string());
     os << "# " << d.topic << " of " << run.string() << ": t x y z qx qy qz qw (world frame"
        << (stamps.bag_node.empty() ? ""
-                                   : "; t: the stamps of the bag " + stamps.bag_node + " played")
+                                   : "; t: stamps of the bag that " + stamps.bag_node + " replayed")
        << ")\n";
     char line[256], t[40];
     for (std::size_t r = 0; r < d.t.size(); ++r) {
