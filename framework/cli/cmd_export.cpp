@@ -14,6 +14,7 @@ Command add_export(CLI::App& app) {
     std::string out;
     std::vector<std::string> series;
     double from = 0.0;
+    std::string stamps = "node";
   };
   auto a = std::make_shared<Args>();
   auto* exp =
@@ -26,9 +27,13 @@ Command add_export(CLI::App& app) {
       ->check(CLI::ExistingDirectory);
   tum->add_option("--series", a->series,
                   "Recorded topic to write (repeatable; default: every pose series)");
-  tum->add_option("--from", a->from, "Leave out samples before this time, s")
+  tum->add_option("--from", a->from, "Leave out samples before this run time, s")
       ->check(CLI::NonNegativeNumber);
   tum->add_option("--dir", a->out, "Output folder (default: RUN/tum)");
+  tum->add_option("--stamps", a->stamps,
+                  "Time of t: node (the run's, from 0), bag (the stamps of the bag that the "
+                  "run's bag_player replayed, exact to the ns) or bag:<node>")
+      ->capture_default_str();
   return {tum, [a] {
             const fs::path out = a->out.empty() ? a->run / "tum" : fs::path(a->out);
             try {
