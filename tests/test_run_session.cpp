@@ -1,7 +1,6 @@
 // RunSession, the library face of a run: the main job driven through it
 // alone (no CLI), its run folder and sinks, determinism, and what it refuses.
 #include <gtest/gtest.h>
-
 #include <unistd.h>
 
 #include <fstream>
@@ -95,39 +94,35 @@ TEST(RunSession, WithoutAFolderItRunsAndWritesNothing) {
   EXPECT_GT(out.result.metrics.count("rms_error"), 0u);
 }
 
-TEST(RunSession, RefusesAnUnknownSinkNamingTheOnesThereAre) {
+namespace {
+
+// A run of pid_mass with `sink` asked for is refused with exit status 2 and
+// a message holding `text`, before anything runs.
+void expect_refused(const std::string& sink, const std::string& text) {
   TempDir tmp;
   RunRequest req;
   req.pipeline = fs::path(AMFLOW_SOURCE_DIR) / "pipelines" / "examples" / "pid_mass.yaml";
   req.run_dir = tmp.path / "r";
-  req.sinks.push_back({"vidoe", {}});
+  req.sinks.push_back({sink, {}});
   RunSession session(req);
   try {
     session.run();
-    FAIL() << "no refusal";
+    ADD_FAILURE() << "no refusal of sink " << sink;
   } catch (const RunRefused& e) {
     EXPECT_EQ(e.exit_status(), 2);
-    EXPECT_NE(std::string(e.what()).find("no sink 'vidoe'; sinks: video"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
   }
+  EXPECT_FALSE(fs::exists(tmp.path / "r" / "metrics.json")) << "something ran";
+}
+
+}  // namespace
+
+TEST(RunSession, RefusesAnUnknownSinkNamingTheOnesThereAre) {
+  expect_refused("vidoe", "no sink 'vidoe'; sinks: video");
 }
 
 TEST(RunSession, RefusesTheVideoOfAPipelineWithoutAVideoSection) {
-  TempDir tmp;
-  RunRequest req;
-  req.pipeline = fs::path(AMFLOW_SOURCE_DIR) / "pipelines" / "examples" / "pid_mass.yaml";
-  req.run_dir = tmp.path / "r";
-  req.sinks.push_back({"video", {}});
-  RunSession session(req);
-  try {
-    session.run();
-    FAIL() << "no refusal";
-  } catch (const RunRefused& e) {
-    EXPECT_EQ(e.exit_status(), 2);
-    EXPECT_NE(std::string(e.what()).find("the pipeline has no 'video:' section"),
-              std::string::npos)
-        << e.what();
-  }
+  expect_refused("video", "the pipeline has no 'video:' section");
 }
 
 TEST(RunSession, ABadPipelineIsALocatedConfigurationError) {
@@ -139,7 +134,6 @@ TEST(RunSession, ABadPipelineIsALocatedConfigurationError) {
     FAIL() << "no error";
   } catch (const ConfigurationError& e) {
     ASSERT_FALSE(e.diagnostics().empty());
-    EXPECT_NE(e.diagnostics()[0].str().find("kpp"), std::string::npos)
-        << e.diagnostics()[0].str();
+    EXPECT_NE(e.diagnostics()[0].str().find("kpp"), std::string::npos) << e.diagnostics()[0].str();
   }
 }
