@@ -28,6 +28,7 @@ add_executable(test_engine
   test_ages.cpp
   test_faults.cpp
   test_sdk.cpp
+  test_message_fields.cpp
   test_cli.cpp
   test_compare.cpp
   test_provenance.cpp

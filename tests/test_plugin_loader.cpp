@@ -47,9 +47,9 @@ TEST(PluginLoader, RejectsLibraryWithoutManifest) {
 TEST(PluginLoader, RejectsWrongAbiNamingBothVersionsWithoutCallingIt) {
   // The plugin's describe() and create() throw: reaching them would show
   // in the message instead of the ABI text.
-  EXPECT_MATCH(
-      load_error("broken_wrong_abi"),
-      "built against amflow SDK ABI version 999, but this amflow uses ABI version 3: rebuild");
+  EXPECT_MATCH(load_error("broken_wrong_abi"),
+               "built against amflow SDK ABI version 999, but this amflow uses ABI version " +
+                   std::to_string(AMFLOW_SDK_ABI_VERSION) + ": rebuild");
 }
 
 TEST(PluginLoader, RejectsOtherCompilerOrStandardLibrary) {
@@ -79,12 +79,15 @@ TEST(PluginLoader, QuotesDlerrorForFileThatIsNotASharedObject) {
 TEST(PluginLoader, RejectsMessageLayoutOtherThanTheFrameworksNamingBothFingerprints) {
   // Same type name and sizeof as amflow.msgs.EePlan; the waypoint differs.
   const std::string msg = load_error("broken_plan_layout");
-  EXPECT_MATCH(msg,
-               "plugin 'broken_plan_layout' \\(.*amflow_broken_plan_layout.so\\): node type "
-               "'old_planner' output 'plan' uses message type amflow.msgs.EePlan with layout "
-               "fingerprint 0x[0-9a-f]{16}, but the amflow framework \\(SDK [0-9.]+, ABI 3.*\\) "
-               "defines amflow.msgs.EePlan with layout fingerprint 0x[0-9a-f]{16}: .*rebuild the "
-               "plugin against this SDK");
+  EXPECT_MATCH(
+      msg,
+      "plugin 'broken_plan_layout' \\(.*amflow_broken_plan_layout.so\\): node type "
+      "'old_planner' output 'plan' uses message type amflow.msgs.EePlan with layout "
+      "fingerprint 0x[0-9a-f]{16}, but the amflow framework \\(SDK [0-9.]+, ABI " +
+          std::to_string(AMFLOW_SDK_ABI_VERSION) +
+          ".*\\) "
+          "defines amflow.msgs.EePlan with layout fingerprint 0x[0-9a-f]{16}: .*rebuild the "
+          "plugin against this SDK");
   char hex[24];
   std::snprintf(hex, sizeof hex, "0x%016llx",
                 static_cast<unsigned long long>(message_type<msgs::EePlan>().fingerprint));

@@ -1,8 +1,8 @@
 // Value faults on the standard messages. The floating fields a fault
-// changes are the ones the message's visit() reports (what a recorder
-// records: vectors, scalars, quaternions; not flags or counts), visited on
-// a private copy; a point cloud's points and an image's pixels, which
-// visit() leaves out, have kinds of their own.
+// changes are the ones the message's fields() mark as recorded (what a
+// recorder records: vectors, scalars, quaternions; not flags or counts),
+// visited on a private copy; a point cloud's points and an image's pixels,
+// which are not recorded, have kinds of their own.
 #include "fault_values.hpp"
 
 #include <algorithm>
@@ -25,24 +25,24 @@ class MutSink {
   virtual void field(std::string_view name, double* x, std::size_t n) = 0;
 };
 
-/// Adapts a message's `visit(v)` (a const member: it hands out const
-/// references) to a MutSink. The message is our own non-const copy, so
-/// writing through the references is well-defined.
+/// Adapts a message's visit_fields() (it hands out const references) to a
+/// MutSink. The message is our own non-const copy, so writing through the
+/// references is well-defined.
 struct MutVisitor {
   MutSink& sink;
-  void operator()(std::string_view n, const double& x) {
+  void operator()(std::string_view n, const double& x, const FieldMeta&) {
     sink.field(n, const_cast<double*>(&x), 1);
   }
-  void operator()(std::string_view n, const Eigen::Vector3d& x) {
+  void operator()(std::string_view n, const Eigen::Vector3d& x, const FieldMeta&) {
     sink.field(n, const_cast<double*>(x.data()), 3);
   }
-  void operator()(std::string_view n, const Eigen::VectorXd& x) {
+  void operator()(std::string_view n, const Eigen::VectorXd& x, const FieldMeta&) {
     sink.field(n, const_cast<double*>(x.data()), static_cast<std::size_t>(x.size()));
   }
-  void operator()(std::string_view n, const std::vector<double>& x) {
+  void operator()(std::string_view n, const std::vector<double>& x, const FieldMeta&) {
     sink.field(n, const_cast<double*>(x.data()), x.size());
   }
-  void operator()(std::string_view n, const Eigen::Quaterniond& q) {
+  void operator()(std::string_view n, const Eigen::Quaterniond& q, const FieldMeta&) {
     auto& m = const_cast<Eigen::Quaterniond&>(q);
     sink.field(n, m.coeffs().data(), 4);  // x, y, z, w (Eigen's storage order)
     // A noisy orientation is still a rotation; a non-finite one stays broken.
@@ -51,8 +51,10 @@ struct MutVisitor {
   // Integers, flags, counts (often temporaries) and times are left alone.
   template <class I>
   requires std::is_arithmetic_v<I> &&(!std::is_same_v<I, double>)void operator()(std::string_view,
-                                                                                 I) {}
-  void operator()(std::string_view, const Time&) {}
+                                                                                 I,
+                                                                                 const FieldMeta&) {
+  }
+  void operator()(std::string_view, const Time&, const FieldMeta&) {}
 };
 
 struct TypeOps {
@@ -71,7 +73,7 @@ TypeOps ops() {
           },
           [](void* m, MutSink& s) {
             MutVisitor v{s};
-            static_cast<const T*>(m)->visit(v);
+            visit_fields(*static_cast<const T*>(m), v);
           },
           [](void* m, Time t) { static_cast<T*>(m)->stamp = t; }};
 }

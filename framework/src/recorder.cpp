@@ -8,13 +8,12 @@ namespace amflow {
 namespace {
 
 struct NameSink final : FieldSink {
-  std::vector<std::string> names;
+  std::vector<FieldColumn> columns;
   std::map<std::string, int> seen;
   std::string current;
-  int current_count = 0;
-  void value(std::string_view name, FieldShape shape, std::size_t index, std::size_t,
-             double) override {
-    std::string base(name);
+  void value(const SinkField& f, std::size_t index, std::size_t, double) override {
+    std::string base =
+        f.shape == FieldShape::kCount ? "num_" + std::string(f.name) : std::string(f.name);
     if (index == 0) {
       // Repeated field names (e.g. the waypoints of a plan) get #1, #2, ...
       const int k = seen[base]++;
@@ -22,28 +21,30 @@ struct NameSink final : FieldSink {
     }
     static const char* kXyz[] = {"x", "y", "z"};
     static const char* kWxyz[] = {"w", "x", "y", "z"};
-    switch (shape) {
+    std::string name;
+    switch (f.shape) {
       case FieldShape::kScalar:
-        names.push_back(current);
+      case FieldShape::kCount:
+        name = current;
         break;
       case FieldShape::kVector3:
-        names.push_back(current + "." + kXyz[index]);
+        name = current + "." + kXyz[index];
         break;
       case FieldShape::kQuaternion:
-        names.push_back(current + "." + kWxyz[index]);
+        name = current + "." + kWxyz[index];
         break;
       case FieldShape::kArray:
-        names.push_back(current + "[" + std::to_string(index) + "]");
+        name = current + "[" + std::to_string(index) + "]";
         break;
     }
-    (void)current_count;
+    columns.push_back({std::move(name), std::string(f.unit), std::string(f.frame)});
   }
 };
 
 struct ValueSink final : FieldSink {
   std::vector<double>* out;
   std::size_t start, count, n = 0;
-  void value(std::string_view, FieldShape, std::size_t, std::size_t, double v) override {
+  void value(const SinkField&, std::size_t, std::size_t, double v) override {
     if (n < count) (*out)[start + n] = v;
     ++n;
   }
@@ -51,10 +52,16 @@ struct ValueSink final : FieldSink {
 
 }  // namespace
 
-std::vector<std::string> field_columns(const MessageType& type, const void* msg) {
+std::vector<FieldColumn> field_column_info(const MessageType& type, const void* msg) {
   NameSink s;
   type.visit(msg, s);
-  return s.names;
+  return std::move(s.columns);
+}
+
+std::vector<std::string> field_columns(const MessageType& type, const void* msg) {
+  std::vector<std::string> names;
+  for (auto& c : field_column_info(type, msg)) names.push_back(std::move(c.name));
+  return names;
 }
 
 class Recorder::Tap final : public InputPortImpl {
@@ -62,7 +69,13 @@ class Recorder::Tap final : public InputPortImpl {
   Tap(Series& s, const MessageType& type)
       : InputPortImpl("record:" + s.topic, type, InputOptions{false, false, 0}), s_(s) {}
   void deliver(std::shared_ptr<const void>&& msg) override {
-    if (s_.t.empty() && s_.columns.empty()) s_.columns = field_columns(type(), msg.get());
+    if (s_.t.empty() && s_.columns.empty()) {
+      for (auto& c : field_column_info(type(), msg.get())) {
+        s_.columns.push_back(std::move(c.name));
+        s_.units.push_back(c.unit == kUnitOfPort ? s_.port_unit : std::move(c.unit));
+        s_.frames.push_back(std::move(c.frame));
+      }
+    }
     const std::size_t start = s_.values.size();
     s_.values.resize(start + s_.columns.size(), std::nan(""));
     ValueSink v;
@@ -97,10 +110,12 @@ void Recorder::drain(std::vector<SeriesRows>& out) {
   }
 }
 
-InputPortImpl& Recorder::add(const std::string& topic, const MessageType& type) {
+InputPortImpl& Recorder::add(const std::string& topic, const MessageType& type,
+                             const std::string& port_unit) {
   auto s = std::make_unique<Series>();
   s->topic = topic;
   s->type = std::string(type.name);
+  s->port_unit = port_unit;
   series_.push_back(std::move(s));
   taps_.push_back(std::make_unique<Tap>(*series_.back(), type));
   return *taps_.back();

@@ -1,25 +1,31 @@
 #pragma once
 /// @file
-/// What makes a struct a message: a stable type name, its layout and a field
-/// visitor.
+/// What makes a struct a message: a stable type name and its fields.
 ///
 /// A message type `T` is a plain struct with
 ///  - `static constexpr std::string_view kTypeName` (e.g. "amflow.msgs.Imu"),
 ///    used to check connections across plugin boundaries;
 ///  - a member `Time stamp`;
-///  - `template <class L> static void layout(L& l)` that calls
-///    `l("name", &T::member)` once for *every* data member, in declaration
-///    order. From it message_type<T>() computes a 64-bit layout fingerprint
-///    (field names, field types, offsets, sizeof and alignment, recursing
-///    into the element type of a `std::vector<E>`, which needs a `layout` of
-///    its own). The loader compares fingerprints across plugins and with the
-///    framework, so a plugin built against another definition of a message is
-///    refused at load instead of reading garbage;
-///  - `template <class V> void visit(V& v) const` that calls `v(name, field)`
-///    for each numeric field worth recording (see FieldSink);
+///  - `template <class F> static constexpr void fields(F& f)` that calls
+///    `f("name", &T::member, FieldMeta{unit, frame, record})` once for
+///    *every* data member, in declaration order (fields.hpp). From it
+///    message_type<T>() computes a 64-bit layout fingerprint (field names,
+///    field types, offsets, sizeof and alignment, recursing into the element
+///    type of a `std::vector<E>`, which needs a `fields` of its own). The
+///    loader compares fingerprints across plugins and with the framework, so
+///    a plugin built against another definition of a message is refused at
+///    load instead of reading garbage. Recording, the finite guard and the
+///    value faults see the fields it marks as recorded (visit_fields()), with
+///    their units and frames;
 ///  - optionally `static constexpr bool kGuardFinite = true` for commands: the
-///    engine refuses to deliver such a message if any visited field is not
+///    engine refuses to deliver such a message if any recorded field is not
 ///    finite, and treats it as a fault of the node that published it.
+///
+/// Instead of fields(), a type may still declare the two lists of SDK ABI 3:
+/// `template <class L> static void layout(L& l)` calling `l("name",
+/// &T::member)` for every member (the fingerprint), and `template <class V>
+/// void visit(V& v) const` calling `v(name, value)` for the recorded fields
+/// (columns without units).
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -27,53 +33,85 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 #include <type_traits>
 #include <vector>
 
+#include "amflow/fields.hpp"
 #include "amflow/time.hpp"
 
 namespace amflow {
 
 /// Shape of a visited field, so that a recorder can name its columns.
-enum class FieldShape { kScalar, kVector3, kQuaternion, kArray };
+enum class FieldShape {
+  kScalar,      ///< one number: column `name`
+  kVector3,     ///< x, y, z: `name.x` ...
+  kQuaternion,  ///< w, x, y, z: `name.w` ...
+  kArray,       ///< a vector of numbers: `name[0]` ...
+  kCount,       ///< the number of elements of the vector `name`: column `num_<name>`
+};
+
+/// A recorded field as a FieldSink receives it.
+struct SinkField {
+  std::string_view name;  ///< as in the message's fields() (a count: the vector's name)
+  FieldShape shape = FieldShape::kScalar;
+  std::string_view unit;   ///< FieldMeta::unit ("" if none or not declared)
+  std::string_view frame;  ///< FieldMeta::frame ("" if none or not declared)
+};
 
 /// Receives the flattened numeric fields of a message.
 class FieldSink {
  public:
   virtual ~FieldSink() = default;
-  /// One number: component `index` of `count` of field `name`.
-  virtual void value(std::string_view name, FieldShape shape, std::size_t index, std::size_t count,
-                     double v) = 0;
+  /// One number: component `index` of `count` of `field`.
+  virtual void value(const SinkField& field, std::size_t index, std::size_t count, double v) = 0;
 };
 
 namespace detail {
 
-/// Adapts a FieldSink to the `v(name, field)` calls of a message's visit().
+/// Adapts a FieldSink to the `v(name, value, meta)` calls of visit_fields().
 struct FieldVisitor {
   FieldSink& sink;
-  void operator()(std::string_view n, double x) { sink.value(n, FieldShape::kScalar, 0, 1, x); }
-  void operator()(std::string_view n, float x) { (*this)(n, static_cast<double>(x)); }
-  void operator()(std::string_view n, bool x) { (*this)(n, x ? 1.0 : 0.0); }
+  static SinkField field(std::string_view n, FieldShape shape, const FieldMeta& m) {
+    return {n, shape, m.unit, m.frame};
+  }
+  void operator()(std::string_view n, double x, const FieldMeta& m) {
+    sink.value(field(n, FieldShape::kScalar, m), 0, 1, x);
+  }
+  void operator()(std::string_view n, float x, const FieldMeta& m) {
+    (*this)(n, static_cast<double>(x), m);
+  }
+  void operator()(std::string_view n, bool x, const FieldMeta& m) { (*this)(n, x ? 1.0 : 0.0, m); }
   template <class I>
   requires std::is_integral_v<I>
-  void operator()(std::string_view n, I x) { (*this)(n, static_cast<double>(x)); }
-  void operator()(std::string_view n, const Time& t) { (*this)(n, t.seconds()); }
-  void operator()(std::string_view n, const Eigen::Vector3d& x) {
-    for (int i = 0; i < 3; ++i) sink.value(n, FieldShape::kVector3, i, 3, x[i]);
+  void operator()(std::string_view n, I x, const FieldMeta& m) {
+    if (m.record == Record::kCount || m.record == Record::kElements)
+      sink.value(SinkField{n, FieldShape::kCount, "1", ""}, 0, 1, static_cast<double>(x));
+    else
+      sink.value(field(n, FieldShape::kScalar, m), 0, 1, static_cast<double>(x));
   }
-  void operator()(std::string_view n, const Eigen::Quaterniond& q) {
+  void operator()(std::string_view n, const Time& t, const FieldMeta& m) {
+    (*this)(n, t.seconds(), m);
+  }
+  void operator()(std::string_view n, const Eigen::Vector3d& x, const FieldMeta& m) {
+    const SinkField f = field(n, FieldShape::kVector3, m);
+    for (int i = 0; i < 3; ++i) sink.value(f, i, 3, x[i]);
+  }
+  void operator()(std::string_view n, const Eigen::Quaterniond& q, const FieldMeta& m) {
+    const SinkField f = field(n, FieldShape::kQuaternion, m);
     const double c[4] = {q.w(), q.x(), q.y(), q.z()};
-    for (int i = 0; i < 4; ++i) sink.value(n, FieldShape::kQuaternion, i, 4, c[i]);
+    for (int i = 0; i < 4; ++i) sink.value(f, i, 4, c[i]);
   }
-  void operator()(std::string_view n, const Eigen::VectorXd& x) {
+  void operator()(std::string_view n, const Eigen::VectorXd& x, const FieldMeta& m) {
+    const SinkField f = field(n, FieldShape::kArray, m);
     for (Eigen::Index i = 0; i < x.size(); ++i)
-      sink.value(n, FieldShape::kArray, static_cast<std::size_t>(i),
-                 static_cast<std::size_t>(x.size()), x[i]);
+      sink.value(f, static_cast<std::size_t>(i), static_cast<std::size_t>(x.size()), x[i]);
   }
-  void operator()(std::string_view n, const std::vector<double>& x) {
-    for (std::size_t i = 0; i < x.size(); ++i) sink.value(n, FieldShape::kArray, i, x.size(), x[i]);
+  void operator()(std::string_view n, const std::vector<double>& x, const FieldMeta& m) {
+    const SinkField f = field(n, FieldShape::kArray, m);
+    for (std::size_t i = 0; i < x.size(); ++i) sink.value(f, i, x.size(), x[i]);
   }
 };
 
@@ -95,10 +133,10 @@ struct FiniteCheck final : FieldSink {
   std::string_view bad_field;
   std::size_t bad_index = 0;
   bool ok = true;
-  void value(std::string_view name, FieldShape, std::size_t index, std::size_t, double v) override {
+  void value(const SinkField& f, std::size_t index, std::size_t, double v) override {
     if (ok && !std::isfinite(v)) {
       ok = false;
-      bad_field = name;
+      bad_field = f.name;
       bad_index = index;
     }
   }
@@ -136,23 +174,6 @@ template <class>
 inline constexpr bool kAlwaysFalse = false;
 
 template <class T>
-struct IsStdVector : std::false_type {};
-template <class E, class A>
-struct IsStdVector<std::vector<E, A>> : std::true_type {};
-template <class T>
-struct IsStdArray : std::false_type {};
-template <class E, std::size_t N>
-struct IsStdArray<std::array<E, N>> : std::true_type {};
-template <class T>
-struct IsEigenMatrix : std::false_type {};
-template <class S, int R, int C, int O, int MR, int MC>
-struct IsEigenMatrix<Eigen::Matrix<S, R, C, O, MR, MC>> : std::true_type {};
-template <class T>
-struct IsEigenQuaternion : std::false_type {};
-template <class S, int O>
-struct IsEigenQuaternion<Eigen::Quaternion<S, O>> : std::true_type {};
-
-template <class T>
 std::uint64_t struct_fingerprint();
 
 /// The fingerprint of a field type: its kind, size and alignment, and the
@@ -185,26 +206,28 @@ std::uint64_t field_type_fingerprint() {
     return fnv1a(h, std::uint64_t{std::tuple_size_v<F>});
   } else if constexpr (std::is_same_v<F, std::string>) {
     return fnv1a(h, "std::string");
-  } else if constexpr (HasLayout<F>) {
+  } else if constexpr (HasFields<F> || HasLayout<F>) {
     return fnv1a(fnv1a(h, "struct"), struct_fingerprint<F>());
   } else {
     static_assert(kAlwaysFalse<F>,
                   "amflow: a message field has a type the layout fingerprint does not know: use "
                   "scalars, enums, Time, fixed Eigen matrices/quaternions, std::vector, "
-                  "std::array, std::string, or a struct with its own `template <class L> static "
-                  "void layout(L& l)`");
+                  "std::array, std::string, or a struct with its own `template <class F> static "
+                  "constexpr void fields(F& f)`");
     return h;
   }
 }
 
-/// Feeds the `l("name", &T::member)` calls of T::layout into a hash.
+/// Feeds the `l("name", &T::member)` calls of T::layout (or the
+/// `f("name", &T::member, meta)` calls of T::fields: the same hash, the
+/// meta aside) into a hash.
 template <class T>
 struct LayoutHasher {
   const T* probe;
   std::uint64_t h = kFnvOffset;
   std::uint64_t fields = 0;
   template <class F>
-  void operator()(std::string_view name, F T::*member) {
+  void operator()(std::string_view name, F T::*member, const FieldMeta& = {}) {
     const auto offset = static_cast<std::uint64_t>(
         reinterpret_cast<const unsigned char*>(&(probe->*member)) -
         reinterpret_cast<const unsigned char*>(probe));
@@ -215,19 +238,23 @@ struct LayoutHasher {
   }
 };
 
-/// The fingerprint of a struct with a `layout`: every field's name, offset
-/// and type, then the struct's sizeof and alignment.
+/// The fingerprint of a struct with `fields` (or `layout`): every field's
+/// name, offset and type, then the struct's sizeof and alignment.
 template <class T>
 std::uint64_t struct_fingerprint() {
-  static_assert(HasLayout<T>,
+  static_assert(HasFields<T> || HasLayout<T>,
                 "amflow: this message type (or an element type of one of its vectors) has no "
-                "layout description: add `template <class L> static void layout(L& l) { "
-                "l(\"stamp\", &T::stamp); ... }` naming every data member in order");
+                "field description: add `template <class F> static constexpr void fields(F& f) "
+                "{ f(\"stamp\", &T::stamp, {.unit = \"s\", .record = Record::kNo}); ... }` "
+                "naming every data member in order");
   static_assert(std::is_default_constructible_v<T>,
                 "amflow: a message type must be default-constructible");
   const T probe{};
   LayoutHasher<T> l{&probe};
-  T::layout(l);
+  if constexpr (HasFields<T>)
+    T::fields(l);
+  else
+    T::layout(l);
   std::uint64_t h = fnv1a(l.h, l.fields);
   h = fnv1a(h, std::uint64_t{sizeof(T)});
   return fnv1a(h, std::uint64_t{alignof(T)});
@@ -245,6 +272,9 @@ struct MessageType {
   void (*visit)(const void* msg, FieldSink& sink);
   /// The message's stamp.
   Time (*stamp)(const void* msg);
+  /// Its fields() as a table (field_table<T>()); empty for a type that
+  /// declares layout() and visit() instead.
+  std::span<const FieldDesc> fields;
 };
 
 /// The layout fingerprint of message type `T` (computed once per binary).
@@ -253,6 +283,16 @@ std::uint64_t layout_fingerprint() {
   static const std::uint64_t fp = detail::fnv1a(detail::struct_fingerprint<T>(), T::kTypeName);
   return fp;
 }
+
+namespace detail {
+template <class T>
+constexpr std::span<const FieldDesc> fields_if_any() {
+  if constexpr (HasFields<T>)
+    return field_table<T>();
+  else
+    return {};
+}
+}  // namespace detail
 
 /// The MessageType of `T`; one instance per type and per binary.
 template <class T>
@@ -263,9 +303,10 @@ const MessageType& message_type() {
                                 detail::guard_finite<T>(),
                                 [](const void* m, FieldSink& s) {
                                   detail::FieldVisitor v{s};
-                                  static_cast<const T*>(m)->visit(v);
+                                  visit_fields(*static_cast<const T*>(m), v);
                                 },
-                                [](const void* m) { return static_cast<const T*>(m)->stamp; }};
+                                [](const void* m) { return static_cast<const T*>(m)->stamp; },
+                                detail::fields_if_any<T>()};
   return info;
 }
 

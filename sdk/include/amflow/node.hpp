@@ -56,6 +56,9 @@ struct PortSpec {
   const MessageType* type = nullptr;
   std::string doc;
   InputOptions options;  ///< inputs only
+  /// Outputs only: the unit of the fields whose unit is their port's
+  /// (OutputOptions::unit).
+  std::string unit;
 };
 
 /// Static description of a node type: ports, parameters, docs.
@@ -75,13 +78,15 @@ class NodeSpec {
   /// Declares an input port carrying messages of type T.
   template <class T>
   NodeSpec& input(std::string name, std::string doc, InputOptions opts = {}) {
-    inputs_.push_back({std::move(name), &message_type<T>(), std::move(doc), opts});
+    inputs_.push_back({std::move(name), &message_type<T>(), std::move(doc), opts, {}});
     return *this;
   }
-  /// Declares an output port carrying messages of type T.
+  /// Declares an output port carrying messages of type T; `opts.unit` is the
+  /// unit of a msgs::Scalar's value (`{.unit = "s"}`).
   template <class T>
-  NodeSpec& output(std::string name, std::string doc) {
-    outputs_.push_back({std::move(name), &message_type<T>(), std::move(doc), {}});
+  NodeSpec& output(std::string name, std::string doc, OutputOptions opts = {}) {
+    outputs_.push_back(
+        {std::move(name), &message_type<T>(), std::move(doc), {}, std::move(opts.unit)});
     return *this;
   }
   /// Declares a parameter with a default value. T is bool, int, double,

@@ -35,6 +35,15 @@ struct InputOptions {
   std::size_t queue = 0;
 };
 
+/// What an output declares besides its type. Declared once in the node's
+/// describe().
+struct OutputOptions {
+  /// The unit of the fields whose unit is their port's (kUnitOfPort:
+  /// msgs::Scalar's value), e.g. "s" for a solve time; "" if not known.
+  /// Recording writes it to run.db's `columns` table.
+  std::string unit;
+};
+
 /// An input port as a node sees it (implemented by the framework). Keeps the
 /// latest message and, optionally, a bounded queue. @note the readers are
 /// real-time safe: no allocation.

@@ -10,7 +10,7 @@
 /// test `sdk_abi_record` fails when a header under sdk/include/amflow/
 /// changes (comments and whitespace aside) without this number changing:
 /// bump it, then run scripts/update_sdk_abi.sh to update sdk/abi.txt.
-#define AMFLOW_SDK_ABI_VERSION 3u
+#define AMFLOW_SDK_ABI_VERSION 4u
 
 /// Human-readable SDK version (semantic versioning).
 #define AMFLOW_SDK_VERSION "0.1.0"

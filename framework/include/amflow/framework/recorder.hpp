@@ -17,8 +17,11 @@ struct Series {
   std::string topic;                 ///< "node.output"
   std::string type;                  ///< message type name
   std::vector<std::string> columns;  ///< from the first message's fields
-  std::vector<double> t;             ///< message stamps, s
-  std::vector<double> values;        ///< row-major, columns.size() per row (NaN if missing)
+  /// Per column: the unit and frame its message's fields() declare ("" if none).
+  std::vector<std::string> units, frames;
+  std::string port_unit;       ///< replaces kUnitOfPort in `units`
+  std::vector<double> t;       ///< message stamps, s
+  std::vector<double> values;  ///< row-major, columns.size() per row (NaN if missing)
   /// Rows held in memory (all of them unless the recorder drops drained rows).
   std::size_t rows() const { return t.size(); }
   std::size_t drained = 0;  ///< rows already handed over by Recorder::drain
@@ -34,7 +37,10 @@ struct SeriesRows {
 class Recorder {
  public:
   /// Creates the input port that records `topic`; connect it to the output.
-  InputPortImpl& add(const std::string& topic, const MessageType& type);
+  /// `port_unit` (the output's OutputOptions::unit) is the unit of the
+  /// fields whose unit is their port's (msgs::Scalar's value).
+  InputPortImpl& add(const std::string& topic, const MessageType& type,
+                     const std::string& port_unit = "");
   const std::vector<std::unique_ptr<Series>>& series() const { return series_; }
   /// Appends to `out` the rows recorded since the last drain (series with
   /// new rows only). With keep_in_memory(false) the drained rows leave
@@ -49,6 +55,15 @@ class Recorder {
   std::vector<std::unique_ptr<InputPortImpl>> taps_;
   bool keep_ = true;
 };
+
+/// One recorded column of a message: its name ("p.x", "q_ref[2]",
+/// "num_points"), and the unit and frame of the field it comes from.
+struct FieldColumn {
+  std::string name, unit, frame;
+};
+
+/// The recorded columns of a message (of `type`), in order.
+std::vector<FieldColumn> field_column_info(const MessageType& type, const void* msg);
 
 /// Column names of a message's fields: "p.x", "q_ref[2]", ... (exposed for tests).
 std::vector<std::string> field_columns(const MessageType& type, const void* msg);

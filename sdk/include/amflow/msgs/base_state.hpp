@@ -21,22 +21,14 @@ struct BaseState {
   Eigen::Vector3d eta = Eigen::Vector3d::Zero();
   Eigen::Vector3d omega = Eigen::Vector3d::Zero();  ///< angular velocity in body frame, rad/s
   std::uint32_t flags = 0;
-  template <class L>
-  static void layout(L& l) {
-    l("stamp", &BaseState::stamp);
-    l("p", &BaseState::p);
-    l("v", &BaseState::v);
-    l("eta", &BaseState::eta);
-    l("omega", &BaseState::omega);
-    l("flags", &BaseState::flags);
-  }
-  template <class V>
-  void visit(V& v_) const {
-    v_("p", p);
-    v_("v", v);
-    v_("eta", eta);
-    v_("omega", omega);
-    v_("flags", flags);
+  template <class F>
+  static constexpr void fields(F& f) {
+    f("stamp", &BaseState::stamp, {.unit = "s", .record = Record::kNo});
+    f("p", &BaseState::p, {.unit = "m", .frame = "world"});
+    f("v", &BaseState::v, {.unit = "m/s", .frame = "world"});
+    f("eta", &BaseState::eta, {.unit = "rad", .frame = "world_R_body"});
+    f("omega", &BaseState::omega, {.unit = "rad/s", .frame = "body"});
+    f("flags", &BaseState::flags, {.unit = "1"});
   }
 };
 

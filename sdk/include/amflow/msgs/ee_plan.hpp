@@ -11,12 +11,12 @@ struct EeWaypoint {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();               ///< EE in world, m
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  ///< world_R_ee
   double gripper_width = 0.0;                                       ///< m
-  template <class L>
-  static void layout(L& l) {
-    l("t", &EeWaypoint::t);
-    l("position", &EeWaypoint::position);
-    l("orientation", &EeWaypoint::orientation);
-    l("gripper_width", &EeWaypoint::gripper_width);
+  template <class F>
+  static constexpr void fields(F& f) {
+    f("t", &EeWaypoint::t, {.unit = "s", .record = Record::kNo});
+    f("position", &EeWaypoint::position, {.unit = "m", .frame = "world"});
+    f("orientation", &EeWaypoint::orientation, {.unit = "1", .frame = "world_R_ee"});
+    f("gripper_width", &EeWaypoint::gripper_width, {.unit = "m"});
   }
 };
 
@@ -30,19 +30,10 @@ struct EePlan {
   static constexpr bool kGuardFinite = true;
   Time stamp;
   std::vector<EeWaypoint> waypoints;
-  template <class L>
-  static void layout(L& l) {
-    l("stamp", &EePlan::stamp);
-    l("waypoints", &EePlan::waypoints);
-  }
-  template <class V>
-  void visit(V& v) const {
-    v("num_waypoints", waypoints.size());
-    for (const auto& w : waypoints) {
-      v("position", w.position);
-      v("orientation", w.orientation);
-      v("gripper_width", w.gripper_width);
-    }
+  template <class F>
+  static constexpr void fields(F& f) {
+    f("stamp", &EePlan::stamp, {.unit = "s", .record = Record::kNo});
+    f("waypoints", &EePlan::waypoints, {.record = Record::kElements});
   }
 };
 

@@ -14,18 +14,13 @@ struct Image {
   int height = 0;                  ///< pixels
   int channels = 3;                ///< 3 = RGB8, 1 = MONO8
   std::vector<std::uint8_t> data;  ///< height * width * channels bytes
-  template <class L>
-  static void layout(L& l) {
-    l("stamp", &Image::stamp);
-    l("width", &Image::width);
-    l("height", &Image::height);
-    l("channels", &Image::channels);
-    l("data", &Image::data);
-  }
-  template <class V>
-  void visit(V& v) const {
-    v("width", width);
-    v("height", height);
+  template <class F>
+  static constexpr void fields(F& f) {
+    f("stamp", &Image::stamp, {.unit = "s", .record = Record::kNo});
+    f("width", &Image::width, {.unit = "px"});
+    f("height", &Image::height, {.unit = "px"});
+    f("channels", &Image::channels, {.unit = "1", .record = Record::kNo});
+    f("data", &Image::data, {.record = Record::kNo});
   }
 };
 

@@ -11,16 +11,11 @@ struct Imu {
   /// Specific force (what an accelerometer measures: a - g), m/s^2. At rest
   /// with z up this reads about (0, 0, +9.81).
   Eigen::Vector3d linear_acceleration = Eigen::Vector3d::Zero();
-  template <class L>
-  static void layout(L& l) {
-    l("stamp", &Imu::stamp);
-    l("angular_velocity", &Imu::angular_velocity);
-    l("linear_acceleration", &Imu::linear_acceleration);
-  }
-  template <class V>
-  void visit(V& v) const {
-    v("angular_velocity", angular_velocity);
-    v("linear_acceleration", linear_acceleration);
+  template <class F>
+  static constexpr void fields(F& f) {
+    f("stamp", &Imu::stamp, {.unit = "s", .record = Record::kNo});
+    f("angular_velocity", &Imu::angular_velocity, {.unit = "rad/s", .frame = "imu"});
+    f("linear_acceleration", &Imu::linear_acceleration, {.unit = "m/s^2", .frame = "imu"});
   }
 };
 

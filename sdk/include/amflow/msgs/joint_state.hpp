@@ -16,18 +16,12 @@ struct JointState {
   /// position servo settles off its goal, so position - reference is its
   /// steady offset at rest.
   std::vector<double> reference;
-  template <class L>
-  static void layout(L& l) {
-    l("stamp", &JointState::stamp);
-    l("position", &JointState::position);
-    l("velocity", &JointState::velocity);
-    l("reference", &JointState::reference);
-  }
-  template <class V>
-  void visit(V& v) const {
-    v("position", position);
-    v("velocity", velocity);
-    v("reference", reference);
+  template <class F>
+  static constexpr void fields(F& f) {
+    f("stamp", &JointState::stamp, {.unit = "s", .record = Record::kNo});
+    f("position", &JointState::position, {.unit = "rad|m"});
+    f("velocity", &JointState::velocity, {.unit = "rad/s|m/s"});
+    f("reference", &JointState::reference, {.unit = "rad|m"});
   }
 };
 

@@ -12,14 +12,14 @@ struct Point {
   float intensity = 0;        ///< sensor units (reflectivity, 0..255 for Livox)
   float time_offset = 0;      ///< s after the scan's stamp (>= 0): per-point time
   std::uint8_t line = 0;      ///< laser line / channel that measured it
-  template <class L>
-  static void layout(L& l) {
-    l("x", &Point::x);
-    l("y", &Point::y);
-    l("z", &Point::z);
-    l("intensity", &Point::intensity);
-    l("time_offset", &Point::time_offset);
-    l("line", &Point::line);
+  template <class F>
+  static constexpr void fields(F& f) {
+    f("x", &Point::x, {.unit = "m", .frame = "lidar"});
+    f("y", &Point::y, {.unit = "m", .frame = "lidar"});
+    f("z", &Point::z, {.unit = "m", .frame = "lidar"});
+    f("intensity", &Point::intensity);  // sensor units
+    f("time_offset", &Point::time_offset, {.unit = "s"});
+    f("line", &Point::line, {.unit = "1"});
   }
 };
 
@@ -31,16 +31,11 @@ struct PointCloud {
   Time stamp;
   double duration = 0.0;  ///< s covered by the scan (last offset)
   std::vector<Point> points;
-  template <class L>
-  static void layout(L& l) {
-    l("stamp", &PointCloud::stamp);
-    l("duration", &PointCloud::duration);
-    l("points", &PointCloud::points);
-  }
-  template <class V>
-  void visit(V& v) const {
-    v("num_points", points.size());
-    v("duration", duration);
+  template <class F>
+  static constexpr void fields(F& f) {
+    f("stamp", &PointCloud::stamp, {.unit = "s", .record = Record::kNo});
+    f("duration", &PointCloud::duration, {.unit = "s"});
+    f("points", &PointCloud::points, {.record = Record::kCount});
   }
 };
 

@@ -10,16 +10,11 @@ struct Pose {
   Time stamp;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();               ///< m
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  ///< parent_R_child
-  template <class L>
-  static void layout(L& l) {
-    l("stamp", &Pose::stamp);
-    l("position", &Pose::position);
-    l("orientation", &Pose::orientation);
-  }
-  template <class V>
-  void visit(V& v) const {
-    v("position", position);
-    v("orientation", orientation);
+  template <class F>
+  static constexpr void fields(F& f) {
+    f("stamp", &Pose::stamp, {.unit = "s", .record = Record::kNo});
+    f("position", &Pose::position, {.unit = "m", .frame = "parent"});
+    f("orientation", &Pose::orientation, {.unit = "1", .frame = "parent_R_child"});
   }
 };
 

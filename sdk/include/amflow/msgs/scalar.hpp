@@ -8,14 +8,10 @@ struct Scalar {
   static constexpr std::string_view kTypeName = "amflow.msgs.Scalar";
   Time stamp;
   double value = 0.0;
-  template <class L>
-  static void layout(L& l) {
-    l("stamp", &Scalar::stamp);
-    l("value", &Scalar::value);
-  }
-  template <class V>
-  void visit(V& v) const {
-    v("value", value);
+  template <class F>
+  static constexpr void fields(F& f) {
+    f("stamp", &Scalar::stamp, {.unit = "s", .record = Record::kNo});
+    f("value", &Scalar::value, {.unit = kUnitOfPort});
   }
 };
 

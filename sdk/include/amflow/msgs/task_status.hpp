@@ -21,24 +21,16 @@ struct TaskStatus {
   Eigen::Quaterniond target_orientation = Eigen::Quaterniond::Identity();
   /// Tool tip (stick tip) in world, m.
   Eigen::Vector3d tool_tip = Eigen::Vector3d::Zero();
-  template <class L>
-  static void layout(L& l) {
-    l("stamp", &TaskStatus::stamp);
-    l("success", &TaskStatus::success);
-    l("progress", &TaskStatus::progress);
-    l("lateral_error", &TaskStatus::lateral_error);
-    l("target_position", &TaskStatus::target_position);
-    l("target_orientation", &TaskStatus::target_orientation);
-    l("tool_tip", &TaskStatus::tool_tip);
-  }
-  template <class V>
-  void visit(V& v) const {
-    v("success", success);
-    v("progress", progress);
-    v("lateral_error", lateral_error);
-    v("target_position", target_position);
-    v("target_orientation", target_orientation);
-    v("tool_tip", tool_tip);
+  template <class F>
+  static constexpr void fields(F& f) {
+    f("stamp", &TaskStatus::stamp, {.unit = "s", .record = Record::kNo});
+    f("success", &TaskStatus::success, {.unit = "1"});
+    f("progress", &TaskStatus::progress, {.unit = "m"});
+    f("lateral_error", &TaskStatus::lateral_error, {.unit = "m"});
+    f("target_position", &TaskStatus::target_position, {.unit = "m", .frame = "world"});
+    f("target_orientation", &TaskStatus::target_orientation,
+      {.unit = "1", .frame = "world_R_target"});
+    f("tool_tip", &TaskStatus::tool_tip, {.unit = "m", .frame = "world"});
   }
 };
 

@@ -18,20 +18,13 @@ struct WholeBodyCommand {
   Eigen::Vector3d tau = Eigen::Vector3d::Zero();  ///< torque in body frame, N m
   std::vector<double> q_ref;                      ///< arm joint references, rad
   double gripper_width = 0.0;                     ///< commanded gripper opening, m
-  template <class L>
-  static void layout(L& l) {
-    l("stamp", &WholeBodyCommand::stamp);
-    l("f", &WholeBodyCommand::f);
-    l("tau", &WholeBodyCommand::tau);
-    l("q_ref", &WholeBodyCommand::q_ref);
-    l("gripper_width", &WholeBodyCommand::gripper_width);
-  }
-  template <class V>
-  void visit(V& v) const {
-    v("f", f);
-    v("tau", tau);
-    v("q_ref", q_ref);
-    v("gripper_width", gripper_width);
+  template <class F>
+  static constexpr void fields(F& f) {
+    f("stamp", &WholeBodyCommand::stamp, {.unit = "s", .record = Record::kNo});
+    f("f", &WholeBodyCommand::f, {.unit = "N", .frame = "world"});
+    f("tau", &WholeBodyCommand::tau, {.unit = "N m", .frame = "body"});
+    f("q_ref", &WholeBodyCommand::q_ref, {.unit = "rad"});
+    f("gripper_width", &WholeBodyCommand::gripper_width, {.unit = "m"});
   }
 };
 
