@@ -5,6 +5,7 @@
 #include <cmath>
 #include <regex>
 
+#include "amflow/framework/run_db.hpp"
 #include "amflow/framework/run_dir.hpp"
 #include "test_support.hpp"
 
@@ -330,6 +331,66 @@ record: [src.out]
   EXPECT_EQ(scalar("SELECT value FROM params WHERE node = 'src' AND name = 'start'"), 0.0);
   EXPECT_EQ(scalar("SELECT steps FROM nodes WHERE name = 'dst'"), 5.0);
   sqlite3_close(db);
+}
+
+TEST(RunDirectory, WritesEachColumnsUnitAndFrameFromItsMessagesFields) {
+  const auto out = test::temp_dir("runs-units");
+  auto l = test::load_text(pipeline("{ duration: 0.3 }", R"(name: units
+nodes:
+  imu: { type: imu_source, rate: 10 }
+  pose: { type: pose_source, rate: 10 }
+  f: { type: signal_generator, rate: 10, params: { waveform: constant, amplitude: 1.0 } }
+  plant: { type: mass_plant, rate: 10, inputs: { force: f.signal } }
+  src: { type: counter, rate: 10 }
+record: [imu.imu, pose.pose, plant.position, src.out]
+)"));
+  RunDirectory dir(out, l->cfg);
+  dir.write_pipeline(l->graph);
+  const RunResult r = l->run();
+  dir.write_results(l->graph, r, l->recorder);
+
+  // Read back as a reader of run.db would: one row per column of each ts:
+  // table, in the table's column order.
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open((dir.path() / "run.db").c_str(), &db), SQLITE_OK);
+  std::vector<std::string> rows;
+  sqlite3_stmt* st = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db,
+                               "SELECT column_name, unit, frame FROM columns WHERE table_name = "
+                               "'ts:imu.imu' ORDER BY rowid",
+                               -1, &st, nullptr),
+            SQLITE_OK)
+      << sqlite3_errmsg(db);
+  while (sqlite3_step(st) == SQLITE_ROW) {
+    std::string row;
+    for (int c = 0; c < 3; ++c)
+      row +=
+          (c ? " " : "") + std::string(reinterpret_cast<const char*>(sqlite3_column_text(st, c)));
+    rows.push_back(row);
+  }
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  EXPECT_EQ(rows, (std::vector<std::string>{
+                      "angular_velocity.x rad/s imu", "angular_velocity.y rad/s imu",
+                      "angular_velocity.z rad/s imu", "linear_acceleration.x m/s^2 imu",
+                      "linear_acceleration.y m/s^2 imu", "linear_acceleration.z m/s^2 imu"}));
+
+  const SeriesData pose = read_series(dir.path(), "pose.pose");
+  ASSERT_EQ(pose.columns.size(), 7u);
+  EXPECT_EQ(pose.columns[0], "position.x");
+  EXPECT_EQ(pose.units[0], "m");
+  EXPECT_EQ(pose.frames[0], "parent");
+  EXPECT_EQ(pose.columns[3], "orientation.w");
+  EXPECT_EQ(pose.units[3], "1");
+  EXPECT_EQ(pose.frames[3], "parent_R_child");
+  // A Scalar's unit is its port's: mass_plant declares {.unit = "m"}, the
+  // test counter none.
+  const SeriesData x = read_series(dir.path(), "plant.position");
+  EXPECT_EQ(x.units, std::vector<std::string>{"m"});
+  const SeriesData n = read_series(dir.path(), "src.out");
+  EXPECT_EQ(n.columns, std::vector<std::string>{"value"});
+  EXPECT_EQ(n.units, std::vector<std::string>{""});
+  EXPECT_EQ(n.t.size(), 3u);
 }
 
 TEST(PlantThroughEngine, MassUnderConstantForceMatchesClosedForm) {

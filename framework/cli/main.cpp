@@ -699,9 +699,11 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
                                   {"feedthrough", in.options.feedthrough},
                                   {"queue", in.options.queue}});
         tj["outputs"] = nlohmann::json::array();
-        for (const auto& out : e->spec.outputs())
+        for (const auto& out : e->spec.outputs()) {
           tj["outputs"].push_back(
               {{"name", out.name}, {"type", std::string(out.type->name)}, {"doc", out.doc}});
+          if (!out.unit.empty()) tj["outputs"].back()["unit"] = out.unit;
+        }
         tj["params"] = nlohmann::json::array();
         for (const auto& pr : e->spec.params()) tj["params"].push_back(param_json(pr));
         pj["node_types"].push_back(tj);
@@ -733,8 +735,9 @@ int cmd_plugins(bool json, const std::vector<std::string>& extra) {
                     in.options.required ? "" : " [optional]",
                     in.options.feedthrough ? "" : " [no feedthrough]");
       for (const auto& out : e->spec.outputs())
-        std::printf("    out %-18s %-28s %s\n", out.name.c_str(),
-                    std::string(out.type->name).c_str(), out.doc.c_str());
+        std::printf("    out %-18s %-28s %s%s\n", out.name.c_str(),
+                    std::string(out.type->name).c_str(), out.doc.c_str(),
+                    out.unit.empty() ? "" : (" [" + out.unit + "]").c_str());
       for (const auto& pr : e->spec.params()) {
         std::string extra_text;
         auto num = [](double v) {

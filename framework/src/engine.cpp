@@ -92,7 +92,8 @@ void Engine::Impl::wire() {
   if (opts.recorder)
     for (const auto& rec : graph.record) {
       auto& out = *nodes[rec.node]->outputs[rec.port];
-      out.connect(&opts.recorder->add(rec.topic, out.type()));
+      const PortSpec& spec = graph.nodes[rec.node].type->spec.outputs()[rec.port];
+      out.connect(&opts.recorder->add(rec.topic, out.type(), spec.unit));
     }
   for (const auto& [rec, in] : opts.taps) nodes[rec.node]->outputs[rec.port]->connect(in);
 }

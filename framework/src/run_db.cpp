@@ -21,6 +21,13 @@ std::string quote_ident(const std::string& s) {
   return q + "\"";
 }
 
+/// An SQL string literal.
+std::string quote_text(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("''") : std::string(1, c);
+  return q + "'";
+}
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -108,7 +115,7 @@ struct RunDatabase::Batch {
   struct NewTable {
     std::size_t series;
     std::string topic, type, table;
-    std::vector<std::string> columns;
+    std::vector<std::string> columns, units, frames;
   };
   std::vector<NewTable> tables;
   std::vector<SeriesRows> rows;
@@ -185,6 +192,11 @@ RunDatabase::RunDatabase(const fs::path& file, const ResolvedGraph& g,
   db.exec(
       "CREATE TABLE series (topic TEXT PRIMARY KEY, type TEXT, table_name TEXT, rows INTEGER, "
       "columns TEXT)");
+  // What each column of a ts: table means: the unit and frame its message
+  // type's fields() declare ('' if none), in the table's column order.
+  db.exec(
+      "CREATE TABLE columns (table_name TEXT, column_name TEXT, unit TEXT, frame TEXT, "
+      "PRIMARY KEY (table_name, column_name))");
   db.exec("CREATE TABLE provenance (key TEXT PRIMARY KEY, value TEXT)");
   db.exec("CREATE TABLE faults (t REAL, fault TEXT, target TEXT, action TEXT)");
   db.exec("CREATE TABLE commits (wall_seconds REAL, sim_time REAL, rows INTEGER)");
@@ -237,7 +249,7 @@ std::unique_ptr<RunDatabase::Batch> RunDatabase::make_batch(Recorder& rec, const
   for (std::size_t i = 0; i < series.size(); ++i)
     if (!table_made_[i] && written_rows_[i] > 0) {
       const Series& s = *series[i];
-      b->tables.push_back({i, s.topic, s.type, table_name(s.topic), s.columns});
+      b->tables.push_back({i, s.topic, s.type, table_name(s.topic), s.columns, s.units, s.frames});
       table_made_[i] = true;
     }
   b->row_totals = written_rows_;
@@ -275,7 +287,7 @@ void RunDatabase::finish(Recorder& rec, const RunResult& r,
   for (std::size_t i = 0; i < series.size(); ++i)
     if (!table_made_[i]) {
       const Series& s = *series[i];
-      b->tables.push_back({i, s.topic, s.type, table_name(s.topic), s.columns});
+      b->tables.push_back({i, s.topic, s.type, table_name(s.topic), s.columns, s.units, s.frames});
       table_made_[i] = true;
     }
   b->events = std::move(events);
@@ -317,6 +329,13 @@ void RunDatabase::writer_loop() {
         Stmt meta(db, "INSERT INTO series VALUES (?, ?, ?, 0, ?)");
         meta.text(1, t.topic).text(2, t.type).text(3, t.table).text(4, nlohmann::json(t.columns).dump());
         meta.run();
+        Stmt col(db, "INSERT INTO columns VALUES (?, ?, ?, ?)");
+        for (std::size_t c = 0; c < t.columns.size(); ++c) {
+          col.text(1, t.table).text(2, t.columns[c]);
+          col.text(3, c < t.units.size() ? t.units[c] : "");
+          col.text(4, c < t.frames.size() ? t.frames[c] : "");
+          col.run();
+        }
         tables[t.series] = t.table;
       }
       for (const auto& r : b->rows) {
@@ -542,6 +561,20 @@ SeriesData read_series(const fs::path& folder, const std::string& topic) {
                              "' is not a JSON array");
   for (const auto& c : cols) d.columns.push_back(c.is_string() ? c.get<std::string>() : "");
   const std::size_t nc = d.columns.size();
+  // Units and frames: a run.db written before the columns table has none.
+  d.units.assign(nc, "");
+  d.frames.assign(nc, "");
+  if (r.has_table("columns")) {
+    std::map<std::string, std::size_t> index;
+    for (std::size_t c = 0; c < nc; ++c) index.emplace(d.columns[c], c);
+    r.query("SELECT column_name, unit, frame FROM columns WHERE table_name = " + quote_text(table),
+            [&](sqlite3_stmt* st) {
+              const auto it = index.find(column_text(st, 0));
+              if (it == index.end()) return;
+              d.units[it->second] = column_text(st, 1);
+              d.frames[it->second] = column_text(st, 2);
+            });
+  }
   r.query("SELECT * FROM " + quote_ident(table) + " ORDER BY rowid", [&](sqlite3_stmt* st) {
     d.t.push_back(column_real(st, 0));
     for (std::size_t c = 0; c < nc; ++c) d.values.push_back(column_real(st, static_cast<int>(c + 1)));

@@ -134,8 +134,8 @@ class MassPlant final : public Node {
         .default_rate(1000.0)
         .input<Scalar>("force", "applied force, N",
                        InputOptions{.required = false, .feedthrough = false})
-        .output<Scalar>("position", "x, m")
-        .output<Scalar>("velocity", "x', m/s");
+        .output<Scalar>("position", "x, m", {.unit = "m"})
+        .output<Scalar>("velocity", "x', m/s", {.unit = "m/s"});
     s.param("mass", 1.0, "mass").unit("kg").min(1e-6);
     s.param("damping", 0.0, "viscous damping c").unit("N s/m").min(0.0);
     s.param("x0", 0.0, "initial position").unit("m");

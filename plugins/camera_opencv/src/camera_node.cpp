@@ -53,7 +53,8 @@ class CameraNode final : public Node {
          "published twice; a camera that stops is reported and counted, not published.")
         .default_rate(10.0)
         .output<msgs::Image>("image", "RGB8 frame, width x height, stamped with its capture time")
-        .output<msgs::Scalar>("frame_age", "node time minus the published frame's stamp, s");
+        .output<msgs::Scalar>("frame_age", "node time minus the published frame's stamp, s",
+                              {.unit = "s"});
     s.required_param<std::string>("source",
                                   "a V4L2 device path (/dev/video0), a device index (0), or a "
                                   "video file (relative to the pipeline's folder)");

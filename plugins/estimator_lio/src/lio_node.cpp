@@ -34,10 +34,11 @@ class LioEstimator final : public Node {
                            "its position and yaw replace initial_position/initial_yaw",
                            InputOptions{.required = false, .feedthrough = false, .queue = 1})
         .output<msgs::BaseState>("state", "p, v (world), eta (ZYX), omega (body), flags")
-        .output<msgs::Scalar>("matched_points", "points with a valid plane in the last update")
+        .output<msgs::Scalar>("matched_points", "points with a valid plane in the last update",
+                              {.unit = "1"})
         .output<msgs::Scalar>("degeneracy", "smallest pose-information eigenvalue of the update")
-        .output<msgs::Scalar>("iterations", "IEKF iterations of the last update")
-        .output<msgs::Scalar>("solve_time", "wall time of the scan processing, s")
+        .output<msgs::Scalar>("iterations", "IEKF iterations of the last update", {.unit = "1"})
+        .output<msgs::Scalar>("solve_time", "wall time of the scan processing, s", {.unit = "s"})
         .output<msgs::PointCloud>("map",
                                   "the local map's points in the world frame (the state's), "
                                   "every map_period; only computed when connected (a "

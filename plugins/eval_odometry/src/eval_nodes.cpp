@@ -72,7 +72,8 @@ class TrajectoryMetrics final : public Node {
         .default_rate(200.0)
         .input<msgs::BaseState>("estimate", "estimated base state", InputOptions{.queue = 64})
         .input<msgs::BaseState>("ground_truth", "true base state", InputOptions{.queue = 64})
-        .output<msgs::Scalar>("position_error", "|p_est - p_gt| of the latest pair, m");
+        .output<msgs::Scalar>("position_error", "|p_est - p_gt| of the latest pair, m",
+                              {.unit = "m"});
     s.param("start_time", 1.0, "samples before this are ignored").unit("s").range(0, 1e4);
     s.param("rpe_distance", 10.0, "distance of the relative pose error").unit("m").range(0.1, 1e4);
     s.param("hover_speed", 0.1, "below this true speed the vehicle counts as hovering")

@@ -16,8 +16,10 @@
 /// Tables: run (key, value), params, metrics (key, value), nodes (per-node
 /// statistics), series (topic, type, table_name, rows, columns), one
 /// "ts:<topic>" table per recorded output (t, one REAL column per field),
-/// provenance (key, value), faults (t, fault, target, action), commits
-/// (wall_seconds, sim_time, rows): one row per commit.
+/// columns (table_name, column_name, unit, frame: what each column of a ts:
+/// table means, from its message type's fields(); '' where none), provenance
+/// (key, value), faults (t, fault, target, action), commits (wall_seconds,
+/// sim_time, rows): one row per commit.
 
 #include <chrono>
 #include <condition_variable>
@@ -132,6 +134,8 @@ RunFolderSummary read_run_folder(const std::filesystem::path& folder);
 struct SeriesData {
   std::string topic, type;
   std::vector<std::string> columns;
+  /// Per column: its unit and frame ("" if none, or if run.db predates them).
+  std::vector<std::string> units, frames;
   std::vector<double> t;
   std::vector<double> values;
   double at(std::size_t row, std::size_t col) const { return values[row * columns.size() + col]; }

@@ -52,10 +52,12 @@ class WbmpcNode final : public Node {
                                         "u_0 = [f (world, N, gravity excluded), tau, q_ref]")
         .output<msgs::Scalar>("solve_time",
                               "wall time of prepare + feedback, s (not deterministic: do not "
-                              "record it where byte-identical runs matter)")
+                              "record it where byte-identical runs matter)",
+                              {.unit = "s"})
         .output<msgs::Scalar>("mode",
                               "what flew this step: 0 MPC, 1 QP fallback (PD, or cross-fading), "
-                              "2 guard hold, 3 guard descent");
+                              "2 guard hold, 3 guard descent",
+                              {.unit = "1"});
     s.param("horizon", d.horizon, "shooting intervals N").range(1, 200);
     s.param("dt", d.dt, "interval length").unit("s").range(1e-3, 1.0);
     s.param("mass", 3.9, "total mass m (the simulator's vehicle with arm: ~3.9 kg)")

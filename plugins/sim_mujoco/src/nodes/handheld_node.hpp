@@ -29,7 +29,7 @@ class HandheldSim final : public Node {
                           InputOptions{.required = false, .feedthrough = false});
     s.output<msgs::Image>("camera", "egocentric RGB8 image (OAK-1W-like, ~120 deg diagonal)");
     s.output<msgs::Pose>("ee_pose", "true world_T_ee");
-    s.output<msgs::Scalar>("gripper", "measured gripper width, m");
+    s.output<msgs::Scalar>("gripper", "measured gripper width, m", {.unit = "m"});
     s.output<msgs::TaskStatus>("task",
                                "true task state: success (latched), insertion depth, hole frame "
                                "(x into the wall), stick tip");
