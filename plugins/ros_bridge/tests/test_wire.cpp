@@ -223,5 +223,82 @@ TEST(BagWire, MalformedRecordsAreNamedErrors) {
               HasSubstr("compression 7 is not"));
 }
 
+// The stream of one of each record and payload, as the hand-written
+// encoders of each struct wrote it before the field lists replaced them:
+// its length and FNV-1a 64 hash (little-endian machine, the stream's native
+// order), measured with those encoders.
+TEST(BagWire, StreamBytesAreThoseOfTheHandWrittenEncoders) {
+  std::vector<std::uint8_t> b(std::begin(wire::kMagic), std::end(wire::kMagic));
+  wire::append_record(b, wire::Kind::kOpen, wire::OpenRecord{"/tmp/x.bag", 2});
+  wire::append_record(b, wire::Kind::kTopic,
+                      wire::TopicRecord{3, wire::Payload::kBaseState, "/a", "/b", "base"});
+  wire::append_record(b, wire::Kind::kStatic,
+                      TransformData{5, "base_link", "lidar", {1, 2, 3}, {0.5, 0.5, 0.5, 0.5}});
+  wire::append_message(b, 1, ImuData{11, {1, 2, 3}, {4, 5, 6}});
+  CloudData c;
+  c.stamp_ns = 7;
+  c.duration = 0.1;
+  for (int i = 0; i < 50; ++i)
+    c.points.push_back(
+        {0.5f * i, -1.f * i, 2.f, 3.f * i, 1e-3f * i, static_cast<std::uint8_t>(i % 7)});
+  c.time_field = "t";  // not on the wire
+  c.dropped_points = 4;
+  wire::append_message(b, 2, c);
+  ImageData im;
+  im.stamp_ns = 9;
+  im.width = 3;
+  im.height = 2;
+  im.channels = 1;
+  im.data = {1, 2, 3, 4, 5, 6};
+  wire::append_message(b, 3, im);
+  wire::append_message(b, 4, JointStateData{13, {0.1, 0.2}, {}, {0.3}});
+  wire::append_message(b, 5, PoseData{15, {1, 2, 3}, {0.1, 0.2, 0.3, 0.4}});
+  wire::append_message(
+      b, 6, BaseStateData{17, {1, 2, 3}, {4, 5, 6}, {7, 8, 9}, {10, 11, 12}, 0xdeadbeef});
+  EePlanData e{19, {}};
+  for (int i = 0; i < 4; ++i)
+    e.waypoints.push_back({100LL * i, {0.1 * i, 0.2, 0.3}, {1, 0, 0, 0}, 0.01 * i});
+  wire::append_message(b, 7, e);
+  wire::append_message(b, 8,
+                       WholeBodyCommandData{21, {1, 2, 3}, {4, 5, 6}, {0.5, 0.6, 0.7, 0.8}, 0.04});
+  wire::append_end(b);
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  for (const std::uint8_t x : b) {
+    h ^= x;
+    h *= 0x100000001b3ull;
+  }
+  EXPECT_EQ(b.size(), 2062u);
+  EXPECT_EQ(h, 0xc927a679433a4c44ull);
+}
+
+template <class D>
+std::vector<std::string> mirror_names() {
+  std::vector<std::string> n;
+  const D d{};
+  fields(d, [&](const char* name, const auto&, auto&&...) { n.emplace_back(name); });
+  return n;
+}
+template <class T>
+std::vector<std::string> sdk_names() {
+  std::vector<std::string> n;
+  for (const FieldDesc& f : field_table<T>()) n.emplace_back(f.name);
+  return n;
+}
+
+// Each mirror lists the fields of its amflow message, in order, by the same
+// names: a field added to an amflow message and not to its mirror fails here.
+TEST(BagWire, MirrorFieldListsNameTheFieldsOfTheirMessages) {
+  EXPECT_EQ(mirror_names<ImuData>(), sdk_names<msgs::Imu>());
+  EXPECT_EQ(mirror_names<CloudPoint>(), sdk_names<msgs::Point>());
+  EXPECT_EQ(mirror_names<CloudData>(), sdk_names<msgs::PointCloud>());
+  EXPECT_EQ(mirror_names<ImageData>(), sdk_names<msgs::Image>());
+  EXPECT_EQ(mirror_names<JointStateData>(), sdk_names<msgs::JointState>());
+  EXPECT_EQ(mirror_names<PoseData>(), sdk_names<msgs::Pose>());
+  EXPECT_EQ(mirror_names<BaseStateData>(), sdk_names<msgs::BaseState>());
+  EXPECT_EQ(mirror_names<EeWaypointData>(), sdk_names<msgs::EeWaypoint>());
+  EXPECT_EQ(mirror_names<EePlanData>(), sdk_names<msgs::EePlan>());
+  EXPECT_EQ(mirror_names<WholeBodyCommandData>(), sdk_names<msgs::WholeBodyCommand>());
+}
+
 }  // namespace
 }  // namespace amflow::ros_bridge

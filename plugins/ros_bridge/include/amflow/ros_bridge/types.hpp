@@ -9,14 +9,26 @@
 /// structs; amflow_adapter.hpp (C++20) maps amflow::msgs onto them. Each
 /// struct mirrors the amflow message of the same name field by field (same
 /// names, units and frames); stamps are amflow::Time's nanoseconds.
+///
+/// Each mirror's fields are listed once, by `fields(m, f)` below it: it calls
+/// `f("name", m.member)` for every member that mirrors the amflow message, in
+/// the message's order and with the names of its fields() (the SDK's, in
+/// amflow/msgs/). The record stream to the bag writer (wire.hpp) is derived
+/// from these lists, and a test checks them against the SDK's. A list takes
+/// the struct const (reading) or not (writing).
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace amflow::ros_bridge {
+
+/// Enables a field list `fields(M& m, F&& f)` for M = T and M = const T.
+template <class M, class T>
+using if_mirror = std::enable_if_t<std::is_same_v<std::remove_const_t<M>, T>>;
 
 /// A 3-vector (x, y, z).
 using Vec3 = std::array<double, 3>;
@@ -32,6 +44,12 @@ struct ImuData {
   Vec3 angular_velocity{};
   Vec3 linear_acceleration{};
 };
+template <class M, class F>
+constexpr if_mirror<M, ImuData> fields(M& m, F&& f) {
+  f("stamp", m.stamp_ns);
+  f("angular_velocity", m.angular_velocity);
+  f("linear_acceleration", m.linear_acceleration);
+}
 
 /// Mirror of amflow::msgs::Point (same members, same layout).
 struct CloudPoint {
@@ -40,6 +58,15 @@ struct CloudPoint {
   float time_offset = 0;      ///< s after the cloud's stamp
   std::uint8_t line = 0;      ///< laser line / ring
 };
+template <class M, class F>
+constexpr if_mirror<M, CloudPoint> fields(M& m, F&& f) {
+  f("x", m.x);
+  f("y", m.y);
+  f("z", m.z);
+  f("intensity", m.intensity);
+  f("time_offset", m.time_offset);
+  f("line", m.line);
+}
 
 /// Mirror of amflow::msgs::PointCloud.
 struct CloudData {
@@ -54,6 +81,13 @@ struct CloudData {
   /// (organised clouds mark missing returns with NaN).
   std::size_t dropped_points = 0;
 };
+/// time_field and dropped_points are not the amflow message's: not listed.
+template <class M, class F>
+constexpr if_mirror<M, CloudData> fields(M& m, F&& f) {
+  f("stamp", m.stamp_ns);
+  f("duration", m.duration);
+  f("points", m.points);
+}
 
 /// Mirror of amflow::msgs::Image: row-major, top row first, interleaved.
 struct ImageData {
@@ -63,6 +97,14 @@ struct ImageData {
   int channels = 3;                ///< 3 = RGB8, 1 = MONO8
   std::vector<std::uint8_t> data;  ///< height * width * channels bytes
 };
+template <class M, class F>
+constexpr if_mirror<M, ImageData> fields(M& m, F&& f) {
+  f("stamp", m.stamp_ns);
+  f("width", m.width);
+  f("height", m.height);
+  f("channels", m.channels);
+  f("data", m.data);
+}
 
 /// Mirror of amflow::msgs::JointState.
 struct JointStateData {
@@ -71,6 +113,13 @@ struct JointStateData {
   std::vector<double> velocity;   ///< rad/s or m/s; empty if not measured
   std::vector<double> reference;  ///< servo goal positions; empty if not reported
 };
+template <class M, class F>
+constexpr if_mirror<M, JointStateData> fields(M& m, F&& f) {
+  f("stamp", m.stamp_ns);
+  f("position", m.position);
+  f("velocity", m.velocity);
+  f("reference", m.reference);
+}
 
 /// Mirror of amflow::msgs::Pose: child frame in parent frame.
 struct PoseData {
@@ -78,6 +127,12 @@ struct PoseData {
   Vec3 position{};
   Quat orientation{};  ///< parent_R_child
 };
+template <class M, class F>
+constexpr if_mirror<M, PoseData> fields(M& m, F&& f) {
+  f("stamp", m.stamp_ns);
+  f("position", m.position);
+  f("orientation", m.orientation);
+}
 
 /// Mirror of amflow::msgs::BaseState (x = [p, v, eta, omega]).
 struct BaseStateData {
@@ -88,6 +143,15 @@ struct BaseStateData {
   Vec3 omega{};  ///< angular velocity in body, rad/s
   std::uint32_t flags = 0;
 };
+template <class M, class F>
+constexpr if_mirror<M, BaseStateData> fields(M& m, F&& f) {
+  f("stamp", m.stamp_ns);
+  f("p", m.p);
+  f("v", m.v);
+  f("eta", m.eta);
+  f("omega", m.omega);
+  f("flags", m.flags);
+}
 
 /// Mirror of amflow::msgs::EeWaypoint.
 struct EeWaypointData {
@@ -96,12 +160,24 @@ struct EeWaypointData {
   Quat orientation{};  ///< world_R_ee
   double gripper_width = 0.0;
 };
+template <class M, class F>
+constexpr if_mirror<M, EeWaypointData> fields(M& m, F&& f) {
+  f("t", m.t_ns);
+  f("position", m.position);
+  f("orientation", m.orientation);
+  f("gripper_width", m.gripper_width);
+}
 
 /// Mirror of amflow::msgs::EePlan.
 struct EePlanData {
   std::int64_t stamp_ns = 0;
   std::vector<EeWaypointData> waypoints;
 };
+template <class M, class F>
+constexpr if_mirror<M, EePlanData> fields(M& m, F&& f) {
+  f("stamp", m.stamp_ns);
+  f("waypoints", m.waypoints);
+}
 
 /// Mirror of amflow::msgs::WholeBodyCommand (u = [f, tau, q_ref]).
 struct WholeBodyCommandData {
@@ -111,6 +187,14 @@ struct WholeBodyCommandData {
   std::vector<double> q_ref;
   double gripper_width = 0.0;
 };
+template <class M, class F>
+constexpr if_mirror<M, WholeBodyCommandData> fields(M& m, F&& f) {
+  f("stamp", m.stamp_ns);
+  f("f", m.f);
+  f("tau", m.tau);
+  f("q_ref", m.q_ref);
+  f("gripper_width", m.gripper_width);
+}
 
 /// One tf transform: child frame's pose in the parent frame.
 struct TransformData {
@@ -120,6 +204,15 @@ struct TransformData {
   Vec3 translation{};
   Quat rotation{};  ///< parent_R_child
 };
+/// (No amflow message: a record of the bag stream, wire.hpp.)
+template <class M, class F>
+constexpr if_mirror<M, TransformData> fields(M& m, F&& f) {
+  f("stamp", m.stamp_ns);
+  f("parent_frame", m.parent_frame);
+  f("child_frame", m.child_frame);
+  f("translation", m.translation);
+  f("rotation", m.rotation);
+}
 
 /// How amflow's world and body frames are written in ROS.
 ///

@@ -211,189 +211,218 @@ inline RecordHeader decode_header(const std::uint8_t* p, std::uint64_t index) {
 }
 
 // --- bodies -----------------------------------------------------------------
+//
+// A body is its struct's fields in the order of its field list: the
+// mirrors' `fields(m, f)` in types.hpp, the records' below. Each field is
+// written by its type: a trivially copyable value (numbers, enums, Vec3,
+// Quat) as its bytes; a std::string as u32 length + bytes; a std::vector as
+// u64 count + its elements, which are their bytes, or for a struct with a
+// field list its fields one after the other (no padding: a CloudPoint is 21
+// bytes). A field list may give a field a check, `f(name, member, check)`
+// with `std::string check(const T&)` returning why the decoded value is
+// refused ("" if it is not): decoding throws at once, naming the record.
 
-inline void encode(Writer& w, const OpenRecord& r) {
-  w.str(r.path);
-  w.put(r.compression);
+/// Refuses a compression other than 0 (none), 1 (lz4) or 2 (bz2).
+inline std::string check_compression(const std::uint8_t& c) {
+  if (c <= 2) return "";
+  return "compression " + std::to_string(c) + " is not 0 (none), 1 (lz4) or 2 (bz2)";
 }
-inline void decode(Reader& r, OpenRecord& o) {
-  o.path = r.str("path");
-  o.compression = r.get<std::uint8_t>("compression");
-  if (o.compression > 2)
-    throw Error(r.what() + ": compression " + std::to_string(o.compression) +
-                " is not 0 (none), 1 (lz4) or 2 (bz2)");
-}
-
-inline void encode(Writer& w, const TopicRecord& t) {
-  w.put(t.id);
-  w.put(static_cast<std::uint8_t>(t.payload));
-  w.str(t.topic);
-  w.str(t.topic2);
-  w.str(t.tf_child);
-}
-inline void decode(Reader& r, TopicRecord& t) {
-  t.id = r.get<std::uint32_t>("id");
-  const auto p = r.get<std::uint8_t>("payload");
-  if (p < 1 || p > 8) throw Error(r.what() + ": unknown payload " + std::to_string(p));
-  t.payload = static_cast<Payload>(p);
-  t.topic = r.str("topic");
-  t.topic2 = r.str("topic2");
-  t.tf_child = r.str("tf_child");
+/// Refuses a payload that is not one of Payload's.
+inline std::string check_payload(const Payload& p) {
+  const auto v = static_cast<unsigned>(p);
+  if (v >= 1 && v <= 8) return "";
+  return "unknown payload " + std::to_string(v);
 }
 
-inline void encode(Writer& w, const ImuData& m) {
-  w.put(m.stamp_ns);
-  w.put(m.angular_velocity);
-  w.put(m.linear_acceleration);
+template <class M, class F>
+if_mirror<M, OpenRecord> fields(M& m, F&& f) {
+  f("path", m.path);
+  f("compression", m.compression, check_compression);
 }
-inline void decode(Reader& r, ImuData& m) {
-  m.stamp_ns = r.get<std::int64_t>("stamp");
-  m.angular_velocity = r.get<Vec3>("angular_velocity");
-  m.linear_acceleration = r.get<Vec3>("linear_acceleration");
+template <class M, class F>
+if_mirror<M, TopicRecord> fields(M& m, F&& f) {
+  f("id", m.id);
+  f("payload", m.payload, check_payload);
+  f("topic", m.topic);
+  f("topic2", m.topic2);
+  f("tf_child", m.tf_child);
+}
+
+namespace detail {
+
+struct NoOp {
+  template <class... A>
+  constexpr void operator()(A&&...) const {}
+};
+
+/// Whether T has a field list (found by argument-dependent lookup).
+template <class T, class = void>
+struct HasFields : std::false_type {};
+template <class T>
+struct HasFields<T, std::void_t<decltype(fields(std::declval<T&>(), std::declval<NoOp&>()))>>
+    : std::true_type {};
+
+template <class T>
+struct IsVector : std::false_type {};
+template <class E, class A>
+struct IsVector<std::vector<E, A>> : std::true_type {};
+
+/// The bytes of a struct with a field list on the wire: `bytes` in all if
+/// `fixed` (no strings or vectors inside), else the least it can take.
+struct WireSize {
+  std::size_t bytes = 0;
+  bool fixed = true;
+  template <class V, class... Check>
+  constexpr void operator()(const char*, const V& v, Check&&...) {
+    if constexpr (HasFields<V>::value) {
+      fields(v, *this);
+    } else if constexpr (std::is_same_v<V, std::string>) {
+      bytes += sizeof(std::uint32_t);
+      fixed = false;
+    } else if constexpr (IsVector<V>::value) {
+      bytes += sizeof(std::uint64_t);
+      fixed = false;
+    } else {
+      static_assert(std::is_trivially_copyable_v<V>, "a wire field is copied as its bytes");
+      bytes += sizeof(V);
+    }
+  }
+};
+template <class T>
+constexpr WireSize wire_size_of() {
+  const T probe{};
+  WireSize s;
+  fields(probe, s);
+  return s;
+}
+
+/// Copies the fields of a fixed-size struct to / from consecutive bytes.
+struct PutAt {
+  std::uint8_t* p;
+  template <class V, class... Check>
+  void operator()(const char*, const V& v, Check&&...) {
+    if constexpr (HasFields<V>::value) {
+      fields(v, *this);
+    } else {
+      std::memcpy(p, &v, sizeof v);
+      p += sizeof v;
+    }
+  }
+};
+struct GetAt {
+  const std::uint8_t* p;
+  template <class V, class... Check>
+  void operator()(const char*, V& v, Check&&...) {
+    if constexpr (HasFields<V>::value) {
+      fields(v, *this);
+    } else {
+      std::memcpy(&v, p, sizeof v);
+      p += sizeof v;
+    }
+  }
+};
+
+struct Encoder {
+  Writer& w;
+  template <class V, class... Check>
+  void operator()(const char*, const V& v, Check&&...) {
+    put(v);
+  }
+  template <class V>
+  void put(const V& v) {
+    if constexpr (HasFields<V>::value) {
+      fields(v, *this);
+    } else if constexpr (std::is_same_v<V, std::string>) {
+      w.str(v);
+    } else if constexpr (IsVector<V>::value) {
+      using E = typename V::value_type;
+      w.put(static_cast<std::uint64_t>(v.size()));
+      auto& out = w.buffer();
+      if constexpr (HasFields<E>::value) {
+        constexpr WireSize kSize = wire_size_of<E>();
+        if constexpr (kSize.fixed) {
+          // One resize for the whole vector (a million points).
+          const std::size_t at = out.size();
+          out.resize(at + v.size() * kSize.bytes);
+          PutAt to{out.data() + at};
+          for (const E& e : v) fields(e, to);
+        } else {
+          for (const E& e : v) put(e);
+        }
+      } else {
+        static_assert(std::is_trivially_copyable_v<E>, "a wire field is copied as its bytes");
+        const auto* p = reinterpret_cast<const std::uint8_t*>(v.data());
+        out.insert(out.end(), p, p + v.size() * sizeof(E));
+      }
+    } else {
+      w.put(v);
+    }
+  }
+};
+
+struct Decoder {
+  Reader& r;
+  template <class V>
+  void operator()(const char* name, V& v) {
+    get(name, v);
+  }
+  template <class V, class Check>
+  void operator()(const char* name, V& v, Check&& check) {
+    get(name, v);
+    const std::string why = check(v);
+    if (!why.empty()) throw Error(r.what() + ": " + why);
+  }
+  template <class V>
+  void get(const char* name, V& v) {
+    if constexpr (HasFields<V>::value) {
+      fields(v, *this);
+    } else if constexpr (std::is_same_v<V, std::string>) {
+      v = r.str(name);
+    } else if constexpr (IsVector<V>::value) {
+      using E = typename V::value_type;
+      if constexpr (HasFields<E>::value) {
+        constexpr WireSize kSize = wire_size_of<E>();
+        v.resize(r.count(kSize.bytes, name));
+        if constexpr (kSize.fixed) {
+          GetAt from{r.bytes(v.size() * kSize.bytes, name)};
+          for (E& e : v) fields(e, from);
+        } else {
+          for (E& e : v) get(name, e);
+        }
+      } else {
+        static_assert(std::is_trivially_copyable_v<E>, "a wire field is copied as its bytes");
+        v.resize(r.count(sizeof(E), name));
+        const std::uint8_t* b = r.bytes(v.size() * sizeof(E), name);
+        if (!v.empty()) std::memcpy(v.data(), b, v.size() * sizeof(E));
+      }
+    } else {
+      v = r.get<V>(name);
+    }
+  }
+};
+
+}  // namespace detail
+
+/// Appends `body` (a struct with a field list) to `w`.
+template <class T>
+void encode(Writer& w, const T& body) {
+  static_assert(detail::HasFields<T>::value, "encode() needs the struct's fields(m, f)");
+  fields(body, detail::Encoder{w});
+}
+/// Reads `body` (a struct with a field list) from `r`. @throws Error if the
+/// bytes run out or a field's check refuses its value.
+template <class T>
+void decode(Reader& r, T& body) {
+  static_assert(detail::HasFields<T>::value, "decode() needs the struct's fields(m, f)");
+  fields(body, detail::Decoder{r});
 }
 
 /// Bytes of one point on the wire (x y z intensity time_offset as float32, line).
-inline constexpr std::size_t kPointSize = 5 * sizeof(float) + 1;
-
-inline void encode(Writer& w, const CloudData& m) {
-  w.put(m.stamp_ns);
-  w.put(m.duration);
-  w.put(static_cast<std::uint64_t>(m.points.size()));
-  auto& out = w.buffer();
-  std::size_t at = out.size();
-  out.resize(at + m.points.size() * kPointSize);
-  for (const CloudPoint& p : m.points) {
-    const float f[5] = {p.x, p.y, p.z, p.intensity, p.time_offset};
-    std::memcpy(out.data() + at, f, sizeof f);
-    out[at + sizeof f] = p.line;
-    at += kPointSize;
-  }
-}
-inline void decode(Reader& r, CloudData& m) {
-  m.stamp_ns = r.get<std::int64_t>("stamp");
-  m.duration = r.get<double>("duration");
-  m.points.resize(r.count(kPointSize, "points"));
-  const std::uint8_t* b = r.bytes(m.points.size() * kPointSize, "points");
-  for (CloudPoint& p : m.points) {
-    float f[5];
-    std::memcpy(f, b, sizeof f);
-    p = {f[0], f[1], f[2], f[3], f[4], b[sizeof f]};
-    b += kPointSize;
-  }
-}
-
-inline void encode(Writer& w, const ImageData& m) {
-  w.put(m.stamp_ns);
-  w.put(static_cast<std::int32_t>(m.width));
-  w.put(static_cast<std::int32_t>(m.height));
-  w.put(static_cast<std::int32_t>(m.channels));
-  w.put(static_cast<std::uint64_t>(m.data.size()));
-  w.buffer().insert(w.buffer().end(), m.data.begin(), m.data.end());
-}
-inline void decode(Reader& r, ImageData& m) {
-  m.stamp_ns = r.get<std::int64_t>("stamp");
-  m.width = r.get<std::int32_t>("width");
-  m.height = r.get<std::int32_t>("height");
-  m.channels = r.get<std::int32_t>("channels");
-  const std::size_t n = r.count(1, "data");
-  const std::uint8_t* b = r.bytes(n, "data");
-  m.data.assign(b, b + n);
-}
-
-inline void encode(Writer& w, const JointStateData& m) {
-  w.put(m.stamp_ns);
-  w.f64s(m.position);
-  w.f64s(m.velocity);
-  w.f64s(m.reference);
-}
-inline void decode(Reader& r, JointStateData& m) {
-  m.stamp_ns = r.get<std::int64_t>("stamp");
-  m.position = r.f64s("position");
-  m.velocity = r.f64s("velocity");
-  m.reference = r.f64s("reference");
-}
-
-inline void encode(Writer& w, const PoseData& m) {
-  w.put(m.stamp_ns);
-  w.put(m.position);
-  w.put(m.orientation);
-}
-inline void decode(Reader& r, PoseData& m) {
-  m.stamp_ns = r.get<std::int64_t>("stamp");
-  m.position = r.get<Vec3>("position");
-  m.orientation = r.get<Quat>("orientation");
-}
-
-inline void encode(Writer& w, const BaseStateData& m) {
-  w.put(m.stamp_ns);
-  w.put(m.p);
-  w.put(m.v);
-  w.put(m.eta);
-  w.put(m.omega);
-  w.put(m.flags);
-}
-inline void decode(Reader& r, BaseStateData& m) {
-  m.stamp_ns = r.get<std::int64_t>("stamp");
-  m.p = r.get<Vec3>("p");
-  m.v = r.get<Vec3>("v");
-  m.eta = r.get<Vec3>("eta");
-  m.omega = r.get<Vec3>("omega");
-  m.flags = r.get<std::uint32_t>("flags");
-}
-
+inline constexpr std::size_t kPointSize = detail::wire_size_of<CloudPoint>().bytes;
+static_assert(kPointSize == 5 * sizeof(float) + 1);
 /// Bytes of one EE waypoint on the wire.
-inline constexpr std::size_t kWaypointSize = 8 + 3 * 8 + 4 * 8 + 8;
-
-inline void encode(Writer& w, const EePlanData& m) {
-  w.put(m.stamp_ns);
-  w.put(static_cast<std::uint64_t>(m.waypoints.size()));
-  for (const EeWaypointData& p : m.waypoints) {
-    w.put(p.t_ns);
-    w.put(p.position);
-    w.put(p.orientation);
-    w.put(p.gripper_width);
-  }
-}
-inline void decode(Reader& r, EePlanData& m) {
-  m.stamp_ns = r.get<std::int64_t>("stamp");
-  m.waypoints.resize(r.count(kWaypointSize, "waypoints"));
-  for (EeWaypointData& p : m.waypoints) {
-    p.t_ns = r.get<std::int64_t>("waypoint.t");
-    p.position = r.get<Vec3>("waypoint.position");
-    p.orientation = r.get<Quat>("waypoint.orientation");
-    p.gripper_width = r.get<double>("waypoint.gripper_width");
-  }
-}
-
-inline void encode(Writer& w, const WholeBodyCommandData& m) {
-  w.put(m.stamp_ns);
-  w.put(m.f);
-  w.put(m.tau);
-  w.f64s(m.q_ref);
-  w.put(m.gripper_width);
-}
-inline void decode(Reader& r, WholeBodyCommandData& m) {
-  m.stamp_ns = r.get<std::int64_t>("stamp");
-  m.f = r.get<Vec3>("f");
-  m.tau = r.get<Vec3>("tau");
-  m.q_ref = r.f64s("q_ref");
-  m.gripper_width = r.get<double>("gripper_width");
-}
-
-inline void encode(Writer& w, const TransformData& m) {
-  w.put(m.stamp_ns);
-  w.str(m.parent_frame);
-  w.str(m.child_frame);
-  w.put(m.translation);
-  w.put(m.rotation);
-}
-inline void decode(Reader& r, TransformData& m) {
-  m.stamp_ns = r.get<std::int64_t>("stamp");
-  m.parent_frame = r.str("parent_frame");
-  m.child_frame = r.str("child_frame");
-  m.translation = r.get<Vec3>("translation");
-  m.rotation = r.get<Quat>("rotation");
-}
+inline constexpr std::size_t kWaypointSize = detail::wire_size_of<EeWaypointData>().bytes;
+static_assert(kWaypointSize == 8 + 3 * 8 + 4 * 8 + 8);
 
 /// Appends one whole record of `kind` whose body is encode(body).
 template <class T>
