@@ -11,6 +11,10 @@ ground truth; and each estimate's position and tilt error against the
 ground truth over time (paired by stamp). Comparison folder (has
 compare.json): the metrics per variant with 95% intervals, and the run plots
 of the first seed of each variant overlaid.
+
+The series' axes carry the units and frames of run.db's `columns` table (from
+each message type's fields(), docs/pipelines.md); a run.db written before
+that table existed gets the bare field names.
 """
 import json
 import math
@@ -24,18 +28,45 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
+class Columns(dict):
+    """A series' columns by name ("t" first), and `units`: per column its
+    (unit, frame) from run.db's `columns` table, or None for a run.db
+    without one."""
+    units = None
+
+
 def load_series(db_path):
     con = sqlite3.connect(db_path)
+    has_units = con.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'columns'").fetchone()
     out = {}
     for topic, typ, table, _rows, cols in con.execute("SELECT topic, type, table_name, rows, columns FROM series"):
         cols = json.loads(cols)
         data = con.execute('SELECT * FROM "%s" ORDER BY rowid' % table.replace('"', '""')).fetchall()
-        columns = {"t": [r[0] for r in data]}
+        columns = Columns(t=[r[0] for r in data])
         for i, c in enumerate(cols):
             columns[c] = [r[i + 1] if r[i + 1] is not None else float("nan") for r in data]
+        if has_units:
+            columns.units = {c: (u or "", f or "") for c, u, f in con.execute(
+                "SELECT column_name, unit, frame FROM columns WHERE table_name = ?", (table,))}
         out[topic] = (typ, columns)
     con.close()
     return out
+
+
+def axis_label(name, fields, units):
+    """The y label of a field group: 'p [m] (world)', 'orientation [-] (world_R_ee)'
+    (unit "1": dimensionless), 'value' where no unit is known; the bare name
+    when `units` is None (a run.db without units)."""
+    if units is None:
+        return name
+    us = sorted({units.get(f, ("", ""))[0] for f in fields})
+    frames = sorted({units.get(f, ("", ""))[1] for f in fields} - {""})
+    label = name
+    if us != [""]:
+        label += " [%s]" % ", ".join("-" if u == "1" else (u or "?") for u in us)
+    if frames:
+        label += " (%s)" % ", ".join(frames)
+    return label
 
 
 def _save(fig, out_dir, name):
@@ -71,7 +102,7 @@ def plot_series(topic, typ, cols, out_dir):
     for ax, (name, fields) in zip(axes[:, 0], g.items()):
         for f in fields:
             ax.plot(cols["t"], cols[f], label=f, lw=1)
-        ax.set_ylabel(name)
+        ax.set_ylabel(axis_label(name, fields, getattr(cols, "units", None)), fontsize=8)
         ax.grid(alpha=0.3)
         if len(fields) > 1:
             ax.legend(fontsize=7, loc="upper right", ncol=min(4, len(fields)))

@@ -109,6 +109,10 @@ if(AMFLOW_SYSTEM_PYTHON3)
            COMMAND ${AMFLOW_SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_stats_scipy.py
                    $<TARGET_FILE:stats_reference>)
   set_tests_properties(Stats.scipy_reference PROPERTIES SKIP_RETURN_CODE 77)
+  # share/report.py's series plots: units and frames from run.db on the axes.
+  add_test(NAME Report.series_axes_have_units
+           COMMAND ${AMFLOW_SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_report_labels.py)
+  set_tests_properties(Report.series_axes_have_units PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
 # A real one-node Slurm cluster (scripts/slurm_cluster.sh, docs/slurm.md) for
