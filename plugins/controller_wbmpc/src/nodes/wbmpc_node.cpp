@@ -54,10 +54,12 @@ class WbmpcNode final : public Node {
                                         "u_0 = [f (world, N, gravity excluded), tau, q_ref]")
         .output<msgs::Scalar>("solve_time",
                               "wall time of prepare + feedback, s (not deterministic: do not "
-                              "record it where byte-identical runs matter)")
+                              "record it where byte-identical runs matter)",
+                              {.unit = "s"})
         .output<msgs::Scalar>("mode",
                               "what flew this step: 0 MPC, 1 QP fallback (PD, or cross-fading), "
-                              "2 guard hold, 3 guard descent");
+                              "2 guard hold, 3 guard descent",
+                              {.unit = "1"});
     // The parameters, by subject, in the order `amflow plugins` lists them.
     describe_model_params(s);
     describe_bound_params(s);
