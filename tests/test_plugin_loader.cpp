@@ -79,12 +79,15 @@ TEST(PluginLoader, QuotesDlerrorForFileThatIsNotASharedObject) {
 TEST(PluginLoader, RejectsMessageLayoutOtherThanTheFrameworksNamingBothFingerprints) {
   // Same type name and sizeof as amflow.msgs.EePlan; the waypoint differs.
   const std::string msg = load_error("broken_plan_layout");
-  EXPECT_MATCH(msg,
-               "plugin 'broken_plan_layout' \\(.*amflow_broken_plan_layout.so\\): node type "
-               "'old_planner' output 'plan' uses message type amflow.msgs.EePlan with layout "
-               "fingerprint 0x[0-9a-f]{16}, but the amflow framework \\(SDK [0-9.]+, ABI 4.*\\) "
-               "defines amflow.msgs.EePlan with layout fingerprint 0x[0-9a-f]{16}: .*rebuild the "
-               "plugin against this SDK");
+  EXPECT_MATCH(
+      msg,
+      "plugin 'broken_plan_layout' \\(.*amflow_broken_plan_layout.so\\): node type "
+      "'old_planner' output 'plan' uses message type amflow.msgs.EePlan with layout "
+      "fingerprint 0x[0-9a-f]{16}, but the amflow framework \\(SDK [0-9.]+, ABI " +
+          std::to_string(AMFLOW_SDK_ABI_VERSION) +
+          ".*\\) "
+          "defines amflow.msgs.EePlan with layout fingerprint 0x[0-9a-f]{16}: .*rebuild the "
+          "plugin against this SDK");
   char hex[24];
   std::snprintf(hex, sizeof hex, "0x%016llx",
                 static_cast<unsigned long long>(message_type<msgs::EePlan>().fingerprint));

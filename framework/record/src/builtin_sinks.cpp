@@ -19,8 +19,8 @@ void RecordSink::describe(SinkSpec& s) {
 void RecordSink::open(SinkContext& ctx) {
   for (const ResolvedRecord& rec : g_.record) {
     ctx.tap(output_index(ctx, rec.topic));
-    ports_.push_back(
-        &recorder_.add(rec.topic, *g_.nodes[rec.node].type->spec.outputs()[rec.port].type));
+    const PortSpec& spec = g_.nodes[rec.node].type->spec.outputs()[rec.port];
+    ports_.push_back(&recorder_.add(rec.topic, *spec.type, spec.unit));
   }
 }
 

@@ -3,7 +3,10 @@
 // lio_replay.yaml) reproduces that run's estimator.state exactly, compared
 // in both run.db files with sqlite3 (compare_series.py, no amflow code); a
 // bag written by python3-rosbag plays on every output; bad input is a located
-// configuration error or a flagged, counted condition.
+// configuration error or a flagged, counted condition; a bag cut off
+// mid-recording plays its whole chunks (counts from `rosbag reindex` of the
+// same file) and says what is lost; `amflow export tum --stamps bag` writes
+// the bag's own header stamps, to the ns.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -17,8 +20,9 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "test_support.hpp"
 #include "amflow/ros_bridge/bag.hpp"
+#include "recording_bag.hpp"
+#include "test_support.hpp"
 
 namespace amflow::ros_bridge {
 namespace {
@@ -226,22 +230,30 @@ TEST_F(BagPlayerErrors, NotABag) {
                 p.string() + "': BagReader: '" + p.string() + "' is not a readable ROS 1 bag: "));
 }
 
-TEST_F(BagPlayerErrors, TruncatedBag) {
-  const auto size = fs::file_size(small_);
-  for (const double keep : {0.1, 0.5, 0.9, 0.999}) {
-    const fs::path cut = dir_ / "truncated.bag";
-    fs::copy_file(small_, cut, fs::copy_options::overwrite_existing);
-    fs::resize_file(cut, static_cast<std::uintmax_t>(static_cast<double>(size) * keep));
-    const Result r = check(with_bag(cut));
-    EXPECT_EQ(r.rc, 2) << r.output;
-    EXPECT_THAT(error_line(r.output),
-                ContainsRegex("^nodes\\.replay\\.params\\.bag: configure failed: bag_player "
-                              "'replay': bag '" +
-                              cut.string() + "': BagReader: '" + cut.string() +
-                              "' (has no index \\(truncated, or its writer never closed it; "
-                              "`rosbag reindex` may repair it\\)|is not a readable ROS 1 bag)"))
-        << "kept " << keep;
-  }
+// Cut off before its first whole chunk, a bag leaves nothing to play: a
+// located error that says where it ends (a bag cut later plays: below).
+TEST_F(BagPlayerErrors, BagCutInsideItsHeaderOrOnlyChunkIsALocatedError) {
+  const fs::path cut = dir_ / "truncated.bag";
+  const std::string where =
+      "nodes.replay.params.bag: configure failed: bag_player 'replay': bag '" + cut.string() +
+      "': BagReader: '" + cut.string() + "' ";
+  test::copy_head(small_, cut, 1000);
+  Result r = check(with_bag(cut));
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_EQ(error_line(r.output), where +
+                                      "is cut off inside its file header: the file has 1000 "
+                                      "bytes, the header record ends at byte 4117; no chunk is "
+                                      "left to read");
+  test::copy_head(small_, cut, 4117 + 500);
+  r = check(with_bag(cut));
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_THAT(
+      error_line(r.output),
+      ContainsRegex("^" + where +
+                    "is cut off before its index \\(the file has 4617 bytes; its index was "
+                    "to start at byte [0-9]+\\) and has no whole chunk, so no message to "
+                    "read; lost: the last 500 bytes, from byte 4117: a chunk cut off after "
+                    "[0-9]+ of its [0-9]+ bytes, (no whole message|[0-9]+ whole messages?)$"));
 }
 
 TEST_F(BagPlayerErrors, AbsentTopicListsTheBagsTopics) {
@@ -313,6 +325,200 @@ TEST_F(BagPlayerErrors, StampGoingBackwardsAndBadMessagesAreCountedAndDropped) {
                              "topic were dropped (the first at 0.105 s, after 0.11 s)"));
   EXPECT_THAT(log, HasSubstr("topic '/cam': the message recorded at 0.11 s does not convert; "
                              "skipped (counted in conversion_errors): "));
+}
+
+// ------------------------------------------ a bag cut off mid-recording
+
+// The first 40% of a recording (a robot that lost power, a copy that
+// stopped): played are its whole chunks, exactly what `rosbag reindex` of
+// the same file keeps; the warning says what is lost, the metrics count it.
+TEST(BagPlayer, ABagCutOffMidRecordingPlaysItsWholeChunksAndSaysWhatIsLost) {
+  if (const std::string why = python_rosbag_missing(); !why.empty())
+    GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
+  const fs::path dir = kRoot.fresh("cut_recording");
+  fs::create_directories(dir);
+  const fs::path whole = dir / "recording.bag", cut_bag = dir / "cut.bag";
+  test::write_recording(whole);
+  json layout;
+  std::string why;
+  const std::uintmax_t cut = test::cut_inside_a_chunk(whole, 0.4, &layout, &why);
+  test::copy_head(whole, cut_bag, cut);
+  ASSERT_TRUE(layout.is_object()) << why;
+  ASSERT_TRUE(layout["cut_chunk"].is_number()) << "no cut inside a chunk: " << why;
+  const std::size_t k = layout["cut_chunk"];
+  const json& c = layout["chunks"][k];
+  const auto pos = c["pos"].get<std::uint64_t>();
+
+  const fs::path pipe = dir / "play.yaml";
+  std::ofstream(pipe) << "amflow: 2\nname: play_cut\nplugins: [ros_bridge]\n"
+                         "clock: { mode: sim, duration: 60 }\n"
+                         "nodes:\n  replay:\n    type: bag_player\n    params:\n"
+                         "      bag: "
+                      << cut_bag.string()
+                      << "\n      imu_topic: /imu\n      lidar_topic: /lidar\n"
+                         "      at_end: end_run\n"
+                         "record: [replay.imu, replay.lidar]\n";
+  const fs::path run = dir / "run";
+  const Result r = amflow("run " + pipe.string() + " -q --run-dir " + run.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const json m = metrics(run);
+  const json& kept = layout["reindexed"];
+  EXPECT_EQ(metric(m, "replay.messages.imu"), kept["/imu"].get<double>());
+  EXPECT_EQ(metric(m, "replay.messages.lidar"), kept["/lidar"].get<double>());
+  EXPECT_GT(kept["/imu"].get<int>(), 100);
+  EXPECT_EQ(metric(m, "replay.end_of_bag"), 1);
+  EXPECT_EQ(metric(m, "replay.bag_recovered"), 1);
+  EXPECT_EQ(metric(m, "replay.bag_lost_bytes"), static_cast<double>(cut - pos));
+  const auto lost = c["whole_before_cut"].get<std::uint64_t>();
+  EXPECT_EQ(metric(m, "replay.bag_lost_messages"), static_cast<double>(lost));
+  const std::uint64_t played =
+      kept["/imu"].get<std::uint64_t>() + kept["/lidar"].get<std::uint64_t>();
+  EXPECT_THAT(
+      read_text(run / "log.txt"),
+      HasSubstr("bag '" + cut_bag.string() + "' is cut off before its index (the file has " +
+                std::to_string(cut) + " bytes; its index was to start at byte " +
+                std::to_string(layout["index_pos"].get<std::uint64_t>()) + "): playing its " +
+                std::to_string(k) + " whole chunks (" + std::to_string(played) +
+                " messages on all topics); lost: the last " + std::to_string(cut - pos) +
+                " bytes, from byte " + std::to_string(pos) + ": a chunk cut off after " +
+                std::to_string(cut - c["data_pos"].get<std::uint64_t>()) + " of its " +
+                std::to_string(c["data_size"].get<std::uint64_t>()) + " bytes, " +
+                std::to_string(lost) +
+                " whole messages (counted in replay.bag_lost_bytes and "
+                "replay.bag_lost_messages); `rosbag reindex` repairs its index, of these same "
+                "chunks"));
+  // A topic the whole chunks do not hold: absent, and the list says whose
+  // topics it is.
+  const Result absent =
+      amflow("check " + pipe.string() + " --set nodes.replay.params.imu_topic=/x");
+  EXPECT_EQ(absent.rc, 2) << absent.output;
+  EXPECT_THAT(
+      error_line(absent.output),
+      HasSubstr("imu_topic '/x': the bag has no such topic; it has: /imu (sensor_msgs/Imu), "
+                "/lidar (sensor_msgs/PointCloud2) (those of its " +
+                std::to_string(k) + " whole chunks: the bag is cut off before its index ("));
+  // The IMU samples played are the recording's first ones, 5 ms apart from
+  // node time 0 (the first).
+  const Result q = sh(std::string(kPython) + " -c \"import sqlite3; d = sqlite3.connect('" +
+                      (run / "run.db").string() +
+                      "'); t = [t for (t,) in d.execute('SELECT t FROM \\\"ts:replay.imu\\\"')]; "
+                      "print(len(t), max(abs(x - 0.005 * k) for k, x in enumerate(t)))\"");
+  ASSERT_EQ(q.rc, 0) << q.output;
+  std::size_t rows = 0;
+  double worst = 1.0;
+  ASSERT_EQ(std::sscanf(q.output.c_str(), "%zu %lf", &rows, &worst), 2) << q.output;
+  EXPECT_EQ(rows, kept["/imu"].get<std::size_t>());
+  EXPECT_LT(worst, 1e-12);
+  fs::remove_all(dir);
+}
+
+// ------------------------------------------------ the bag's own stamps
+
+// `amflow export tum --stamps bag`: the files' t are the bag's header stamps,
+// digit for digit (a robot's clock, ns that a double in s would round off),
+// for the played messages (start_offset drops the first ones).
+TEST(BagPlayer, ExportTumWithBagStampsWritesTheBagsHeaderStamps) {
+  if (const std::string why = python_rosbag_missing(); !why.empty())
+    GTEST_SKIP() << kPython << " cannot import rosbag: " << why;
+  const fs::path dir = kRoot.fresh("tum_stamps");
+  fs::create_directories(dir);
+  const fs::path bag = dir / "robot.bag", py = dir / "write.py";
+  // Odometry every 10 ms + 1 ns from 1700000000.123456789 s, poses 3 ms
+  // after each; x = k. Prints every stamp in ns.
+  std::ofstream(py) << "import json, rosbag, rospy, sys\n"
+                       "from nav_msgs.msg import Odometry\n"
+                       "from geometry_msgs.msg import PoseStamped\n"
+                       "out = {'/odom': [], '/pose': []}\n"
+                       "with rosbag.Bag(sys.argv[1], 'w') as b:\n"
+                       "    for k in range(30):\n"
+                       "        ns = 1700000000123456789 + k * 10000001\n"
+                       "        o = Odometry(); o.header.stamp = rospy.Time(0, ns)\n"
+                       "        o.pose.pose.position.x = k; o.pose.pose.orientation.w = 1\n"
+                       "        b.write('/odom', o, o.header.stamp)\n"
+                       "        p = PoseStamped(); p.header.stamp = rospy.Time(0, ns + 3000000)\n"
+                       "        p.pose.position.x = k; p.pose.orientation.w = 1\n"
+                       "        b.write('/pose', p, p.header.stamp)\n"
+                       "        out['/odom'].append(o.header.stamp.to_nsec())\n"
+                       "        out['/pose'].append(p.header.stamp.to_nsec())\n"
+                       "print(json.dumps(out))\n";
+  Result r = sh(std::string(kPython) + " " + py.string() + " " + bag.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  const json stamps = json::parse(r.output, nullptr, false);
+  ASSERT_TRUE(stamps.is_object()) << r.output;
+  const fs::path pipe = dir / "play.yaml";
+  std::ofstream(pipe) << "amflow: 2\nname: tum_stamps\nplugins: [ros_bridge]\n"
+                         "clock: { mode: sim, duration: 60 }\n"
+                         "nodes:\n  replay:\n    type: bag_player\n    params:\n"
+                         "      bag: robot.bag\n      state_topic: /odom\n      pose_topic: /pose\n"
+                         "      start_offset: 0.025\n      at_end: end_run\n"
+                         "record: [replay.state, replay.pose]\n";
+  const fs::path run = dir / "run";
+  r = amflow("run " + pipe.string() + " -q --run-dir " + run.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  // Node time 0 is the first stamp plus start_offset, recorded exactly.
+  const std::int64_t origin = stamps["/odom"][0].get<std::int64_t>() + 25000000;
+  const json m = metrics(run);
+  EXPECT_EQ(metric(m, "replay.bag_time_origin.sec"), static_cast<double>(origin / 1000000000));
+  EXPECT_EQ(metric(m, "replay.bag_time_origin.nsec"), static_cast<double>(origin % 1000000000));
+
+  auto first_column = [](const fs::path& file) {
+    std::vector<std::string> out;
+    std::ifstream in(file);
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty() && line[0] != '#') out.push_back(line.substr(0, line.find(' ')));
+    return out;
+  };
+  auto format = [](std::int64_t ns, bool bag_time) {
+    char b[40];
+    if (bag_time)
+      std::snprintf(b, sizeof b, "%lld.%09lld", static_cast<long long>(ns / 1000000000),
+                    static_cast<long long>(ns % 1000000000));
+    else
+      std::snprintf(b, sizeof b, "%.9f", static_cast<double>(ns) * 1e-9);
+    return std::string(b);
+  };
+  for (const bool bag_time : {true, false}) {
+    const fs::path out = dir / (bag_time ? "tum_bag" : "tum_node");
+    r = amflow("export tum " + run.string() + " --dir " + out.string() +
+               (bag_time ? " --stamps bag" : ""));
+    ASSERT_EQ(r.rc, 0) << r.output;
+    for (const auto& [topic, series] :
+         {std::pair{"/odom", "replay.state"}, std::pair{"/pose", "replay.pose"}}) {
+      std::vector<std::string> expected;
+      for (const auto& ns : stamps[topic])
+        if (ns.get<std::int64_t>() >= origin)
+          expected.push_back(format(ns.get<std::int64_t>() - (bag_time ? 0 : origin), bag_time));
+      ASSERT_EQ(expected.size(), 27u) << topic;  // k = 3 .. 29
+      EXPECT_EQ(first_column(out / (std::string(series) + ".tum")), expected)
+          << series << (bag_time ? " in bag time" : " in node time");
+      EXPECT_THAT(r.output,
+                  HasSubstr("wrote " + (out / series).string() + ".tum: 27 poses of " + series +
+                            (bag_time ? ", t: the stamps of replay's bag" : "") + "\n"));
+    }
+  }
+  EXPECT_EQ(first_column(dir / "tum_bag" / "replay.state.tum").front(), "1700000000.153456792");
+
+  // A node that replayed no bag, and a time that is none of these.
+  r = amflow("export tum " + run.string() + " --stamps bag:estimator");
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("error: " + run.string() +
+                                  ": --stamps bag:estimator: node 'estimator' replayed no bag; "
+                                  "the nodes that did: replay\n"));
+  r = amflow("export tum " + run.string() + " --stamps utc");
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("error: --stamps 'utc': not one of: node, bag, bag:<node>\n"));
+  // A run that replays no bag (the main job, 0.1 s).
+  const fs::path sim_run = dir / "sim_run";
+  r = amflow("run " + kSource + "/pipelines/peg_in_hole_indoor.yaml -q --set clock.duration=0.1 " +
+             "--run-dir " + sim_run.string());
+  ASSERT_EQ(r.rc, 0) << r.output;
+  r = amflow("export tum " + sim_run.string() + " --stamps bag");
+  EXPECT_EQ(r.rc, 2) << r.output;
+  EXPECT_THAT(r.output,
+              HasSubstr("error: " + sim_run.string() +
+                        ": --stamps bag: the run replays no bag (no bag_player recorded "
+                        "the metric <node>.bag_time_origin.sec); valid: --stamps node\n"));
+  fs::remove_all(dir);
 }
 
 }  // namespace
