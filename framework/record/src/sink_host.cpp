@@ -82,25 +82,36 @@ SinkHost::SinkHost(const ResolvedGraph& g, std::filesystem::path run_dir,
 
 SinkHost::~SinkHost() = default;
 
+// The recorded outputs first (in the order of record:), then those that feed
+// a node (in the order of the inputs that name them), then the others (node
+// order): a sink that takes "the recorded outputs and the sensors" gets them
+// in the pipeline's own order.
 std::vector<SinkOutput> SinkHost::outputs_of(const ResolvedGraph& g) {
+  std::vector<std::pair<int, int>> order;
+  auto take = [&](int n, int p) {
+    if (std::find(order.begin(), order.end(), std::pair{n, p}) == order.end())
+      order.emplace_back(n, p);
+  };
+  for (const ResolvedRecord& r : g.record) take(r.node, r.port);
+  for (const ResolvedEdge& e : g.edges) take(e.from_node, e.from_port);
+  for (std::size_t n = 0; n < g.nodes.size(); ++n)
+    for (std::size_t p = 0; p < g.nodes[n].type->spec.outputs().size(); ++p)
+      take(static_cast<int>(n), static_cast<int>(p));
   std::vector<SinkOutput> out;
-  for (std::size_t n = 0; n < g.nodes.size(); ++n) {
-    const auto& outs = g.nodes[n].type->spec.outputs();
-    for (std::size_t p = 0; p < outs.size(); ++p) {
-      SinkOutput o;
-      o.node = g.nodes[n].config->name;
-      o.port = outs[p].name;
-      o.node_type = g.nodes[n].type->name;
-      o.type = outs[p].type;
-      const int ni = static_cast<int>(n), pi = static_cast<int>(p);
-      o.feeds_node = std::any_of(g.edges.begin(), g.edges.end(), [&](const ResolvedEdge& e) {
-        return e.from_node == ni && e.from_port == pi;
-      });
-      o.recorded = std::any_of(g.record.begin(), g.record.end(), [&](const ResolvedRecord& r) {
-        return r.node == ni && r.port == pi;
-      });
-      out.push_back(std::move(o));
-    }
+  for (const auto& [ni, pi] : order) {
+    const ResolvedNode& node = g.nodes[static_cast<std::size_t>(ni)];
+    const PortSpec& port = node.type->spec.outputs()[static_cast<std::size_t>(pi)];
+    SinkOutput o;
+    o.node = node.config->name;
+    o.port = port.name;
+    o.node_type = node.type->name;
+    o.type = port.type;
+    o.feeds_node = std::any_of(g.edges.begin(), g.edges.end(), [&](const ResolvedEdge& e) {
+      return e.from_node == ni && e.from_port == pi;
+    });
+    o.recorded = std::any_of(g.record.begin(), g.record.end(),
+                             [&](const ResolvedRecord& r) { return r.node == ni && r.port == pi; });
+    out.push_back(std::move(o));
   }
   return out;
 }

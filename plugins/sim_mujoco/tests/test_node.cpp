@@ -19,7 +19,8 @@ record: [sim.imu, sim.mocap, sim.lidar, sim.camera, sim.ground_truth, sim.joints
   std::map<std::string, std::size_t> rows;
   for (const auto& s : l->recorder.series()) rows[s->topic] = s->rows();
   EXPECT_EQ(rows["sim.imu"], 200u);
-  EXPECT_NEAR(static_cast<double>(rows["sim.mocap"]), 100.0, 1.0);  // the first ones wait for the latency
+  EXPECT_NEAR(static_cast<double>(rows["sim.mocap"]), 100.0,
+              1.0);  // the first ones wait for the latency
   EXPECT_EQ(rows["sim.lidar"], 10u);
   EXPECT_EQ(rows["sim.camera"], 15u);
   EXPECT_EQ(rows["sim.ground_truth"], 200u);
@@ -28,7 +29,9 @@ record: [sim.imu, sim.mocap, sim.lidar, sim.camera, sim.ground_truth, sim.joints
   // The LiDAR scans carry ~20k points (recorded as their count).
   for (const auto& s : l->recorder.series()) {
     if (s->topic == "sim.lidar") {
-      EXPECT_GT(s->values[0], 15000.0);
+      const auto col = std::find(s->columns.begin(), s->columns.end(), "num_points");
+      ASSERT_NE(col, s->columns.end());
+      EXPECT_GT(s->values[static_cast<std::size_t>(col - s->columns.begin())], 15000.0);
     }
   }
 }
@@ -42,28 +45,36 @@ nodes:
 )");
     Engine e(l->graph, {});
   });
-  EXPECT_TRUE(std::regex_search(msg, std::regex("pipeline.yaml:4:65: error: nodes.sim.params.imu_rate: configure "
-                                                "failed: imu_rate = 400.0+ Hz is above the physics rate 200.0+ Hz")))
+  EXPECT_TRUE(std::regex_search(
+      msg, std::regex("pipeline.yaml:4:65: error: nodes.sim.params.imu_rate: configure "
+                      "failed: imu_rate = 400.0+ Hz is above the physics rate 200.0+ Hz")))
       << msg;
 }
 
 TEST(MujocoSimNode, UnknownWorldListsTheValidOnes) {
   const std::string msg = test::config_error_of([] {
-    test::load_text("amflow: 2\nplugins: [sim_mujoco]\nnodes:\n  sim: { type: mujoco_sim, params: { world: outdor_field } }\n");
+    test::load_text(
+        "amflow: 2\nplugins: [sim_mujoco]\nnodes:\n  sim: { type: mujoco_sim, params: { world: "
+        "outdor_field } }\n");
   });
-  EXPECT_TRUE(std::regex_search(msg, std::regex("nodes.sim.params.world: 'outdor_field' is not a valid choice; did you "
-                                                "mean 'outdoor_field'\\?; valid: indoor, outdoor_field")))
+  EXPECT_TRUE(std::regex_search(
+      msg, std::regex("nodes.sim.params.world: 'outdor_field' is not a valid choice; did you "
+                      "mean 'outdoor_field'\\?; valid: indoor, outdoor_field")))
       << msg;
 }
 
 TEST(MujocoSimNode, MissingModelFileIsNamed) {
   const auto dir = test::temp_dir("models");
   const std::string msg = test::config_error_of([&] {
-    auto l = test::load_text("amflow: 2\nplugins: [sim_mujoco]\nnodes:\n  sim: { type: mujoco_sim, params: { models_dir: " +
-                             dir.string() + " } }\n");
+    auto l = test::load_text(
+        "amflow: 2\nplugins: [sim_mujoco]\nnodes:\n  sim: { type: mujoco_sim, params: { "
+        "models_dir: " +
+        dir.string() + " } }\n");
     Engine e(l->graph, {});
   });
-  EXPECT_TRUE(std::regex_search(msg, std::regex("nodes.sim.params.models_dir: configure failed: .*cannot open model "
-                                                "file '" + dir.string() + "/indoor.xml'")))
+  EXPECT_TRUE(std::regex_search(
+      msg, std::regex("nodes.sim.params.models_dir: configure failed: .*cannot open model "
+                      "file '" +
+                      dir.string() + "/indoor.xml'")))
       << msg;
 }

@@ -77,7 +77,9 @@ class SinkContext {
   virtual const std::string& pipeline_name() const = 0;
   virtual const std::string& variant() const = 0;
   virtual std::uint64_t seed() const = 0;
-  /// Every output of every node, in the pipeline's node order.
+  /// Every output of every node: the recorded ones first (in the order of
+  /// `record:`), then those that feed a node (in the order of the inputs
+  /// that name them), then the others.
   virtual const std::vector<SinkOutput>& outputs() const = 0;
   /// A node's resolved parameter (defaults filled in), or null if there is
   /// no such node or parameter.
