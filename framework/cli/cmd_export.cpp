@@ -34,19 +34,21 @@ Command add_export(CLI::App& app) {
                   "Time of t: node (the run's, from 0), bag (the stamps of the bag that the "
                   "run's bag_player replayed, exact to the ns) or bag:<node>")
       ->capture_default_str();
-  return {tum, [a] {
-            const fs::path out = a->out.empty() ? a->run / "tum" : fs::path(a->out);
-            try {
-              for (const TumFile& f : export_tum(a->run, out, a->series, a->from))
-                std::printf(
-                    "wrote %s: %zu poses of %s%s\n", f.file.c_str(), f.rows, f.topic.c_str(),
-                    f.skipped ? (" (" + std::to_string(f.skipped) + " left out)").c_str() : "");
-            } catch (const std::runtime_error& e) {
-              std::fprintf(stderr, "error: %s\n", e.what());
-              return kExitInvalid;
-            }
-            return kExitOk;
-          }};
+  return {
+      tum, [a] {
+        const fs::path out = a->out.empty() ? a->run / "tum" : fs::path(a->out);
+        try {
+          for (const TumFile& f : export_tum(a->run, out, a->series, a->from, a->stamps))
+            std::printf(
+                "wrote %s: %zu poses of %s%s%s\n", f.file.c_str(), f.rows, f.topic.c_str(),
+                f.skipped ? (" (" + std::to_string(f.skipped) + " left out)").c_str() : "",
+                f.bag_node.empty() ? "" : (", t: the stamps of " + f.bag_node + "'s bag").c_str());
+        } catch (const std::runtime_error& e) {
+          std::fprintf(stderr, "error: %s\n", e.what());
+          return kExitInvalid;
+        }
+        return kExitOk;
+      }};
 }
 
 }  // namespace amflow::cli

@@ -104,6 +104,7 @@ std::vector<SinkOutput> SinkHost::outputs_of(const ResolvedGraph& g) {
     SinkOutput o;
     o.node = node.config->name;
     o.port = port.name;
+    o.port_index = static_cast<std::size_t>(pi);
     o.node_type = node.type->name;
     o.type = port.type;
     o.feeds_node = std::any_of(g.edges.begin(), g.edges.end(), [&](const ResolvedEdge& e) {

@@ -105,15 +105,18 @@ std::vector<BagOutput> bag_outputs(const std::vector<SinkOutput>& outs,
       if (dot == std::string::npos)
         throw std::invalid_argument("--bag-topics: '" + name + "' is not NODE.OUTPUT");
       const std::string node = name.substr(0, dot), port = name.substr(dot + 1);
-      std::string list;
+      std::vector<std::string> ports;  // the node's outputs in its own order
       bool node_found = false;
       std::size_t index = outs.size();
       for (std::size_t i = 0; i < outs.size(); ++i) {
         if (outs[i].node != node) continue;
         node_found = true;
         if (outs[i].port == port) index = i;
-        list += (list.empty() ? "" : ", ") + outs[i].port;
+        if (ports.size() <= outs[i].port_index) ports.resize(outs[i].port_index + 1);
+        ports[outs[i].port_index] = outs[i].port;
       }
+      std::string list;
+      for (const std::string& p : ports) list += (list.empty() ? "" : ", ") + p;
       if (!node_found) throw std::invalid_argument("--bag-topics: no node '" + node + "'");
       if (index == outs.size())
         throw std::invalid_argument("--bag-topics: node '" + node + "' has no output '" + port +

@@ -56,6 +56,7 @@ namespace amflow {
 struct SinkOutput {
   std::string node;                   ///< the node's name ("sim")
   std::string port;                   ///< the output's name ("imu")
+  std::size_t port_index = 0;         ///< its place among the node's outputs (0, 1, ...)
   std::string node_type;              ///< the node's type ("mujoco_sim")
   const MessageType* type = nullptr;  ///< never null
   bool feeds_node = false;            ///< connected to at least one node's input
