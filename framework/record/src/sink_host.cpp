@@ -98,7 +98,8 @@ std::vector<SinkOutput> SinkHost::outputs_of(const ResolvedGraph& g) {
     for (std::size_t p = 0; p < g.nodes[n].type->spec.outputs().size(); ++p)
       take(static_cast<int>(n), static_cast<int>(p));
   std::vector<SinkOutput> out;
-  for (const auto& [ni, pi] : order) {
+  for (const auto& np : order) {
+    const int ni = np.first, pi = np.second;  // named, not bound: lambdas capture them
     const ResolvedNode& node = g.nodes[static_cast<std::size_t>(ni)];
     const PortSpec& port = node.type->spec.outputs()[static_cast<std::size_t>(pi)];
     SinkOutput o;
@@ -128,7 +129,9 @@ void SinkHost::add(std::string name, std::shared_ptr<Sink> sink, const SinkSpec&
     declared.push_back(o.name);
     if (o.default_value) e->options.emplace(o.name, *o.default_value);
   }
-  for (const auto& [key, value] : options) {
+  for (const auto& kv : options) {
+    const std::string& key = kv.first;  // named, not bound: the lambda captures it
+    const std::string& value = kv.second;
     const auto it = std::find_if(spec.options().begin(), spec.options().end(),
                                  [&](const ParamSpec& o) { return o.name == key; });
     if (it == spec.options().end())
